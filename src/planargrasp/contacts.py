@@ -1,0 +1,275 @@
+"""The contacts stage: sample contact points and inward normals along a shape's boundary."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planargrasp.errors import InputError
+from planargrasp.shape import Shape
+
+__all__ = ["Contacts", "sample_contacts", "boundary_distance"]
+
+
+def _frozen(a, dtype):
+    a = np.array(a, dtype=dtype, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Contacts:
+    """A set of N candidate contacts: points, inward unit normals, and where they lie.
+
+    Parameters
+    ----------
+    points : (N, 2) float
+        Contact points.
+    normals : (N, 2) float
+        Inward normals (the direction a finger pushes); normalised to unit length here.
+    s : (N,) float, optional
+        Arc-length position of each contact along its ring, from the ring's first vertex in
+        the ring's direction (counter-clockwise on exteriors, clockwise on holes).
+    ring : (N,) int, optional
+        Index of the ring of each contact: rings are numbered part by part (largest part
+        first), the exterior before the holes.
+    edge : (N,) int, optional
+        Index of the ring edge (from vertex ``edge`` to ``edge + 1``) each contact lies on.
+    ring_length : (R,) float, optional
+        Length of every ring, for distances along the boundary.
+
+    Notes
+    -----
+    Contacts that do not come from a shape can be built directly:
+    ``Contacts(points=..., normals=...)``; they then have no boundary positions and
+    :func:`boundary_distance` falls back to the straight-line distance.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    s: np.ndarray | None = None
+    ring: np.ndarray | None = None
+    edge: np.ndarray | None = None
+    ring_length: np.ndarray | None = None
+
+    def __post_init__(self):
+        points = np.asarray(self.points, dtype=float)
+        normals = np.asarray(self.normals, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 2:
+            raise InputError(f"points: expected an (N, 2) array, got shape {points.shape}")
+        if normals.shape != points.shape:
+            raise InputError(
+                f"normals: expected shape {points.shape} like points, got {normals.shape}"
+            )
+        if not (np.isfinite(points).all() and np.isfinite(normals).all()):
+            raise InputError("points, normals: non-finite values")
+        norm = np.hypot(normals[:, 0], normals[:, 1])
+        if (norm == 0).any():
+            raise InputError(f"normals: zero-length normal at index {int(np.argmin(norm))}")
+        object.__setattr__(self, "points", _frozen(points, float))
+        object.__setattr__(self, "normals", _frozen(normals / norm[:, None], float))
+        n = len(points)
+        for name, dtype in (("s", float), ("ring", np.int64), ("edge", np.int64)):
+            value = getattr(self, name)
+            if value is not None:
+                value = np.asarray(value)
+                if value.shape != (n,):
+                    raise InputError(f"{name}: expected shape ({n},), got {value.shape}")
+                object.__setattr__(self, name, _frozen(value, dtype))
+        if self.ring_length is not None:
+            object.__setattr__(self, "ring_length", _frozen(self.ring_length, float))
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+
+def boundary_distance(contacts: Contacts, i, j) -> np.ndarray:
+    """Distance between contacts measured along the boundary.
+
+    Parameters
+    ----------
+    contacts : Contacts
+    i, j : (...) int array_like
+        Contact indices (broadcast together).
+
+    Returns
+    -------
+    (...) float
+        The shorter way round the ring for contacts on the same ring, ``inf`` for contacts on
+        different rings. Contacts without boundary positions use the straight-line distance.
+    """
+    i, j = np.broadcast_arrays(np.asarray(i), np.asarray(j))
+    if contacts.s is None or contacts.ring is None or contacts.ring_length is None:
+        d = contacts.points[i] - contacts.points[j]
+        return np.hypot(d[..., 0], d[..., 1])
+    ds = np.abs(contacts.s[i] - contacts.s[j])
+    length = contacts.ring_length[contacts.ring[i]]
+    along = np.minimum(ds, length - ds)
+    return np.where(contacts.ring[i] == contacts.ring[j], along, np.inf)
+
+
+def _rings(shape: Shape):
+    """Closed rings as (k + 1, 2) arrays without repeated consecutive vertices."""
+    rings = []
+    for poly in shape.parts:
+        for ring in (poly.exterior, *poly.interiors):
+            xy = np.asarray(ring.coords, dtype=float)
+            keep = np.ones(len(xy), dtype=bool)
+            keep[1:] = np.any(np.diff(xy, axis=0) != 0, axis=1)
+            xy = xy[keep]
+            if not np.array_equal(xy[0], xy[-1]):
+                xy = np.vstack([xy, xy[:1]])
+            rings.append(xy)
+    return rings
+
+
+def sample_contacts(
+    shape: Shape,
+    *,
+    count: int | None = None,
+    spacing: float | None = None,
+    corner_angle: float = 15.0,
+    corner_clearance: float | None = None,
+) -> Contacts:
+    """Sample contacts evenly by arc length over every ring of a shape, holes included.
+
+    Parameters
+    ----------
+    shape : Shape
+        The part (see :func:`planargrasp.load`).
+    count : int, optional
+        Exactly this many samples (default 64 when neither ``count`` nor ``spacing`` is given).
+    spacing : float, optional
+        Largest arc-length gap between neighbouring samples; the count is the smallest that
+        achieves it. Refused together with ``count``.
+    corner_angle : float, default 15.0
+        A vertex whose turning angle (between its two edges, in degrees) exceeds this is a real
+        corner, where the normal is undefined. The many small turns of a flattened curve stay
+        below it (a circle flattened with 24 or more chords turns by 15 degrees or less).
+    corner_clearance : float, optional
+        No sample lies within this arc length of a real corner, on either side. Default: 0.5 %
+        of the shape's bounding-box diagonal. ``0`` allows samples up to the corner (a sample
+        exactly at a corner takes the normal of the edge after it).
+
+    Returns
+    -------
+    Contacts
+        ``N = count`` contacts in boundary order (ring by ring, along each ring's direction).
+
+    Notes
+    -----
+    Samples are placed on the *admissible* boundary (every ring minus the clearance zones
+    around real corners): its total length ``A`` is cut into ``N`` equal steps and sample
+    ``k`` sits at ``(k + 1/2) A / N`` along it, so rings get samples in proportion to their
+    admissible length and no sample sits on a ring's start vertex by construction.
+
+    The normal of a sample is the left normal of the edge it lies on (exteriors run
+    counter-clockwise and holes clockwise, so it points into the material, inside holes too).
+    On a flattened curve the edge normal differs from the true curve normal by at most half the
+    angle subtended by the chord: the loaders flatten curves to a chord deviation of 1e-4 of
+    the drawing size, which keeps that error below about 1 degree for any arc whose radius is
+    above 1 % of the drawing size.
+
+    Examples
+    --------
+    >>> import planargrasp
+    >>> sq = planargrasp.load([(0, 0), (2, 0), (2, 2), (0, 2)])
+    >>> c = planargrasp.sample_contacts(sq, count=4, corner_clearance=0)
+    >>> c.points
+    array([[1., 0.],
+           [2., 1.],
+           [1., 2.],
+           [0., 1.]])
+    >>> c.normals[0]
+    array([0., 1.])
+    """
+    if not isinstance(shape, Shape):
+        raise InputError(f"shape: expected a Shape (see planargrasp.load), got {type(shape)}")
+    if count is not None and spacing is not None:
+        raise InputError("count and spacing: give one or the other, not both")
+    if count is not None and (isinstance(count, bool) or int(count) != count or count < 1):
+        raise InputError(f"count: expected a positive integer, got {count!r}")
+    if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
+        raise InputError(f"spacing: expected a positive finite length, got {spacing!r}")
+    if not (math.isfinite(corner_angle) and 0 <= corner_angle < 180):
+        raise InputError(f"corner_angle: expected degrees in [0, 180), got {corner_angle!r}")
+    if corner_clearance is None:
+        corner_clearance = 0.005 * shape.size
+    if not (math.isfinite(corner_clearance) and corner_clearance >= 0):
+        raise InputError(f"corner_clearance: expected a length >= 0, got {corner_clearance!r}")
+
+    rings = _rings(shape)
+    cum = [np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))]) for xy in rings]
+    lengths = np.array([c[-1] for c in cum])
+
+    # Admissible intervals (ring, a, b) in ring-local arc length, in boundary order.
+    intervals = []
+    threshold = math.radians(corner_angle)
+    for r, (xy, c) in enumerate(zip(rings, cum, strict=True)):
+        d = np.diff(xy, axis=0)
+        d_in = np.roll(d, 1, axis=0)
+        turn = np.abs(
+            np.arctan2(d_in[:, 0] * d[:, 1] - d_in[:, 1] * d[:, 0], (d_in * d).sum(axis=1))
+        )
+        corners = c[:-1][turn > threshold]
+        intervals.extend(_free_intervals(r, corners, lengths[r], corner_clearance))
+    if not intervals:
+        raise InputError(
+            f"corner_clearance: {corner_clearance:g} leaves no boundary to sample on "
+            f"{shape.name} (every edge is within the clearance of a corner)"
+        )
+    iv = np.array(intervals, dtype=float)
+    span = iv[:, 2] - iv[:, 1]
+    starts = np.concatenate([[0.0], np.cumsum(span)])
+    total = starts[-1]
+    if count is None:
+        count = 64 if spacing is None else max(1, math.ceil(total / spacing - 1e-12))
+    count = int(count)
+
+    u = (np.arange(count) + 0.5) * (total / count)
+    k = np.clip(np.searchsorted(starts, u, side="right") - 1, 0, len(iv) - 1)
+    ring = iv[k, 0].astype(np.int64)
+    s = iv[k, 1] + (u - starts[k])
+
+    points = np.empty((count, 2))
+    normals = np.empty((count, 2))
+    edge = np.empty(count, dtype=np.int64)
+    for r in np.unique(ring):
+        sel = ring == r
+        xy, c = rings[r], cum[r]
+        e = np.clip(np.searchsorted(c, s[sel], side="right") - 1, 0, len(xy) - 2)
+        seg = xy[e + 1] - xy[e]
+        seg_len = c[e + 1] - c[e]
+        t = ((s[sel] - c[e]) / seg_len)[:, None]
+        points[sel] = xy[e] + t * seg
+        normals[sel] = np.stack([-seg[:, 1], seg[:, 0]], axis=1) / seg_len[:, None] + 0.0
+        edge[sel] = e
+    return Contacts(
+        points=points, normals=normals, s=s, ring=ring, edge=edge, ring_length=lengths
+    )
+
+
+def _free_intervals(ring, corners, length, clearance):
+    """Pieces of ``[0, length)`` farther than ``clearance`` from every corner position."""
+    if len(corners) == 0 or clearance == 0:
+        return [(ring, 0.0, length)]
+    if 2 * clearance * len(corners) >= length and len(corners) == 1:
+        return []
+    out = []
+    cs = np.sort(corners)
+    # Gaps between consecutive corners, the last one wrapping round the ring start.
+    nxt = np.append(cs[1:], cs[0] + length)
+    for a, b in zip(cs + clearance, nxt - clearance, strict=True):
+        if b <= a:
+            continue
+        if b <= length:
+            out.append((ring, a, b))
+        elif a >= length:
+            out.append((ring, a - length, b - length))
+        else:
+            out.append((ring, a, length))
+            out.append((ring, 0.0, b - length))
+    out.sort(key=lambda t: t[1])
+    return out

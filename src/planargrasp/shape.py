@@ -1,0 +1,467 @@
+"""The shape stage: load part outlines from files or geometry, validate them, and carry them.
+
+Every source goes through one path: a reader turns it into a shapely geometry (plus what it
+knows about units), then :func:`load` validates that geometry once (finite coordinates, a
+closed region of positive area, no self-intersection unless ``repair=True``), orients it
+(exteriors counter-clockwise, holes clockwise, y axis up), selects a part if asked, and wraps
+it in an immutable :class:`Shape`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import shapely
+from shapely import affinity
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from planargrasp.errors import (
+    GeometryError,
+    InputError,
+    MultiplePartsError,
+    NoRegionError,
+    SelfIntersectionError,
+    ShapeLoadError,
+    UnknownFormatError,
+)
+
+__all__ = ["Shape", "load", "FORMATS", "MM_PER_UNIT"]
+
+#: Millimetres per unit for the length units planargrasp converts between.
+MM_PER_UNIT = {
+    "mm": 1.0,
+    "cm": 10.0,
+    "m": 1000.0,
+    "in": 25.4,
+    "ft": 304.8,
+    "pt": 25.4 / 72.0,
+    "pc": 25.4 / 6.0,
+    "px": 25.4 / 96.0,
+}
+
+#: File suffix -> format name.
+FORMATS = {
+    ".geojson": "geojson",
+    ".json": "geojson",
+    ".wkt": "wkt",
+    ".svg": "svg",
+    ".dxf": "dxf",
+    ".stl": "mesh",
+    ".obj": "mesh",
+    ".ply": "mesh",
+}
+
+# Options each reader accepts (anything else given to ``load`` is refused by name).
+_READER_OPTIONS = {
+    "geojson": set(),
+    "wkt": set(),
+    "svg": {"stroke", "ppi"},
+    "dxf": {"layer"},
+    "mesh": {"axis", "height"},
+    "geometry": set(),
+}
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A validated part outline.
+
+    Parameters
+    ----------
+    geometry : shapely.Polygon or shapely.MultiPolygon
+        Valid, non-empty, positive area; exteriors counter-clockwise, holes clockwise, y up.
+    name : str
+        A short name (by default the file's stem).
+    source : str or None
+        Where the outline came from (a path, or ``None`` for in-memory geometry).
+    units : str or None
+        Length unit of the coordinates (``"mm"``, ``"in"``, ``"px"``, ``"user"`` for SVG user
+        units that are not CSS pixels, ...), ``None`` when unknown.
+    mm_per_unit : float or None
+        Millimetres per coordinate unit, ``None`` when unknown.
+
+    Notes
+    -----
+    Build shapes with :func:`load`, which validates and orients; the constructor trusts its
+    arguments. ``key`` is a content hash of the canonical geometry, independent of the name,
+    the source and the vertex order of each ring.
+    """
+
+    geometry: Polygon | MultiPolygon
+    name: str = "shape"
+    source: str | None = None
+    units: str | None = None
+    mm_per_unit: float | None = None
+
+    @cached_property
+    def key(self) -> str:
+        """str : SHA-256 (hex, 16 bytes) of the normalised geometry's WKB at 1e-9 of its size."""
+        grid = 10.0 ** math.floor(math.log10(self.size * 1e-9))
+        canon = shapely.normalize(shapely.set_precision(self.geometry, grid))
+        return hashlib.sha256(shapely.to_wkb(canon, hex=False)).hexdigest()[:32]
+
+    @property
+    def parts(self) -> tuple[Polygon, ...]:
+        """tuple of shapely.Polygon : the connected parts, largest area first."""
+        return _parts(self.geometry)
+
+    @property
+    def area(self) -> float:
+        """float : area of the outline (holes subtracted)."""
+        return float(self.geometry.area)
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """tuple of float : ``(xmin, ymin, xmax, ymax)``."""
+        return tuple(float(v) for v in self.geometry.bounds)
+
+    @property
+    def size(self) -> float:
+        """float : length of the bounding box diagonal, the shape's length scale."""
+        x0, y0, x1, y1 = self.bounds
+        return float(math.hypot(x1 - x0, y1 - y0))
+
+    @property
+    def centroid(self) -> np.ndarray:
+        """(2,) float : the area centroid (the default torque reference point)."""
+        c = self.geometry.centroid
+        return np.array([c.x, c.y])
+
+    @property
+    def radius(self) -> float:
+        """float : the largest distance from the centroid to the outline (the torque scale)."""
+        xy = shapely.get_coordinates(self.geometry.boundary)
+        return float(np.max(np.hypot(*(xy - self.centroid).T)))
+
+
+def _parts(geometry) -> tuple[Polygon, ...]:
+    parts = list(getattr(geometry, "geoms", [geometry]))
+    order = sorted(range(len(parts)), key=lambda i: (-parts[i].area, i))
+    return tuple(parts[i] for i in order)
+
+
+def load(
+    source,
+    *,
+    name: str | None = None,
+    format: str | None = None,
+    repair: bool = False,
+    part: Literal["largest"] | int | str | None = None,
+    units: str | None = None,
+    **options: Any,
+) -> Shape:
+    """Load a part outline and validate it.
+
+    Parameters
+    ----------
+    source : str, os.PathLike, shapely geometry, (V, 2) array_like or Shape
+        A file (``.geojson``/``.json``, ``.wkt``, ``.svg``, ``.dxf``, ``.stl``/``.obj``/``.ply``),
+        a shapely Polygon/MultiPolygon, a ``(V, 2)`` ring of coordinates (closed or not), or a
+        Shape (re-validated, with ``part``/``units`` applied).
+    name : str, optional
+        Name of the shape; by default the file's stem, else ``"shape"``.
+    format : {"geojson", "wkt", "svg", "dxf", "mesh"}, optional
+        Override the format guessed from the file suffix.
+    repair : bool, default False
+        Repair a self-intersecting outline with ``shapely.make_valid`` (which keeps every piece
+        of area; ``buffer(0)`` is never used because it silently drops area). Without it a
+        self-intersection is an error.
+    part : "largest", int or str, optional
+        Select one connected part: the largest, the ``i``-th in order of decreasing area, or
+        the GeoJSON feature whose ``id`` (or ``properties.name``) matches. By default all parts
+        are kept.
+    units : str, optional
+        Convert coordinates to this unit (one of :data:`MM_PER_UNIT`); the source's unit must
+        be known.
+    **options
+        Reader options. SVG: ``stroke`` (bool or a stroke width: thicken stroke-only elements
+        into outlines), ``ppi``. DXF: ``layer`` (a name or a list of names). Mesh: ``axis``
+        (``"x"``, ``"y"``, ``"z"`` or a 3-vector; default ``"z"``) and ``height`` (cross-section
+        at that height along the axis instead of the silhouette).
+
+    Returns
+    -------
+    Shape
+
+    Raises
+    ------
+    ShapeLoadError
+        The file is missing, unreadable, empty or malformed (:class:`UnknownFormatError` for an
+        unknown suffix).
+    GeometryError
+        No closed region, zero area, non-finite coordinates (:class:`NoRegionError`,
+        :class:`GeometryError`), a self-intersection (:class:`SelfIntersectionError`), or a part
+        selection that does not exist (:class:`MultiplePartsError`).
+    InputError
+        An unknown option or a bad argument value.
+
+    Examples
+    --------
+    >>> import planargrasp
+    >>> sq = planargrasp.load([(0, 0), (2, 0), (2, 2), (0, 2)], name="square")
+    >>> sq.area, sq.geometry.exterior.is_ccw
+    (4.0, True)
+    >>> planargrasp.load([(0, 0), (1, 1), (1, 0), (0, 1)])
+    Traceback (most recent call last):
+    ...
+    planargrasp.errors.SelfIntersectionError: shape: the outline intersects itself ...
+    """
+    if units is not None and units not in MM_PER_UNIT:
+        raise InputError(f"units: expected one of {sorted(MM_PER_UNIT)}, got {units!r}")
+    if isinstance(part, bool) or (part is not None and not isinstance(part, (int, str))):
+        raise InputError(f"part: expected 'largest', an index or an id, got {part!r}")
+    feature_ids: dict[str, BaseGeometry] = {}
+    mm_per_unit = None
+    unit_name = None
+    if isinstance(source, Shape):
+        _check_options("geometry", options, str(source.source or source.name))
+        geometry, label = source.geometry, source.source or source.name
+        unit_name, mm_per_unit = source.units, source.mm_per_unit
+        name = name or source.name
+        src = source.source
+    elif isinstance(source, BaseGeometry):
+        _check_options("geometry", options, "geometry")
+        geometry, label, src = source, name or "shape", None
+    elif isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        label = src = str(path)
+        fmt = format or FORMATS.get(path.suffix.lower())
+        if fmt is None:
+            raise UnknownFormatError(
+                path,
+                f"unknown format {path.suffix or '(no suffix)'!r}; "
+                f"expected one of {', '.join(sorted(FORMATS))} (or pass format=)",
+            )
+        if fmt not in _READER_OPTIONS or fmt == "geometry":
+            raise InputError(f"format: expected one of geojson, wkt, svg, dxf, mesh; got {fmt!r}")
+        _check_options(fmt, options, label)
+        if not path.is_file():
+            raise ShapeLoadError(path, "no such file" if not path.exists() else "not a file")
+        geometry, unit_name, mm_per_unit, feature_ids = _read(fmt, path, options)
+        name = name or path.stem
+    else:
+        _check_options("geometry", options, "coordinates")
+        geometry, label, src = _from_array(source, name or "shape"), name or "shape", None
+    geometry = _validate(geometry, label, repair)
+    geometry = _select_part(geometry, part, feature_ids, label, repair)
+    if units is not None and units != unit_name:
+        if mm_per_unit is None:
+            raise InputError(f"units: cannot convert {label} to {units!r}: its unit is unknown")
+        factor = mm_per_unit / MM_PER_UNIT[units]
+        geometry = affinity.scale(geometry, factor, factor, origin=(0, 0))
+        unit_name, mm_per_unit = units, MM_PER_UNIT[units]
+    return Shape(
+        geometry=geometry,
+        name=name or "shape",
+        source=src,
+        units=unit_name,
+        mm_per_unit=mm_per_unit,
+    )
+
+
+def _check_options(fmt, options, label):
+    unknown = set(options) - _READER_OPTIONS[fmt]
+    if unknown:
+        allowed = ", ".join(sorted(_READER_OPTIONS[fmt])) or "none"
+        raise InputError(
+            f"{label}: unknown option(s) {', '.join(sorted(unknown))} for {fmt} input "
+            f"(options for it: {allowed})"
+        )
+
+
+def _read(fmt, path, options):
+    """Run one reader; return ``(geometry, unit_name, mm_per_unit, feature_ids)``."""
+    feature_ids: dict[str, BaseGeometry] = {}
+    if fmt in ("geojson", "wkt"):
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ShapeLoadError(path, f"cannot read the file ({exc.__class__.__name__}: {exc})")
+        if not text.strip():
+            raise ShapeLoadError(path, "the file is empty")
+        if fmt == "wkt":
+            return _parse_wkt(text, path), None, None, feature_ids
+        geometry, feature_ids = _parse_geojson(text, path)
+        return geometry, None, None, feature_ids
+    if path.stat().st_size == 0:
+        raise ShapeLoadError(path, "the file is empty")
+    if fmt == "svg":
+        from planargrasp import _svg
+
+        geometry, declared, mm_per_unit = _svg.read_svg(path, **options)
+        unit_name = _svg_unit_name(declared, mm_per_unit)
+        return geometry, unit_name, mm_per_unit, feature_ids
+    if fmt == "dxf":
+        from planargrasp import _dxf
+
+        geometry, unit_name, mm_per_unit = _dxf.read_dxf(path, **options)
+        return geometry, unit_name, mm_per_unit, feature_ids
+    from planargrasp import _mesh
+
+    geometry, unit_name, mm_per_unit = _mesh.read_mesh(path, **options)
+    return geometry, unit_name, mm_per_unit, feature_ids
+
+
+def _svg_unit_name(declared, mm_per_unit):
+    """Name the unit of SVG user coordinates: a real unit when one user unit is exactly one."""
+    for unit in (declared, "px", "mm", "cm", "in", "pt", "pc"):
+        if unit in MM_PER_UNIT and math.isclose(mm_per_unit, MM_PER_UNIT[unit], rel_tol=1e-12):
+            return unit
+    return "user"
+
+
+def _parse_wkt(text, path):
+    try:
+        return shapely.from_wkt(text.strip())
+    except shapely.errors.GEOSException as exc:
+        raise ShapeLoadError(path, f"not valid WKT ({exc})") from None
+
+
+def _parse_geojson(text, path):
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ShapeLoadError(path, f"not valid JSON ({exc})") from None
+    if not isinstance(data, dict) or "type" not in data:
+        raise ShapeLoadError(path, "not GeoJSON: expected an object with a 'type' member")
+    feature_ids: dict[str, BaseGeometry] = {}
+    try:
+        if data["type"] == "FeatureCollection":
+            geoms = []
+            for feature in data.get("features") or []:
+                geom = _feature_geometry(feature)
+                if geom is None:
+                    continue
+                geoms.append(geom)
+                for ident in (feature.get("id"), (feature.get("properties") or {}).get("name")):
+                    if ident is not None:
+                        feature_ids.setdefault(str(ident), geom)
+            if not geoms:
+                raise ShapeLoadError(path, "the FeatureCollection has no geometry")
+            geometry = shapely.GeometryCollection(geoms)
+        elif data["type"] == "Feature":
+            geometry = _feature_geometry(data)
+            if geometry is None:
+                raise ShapeLoadError(path, "the Feature has no geometry")
+            if data.get("id") is not None:
+                feature_ids[str(data["id"])] = geometry
+        else:
+            geometry = shapely.geometry.shape(data)
+    except ShapeLoadError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+        raise ShapeLoadError(path, f"malformed GeoJSON ({exc.__class__.__name__}: {exc})") from None
+    return geometry, feature_ids
+
+
+def _feature_geometry(feature):
+    if not isinstance(feature, dict) or feature.get("type") != "Feature":
+        raise ValueError("expected a Feature")
+    geom = feature.get("geometry")
+    return None if geom is None else shapely.geometry.shape(geom)
+
+
+def _from_array(source, label):
+    try:
+        xy = np.asarray(source, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"source: expected a path, a shapely geometry, a Shape or a (V, 2) coordinate "
+            f"array, got {type(source).__name__}"
+        ) from None
+    if xy.ndim != 2 or xy.shape[1] != 2:
+        raise InputError(f"source: expected a (V, 2) coordinate array, got shape {xy.shape}")
+    if not np.isfinite(xy).all():
+        raise GeometryError(label, "non-finite coordinates (NaN or inf) in the outline")
+    if len(xy) < 3:
+        raise NoRegionError(label, f"a ring needs at least 3 vertices, got {len(xy)}")
+    return Polygon(xy)
+
+
+def _validate(geometry, label, repair):
+    """Check a geometry and return it oriented: exteriors CCW, holes CW."""
+    coords = shapely.get_coordinates(geometry)
+    if coords.size and not np.isfinite(coords).all():
+        raise GeometryError(label, "non-finite coordinates (NaN or inf) in the outline")
+    polygons = _polygonal(geometry)
+    if polygons is None:
+        kinds = sorted({g.geom_type for g in _flatten(geometry)}) or ["nothing"]
+        raise NoRegionError(
+            label, f"no closed region: the source holds only {', '.join(kinds)}"
+        )
+    if not shapely.is_valid(polygons):
+        if not repair:
+            raise SelfIntersectionError(
+                label,
+                f"the outline intersects itself ({shapely.is_valid_reason(polygons)}); "
+                "pass repair=True (--repair) to fix it with make_valid",
+            )
+        polygons = _polygonal(shapely.make_valid(polygons)) or Polygon()
+    if polygons.is_empty or polygons.area <= 0.0:
+        raise NoRegionError(label, "the outline has zero area")
+    # Drop zero-area slivers that make_valid or a union may leave, then orient.
+    parts = [p for p in getattr(polygons, "geoms", [polygons]) if p.area > 0.0]
+    polygons = parts[0] if len(parts) == 1 else MultiPolygon(parts)
+    return shapely.orient_polygons(polygons, exterior_cw=False)
+
+
+def _flatten(geometry):
+    if hasattr(geometry, "geoms"):
+        for g in geometry.geoms:
+            yield from _flatten(g)
+    elif not geometry.is_empty:
+        yield geometry
+
+
+def _polygonal(geometry):
+    """Return the polygonal content of a geometry (union of overlapping pieces), or None."""
+    polys = [g for g in _flatten(geometry) if isinstance(g, Polygon)]
+    if not polys:
+        return None
+    if len(polys) == 1:
+        return polys[0]
+    if all(shapely.is_valid(p) for p in polys):
+        merged = shapely.union_all(polys)
+        kept = [g for g in _flatten(merged) if isinstance(g, Polygon)]
+        return kept[0] if len(kept) == 1 else MultiPolygon(kept)
+    return MultiPolygon(polys)
+
+
+def _select_part(geometry, part, feature_ids, label, repair):
+    if part is None:
+        return geometry
+    parts = _parts(geometry)
+    if isinstance(part, str) and part != "largest":
+        if part not in feature_ids:
+            known = ", ".join(sorted(feature_ids)) or "none"
+            raise MultiplePartsError(label, f"part: no part with id {part!r} (ids: {known})")
+        sub = _validate(feature_ids[part], label, repair)
+        return sub
+    index = 0 if part == "largest" else part
+    if not -len(parts) <= index < len(parts):
+        raise MultiplePartsError(
+            label, f"part: index {index} out of range, the outline has {len(parts)} part(s)"
+        )
+    return parts[index]
+
+
+def require_single_part(shape: Shape) -> Polygon:
+    """Return the only part of ``shape``, or raise :class:`MultiplePartsError`."""
+    parts = shape.parts
+    if len(parts) > 1:
+        areas = ", ".join(f"{p.area:.4g}" for p in parts[:5])
+        raise MultiplePartsError(
+            shape.source or shape.name,
+            f"{len(parts)} disjoint parts (areas {areas}{', ...' if len(parts) > 5 else ''}); "
+            "a grasp holds one rigid part: select one with part='largest', an index or an id",
+        )
+    return parts[0]
