@@ -111,7 +111,7 @@ def boundary_distance(contacts: Contacts, i, j) -> np.ndarray:
 
 
 def _rings(shape: Shape):
-    """Closed rings as (k + 1, 2) arrays without repeated consecutive vertices."""
+    """Return the closed rings as (k + 1, 2) arrays without repeated consecutive vertices."""
     rings = []
     for poly in shape.parts:
         for ring in (poly.exterior, *poly.interiors):
@@ -246,9 +246,7 @@ def sample_contacts(
         points[sel] = xy[e] + t * seg
         normals[sel] = np.stack([-seg[:, 1], seg[:, 0]], axis=1) / seg_len[:, None] + 0.0
         edge[sel] = e
-    return Contacts(
-        points=points, normals=normals, s=s, ring=ring, edge=edge, ring_length=lengths
-    )
+    return Contacts(points=points, normals=normals, s=s, ring=ring, edge=edge, ring_length=lengths)
 
 
 def _free_intervals(ring, corners, length, clearance):

@@ -48,9 +48,7 @@ def plot_shape(shape: Shape, ax=None, *, face=PART_FACE, edge=PART_EDGE):
         for ring in (poly.exterior, *poly.interiors):
             xy = np.asarray(ring.coords)
             verts.append(xy)
-            codes.append(
-                [MplPath.MOVETO] + [MplPath.LINETO] * (len(xy) - 2) + [MplPath.CLOSEPOLY]
-            )
+            codes.append([MplPath.MOVETO] + [MplPath.LINETO] * (len(xy) - 2) + [MplPath.CLOSEPOLY])
     path = MplPath(np.concatenate(verts), np.concatenate(codes))
     patch = ax.add_patch(PathPatch(path, facecolor=face, edgecolor=edge, lw=1.2, zorder=1))
     ax.set_aspect("equal")
@@ -86,8 +84,16 @@ def plot_contacts(
     p, n = contacts.points, contacts.normals
     artists.append(
         ax.quiver(
-            p[:, 0], p[:, 1], n[:, 0] * length, n[:, 1] * length,
-            angles="xy", scale_units="xy", scale=1, color=color, width=0.003, zorder=3,
+            p[:, 0],
+            p[:, 1],
+            n[:, 0] * length,
+            n[:, 1] * length,
+            angles="xy",
+            scale_units="xy",
+            scale=1,
+            color=color,
+            width=0.003,
+            zorder=3,
             label="inward normal",
         )
     )

@@ -285,7 +285,9 @@ def _read(fmt, path, options):
         try:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
-            raise ShapeLoadError(path, f"cannot read the file ({exc.__class__.__name__}: {exc})")
+            raise ShapeLoadError(
+                path, f"cannot read the file ({exc.__class__.__name__}: {exc})"
+            ) from None
         if not text.strip():
             raise ShapeLoadError(path, "the file is empty")
         if fmt == "wkt":
@@ -395,9 +397,7 @@ def _validate(geometry, label, repair):
     polygons = _polygonal(geometry)
     if polygons is None:
         kinds = sorted({g.geom_type for g in _flatten(geometry)}) or ["nothing"]
-        raise NoRegionError(
-            label, f"no closed region: the source holds only {', '.join(kinds)}"
-        )
+        raise NoRegionError(label, f"no closed region: the source holds only {', '.join(kinds)}")
     if not shapely.is_valid(polygons):
         if not repair:
             raise SelfIntersectionError(

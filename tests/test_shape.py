@@ -1,0 +1,293 @@
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+
+import planargrasp as pg
+from planargrasp.errors import (
+    GeometryError,
+    InputError,
+    MultiplePartsError,
+    NoRegionError,
+    PlanarGraspError,
+    SelfIntersectionError,
+    ShapeLoadError,
+    UnknownFormatError,
+)
+from planargrasp.shape import require_single_part
+
+DONUT_WKT = "POLYGON ((0 0, 4 0, 4 4, 0 4, 0 0), (1 1, 3 1, 3 3, 1 3, 1 1))"
+
+
+def _oriented(geom):
+    for p in getattr(geom, "geoms", [geom]):
+        assert p.exterior.is_ccw
+        for hole in p.interiors:
+            assert not hole.is_ccw
+
+
+def test_every_bundled_shape_loads(shape_file):
+    shape = pg.load(shape_file)
+    assert shape.geometry.is_valid and shape.area > 0
+    assert isinstance(shape.geometry, Polygon | MultiPolygon)
+    _oriented(shape.geometry)
+    assert shape.name == shape_file.stem and shape.source == str(shape_file)
+
+
+def test_array_source_is_oriented_ccw(square_ring):
+    shape = pg.load(square_ring[::-1], name="sq")
+    assert shape.geometry.exterior.is_ccw and shape.area == 4.0 and shape.name == "sq"
+
+
+def test_geometry_source_holes_become_clockwise():
+    donut = shapely.from_wkt(DONUT_WKT)  # hole given counter-clockwise here
+    assert donut.interiors[0].is_ccw
+    shape = pg.load(donut)
+    _oriented(shape.geometry)
+    assert shape.area == 12.0
+
+
+@pytest.mark.parametrize(
+    "payload",
+    [
+        {"type": "Polygon", "coordinates": [[[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]]]},
+        {
+            "type": "Feature",
+            "properties": {},
+            "geometry": {"type": "Polygon", "coordinates": [[[0, 0], [4, 0], [4, 4], [0, 4]]]},
+        },
+        {
+            "type": "FeatureCollection",
+            "features": [
+                {
+                    "type": "Feature",
+                    "properties": {},
+                    "geometry": {
+                        "type": "Polygon",
+                        "coordinates": [[[0, 0], [4, 0], [4, 2], [0, 2]]],
+                    },
+                },
+                {
+                    "type": "Feature",
+                    "properties": {},
+                    "geometry": {
+                        "type": "Polygon",
+                        "coordinates": [[[0, 2], [4, 2], [4, 4], [0, 4]]],
+                    },
+                },
+            ],
+        },
+    ],
+    ids=["Polygon", "Feature", "FeatureCollection-union"],
+)
+def test_geojson_variants(tmp_path, payload):
+    path = tmp_path / "part.geojson"
+    path.write_text(json.dumps(payload))
+    shape = pg.load(path)
+    assert shape.area == pytest.approx(16.0)
+    assert isinstance(shape.geometry, Polygon)
+
+
+def test_geojson_multipolygon_and_part_selection(tmp_path):
+    feats = {
+        "type": "FeatureCollection",
+        "features": [
+            {
+                "type": "Feature",
+                "id": "small",
+                "properties": {},
+                "geometry": {
+                    "type": "Polygon",
+                    "coordinates": [[[10, 0], [11, 0], [11, 1], [10, 1]]],
+                },
+            },
+            {
+                "type": "Feature",
+                "properties": {"name": "big"},
+                "geometry": {
+                    "type": "MultiPolygon",
+                    "coordinates": [[[[0, 0], [3, 0], [3, 3], [0, 3]]]],
+                },
+            },
+        ],
+    }
+    path = tmp_path / "two.json"
+    path.write_text(json.dumps(feats))
+    both = pg.load(path)
+    assert isinstance(both.geometry, MultiPolygon) and len(both.parts) == 2
+    assert [p.area for p in both.parts] == [9.0, 1.0]
+    assert pg.load(path, part="largest").area == 9.0
+    assert pg.load(path, part=1).area == 1.0
+    assert pg.load(path, part=-1).area == 1.0
+    assert pg.load(path, part="small").area == 1.0
+    assert pg.load(path, part="big").area == 9.0
+    with pytest.raises(MultiplePartsError, match="index 2 out of range"):
+        pg.load(path, part=2)
+    with pytest.raises(MultiplePartsError, match="no part with id 'nope'"):
+        pg.load(path, part="nope")
+    with pytest.raises(MultiplePartsError, match="2 disjoint parts"):
+        require_single_part(both)
+    assert require_single_part(pg.load(path, part=0)).area == 9.0
+
+
+def test_wkt_with_hole(tmp_path):
+    path = tmp_path / "donut.wkt"
+    path.write_text(DONUT_WKT)
+    shape = pg.load(path)
+    assert shape.area == 12.0 and len(shape.geometry.interiors) == 1
+    _oriented(shape.geometry)
+
+
+def test_key_is_content_only(square_ring):
+    a = pg.load(square_ring, name="a")
+    b = pg.load(square_ring[1:] + square_ring[:1], name="b")  # other start vertex
+    c = pg.load(square_ring[::-1])  # other orientation
+    assert a.key == b.key == c.key
+    moved = pg.load([(x + 1e-3, y) for x, y in square_ring])
+    assert moved.key != a.key
+    assert len(a.key) == 32
+
+
+def test_shape_is_immutable(square_ring):
+    shape = pg.load(square_ring)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        shape.name = "other"
+
+
+def test_shape_properties(square_ring):
+    shape = pg.load(square_ring)
+    np.testing.assert_allclose(shape.centroid, [1.0, 1.0])
+    assert shape.radius == pytest.approx(np.sqrt(2))
+    assert shape.size == pytest.approx(np.sqrt(8))
+    assert shape.bounds == (0.0, 0.0, 2.0, 2.0)
+
+
+def test_reload_a_shape_selects_part():
+    two = pg.load(
+        MultiPolygon([Polygon([(0, 0), (1, 0), (1, 1)]), Polygon([(5, 0), (9, 0), (9, 4)])])
+    )
+    assert pg.load(two, part="largest").area == 8.0
+
+
+# --- bad input -----------------------------------------------------------------------------
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ShapeLoadError, match="no such file") as info:
+        pg.load(tmp_path / "missing.wkt")
+    assert str(tmp_path / "missing.wkt") in str(info.value)
+
+
+@pytest.mark.parametrize("suffix", [".wkt", ".geojson", ".svg", ".dxf", ".stl"])
+def test_empty_file(tmp_path, suffix):
+    path = tmp_path / f"empty{suffix}"
+    path.write_text("")
+    with pytest.raises(ShapeLoadError, match="empty") as info:
+        pg.load(path)
+    assert path.name in str(info.value)
+
+
+def test_unknown_format(tmp_path):
+    path = tmp_path / "part.xyz"
+    path.write_text("0 0\n1 0\n")
+    with pytest.raises(UnknownFormatError, match=r"unknown format '\.xyz'"):
+        pg.load(path)
+
+
+def test_format_override(tmp_path):
+    path = tmp_path / "part.txt"
+    path.write_text(DONUT_WKT)
+    assert pg.load(path, format="wkt").area == 12.0
+
+
+@pytest.mark.parametrize(
+    ("suffix", "text", "match"),
+    [
+        (".wkt", "POLYGON ((0 0, 1 0", "not valid WKT"),
+        (".geojson", "{not json", "not valid JSON"),
+        (".geojson", "[1, 2, 3]", "not GeoJSON"),
+        (".geojson", '{"type": "Polygon", "coordinates": 7}', "malformed GeoJSON"),
+        (".geojson", '{"type": "FeatureCollection", "features": []}', "no geometry"),
+    ],
+)
+def test_malformed_text_files(tmp_path, suffix, text, match):
+    path = tmp_path / f"bad{suffix}"
+    path.write_text(text)
+    with pytest.raises(ShapeLoadError, match=match):
+        pg.load(path)
+
+
+def test_unreadable_bytes(tmp_path):
+    path = tmp_path / "binary.wkt"
+    path.write_bytes(b"\xff\xfe\x00\x81garbage")
+    with pytest.raises(ShapeLoadError, match="cannot read"):
+        pg.load(path)
+
+
+def test_open_lines_are_not_a_region(tmp_path):
+    path = tmp_path / "line.wkt"
+    path.write_text("LINESTRING (0 0, 1 0, 1 1)")
+    with pytest.raises(NoRegionError, match="no closed region.*LineString"):
+        pg.load(path)
+
+
+def test_self_intersection_refused_then_repaired_without_losing_area():
+    bowtie = [(0, 0), (2, 2), (2, 0), (0, 2)]
+    with pytest.raises(SelfIntersectionError, match="repair=True"):
+        pg.load(bowtie)
+    fixed = pg.load(bowtie, repair=True)
+    assert fixed.geometry.is_valid
+    assert fixed.area == pytest.approx(2.0)  # both triangles kept (buffer(0) keeps one)
+    assert len(fixed.parts) == 2
+    _oriented(fixed.geometry)
+
+
+@pytest.mark.parametrize("ring", [[(0, 0), (1, 1), (2, 2)], [(0, 0), (1, 0), (1, 0), (0, 0)]])
+def test_zero_area(ring):
+    with pytest.raises(NoRegionError):
+        pg.load(ring, repair=True)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite(bad):
+    with pytest.raises(GeometryError, match="non-finite"):
+        pg.load([(0, 0), (1, 0), (bad, 1)])
+    with np.errstate(invalid="ignore"):
+        poly = Polygon([(0, 0), (1, 0), (bad, 1)])
+    with pytest.raises(GeometryError, match="non-finite"):
+        pg.load(poly)
+
+
+def test_bad_arguments(square_ring, tmp_path):
+    with pytest.raises(InputError, match=r"\(V, 2\)"):
+        pg.load(np.zeros((4, 3)))
+    with pytest.raises(InputError, match="source"):
+        pg.load(object())
+    with pytest.raises(NoRegionError, match="at least 3 vertices"):
+        pg.load([(0, 0), (1, 1)])
+    with pytest.raises(InputError, match="units"):
+        pg.load(square_ring, units="furlong")
+    with pytest.raises(InputError, match="its unit is unknown"):
+        pg.load(square_ring, units="mm")
+    path = tmp_path / "sq.wkt"
+    path.write_text("POLYGON ((0 0, 1 0, 1 1, 0 0))")
+    with pytest.raises(InputError, match="unknown option.*stroke"):
+        pg.load(path, stroke=True)
+    with pytest.raises(InputError, match="part"):
+        pg.load(square_ring, part=1.5)
+
+
+def test_errors_share_a_base_and_valueerror():
+    for cls in (
+        ShapeLoadError,
+        GeometryError,
+        NoRegionError,
+        SelfIntersectionError,
+        MultiplePartsError,
+        UnknownFormatError,
+        InputError,
+    ):
+        assert issubclass(cls, PlanarGraspError) and issubclass(cls, ValueError)
