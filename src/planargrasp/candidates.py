@@ -1,0 +1,173 @@
+"""The candidates stage: enumerate m-finger contact sets of N contacts, in bounded chunks."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import numpy as np
+
+from planargrasp.errors import InputError
+
+__all__ = ["count_combinations", "iter_combinations", "sample_combinations", "separated"]
+
+# Largest table of (m - 1)-subsets kept in memory to build m-subsets from (rows).
+_MAX_TAIL_ROWS = 2_000_000
+
+
+def count_combinations(n: int, m: int) -> int:
+    """Return C(n, m), the number of m-finger contact sets of n contacts."""
+    return math.comb(n, m)
+
+
+def _all_combinations(n: int, m: int) -> np.ndarray:
+    """Return every m-subset of ``range(n)`` as an ``(C(n, m), m)`` int32 array, lexicographic."""
+    if m == 0:
+        return np.zeros((1, 0), dtype=np.int32)
+    if m > n:
+        return np.zeros((0, m), dtype=np.int32)
+    tail = _all_combinations(n, m - 1)
+    blocks = []
+    for first in range(n - m + 1):
+        # Lexicographic order puts the (m-1)-subsets starting above ``first`` last.
+        rest = tail[len(tail) - math.comb(n - first - 1, m - 1) :]
+        head = np.full((len(rest), 1), first, dtype=np.int32)
+        blocks.append(np.hstack([head, rest]))
+    return np.concatenate(blocks) if blocks else np.zeros((0, m), dtype=np.int32)
+
+
+def iter_combinations(n: int, m: int, *, chunk: int = 65536) -> Iterator[np.ndarray]:
+    """Stream every m-subset of ``range(n)`` in lexicographic order, in chunks.
+
+    Parameters
+    ----------
+    n : int
+        Number of contacts N.
+    m : int
+        Fingers per set, ``1 <= m <= n``.
+    chunk : int, default 65536
+        Most rows per yielded block (blocks may be smaller).
+
+    Yields
+    ------
+    (K, m) int32
+        Sorted index rows ``i_0 < i_1 < ... < i_{m-1}``, ``K <= chunk``.
+
+    Notes
+    -----
+    Memory is bounded whatever C(n, m): the sets are built from a table of the
+    (m - 1)-subsets of the trailing indices (or, when that table would exceed two million rows,
+    recursively from a shorter prefix), never all C(n, m) at once.
+
+    Examples
+    --------
+    >>> [b.tolist() for b in iter_combinations(4, 3, chunk=3)]
+    [[[0, 1, 2], [0, 1, 3], [0, 2, 3]], [[1, 2, 3]]]
+    """
+    if chunk < 1:
+        raise InputError(f"chunk: expected a positive integer, got {chunk!r}")
+    if m < 1 or m > n:
+        return
+    yield from _rechunk(_blocks(n, m, 0), m, chunk)
+
+
+def _blocks(n: int, m: int, start: int) -> Iterator[np.ndarray]:
+    """Yield lexicographic blocks of the m-subsets of ``range(start, n)``."""
+    size = n - start
+    if m == 1:
+        yield np.arange(start, n, dtype=np.int32)[:, None]
+        return
+    if math.comb(size, m - 1) <= _MAX_TAIL_ROWS:
+        tail = _all_combinations(size, m - 1) + start
+        for first in range(start, n - m + 1):
+            rest = tail[len(tail) - math.comb(n - first - 1, m - 1) :]
+            head = np.full((len(rest), 1), first, dtype=np.int32)
+            yield np.hstack([head, rest])
+        return
+    for first in range(start, n - m + 1):
+        for rest in _blocks(n, m - 1, first + 1):
+            head = np.full((len(rest), 1), first, dtype=np.int32)
+            yield np.hstack([head, rest])
+
+
+def _rechunk(blocks: Iterator[np.ndarray], m: int, chunk: int) -> Iterator[np.ndarray]:
+    pending: list[np.ndarray] = []
+    held = 0
+    for block in blocks:
+        while len(block):
+            take = block[: chunk - held]
+            block = block[len(take) :]
+            pending.append(take)
+            held += len(take)
+            if held == chunk:
+                yield np.concatenate(pending)
+                pending, held = [], 0
+    if held:
+        yield np.concatenate(pending)
+
+
+def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
+    """Draw ``budget`` distinct m-subsets of ``range(n)`` uniformly at random.
+
+    Parameters
+    ----------
+    n, m : int
+        Contacts and fingers.
+    budget : int
+        How many distinct sets; must not exceed C(n, m).
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    (budget, m) int32
+        Sorted rows, in lexicographic order.
+
+    Notes
+    -----
+    Draws m indices independently and uniformly, keeps the draws whose indices are distinct
+    (each m-subset is then equally likely) and keeps the first ``budget`` distinct subsets:
+    a uniform sample without replacement. When the budget is more than a third of C(n, m), it
+    enumerates every set and picks ``budget`` of them with ``rng.choice`` instead.
+    """
+    total = math.comb(n, m)
+    if budget > total:
+        raise InputError(f"budget: {budget} exceeds the {total} contact sets")
+    if 3 * budget > total:
+        every = np.concatenate(list(iter_combinations(n, m))) if total else np.zeros((0, m))
+        pick = np.sort(rng.choice(total, size=budget, replace=False))
+        return every[pick].astype(np.int32)
+    pool = np.zeros((0, m), dtype=np.int32)
+    while len(pool) < budget:
+        draw = rng.integers(0, n, size=(max(1024, 2 * (budget - len(pool))), m), dtype=np.int32)
+        draw = np.sort(draw, axis=1)
+        draw = draw[np.all(np.diff(draw, axis=1) > 0, axis=1)]
+        pool = np.concatenate([pool, draw])
+        _, first = np.unique(pool, axis=0, return_index=True)
+        pool = pool[np.sort(first)]  # distinct sets in order of first appearance
+    out = pool[:budget]
+    return out[np.lexsort(out.T[::-1])]
+
+
+def separated(points: np.ndarray, indices: np.ndarray, min_separation: float) -> np.ndarray:
+    """Tell which contact sets keep every two fingers at least ``min_separation`` apart.
+
+    Parameters
+    ----------
+    points : (N, 2) float
+        Contact points.
+    indices : (K, m) int
+        Contact sets.
+    min_separation : float
+        Smallest allowed straight-line (Euclidean) distance between two contact points.
+
+    Returns
+    -------
+    (K,) bool
+    """
+    keep = np.ones(len(indices), dtype=bool)
+    m = indices.shape[1]
+    for a in range(m):
+        for b in range(a + 1, m):
+            d = points[indices[:, a]] - points[indices[:, b]]
+            keep &= np.hypot(d[:, 0], d[:, 1]) >= min_separation
+    return keep

@@ -1,0 +1,92 @@
+"""The ranking stage: order force-closure grasps by margin and pick a diverse top k."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from planargrasp.contacts import Contacts, boundary_distance
+
+__all__ = ["RankBy", "RANK_KEYS", "rank_order", "select_diverse"]
+
+RankBy = Literal["epsilon", "epsilon_linf", "min_friction"]
+
+#: For each ranking: the margins it sorts by, in priority order, and whether larger is better.
+RANK_KEYS: dict[str, tuple[tuple[str, bool], ...]] = {
+    "epsilon": (("epsilon", True), ("epsilon_linf", True), ("min_friction", False)),
+    "epsilon_linf": (("epsilon_linf", True), ("epsilon", True), ("min_friction", False)),
+    "min_friction": (("min_friction", False), ("epsilon", True), ("epsilon_linf", True)),
+}
+
+
+def rank_order(indices: np.ndarray, margins: dict[str, np.ndarray], rank_by: RankBy) -> np.ndarray:
+    """Order grasps best first, deterministically.
+
+    Parameters
+    ----------
+    indices : (F, m) int
+        Contact sets (sorted rows).
+    margins : dict of str to (F,) float
+        Available margins among ``epsilon``, ``epsilon_linf`` and ``min_friction``; the
+        ``rank_by`` one is required, the others break ties when present.
+    rank_by : {"epsilon", "epsilon_linf", "min_friction"}
+        Larger epsilon is better; smaller min_friction is better.
+
+    Returns
+    -------
+    (F,) int
+        A permutation, best first. Exact ties on every margin go to the lexicographically
+        smaller contact set, so the order never depends on chunking or enumeration order.
+    """
+    keys = [indices[:, j] for j in range(indices.shape[1] - 1, -1, -1)]
+    for name, larger_better in reversed(RANK_KEYS[rank_by]):
+        if name in margins:
+            value = np.asarray(margins[name], dtype=float)
+            keys.append(-value if larger_better else value)
+    return np.lexsort(keys)
+
+
+def select_diverse(
+    indices: np.ndarray, order: np.ndarray, contacts: Contacts, top: int, diversity: float
+) -> np.ndarray:
+    """Pick up to ``top`` grasps in ``order``, skipping near-copies of grasps already picked.
+
+    Parameters
+    ----------
+    indices : (F, m) int
+        Contact sets.
+    order : (F,) int
+        Ranking, best first (from :func:`rank_order`).
+    contacts : Contacts
+        The contacts the indices refer to (for distances along the boundary).
+    top : int
+        Most grasps to return.
+    diversity : float
+        Two grasps are near-copies when every contact of each lies within ``diversity`` (along
+        the boundary) of some contact of the other: their Hausdorff distance along the boundary
+        is at most ``diversity``. ``0`` keeps only exact duplicates apart, i.e. no filtering.
+
+    Returns
+    -------
+    (G,) int
+        Positions into ``indices``, best first, ``G <= top``.
+    """
+    if diversity <= 0:
+        return order[:top]
+    picked: list[int] = []
+    chosen = np.zeros((0, indices.shape[1]), dtype=indices.dtype)
+    for pos in order:
+        if len(picked) == top:
+            break
+        row = indices[pos]
+        if len(chosen):
+            # d[g, a, b]: distance from contact a of the candidate to contact b of grasp g.
+            d = boundary_distance(contacts, row[None, :, None], chosen[:, None, :])
+            forward = d.min(axis=2).max(axis=1)
+            backward = d.min(axis=1).max(axis=1)
+            if np.any(np.maximum(forward, backward) <= diversity):
+                continue
+        picked.append(int(pos))
+        chosen = np.vstack([chosen, row])
+    return np.array(picked, dtype=np.int64)
