@@ -1,0 +1,547 @@
+"""Tests of the SVG loader (planargrasp._svg.read_svg) against known areas and containment."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
+from planargrasp._svg import CHORD_TOLERANCE, read_svg
+from planargrasp.errors import InputError, NoRegionError, ShapeLoadError
+
+DATA = Path(__file__).parent / "data" / "svg"
+SHAPES = Path(__file__).parent.parent / "shapes"
+HEAD = '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink"'
+
+
+def write(tmp_path, body, attrs='viewBox="0 0 100 100"', name="drawing.svg"):
+    path = tmp_path / name
+    path.write_text(f"{HEAD} {attrs}>{body}</svg>")
+    return path
+
+
+def load(tmp_path, body, attrs='viewBox="0 0 100 100"', **options):
+    geometry, _unit, _mm = read_svg(write(tmp_path, body, attrs), **options)
+    assert geometry.is_valid
+    return geometry
+
+
+def chord_tolerance(geometry):
+    minx, miny, maxx, maxy = geometry.bounds
+    return CHORD_TOLERANCE * math.hypot(maxx - minx, maxy - miny)
+
+
+def assert_area(geometry, area, tol=None):
+    """Area within what chords of the stated tolerance can lose or gain."""
+    slack = geometry.length * (chord_tolerance(geometry) if tol is None else tol)
+    assert abs(geometry.area - area) <= slack, (geometry.area, area, slack)
+
+
+def holes(geometry):
+    return sum(len(p.interiors) for p in getattr(geometry, "geoms", [geometry]))
+
+
+def bezier(points, t):
+    """Dense evaluation of a Bézier curve of any degree, for reference areas."""
+    points = np.asarray(points, dtype=float)
+    n = len(points) - 1
+    coefficients = np.array([math.comb(n, k) for k in range(n + 1)])
+    t = t[:, None]
+    basis = coefficients * t ** np.arange(n + 1) * (1 - t) ** (n - np.arange(n + 1))
+    return basis @ points
+
+
+def shoelace(points):
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+# ---------------------------------------------------------------- units
+
+
+@pytest.mark.parametrize(
+    ("attrs", "ppi", "unit", "mm_per_unit"),
+    [
+        ('width="100mm" height="100mm" viewBox="0 0 50 50"', 96.0, "mm", 2.0),
+        ('width="10cm" height="5cm" viewBox="0 0 100 50"', 96.0, "cm", 1.0),
+        ('width="2in" height="2in" viewBox="0 0 10 10"', 96.0, "in", 5.08),
+        ('width="72pt" height="72pt" viewBox="0 0 72 72"', 96.0, "pt", 25.4 / 72),
+        ('width="96" height="96" viewBox="0 0 48 48"', 96.0, "px", 2 * 25.4 / 96),
+        ('width="96px" height="96px" viewBox="0 0 48 48"', 72.0, "px", 2 * 25.4 / 72),
+        ('viewBox="0 0 10 10"', 96.0, "px", 25.4 / 96),
+        ('viewBox="0 0 10 10"', 72.0, "px", 25.4 / 72),
+        ("", 96.0, "px", 25.4 / 96),
+        ('width="100%" height="100%" viewBox="0 0 10 10"', 96.0, "px", 25.4 / 96),
+        # no viewBox: one user unit is one px whatever the physical size
+        ('width="50mm" height="50mm"', 96.0, "mm", 25.4 / 96),
+        # different scales in x and y: meet takes the smaller one
+        ('width="100mm" height="50mm" viewBox="0 0 10 10"', 96.0, "mm", 5.0),
+        (
+            'width="100mm" height="50mm" viewBox="0 0 10 10" preserveAspectRatio="xMidYMid slice"',
+            96.0,
+            "mm",
+            10.0,
+        ),  # fmt: skip
+    ],
+)
+def test_units(tmp_path, attrs, ppi, unit, mm_per_unit):
+    path = write(tmp_path, '<rect x="1" y="1" width="2" height="3"/>', attrs)
+    geometry, declared, mm = read_svg(path, ppi=ppi)
+    assert declared == unit
+    assert_allclose(mm, mm_per_unit, rtol=1e-12)
+    # the geometry stays in user units whatever the physical size
+    assert_allclose(geometry.bounds, (1, -4, 3, -1), atol=1e-9)
+
+
+def test_viewbox_origin_is_kept_and_y_flipped(tmp_path):
+    body = '<rect x="12" y="25" width="4" height="2"/>'
+    geometry = load(tmp_path, body, 'width="40mm" height="40mm" viewBox="10 20 20 20"')
+    assert_allclose(geometry.bounds, (12, -27, 16, -25), atol=1e-9)
+    assert geometry.area == pytest.approx(8.0)
+
+
+# ---------------------------------------------------------------- path commands
+
+
+def test_lines_with_relative_and_axis_commands(tmp_path):
+    geometry = load(tmp_path, '<path d="M10 10 h30 v20 H10 z m50 0 l10 0 l0 10 l-10 0 Z"/>')
+    assert geometry.area == pytest.approx(30 * 20 + 100)
+    assert len(geometry.geoms) == 2
+
+
+def test_quadratic_bezier(tmp_path):
+    # parabola with apex at half the control height: area 2/3 * base * 5
+    geometry = load(tmp_path, '<path d="M0 0 Q 5 10 10 0 Z"/>')
+    assert_area(geometry, 2 / 3 * 10 * 5)
+
+
+def test_quadratic_smooth_pair_is_two_lobes(tmp_path):
+    geometry = load(tmp_path, '<path d="M0 50 Q 5 40 10 50 T 20 50 Z"/>')
+    # two lobes of area 2/3 * 10 * 5 each, on either side of the chord
+    assert_area(geometry, 2 * (2 / 3 * 10 * 5))
+
+
+def test_cubic_bezier_area(tmp_path):
+    controls = [(0, 0), (0, 30), (40, 30), (40, 0)]
+    d = "M0 0 C 0 30 40 30 40 0 Z"
+    geometry = load(tmp_path, f'<path d="{d}"/>')
+    reference = shoelace(bezier(controls, np.linspace(0, 1, 200_001)))
+    assert_area(geometry, reference)
+    assert geometry.area < reference  # chords lie inside a convex curve
+
+
+def test_smooth_cubic_shorthand(tmp_path):
+    # S reflects the previous control point: a symmetric S-curve closed by its chord
+    geometry = load(tmp_path, '<path d="M0 50 C 0 30 20 30 20 50 S 40 70 40 50 Z"/>')
+    first = shoelace(bezier([(0, 50), (0, 30), (20, 30), (20, 50)], np.linspace(0, 1, 100_001)))
+    assert_area(geometry, 2 * first)
+
+
+@pytest.mark.parametrize(
+    ("d", "area"),
+    [
+        ("M0 50 A 25 25 0 0 1 50 50 Z", math.pi * 25**2 / 2),  # half disk
+        ("M0 50 A 25 25 0 0 0 50 50 Z", math.pi * 25**2 / 2),  # the other half
+        ("M0 50 A 1 1 0 0 1 50 50 Z", math.pi * 25**2 / 2),  # radii too small: scaled up
+        # a full ellipse 30 x 15 turned by 30 degrees, from two arcs
+        (
+            f"M{50 + 30 * math.cos(math.pi / 6)} {50 + 30 * math.sin(math.pi / 6)} "
+            f"A 30 15 30 1 1 {50 - 30 * math.cos(math.pi / 6)} {50 - 30 * math.sin(math.pi / 6)} "
+            f"A 30 15 30 1 1 {50 + 30 * math.cos(math.pi / 6)} {50 + 30 * math.sin(math.pi / 6)} Z",
+            math.pi * 30 * 15,
+        ),
+        # large-arc flag: three quarters of a disk plus the triangle to the centre
+        ("M50 25 A 25 25 0 1 1 25 50 L 50 50 Z", 0.75 * math.pi * 25**2),
+    ],
+)
+def test_elliptical_arcs(tmp_path, d, area):
+    assert_area(load(tmp_path, f'<path d="{d}"/>'), area)
+
+
+def test_rotated_ellipse_arc_extent(tmp_path):
+    # ellipse 30 x 10 turned by 90 degrees: tall, not wide
+    geometry = load(tmp_path, '<path d="M50 20 A 30 10 90 1 1 50 80 A 30 10 90 1 1 50 20 Z"/>')
+    minx, miny, maxx, maxy = geometry.bounds
+    assert_allclose([maxx - minx, maxy - miny], [20, 60], rtol=1e-3)
+
+
+# ---------------------------------------------------------------- basic shapes
+
+
+def test_rect_and_rounded_rect(tmp_path):
+    assert load(tmp_path, '<rect x="5" y="5" width="40" height="20"/>').area == pytest.approx(800)
+    rounded = load(tmp_path, '<rect x="5" y="5" width="40" height="20" rx="5"/>')
+    assert_area(rounded, 800 - (4 - math.pi) * 25)
+    elliptic = load(tmp_path, '<rect x="5" y="5" width="40" height="20" rx="8" ry="4"/>')
+    assert_area(elliptic, 800 - (4 - math.pi) * 8 * 4)
+    # a rounded corner cuts the corner point off
+    assert not rounded.covers(shapely.Point(5.2, -5.2))
+    assert rounded.contains(shapely.Point(6.5, -6.5))
+
+
+def test_circle_area_and_chord_tolerance(tmp_path):
+    radius, cx, cy = 30.0, 50.0, 40.0
+    geometry = load(tmp_path, f'<circle cx="{cx}" cy="{cy}" r="{radius}"/>')
+    tol = chord_tolerance(geometry)
+    ring = np.asarray(geometry.exterior.coords)
+    distance = np.hypot(ring[:, 0] - cx, ring[:, 1] + cy)
+    assert_allclose(distance, radius, atol=1e-5)  # vertices on the circle (snap grid)
+    middles = (ring[1:] + ring[:-1]) / 2
+    sagitta = radius - np.hypot(middles[:, 0] - cx, middles[:, 1] + cy)
+    assert sagitta.max() <= tol
+    assert sagitta.max() > tol / 10  # and not wastefully fine
+    assert abs(geometry.area - math.pi * radius**2) <= 2 * math.pi * radius * tol
+
+
+def test_ellipse(tmp_path):
+    geometry = load(tmp_path, '<ellipse cx="50" cy="50" rx="40" ry="10"/>')
+    assert_area(geometry, math.pi * 400)
+    assert_allclose(geometry.bounds, (10, -60, 90, -40), atol=1e-6)
+
+
+def test_polygon_and_polyline_are_filled(tmp_path):
+    assert load(tmp_path, '<polygon points="0,0 10,0 10,10"/>').area == pytest.approx(50)
+    # a polyline is open, but fills as if closed
+    assert load(tmp_path, '<polyline points="0 0 10 0 10 10 0 10"/>').area == pytest.approx(100)
+
+
+# ---------------------------------------------------------------- transforms and references
+
+
+def test_nested_group_transforms(tmp_path):
+    body = (
+        '<g transform="translate(50 50)"><g transform="rotate(90)">'
+        '<g transform="scale(2 1)"><rect x="0" y="0" width="10" height="5"/></g></g></g>'
+    )
+    geometry = load(tmp_path, body)
+    # scale: 20 x 5; rotate 90: x' = -y, y' = x; translate (50, 50); flip y
+    assert_allclose(geometry.bounds, (45, -70, 50, -50), atol=1e-9)
+    assert geometry.area == pytest.approx(100)
+
+
+def test_skew_preserves_area_and_shears(tmp_path):
+    geometry = load(tmp_path, '<g transform="skewX(45)"><rect width="10" height="10"/></g>')
+    assert geometry.area == pytest.approx(100)
+    corners = {tuple(np.round(c, 9)) for c in geometry.exterior.coords}
+    assert corners == {(0, 0), (10, 0), (20, -10), (10, -10)}
+
+
+def test_non_uniform_scale_makes_circle_an_ellipse(tmp_path):
+    geometry = load(tmp_path, '<circle r="10" transform="translate(50 50) scale(3 1)"/>')
+    assert_area(geometry, math.pi * 300)
+    assert_allclose(geometry.bounds, (20, -60, 80, -40), atol=1e-6)
+
+
+def test_matrix_transform(tmp_path):
+    geometry = load(tmp_path, '<rect width="10" height="10" transform="matrix(1 0.5 0 2 5 5)"/>')
+    assert geometry.area == pytest.approx(200)  # |det| = 2
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    a=st.floats(0.2, 5),
+    b=st.floats(-3, 3),
+    c=st.floats(-3, 3),
+    d=st.floats(0.2, 5),
+    e=st.floats(-50, 50),
+    f=st.floats(-50, 50),
+)
+def test_affine_scales_area_by_determinant(tmp_path_factory, a, b, c, d, e, f):
+    det = a * d - b * c
+    if abs(det) < 0.05:
+        return
+    tmp_path = tmp_path_factory.mktemp("affine")
+    body = f'<circle cx="3" cy="4" r="5" transform="matrix({a} {b} {c} {d} {e} {f})"/>'
+    geometry = load(tmp_path, body)
+    assert_area(geometry, abs(det) * math.pi * 25)
+
+
+def test_use_references_defs_and_symbols(tmp_path):
+    body = (
+        '<defs><rect id="r" width="10" height="5"/></defs>'
+        '<symbol id="s"><circle r="4"/></symbol>'
+        '<use href="#r" x="10" y="10"/><use xlink:href="#r" x="40" y="10"/>'
+        '<use href="#s" x="80" y="80"/>'
+    )
+    geometry = load(tmp_path, body)
+    assert_area(geometry, 100 + math.pi * 16)
+    assert geometry.contains(shapely.Point(15, -12))
+    assert geometry.contains(shapely.Point(45, -12))
+    assert geometry.contains(shapely.Point(80, -80))
+    assert not geometry.contains(shapely.Point(5, -2))  # the defs original is not drawn
+    assert not geometry.intersects(shapely.Point(0, 0))  # nor the symbol in place
+
+
+def test_use_with_transform(tmp_path):
+    body = '<defs><rect id="r" width="10" height="5"/></defs><use href="#r" transform="scale(2)"/>'
+    assert load(tmp_path, body).area == pytest.approx(200)
+
+
+def test_clip_mask_pattern_marker_content_not_drawn(tmp_path):
+    body = (
+        '<clipPath id="c"><rect width="100" height="100"/></clipPath>'
+        '<mask id="m"><rect width="100" height="100" fill="white"/></mask>'
+        '<pattern id="p" width="10" height="10"><rect width="100" height="100"/></pattern>'
+        '<marker id="k"><rect width="100" height="100"/></marker>'
+        '<rect x="10" y="10" width="5" height="5"/>'
+    )
+    assert load(tmp_path, body).area == pytest.approx(25)
+
+
+# ---------------------------------------------------------------- fill rules
+
+
+SQUARE_CW = "M10 10 H90 V90 H10 Z"
+INNER_CW = "M30 30 H70 V70 H30 Z"
+INNER_CCW = "M30 30 V70 H70 V30 Z"
+
+
+@pytest.mark.parametrize(
+    ("d", "rule", "area"),
+    [
+        (f"{SQUARE_CW} {INNER_CW}", "nonzero", 6400),  # same direction: not a hole
+        (f"{SQUARE_CW} {INNER_CW}", "evenodd", 6400 - 1600),
+        (f"{SQUARE_CW} {INNER_CCW}", "nonzero", 6400 - 1600),
+        (f"{SQUARE_CW} {INNER_CCW}", "evenodd", 6400 - 1600),
+    ],
+)
+def test_fill_rule_donut(tmp_path, d, rule, area):
+    geometry = load(tmp_path, f'<path fill-rule="{rule}" d="{d}"/>')
+    assert geometry.area == pytest.approx(area)
+    assert holes(geometry) == (1 if area < 6400 else 0)
+
+
+def test_fill_rule_is_inherited_and_per_element(tmp_path):
+    body = (
+        f'<g fill-rule="evenodd"><path d="{SQUARE_CW} {INNER_CW}"/></g>'
+        f'<path transform="translate(100 0)" d="{SQUARE_CW} {INNER_CW}"/>'
+    )
+    geometry = load(tmp_path, body, 'viewBox="0 0 200 100"')
+    assert geometry.area == pytest.approx(4800 + 6400)
+    assert not geometry.contains(shapely.Point(50, -50))
+    assert geometry.contains(shapely.Point(150, -50))
+
+
+def test_fill_rule_in_style_attribute(tmp_path):
+    geometry = load(tmp_path, f'<path style="fill-rule:evenodd" d="{SQUARE_CW} {INNER_CW}"/>')
+    assert geometry.area == pytest.approx(4800)
+
+
+def test_pentagram_centre(tmp_path):
+    points = [
+        (50 + 40 * math.sin(2 * math.pi * k * 2 / 5), 50 - 40 * math.cos(2 * math.pi * k * 2 / 5))
+        for k in range(5)
+    ]
+    d = "M" + " L".join(f"{x} {y}" for x, y in points) + " Z"
+    nonzero = load(tmp_path, f'<path d="{d}"/>')
+    evenodd = load(tmp_path, f'<path fill-rule="evenodd" d="{d}"/>')
+    assert nonzero.contains(shapely.Point(50, -50))
+    assert not evenodd.contains(shapely.Point(50, -50))
+    assert nonzero.area > evenodd.area > 0
+
+
+def test_bow_tie_keeps_both_lobes(tmp_path):
+    # a self-crossing outline: both triangles are filled (buffer(0) would drop one)
+    geometry = load(tmp_path, '<path d="M0 0 L40 40 L40 0 L0 40 Z"/>')
+    assert geometry.area == pytest.approx(800)
+    assert geometry.contains(shapely.Point(5, -20))
+    assert geometry.contains(shapely.Point(35, -20))
+
+
+def test_open_subpaths_are_filled_implicitly_closed(tmp_path):
+    geometry = load(tmp_path, '<path d="M0 0 L10 0 L10 10 M20 0 L30 0 L30 10 L20 10"/>')
+    assert geometry.area == pytest.approx(50 + 100)
+
+
+def test_union_of_overlapping_elements(tmp_path):
+    body = '<rect width="20" height="20"/><rect x="10" y="10" width="20" height="20"/>'
+    geometry = load(tmp_path, body)
+    assert geometry.geom_type == "Polygon"
+    assert geometry.area == pytest.approx(700)
+
+
+# ---------------------------------------------------------------- visibility, fill none, strokes
+
+
+def test_hidden_and_transparent_elements_are_not_drawn(tmp_path):
+    body = (
+        '<rect width="10" height="10"/>'
+        '<rect x="20" width="10" height="10" display="none"/>'
+        '<g style="display:none"><rect x="40" width="10" height="10"/></g>'
+        '<rect x="60" width="10" height="10" visibility="hidden"/>'
+        '<g visibility="hidden"><rect x="80" width="5" height="5" visibility="visible"/></g>'
+        '<rect x="20" y="40" width="10" height="10" fill-opacity="0"/>'
+    )
+    geometry = load(tmp_path, body)
+    assert geometry.area == pytest.approx(100 + 25)
+
+
+def test_fill_none_is_skipped_by_default(tmp_path):
+    body = (
+        '<rect width="10" height="10"/>'
+        '<path d="M20 20 L40 20" fill="none" stroke="black" stroke-width="2"/>'
+    )
+    assert load(tmp_path, body).area == pytest.approx(100)
+
+
+@pytest.mark.parametrize(
+    ("attrs", "area"),
+    [
+        ('stroke-width="2"', 20 * 2),  # butt caps by default
+        ('stroke-width="2" stroke-linecap="square"', 22 * 2),
+        ('stroke-width="2" stroke-linecap="round"', 20 * 2 + math.pi),
+        ('stroke-width="2" transform="translate(30 30) scale(2)"', 40 * 4),
+        # non-uniform scale: the stroke is thickened across the line, not along it
+        ('stroke-width="2" transform="translate(30 30) scale(1 3)"', 20 * 6),
+    ],
+)
+def test_stroke_true_thickens_centre_lines(tmp_path, attrs, area):
+    body = f'<path d="M10 10 L30 10" fill="none" stroke="black" {attrs}/>'
+    geometry = load(tmp_path, body, stroke=True)
+    assert geometry.area == pytest.approx(area, rel=1e-3)
+
+
+def test_stroke_of_closed_outline_and_mitre_joins(tmp_path):
+    body = '<rect x="10" y="10" width="10" height="10" fill="none" stroke="red" stroke-width="2"/>'
+    geometry = load(tmp_path, body, stroke=True)
+    assert geometry.area == pytest.approx(12 * 12 - 8 * 8)
+    assert holes(geometry) == 1
+
+
+def test_stroke_width_override(tmp_path):
+    body = '<path d="M10 10 L30 10" fill="none" stroke="black" stroke-width="8"/>'
+    assert load(tmp_path, body, stroke=1.5).area == pytest.approx(20 * 1.5)
+    # an unfilled element without a stroke is thickened too when a width is given
+    body = '<path d="M10 10 L30 10" fill="none"/>'
+    assert load(tmp_path, body, stroke=1.0).area == pytest.approx(20)
+
+
+def test_stroke_of_filled_element_only_on_request(tmp_path):
+    body = '<rect x="10" y="10" width="10" height="10" stroke="black" stroke-width="2"/>'
+    assert load(tmp_path, body).area == pytest.approx(100)
+    assert load(tmp_path, body, stroke=True).area == pytest.approx(144)
+
+
+# ---------------------------------------------------------------- bad input
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ShapeLoadError, match="nowhere.svg.*cannot read"):
+        read_svg(tmp_path / "nowhere.svg")
+
+
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        ("", "empty"),
+        ("   \n", "empty"),
+        ("<svg xmlns='http://www.w3.org/2000/svg'><rect", "malformed XML"),
+        ("this is not xml", "malformed XML"),
+        ("<html><body/></html>", "not an SVG document"),
+    ],
+)
+def test_unreadable_content(tmp_path, content, match):
+    path = tmp_path / "bad.svg"
+    path.write_text(content)
+    with pytest.raises(ShapeLoadError, match=f"bad.svg.*{match}"):
+        read_svg(path)
+
+
+def test_only_strokes_suggests_stroke_true(tmp_path):
+    path = write(tmp_path, '<path d="M0 0 L10 10" fill="none" stroke="black"/>', name="lines.svg")
+    with pytest.raises(NoRegionError, match="lines.svg.*stroke=True"):
+        read_svg(path)
+
+
+def test_unpainted_lines_suggest_a_stroke_width(tmp_path):
+    path = write(tmp_path, '<path d="M0 0 L10 10" fill="none"/>', name="bare.svg")
+    with pytest.raises(NoRegionError, match="bare.svg.*stroke=<width>"):
+        read_svg(path, stroke=True)
+    # corners snapped to the grid: within SNAP_FRACTION of the size
+    assert read_svg(path, stroke=2.0)[0].area == pytest.approx(2 * math.hypot(10, 10), rel=1e-5)
+
+
+def test_no_shape_at_all(tmp_path):
+    path = write(tmp_path, '<defs><rect id="r" width="1" height="1"/></defs>', name="nothing.svg")
+    with pytest.raises(NoRegionError, match="nothing.svg"):
+        read_svg(path)
+
+
+def test_zero_area_fill(tmp_path):
+    path = write(tmp_path, '<path d="M0 0 L10 10"/><line x1="0" y1="0" x2="5" y2="0"/>')
+    with pytest.raises(NoRegionError, match="drawing.svg.*no area"):
+        read_svg(path)
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"stroke": -1.0}, "stroke"),
+        ({"stroke": "yes"}, "stroke"),
+        ({"stroke": float("nan")}, "stroke"),
+        ({"ppi": 0}, "ppi"),
+        ({"ppi": float("inf")}, "ppi"),
+    ],
+)
+def test_bad_options(tmp_path, options, match):
+    path = write(tmp_path, '<rect width="1" height="1"/>')
+    with pytest.raises(InputError, match=match):
+        read_svg(path, **options)
+
+
+# ---------------------------------------------------------------- real files
+
+
+@pytest.mark.parametrize(
+    ("name", "parts", "hole_count", "empty_point", "material_point"),
+    [
+        ("gear-fill.svg", 1, 1, (8, -8), (8, -3.5)),
+        ("nut-fill.svg", 1, 1, (8, -8), (2, -8)),
+        # a ring with the digit inside its hole; the digit has its own hole
+        ("0-circle.svg", 2, 2, (8, -8), (8, -0.5)),
+        # the small jaw is a separate part; the knurl and the hanging hole are holes
+        ("wrench-adjustable.svg", 2, 2, (3, -13), (3, -15.2)),
+        # fill-rule evenodd cuts the board out of the frame
+        ("easel3.svg", 1, 1, (8, -6), (8, -1.5)),
+    ],
+)
+def test_real_icons(name, parts, hole_count, empty_point, material_point):
+    geometry, unit, mm_per_unit = read_svg(DATA / name)
+    assert geometry.is_valid and geometry.area > 0
+    assert (unit, mm_per_unit) == ("px", pytest.approx(25.4 / 96))
+    minx, miny, maxx, maxy = geometry.bounds
+    assert 0 <= minx and maxx <= 16 and -16 <= miny and maxy <= 0
+    assert len(getattr(geometry, "geoms", [geometry])) == parts
+    assert holes(geometry) == hole_count
+    assert not geometry.intersects(shapely.Point(empty_point))
+    assert geometry.contains(shapely.Point(material_point))
+
+
+def test_evenodd_icon_differs_from_nonzero(tmp_path):
+    text = (DATA / "easel3.svg").read_text().replace("evenodd", "nonzero")
+    (tmp_path / "nonzero.svg").write_text(text)
+    evenodd, _, _ = read_svg(DATA / "easel3.svg")
+    nonzero, _, _ = read_svg(tmp_path / "nonzero.svg")
+    assert nonzero.contains(shapely.Point(8, -6))
+    assert nonzero.area > 2 * evenodd.area
+
+
+def test_bundled_gear():
+    geometry, unit, mm_per_unit = read_svg(SHAPES / "gear.svg")
+    assert geometry.geom_type == "Polygon" and geometry.is_valid
+    assert (unit, mm_per_unit) == ("mm", 1.0)
+    assert len(geometry.interiors) == 5  # bore and four lightening holes
+    assert not geometry.intersects(shapely.Point(30, -30))  # bore centre
+    holes_by_area = sorted((shapely.Polygon(r) for r in geometry.interiors), key=lambda p: p.area)
+    # four lightening holes drawn as cubic-Bézier circles (coordinates rounded to 0.001)
+    assert_allclose([h.area for h in holes_by_area[:4]], math.pi * 3.5**2, rtol=2e-3)
+    # the bore drawn with two arcs: exact up to the chord tolerance of the whole drawing
+    assert_area(holes_by_area[4], math.pi * 6**2, tol=chord_tolerance(geometry))
+    minx, miny, maxx, maxy = geometry.bounds
+    assert 2 * 20 < maxx - minx <= 2 * 25 + 1e-6  # between root and tip diameter
