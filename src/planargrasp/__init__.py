@@ -1,24 +1,34 @@
 """planargrasp: exact force-closure grasp synthesis for 2D part outlines.
 
 The pipeline, one module per stage: :mod:`~planargrasp.shape` (load, validate) ->
-:mod:`~planargrasp.contacts` (sample points and inward normals) -> closure (exact test,
-margins) -> search and ranking -> plots, reports and databases.
+:mod:`~planargrasp.contacts` (sample points and inward normals) ->
+:mod:`~planargrasp.candidates` (m-finger contact sets, in chunks) ->
+:mod:`~planargrasp.closure` (exact test, margins) -> :mod:`~planargrasp.ranking` (top grasps),
+composed by :mod:`~planargrasp.plan`; then plots, reports and databases.
 """
 
 from planargrasp import errors
+from planargrasp._version import __version__
+from planargrasp.closure import epsilon, force_closure, min_friction, resists
 from planargrasp.contacts import Contacts, boundary_distance, sample_contacts
 from planargrasp.errors import PlanarGraspError
+from planargrasp.plan import Grasps, Plan, plan
 from planargrasp.shape import Shape, load
-
-__version__ = "0.1.0"
 
 __all__ = [
     "Contacts",
+    "Grasps",
+    "Plan",
     "PlanarGraspError",
     "Shape",
     "__version__",
     "boundary_distance",
+    "epsilon",
     "errors",
+    "force_closure",
     "load",
+    "min_friction",
+    "plan",
+    "resists",
     "sample_contacts",
 ]

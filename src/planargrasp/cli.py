@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from planargrasp import __version__
+from planargrasp._version import __version__
 from planargrasp.errors import PlanarGraspError
 
 CONVENTIONS = {
@@ -26,9 +26,10 @@ def _shape_parent() -> argparse.ArgumentParser:
     g = p.add_argument_group("shape loading")
     g.add_argument("shape", help="part outline: .geojson/.json, .wkt, .svg, .dxf, .stl/.obj/.ply")
     g.add_argument(
-        "--format",
+        "--input-format",
+        dest="shape_format",
         choices=["geojson", "wkt", "svg", "dxf", "mesh"],
-        help="override the format guessed from the suffix",
+        help="read SHAPE as this format instead of guessing from the suffix",
     )
     g.add_argument(
         "--part",
@@ -71,7 +72,12 @@ def _load_shape(args):
     if part is not None and part.lstrip("-").isdigit():
         part = int(part)
     return load(
-        args.shape, format=args.format, repair=args.repair, part=part, units=args.units, **options
+        args.shape,
+        format=args.shape_format,
+        repair=args.repair,
+        part=part,
+        units=args.units,
+        **options,
     )
 
 
@@ -106,6 +112,100 @@ def _sample_contacts(args, shape):
         corner_angle=args.corner_angle,
         corner_clearance=args.corner_clearance,
     )
+
+
+def _plan_parent() -> argparse.ArgumentParser:
+    """Options of the grasp search, shared by ``plan``, ``report`` and ``db build``."""
+    p = argparse.ArgumentParser(add_help=False)
+    g = p.add_argument_group("grasp search")
+    g.add_argument("--fingers", type=int, default=3, help="fingers per grasp (default 3)")
+    f = g.add_mutually_exclusive_group()
+    f.add_argument("--mu", type=float, help="Coulomb friction coefficient (default 0.5)")
+    f.add_argument(
+        "--friction-angle",
+        type=float,
+        metavar="DEG",
+        help="friction angle in degrees (mu = tan(angle))",
+    )
+    g.add_argument("--top", type=int, default=10, help="how many grasps to keep (default 10)")
+    g.add_argument(
+        "--rank-by",
+        choices=["epsilon", "epsilon_linf", "min_friction"],
+        default="epsilon",
+        help="ranking margin (default epsilon, the L1 Ferrari-Canny margin)",
+    )
+    g.add_argument(
+        "--method",
+        choices=["exact", "paper", "lp"],
+        default="exact",
+        help="force-closure test: exact (default), the paper's eq. (23) as printed "
+        "(not exact), or a linear program (slow reference)",
+    )
+    g.add_argument(
+        "--min-separation",
+        type=float,
+        default=0.0,
+        metavar="D",
+        help="finger width: no two contacts of a grasp closer than D (straight line)",
+    )
+    g.add_argument(
+        "--diversity",
+        type=float,
+        default=0.0,
+        metavar="D",
+        help="no two returned grasps whose contacts all lie within D of each other "
+        "along the boundary",
+    )
+    g.add_argument(
+        "--check-access",
+        action="store_true",
+        help="drop contacts a finger cannot reach along the normal from outside",
+    )
+    g.add_argument(
+        "--approach-length",
+        type=float,
+        metavar="L",
+        help="approach segment length for --check-access (default 10%% of the "
+        "bounding-box diagonal)",
+    )
+    g.add_argument(
+        "--budget",
+        type=int,
+        help="test a seeded uniform sample of this many contact sets when there are more",
+    )
+    g.add_argument("--seed", type=int, default=0, help="seed for --budget sampling (default 0)")
+    return p
+
+
+def plan_kwargs(args) -> dict:
+    """Map parsed ``_plan_parent`` and ``_sampling_parent`` options to :func:`plan` keywords."""
+    import math
+
+    if args.friction_angle is not None:
+        if not 0 <= args.friction_angle < 90:
+            raise PlanarGraspError(
+                f"--friction-angle: expected degrees in [0, 90), got {args.friction_angle}"
+            )
+        mu = math.tan(math.radians(args.friction_angle))
+    else:
+        mu = 0.5 if args.mu is None else args.mu
+    return {
+        "fingers": args.fingers,
+        "mu": mu,
+        "count": args.count,
+        "spacing": args.spacing,
+        "top": args.top,
+        "rank_by": args.rank_by,
+        "method": args.method,
+        "min_separation": args.min_separation,
+        "diversity": args.diversity,
+        "check_access": args.check_access,
+        "approach_length": args.approach_length,
+        "budget": args.budget,
+        "rng": args.seed,
+        "corner_angle": args.corner_angle,
+        "corner_clearance": args.corner_clearance,
+    }
 
 
 def _shape_json(shape):
@@ -183,6 +283,111 @@ def _cmd_sample(args):
     return 0
 
 
+def _run_plan(args):
+    from planargrasp.plan import plan
+
+    shape = _load_shape(args)
+    return plan(shape, progress=None, **plan_kwargs(args))
+
+
+def _fmt(x, width=9):
+    return f"{x:>{width}.4g}" if x == x else f"{'nan':>{width}}"
+
+
+def print_plan(result, file=None) -> None:
+    """Print a readable table of a plan's top grasps and its stats."""
+    out = file or sys.stdout
+    p, st, g = result.params, result.stats, result.grasps
+    name = result.shape.name if result.shape is not None else "contacts"
+    print(
+        f"{name}: {st['contacts']} contacts, {p['fingers']} fingers, mu = {p['mu']:.4g} "
+        f"(friction angle {p['friction_angle_deg']:.3g} deg), method {p['method']}",
+        file=out,
+    )
+    sampled = f" (uniform sample of {st['total_sets']})" if st["sampled"] else ""
+    print(
+        f"{st['candidates']} contact sets{sampled}, {st['force_closure']} force-closure, "
+        f"{st['seconds']:.3f} s",
+        file=out,
+    )
+    if not len(g):
+        print("no force-closure grasp found", file=out)
+        return
+    m = g.indices.shape[1]
+    print(
+        f"{'rank':>4}  {'contacts':<{4 * m + 2}} {'epsilon':>9} {'eps_linf':>9} "
+        f"{'min_mu':>9}  points",
+        file=out,
+    )
+    for k in range(len(g)):
+        idx = " ".join(f"{i:>3}" for i in g.indices[k])
+        pts = " ".join(f"({x:.3g}, {y:.3g})" for x, y in g.points[k])
+        print(
+            f"{k + 1:>4}  [{idx}] {_fmt(g.epsilon[k])} {_fmt(g.epsilon_linf[k])} "
+            f"{_fmt(g.min_friction[k])}  {pts}",
+            file=out,
+        )
+
+
+def write_csv(result, path) -> None:
+    """Write the top grasps as CSV: one row per grasp, per-finger columns."""
+    import csv
+
+    g = result.grasps
+    m = result.params["fingers"]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        head = ["rank", "epsilon", "epsilon_linf", "min_friction"]
+        for j in range(m):
+            head += [f"i{j}", f"x{j}", f"y{j}", f"nx{j}", f"ny{j}"]
+        w.writerow(head)
+        for k in range(len(g)):
+            row = [
+                k + 1,
+                repr(float(g.epsilon[k])),
+                repr(float(g.epsilon_linf[k])),
+                repr(float(g.min_friction[k])),
+            ]
+            for j in range(m):
+                row += [
+                    int(g.indices[k, j]),
+                    *map(float, g.points[k, j]),
+                    *map(float, g.normals[k, j]),
+                ]
+            w.writerow(row)
+
+
+def _cmd_plan(args):
+    result = _run_plan(args)
+    print_plan(result)
+    if args.json:
+        _write_json(args.json, result.to_json())
+        print(f"wrote {args.json}")
+    if args.csv:
+        write_csv(result, args.csv)
+        print(f"wrote {args.csv}")
+    if args.plot:
+        from planargrasp.plotting import plot_grasp, save_figure
+
+        if not len(result.grasps):
+            raise PlanarGraspError(f"--plot {args.plot}: no force-closure grasp to draw")
+        ax = plot_grasp(result, 0)[0].axes
+        save_figure(ax, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _cmd_report(args):
+    from planargrasp.report import write_report
+
+    result = _run_plan(args)
+    print_plan(result)
+    written = write_report(result, args.out, format=args.format)
+    for path in written or [args.out]:
+        print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``planargrasp`` argument parser."""
     parser = argparse.ArgumentParser(
@@ -201,6 +406,41 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--plot", metavar="OUT.png", help="draw the part and the contacts")
     sp.add_argument("--json", metavar="OUT.json", help="write the shape and contacts as JSON")
     sp.set_defaults(func=_cmd_sample)
+
+    pp = sub.add_parser(
+        "plan",
+        parents=[_shape_parent(), _sampling_parent(), _plan_parent()],
+        help="find and rank the force-closure grasps of a part",
+        description="Sample contacts on a part, test every m-finger contact set for force "
+        "closure (exact test by default), rank the force-closure grasps by margin and print "
+        "the best. Margins use the part's area centroid as torque reference and its largest "
+        "centroid-to-outline distance as torque scale.",
+    )
+    pp.add_argument(
+        "--json",
+        metavar="OUT.json",
+        help="write the whole plan as JSON (readable with planargrasp.Plan.from_json)",
+    )
+    pp.add_argument("--csv", metavar="OUT.csv", help="write the top grasps as CSV")
+    pp.add_argument("--plot", metavar="OUT.png", help="draw the best grasp (.png, .svg, .pdf)")
+    pp.set_defaults(func=_cmd_plan)
+
+    rp = sub.add_parser(
+        "report",
+        parents=[_shape_parent(), _sampling_parent(), _plan_parent()],
+        help="plan a part and write a multi-page report",
+        description="Plan a part like 'planargrasp plan' and write an A4 report: the part, "
+        "a gallery of the top grasps, a page per grasp with its central axes, distributions.",
+    )
+    rp.add_argument("--out", required=True, metavar="REPORT.pdf", help="output file")
+    rp.add_argument(
+        "--format",
+        dest="format",
+        choices=["pdf", "png"],
+        default="pdf",
+        help="pdf (one file) or png (one file per page)",
+    )
+    rp.set_defaults(func=_cmd_report)
     return parser
 
 

@@ -1,0 +1,146 @@
+"""Slow, independent references for the force-closure tests (one grasp at a time).
+
+- :func:`fc_fraction`: exact rational decision (``fractions.Fraction``) by brute-force facet
+  enumeration of the convex hull of the primitive wrenches: the origin is strictly inside iff
+  the hull is 3-dimensional and the origin lies strictly on the inner side of every plane
+  through three wrenches that has all wrenches on one closed side.
+- :func:`fc_lp`: four HiGHS feasibility programs: the closed cone of the wrenches is R^3 iff it
+  contains the four vectors ``e_x, e_y, e_z, -(1, 1, 1)``.
+- :func:`epsilon_hull`: Ferrari-Canny L1 from ``scipy.spatial.ConvexHull``.
+- :func:`epsilon_linf_hull`: the L-infinity variant from the hull of the Minkowski sum.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from itertools import combinations
+
+import numpy as np
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull
+
+
+def wrenches_exact(points, normals, mu, center=(0, 0), torque_scale=1):
+    """Primitive wrenches as tuples of Fractions (normals not normalised)."""
+    mu = Fraction(mu)
+    cx, cy = (Fraction(v) for v in center)
+    rho = Fraction(torque_scale)
+    out = []
+    for (px, py), (nx, ny) in zip(points, normals, strict=True):
+        px, py, nx, ny = (Fraction(v) for v in (px, py, nx, ny))
+        tx, ty = -ny, nx
+        for s in (1, -1):
+            fx, fy = nx + s * mu * tx, ny + s * mu * ty
+            out.append((fx, fy, ((px - cx) * fy - (py - cy) * fx) / rho))
+    return out
+
+
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def fc_fraction(points, normals, mu, center=(0, 0), torque_scale=1):
+    """Exact strict force closure of one grasp (integer/rational inputs)."""
+    w = wrenches_exact(points, normals, mu, center, torque_scale)
+    full = False
+    for a, b, c in combinations(range(len(w)), 3):
+        u = _cross(_sub(w[b], w[a]), _sub(w[c], w[a]))
+        if u == (0, 0, 0):
+            continue
+        vals = [_dot(u, _sub(x, w[a])) for x in w]
+        if any(v != 0 for v in vals):
+            full = True
+        if all(v >= 0 for v in vals) or all(v <= 0 for v in vals):
+            side = 1 if any(v > 0 for v in vals) else -1 if any(v < 0 for v in vals) else 0
+            origin = -_dot(u, w[a])
+            if side == 0 or not (origin * side > 0):
+                return False
+    return full
+
+
+def wrenches_float(points, normals, mu, center=(0.0, 0.0), torque_scale=1.0, unit=True):
+    """Primitive wrenches ``(2 m, 3)`` as floats; normals normalised when ``unit``."""
+    p = np.asarray(points, float)
+    n = np.asarray(normals, float)
+    if unit:
+        n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    t = np.stack([-n[:, 1], n[:, 0]], 1)
+    rows = []
+    for i in range(len(p)):
+        for s in (1.0, -1.0):
+            f = n[i] + s * mu * t[i]
+            r = p[i] - np.asarray(center, float)
+            rows.append([f[0], f[1], (r[0] * f[1] - r[1] * f[0]) / torque_scale])
+    return np.array(rows)
+
+
+def fc_lp(points, normals, mu, center=(0.0, 0.0), torque_scale=1.0):
+    """Force closure by four HiGHS feasibility programs (cone contains a positive basis)."""
+    w = wrenches_float(points, normals, mu, center, torque_scale)
+    w = w / np.linalg.norm(w, axis=1, keepdims=True)
+    n = w.shape[0]
+    for v in ([1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [-1.0, -1.0, -1.0]):
+        res = linprog(
+            np.zeros(n),
+            A_eq=w.T,
+            b_eq=np.array(v),
+            bounds=[(0, None)] * n,
+            method="highs",
+            options={"primal_feasibility_tolerance": 1e-9},
+        )
+        if res.status != 0:
+            return False
+    return True
+
+
+def _rank3(w):
+    return w.shape[0] >= 4 and np.linalg.matrix_rank(w - w.mean(0), tol=1e-9) == 3
+
+
+def epsilon_hull(points, normals, mu, center=(0.0, 0.0), torque_scale=1.0):
+    """Ferrari-Canny L1 from scipy ConvexHull (0 when the origin is not strictly inside)."""
+    w = wrenches_float(points, normals, mu, center, torque_scale)
+    if not _rank3(w):
+        return 0.0
+    eq = ConvexHull(w).equations
+    d = -eq[:, 3]
+    return float(d.min()) if d.min() > 0 else 0.0
+
+
+def epsilon_linf_hull(points, normals, mu, center=(0.0, 0.0), torque_scale=1.0):
+    """L-infinity variant: the hull of all sums of one point of each ``{0, w_i1, w_i2}``."""
+    w = wrenches_float(points, normals, mu, center, torque_scale).reshape(-1, 2, 3)
+    opts = [np.zeros(3)]
+    sums = np.zeros((1, 3))
+    for i in range(w.shape[0]):
+        opts = np.stack([np.zeros(3), w[i, 0], w[i, 1]])
+        sums = (sums[:, None, :] + opts[None, :, :]).reshape(-1, 3)
+    if not _rank3(sums):
+        return 0.0
+    eq = ConvexHull(sums).equations
+    d = -eq[:, 3]
+    return float(d.min()) if d.min() > 0 else 0.0
+
+
+def min_friction_fraction_bracket(points, normals, lo, hi):
+    """True when the grasp is not FC at ``lo`` and is FC at ``hi`` (exact)."""
+    return (not fc_fraction(points, normals, lo)) and fc_fraction(points, normals, hi)
+
+
+__all__ = [
+    "epsilon_hull",
+    "epsilon_linf_hull",
+    "fc_fraction",
+    "fc_lp",
+    "min_friction_fraction_bracket",
+    "wrenches_exact",
+    "wrenches_float",
+]

@@ -1,0 +1,429 @@
+"""Tests of planargrasp.closure against exact references, closed forms and invariances."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from itertools import combinations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from reference import epsilon_hull, epsilon_linf_hull, fc_fraction, fc_lp
+
+from planargrasp.closure import (
+    epsilon,
+    epsilon_indices,
+    force_closure,
+    force_closure_indices,
+    min_friction,
+    prepare,
+    resists,
+)
+from planargrasp.errors import InputError
+
+# dyadic friction coefficients: the cone edges n +- mu t of integer normals are exact floats
+MUS = [0, Fraction(1, 4), Fraction(1, 2), Fraction(3, 4), 1, 2, 8, 64]
+
+
+def integer_case(rng, m):
+    """A random integer grasp, degenerate with high probability."""
+    kind = int(rng.integers(0, 6))
+    pts = rng.integers(-3, 4, (m, 2))
+    nrm = rng.integers(-3, 4, (m, 2))
+    nrm[(nrm == 0).all(1)] = [1, 0]
+    if kind == 1:  # collinear contacts
+        pts[:, 1] = pts[:, 0] * int(rng.integers(-1, 2))
+    elif kind == 2 and m > 1:  # coincident contacts
+        pts[1] = pts[0]
+        if rng.random() < 0.5:
+            nrm[1] = nrm[0]
+    elif kind == 3 and m > 1:  # antiparallel normals
+        nrm[1] = -nrm[0] * int(rng.integers(1, 3))
+    elif kind == 4:  # axis-aligned normals: parallel edges
+        nrm = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])[rng.integers(0, 4, m)]
+    mu = MUS[int(rng.integers(len(MUS)))]
+    return pts, nrm, mu
+
+
+@pytest.fixture(scope="module")
+def integer_cases():
+    rng = np.random.default_rng(20240611)
+    cases = []
+    for m in range(1, 7):
+        for _ in range({1: 100, 2: 400, 3: 400, 4: 400, 5: 250, 6: 120}[m]):
+            cases.append(integer_case(rng, m))
+    return cases
+
+
+def test_exact_matches_fraction_reference(integer_cases):
+    by_m = {}
+    for pts, nrm, mu in integer_cases:
+        by_m.setdefault(len(pts), []).append((pts, nrm, mu))
+    n_fc = 0
+    for m, cases in by_m.items():
+        pts = np.array([c[0] for c in cases], float)
+        nrm = np.array([c[1] for c in cases], float)
+        mu = np.array([float(c[2]) for c in cases])
+        got = force_closure(pts, nrm, mu)
+        ref = np.array([fc_fraction(c[0].tolist(), c[1].tolist(), c[2]) for c in cases])
+        assert np.array_equal(got, ref), f"m={m}: {np.flatnonzero(got != ref)[:5]}"
+        n_fc += int(ref.sum())
+    assert 0.2 * len(integer_cases) < n_fc < 0.8 * len(integer_cases)
+
+
+def test_exact_matches_fraction_with_center_and_scale(integer_cases):
+    cases = [c for c in integer_cases if len(c[0]) in (2, 3, 4)][::3]
+    for pts, nrm, mu in cases:
+        got = bool(force_closure(pts, nrm, float(mu), center=(0.5, -2.0), torque_scale=3.0))
+        assert got == fc_fraction(pts.tolist(), nrm.tolist(), mu, (Fraction(1, 2), -2), 3)
+
+
+def test_lp_methods_agree(integer_cases):
+    cases = integer_cases[::12]
+    for pts, nrm, mu in cases:
+        exact = bool(force_closure(pts, nrm, float(mu)))
+        assert bool(force_closure(pts, nrm, float(mu), method="lp")) == exact
+        if len(pts) >= 2:
+            assert fc_lp(pts, nrm, float(mu)) == exact
+
+
+def test_float_cases_match_lp():
+    rng = np.random.default_rng(5)
+    for m in (2, 3, 4, 5):
+        pts = rng.normal(size=(60, m, 2))
+        nrm = rng.normal(size=(60, m, 2))
+        mu = rng.uniform(0, 1.2, 60)
+        got = force_closure(pts, nrm, mu)
+        ref = np.array([fc_lp(pts[i], nrm[i], mu[i]) for i in range(60)])
+        assert np.array_equal(got, ref)
+
+
+def test_paper_never_rejects_fc_and_falsely_accepts(integer_cases):
+    false_accepts = 0
+    for pts, nrm, mu in integer_cases[::2]:
+        if len(pts) < 2:
+            continue
+        exact = bool(force_closure(pts, nrm, float(mu)))
+        paper = bool(force_closure(pts, nrm, float(mu), method="paper"))
+        if exact:
+            assert paper, (pts, nrm, mu)
+        elif paper:
+            false_accepts += 1
+            assert not fc_fraction(pts.tolist(), nrm.tolist(), mu)
+    assert false_accepts > 0
+
+
+def test_paper_gap_example():
+    # edges (1, -2) and (-2, 1) pass (23-1) and (23-2) but never push along (1, 1)
+    pts = np.array([[0.0, 0.0], [1.0, 1.0]])
+    nrm = np.array([[1.0, -2.0], [-2.0, 1.0]])
+    assert not force_closure(pts, nrm, 0.0)
+    assert not force_closure(pts, nrm, 0.0, method="lp")
+
+
+# ---------------------------------------------------------------- closed forms of the note
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.01, 0.5, 1.0, 3.0, 100.0])
+@pytest.mark.parametrize("r", [0.5, 1.0, 4.0])
+def test_antipodal_pair(mu, r):
+    pts = [[r, 0.0], [-r, 0.0]]
+    nrm = [[-1.0, 0.0], [1.0, 0.0]]
+    assert bool(force_closure(pts, nrm, mu)) == (mu > 0)
+    e = epsilon(pts, nrm, mu, torque_scale=r)
+    np.testing.assert_allclose(e, mu / np.sqrt(mu * mu + 2.0), rtol=1e-12, atol=0)
+
+
+def test_pinwheel():
+    pts = [[-1, -0.5], [1, 0.5], [-0.5, -1], [0.5, 1]]
+    nrm = [[1, 0], [-1, 0], [0, 1], [0, -1]]
+    assert force_closure(pts, nrm, 0.0)
+    np.testing.assert_allclose(epsilon(pts, nrm, 0.0), np.sqrt(2) / 4, rtol=1e-12)
+    assert min_friction(pts, nrm) == 0.0
+
+
+@pytest.mark.parametrize("mu", [0.5, 0.999, 1.0, 1.001, 2.0])
+def test_adjacent_midpoints(mu):
+    pts = [[1.0, 0.0], [0.0, 1.0]]
+    nrm = [[-1.0, 0.0], [0.0, -1.0]]
+    assert bool(force_closure(pts, nrm, mu)) == (mu > 1)
+    assert bool(force_closure(pts, nrm, mu, method="lp")) == (mu > 1)
+
+
+def test_adjacent_midpoints_min_friction():
+    np.testing.assert_allclose(min_friction([[1, 0], [0, 1]], [[-1, 0], [0, -1]]), 1.0)
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 4, 6, 9])
+def test_disk_never_frictionless(m):
+    th = np.linspace(0, 2 * np.pi, m, endpoint=False) + 0.3
+    pts = np.stack([np.cos(th), np.sin(th)], 1)
+    assert not force_closure(pts, -pts, 0.0)
+    assert min_friction(pts, -pts) > 0 or m < 2
+
+
+def test_frictionless_needs_four_contacts():
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(3000, 3, 2))
+    nrm = rng.normal(size=(3000, 3, 2))
+    assert not force_closure(pts, nrm, 0.0).any()
+    pts4 = rng.normal(size=(3000, 4, 2))
+    nrm4 = rng.normal(size=(3000, 4, 2))
+    assert force_closure(pts4, nrm4, 0.0).any()
+
+
+# ---------------------------------------------------------------- degenerate and batch edges
+
+
+def test_degenerate_verdicts():
+    assert not force_closure([[0, 0]], [[1, 0]], 5.0)  # one contact
+    same = [[1, 0], [1, 0], [1, 0]]
+    assert not force_closure(same, [[-1, 0]] * 3, 1.0)  # coincident contacts
+    assert not force_closure([[0, 0], [1, 0], [2, 0]], [[0, 1], [0, -1], [0, 1]], 0.0)
+    assert force_closure([[1, 0], [-1, 0]], [[-1, 0], [1, 0]], 1e12)  # huge mu
+    # marginal: three antipodal-free contacts whose hull has the origin on a facet
+    assert not force_closure([[1, 0], [-1, 0]], [[-1, 0], [1, 0]], 0.0)
+
+
+def test_batch_shapes_and_broadcast():
+    rng = np.random.default_rng(1)
+    pts = rng.normal(size=(4, 5, 3, 2))
+    nrm = rng.normal(size=(4, 5, 3, 2))
+    mu = rng.uniform(0, 1, (4, 1))
+    out = force_closure(pts, nrm, mu)
+    assert out.shape == (4, 5)
+    flat = force_closure(pts.reshape(-1, 3, 2), nrm.reshape(-1, 3, 2), np.repeat(mu, 5, 1).ravel())
+    assert np.array_equal(out.ravel(), flat)
+    assert force_closure(np.zeros((0, 3, 2)), np.ones((0, 3, 2)), 0.5).shape == (0,)
+    assert epsilon(np.zeros((0, 3, 2)), np.ones((0, 3, 2)), 0.5).shape == (0,)
+    e = epsilon(pts, nrm, mu)
+    assert e.shape == (4, 5) and np.all((e > 0) == out)
+
+
+def test_chunk_independence():
+    rng = np.random.default_rng(2)
+    pts = rng.normal(size=(1000, 4, 2))
+    nrm = rng.normal(size=(1000, 4, 2))
+    a = force_closure(pts, nrm, 0.4, chunk=7)
+    b = force_closure(pts, nrm, 0.4)
+    assert np.array_equal(a, b)
+    assert np.array_equal(epsilon(pts, nrm, 0.4, chunk=13), epsilon(pts, nrm, 0.4))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "word"),
+    [
+        ({"points": np.zeros((3, 3))}, "points"),
+        ({"normals": np.zeros((2, 3, 2))}, "normals"),
+        ({"normals": [[1.0, 0.0], [0.0, 0.0]]}, "normals"),
+        ({"points": [[np.nan, 0.0], [1.0, 0.0]]}, "points"),
+        ({"mu": -0.1}, "mu"),
+        ({"mu": np.inf}, "mu"),
+        ({"mu": [0.1, 0.2, 0.3]}, "mu"),
+        ({"center": (0.0,)}, "center"),
+        ({"torque_scale": 0.0}, "torque_scale"),
+        ({"method": "nope"}, "method"),
+    ],
+)
+def test_input_errors(kwargs, word):
+    args = {"points": [[1.0, 0.0], [-1.0, 0.0]], "normals": [[-1.0, 0.0], [1.0, 0.0]], "mu": 0.5}
+    args.update(kwargs)
+    with pytest.raises(InputError, match=word):
+        force_closure(args.pop("points"), args.pop("normals"), args.pop("mu"), **args)
+
+
+def test_epsilon_input_errors():
+    with pytest.raises(InputError, match="norm"):
+        epsilon([[1, 0], [-1, 0]], [[-1, 0], [1, 0]], 0.5, norm="l2")
+
+
+# ---------------------------------------------------------------- epsilon against the hull
+
+
+def test_epsilon_matches_convex_hull():
+    rng = np.random.default_rng(11)
+    n_fc = 0
+    for m in (2, 3, 4, 5):
+        pts = rng.normal(size=(150, m, 2))
+        nrm = rng.normal(size=(150, m, 2))
+        mu = rng.uniform(0.05, 1.5, 150)
+        c = (0.3, -0.2)
+        e1 = epsilon(pts, nrm, mu, center=c, torque_scale=1.7)
+        ei = epsilon(pts, nrm, mu, center=c, torque_scale=1.7, norm="linf")
+        for i in range(150):
+            r1 = epsilon_hull(pts[i], nrm[i], mu[i], c, 1.7)
+            ri = epsilon_linf_hull(pts[i], nrm[i], mu[i], c, 1.7)
+            assert abs(e1[i] - r1) <= 1e-9 * max(1.0, r1)
+            assert abs(ei[i] - ri) <= 1e-9 * max(1.0, ri)
+            n_fc += r1 > 0
+    assert n_fc > 100
+
+
+def test_epsilon_coplanar_and_duplicates():
+    # duplicated contacts and mu = 0 give coplanar/coincident wrenches
+    pts = np.array([[-1, -0.5], [1, 0.5], [-0.5, -1], [0.5, 1], [1, 0.5]])
+    nrm = np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [-1, 0]])
+    np.testing.assert_allclose(epsilon(pts, nrm, 0.0), np.sqrt(2) / 4, rtol=1e-12)
+    sq = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]], float)
+    e = float(epsilon(sq, -sq, 0.5))
+    assert abs(e - epsilon_hull(sq, -sq, 0.5)) < 1e-12 and e > 0
+
+
+# ---------------------------------------------------------------- property tests
+
+ints = st.integers(-4, 4)
+contact = st.tuples(ints, ints, ints, ints).filter(lambda c: c[2] != 0 or c[3] != 0)
+grasp = st.lists(contact, min_size=1, max_size=5)
+dyadic = st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0, 2.0])
+
+
+def split(g):
+    a = np.array(g, float)
+    return a[:, :2], a[:, 2:]
+
+
+@settings(max_examples=150, deadline=None)
+@given(grasp, dyadic, st.integers(0, 3), st.tuples(ints, ints), st.integers(1, 3), st.randoms())
+def test_verdict_invariances(g, mu, quarter, shift, scale, rnd):
+    pts, nrm = split(g)
+    base = bool(force_closure(pts, nrm, mu))
+    rot = np.linalg.matrix_power(np.array([[0.0, -1.0], [1.0, 0.0]]), quarter)
+    order = list(range(len(g)))
+    rnd.shuffle(order)
+    p2 = (pts @ rot.T) * scale + np.array(shift)
+    n2 = (nrm @ rot.T) * rnd.choice([1, 2])
+    assert bool(force_closure(p2[order], n2[order], mu)) == base
+    assert bool(force_closure(pts * [-1, 1], nrm * [-1, 1], mu)) == base  # mirror
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.integers(2, 5),
+    st.integers(0, 2**32 - 1),
+    st.floats(0, 2 * np.pi),
+    st.floats(0.2, 5.0),
+)
+def test_epsilon_invariances(m, seed, angle, s):
+    rng = np.random.default_rng(seed)
+    pts = rng.normal(size=(m, 2))
+    nrm = rng.normal(size=(m, 2))
+    mu = float(rng.uniform(0.1, 1.0))
+    c = rng.normal(size=2)
+    e = float(epsilon(pts, nrm, mu, center=c, torque_scale=1.3))
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    pr = (pts - c) @ rot.T + c
+    nr = nrm @ rot.T
+    order = rng.permutation(m)
+    er = float(epsilon(pr[order], nr[order], mu, center=c, torque_scale=1.3))
+    es = float(epsilon((pts - c) * s + c, nrm, mu, center=c, torque_scale=1.3 * s))
+    for other in (er, es):
+        if e > 1e-6:
+            assert abs(other - e) <= 1e-9 * max(1.0, e)
+        else:
+            assert other < 1e-5
+    for norm in ("linf",):
+        a = float(epsilon(pts, nrm, mu, center=c, torque_scale=1.3, norm=norm))
+        b = float(epsilon(pr[order], nr[order], mu, center=c, torque_scale=1.3, norm=norm))
+        assert abs(a - b) <= 1e-9 * max(1.0, a) or a < 1e-6
+
+
+# ---------------------------------------------------------------- indexed kernel
+
+
+def ellipse(n, a=2.0, b=1.0):
+    th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    pts = np.stack([a * np.cos(th), b * np.sin(th)], 1)
+    nrm = -np.stack([np.cos(th) / a, np.sin(th) / b], 1)
+    return pts, nrm
+
+
+@pytest.mark.parametrize("m", [1, 2, 3, 4, 5, 6])
+@pytest.mark.parametrize("mu", [0.0, 0.3, 1.0])
+def test_indexed_kernel_bit_identical(m, mu):
+    pts, nrm = ellipse(24)
+    pts = np.round(pts * 4) / 4  # coarse grid: exact zeros occur
+    table = prepare(pts, nrm, mu, center=(0.1, -0.2), torque_scale=2.0)
+    idx = np.array(list(combinations(range(24), m)))[::7]
+    got = force_closure_indices(table, idx, chunk=500)
+    ref = force_closure(pts[idx], nrm[idx], mu, center=(0.1, -0.2), torque_scale=2.0)
+    assert np.array_equal(got, ref)
+    for norm in ("l1", "linf"):
+        e = epsilon_indices(table, idx, norm=norm, verdicts=got, chunk=333)
+        er = epsilon(pts[idx], nrm[idx], mu, center=(0.1, -0.2), torque_scale=2.0, norm=norm)
+        assert np.array_equal(e, er)
+
+
+def test_indexed_kernel_unsorted_and_repeated_indices():
+    pts, nrm = ellipse(10)
+    table = prepare(pts, nrm, 0.4)
+    idx = np.array([[3, 1, 7], [2, 2, 5], [9, 0, 4], [4, 4, 4]])
+    got = force_closure_indices(table, idx)
+    s = np.sort(idx, 1)
+    assert np.array_equal(got, force_closure(pts[s], nrm[s], 0.4))
+    with pytest.raises(InputError, match="indices"):
+        force_closure_indices(table, [[0, 10]])
+
+
+# ---------------------------------------------------------------- min_friction and resists
+
+
+def test_min_friction_against_fraction():
+    rng = np.random.default_rng(8)
+    checked = 0
+    for _ in range(120):
+        m = int(rng.integers(2, 5))
+        pts = rng.integers(-3, 4, (m, 2))
+        nrm = rng.integers(-3, 4, (m, 2))
+        nrm[(nrm == 0).all(1)] = [0, 1]
+        v = float(min_friction(pts, nrm))
+        if np.isinf(v):
+            assert not fc_fraction(pts.tolist(), nrm.tolist(), 10**6)
+            continue
+        hi = Fraction(v) * (1 + Fraction(1, 10**6)) + Fraction(1, 10**9)
+        assert fc_fraction(pts.tolist(), nrm.tolist(), hi)
+        if v > 0:
+            lo = Fraction(v) * (1 - Fraction(1, 10**6))
+            assert not fc_fraction(pts.tolist(), nrm.tolist(), lo)
+            checked += 1
+    assert checked > 10
+
+
+def test_min_friction_batch():
+    pts, nrm = ellipse(12)
+    idx = np.array(list(combinations(range(12), 3)))
+    v = min_friction(pts[idx], nrm[idx])
+    assert v.shape == (len(idx),)
+    fin = np.isfinite(v)
+    assert fin.any()
+    assert force_closure(pts[idx][fin], nrm[idx][fin], v[fin] * (1 + 1e-6) + 1e-6).all()
+    assert not force_closure(pts[idx][fin], nrm[idx][fin], v[fin] * (1 - 1e-6)).any()
+
+
+def test_resists():
+    pts = [[1.0, 0.0], [-1.0, 0.0]]
+    nrm = [[-1.0, 0.0], [1.0, 0.0]]
+    # frictionless squeeze: balances pure x-forces and nothing with a y component
+    assert resists(pts, nrm, 0.0, [1.0, 0.0, 0.0])
+    assert resists(pts, nrm, 0.0, [0.0, 0.0, 0.0])
+    assert not resists(pts, nrm, 0.0, [0.0, -1.0, 0.0])
+    assert resists(pts, nrm, 0.5, [0.0, -1.0, 0.0])  # FC: anything
+    out = resists(pts, nrm, 0.0, np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]))
+    assert out.tolist() == [True, False, False]
+
+
+def test_resists_matches_lp():
+    from reference import wrenches_float
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(4)
+    for _ in range(150):
+        m = int(rng.integers(1, 4))
+        pts = rng.integers(-2, 3, (m, 2)).astype(float)
+        nrm = rng.integers(-2, 3, (m, 2)).astype(float)
+        nrm[(nrm == 0).all(1)] = [1, 0]
+        mu = float(rng.choice([0.0, 0.5, 1.0]))
+        g = rng.integers(-1, 2, 3).astype(float)
+        w = wrenches_float(pts, nrm, mu, unit=False)
+        res = linprog(np.zeros(len(w)), A_eq=w.T, b_eq=-g, bounds=[(0, None)] * len(w))
+        assert bool(resists(pts, nrm, mu, g)) == (res.status == 0), (pts, nrm, mu, g)

@@ -1,0 +1,188 @@
+import itertools
+import json
+
+import numpy as np
+import pytest
+from reference import epsilon_hull, fc_lp
+
+import planargrasp as pg
+from planargrasp.errors import InputError, MultiplePartsError
+from planargrasp.plan import Plan, plan
+
+
+@pytest.fixture(scope="module")
+def small_plan_setup():
+    shape = pg.load("shapes/l-shape.wkt")
+    contacts = pg.sample_contacts(shape, count=13)
+    return shape, contacts
+
+
+def _brute_force(shape, contacts, m, mu):
+    """Every contact set tested on its own with the LP reference, margins from ConvexHull."""
+    c, rho = shape.centroid, shape.radius
+    fc, eps = [], []
+    for idx in itertools.combinations(range(len(contacts)), m):
+        p, n = contacts.points[list(idx)], contacts.normals[list(idx)]
+        if fc_lp(p, n, mu, c, rho):
+            fc.append(idx)
+            eps.append(epsilon_hull(p, n, mu, c, rho))
+    return np.array(fc).reshape(-1, m), np.array(eps)
+
+
+@pytest.mark.parametrize(("m", "mu"), [(2, 0.4), (3, 0.3), (4, 0.2)])
+def test_counts_and_top_order_match_brute_force(small_plan_setup, m, mu):
+    shape, contacts = small_plan_setup
+    result = plan(shape, fingers=m, mu=mu, count=len(contacts), top=8)
+    fc, eps = _brute_force(shape, contacts, m, mu)
+    assert result.stats["candidates"] == len(list(itertools.combinations(range(13), m)))
+    assert result.stats["force_closure"] == len(fc)
+    assert len(result.grasps) == min(8, len(fc))
+    # The plan's top k are the k largest reference margins, in order (ties within 1e-9).
+    ref_sorted = np.sort(eps)[::-1][: len(result.grasps)]
+    np.testing.assert_allclose(result.grasps.epsilon, ref_sorted, rtol=0, atol=1e-9)
+    for k, row in enumerate(result.grasps.indices):
+        pos = np.flatnonzero((fc == row).all(axis=1))
+        assert len(pos) == 1
+        assert eps[pos[0]] == pytest.approx(result.grasps.epsilon[k], abs=1e-9)
+    np.testing.assert_array_equal(result.grasps.points, contacts.points[result.grasps.indices])
+
+
+def test_results_do_not_depend_on_chunk_size():
+    a = plan("shapes/star.wkt", fingers=3, mu=0.3, count=30, top=15, chunk=65536)
+    b = plan("shapes/star.wkt", fingers=3, mu=0.3, count=30, top=15, chunk=7)
+    np.testing.assert_array_equal(a.grasps.indices, b.grasps.indices)
+    np.testing.assert_array_equal(a.grasps.epsilon, b.grasps.epsilon)
+    assert a.stats["force_closure"] == b.stats["force_closure"]
+
+
+def test_every_bundled_shape_plans(shape_file):
+    shape = pg.load(shape_file, part="largest")
+    result = plan(shape, fingers=3, mu=0.5, count=24, top=3)
+    assert result.stats["candidates"] == 2024
+    assert len(result.grasps) == min(3, result.stats["force_closure"])
+    assert result.stats["force_closure"] > 0
+    assert np.all(result.grasps.epsilon > 0)
+    assert np.all(np.diff(result.grasps.epsilon) <= 0)
+
+
+def test_explicit_contacts_antipodal_closed_form():
+    r, mu = 2.0, 0.5
+    contacts = pg.Contacts(points=[[-r, 0], [r, 0]], normals=[[1, 0], [-1, 0]])
+    result = plan(contacts, fingers=2, mu=mu, torque_scale=r)
+    assert result.stats["force_closure"] == 1
+    assert result.grasps.epsilon[0] == pytest.approx(mu / np.sqrt(mu**2 + 2))
+    np.testing.assert_array_equal(result.center, [0, 0])
+    assert plan(contacts, fingers=2, mu=0.0).stats["force_closure"] == 0
+
+
+def test_rank_by_min_friction(small_plan_setup):
+    shape, contacts = small_plan_setup
+    result = plan(shape, fingers=3, mu=0.6, count=13, top=5, rank_by="min_friction")
+    assert np.all(np.diff(result.grasps.min_friction) >= 0)
+    assert np.all(result.grasps.min_friction <= 0.6)
+    lin = plan(shape, fingers=3, mu=0.6, count=13, top=5, rank_by="epsilon_linf")
+    assert np.all(np.diff(lin.grasps.epsilon_linf) <= 0)
+
+
+def test_min_separation_against_brute_force(small_plan_setup):
+    shape, contacts = small_plan_setup
+    d = 25.0  # neighbouring contacts are about 17 apart
+    result = plan(shape, fingers=3, mu=0.4, count=13, top=100, min_separation=d)
+    fc, _ = _brute_force(shape, contacts, 3, 0.4)
+    p = contacts.points
+    ok = [
+        row
+        for row in fc
+        if all(np.linalg.norm(p[a] - p[b]) >= d for a, b in itertools.combinations(row, 2))
+    ]
+    assert result.stats["force_closure"] == len(ok)
+    assert result.stats["separated_out"] > 0
+
+
+def test_budget_samples_uniformly_and_says_so():
+    a = plan("shapes/hexagon.geojson", fingers=3, mu=0.4, count=40, budget=500, rng=3)
+    b = plan("shapes/hexagon.geojson", fingers=3, mu=0.4, count=40, budget=500, rng=3)
+    assert a.stats["sampled"] and a.stats["candidates"] == 500
+    assert a.stats["total_sets"] == 9880
+    np.testing.assert_array_equal(a.grasps.indices, b.grasps.indices)
+    full = plan("shapes/hexagon.geojson", fingers=3, mu=0.4, count=40, budget=10**6)
+    assert not full.stats["sampled"] and full.stats["candidates"] == 9880
+
+
+def test_check_access_blocks_contacts_across_a_hole():
+    shape = pg.load("shapes/plate-with-hole.wkt")
+    contacts = pg.sample_contacts(shape, count=60)
+    on_hole = contacts.ring == 1
+    from planargrasp.plan import reachable
+
+    free = reachable(shape, contacts, 20.0)  # the hole is 16 across
+    assert not free[on_hole].any() and free[~on_hole].all()
+    free = reachable(shape, contacts, 5.0)
+    assert free.all()
+    result = plan(shape, fingers=3, count=60, check_access=True, approach_length=20.0)
+    assert result.stats["usable_contacts"] == int((~on_hole).sum())
+    assert not np.isin(result.grasps.indices, np.flatnonzero(on_hole)).any()
+
+
+def test_diversity_spreads_the_top_grasps():
+    dense = plan("shapes/square.geojson", fingers=2, mu=0.3, count=80, top=5)
+    spread = plan("shapes/square.geojson", fingers=2, mu=0.3, count=80, top=5, diversity=8.0)
+    assert len(spread.grasps) == 5
+    c = spread.contacts
+    for a, b in itertools.combinations(range(5), 2):
+        ia, ib = spread.grasps.indices[a], spread.grasps.indices[b]
+        d = pg.boundary_distance(c, ia[:, None], ib[None, :])
+        assert max(d.min(axis=1).max(), d.min(axis=0).max()) > 8.0
+    assert dense.grasps.epsilon[0] == spread.grasps.epsilon[0]
+
+
+def test_json_round_trip(tmp_path):
+    result = plan("shapes/plate-with-hole.wkt", fingers=3, mu=0.5, count=20, top=4)
+    data = result.to_json()
+    assert data["schema"] == "planargrasp.plan/1"
+    assert {"indices", "points", "normals", "epsilon", "min_friction"} <= set(data["grasps"][0])
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(data))
+    back = Plan.from_json(path)
+    for name in ("indices", "points", "normals", "epsilon", "epsilon_linf", "min_friction"):
+        np.testing.assert_array_equal(getattr(back.grasps, name), getattr(result.grasps, name))
+    np.testing.assert_array_equal(back.contacts.points, result.contacts.points)
+    assert back.shape.key == result.shape.key
+    assert back.stats == json.loads(json.dumps(result.to_json()["stats"]))
+    with pytest.raises(InputError, match="schema"):
+        Plan.from_json({"schema": "other"})
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"fingers": 0}, "fingers"),
+        ({"fingers": 9}, "fingers"),
+        ({"mu": -0.1}, "mu"),
+        ({"mu": float("nan")}, "mu"),
+        ({"rank_by": "area"}, "rank_by"),
+        ({"method": "guess"}, "method"),
+        ({"top": 0}, "top"),
+        ({"min_separation": -1.0}, "min_separation"),
+        ({"budget": 0}, "budget"),
+        ({"torque_scale": 0.0}, "torque_scale"),
+    ],
+)
+def test_bad_arguments(kwargs, match):
+    with pytest.raises(InputError, match=match):
+        plan("shapes/square.geojson", count=8, **kwargs)
+
+
+def test_several_parts_are_refused():
+    two = pg.load([(0, 0), (2, 2), (2, 0), (0, 2)], repair=True)
+    with pytest.raises(MultiplePartsError, match="part="):
+        plan(two)
+    contacts = pg.Contacts(points=[[0, 0], [1, 0]], normals=[[1, 0], [-1, 0]])
+    with pytest.raises(InputError, match="check_access"):
+        plan(contacts, fingers=2, check_access=True)
+
+
+def test_no_force_closure_gives_an_empty_batch():
+    result = plan("shapes/disk.wkt", fingers=3, mu=0.0, count=12)
+    assert result.stats["force_closure"] == 0 and len(result.grasps) == 0
+    assert result.grasps.indices.shape == (0, 3)
