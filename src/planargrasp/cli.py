@@ -10,6 +10,7 @@ import json
 import sys
 from pathlib import Path
 
+from planargrasp._db_cli import add_db_commands
 from planargrasp._version import __version__
 from planargrasp.errors import PlanarGraspError
 
@@ -441,6 +442,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="pdf (one file) or png (one file per page)",
     )
     rp.set_defaults(func=_cmd_report)
+
+    add_db_commands(
+        sub,
+        sampling_parent=_sampling_parent,
+        plan_parent=_plan_parent,
+        plan_kwargs=plan_kwargs,
+    )
     return parser
 
 

@@ -1,0 +1,114 @@
+"""Benchmark `GraspDatabase.build` on glyph outlines of the fonts that ship with matplotlib.
+
+Builds a fresh database for each worker count and prints parts per second, the share of the
+build's wall time the driver spent writing SQLite, and the time inside plan() (the search).
+
+    python scripts/bench_database.py                      # 200 glyphs, N=64, m=2..4, 2 mu
+    python scripts/bench_database.py --parts 40 --fingers 2 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import string
+import tempfile
+import time
+from pathlib import Path
+
+import matplotlib
+import shapely
+from matplotlib.font_manager import FontProperties
+from matplotlib.textpath import TextPath
+from shapely.geometry import Polygon
+
+from planargrasp import load
+from planargrasp.database import GraspDatabase
+
+FONTS = ["DejaVuSans.ttf", "DejaVuSerif.ttf", "DejaVuSans-Bold.ttf", "STIXGeneral.ttf"]
+CHARS = string.ascii_letters + string.digits + "#&@%?!$"
+
+
+def glyph_shapes(n):
+    """Return up to n glyph outlines (the largest piece of each glyph) and a skip count."""
+    root = Path(matplotlib.get_data_path()) / "fonts" / "ttf"
+    shapes, several = [], 0
+    for font in FONTS:
+        prop = FontProperties(fname=root / font)
+        for ch in CHARS:
+            if len(shapes) == n:
+                return shapes, several
+            rings = TextPath((0, 0), ch, size=100, prop=prop).to_polygons()
+            rings = [r for r in rings if len(r) >= 4]
+            if not rings:
+                continue
+            # Even-odd fill: holes are rings inside rings; TrueType rings come clockwise,
+            # load() orients them.
+            region = Polygon()
+            for ring in rings:
+                region = region.symmetric_difference(shapely.make_valid(Polygon(ring)))
+            name = f"{Path(font).stem}-{ord(ch):04x}"
+            shape = load(region, name=name, part="largest", repair=True)
+            several += len(getattr(region, "geoms", [region])) > 1
+            shapes.append(shape)
+    return shapes, several
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--parts", type=int, default=200)
+    ap.add_argument("--count", type=int, default=64)
+    ap.add_argument("--fingers", type=int, nargs="+", default=[2, 3, 4])
+    ap.add_argument("--mu", type=float, nargs="+", default=[0.3, 0.6])
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    args = ap.parse_args()
+
+    t0 = time.perf_counter()
+    shapes, several = glyph_shapes(args.parts)
+    print(
+        f"{len(shapes)} glyph outlines from {', '.join(FONTS)} in "
+        f"{time.perf_counter() - t0:.2f} s ({several} with several pieces: kept the largest)"
+    )
+    print(
+        f"N = {args.count}, fingers {args.fingers}, mu {args.mu}: "
+        f"{len(shapes) * len(args.fingers) * len(args.mu)} plans per build"
+    )
+    for workers in args.workers:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "bench.sqlite"
+            with GraspDatabase(path) as db:
+                s = db.build(
+                    shapes,
+                    fingers=args.fingers,
+                    mu=args.mu,
+                    count=args.count,
+                    workers=workers,
+                    progress=False,
+                )
+                info = db.stats()
+                search = sum(p["seconds"] for p in info["paramsets"])
+                per_m = {
+                    m: sum(p["seconds"] for p in info["paramsets"] if p["fingers"] == m)
+                    for m in args.fingers
+                }
+            size = path.stat().st_size  # closed: the WAL is checkpointed into the file
+            again = time.perf_counter()
+            with GraspDatabase(path) as db:
+                rerun = db.build(
+                    shapes, fingers=args.fingers, mu=args.mu, count=args.count, progress=False
+                )
+            size = path.stat().st_size  # closed: the WAL is checkpointed into the file
+            again = time.perf_counter() - again
+        print(
+            f"workers {workers}: {s.parts / s.seconds:.2f} parts/s "
+            f"({s.seconds:.1f} s, {s.computed} results, {s.grasps_stored} grasps, "
+            f"{s.failures} failures); writing {s.write_seconds:.3f} s = "
+            f"{100 * s.write_seconds / s.seconds:.2f} % of the build; plan() CPU "
+            f"{search:.1f} s ("
+            + ", ".join(f"m={m}: {t:.1f} s" for m, t in per_m.items())
+            + f"); database {size / 1e6:.1f} MB; identical re-run {again:.2f} s, "
+            f"{rerun.computed} new"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,401 @@
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planargrasp._db_cli import _parser_for_tests
+from planargrasp.database import (
+    SCHEMA_VERSION,
+    DatabaseError,
+    GraspDatabase,
+    SchemaVersionError,
+    read_export,
+)
+from planargrasp.errors import InputError, PlanarGraspError
+from planargrasp.plan import plan
+
+COUNT = 16
+GRID = {"fingers": (2, 3), "mu": (0.3, 0.6)}
+
+
+def _star_wkt(rng, k):
+    angles = np.sort(rng.uniform(0, 2 * np.pi, k))
+    radii = rng.uniform(0.6, 1.4, k) * rng.uniform(5, 50)
+    xy = np.c_[radii * np.cos(angles), radii * np.sin(angles)]
+    xy = np.vstack([xy, xy[:1]])
+    return "POLYGON((" + ", ".join(f"{x!r} {y!r}" for x, y in xy.tolist()) + "))"
+
+
+def write_parts(folder, n, seed=0):
+    """n star-shaped polygons (simple by construction) as WKT files."""
+    rng = np.random.default_rng(seed)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for i in range(n):
+        path = folder / f"part{i:03d}.wkt"
+        path.write_text(_star_wkt(rng, int(rng.integers(5, 12))))
+        paths.append(path)
+    return paths
+
+
+def comparable(db):
+    """Every stored grasp plus the per-result stats that do not depend on timing."""
+    stats = db._con.execute(
+        "SELECT p.key, s.params_key, r.status, r.n_grasps, r.candidates, r.force_closure, "
+        "r.contacts FROM results r JOIN parts p USING (part_id) "
+        "JOIN paramsets s USING (paramset_id) ORDER BY p.key, s.params_key"
+    ).fetchall()
+    return db.rows(), stats
+
+
+def run_cli(argv):
+    """Run the db commands like planargrasp.cli.main does; return the exit code."""
+    parser = _parser_for_tests()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return exc.code
+    try:
+        return args.func(args)
+    except PlanarGraspError as exc:
+        print(f"planargrasp: error: {exc}", file=sys.stderr)
+        return 1
+
+
+@pytest.fixture(scope="module")
+def parts(tmp_path_factory):
+    return write_parts(tmp_path_factory.mktemp("parts"), 6)
+
+
+@pytest.fixture(scope="module")
+def reference(parts, tmp_path_factory):
+    """An uninterrupted serial build of ``parts`` over GRID."""
+    path = tmp_path_factory.mktemp("ref") / "ref.sqlite"
+    with GraspDatabase(path) as db:
+        summary = db.build(parts, workers=1, count=COUNT, **GRID)
+        assert summary.computed == len(parts) * 4 and summary.failures == 0
+        yield path, comparable(db)
+
+
+# -- building and querying ----------------------------------------------------------------
+
+
+def test_top_equals_plan(parts, reference):
+    with GraspDatabase(reference[0], create=False) as db:
+        found = 0
+        for path in parts[:3]:
+            for fingers in GRID["fingers"]:
+                for mu in GRID["mu"]:
+                    want = plan(path, fingers=fingers, mu=mu, count=COUNT).to_json()
+                    got = db.top(path.stem, fingers=fingers, mu=mu, count=COUNT).to_json()
+                    assert got["grasps"] == want["grasps"]
+                    found += len(got["grasps"])
+                    assert got["contacts"] == want["contacts"]
+                    assert got["shape"] == want["shape"] and got["params"] == want["params"]
+            # By file (content key) and with a limit: the first K in the same order.
+            short = db.top(str(path), fingers=3, mu=0.6, count=COUNT, limit=3).to_json()
+            assert short["grasps"] == want["grasps"][:3]
+            # A smaller --top is answered from the stored top 10, like plan(top=4).
+            four = plan(path, fingers=3, mu=0.6, count=COUNT, top=4).to_json()["grasps"]
+            assert (
+                db.top(path.stem, fingers=3, mu=0.6, count=COUNT, top=4).to_json()["grasps"] == four
+            )
+        assert found > 30
+
+
+def test_top_errors_name_the_problem(parts, reference):
+    with GraspDatabase(reference[0], create=False) as db:
+        with pytest.raises(DatabaseError, match="no part 'nope'"):
+            db.top("nope", fingers=3, mu=0.3, count=COUNT)
+        with pytest.raises(DatabaseError, match="no parameter set fingers=4"):
+            db.top(parts[0].stem, fingers=4, mu=0.3, count=COUNT)
+        with pytest.raises(DatabaseError, match="stored: .*count"):
+            db.top(parts[0].stem, fingers=3, mu=0.3)  # built with count=16, asked default
+        with pytest.raises(InputError, match="limit"):
+            db.top(parts[0].stem, fingers=3, mu=0.3, count=COUNT, limit=0)
+    with pytest.raises(DatabaseError, match="no such database"):
+        GraspDatabase(reference[0].with_name("missing.sqlite"), create=False)
+
+
+def test_identical_run_does_nothing(parts, reference, tmp_path):
+    path = tmp_path / "g.sqlite"
+    with GraspDatabase(path) as db:
+        db.build(parts[:3], workers=1, count=COUNT, **GRID)
+        # A larger run does only the missing parts, an identical one does nothing.
+        more = db.build(parts, workers=1, count=COUNT, **GRID)
+        assert (more.computed, more.skipped) == (12, 12)
+        again = db.build(parts, workers=1, count=COUNT, **GRID)
+        assert (again.computed, again.skipped, again.grasps_stored) == (0, 24, 0)
+        assert comparable(db) == reference[1]
+        assert db.integrity_check() == "ok"
+        mode = db._con.execute("PRAGMA journal_mode").fetchone()[0]
+        assert mode == "wal" and db.schema_version == SCHEMA_VERSION
+
+
+def test_process_pool_gives_the_same_rows(parts, reference, tmp_path):
+    with GraspDatabase(tmp_path / "g.sqlite") as db:
+        summary = db.build(parts, workers=2, count=COUNT, **GRID)
+        assert summary.computed == 24 and summary.failures == 0
+        assert comparable(db) == reference[1]
+
+
+def test_failing_parts_are_recorded_and_the_build_goes_on(parts, tmp_path):
+    bad = tmp_path / "bowtie.wkt"
+    bad.write_text("POLYGON((0 0, 1 1, 1 0, 0 1, 0 0))")
+    two = tmp_path / "two.wkt"  # loads, but a grasp needs one connected part
+    two.write_text("MULTIPOLYGON(((0 0, 1 0, 1 1, 0 1, 0 0)), ((3 0, 4 0, 4 1, 3 1, 3 0)))")
+    sources = [parts[0], bad, tmp_path / "missing.wkt", two, parts[1]]
+    with GraspDatabase(tmp_path / "g.sqlite") as db:
+        s = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT)
+        assert (s.computed, s.load_failures, s.plan_failures, s.failures) == (3, 2, 1, 3)
+        assert "failures 3 (2 load, 1 plan)" in str(s)
+        info = db.stats()
+        loads = {Path(f["source"]).name: f for f in info["load_failures"]}
+        assert loads["bowtie.wkt"]["error"] == "SelfIntersectionError"
+        assert "no such file" in loads["missing.wkt"]["message"]
+        (failed,) = info["plan_failures"]
+        assert failed["part"] == "two" and failed["error"] == "MultiplePartsError"
+        with pytest.raises(DatabaseError, match="failed: MultiplePartsError"):
+            db.top("two", fingers=3, mu=0.5, count=COUNT)
+        # Failures are results: not retried, still counted, until asked.
+        again = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT)
+        assert (again.computed, again.failures) == (0, 3)
+        retry = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT, retry_failed=True)
+        assert (retry.computed, retry.plan_failures) == (1, 1)
+        # The fixed file is no longer a failure.
+        bad.write_text("POLYGON((0 0, 2 0, 2 1, 0 1, 0 0))")
+        fixed = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT)
+        assert (fixed.computed, fixed.load_failures) == (1, 1)
+        assert len(db.stats()["load_failures"]) == 1
+
+
+def test_cli_build_top_stats_export(parts, tmp_path, capsys):
+    db = str(tmp_path / "g.sqlite")
+    bad = tmp_path / "bowtie.wkt"
+    bad.write_text("POLYGON((0 0, 1 1, 1 0, 0 1, 0 0))")
+    shapes = [*map(str, parts[:2])]
+    argv = ["db", "build", "--db", db, "--count", str(COUNT), "--workers", "1"]
+    assert run_cli([*argv, "--fingers", "2", "3", "--mu", "0.3", "0.6", "--", *shapes]) == 0
+    out = capsys.readouterr().out
+    assert "parts 2, parameter sets 4" in out and "failures 0" in out
+    assert run_cli([*argv, "--friction-angle", "20", "--", *shapes, str(bad)]) == 1
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and "1 failure(s)" in captured.err
+
+    top = ["db", "top", db, "--shape", parts[0].stem, "--fingers", "3", "--mu", "0.6"]
+    assert run_cli([*top, "--count", str(COUNT), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    want = plan(parts[0], fingers=3, mu=0.6, count=COUNT).to_json()
+    assert got["grasps"] == want["grasps"]
+    assert run_cli([*top, "--count", str(COUNT), "--limit", "2"]) == 0
+    assert capsys.readouterr().out.count("\n") == 4  # title, header, 2 grasps
+    assert run_cli(top) == 1  # default count 64 was not built
+    assert "no parameter set" in capsys.readouterr().err
+
+    assert run_cli(["db", "stats", db, "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["parts"] == 2 and len(info["paramsets"]) == 5
+    assert run_cli(["db", "export", db, "--format", "csv", "-o", str(tmp_path / "g.csv")]) == 0
+    assert len(read_export(tmp_path / "g.csv")) == info["grasps"]
+    assert run_cli(["db", "build", *map(str, parts[:1])]) == 2  # --db missing
+    assert run_cli(["db", "stats", str(tmp_path / "none.sqlite")]) == 1
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        _parser_for_tests().parse_args(["db", "build", "--help"])
+    assert exc.value.code == 0
+    help_text = capsys.readouterr().out
+    assert "--fingers M [M ...]" in help_text and "--scheduler ADDRESS" in help_text
+
+
+def test_build_refuses_bad_arguments(parts, tmp_path):
+    with GraspDatabase(tmp_path / "g.sqlite") as db:
+        with pytest.raises(InputError, match="center"):
+            db.build(parts, center=(0, 0))
+        with pytest.raises(InputError, match="fingers"):
+            db.build(parts, fingers=(2, 9))
+        with pytest.raises(InputError, match="mu"):
+            db.build(parts, mu=-1.0)
+        with pytest.raises(InputError, match="workers"):
+            db.build(parts, workers=0)
+        with pytest.raises(InputError, match="unknown plan option"):
+            db.build(parts, cuont=3)
+
+
+# -- schema --------------------------------------------------------------------------------
+
+
+def test_schema_version_mismatch_is_a_clear_error(tmp_path):
+    path = tmp_path / "g.sqlite"
+    GraspDatabase(path).close()
+    con = sqlite3.connect(path)
+    con.execute("PRAGMA user_version = 99")
+    con.close()
+    with pytest.raises(SchemaVersionError) as exc:
+        GraspDatabase(path)
+    message = str(exc.value)
+    assert str(path) in message and "99" in message and f"version {SCHEMA_VERSION}" in message
+    assert run_cli(["db", "stats", str(path)]) == 1
+
+
+def test_foreign_sqlite_file_is_refused(tmp_path):
+    path = tmp_path / "other.sqlite"
+    con = sqlite3.connect(path)
+    con.execute("CREATE TABLE t (x)")
+    con.close()
+    with pytest.raises(DatabaseError, match="not a planargrasp database"):
+        GraspDatabase(path)
+    (tmp_path / "text.sqlite").write_text("hello, this is not SQLite at all" * 10)
+    with pytest.raises(DatabaseError, match="text.sqlite"):
+        GraspDatabase(tmp_path / "text.sqlite")
+
+
+# -- exports -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fmt", ["csv", "json", "parquet"])
+def test_export_round_trips(fmt, reference, tmp_path):
+    if fmt == "parquet":
+        pytest.importorskip("pyarrow", reason="parquet export needs pyarrow")
+    out = tmp_path / f"g.{fmt}"
+    with GraspDatabase(reference[0], create=False) as db:
+        n = db.export(out)
+        rows = db.rows()
+    assert n == len(rows) > 0
+    assert read_export(out) == rows
+
+
+# -- crashes and concurrency ---------------------------------------------------------------
+
+BUILDER = textwrap.dedent(
+    """
+    import importlib, json, sys, time
+    from planargrasp.database import GraspDatabase
+
+    module = importlib.import_module("planargrasp.plan")  # the module, not the function
+    real = module.plan
+    def slow(*args, **kwargs):  # make the build last long enough to be interrupted
+        time.sleep({delay})
+        return real(*args, **kwargs)
+    module.plan = slow
+
+    db, parts = sys.argv[1], sys.argv[2:]
+    with GraspDatabase(db) as g:
+        s = g.build(parts, workers=1, progress=False, count={count},
+                    fingers={fingers}, mu={mu})
+    print(json.dumps({{"computed": s.computed, "skipped": s.skipped,
+                      "failures": s.failures}}))
+    """
+)
+
+
+def _builder(tmp_path, db, parts, delay):
+    script = tmp_path / "builder.py"
+    script.write_text(
+        BUILDER.format(delay=delay, count=COUNT, fingers=GRID["fingers"], mu=GRID["mu"])
+    )
+    return subprocess.Popen(
+        [sys.executable, str(script), str(db), *map(str, parts)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _stored(db):
+    if not db.exists():
+        return 0
+    try:
+        con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
+        try:
+            return con.execute("SELECT count(*) FROM results").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.OperationalError:  # schema not created yet
+        return 0
+
+
+def test_kill_9_then_resume(parts, reference, tmp_path):
+    db = tmp_path / "g.sqlite"
+    proc = _builder(tmp_path, db, parts, delay=0.15)
+    deadline = time.monotonic() + 30
+    while _stored(db) < 4 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate()
+    assert proc.returncode == -signal.SIGKILL, "the builder finished before it was killed"
+    before = _stored(db)
+    assert 4 <= before < 24
+    with GraspDatabase(db) as g:
+        assert g.integrity_check() == "ok"
+        # Only whole results: every stored result has all its grasp rows.
+        counts = g._con.execute(
+            "SELECT r.n_grasps, (SELECT count(*) FROM grasps x WHERE x.part_id = r.part_id "
+            "AND x.paramset_id = r.paramset_id) FROM results r"
+        ).fetchall()
+        assert all(a == b for a, b in counts)
+        resumed = g.build(parts, workers=1, count=COUNT, **GRID)
+        assert (resumed.computed, resumed.skipped) == (24 - before, before)
+        assert g.integrity_check() == "ok"
+        assert comparable(g) == reference[1]
+
+
+def test_two_concurrent_builders(parts, reference, tmp_path):
+    db = tmp_path / "g.sqlite"
+    procs = [_builder(tmp_path, db, parts, delay=0.02) for _ in range(2)]
+    outputs = [p.communicate(timeout=120) for p in procs]
+    for p, (_, err) in zip(procs, outputs, strict=True):
+        assert p.returncode == 0, err
+    summaries = [json.loads(out) for out, _ in outputs]
+    assert sum(s["computed"] for s in summaries) == 24  # each result stored exactly once
+    assert all(s["failures"] == 0 for s in summaries)
+    with GraspDatabase(db) as g:
+        assert g.integrity_check() == "ok"
+        assert comparable(g) == reference[1]
+
+
+def test_dask_cluster_gives_the_same_rows(parts, reference, tmp_path):
+    distributed = pytest.importorskip("distributed", reason="needs the dist extra (dask)")
+    with (
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+        ) as cluster,
+        GraspDatabase(tmp_path / "g.sqlite") as db,
+    ):
+        summary = db.build(parts, scheduler=cluster.scheduler_address, count=COUNT, **GRID)
+        assert summary.computed == 24 and summary.failures == 0
+        assert comparable(db) == reference[1]
+
+
+def test_missing_scheduler_is_a_clear_error(parts, tmp_path, monkeypatch):
+    pytest.importorskip("distributed", reason="needs the dist extra (dask)")
+    monkeypatch.setattr("planargrasp.database._CONNECT_TIMEOUT", "1s")
+    with GraspDatabase(tmp_path / "g.sqlite") as db:
+        with pytest.raises(DatabaseError, match="tcp://127.0.0.1:9"):
+            db.build(parts[:1], scheduler="tcp://127.0.0.1:9", count=COUNT)
+
+
+@pytest.mark.skipif(os.name != "posix", reason="uses a POSIX signal")
+def test_ctrl_c_keeps_whole_results(parts, tmp_path):
+    db = tmp_path / "g.sqlite"
+    proc = _builder(tmp_path, db, parts, delay=0.15)
+    deadline = time.monotonic() + 30
+    while _stored(db) < 2 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate()
+    assert proc.returncode != 0
+    with GraspDatabase(db) as g:
+        assert g.integrity_check() == "ok"
+        assert 2 <= g.stats()["results"] < 24
