@@ -45,3 +45,15 @@ def test_select_diverse_skips_near_copies(ring_contacts):
     idx2 = np.array([[0, 10, 20], [10, 20, 39], [10, 20, 38]])
     assert select_diverse(idx2, np.arange(3), ring_contacts, 5, 1.0).tolist() == [0, 2]
     assert select_diverse(idx2, np.arange(3), ring_contacts, 5, 2.0).tolist() == [0]
+
+
+@pytest.mark.parametrize("limit", [1, 3, 10, 57, 200, 500])
+@pytest.mark.parametrize("rank_by", ["epsilon", "min_friction"])
+def test_limited_order_is_the_start_of_the_full_order(limit, rank_by):
+    rng = np.random.default_rng(limit)
+    idx = np.unique(np.sort(rng.choice(40, size=(300, 3)), axis=1), axis=0)
+    idx = idx[np.all(np.diff(idx, axis=1) > 0, axis=1)]
+    value = rng.integers(0, 6, size=len(idx)) / 5.0  # many exact ties across the cut
+    full = rank_order(idx, {rank_by: value}, rank_by)
+    part = rank_order(idx, {rank_by: value}, rank_by, limit=limit)
+    np.testing.assert_array_equal(part, full[:limit])

@@ -122,6 +122,13 @@ class Plan:
         The conventions of the numbers (see :data:`CONVENTIONS`).
     shape : Shape or None
         The part, when the plan was made from one.
+    fc_indices : (F, m) int, optional
+        Every force-closure contact set the search found (not only the top G), for
+        distributions; not written to JSON.
+    fc_epsilon : (F,) float, optional
+        The epsilon (L1) of each of them.
+    fc_min_friction : (F,) float, optional
+        Their least friction, when ``rank_by="min_friction"`` computed it.
     """
 
     contacts: Contacts
@@ -132,6 +139,9 @@ class Plan:
     params: dict[str, Any] = field(default_factory=dict)
     conventions: dict[str, str] = field(default_factory=lambda: dict(CONVENTIONS))
     shape: Shape | None = None
+    fc_indices: np.ndarray | None = field(default=None, repr=False)
+    fc_epsilon: np.ndarray | None = field(default=None, repr=False)
+    fc_min_friction: np.ndarray | None = field(default=None, repr=False)
 
     def to_json(self) -> dict:
         """Return the whole plan as a JSON-ready dict (schema :data:`SCHEMA`)."""
@@ -410,13 +420,22 @@ def plan(
         bar.close()
 
     fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, fingers), np.int64)
-    margins = {"epsilon": np.concatenate(found_eps) if found_eps else np.zeros(0)}
+    fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
+    fc_minf = None
+    margins = {"epsilon": fc_eps}
     if rank_by == "epsilon_linf":
         margins = {"epsilon_linf": np.concatenate(found_linf)}
     elif rank_by == "min_friction":
-        margins = {"min_friction": closure.min_friction(points[fc_idx], normals[fc_idx])}
-    order = ranking.rank_order(fc_idx, margins, rank_by)
-    chosen = ranking.select_diverse(fc_idx, order, contacts, top, diversity)
+        fc_minf = closure.min_friction(points[fc_idx], normals[fc_idx])
+        margins = {"min_friction": fc_minf}
+    # Rank only as deep as needed: the top k, or more while diversity filtering needs them.
+    limit = top if diversity <= 0 else max(8 * top, 256)
+    while True:
+        order = ranking.rank_order(fc_idx, margins, rank_by, limit=limit)
+        chosen = ranking.select_diverse(fc_idx, order, contacts, top, diversity)
+        if len(chosen) == top or len(order) == len(fc_idx):
+            break
+        limit *= 4
     best = fc_idx[chosen]
     gp, gn = points[best], normals[best]
     grasps = Grasps(
@@ -463,6 +482,9 @@ def plan(
         stats=stats,
         params=params,
         shape=shape,
+        fc_indices=_ro(fc_idx, np.int32),
+        fc_epsilon=_ro(fc_eps),
+        fc_min_friction=None if fc_minf is None else _ro(fc_minf),
     )
 
 

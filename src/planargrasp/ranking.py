@@ -20,7 +20,13 @@ RANK_KEYS: dict[str, tuple[tuple[str, bool], ...]] = {
 }
 
 
-def rank_order(indices: np.ndarray, margins: dict[str, np.ndarray], rank_by: RankBy) -> np.ndarray:
+def rank_order(
+    indices: np.ndarray,
+    margins: dict[str, np.ndarray],
+    rank_by: RankBy,
+    *,
+    limit: int | None = None,
+) -> np.ndarray:
     """Order grasps best first, deterministically.
 
     Parameters
@@ -32,10 +38,14 @@ def rank_order(indices: np.ndarray, margins: dict[str, np.ndarray], rank_by: Ran
         ``rank_by`` one is required, the others break ties when present.
     rank_by : {"epsilon", "epsilon_linf", "min_friction"}
         Larger epsilon is better; smaller min_friction is better.
+    limit : int, optional
+        Return only the first ``limit`` positions of the order (the same ones the full order
+        starts with), found by a partition on the main margin first: far cheaper than sorting
+        millions of grasps to keep ten.
 
     Returns
     -------
-    (F,) int
+    (F,) or (limit,) int
         A permutation, best first. Exact ties on every margin go to the lexicographically
         smaller contact set, so the order never depends on chunking or enumeration order.
     """
@@ -44,7 +54,15 @@ def rank_order(indices: np.ndarray, margins: dict[str, np.ndarray], rank_by: Ran
         if name in margins:
             value = np.asarray(margins[name], dtype=float)
             keys.append(-value if larger_better else value)
-    return np.lexsort(keys)
+    main = keys[-1]
+    if limit is None or limit >= len(main):
+        return np.lexsort(keys)
+    if limit <= 0:
+        return np.zeros(0, dtype=np.int64)
+    # Everything at least as good as the limit-th best main key (ties included), then sort.
+    threshold = np.partition(main, limit - 1)[limit - 1]
+    sel = np.flatnonzero(main <= threshold)
+    return sel[np.lexsort([k[sel] for k in keys])][:limit]
 
 
 def select_diverse(

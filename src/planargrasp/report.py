@@ -1,0 +1,295 @@
+"""Plan reports: a multi-page A4 PDF (or one PNG per page) of a part, its grasps and margins.
+
+Pages, in order: the part (outline, samples, size and units, parameters, conventions, stats);
+the gallery of the top grasps (12 per page); one page per top grasp with its grasp figure, its
+central-axis figure and its numbers; the distributions (epsilon, least friction, and how often
+each contact takes part in a force-closure grasp). The same plan gives the same bytes: no
+dates, no timings, seeded random central axes.
+"""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from planargrasp import plotting
+from planargrasp.errors import InputError
+
+__all__ = ["A4", "GALLERY_PER_PAGE", "page_count", "write_report"]
+
+#: A4 portrait in inches.
+A4 = (8.27, 11.69)
+
+#: Grasps per gallery page.
+GALLERY_PER_PAGE = 12
+
+_MONO = {"family": "monospace", "size": 7.2}
+
+
+def page_count(n_grasps: int) -> int:
+    """Return the number of pages :func:`write_report` writes for ``n_grasps`` grasps.
+
+    Parameters
+    ----------
+    n_grasps : int
+        Grasps in the report (after ``top``).
+
+    Returns
+    -------
+    int
+        ``1`` (part) + gallery pages (at least one) + ``n_grasps`` + ``1`` (distributions).
+
+    Examples
+    --------
+    >>> page_count(0), page_count(3), page_count(13)
+    (3, 6, 17)
+    """
+    return 1 + max(1, math.ceil(n_grasps / GALLERY_PER_PAGE)) + n_grasps + 1
+
+
+def _figure():
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=A4, layout="constrained")
+
+
+def _fmt(x):
+    if isinstance(x, bool) or x is None:
+        return str(x)
+    if isinstance(x, float | np.floating):
+        return f"{x:.6g}" if math.isfinite(x) else str(float(x))
+    return str(x)
+
+
+def _lines(title, items, width=112):
+    out = [title]
+    for key, value in items:
+        text = f"  {key:<18} {_fmt(value)}"
+        out += textwrap.wrap(text, width=width, subsequent_indent=" " * 21) or [text]
+    return out
+
+
+def _part_page(plan, fig):
+    shape, p, st = plan.shape, plan.params, plan.stats
+    name = shape.name if shape is not None else "contacts"
+    fig.suptitle(f"planargrasp report: {name}", fontsize=14, fontweight="bold")
+    top, bottom = fig.subfigures(2, 1, height_ratios=[1.0, 1.15])
+    ax = top.add_subplot()
+    if shape is not None:
+        plotting.plot_contacts(shape, plan.contacts, ax)
+        ax.set_title(f"{name}: the part and its {len(plan.contacts)} sampled contacts")
+    else:
+        ax.scatter(plan.contacts.points[:, 0], plan.contacts.points[:, 1], s=10)
+        ax.set_aspect("equal")
+        ax.set_title(f"{len(plan.contacts)} contacts")
+    text = []
+    if shape is not None:
+        x0, y0, x1, y1 = shape.bounds
+        unit = shape.units or "unit not given"
+        text += _lines(
+            "Part",
+            [
+                ("name", shape.name),
+                ("source", shape.source),
+                ("units", unit),
+                (
+                    "mm per unit",
+                    "unknown" if shape.mm_per_unit is None else _fmt(shape.mm_per_unit),
+                ),
+                ("size (w x h)", f"{x1 - x0:.6g} x {y1 - y0:.6g} {unit}"),
+                ("bounds", f"x {x0:.6g} .. {x1:.6g}, y {y0:.6g} .. {y1:.6g}"),
+                ("area", f"{shape.area:.6g} {unit}^2"),
+                ("holes", sum(len(q.interiors) for q in shape.parts)),
+            ],
+        )
+    text += _lines(
+        "Torques",
+        [
+            ("reference point", "({:.6g}, {:.6g})".format(*plan.center)),
+            ("torque scale rho", plan.torque_scale),
+        ],
+    )
+    params = dict(p)
+    if "mu" in params:
+        params["mu"] = (
+            f"{params['mu']:.6g} (friction angle {math.degrees(math.atan(p['mu'])):.4g} deg)"
+        )
+        params.pop("friction_angle_deg", None)
+    text += _lines("Parameters", list(params.items()))
+    stats = {k: v for k, v in plan.stats.items() if k != "seconds"}
+    text += _lines("Search", list(stats.items()))
+    text += _lines("Conventions", list(plan.conventions.items()))
+    bottom.text(0.02, 0.98, "\n".join(text), va="top", ha="left", fontdict=_MONO)
+    del st
+
+
+def _gallery_page(plan, fig, start, count):
+    fig.suptitle(
+        f"Top grasps {start + 1} to {start + count} of {len(plan.grasps)} (best first)"
+        if count
+        else "Top grasps",
+        fontsize=13,
+    )
+    plotting.plot_gallery(plan, top=count, start=start, ncols=3, nrows=4, fig=fig)
+    fig.text(
+        0.5,
+        0.005,
+        "Red dots: fingers (numbered); orange wedges: friction cones; arrows: inward normals; "
+        "grey dots: sampled contacts.",
+        ha="center",
+        va="bottom",
+        fontsize=8,
+    )
+
+
+def _grasp_page(plan, fig, k, *, count, rng):
+    g = plan.grasps
+    name = plan.shape.name if plan.shape is not None else "contacts"
+    fig.suptitle(f"{name}: grasp #{k + 1} of {len(g)}", fontsize=13, fontweight="bold")
+    top, mid, low = fig.subfigures(3, 1, height_ratios=[1.0, 1.55, 0.42])
+    plotting.plot_grasp(plan, k, top.add_subplot(), title="the grasp")
+    plotting.plot_central_axes(plan, k, mid.add_subplot(), count=count, rng=rng)
+    unit = plotting._unit_label(plan.shape)
+    rows = [f"{'finger':>6}  {'contact':>7}  {'x':>10} {'y':>10}  {'n_x':>7} {'n_y':>7}  s"]
+    c = plan.contacts
+    for i, idx in enumerate(g.indices[k]):
+        s = "" if c.s is None else f"{c.s[idx]:.5g} (ring {c.ring[idx]})"
+        x, y = g.points[k, i]
+        nx, ny = g.normals[k, i]
+        rows.append(f"{i + 1:>6}  {idx:>7}  {x:>10.5g} {y:>10.5g}  {nx:>7.3f} {ny:>7.3f}  {s}")
+    rows.append(
+        f"epsilon (L1) = {_fmt(float(g.epsilon[k]))}   epsilon (Linf) = "
+        f"{_fmt(float(g.epsilon_linf[k]))}   least mu for closure = "
+        f"{_fmt(float(g.min_friction[k]))}   plan mu = {_fmt(float(plan.params['mu']))}"
+    )
+    rows.append(f"coordinates in [{unit}]; normals point into the part; s = arc length")
+    low.text(0.03, 0.95, "\n".join(rows), va="top", ha="left", fontdict=_MONO)
+
+
+def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices):
+    g = plan.grasps
+    fig.suptitle("Distributions over the force-closure grasps", fontsize=13, fontweight="bold")
+    top, mid, low = fig.subfigures(3, 1, height_ratios=[1.0, 0.8, 1.2])
+    a1, a2 = top.subplots(1, 2)
+    eps = g.epsilon if fc_epsilon is None else fc_epsilon
+    mins = g.min_friction if fc_min_friction is None else fc_min_friction
+    idx = g.indices if fc_indices is None else fc_indices
+    plotting.plot_epsilon_histogram(eps, a1, marks=g.epsilon if fc_epsilon is not None else None)
+    plotting.plot_min_friction_histogram(
+        mins,
+        a2,
+        mu=float(plan.params["mu"]),
+        marks=g.min_friction if fc_min_friction is not None else None,
+    )
+    if fc_epsilon is None:
+        a1.set_title("grasp margin ε (top grasps only)", fontsize="medium")
+    if fc_min_friction is None:
+        a2.set_title("friction needed (top grasps only)", fontsize="medium")
+    what = "force-closure grasps" if fc_indices is not None else "top grasps"
+    plotting.plot_contact_usage(plan.contacts, idx, mid.add_subplot(), shape=plan.shape, what=what)
+    if plan.shape is not None:
+        plotting.plot_usage_on_shape(plan.shape, plan.contacts, idx, low.add_subplot())
+
+
+def write_report(
+    plan,
+    path,
+    *,
+    format: Literal["pdf", "png"] = "pdf",
+    top: int | None = None,
+    axes: int = 300,
+    rng=0,
+    dpi: int = 110,
+    fc_epsilon=None,
+    fc_min_friction=None,
+    fc_indices=None,
+) -> list[Path]:
+    """Write a plan's report.
+
+    Parameters
+    ----------
+    plan : Plan
+        The result of :func:`planargrasp.plan.plan`.
+    path : str or os.PathLike
+        The PDF to write; for ``format="png"`` the pages go to ``<stem>-01.png``,
+        ``<stem>-02.png``, ... next to it.
+    format : {"pdf", "png"}, default "pdf"
+    top : int, optional
+        Grasps in the gallery and with a page each (default all of the plan's).
+    axes : int, default 300
+        Random central axes per grasp page.
+    rng : int, default 0
+        Seed of the random central axes (the same seed gives the same bytes).
+    dpi : int, default 110
+        Resolution of PNG pages.
+    fc_epsilon : (F,) float, optional
+        Epsilon of every force-closure grasp of the search, for the histogram; default the
+        plan's ``fc_epsilon`` if it has them, else the top grasps only (said on the
+        page).
+    fc_min_friction : (F,) float, optional
+        Least friction of every force-closure grasp (default as above, ``fc_min_friction``).
+    fc_indices : (F, m) int, optional
+        Contact indices of every force-closure grasp, for the contact-usage view (default as
+        above, ``fc_indices``).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (one PDF, or one PNG per page); :func:`page_count` pages.
+
+    Raises
+    ------
+    InputError
+        On an unknown format or a bad ``top``.
+
+    Examples
+    --------
+    What ``planargrasp report SHAPE --out report.pdf`` does::
+
+        write_report(plan(shape), "report.pdf")
+    """
+    if format not in ("pdf", "png"):
+        raise InputError(f"format: expected 'pdf' or 'png', got {format!r}")
+    if top is not None and (isinstance(top, bool) or not isinstance(top, int) or top < 0):
+        raise InputError(f"top: expected an integer >= 0, got {top!r}")
+    path = Path(path)
+    n = len(plan.grasps) if top is None else min(top, len(plan.grasps))
+    fc_epsilon = plan.fc_epsilon if fc_epsilon is None else fc_epsilon
+    fc_min_friction = plan.fc_min_friction if fc_min_friction is None else fc_min_friction
+    fc_indices = plan.fc_indices if fc_indices is None else fc_indices
+
+    def pages():
+        fig = _figure()
+        _part_page(plan, fig)
+        yield fig
+        for start in range(0, max(n, 1), GALLERY_PER_PAGE):
+            fig = _figure()
+            _gallery_page(plan, fig, start, min(GALLERY_PER_PAGE, n - start))
+            yield fig
+        for k in range(n):
+            fig = _figure()
+            _grasp_page(plan, fig, k, count=axes, rng=np.random.default_rng([rng, k]))
+            yield fig
+        fig = _figure()
+        _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices)
+        yield fig
+
+    written = []
+    if format == "pdf":
+        from matplotlib.backends.backend_pdf import PdfPages
+
+        with PdfPages(path, metadata={"CreationDate": None, "ModDate": None}) as pdf:
+            for fig in pages():
+                pdf.savefig(fig)
+        written.append(path)
+    else:
+        stem = path.with_suffix("")
+        for i, fig in enumerate(pages(), start=1):
+            out = Path(f"{stem}-{i:02d}.png")
+            fig.savefig(out, dpi=dpi)
+            written.append(out)
+    return written

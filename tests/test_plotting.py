@@ -1,0 +1,131 @@
+"""Tests of the figures: every bundled shape draws without warnings, regions match the maths."""
+
+import re
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
+
+from planargrasp import plotting  # noqa: E402
+from planargrasp import wrenchspace as ws  # noqa: E402
+from planargrasp.contacts import sample_contacts  # noqa: E402
+from planargrasp.errors import InputError  # noqa: E402
+from planargrasp.plan import plan  # noqa: E402
+from planargrasp.shape import load  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def square_plan():
+    return plan(load([(0, 0), (4, 0), (4, 4), (0, 4)], name="square"), count=16, mu=0.3, top=3)
+
+
+def _figure_of(artists):
+    return artists[0].axes.figure
+
+
+def test_every_bundled_shape_draws(shape_file, tmp_path):
+    shape = load(shape_file, part="largest")
+    result = plan(shape, fingers=3, mu=0.4, count=18, top=2)
+    artists = plotting.plot_contacts(shape, sample_contacts(shape, count=18))
+    plotting.save_figure(artists[0].axes, tmp_path / "contacts.png", dpi=40)
+    if len(result.grasps):
+        plotting.save_figure(plotting.plot_grasp(result, 0)[0].axes, tmp_path / "g.png", dpi=40)
+        ax = plotting.plot_central_axes(result, 0, count=50)[0].axes
+        plotting.save_figure(ax, tmp_path / "axes.png", dpi=40)
+    fig = Figure(figsize=(6, 6))
+    plotting.plot_gallery(result, fig=fig)
+    fig.savefig(tmp_path / "gallery.png", dpi=30)
+    ax = plotting.plot_contact_usage(result.contacts, result.grasps.indices, shape=shape)[0].axes
+    plotting.save_figure(ax, tmp_path / "usage.png", dpi=40)
+    ax = plotting.plot_usage_on_shape(shape, result.contacts, result.grasps.indices)[0].axes
+    plotting.save_figure(ax, tmp_path / "usage_shape.png", dpi=40)
+
+
+def test_plot_grasp_draws_fingers_cones_and_margins(square_plan):
+    artists = plotting.plot_grasp(square_plan, 0)
+    ax = artists[0].axes
+    legend = ax.get_legend()
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert any("ε (L1 margin)" in t for t in texts)
+    assert any("3 fingers" in t for t in texts)
+    assert any("16 sampled contacts" in t for t in texts)
+    fingers = [a for a in artists if getattr(a, "get_label", lambda: "")() == "3 fingers"][0]
+    np.testing.assert_allclose(np.column_stack(fingers.get_data()), square_plan.grasps.points[0])
+    # the cones: one wedge per finger, apex at the contact
+    cones = [a for a in artists if "friction cone" in str(a.get_label())][0]
+    for path, p in zip(cones.get_paths(), square_plan.grasps.points[0], strict=True):
+        np.testing.assert_allclose(path.vertices[0], p)
+    assert ax.get_xlabel() == "x [unit not given]"
+
+
+@pytest.mark.parametrize("k", [3, -4, 1.0, True])
+def test_plot_grasp_refuses_a_missing_rank(square_plan, k):
+    with pytest.raises(InputError, match="k"):
+        plotting.plot_grasp(square_plan, k)
+
+
+def test_central_axes_shade_the_exact_regions():
+    # three fingers all pushing up: no force down, and torque regions on both sides
+    p = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    n = np.array([[0.0, 1.0], [0.0, 1.0], [0.0, 1.0]])
+    view = (-3.0, -3.0, 5.0, 3.0)
+    artists = plotting.draw_central_axes(None, p, n, 0.1, view=view, count=40)
+    polys = [a for a in artists if isinstance(a, MplPolygon)]
+    assert len(polys) == 2
+    for poly, sense in zip(polys, ("positive", "negative"), strict=True):
+        np.testing.assert_allclose(
+            poly.get_xy()[:-1], ws.torque_region(p, n, 0.1, view, sense=sense)
+        )
+    ax = artists[0].axes
+    assert ax.get_title().startswith("not force-closure")
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("can only point between" in t for t in texts)
+
+
+def test_central_axes_of_a_force_closure_grasp_have_no_region(square_plan):
+    artists = plotting.plot_central_axes(square_plan, 0, count=30)
+    assert not [a for a in artists if isinstance(a, MplPolygon)]
+    assert artists[0].axes.get_title().startswith("force-closure")
+
+
+def test_histograms_and_usage_take_plain_arrays():
+    rng = np.random.default_rng(0)
+    ax = plotting.plot_epsilon_histogram(rng.random(50), marks=[0.5, 0.6])[0][0].axes
+    assert "ε" in ax.get_xlabel()
+    arts = plotting.plot_min_friction_histogram([0.1, 0.2, np.inf], mu=0.3)
+    assert "μ" in arts[0][0].axes.get_xlabel()
+    arts = plotting.plot_epsilon_histogram([])
+    assert arts[0].get_text() == "no values"
+
+
+def test_usage_counts_each_contact(square_plan):
+    idx = np.array([[0, 1, 2], [0, 3, 5]])
+    bars = plotting.plot_contact_usage(square_plan.contacts, idx)[-1]
+    heights = np.array([b.get_height() for b in bars])
+    expected = np.zeros(16)
+    expected[[0, 1, 2, 3, 5]] = [2, 1, 1, 1, 1]
+    np.testing.assert_array_equal(heights, expected)
+    with pytest.raises(InputError, match="indices"):
+        plotting.plot_contact_usage(square_plan.contacts, [[0, 1, 16]])
+
+
+@pytest.mark.parametrize("suffix", ["png", "svg", "pdf"])
+def test_save_figure_writes_identical_bytes(square_plan, tmp_path, suffix):
+    outs = []
+    for i in range(2):
+        ax = plotting.plot_grasp(square_plan, 0)[0].axes
+        path = tmp_path / f"g{i}.{suffix}"
+        plotting.save_figure(ax, path, dpi=50)
+        outs.append(path.read_bytes())
+    assert outs[0] == outs[1] and len(outs[0]) > 1000
+
+
+def test_plotting_never_uses_pyplot():
+    src = Path(plotting.__file__).read_text(encoding="utf-8")
+    assert not re.search(r"import matplotlib\.pyplot|from matplotlib import pyplot", src)

@@ -1,0 +1,70 @@
+"""Tests of the plan report: page count, identical bytes, PNG pages."""
+
+import re
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from planargrasp.errors import InputError  # noqa: E402
+from planargrasp.plan import plan  # noqa: E402
+from planargrasp.report import GALLERY_PER_PAGE, page_count, write_report  # noqa: E402
+from planargrasp.shape import load  # noqa: E402
+
+PAGE = re.compile(rb"/Type\s*/Page(?![a-zA-Z])")
+
+
+@pytest.fixture(scope="module")
+def small_plan():
+    shape = load([(0, 0), (6, 0), (6, 2), (2, 2), (2, 5), (0, 5)], name="ell")
+    return plan(shape, fingers=3, count=14, mu=0.4, top=2)
+
+
+def test_pdf_has_the_expected_pages_and_the_same_bytes(small_plan, tmp_path):
+    a, b = tmp_path / "a.pdf", tmp_path / "b.pdf"
+    assert write_report(small_plan, a) == [a]
+    write_report(small_plan, b)
+    data = a.read_bytes()
+    assert data.startswith(b"%PDF")
+    assert len(PAGE.findall(data)) == page_count(len(small_plan.grasps)) == 5
+    assert data == b.read_bytes()
+    assert b"CreationDate" not in data
+
+
+def test_png_pages_are_numbered(small_plan, tmp_path):
+    out = write_report(small_plan, tmp_path / "rep.pdf", format="png", top=1, dpi=30)
+    assert [p.name for p in out] == [f"rep-{i:02d}.png" for i in range(1, page_count(1) + 1)]
+    assert all(p.read_bytes().startswith(b"\x89PNG") for p in out)
+
+
+def test_report_with_no_grasp_and_with_all_force_closure_arrays(small_plan, tmp_path):
+    path = tmp_path / "none.pdf"
+    write_report(small_plan, path, top=0)
+    assert len(PAGE.findall(path.read_bytes())) == page_count(0) == 3
+    rng = np.random.default_rng(0)
+    m = small_plan.grasps.indices.shape[1]
+    idx = np.sort(rng.choice(len(small_plan.contacts), size=(40, m)), axis=1)
+    path = tmp_path / "all.pdf"
+    write_report(
+        small_plan,
+        path,
+        top=1,
+        fc_epsilon=rng.random(40),
+        fc_min_friction=rng.random(40),
+        fc_indices=idx,
+    )
+    assert len(PAGE.findall(path.read_bytes())) == page_count(1)
+
+
+def test_page_count_grows_by_gallery_pages():
+    assert page_count(GALLERY_PER_PAGE) == 1 + 1 + GALLERY_PER_PAGE + 1
+    assert page_count(GALLERY_PER_PAGE + 1) == 1 + 2 + GALLERY_PER_PAGE + 1 + 1
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [({"format": "svg"}, "format"), ({"top": -1}, "top")])
+def test_report_refuses_bad_options(small_plan, tmp_path, kwargs, match):
+    with pytest.raises(InputError, match=match):
+        write_report(small_plan, tmp_path / "x.pdf", **kwargs)
