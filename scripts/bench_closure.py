@@ -1,0 +1,196 @@
+"""Benchmark the force-closure core against a per-candidate scipy ConvexHull baseline.
+
+Run on one core, e.g.:
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python scripts/bench_closure.py
+
+Part 1: batch functions (``force_closure``, ``epsilon``) at m = 2..5 on grasps with contacts
+near an ellipse, next to the baseline (per candidate: primitive wrenches, a rank guard, then
+``scipy.spatial.ConvexHull``; FC iff every facet offset is negative, epsilon = least distance),
+timed on a sample and extrapolated.
+
+Part 2: the indexed kernel (``prepare``, ``force_closure_indices``, ``epsilon_indices``) on every
+m-subset of N contacts evenly spaced on an ellipse (the grasp-search configurations of issue 4),
+chunked; seconds per stage and the peak resident memory of the process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+from math import comb
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from planargrasp.closure import (
+    epsilon,
+    epsilon_indices,
+    force_closure,
+    force_closure_indices,
+    prepare,
+)
+
+
+def random_grasps(rng, k, m):
+    ang = rng.uniform(0, 2 * np.pi, (k, m))
+    pts = np.stack([2 * np.cos(ang), np.sin(ang)], -1)
+    nrm = -np.stack([np.cos(ang) / 2, np.sin(ang)], -1) + 0.3 * rng.normal(size=(k, m, 2))
+    return pts, nrm
+
+
+def hull_baseline(pts, nrm, mu):
+    """Per-candidate ConvexHull: returns (fc, eps) arrays."""
+    fc = np.zeros(len(pts), dtype=bool)
+    eps = np.zeros(len(pts))
+    for q in range(len(pts)):
+        n = nrm[q] / np.linalg.norm(nrm[q], axis=1, keepdims=True)
+        t = np.stack([-n[:, 1], n[:, 0]], 1)
+        f = np.concatenate([n + mu * t, n - mu * t])
+        p = np.concatenate([pts[q], pts[q]])
+        w = np.column_stack([f, p[:, 0] * f[:, 1] - p[:, 1] * f[:, 0]])
+        if np.linalg.matrix_rank(w - w.mean(0)) < 3:
+            continue
+        try:
+            h = ConvexHull(w)
+        except QhullError:
+            continue
+        d = -h.equations[:, 3]
+        if d.min() > 0:
+            fc[q] = True
+            eps[q] = d.min()
+    return fc, eps
+
+
+def rate(fn, k):
+    t = time.perf_counter()
+    out = fn()
+    return k / (time.perf_counter() - t), out
+
+
+def all_combos(n, r):
+    """All r-subsets of range(n), lexicographic, (C(n, r), r) int32, built by extension."""
+    cur = np.arange(n, dtype=np.int32)[:, None]
+    for _ in range(r - 1):
+        last = cur[:, -1].astype(np.int64)
+        reps = n - 1 - last
+        base = np.repeat(cur, reps, axis=0)
+        first = np.repeat(last + 1, reps)
+        offs = np.arange(base.shape[0]) - np.repeat(np.cumsum(reps) - reps, reps)
+        cur = np.hstack([base, (first + offs).astype(np.int32)[:, None]])
+    return cur[: comb(n, r)] if r else np.zeros((1, 0), np.int32)
+
+
+def combos_chunks(n, m):
+    """All m-subsets of range(n) in lexicographic order, one block per first index."""
+    tail = all_combos(n - 1, m - 1) + 1  # subsets of range(1, n)
+    for i in range(n - m + 1):
+        sub = tail[np.searchsorted(tail[:, 0], i + 1) :]
+        yield np.hstack([np.full((len(sub), 1), i, dtype=np.int32), sub])
+
+
+def peak_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def part1(args):
+    rng = np.random.default_rng(args.seed)
+    print("## batch functions (contacts near an ellipse, mu = 0.5)")
+    print()
+    print(
+        "| m | FC fraction | exact M/s | hull M/s | ratio | epsilon on FC M/s | "
+        "hull epsilon M/s | ratio | agree |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for m in (2, 3, 4, 5):
+        k = args.batch
+        pts, nrm = random_grasps(rng, k, m)
+        force_closure(pts[:1000], nrm[:1000], 0.5)  # warm-up
+        r_fc, fc = rate(lambda pts=pts, nrm=nrm: force_closure(pts, nrm, 0.5), k)
+        sel = np.flatnonzero(fc)
+        ps, ns = pts[sel], nrm[sel]
+        r_eps, eps = rate(lambda ps=ps, ns=ns: epsilon(ps, ns, 0.5), len(sel))
+        s = args.hull_samples
+        r_h, (hfc, heps) = rate(lambda p=pts[:s], q=nrm[:s]: hull_baseline(p, q, 0.5), s)
+        agree = np.array_equal(hfc, fc[:s])
+        e_all = epsilon(pts[:s], nrm[:s], 0.5)
+        agree = agree and bool(np.allclose(e_all, heps, rtol=0, atol=1e-9))
+        print(
+            f"| {m} | {fc.mean():.2f} | {r_fc / 1e6:.2f} | {r_h / 1e6:.4f} | {r_fc / r_h:.0f}x |"
+            f" {r_eps / 1e6:.3f} | {r_h / 1e6:.4f} | {r_eps / r_h:.0f}x | {agree} |"
+        )
+    print()
+
+
+def part2(args):
+    print("## indexed kernel: every m-subset of N contacts on an ellipse (a = 2, b = 1)")
+    print()
+    print(
+        "| N | m | candidates | FC | prepare s | FC test s | epsilon (FC only) s | "
+        "enumeration s | total s | FC M/s | epsilon M/s | peak RSS MB |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for n, m in ((200, 3), (100, 4), (60, 5)):
+        th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        pts = np.stack([2 * np.cos(th), np.sin(th)], 1)
+        nrm = -np.stack([np.cos(th) / 2, np.sin(th) * 2], 1)
+        t0 = time.perf_counter()
+        table = prepare(pts, nrm, 0.5, center=(0.0, 0.0), torque_scale=2.0)
+        t_prep = time.perf_counter() - t0
+        t_gen = t_fc = t_eps = 0.0
+        n_fc = 0
+        best = -np.inf
+        gen = combos_chunks(n, m)
+        while True:
+            t = time.perf_counter()
+            block = next(gen, None)
+            t_gen += time.perf_counter() - t
+            if block is None:
+                break
+            t = time.perf_counter()
+            fc = force_closure_indices(table, block, chunk=args.chunk)
+            t_fc += time.perf_counter() - t
+            t = time.perf_counter()
+            sel = block[fc]
+            if len(sel):
+                e = epsilon_indices(table, sel, verdicts=np.ones(len(sel), bool), chunk=args.chunk)
+                best = max(best, float(e.max()))
+            t_eps += time.perf_counter() - t
+            n_fc += int(fc.sum())
+        total = t_prep + t_gen + t_fc + t_eps
+        k = comb(n, m)
+        print(
+            f"| {n} | {m} | {k} | {n_fc} | {t_prep:.3f} | {t_fc:.2f} | {t_eps:.2f} | "
+            f"{t_gen:.2f} | {total:.2f} | {k / t_fc / 1e6:.2f} | "
+            f"{n_fc / max(t_eps, 1e-9) / 1e6:.3f} | {peak_mb():.0f} |"
+        )
+    print()
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--batch", type=int, default=200_000)
+    ap.add_argument("--hull-samples", type=int, default=3000)
+    ap.add_argument("--chunk", type=int, default=32768)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--skip-batch", action="store_true")
+    ap.add_argument("--skip-indexed", action="store_true")
+    args = ap.parse_args()
+    try:
+        from threadpoolctl import threadpool_info
+
+        libs = ", ".join(
+            f"{d.get('internal_api')} {d.get('num_threads')} thread(s)" for d in threadpool_info()
+        )
+    except ImportError:
+        libs = "threadpoolctl not installed"
+    print(f"BLAS: {libs}")
+    print()
+    if not args.skip_batch:
+        part1(args)
+    if not args.skip_indexed:
+        part2(args)
+
+
+if __name__ == "__main__":
+    main()
