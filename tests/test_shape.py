@@ -291,3 +291,45 @@ def test_errors_share_a_base_and_valueerror():
         InputError,
     ):
         assert issubclass(cls, PlanarGraspError) and issubclass(cls, ValueError)
+
+
+# --- readers through the public load ---------------------------------------------------------
+
+
+def test_svg_units_are_recorded_and_converted():
+    gear = pg.load("shapes/gear.svg")
+    assert gear.units == "mm" and gear.mm_per_unit == pytest.approx(1.0)
+    inches = pg.load("shapes/gear.svg", units="in")
+    assert inches.units == "in"
+    assert inches.area == pytest.approx(gear.area / 25.4**2)
+    icon = pg.load("shapes/icon-nut-fill.svg")
+    assert icon.units == "px" and icon.mm_per_unit == pytest.approx(25.4 / 96)
+
+
+def test_svg_stroke_option_through_load(tmp_path):
+    path = tmp_path / "stroke.svg"
+    path.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20">'
+        '<path d="M 2 10 L 18 10" fill="none" stroke="black" stroke-width="2"/></svg>'
+    )
+    with pytest.raises(NoRegionError, match="stroke"):
+        pg.load(path)
+    thick = pg.load(path, stroke=True)
+    assert thick.area == pytest.approx(16 * 2, rel=0.2)
+
+
+def test_dxf_units_and_layer_through_load():
+    flange = pg.load("shapes/flange.dxf")
+    assert flange.units == "mm" and len(flange.geometry.interiors) == 6
+    assert pg.load("shapes/flange.dxf", units="cm").area == pytest.approx(flange.area / 100)
+
+
+def test_mesh_silhouette_and_section_through_load():
+    top = pg.load("shapes/bracket.stl")
+    cut = pg.load("shapes/bracket.stl", height=3.0)
+    assert top.units is None and len(top.geometry.interiors) == 2
+    assert cut.area == pytest.approx(top.area, rel=1e-6)
+    side = pg.load("shapes/bracket.stl", axis="x")
+    assert side.area < top.area
+    with pytest.raises(InputError, match="unknown option"):
+        pg.load("shapes/bracket.stl", layer="0")
