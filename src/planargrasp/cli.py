@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 from pathlib import Path
 
@@ -456,6 +457,8 @@ def main(argv=None) -> int:
     """Run the command line; return the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # ezdxf's recover mode logs every repair it makes; the loader's own errors say what matters.
+    logging.getLogger("ezdxf").setLevel(logging.ERROR)
     try:
         return args.func(args)
     except PlanarGraspError as exc:
