@@ -7,16 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planargrasp._arrays import readonly
 from planargrasp.errors import InputError
 from planargrasp.shape import Shape
 
 __all__ = ["Contacts", "sample_contacts", "boundary_distance"]
-
-
-def _frozen(a, dtype):
-    a = np.array(a, dtype=dtype, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,8 +63,8 @@ class Contacts:
         norm = np.hypot(normals[:, 0], normals[:, 1])
         if (norm == 0).any():
             raise InputError(f"normals: zero-length normal at index {int(np.argmin(norm))}")
-        object.__setattr__(self, "points", _frozen(points, float))
-        object.__setattr__(self, "normals", _frozen(normals / norm[:, None], float))
+        object.__setattr__(self, "points", readonly(points, float))
+        object.__setattr__(self, "normals", readonly(normals / norm[:, None], float))
         n = len(points)
         for name, dtype in (("s", float), ("ring", np.int64), ("edge", np.int64)):
             value = getattr(self, name)
@@ -77,9 +72,9 @@ class Contacts:
                 value = np.asarray(value)
                 if value.shape != (n,):
                     raise InputError(f"{name}: expected shape ({n},), got {value.shape}")
-                object.__setattr__(self, name, _frozen(value, dtype))
+                object.__setattr__(self, name, readonly(value, dtype))
         if self.ring_length is not None:
-            object.__setattr__(self, "ring_length", _frozen(self.ring_length, float))
+            object.__setattr__(self, "ring_length", readonly(self.ring_length, float))
 
     def __len__(self) -> int:
         return len(self.points)

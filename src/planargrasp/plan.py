@@ -15,6 +15,7 @@ import numpy as np
 import shapely
 
 from planargrasp import candidates, closure, ranking
+from planargrasp._arrays import readonly
 from planargrasp._version import __version__
 from planargrasp.contacts import Contacts, sample_contacts
 from planargrasp.errors import InputError, PlanarGraspError
@@ -46,12 +47,6 @@ CONVENTIONS = MappingProxyType(
 _MARGINS = ("epsilon", "epsilon_linf", "min_friction")
 
 
-def _ro(a, dtype=float):
-    a = np.array(a, dtype=dtype, copy=True)
-    a.setflags(write=False)
-    return a
-
-
 @dataclass(frozen=True, eq=False)
 class Grasps:
     """A batch of G grasps of m fingers, best first.
@@ -80,8 +75,8 @@ class Grasps:
 
     def __post_init__(self):
         for name in ("points", "normals", "epsilon", "epsilon_linf", "min_friction"):
-            object.__setattr__(self, name, _ro(getattr(self, name)))
-        object.__setattr__(self, "indices", _ro(self.indices, np.int64))
+            object.__setattr__(self, name, readonly(getattr(self, name), float))
+        object.__setattr__(self, "indices", readonly(self.indices, np.int64))
 
     def __len__(self) -> int:
         return len(self.indices)
@@ -230,7 +225,7 @@ class Plan:
         return cls(
             contacts=contacts,
             grasps=grasps,
-            center=_ro(data["center"]),
+            center=readonly(data["center"], float),
             torque_scale=float(data["torque_scale"]),
             stats=dict(data["stats"]),
             params=dict(data["params"]),
@@ -477,14 +472,14 @@ def plan(
     return Plan(
         contacts=contacts,
         grasps=grasps,
-        center=_ro(ref),
+        center=readonly(ref, float),
         torque_scale=float(rho),
         stats=stats,
         params=params,
         shape=shape,
-        fc_indices=_ro(fc_idx, np.int32),
-        fc_epsilon=_ro(fc_eps),
-        fc_min_friction=None if fc_minf is None else _ro(fc_minf),
+        fc_indices=readonly(fc_idx, np.int32),
+        fc_epsilon=readonly(fc_eps, float),
+        fc_min_friction=None if fc_minf is None else readonly(fc_minf, float),
     )
 
 
