@@ -28,6 +28,7 @@ from planargrasp.closure import (
     epsilon_indices,
     force_closure,
     force_closure_indices,
+    min_friction,
     prepare,
 )
 
@@ -99,9 +100,9 @@ def part1(args):
     print()
     print(
         "| m | FC fraction | exact M/s | hull M/s | ratio | epsilon on FC M/s | "
-        "hull epsilon M/s | ratio | agree |"
+        "hull epsilon M/s | ratio | agree | min_friction on FC k/s |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for m in (2, 3, 4, 5):
         k = args.batch
         pts, nrm = random_grasps(rng, k, m)
@@ -115,9 +116,12 @@ def part1(args):
         agree = np.array_equal(hfc, fc[:s])
         e_all = epsilon(pts[:s], nrm[:s], 0.5)
         agree = agree and bool(np.allclose(e_all, heps, rtol=0, atol=1e-9))
+        q = min(len(sel), args.min_friction_samples)
+        r_mf, _ = rate(lambda ps=ps[:q], ns=ns[:q]: min_friction(ps, ns), q)
         print(
             f"| {m} | {fc.mean():.2f} | {r_fc / 1e6:.2f} | {r_h / 1e6:.4f} | {r_fc / r_h:.0f}x |"
             f" {r_eps / 1e6:.3f} | {r_h / 1e6:.4f} | {r_eps / r_h:.0f}x | {agree} |"
+            f" {r_mf / 1e3:.1f} |"
         )
     print()
 
@@ -172,6 +176,7 @@ def main():
     ap.add_argument("--batch", type=int, default=200_000)
     ap.add_argument("--hull-samples", type=int, default=3000)
     ap.add_argument("--chunk", type=int, default=32768)
+    ap.add_argument("--min-friction-samples", type=int, default=20000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skip-batch", action="store_true")
     ap.add_argument("--skip-indexed", action="store_true")

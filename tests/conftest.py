@@ -3,6 +3,11 @@
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Property tests explore the same examples on every run, so CI verdicts are reproducible.
+settings.register_profile("planargrasp", derandomize=True, print_blob=True)
+settings.load_profile("planargrasp")
 
 ROOT = Path(__file__).resolve().parent.parent
 SHAPES_DIR = ROOT / "shapes"

@@ -130,6 +130,47 @@ def epsilon_linf_hull(points, normals, mu, center=(0.0, 0.0), torque_scale=1.0):
     return float(d.min()) if d.min() > 0 else 0.0
 
 
+def min_friction_scan(points, normals):
+    """Least friction coefficient of one grasp by a linear scan (slow reference).
+
+    The candidate values are the positive real roots (``numpy.roots``) of every determinant
+    ``det(w_a, w_b, w_c)`` as a polynomial in ``mu``; the verdict of
+    :func:`planargrasp.force_closure` is evaluated at the midpoint of every interval between
+    consecutive candidates (and past the last), and the result is the left end of the first
+    force-closure interval.
+    """
+    from planargrasp import force_closure
+
+    p = np.asarray(points, float)
+    n = np.asarray(normals, float)
+    p = p - p.mean(0)
+    if force_closure(p, n, 0.0):
+        return 0.0
+    t = np.stack([-n[:, 1], n[:, 0]], 1)
+    a = np.column_stack([n, p[:, 0] * n[:, 1] - p[:, 1] * n[:, 0]])
+    b = np.column_stack([t, p[:, 0] * t[:, 1] - p[:, 1] * t[:, 0]])
+    edges = [(a[i], s * b[i]) for i in range(len(p)) for s in (1.0, -1.0)]
+    cand = [0.0]
+    for (x0, x1), (y0, y1), (z0, z1) in combinations(edges, 3):
+        # det(x0 + mu x1, y0 + mu y1, z0 + mu z1), coefficients by sampling at 4 points
+        mus = np.array([0.0, 1.0, -1.0, 2.0])
+        vals = [np.linalg.det(np.stack([x0 + u * x1, y0 + u * y1, z0 + u * z1])) for u in mus]
+        coef = np.polyfit(mus, vals, 3)
+        scale = np.abs(coef).max()
+        if scale == 0:
+            continue
+        coef = np.where(np.abs(coef) <= 1e-12 * scale, 0.0, coef)
+        r = np.roots(np.trim_zeros(coef, "f")) if np.any(coef) else np.empty(0)
+        r = r.real[np.abs(r.imag) <= 1e-7 * (1 + np.abs(r.real))]
+        cand.extend(r[r > 0].tolist())
+    c = np.unique(cand)
+    tests = np.concatenate([(c[:-1] + c[1:]) / 2, [2 * c[-1] + 1]])
+    for left, mu in zip(c, tests, strict=True):
+        if force_closure(p, n, mu):
+            return float(left)
+    return float("inf")
+
+
 def min_friction_fraction_bracket(points, normals, lo, hi):
     """True when the grasp is not FC at ``lo`` and is FC at ``hi`` (exact)."""
     return (not fc_fraction(points, normals, lo)) and fc_fraction(points, normals, hi)
@@ -141,6 +182,7 @@ __all__ = [
     "fc_fraction",
     "fc_lp",
     "min_friction_fraction_bracket",
+    "min_friction_scan",
     "wrenches_exact",
     "wrenches_float",
 ]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from reference import epsilon_hull, epsilon_linf_hull, fc_fraction, fc_lp
+from reference import epsilon_hull, epsilon_linf_hull, fc_fraction, fc_lp, min_friction_scan
 
 from planargrasp.closure import (
     epsilon,
@@ -160,7 +160,14 @@ def test_disk_never_frictionless(m):
     th = np.linspace(0, 2 * np.pi, m, endpoint=False) + 0.3
     pts = np.stack([np.cos(th), np.sin(th)], 1)
     assert not force_closure(pts, -pts, 0.0)
-    assert min_friction(pts, -pts) > 0 or m < 2
+    # evenly spaced normals through the centre: force-closure for every mu > 0, so the
+    # infimum is 0 (up to rounding) although mu = 0 itself fails
+    v = float(min_friction(pts, -pts))
+    if m >= 2:
+        assert 0 <= v < 1e-9
+        assert force_closure(pts, -pts, 1e-3)
+    else:
+        assert v == np.inf
 
 
 def test_frictionless_needs_four_contacts():
@@ -427,3 +434,132 @@ def test_resists_matches_lp():
         w = wrenches_float(pts, nrm, mu, unit=False)
         res = linprog(np.zeros(len(w)), A_eq=w.T, b_eq=-g, bounds=[(0, None)] * len(w))
         assert bool(resists(pts, nrm, mu, g)) == (res.status == 0), (pts, nrm, mu, g)
+
+
+# ---------------------------------------------------------------- epsilon tables (indexed L1)
+
+
+def grid_contacts(n, seed):
+    """Contacts near an ellipse on a coarse grid, with repeated points and normals."""
+    rng = np.random.default_rng(seed)
+    pts, nrm = ellipse(n)
+    pts = np.round(pts * 2) / 2
+    nrm = np.round(nrm * 2) / 2
+    nrm[(nrm == 0).all(1)] = [1.0, 0.0]
+    dup = rng.choice(n, n // 4, replace=False)
+    pts[dup[1:]] = pts[dup[:-1]]  # coincident contacts at distinct indices
+    nrm[dup[1:]] = nrm[dup[:-1]]
+    return pts, nrm
+
+
+# table caps (bytes) and the tables they leave for 12 and 14 contacts when m >= 4
+CAPS = {
+    None: {"pair", "pair_reach", "triple", "triple_reach"},
+    150_000: {"pair", "pair_reach", "triple"},
+    45_000: {"pair", "pair_reach"},
+    15_000: {"pair"},
+    0: set(),
+}
+
+
+@pytest.mark.parametrize("cap", list(CAPS))
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 6])
+def test_epsilon_tables_match_plain_path(monkeypatch, cap, m):
+    import planargrasp.closure as closure
+
+    if cap is not None:
+        monkeypatch.setattr(closure, "EPS_TABLE_BYTES", cap)
+    built = closure._l1_tables(prepare(*ellipse(12), 0.5), max(m, 4))
+    assert CAPS[cap] == {k for k in built if k in CAPS[None]}
+    for n, (pts, nrm), mu in (
+        (14, ellipse(14), 0.4),
+        (14, grid_contacts(14, m), 0.5),
+        (12, grid_contacts(12, 7 + m), 0.0),
+    ):
+        table = prepare(pts, nrm, mu, center=(0.2, -0.1), torque_scale=1.5)
+        idx = np.array(list(combinations(range(n), m)))[:: max(1, comb_count(n, m) // 400)]
+        fc = force_closure_indices(table, idx)
+        got = epsilon_indices(table, idx, verdicts=fc)
+        ref = epsilon(pts[idx], nrm[idx], mu, center=(0.2, -0.1), torque_scale=1.5)
+        assert np.array_equal(got, ref)
+        assert np.array_equal(got > 0, fc)
+
+
+def comb_count(n, m):
+    from math import comb
+
+    return comb(n, m)
+
+
+def test_epsilon_tables_repeated_indices_use_plain_path():
+    pts, nrm = ellipse(9)
+    table = prepare(pts, nrm, 0.6)
+    idx = np.array([[0, 3, 6, 6], [1, 4, 7, 2], [2, 2, 5, 8], [0, 3, 5, 7]])
+    got = epsilon_indices(table, idx)
+    s = np.sort(idx, 1)
+    assert np.array_equal(got, epsilon(pts[s], nrm[s], 0.6))
+
+
+@pytest.mark.parametrize("m", [5, 6])
+def test_epsilon_matches_convex_hull_many_fingers(m):
+    rng = np.random.default_rng(40 + m)
+    pts = rng.normal(size=(60, m, 2))
+    nrm = rng.normal(size=(60, m, 2))
+    mu = rng.uniform(0.05, 1.0, 60)
+    e = epsilon(pts, nrm, mu, center=(0.1, 0.2), torque_scale=1.1)
+    for i in range(60):
+        r = epsilon_hull(pts[i], nrm[i], mu[i], (0.1, 0.2), 1.1)
+        assert abs(e[i] - r) <= 1e-9 * max(1.0, r)
+
+
+def test_epsilon_degenerate_planes():
+    # mu = 0 and collinear / coincident contacts make many wrench triples collinear
+    pts = np.array([[-1, -0.5], [1, 0.5], [-0.5, -1], [0.5, 1], [-1, -0.5], [1, 0.5]])
+    nrm = np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [1, 0], [-1, 0]], float)
+    for m in (4, 5, 6):
+        np.testing.assert_allclose(epsilon(pts[:m], nrm[:m], 0.0), np.sqrt(2) / 4, rtol=1e-12)
+    line = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    assert epsilon(line, [[0, 1], [0, -1], [0, 1]], 0.0) == 0.0
+
+
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_min_friction_matches_scan(m):
+    # contacts of a smooth part and of a coarse grid (exact zeros, repeated contacts)
+    rng = np.random.default_rng(60 + m)
+    for pts, nrm in (ellipse(16), grid_contacts(16, m)):
+        idx = np.array(list(combinations(range(16), m)))
+        idx = idx[rng.choice(len(idx), min(len(idx), 60), replace=False)]
+        got = min_friction(pts[idx], nrm[idx])
+        for q, v in zip(idx, got, strict=True):
+            ref = min_friction_scan(pts[q], nrm[q])
+            if np.isinf(ref) or np.isinf(v):
+                assert v == ref
+            elif ref > 1e-6:
+                assert abs(v - ref) <= 1e-9 * ref, (q, v, ref)
+            else:
+                assert v < 1e-6
+
+
+def test_min_friction_chunks_and_shapes():
+    pts, nrm = ellipse(10)
+    idx = np.array(list(combinations(range(10), 3)))
+    a = min_friction(pts[idx], nrm[idx])
+    b = min_friction(pts[idx], nrm[idx], chunk=7)
+    assert np.array_equal(a, b)
+    assert min_friction(pts[idx].reshape(4, 30, 3, 2), nrm[idx].reshape(4, 30, 3, 2)).shape == (
+        4,
+        30,
+    )
+    assert min_friction(np.zeros((0, 3, 2)), np.ones((0, 3, 2))).shape == (0,)
+
+
+def test_min_friction_close_roots_regression():
+    # two roots 1e-15 apart: a test point between them sits on a determinant's zero, where the
+    # exact test says "not force-closure" inside a force-closure interval
+    th = np.linspace(0, 2 * np.pi, 40, endpoint=False)[[1, 33, 39]]
+    pts = np.stack([2 * np.cos(th), np.sin(th)], 1)
+    nrm = -np.stack([np.cos(th) / 2, np.sin(th) * 2], 1)
+    ref = min_friction_scan(pts, nrm)
+    assert abs(float(min_friction(pts, nrm)) - ref) <= 1e-9 * ref
+    assert force_closure(pts, nrm, ref * (1 + 1e-7))
+    assert not force_closure(pts, nrm, ref * (1 - 1e-7))

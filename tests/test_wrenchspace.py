@@ -6,7 +6,7 @@ from itertools import combinations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from planargrasp import closure
@@ -90,6 +90,7 @@ def test_region_is_exactly_where_every_edge_torque_has_one_sign(seed, sense):
 
 
 @settings(max_examples=150, deadline=None)
+@example(seed=4, m=4, mu=0.03125)  # near-marginal: min_friction 0.03256, region area 2e-4
 @given(
     seed=st.integers(0, 2**32 - 1),
     m=st.integers(2, 5),
@@ -101,9 +102,10 @@ def test_force_closure_iff_no_region_and_no_blocked_direction(seed, m, mu):
     fc = bool(closure.force_closure(p, n, mu, method="exact"))
     blocked = len(ws.blocked_directions(n, mu)) > 0
     box = enclosing_box(p, n, mu)
-    area = (box[2] - box[0]) * (box[3] - box[1])
+    # Contacts lie on the unit circle: an area tolerance on that scale, not the box's (near-
+    # parallel edge lines can make the box huge while a near-marginal region stays small).
     regions = [
-        ws.polygon_area(ws.torque_region(p, n, mu, box, sense=s)) > 1e-9 * area
+        ws.polygon_area(ws.torque_region(p, n, mu, box, sense=s)) > 1e-12
         for s in ("positive", "negative")
     ]
     if fc:

@@ -27,6 +27,7 @@ bit-identical.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from itertools import combinations
 from typing import Literal
 
@@ -170,6 +171,37 @@ def _swap(b):
 # --------------------------------------------------------------------------------------------
 
 
+def _code_masks():
+    """Return the pair-code bits set by each strict sign of ``A_b`` and ``B_a``.
+
+    ``A_b = det(i1, i2, j_b)`` and ``B_a = det(i_a, j1, j2)`` (see :func:`_pair_part`).
+
+    Pair ``(i_a, j_b)`` (bits ``2 (2 a + b)``, low bit "positive") sees
+    ``det(i_a, j_b, i_other) = -A_b`` for ``a = 0`` and ``+A_b`` for ``a = 1``, and
+    ``det(i_a, j_b, j_other) = +B_a`` for ``b = 0`` and ``-B_a`` for ``b = 1``; the self pair
+    of ``i`` (bits 8-9) sees every ``A_b``, that of ``j`` (bits 10-11) every ``B_a``.
+    """
+    pos, neg = [0, 0, 0, 0], [0, 0, 0, 0]
+    for a in range(2):
+        for b in range(2):
+            s = 2 * (2 * a + b)
+            # the sign of A_b as seen by pair (a, b)
+            (pos if a == 1 else neg)[b] |= 1 << s
+            (neg if a == 1 else pos)[b] |= 1 << (s + 1)
+            # the sign of B_a as seen by pair (a, b)
+            (pos if b == 0 else neg)[2 + a] |= 1 << s
+            (neg if b == 0 else pos)[2 + a] |= 1 << (s + 1)
+    for b in range(2):
+        pos[b] |= 1 << 8
+        neg[b] |= 1 << 9
+        pos[2 + b] |= 1 << 10
+        neg[2 + b] |= 1 << 11
+    return tuple(np.uint16(v) for v in pos), tuple(np.uint16(v) for v in neg)
+
+
+_CODE_POS, _CODE_NEG = _code_masks()
+
+
 def _pair_part(wi, wj):
     """Compute the determinant signs that depend on the two contacts ``i < j`` only.
 
@@ -185,23 +217,18 @@ def _pair_part(wi, wj):
     ui = _cross(wi1, wi2)
     ti = tij * mi
     tj = tij * mj
-    a1 = _bits(_dot(ui, wj1), ti)  # det(i1, i2, j1)
-    a2 = _bits(_dot(ui, wj2), ti)  # det(i1, i2, j2)
     u = [[_cross(wi1, wj1), _cross(wi1, wj2)], [_cross(wi2, wj1), _cross(wi2, wj2)]]
-    b1 = _bits(_dot(u[0][0], wj2), tj)  # det(i1, j1, j2)
-    b2 = _bits(_dot(u[1][0], wj2), tj)  # det(i2, j1, j2)
-    a = (a1, a2)
-    b = (b1, b2)
-    code = np.zeros(np.shape(a1), dtype=np.uint16)
-    for ia in range(2):
-        for jb in range(2):
-            # pair (i_a, j_b): det(i_a, j_b, i_other) = (-1 if a == 0 else +1) * A_b,
-            # det(i_a, j_b, j_other) = (+1 if b == 0 else -1) * B_a
-            fa = _swap(a[jb]) if ia == 0 else a[jb]
-            fb = b[ia] if jb == 0 else _swap(b[ia])
-            code |= (fa | fb).astype(np.uint16) << np.uint16(2 * (2 * ia + jb))
-    code |= (a1 | a2).astype(np.uint16) << np.uint16(8)
-    code |= (b1 | b2).astype(np.uint16) << np.uint16(10)
+    dets = (
+        (_dot(ui, wj1), ti, 0),  # A_1 = det(i1, i2, j1)
+        (_dot(ui, wj2), ti, 1),  # A_2 = det(i1, i2, j2)
+        (_dot(u[0][0], wj2), tj, 2),  # B_1 = det(i1, j1, j2)
+        (_dot(u[1][0], wj2), tj, 3),  # B_2 = det(i2, j1, j2)
+    )
+    code = None
+    for d, t, n in dets:
+        for bit, mask in ((d > t, _CODE_POS[n]), (d < -t, _CODE_NEG[n])):
+            c = bit.view(_U8) * mask
+            code = c if code is None else np.bitwise_or(code, c, out=code)
     return code, u, tij
 
 
@@ -502,36 +529,96 @@ def _unit_chunk_wrenches(p, n, mu, c, rho):
     return _chunk_wrenches(p, n / ln[..., None], mu, c, rho)
 
 
-def _eps_l1_chunk(w, m):
-    """Ferrari-Canny L1 value ``min_facets dist(0, facet)`` for one chunk (FC not checked).
+# plane geometry shared by the plain and the table paths of epsilon (L1)
 
-    Every plane through three primitive wrenches is a candidate; a plane is a facet when no
-    wrench lies beyond it (within a tolerance relative to the magnitudes), and epsilon is the
-    least distance from the origin to a facet plane.
+#: Elements per working array of the margin kernels (small blocks stay in cache and avoid the
+#: page faults of large temporaries).
+_WORK = 16384
+
+
+def _edge_arrays(w):
+    """Per-position wrench tuples ``w[p] = (w1, w2, M)`` to component arrays ``(2 m, K)``."""
+    return tuple(np.stack([w[p][e][x] for p in range(len(w)) for e in range(2)]) for x in range(3))
+
+
+def _plane_set(we, a, b, c):
+    """Oriented planes through the edge wrenches ``a[s], b[s], c[s]`` of ``we = (wx, wy, wt)``.
+
+    ``we`` holds component arrays ``(E, K)``; ``a, b, c`` are index arrays ``(S,)``. Returns the
+    normal ``su = +-(w_b - w_a) x (w_c - w_a)`` oriented so that ``su.w_a >= 0`` (away from
+    the origin; either way when it is 0), its length ``nu`` (1 where it is zero) and
+    ``live = |u| > 0``, all ``(S, K)``.
     """
-    ws = [w[p][e] for p in range(m) for e in range(2)]
-    mags = [w[p][2] for p in range(m) for e in range(2)]
-    k = np.shape(ws[0][0])[0]
+    wa = tuple(x[a] for x in we)
+    wb = tuple(x[b] for x in we)
+    wc = tuple(x[c] for x in we)
+    e1 = (wb[0] - wa[0], wb[1] - wa[1], wb[2] - wa[2])
+    e2 = (wc[0] - wa[0], wc[1] - wa[1], wc[2] - wa[2])
+    u = _cross(e1, e2)
+    sg = np.copysign(1.0, _dot(u, wa))
+    su = (u[0] * sg, u[1] * sg, u[2] * sg)
+    nu = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    live = nu > 0
+    return su, np.where(live, nu, 1.0), live
+
+
+def _support(su, we, cols):
+    """``max_{x in cols} su.w_x`` for planes ``su (S, K)`` and edge wrenches ``we (E, K)``."""
+    out = None
+    for x in cols:
+        w0, w1, w2 = (c[x] for c in we)
+        d = su[0] * w0 + su[1] * w1 + su[2] * w2
+        out = d if out is None else np.maximum(out, d)
+    return out
+
+
+def _value(mx, nu, live):
+    """Plane value ``mx / nu`` (a support value over the unit normal), ``inf`` if degenerate."""
+    return np.where(live, mx / nu, np.inf)
+
+
+@cache
+def _plane_indices(m):
+    """Edge-index triples ``(a, b, c)`` of every plane through three of ``2 m`` edge wrenches.
+
+    Returns ``(pairs, triples)``: for each contact pair ``(p, q)`` the four planes through
+    three of their edges, and for each contact triple ``(p, q, r)`` the eight through one edge
+    of each, as ``(contacts, a, b, c)`` with ``a < b < c`` in the flat edge order ``2 p + e``.
+    """
+    pairs = []
+    for p, q in combinations(range(m), 2):
+        e = (2 * p, 2 * p + 1, 2 * q, 2 * q + 1)
+        abc = [(e[0], e[1], e[2]), (e[0], e[1], e[3]), (e[0], e[2], e[3]), (e[1], e[2], e[3])]
+        pairs.append(((p, q), *(np.array(v) for v in zip(*abc, strict=True))))
+    triples = []
+    for p, q, r in combinations(range(m), 3):
+        abc = [
+            (2 * p + x, 2 * q + y, 2 * r + z) for x in range(2) for y in range(2) for z in range(2)
+        ]
+        triples.append(((p, q, r), *(np.array(v) for v in zip(*abc, strict=True))))
+    return pairs, triples
+
+
+def _eps_l1_chunk(w, m):
+    """Ferrari-Canny L1 value of one chunk of force-closure grasps.
+
+    The origin is interior to the hull of the primitive wrenches, so for every plane through
+    three of them, with unit normal ``u`` oriented away from the origin, the support value
+    ``h(u) = max_x u.w_x`` is at least epsilon, with equality for the nearest facet: epsilon is
+    the least support value over all such planes (degenerate planes skipped), and no facet test
+    is needed.
+    """
+    we = _edge_arrays(w)
+    k = we[0].shape[1]
     best = np.full(k, np.inf)
-    n = len(ws)
-    for a, b, cc in combinations(range(n), 3):
-        wa, wb, wc = ws[a], ws[b], ws[cc]
-        e1 = (wb[0] - wa[0], wb[1] - wa[1], wb[2] - wa[2])
-        e2 = (wc[0] - wa[0], wc[1] - wa[1], wc[2] - wa[2])
-        u = _cross(e1, e2)
-        d = _dot(u, wa)
-        sg = np.where(d < 0, -1.0, 1.0)
-        d = d * sg
-        nu = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
-        mg = np.maximum(np.maximum(mags[a], mags[b]), mags[cc])
-        facet = nu > 0
-        for x in range(n):
-            if x in (a, b, cc):
-                continue
-            tol = DET_RTOL * nu * np.maximum(mg, mags[x])
-            facet &= _dot(u, ws[x]) * sg <= d + tol
-        val = np.where(facet, d / np.where(nu > 0, nu, 1.0), np.inf)
-        np.minimum(best, val, out=best)
+    pairs, triples = _plane_indices(m)
+    a, b, c = (np.concatenate([g[x] for g in pairs + triples]) for x in (1, 2, 3))
+    step = max(64, _WORK // a.size)
+    for s in range(0, k, step):
+        ws = tuple(x[:, s : s + step] for x in we)
+        su, nu, live = _plane_set(ws, a, b, c)
+        v = _value(_support(su, ws, range(2 * m)), nu, live)
+        best[s : s + step] = v.min(axis=0)
     return best
 
 
@@ -625,8 +712,11 @@ def epsilon(
     -----
     Edges ``n +- mu t`` have a unit normal component. Scaling the points by ``s`` about
     ``center`` together with ``torque_scale`` leaves epsilon unchanged; scaling the points
-    alone by ``s`` changes the torques by ``s``. For ``"l1"`` every plane through three
-    primitive wrenches with no wrench beyond it is a facet; for ``"linf"`` the facet normals of
+    alone by ``s`` changes the torques by ``s``. For ``"l1"``: the origin is interior, so for
+    every plane through three primitive wrenches, with unit normal ``u`` oriented away from the
+    origin, the support value ``max_x u.w_x`` is at least epsilon, with equality for the
+    nearest facet; epsilon is the least support value over all such planes (degenerate planes
+    skipped), with no facet test. For ``"linf"`` the facet normals of
     the Minkowski sum are among the triangle normals ``w_i1 x w_i2`` and the cross products of
     an edge of one triangle with an edge of another, and the margin is the least support value
     ``sum_i max(0, u.w_i1, u.w_i2)`` over those unit normals.
@@ -809,7 +899,10 @@ def _as_indices(table, indices):
         raise InputError(f"indices: expected an integer array of shape (K, m), got {idx.shape}")
     if idx.size and (idx.min() < 0 or idx.max() >= table.size):
         raise InputError(f"indices: values must lie in [0, {table.size}), the contact count")
-    return np.sort(idx.astype(np.int64), axis=1)
+    idx = np.asarray(idx, dtype=np.int64)
+    if idx.shape[1] > 1 and not (idx[:, 1:] >= idx[:, :-1]).all():
+        idx = np.sort(idx, axis=1)
+    return idx
 
 
 def _indexed_verdicts(table, idx, use_triples):
@@ -835,6 +928,318 @@ def _indexed_verdicts(table, idx, use_triples):
             wk = _rows_to_w(np.take(table.wrench, idx[:, r], axis=1))
             tc[n_] = _triple_part(_u_from_rows(rows), t, wk)
     return _combine(m, pc, tc)
+
+
+#: Largest size in bytes of one margin table of :func:`epsilon_indices` (pair planes against
+#: every contact, triple planes, triple planes against every contact); a table that would be
+#: larger is not built and its part is computed per candidate instead.
+EPS_TABLE_BYTES = 256 * 2**20
+
+
+def _pair_id(i, j):
+    """Index of the contact pair ``i < j`` (colexicographic)."""
+    return i + j * (j - 1) // 2
+
+
+def _triple_id(i, j, k):
+    """Index of the contact triple ``i < j < k`` (colexicographic)."""
+    return i + j * (j - 1) // 2 + k * (k - 1) * (k - 2) // 6
+
+
+def _colex_pairs(n):
+    j = np.repeat(np.arange(n, dtype=np.int64), np.arange(n))
+    i = np.arange(j.size, dtype=np.int64) - j * (j - 1) // 2
+    return i, j
+
+
+def _contact_reach(su, nu, ue, out):
+    """``max(su.w_c1, su.w_c2) / nu`` for planes ``(B, S)`` and every contact: ``out (B, C, S)``."""
+    su = tuple(x[:, None, :] for x in su)
+    w = tuple(x[None, :, None] for x in ue)
+    d1 = su[0] * w[0] + su[1] * w[1] + su[2] * w[2]
+    d2 = su[0] * w[3] + su[1] * w[4] + su[2] * w[5]
+    np.maximum(d1, d2, out=d1)
+    np.divide(d1, nu[:, None, :], out=out)
+
+
+def _plane_rows(su, nu, own):
+    """Plane data ``(S, B)`` as rows ``(B, 5 S)``: normal components, lengths, own values."""
+    return np.concatenate([su[0].T, su[1].T, su[2].T, nu.T, own.T], axis=1)
+
+
+def _reach_table(rows, s, ue):
+    """Per (plane group, contact) reach values ``(B * N, s)`` of plane rows ``(B, 5 s)``."""
+    nb, nn = rows.shape[0], ue.shape[1]
+    out = np.empty((nb, nn, s))
+    step = max(1, (1 << 14) // (s * nn))
+    for b in range(0, nb, step):
+        r = rows[b : b + step]
+        su = tuple(np.ascontiguousarray(r[:, x * s : (x + 1) * s]) for x in range(3))
+        _contact_reach(su, np.ascontiguousarray(r[:, 3 * s : 4 * s]), ue, out[b : b + step])
+    return out.reshape(nb * nn, s)
+
+
+def _l1_tables(table, m):
+    """Plane data of every contact pair and triple for :func:`epsilon_indices` (cached).
+
+    ``pair (P, 20)`` and ``triple (T, 40)`` hold, per contact pair ``i < j`` and triple
+    ``i < j < k`` (colexicographic index), the oriented normals, lengths and own values of
+    their 4 and 8 planes; ``pair_reach (P * N, 4)`` and ``triple_reach (T * N, 8)`` the reach
+    of every contact on them. Tables over :data:`EPS_TABLE_BYTES` are left out; pair and
+    triple tables are built for ``m >= 4`` only (``m = 3`` candidates are the triples).
+    """
+    key = ("l1", m >= 4)
+    got = table._cache.get(key)
+    if got is not None:
+        return got
+    nn = table.size
+    ue = table.unit_wrench
+    ii, jj = _colex_pairs(nn)
+    pairs3, triples3 = _plane_indices(3)
+    got = {}
+    npair = ii.size
+    if npair * 160 <= EPS_TABLE_BYTES:
+        we = tuple(np.stack([ue[x][ii], ue[x + 3][ii], ue[x][jj], ue[x + 3][jj]]) for x in range(3))
+        _, a, b, c = pairs3[0]
+        su, nu, live = _plane_set(we, a, b, c)
+        got["pair"] = _plane_rows(su, nu, _value(_support(su, we, range(4)), nu, live))
+        got["pair_own"] = np.ascontiguousarray(got["pair"][:, 16:])
+        if m >= 4 and npair * nn * 32 <= EPS_TABLE_BYTES:
+            got["pair_reach"] = _reach_table(got["pair"], 4, ue)
+    ntri = npair * (nn - 2) // 3 if nn >= 3 else 0
+    if m >= 4 and ntri * 320 <= EPS_TABLE_BYTES:
+        rows = np.empty((ntri, 40))
+        _, a, b, c = triples3[0]
+        start = 0
+        for k in range(2, nn):
+            cnt = k * (k - 1) // 2
+            ti, tj = ii[:cnt], jj[:cnt]
+            we = tuple(
+                np.stack(
+                    [ue[x][ti], ue[x + 3][ti], ue[x][tj], ue[x + 3][tj]]
+                    + [np.full(cnt, ue[x][k]), np.full(cnt, ue[x + 3][k])]
+                )
+                for x in range(3)
+            )
+            su, nu, live = _plane_set(we, a, b, c)
+            rows[start : start + cnt] = _plane_rows(
+                su, nu, _value(_support(su, we, range(6)), nu, live)
+            )
+            start += cnt
+        got["triple"] = rows.reshape(-1)
+        got["triple_own"] = np.ascontiguousarray(rows[:, 32:])
+        if ntri * nn * 64 <= EPS_TABLE_BYTES:
+            reach = _reach_table(rows, 8, ue)  # (T * N, 8)
+            got["triple_reach"] = reach.reshape(-1)
+            # lower bound of a triple's planes given one more contact: min_s max(own, reach)
+            # (rounded down to float32: a smaller table, and still a lower bound)
+            bound = np.empty(reach.shape[0], dtype=np.float32)
+            step = 1 << 12
+            for b in range(0, reach.shape[0], step):
+                sl = slice(b, b + step)
+                own = got["triple_own"][np.arange(sl.start, min(sl.stop, reach.shape[0])) // nn]
+                exact = _row_min(np.maximum(own, reach[sl]))
+                low = exact.astype(np.float32)
+                bound[sl] = np.where(low > exact, np.nextafter(low, np.float32(-np.inf)), low)
+            got["triple_bound"] = bound
+    for v in got.values():
+        v.setflags(write=False)
+    got["contacts"] = nn
+    ar = np.arange(nn, dtype=np.int64)
+    got["c2"] = ar * (ar - 1) // 2
+    got["c3"] = ar * (ar - 1) * (ar - 2) // 6
+    got["unit_wrench"] = ue
+    table._cache[key] = got
+    return got
+
+
+def _row_min(v):
+    """Least value of each row of ``v (K, S)`` (a loop over the columns: fast for small S)."""
+    out = v[:, 0].copy()
+    _min_cols(v[:, 1:], out)
+    return out
+
+
+def _min_cols(v, out):
+    """``out = min(out, min over the columns of v (K, S))``, column by column."""
+    for s in range(v.shape[1]):
+        np.minimum(out, v[:, s], out=out)
+
+
+@cache
+def _group_positions(m):
+    """Position structure of the plane groups of ``m`` fingers.
+
+    Returns ``(pairs, pair_others, triples, triple_pair, triple_others)``: the position pairs
+    ``(P, 2)``, the positions outside each pair ``(P, m - 2)``, the position triples ``(T, 3)``,
+    the index of each triple's first two positions among the pairs ``(T,)`` and the positions
+    outside each triple ``(T, m - 3)``.
+    """
+    pairs = list(combinations(range(m), 2))
+    triples = list(combinations(range(m), 3))
+    out = (
+        np.array(pairs, dtype=np.int64).reshape(-1, 2),
+        np.array([[r for r in range(m) if r not in g] for g in pairs], np.int64).reshape(
+            len(pairs), m - 2
+        ),
+        np.array(triples, dtype=np.int64).reshape(-1, 3),
+        np.array([pairs.index(g[:2]) for g in triples], dtype=np.int64),
+        np.array([[r for r in range(m) if r not in g] for g in triples], np.int64).reshape(
+            len(triples), max(m - 3, 0)
+        ),
+    )
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+def _eps_l1_indexed(table, idx):
+    """:func:`_eps_l1_chunk` for force-closure rows ``idx (K, m)`` of distinct sorted contacts.
+
+    Every value is computed with the same floating-point operations as the plain path (the
+    tables hold the same numbers), and the minimum over the planes is exact, so the result
+    is bit-identical.
+    """
+    k, m = idx.shape
+    nn = table.size
+    tabs = _l1_tables(table, m)
+    ue = table.unit_wrench
+    best = np.full(k, np.inf)
+    pp, p_oth, tp, t_pair, _ = _group_positions(m)
+    cols = None if "pair_reach" in tabs and "triple" in tabs else _columns(ue, idx)
+    we = None
+    pair_rows = tabs.get("pair")
+    if pair_rows is not None:
+        pids = idx[:, pp[:, 0]] + tabs["c2"][idx[:, pp[:, 1]]]  # (K, P)
+    reach = tabs.get("pair_reach")
+    if reach is not None:
+        v = np.take(tabs["pair_own"], pids.ravel(), axis=0).reshape(k, -1)
+        base = pids * nn
+        for o in range(m - 2):
+            r = np.take(reach, (base + idx[:, p_oth[:, o]]).ravel(), axis=0)
+            np.maximum(v, r.reshape(k, -1), out=v)
+        _min_cols(v, best)
+    else:
+        for n_ in range(len(pp)):
+            if pair_rows is None:  # no table: the planes from the gathered wrenches
+                if we is None:
+                    we = _gathered_edges(cols, m)
+                sub = _plane_indices(m)[0][n_]
+                su, nu, live = _plane_set(we, *sub[1:])
+                _min_cols(_value(_support(su, we, range(2 * m)), nu, live).T, best)
+                continue
+            g = np.take(pair_rows, pids[:, n_], axis=0)
+            su = tuple(g[:, x * 4 : (x + 1) * 4] for x in range(3))
+            nu = g[:, 12:16]
+            v = g[:, 16:]
+            for r in p_oth[n_].tolist():
+                v = np.maximum(v, _reach(su, nu, cols[r]))
+            _min_cols(v, best)
+    if m < 3:
+        return best
+    if "triple" in tabs:
+        tids = pids[:, t_pair] + tabs["c3"][idx[:, tp[:, 2]]]  # (K, T)
+        _triple_planes_pruned(tabs, idx, tids, best)
+        return best
+    if we is None:
+        we = _gathered_edges(cols, m)
+    for sub in _plane_indices(m)[1]:
+        su, nu, live = _plane_set(we, *sub[1:])
+        _min_cols(_value(_support(su, we, range(2 * m)), nu, live).T, best)
+    return best
+
+
+def _columns(ue, idx):
+    """Gather the unit wrench components ``(K, 1)`` of each position of ``idx (K, m)``."""
+    return [tuple(ue[x][idx[:, q], None] for x in range(6)) for q in range(idx.shape[1])]
+
+
+def _gathered_edges(cols, m):
+    """Edge component arrays ``(2 m, K)`` from per-position gathered columns."""
+    return tuple(
+        np.stack([cols[q][x + 3 * e][:, 0] for q in range(m) for e in range(2)]) for x in range(3)
+    )
+
+
+def _triple_planes_pruned(tabs, idx, tids, best):
+    """Lower ``best (K,)`` by the triple planes of the candidates ``idx (K, m)`` (in place).
+
+    ``tids (K, T)`` are the contact-triple indices of the position triples. A plane's value is
+    at least its own value (the support over the wrenches of its three contacts), so only the
+    planes whose own value is below the current ``best`` (from the pair planes) are completed
+    with the other contacts; the others cannot lower the minimum.
+    """
+    k, m = idx.shape
+    nn = tabs["contacts"]
+    nt = tids.shape[1]
+    bound = tabs.get("triple_bound")
+    if bound is not None and m > 3:
+        _triple_groups_pruned(tabs, idx, tids, best)
+        return
+    own = np.take(tabs["triple_own"], tids.ravel(), axis=0)  # (K * T, 8)
+    flat = np.flatnonzero(own.reshape(k, nt * 8) < best[:, None])
+    if not flat.size:
+        return
+    ct, s = flat >> 3, flat & 7  # (candidate, triple) index and plane
+    val = own.reshape(-1)[flat]
+    other = idx[:, _group_positions(m)[4]].reshape(k * nt, m - 3)  # (K * T, m - 3)
+    reach = tabs.get("triple_reach")
+    if reach is not None:
+        rows = (tids.reshape(-1, 1) * nn + other) * 8  # (K * T, m - 3) row starts
+        rows = np.take(rows, ct, axis=0)
+        for o in range(m - 3):
+            np.maximum(val, reach[rows[:, o] + s], out=val)
+    else:
+        planes = tabs["triple"]
+        base = tids.reshape(-1)[ct] * 40 + s
+        su = (planes[base], planes[base + 8], planes[base + 16])
+        nu = planes[base + 24]
+        ue = tabs["unit_wrench"]
+        other = np.take(other, ct, axis=0)
+        for o in range(m - 3):
+            np.maximum(val, _reach(su, nu, ue[:, other[:, o]]), out=val)
+    _lower_sorted(best, ct // nt, val)
+
+
+def _triple_groups_pruned(tabs, idx, tids, best):
+    """:func:`_triple_planes_pruned` with the per-(triple, contact) bound table.
+
+    The value of a triple's group (the least of its eight planes) is at least
+    ``bound[t, k] = min_s max(own_s, reach_k,s)`` for each other contact ``k``; only the groups
+    whose largest bound is below ``best`` are evaluated, in full, from the reach table.
+    """
+    k, m = idx.shape
+    nn = tabs["contacts"]
+    nt = tids.shape[1]
+    other = idx[:, _group_positions(m)[4]]  # (K, T, m - 3)
+    rows = tids[:, :, None] * nn + other  # rows of the (T * N, 8) tables
+    bound = tabs["triple_bound"]
+    lb = bound[rows[:, :, 0]]
+    for o in range(1, m - 3):
+        np.maximum(lb, bound[rows[:, :, o]], out=lb)
+    ct = np.flatnonzero(lb < best[:, None])
+    if not ct.size:
+        return
+    reach = tabs["triple_reach"].reshape(-1, 8)
+    v = np.take(tabs["triple_own"], tids.reshape(-1)[ct], axis=0)
+    rows = rows.reshape(k * nt, m - 3)[ct]
+    for o in range(m - 3):
+        np.maximum(v, np.take(reach, rows[:, o], axis=0), out=v)
+    _lower_sorted(best, ct // nt, _row_min(v))
+
+
+def _lower_sorted(best, cand, val):
+    """``best[c] = min(best[c], val[cand == c])`` for sorted ``cand`` (in place)."""
+    start = np.flatnonzero(np.concatenate([[True], cand[1:] != cand[:-1]]))
+    c = cand[start]
+    best[c] = np.minimum(best[c], np.minimum.reduceat(val, start))
+
+
+def _reach(su, nu, w):
+    """``max(su.w1, su.w2) / nu`` for planes ``(K, S)`` and one contact's components ``(K, 1)``."""
+    d1 = su[0] * w[0] + su[1] * w[1] + su[2] * w[2]
+    d2 = su[0] * w[3] + su[1] * w[4] + su[2] * w[5]
+    return np.maximum(d1, d2) / nu
 
 
 def force_closure_indices(table: ContactTable, indices, *, chunk: int = CHUNK):
@@ -887,6 +1292,17 @@ def epsilon_indices(
     -------
     (K,) float
         Bit-identical to :func:`epsilon` on the same (row-sorted) contacts.
+
+    Notes
+    -----
+    For ``"l1"`` the planes through three wrenches of two contacts (four per contact pair) and
+    of three contacts (eight per triple) are computed once per pair and per triple of the
+    shared contact set, with their support over their own wrenches and, for ``m >= 4``, over
+    every other contact (tables built on first use, cached in the table, each at most
+    :data:`EPS_TABLE_BYTES`; a part whose table would be larger is computed per candidate).
+    Per candidate the pair planes give an upper bound; triple planes (or whole triple groups)
+    whose lower bound is not below it are skipped, which cannot change the minimum. Rows with
+    a repeated contact take the plain path.
     """
     if norm not in ("l1", "linf"):
         raise InputError(f"norm: expected 'l1' or 'linf', got {norm!r}")
@@ -900,6 +1316,23 @@ def epsilon_indices(
         if fc_all.shape != (k,):
             raise InputError(f"verdicts: expected shape ({k},), got {fc_all.shape}")
     out = np.zeros(k)
+    if norm == "l1" and m >= 2:
+        # rows of distinct contacts go through the tables, the others the plain path
+        distinct = np.ones(k, dtype=bool)
+        for q in range(1, m):
+            distinct &= idx[:, q] > idx[:, q - 1]
+        good = fc_all & distinct
+        step = _WORK // 8
+        if good.all():
+            for b in range(0, k, step):
+                val = _eps_l1_indexed(table, idx[b : b + step])
+                out[b : b + step] = np.where(np.isfinite(val), val, 0.0)
+            return out
+        good = np.flatnonzero(good)
+        for b in range(0, good.size, step):
+            val = _eps_l1_indexed(table, idx[good[b : b + step]])
+            out[good[b : b + step]] = np.where(np.isfinite(val), val, 0.0)
+        fc_all = fc_all & ~distinct
     sel = np.flatnonzero(fc_all)
     for s in range(0, sel.size, chunk):
         rows = sel[s : s + chunk]
@@ -924,42 +1357,85 @@ def _det3(a, b, c):
 
 
 def _poly_roots(coef):
-    """Positive real roots of ``c0 + c1 x + c2 x^2 + c3 x^3`` (rows of ``coef (R, 4)``).
+    """Candidate positive real roots of ``c0 + c1 x + c2 x^2 + c3 x^3`` (rows of ``coef (R, 4)``).
 
-    Returns a list (one array per row) of roots; leading coefficients below ``1e-12`` of the
-    largest are treated as zero (they are exact zeros on integer inputs).
+    Returns ``(R, 3)`` roots (``inf`` where there is none). Coefficients below ``1e-12`` of
+    the largest are treated as zero (they are exact zeros on integer inputs); cubics are solved
+    in closed form (trigonometric or Cardano), the real part of a nearly real complex pair is
+    kept too (an extra candidate only splits an interval), and every root is polished by three
+    Newton steps on the original polynomial.
     """
+    r = coef.shape[0]
     scale = np.abs(coef).max(1)
-    out = [np.empty(0)] * coef.shape[0]
     live = scale > 0
-    c = np.where(live[:, None], coef / np.where(live, scale, 1.0)[:, None], 0.0)
-    small = np.abs(c) <= 1e-12
-    deg = np.where(~small[:, 3], 3, np.where(~small[:, 2], 2, np.where(~small[:, 1], 1, 0)))
-    deg[~live] = 0
-    for d in (1, 2, 3):
-        rows = np.flatnonzero(deg == d)
-        if rows.size == 0:
-            continue
-        cc = c[rows, : d + 1]
-        comp = np.zeros((rows.size, d, d))
-        comp[:, 0, :] = -cc[:, d - 1 :: -1] / cc[:, d : d + 1]
-        if d > 1:
-            comp[:, np.arange(1, d), np.arange(d - 1)] = 1.0
-        ev = np.linalg.eigvals(comp)
-        for n_, r in enumerate(rows):
-            z = ev[n_]
-            z = z.real[np.abs(z.imag) <= 1e-7 * (1 + np.abs(z.real))]
-            z = z[z > 0]
-            for _ in range(3):  # Newton polish on the original polynomial
-                pv = np.polyval(cc[n_, ::-1], z)
-                dv = np.polyval(np.polyder(cc[n_, ::-1]), z)
-                ok = dv != 0
-                z = np.where(ok, z - pv / np.where(ok, dv, 1.0), z)
-            out[r] = z[z > 0]
-    return out
+    c = coef / np.where(live, scale, 1.0)[:, None]
+    c = np.where(np.abs(c) <= 1e-12, 0.0, c)
+    out = np.full((r, 3), np.nan)
+    c0, c1, c2, c3 = c.T
+    with np.errstate(all="ignore"):
+        # linear and quadratic
+        lin = live & (c3 == 0) & (c2 == 0) & (c1 != 0)
+        out[:, 0] = np.where(lin, -c0 / c1, out[:, 0])
+        quad = live & (c3 == 0) & (c2 != 0)
+        disc = c1 * c1 - 4 * c2 * c0
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        qq = -0.5 * (c1 + np.copysign(sq, c1))
+        near = disc >= -1e-7 * (c1 * c1 + np.abs(4 * c2 * c0))
+        x1 = qq / c2
+        x2 = np.where(qq != 0, c0 / qq, x1)
+        out[:, 0] = np.where(quad & near, x1, out[:, 0])
+        out[:, 1] = np.where(quad & near, x2, out[:, 1])
+        # cubic: x^3 + a x^2 + b x + d
+        cub = live & (c3 != 0)
+        a, b, d = c2 / c3, c1 / c3, c0 / c3
+        q = (a * a - 3 * b) / 9
+        rr = (2 * a * a * a - 9 * a * b + 27 * d) / 54
+        q3 = q * q * q
+        three = cub & (rr * rr < q3)
+        th = np.arccos(np.clip(rr / np.sqrt(np.where(three, q3, 1.0)), -1.0, 1.0))
+        sqq = -2 * np.sqrt(np.maximum(q, 0.0))
+        for n_ in range(3):
+            xt = sqq * np.cos((th + 2 * np.pi * n_) / 3) - a / 3
+            out[:, n_] = np.where(three, xt, out[:, n_])
+        one = cub & ~three
+        big = -np.copysign(np.cbrt(np.abs(rr) + np.sqrt(np.maximum(rr * rr - q3, 0.0))), rr)
+        small = np.where(big != 0, q / np.where(big != 0, big, 1.0), 0.0)
+        out[:, 0] = np.where(one, big + small - a / 3, out[:, 0])
+        # the complex pair -(A + B) / 2 - a / 3 +- i sqrt(3) / 2 (A - B), kept when nearly real
+        re = -(big + small) / 2 - a / 3
+        im = np.sqrt(3) / 2 * np.abs(big - small)
+        out[:, 1] = np.where(one & (im <= 1e-7 * (1 + np.abs(re))), re, out[:, 1])
+        for _ in range(3):  # Newton polish on the original polynomial
+            pv = ((c3[:, None] * out + c2[:, None]) * out + c1[:, None]) * out + c0[:, None]
+            dv = (3 * c3[:, None] * out + 2 * c2[:, None]) * out + c1[:, None]
+            step = np.where(np.isfinite(dv) & (dv != 0), pv / dv, 0.0)
+            out = np.where(np.isfinite(step), out - step, out)
+    return np.where(np.isfinite(out) & (out > 0), out, np.inf)
 
 
-def min_friction(points, normals):
+def _friction_coefficients(p, n):
+    """Coefficients ``(K, T, 4)`` in ``mu`` of the determinants of all edge-wrench triples."""
+    m = p.shape[1]
+    t = np.stack([-n[..., 1], n[..., 0]], -1)
+    a_w = np.concatenate([n, (p[..., 0] * n[..., 1] - p[..., 1] * n[..., 0])[..., None]], -1)
+    b_w = np.concatenate([t, (p[..., 0] * t[..., 1] - p[..., 1] * t[..., 0])[..., None]], -1)
+    a_w = np.repeat(a_w, 2, axis=1)  # (k, 2m, 3), edge order (i, +), (i, -)
+    b_w = np.repeat(b_w, 2, axis=1) * np.tile([1.0, -1.0], m)[None, :, None]
+    trip = np.array(list(combinations(range(2 * m), 3)))
+    x, y, z = a_w[:, trip[:, 0]], a_w[:, trip[:, 1]], a_w[:, trip[:, 2]]
+    bx, by, bz = b_w[:, trip[:, 0]], b_w[:, trip[:, 1]], b_w[:, trip[:, 2]]
+    return np.stack(
+        [
+            _det3(x, y, z),
+            _det3(bx, y, z) + _det3(x, by, z) + _det3(x, y, bz),
+            _det3(bx, by, z) + _det3(bx, y, bz) + _det3(x, by, bz),
+            _det3(bx, by, bz),
+        ],
+        -1,
+    )
+
+
+def min_friction(points, normals, *, chunk: int = 4096):
     """Smallest friction coefficient at which each grasp is force-closure.
 
     Parameters
@@ -968,6 +1444,8 @@ def min_friction(points, normals):
         Contact points.
     normals : (..., m, 2) float
         Inward normals, any positive length.
+    chunk : int
+        Grasps evaluated at once (memory bound).
 
     Returns
     -------
@@ -981,18 +1459,22 @@ def min_friction(points, normals):
     Force closure is monotone in ``mu`` (the cones only grow) and its exact verdict depends
     only on the signs of the determinants ``det(w_a, w_b, w_c)``, each a polynomial of degree
     at most 3 in ``mu`` (the wrench of edge ``n +- mu t`` is affine in ``mu``). The critical
-    values are the positive real roots of those polynomials (companion-matrix eigenvalues,
-    Newton-polished); the verdict is evaluated with the exact test between consecutive roots
-    and the infimum is the left end of the first force-closure interval. On float inputs the
-    exact test resolves friction angles down to about ``1e-7`` (effects of order ``mu^2`` fall
-    below the determinant tolerance), so a grasp that is force-closure for every ``mu > 0`` may
-    return a value within rounding of 0 rather than 0.
+    values are the positive real roots of those polynomials (closed form, Newton-polished,
+    merged when closer than ``1e-8`` relative, so that no test point lies next to a root);
+    with ``0 = b_0 < b_1 < ... < b_n`` those values, the verdict is constant on each open
+    interval, and the result is the left end ``b_i`` of the first interval whose midpoint
+    (``2 b_n + 1`` for the last) is force-closure, found by a bisection over ``i`` that
+    evaluates the exact test on all grasps at once (about ``log2(3 C(2 m, 3))`` rounds). On
+    float inputs the exact test resolves friction angles down to about ``1e-7`` (effects of
+    order ``mu^2`` fall below the determinant tolerance), so a grasp that is force-closure for
+    every ``mu > 0`` may return a value within rounding of 0 rather than 0.
 
     Examples
     --------
     >>> float(min_friction([[1, 0], [0, 1]], [[-1, 0], [0, -1]]))
     1.0
     """
+    chunk = _as_chunk(chunk)
     p, n = _as_contacts(points, normals)
     batch = p.shape[:-2]
     m = p.shape[-2]
@@ -1002,36 +1484,55 @@ def min_friction(points, normals):
     out = np.full(k, np.inf)
     if m < 2 or k == 0:
         return out.reshape(batch)
-    p = p - p.mean(axis=1, keepdims=True)
-    t = np.stack([-n[..., 1], n[..., 0]], -1)
-    a_w = np.concatenate([n, (p[..., 0] * n[..., 1] - p[..., 1] * n[..., 0])[..., None]], -1)
-    b_w = np.concatenate([t, (p[..., 0] * t[..., 1] - p[..., 1] * t[..., 0])[..., None]], -1)
-    a_w = np.repeat(a_w, 2, axis=1)  # (k, 2m, 3), edge order (i, +), (i, -)
-    b_w = np.repeat(b_w, 2, axis=1) * np.tile([1.0, -1.0], m)[None, :, None]
-    trip = np.array(list(combinations(range(2 * m), 3)))
-    x, y, z = a_w[:, trip[:, 0]], a_w[:, trip[:, 1]], a_w[:, trip[:, 2]]
-    bx, by, bz = b_w[:, trip[:, 0]], b_w[:, trip[:, 1]], b_w[:, trip[:, 2]]
-    coef = np.stack(
-        [
-            _det3(x, y, z),
-            _det3(bx, y, z) + _det3(x, by, z) + _det3(x, y, bz),
-            _det3(bx, by, z) + _det3(bx, y, bz) + _det3(x, by, bz),
-            _det3(bx, by, bz),
-        ],
-        -1,
-    )  # (k, T, 4)
-    roots = _poly_roots(coef.reshape(-1, 4))
+    for s in range(0, k, chunk):
+        ps = p[s : s + chunk]
+        out[s : s + chunk] = _min_friction_chunk(
+            ps - ps.mean(axis=1, keepdims=True), n[s : s + chunk]
+        )
+    return out.reshape(batch)
+
+
+def _min_friction_chunk(p, n):
+    k = p.shape[0]
+    out = np.full(k, np.inf)
     at0 = force_closure(p, n, 0.0)
     out[at0] = 0.0
-    for q in np.flatnonzero(~at0):
-        r = np.unique(np.concatenate(roots[q * len(trip) : (q + 1) * len(trip)] + [[0.0]]))
-        tests = np.concatenate([(r[:-1] + r[1:]) / 2, [2 * r[-1] + 1]])
-        shape = (tests.size, m, 2)
-        fc = force_closure(np.broadcast_to(p[q], shape), np.broadcast_to(n[q], shape), tests)
-        hit = np.flatnonzero(fc)
-        if hit.size:
-            out[q] = r[hit[0]]
-    return out.reshape(batch)
+    rest = np.flatnonzero(~at0)
+    if not rest.size:
+        return out
+    p, n = p[rest], n[rest]
+    ntrip = len(_plane_indices(p.shape[1])[0]) * 4 + len(_plane_indices(p.shape[1])[1]) * 8
+    step = max(1, _WORK // ntrip)  # grasps per block of polynomials (small temporaries)
+    roots = np.empty((rest.size, 3 * ntrip))
+    for s in range(0, rest.size, step):
+        coef = _friction_coefficients(p[s : s + step], n[s : s + step])
+        roots[s : s + step] = _poly_roots(coef.reshape(-1, 4)).reshape(-1, 3 * ntrip)
+    b = np.sort(np.concatenate([np.zeros((rest.size, 1)), roots], axis=1), axis=1)
+    # merge breakpoints closer than 1e-8 (relative): no test point falls next to a root, where
+    # a determinant is within its tolerance of zero
+    with np.errstate(invalid="ignore"):  # inf - inf past the last root
+        close = np.diff(b, axis=1) <= 1e-8 * b[:, :-1] + 1e-12
+    if close.any():
+        b[:, 1:][close] = np.inf
+        b.sort(axis=1)
+    cnt = np.isfinite(b).sum(1) - 1  # index of the largest breakpoint b_n
+    rows = np.arange(rest.size)
+    last = b[rows, cnt]
+    nxt = np.concatenate([b[:, 1:], np.full((rest.size, 1), np.inf)], axis=1)
+    tests = np.where(np.isfinite(nxt), (b + nxt) / 2, np.inf)
+    tests[rows, cnt] = 2 * last + 1
+    ok = force_closure(p, n, tests[rows, cnt])
+    lo = np.zeros(rest.size, dtype=np.int64)
+    hi = cnt.copy()
+    act = np.flatnonzero(ok & (lo < hi))
+    while act.size:
+        mid = (lo[act] + hi[act]) // 2
+        fc = force_closure(p[act], n[act], tests[act, mid])
+        hi[act] = np.where(fc, mid, hi[act])
+        lo[act] = np.where(fc, lo[act], mid + 1)
+        act = act[lo[act] < hi[act]]
+    out[rest[ok]] = b[rows[ok], lo[ok]]
+    return out
 
 
 # --------------------------------------------------------------------------------------------

@@ -372,10 +372,10 @@ def plan(
     if not (math.isfinite(rho) and rho > 0):
         raise InputError(f"torque_scale: expected a positive length, got {torque_scale!r}")
 
-    usable = np.arange(len(contacts))
+    usable = np.arange(len(contacts), dtype=np.int32)  # int32 keeps F x m index lists small
     if check_access:
         length = 0.1 * shape.size if approach_length is None else float(approach_length)
-        usable = np.flatnonzero(reachable(shape, contacts, length))
+        usable = np.flatnonzero(reachable(shape, contacts, length)).astype(np.int32)
     n_use = len(usable)
     total = candidates.count_combinations(n_use, fingers)
     sampled = budget is not None and total > budget
@@ -405,16 +405,18 @@ def plan(
         else:
             fc = closure.force_closure(points[idx], normals[idx], mu, method=method)
         idx = idx[fc]
+        # The exact verdicts are known (all True here): do not let epsilon test them again.
+        known = np.ones(len(idx), dtype=bool) if method == "exact" else None
         found_idx.append(idx)
-        found_eps.append(closure.epsilon_indices(table, idx, norm="l1"))
+        found_eps.append(closure.epsilon_indices(table, idx, norm="l1", verdicts=known))
         if rank_by == "epsilon_linf":
-            found_linf.append(closure.epsilon_indices(table, idx, norm="linf"))
+            found_linf.append(closure.epsilon_indices(table, idx, norm="linf", verdicts=known))
         if bar is not None:
             bar.update(len(block))
     if bar is not None:
         bar.close()
 
-    fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, fingers), np.int64)
+    fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, fingers), np.int32)
     fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
     fc_minf = None
     margins = {"epsilon": fc_eps}
