@@ -395,7 +395,7 @@ def plan(
     separated_out = 0
     bar = _progress(progress, considered)
     for block in blocks:
-        idx = usable[block]
+        idx = usable[block] if check_access else block
         if min_separation > 0:
             keep = candidates.separated(points, idx, min_separation)
             separated_out += int(len(idx) - keep.sum())
@@ -479,8 +479,8 @@ def plan(
         stats=stats,
         params=params,
         shape=shape,
-        fc_indices=readonly(fc_idx, np.int32),
-        fc_epsilon=readonly(fc_eps, float),
+        fc_indices=readonly(fc_idx, np.int32, copy=False),
+        fc_epsilon=readonly(fc_eps, float, copy=False),
         fc_min_friction=None if fc_minf is None else readonly(fc_minf, float),
     )
 
