@@ -16,7 +16,7 @@ from typing import Literal
 
 import numpy as np
 
-from planargrasp import plotting
+from planargrasp import closure, plotting
 from planargrasp.errors import InputError
 
 __all__ = ["A4", "GALLERY_PER_PAGE", "page_count", "write_report"]
@@ -170,7 +170,26 @@ def _grasp_page(plan, fig, k, *, count, rng):
     low.text(0.03, 0.95, "\n".join(rows), va="top", ha="left", fontdict=_MONO)
 
 
-def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices):
+#: Most force-closure grasps whose least friction the report computes (a seeded sample above).
+MIN_FRICTION_SAMPLE = 50_000
+
+
+def _least_friction(plan, fc_indices, rng):
+    """Least friction over every force-closure grasp, or a seeded sample; and a title."""
+    pick = np.arange(len(fc_indices))
+    if len(pick) > MIN_FRICTION_SAMPLE:
+        pick = np.sort(
+            np.random.default_rng(rng).choice(len(pick), MIN_FRICTION_SAMPLE, replace=False)
+        )
+    rows = np.asarray(fc_indices)[pick]
+    c = plan.contacts
+    values = closure.min_friction(c.points[rows], c.normals[rows])
+    if len(pick) < len(fc_indices):
+        return values, f"friction needed (sample of {len(pick):,} of {len(fc_indices):,})"
+    return values, None
+
+
+def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_title=None):
     g = plan.grasps
     fig.suptitle("Distributions over the force-closure grasps", fontsize=13, fontweight="bold")
     top, mid, low = fig.subfigures(3, 1, height_ratios=[1.0, 0.8, 1.2])
@@ -189,6 +208,8 @@ def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices):
         a1.set_title("grasp margin ε (top grasps only)", fontsize="medium")
     if fc_min_friction is None:
         a2.set_title("friction needed (top grasps only)", fontsize="medium")
+    elif mf_title:
+        a2.set_title(mf_title, fontsize="medium")
     what = "force-closure grasps" if fc_indices is not None else "top grasps"
     plotting.plot_contact_usage(plan.contacts, idx, mid.add_subplot(), shape=plan.shape, what=what)
     if plan.shape is not None:
@@ -261,6 +282,9 @@ def write_report(
     fc_epsilon = plan.fc_epsilon if fc_epsilon is None else fc_epsilon
     fc_min_friction = plan.fc_min_friction if fc_min_friction is None else fc_min_friction
     fc_indices = plan.fc_indices if fc_indices is None else fc_indices
+    mf_title = None
+    if fc_min_friction is None and fc_indices is not None and len(fc_indices):
+        fc_min_friction, mf_title = _least_friction(plan, fc_indices, rng)
 
     def pages():
         fig = _figure()
@@ -275,7 +299,7 @@ def write_report(
             _grasp_page(plan, fig, k, count=axes, rng=np.random.default_rng([rng, k]))
             yield fig
         fig = _figure()
-        _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices)
+        _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_title)
         yield fig
 
     written = []
