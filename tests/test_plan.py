@@ -186,3 +186,26 @@ def test_no_force_closure_gives_an_empty_batch():
     result = plan("shapes/disk.wkt", fingers=3, mu=0.0, count=12)
     assert result.stats["force_closure"] == 0 and len(result.grasps) == 0
     assert result.grasps.indices.shape == (0, 3)
+
+
+@pytest.mark.parametrize(
+    ("source", "m", "mu", "top", "diversity"),
+    [
+        ("shapes/gear.svg", 3, 0.5, 5, 0.0),
+        ("shapes/star.wkt", 4, 0.4, 10, 0.0),
+        ("shapes/l-shape.wkt", 3, 0.6, 4, 6.0),
+        ("shapes/triangle.wkt", 2, 0.8, 3, 0.0),
+    ],
+)
+def test_min_friction_ranking_matches_scoring_every_grasp(source, m, mu, top, diversity):
+    from planargrasp import closure, ranking
+
+    result = plan(
+        source, fingers=m, mu=mu, count=36, top=top, rank_by="min_friction", diversity=diversity
+    )
+    c, fc = result.contacts, result.fc_indices
+    every = closure.min_friction(c.points[fc], c.normals[fc])
+    order = ranking.rank_order(fc, {"min_friction": every}, "min_friction")
+    want = ranking.select_diverse(fc, order, c, top, diversity)
+    np.testing.assert_array_equal(result.grasps.indices, fc[want])
+    np.testing.assert_array_equal(result.grasps.min_friction, every[want])

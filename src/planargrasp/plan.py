@@ -422,15 +422,24 @@ def plan(
     margins = {"epsilon": fc_eps}
     if rank_by == "epsilon_linf":
         margins = {"epsilon_linf": np.concatenate(found_linf)}
-    elif rank_by == "min_friction":
-        fc_minf = closure.min_friction(points[fc_idx], normals[fc_idx])
-        margins = {"min_friction": fc_minf}
     # Rank only as deep as needed: the top k, or more while diversity filtering needs them.
     limit = top if diversity <= 0 else max(8 * top, 256)
     while True:
-        order = ranking.rank_order(fc_idx, margins, rank_by, limit=limit)
+        if rank_by == "min_friction":
+            # Score only a pool that provably holds the `limit` grasps of least friction.
+            pool = _least_friction_pool(points, normals, ref, rho, fc_idx, mu, limit)
+            pool_minf = closure.min_friction(points[fc_idx[pool]], normals[fc_idx[pool]])
+            order = pool[
+                ranking.rank_order(fc_idx[pool], {"min_friction": pool_minf}, rank_by, limit=limit)
+            ]
+            complete = len(pool) == len(fc_idx)
+            if complete:
+                fc_minf = pool_minf
+        else:
+            order = ranking.rank_order(fc_idx, margins, rank_by, limit=limit)
+            complete = len(order) == len(fc_idx)
         chosen = ranking.select_diverse(fc_idx, order, contacts, top, diversity)
-        if len(chosen) == top or len(order) == len(fc_idx):
+        if len(chosen) == top or complete:
             break
         limit *= 4
     best = fc_idx[chosen]
@@ -483,6 +492,29 @@ def plan(
         fc_epsilon=readonly(fc_eps, float, copy=False),
         fc_min_friction=None if fc_minf is None else readonly(fc_minf, float),
     )
+
+
+def _least_friction_pool(points, normals, center, rho, fc_idx, mu, want):
+    """Positions into ``fc_idx`` of a pool that holds its ``want`` grasps of least friction.
+
+    Force closure only grows with mu, so the grasps still force-closure at ``mu' < mu`` are
+    exactly those whose least friction is below ``mu'``, and every grasp left out has a larger
+    one than every grasp kept. Halve ``mu'`` while at least ``2 * want`` grasps stay (at most
+    30 times), testing each trial with the exact kernel (millions of sets per second) instead
+    of computing the least friction of all of them (tens of thousands per second).
+    """
+    pool = np.arange(len(fc_idx))
+    trial = float(mu)
+    for _ in range(30):
+        if len(pool) <= 2 * want:
+            break
+        trial /= 2.0
+        table = closure.prepare(points, normals, trial, center=center, torque_scale=rho)
+        ok = closure.force_closure_indices(table, fc_idx[pool])
+        if ok.sum() < 2 * want:
+            break
+        pool = pool[ok]
+    return pool
 
 
 def reachable(shape: Shape, contacts: Contacts, length: float) -> np.ndarray:
