@@ -209,3 +209,40 @@ def test_min_friction_ranking_matches_scoring_every_grasp(source, m, mu, top, di
     want = ranking.select_diverse(fc, order, c, top, diversity)
     np.testing.assert_array_equal(result.grasps.indices, fc[want])
     np.testing.assert_array_equal(result.grasps.min_friction, every[want])
+
+
+@pytest.mark.parametrize(
+    ("source", "m", "top", "diversity"),
+    [
+        ("shapes/gear.svg", 3, 5, 0.0),
+        ("shapes/star.wkt", 4, 10, 0.0),
+        ("shapes/l-shape.wkt", 3, 4, 6.0),
+        ("shapes/hexagon.geojson", 5, 3, 0.0),
+    ],
+)
+def test_epsilon_linf_ranking_matches_scoring_every_grasp(source, m, top, diversity):
+    from planargrasp import closure, ranking
+
+    result = plan(
+        source,
+        fingers=m,
+        mu=0.4,
+        count=40 if m < 5 else 22,
+        top=top,
+        rank_by="epsilon_linf",
+        diversity=diversity,
+    )
+    c, fc = result.contacts, result.fc_indices
+    assert len(fc) > 1100  # more than the first pool: the bound is exercised
+    every = closure.epsilon(
+        c.points[fc],
+        c.normals[fc],
+        0.4,
+        center=result.center,
+        torque_scale=result.torque_scale,
+        norm="linf",
+    )
+    order = ranking.rank_order(fc, {"epsilon_linf": every}, "epsilon_linf")
+    want = ranking.select_diverse(fc, order, c, top, diversity)
+    np.testing.assert_array_equal(result.grasps.indices, fc[want])
+    np.testing.assert_allclose(result.grasps.epsilon_linf, every[want], rtol=1e-12)

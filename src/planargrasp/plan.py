@@ -391,7 +391,7 @@ def plan(
         blocks = candidates.iter_combinations(n_use, fingers, chunk=chunk)
         considered = total
 
-    found_idx, found_eps, found_linf = [], [], []
+    found_idx, found_eps = [], []
     separated_out = 0
     bar = _progress(progress, considered)
     for block in blocks:
@@ -405,12 +405,10 @@ def plan(
         else:
             fc = closure.force_closure(points[idx], normals[idx], mu, method=method)
         idx = idx[fc]
-        # The exact verdicts are known (all True here): do not let epsilon test them again.
-        known = np.ones(len(idx), dtype=bool) if method == "exact" else None
         found_idx.append(idx)
-        found_eps.append(closure.epsilon_indices(table, idx, norm="l1", verdicts=known))
-        if rank_by == "epsilon_linf":
-            found_linf.append(closure.epsilon_indices(table, idx, norm="linf", verdicts=known))
+        found_eps.append(
+            closure.epsilon_indices(table, idx, norm="l1", verdicts=_known(method, len(idx)))
+        )
         if bar is not None:
             bar.update(len(block))
     if bar is not None:
@@ -420,8 +418,6 @@ def plan(
     fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
     fc_minf = None
     margins = {"epsilon": fc_eps}
-    if rank_by == "epsilon_linf":
-        margins = {"epsilon_linf": np.concatenate(found_linf)}
     # Rank only as deep as needed: the top k, or more while diversity filtering needs them.
     limit = top if diversity <= 0 else max(8 * top, 256)
     while True:
@@ -435,6 +431,12 @@ def plan(
             complete = len(pool) == len(fc_idx)
             if complete:
                 fc_minf = pool_minf
+        elif rank_by == "epsilon_linf":
+            pool, pool_linf = _linf_pool(table, fc_idx, fc_eps, limit, method)
+            order = pool[
+                ranking.rank_order(fc_idx[pool], {"epsilon_linf": pool_linf}, rank_by, limit=limit)
+            ]
+            complete = len(pool) == len(fc_idx)
         else:
             order = ranking.rank_order(fc_idx, margins, rank_by, limit=limit)
             complete = len(order) == len(fc_idx)
@@ -492,6 +494,52 @@ def plan(
         fc_epsilon=readonly(fc_eps, float, copy=False),
         fc_min_friction=None if fc_minf is None else readonly(fc_minf, float),
     )
+
+
+def _known(method, k):
+    """Verdicts already decided by the exact test (all True), so epsilon need not redo them."""
+    return np.ones(k, dtype=bool) if method == "exact" else None
+
+
+def _linf_pool(table, fc_idx, fc_eps, want, method):
+    """Return a pool holding the ``want`` grasps of largest epsilon_linf, and their margins.
+
+    For a force-closure grasp ``epsilon <= epsilon_linf <= m * epsilon``: the Minkowski sum of
+    the triangles ``{0, w_i1, w_i2}`` contains the hull of the wrenches and lies inside ``m``
+    times it. So once the ``T`` grasps of largest epsilon are scored, no other grasp can beat
+    the ``want``-th best epsilon_linf among them if ``m`` times the next epsilon is below it.
+
+    Returns
+    -------
+    pool : (P,) int
+        Positions into ``fc_idx``.
+    linf : (P,) float
+        Their epsilon_linf.
+    """
+    m = fc_idx.shape[1]
+    size = max(4 * want, 1024)
+    linf = np.zeros(0)
+    while True:
+        # The top ``size + 1`` by epsilon; the pool scored so far is a prefix of it.
+        pool = ranking.rank_order(fc_idx, {"epsilon": fc_eps}, "epsilon", limit=size + 1)
+        last = len(pool) <= size
+        nxt = None if last else fc_eps[pool[-1]]
+        pool = pool if last else pool[:-1]
+        new = pool[len(linf) :]
+        linf = np.concatenate(
+            [
+                linf,
+                closure.epsilon_indices(
+                    table, fc_idx[new], norm="linf", verdicts=_known(method, len(new))
+                ),
+            ]
+        )
+        if last:
+            return pool, linf
+        kth = np.partition(linf, len(linf) - want)[len(linf) - want]
+        if m * nxt * (1 + 1e-9) < kth:
+            return pool, linf
+        size *= 4
 
 
 def _least_friction_pool(points, normals, center, rho, fc_idx, mu, want):
