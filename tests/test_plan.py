@@ -246,3 +246,30 @@ def test_epsilon_linf_ranking_matches_scoring_every_grasp(source, m, top, divers
     want = ranking.select_diverse(fc, order, c, top, diversity)
     np.testing.assert_array_equal(result.grasps.indices, fc[want])
     np.testing.assert_allclose(result.grasps.epsilon_linf, every[want], rtol=1e-12)
+
+
+def test_near_marginal_float_grasps_only_flip_at_rounding_level():
+    # A regular hexagon at a friction angle of exactly 30 degrees puts cone edges parallel to
+    # the sides: many grasps are marginal up to rounding. Their verdict may depend on the
+    # torque frame (rounding), but only for grasps whose margin is at rounding level.
+    from planargrasp import closure
+
+    mu = float(np.tan(np.radians(30)))
+    shape = pg.load("shapes/hexagon.geojson")
+    c = pg.sample_contacts(shape, count=24)
+    idx = np.array(list(itertools.combinations(range(24), 4)))
+    p, n = c.points[idx], c.normals[idx]
+    frames = [
+        {},
+        {"center": shape.centroid, "torque_scale": shape.radius},
+        {"center": (7.0, -3.0), "torque_scale": 0.1},
+    ]
+    verdicts = [closure.force_closure(p, n, mu, **f) for f in frames]
+    flips = ~np.all([v == verdicts[0] for v in verdicts], axis=0)
+    eps = closure.epsilon(p, n, mu, center=shape.centroid, torque_scale=shape.radius)
+    assert flips.any()  # the case does exercise rounding-level verdicts
+    assert np.all(eps[flips] < 1e-9)
+    assert np.all(eps[verdicts[1] & ~flips] > 0)
+    exact = plan(shape, fingers=4, mu=mu, count=24, top=5)
+    paper = plan(shape, fingers=4, mu=mu, count=24, top=5, method="paper")
+    assert paper.stats["force_closure"] >= exact.stats["force_closure"]

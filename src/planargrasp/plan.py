@@ -403,7 +403,9 @@ def plan(
         if method == "exact":
             fc = closure.force_closure_indices(table, idx)
         else:
-            fc = closure.force_closure(points[idx], normals[idx], mu, method=method)
+            fc = closure.force_closure(
+                points[idx], normals[idx], mu, method=method, center=ref, torque_scale=rho
+            )
         idx = idx[fc]
         found_idx.append(idx)
         found_eps.append(
