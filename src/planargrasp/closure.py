@@ -400,13 +400,15 @@ def _lp_one(wr):
 # --------------------------------------------------------------------------------------------
 
 
-def _flat(points, normals, mu, center, torque_scale):
+def _validated(points, normals, mu, center, torque_scale):
+    """Check the batch arguments once; return ``p, n, mu_b, c, rho, batch, m``."""
     p, n = _as_contacts(points, normals)
     batch = p.shape[:-2]
-    m = p.shape[-2]
-    mu_b = _as_mu(mu, batch)
-    c = _as_center(center)
-    rho = _as_scale(torque_scale)
+    return p, n, _as_mu(mu, batch), _as_center(center), _as_scale(torque_scale), batch, p.shape[-2]
+
+
+def _flat(points, normals, mu, center, torque_scale):
+    p, n, mu_b, c, rho, batch, m = _validated(points, normals, mu, center, torque_scale)
     k = int(np.prod(batch, dtype=np.int64))
     return p.reshape(k, m, 2), n.reshape(k, m, 2), mu_b.reshape(k), c, rho, batch, m
 
@@ -1629,12 +1631,7 @@ def resists(points, normals, mu, wrench, *, center=(0.0, 0.0), torque_scale=1.0)
     >>> resists([[1, 0], [-1, 0]], [[-1, 0], [1, 0]], 0.0, [0, -1, 0])
     array(False)
     """
-    p, n = _as_contacts(points, normals)
-    batch = p.shape[:-2]
-    m = p.shape[-2]
-    mu_b = _as_mu(mu, batch)
-    c = _as_center(center)
-    rho = _as_scale(torque_scale)
+    p, n, mu_b, c, rho, batch, m = _validated(points, normals, mu, center, torque_scale)
     try:
         wr = np.asarray(wrench, dtype=float)
     except (TypeError, ValueError) as exc:
