@@ -15,12 +15,6 @@ from planargrasp._db_cli import add_db_commands
 from planargrasp._version import __version__
 from planargrasp.errors import PlanarGraspError
 
-CONVENTIONS = {
-    "normals": "unit, pointing into the material (the direction a finger pushes)",
-    "orientation": "exteriors counter-clockwise, holes clockwise, y axis up",
-    "s": "arc length along the contact's ring from its first vertex, in the ring's direction",
-}
-
 
 def _shape_parent() -> argparse.ArgumentParser:
     """Options shared by every subcommand that loads a shape."""
@@ -210,28 +204,16 @@ def plan_kwargs(args) -> dict:
     }
 
 
-def _shape_json(shape):
+def _shape_summary(shape):
+    """Return :func:`planargrasp.plan.shape_json` plus the numbers a reader looks for."""
+    from planargrasp.plan import shape_json
+
     return {
-        "name": shape.name,
-        "source": shape.source,
-        "units": shape.units,
-        "mm_per_unit": shape.mm_per_unit,
-        "key": shape.key,
+        **shape_json(shape),
         "area": shape.area,
         "bounds": list(shape.bounds),
         "parts": len(shape.parts),
         "holes": sum(len(p.interiors) for p in shape.parts),
-        "wkt": shape.geometry.wkt,
-    }
-
-
-def _contacts_json(contacts):
-    return {
-        "points": contacts.points.tolist(),
-        "normals": contacts.normals.tolist(),
-        "s": None if contacts.s is None else contacts.s.tolist(),
-        "ring": None if contacts.ring is None else contacts.ring.tolist(),
-        "edge": None if contacts.edge is None else contacts.edge.tolist(),
     }
 
 
@@ -240,6 +222,8 @@ def _write_json(path, payload):
 
 
 def _cmd_sample(args):
+    from planargrasp.plan import CONVENTIONS, contacts_json
+
     shape = _load_shape(args)
     contacts = _sample_contacts(args, shape)
     unit = shape.units or "units"
@@ -270,9 +254,9 @@ def _cmd_sample(args):
             args.json,
             {
                 "planargrasp": __version__,
-                "conventions": CONVENTIONS,
-                "shape": _shape_json(shape),
-                "contacts": _contacts_json(contacts),
+                "conventions": dict(CONVENTIONS),
+                "shape": _shape_summary(shape),
+                "contacts": contacts_json(contacts),
             },
         )
         print(f"wrote {args.json}")

@@ -150,24 +150,8 @@ class Plan:
             "stats": _jsonable(self.stats),
             "center": self.center.tolist(),
             "torque_scale": self.torque_scale,
-            "shape": None
-            if self.shape is None
-            else {
-                "name": self.shape.name,
-                "source": self.shape.source,
-                "units": self.shape.units,
-                "mm_per_unit": self.shape.mm_per_unit,
-                "key": self.shape.key,
-                "wkt": shapely.to_wkt(self.shape.geometry, rounding_precision=-1),
-            },
-            "contacts": {
-                "points": c.points.tolist(),
-                "normals": c.normals.tolist(),
-                "s": None if c.s is None else c.s.tolist(),
-                "ring": None if c.ring is None else c.ring.tolist(),
-                "edge": None if c.edge is None else c.edge.tolist(),
-                "ring_length": None if c.ring_length is None else c.ring_length.tolist(),
-            },
+            "shape": None if self.shape is None else shape_json(self.shape),
+            "contacts": contacts_json(c),
             "grasps": [
                 {
                     "rank": k + 1,
@@ -210,7 +194,7 @@ class Plan:
             indices=np.asarray([r["indices"] for r in rows], dtype=np.int64).reshape(-1, m),
             points=np.asarray([r["points"] for r in rows], dtype=float).reshape(-1, m, 2),
             normals=np.asarray([r["normals"] for r in rows], dtype=float).reshape(-1, m, 2),
-            **{name: np.asarray([_unnum(r[name]) for r in rows], dtype=float) for name in _MARGINS},
+            **{name: np.asarray([float(r[name]) for r in rows], dtype=float) for name in _MARGINS},
         )
         shape = None
         if data.get("shape"):
@@ -234,13 +218,29 @@ class Plan:
         )
 
 
+def shape_json(shape: Shape) -> dict:
+    """Return a shape's identity and outline (exact WKT) as a JSON-ready dict."""
+    return {
+        "name": shape.name,
+        "source": shape.source,
+        "units": shape.units,
+        "mm_per_unit": shape.mm_per_unit,
+        "key": shape.key,
+        "wkt": shapely.to_wkt(shape.geometry, rounding_precision=-1),
+    }
+
+
+def contacts_json(contacts: Contacts) -> dict:
+    """Return contacts as a JSON-ready dict (``None`` for positions they do not have)."""
+    return {
+        name: None if getattr(contacts, name) is None else getattr(contacts, name).tolist()
+        for name in ("points", "normals", "s", "ring", "edge", "ring_length")
+    }
+
+
 def _num(x):
     x = float(x)
     return x if math.isfinite(x) else ("inf" if x > 0 else "-inf" if x < 0 else "nan")
-
-
-def _unnum(x):
-    return float(x)
 
 
 def _jsonable(d):
