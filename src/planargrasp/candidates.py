@@ -26,14 +26,7 @@ def _all_combinations(n: int, m: int) -> np.ndarray:
         return np.zeros((1, 0), dtype=np.int32)
     if m > n:
         return np.zeros((0, m), dtype=np.int32)
-    tail = _all_combinations(n, m - 1)
-    blocks = []
-    for first in range(n - m + 1):
-        # Lexicographic order puts the (m-1)-subsets starting above ``first`` last.
-        rest = tail[len(tail) - math.comb(n - first - 1, m - 1) :]
-        head = np.full((len(rest), 1), first, dtype=np.int32)
-        blocks.append(np.hstack([head, rest]))
-    return np.concatenate(blocks) if blocks else np.zeros((0, m), dtype=np.int32)
+    return np.concatenate(list(_blocks(n, m, 0)))
 
 
 def iter_combinations(n: int, m: int, *, chunk: int = 65536) -> Iterator[np.ndarray]:

@@ -248,8 +248,6 @@ def _free_intervals(ring, corners, length, clearance):
     """Pieces of ``[0, length)`` farther than ``clearance`` from every corner position."""
     if len(corners) == 0 or clearance == 0:
         return [(ring, 0.0, length)]
-    if 2 * clearance * len(corners) >= length and len(corners) == 1:
-        return []
     out = []
     cs = np.sort(corners)
     # Gaps between consecutive corners, the last one wrapping round the ring start.
