@@ -44,8 +44,8 @@ def one(args):
         best = dt if best is None else min(best, dt)
     out = {
         "seconds": best,
-        "candidates": res.stats["candidates"],
-        "force_closure": res.stats["force_closure"],
+        "candidates": res.stats.candidates,
+        "force_closure": res.stats.force_closure,
         "top_epsilon": float(res.grasps.epsilon[0]) if len(res.grasps) else 0.0,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
     }

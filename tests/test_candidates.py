@@ -1,5 +1,4 @@
 import itertools
-import math
 
 import numpy as np
 import pytest
@@ -73,4 +72,3 @@ def test_separated():
     idx = np.array([[0, 1, 2], [0, 2, 3], [0, 1, 3], [1, 2, 3]])
     np.testing.assert_array_equal(separated(pts, idx, 1.0), [True, False, True, False])
     np.testing.assert_array_equal(separated(pts, idx, 0.0), [True] * 4)
-    assert math.comb(4, 3) == 4

@@ -3,6 +3,7 @@ import subprocess
 import sys
 
 import pytest
+from helpers import bundled
 
 from planargrasp.cli import main
 
@@ -12,7 +13,7 @@ def test_sample_writes_json_and_plot(tmp_path, capsys):
     rc = main(
         [
             "sample",
-            "shapes/plate-with-hole.wkt",
+            bundled("plate-with-hole.wkt"),
             "--count",
             "40",
             "--json",

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 import shapely
+from helpers import bundled
 
 import planargrasp as pg
 from planargrasp.errors import InputError
@@ -60,7 +61,7 @@ def test_holes_are_sampled_with_normals_into_material():
 
 
 def test_corner_clearance_keeps_samples_off_corners():
-    shape = pg.load("shapes/l-shape.wkt")
+    shape = pg.load(bundled("l-shape.wkt"))
     clearance = 1.5
     c = pg.sample_contacts(shape, count=200, corner_clearance=clearance)
     corners = np.asarray(shape.geometry.exterior.coords)[:-1]
@@ -71,7 +72,7 @@ def test_corner_clearance_keeps_samples_off_corners():
 
 
 def test_flattened_curve_vertices_are_not_corners():
-    shape = pg.load("shapes/disk.wkt")
+    shape = pg.load(bundled("disk.wkt"))
     c = pg.sample_contacts(shape, count=64, corner_clearance=5.0)
     gaps = np.diff(np.concatenate([c.s, [c.s[0] + c.ring_length[0]]]))
     np.testing.assert_allclose(gaps, gaps.mean(), rtol=1e-12)
@@ -90,7 +91,7 @@ def test_spacing_gives_the_smallest_count():
 
 
 def test_default_count():
-    assert len(pg.sample_contacts(pg.load("shapes/triangle.wkt"))) == 64
+    assert len(pg.sample_contacts(pg.load(bundled("triangle.wkt")))) == 64
 
 
 @pytest.mark.parametrize(

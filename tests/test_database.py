@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import V010, run_cli
 
-from planargrasp._db_cli import _parser_for_tests
 from planargrasp.database import (
     SCHEMA_VERSION,
     DatabaseError,
@@ -19,8 +19,10 @@ from planargrasp.database import (
     SchemaVersionError,
     read_export,
 )
-from planargrasp.errors import InputError, PlanarGraspError
+from planargrasp.errors import InputError
+from planargrasp.params import PlanParams
 from planargrasp.plan import plan
+from planargrasp.shape import load
 
 COUNT = 16
 GRID = {"fingers": (2, 3), "mu": (0.3, 0.6)}
@@ -47,27 +49,24 @@ def write_parts(folder, n, seed=0):
 
 
 def comparable(db):
-    """Every stored grasp plus the per-result stats that do not depend on timing."""
-    stats = db._con.execute(
+    """Every stored grasp plus the per-result records, less their timing."""
+    stats = []
+    for row in db._con.execute(
         "SELECT p.key, s.params_key, r.status, r.n_grasps, r.candidates, r.force_closure, "
-        "r.contacts FROM results r JOIN parts p USING (part_id) "
+        "r.record FROM results r JOIN parts p USING (part_id) "
         "JOIN paramsets s USING (paramset_id) ORDER BY p.key, s.params_key"
-    ).fetchall()
+    ).fetchall():
+        record = json.loads(row[-1])
+        record["stats"].pop("seconds")
+        stats.append((*row[:-1], record))
     return db.rows(), stats
 
 
-def run_cli(argv):
-    """Run the db commands like planargrasp.cli.main does; return the exit code."""
-    parser = _parser_for_tests()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:
-        return exc.code
-    try:
-        return args.func(args)
-    except PlanarGraspError as exc:
-        print(f"planargrasp: error: {exc}", file=sys.stderr)
-        return 1
+def untimed(record):
+    """A plan record without its timing (the one field two equal searches differ in)."""
+    out = json.loads(json.dumps(record))
+    out["stats"].pop("seconds")
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -89,40 +88,53 @@ def reference(parts, tmp_path_factory):
 
 
 def test_top_equals_plan(parts, reference):
-    with GraspDatabase(reference[0], create=False) as db:
+    with GraspDatabase(reference[0], readonly=True) as db:
         found = 0
         for path in parts[:3]:
             for fingers in GRID["fingers"]:
                 for mu in GRID["mu"]:
                     want = plan(path, fingers=fingers, mu=mu, count=COUNT).to_json()
                     got = db.top(path.stem, fingers=fingers, mu=mu, count=COUNT).to_json()
-                    assert got["grasps"] == want["grasps"]
+                    # The same record, field by field (all but the search's wall time).
+                    assert set(got) == set(want)
+                    for key in want:
+                        assert untimed(got)[key] == untimed(want)[key], key
                     found += len(got["grasps"])
-                    assert got["contacts"] == want["contacts"]
-                    assert got["shape"] == want["shape"] and got["params"] == want["params"]
+                    # With every option given as one PlanParams: the same again.
+                    params = PlanParams(fingers=fingers, mu=mu, count=COUNT)
+                    assert untimed(db.top(path.stem, params).to_json()) == untimed(want)
             # By file (content key) and with a limit: the first K in the same order.
             short = db.top(str(path), fingers=3, mu=0.6, count=COUNT, limit=3).to_json()
             assert short["grasps"] == want["grasps"][:3]
             # A smaller --top is answered from the stored top 10, like plan(top=4).
-            four = plan(path, fingers=3, mu=0.6, count=COUNT, top=4).to_json()["grasps"]
-            assert (
-                db.top(path.stem, fingers=3, mu=0.6, count=COUNT, top=4).to_json()["grasps"] == four
-            )
+            four = plan(path, fingers=3, mu=0.6, count=COUNT, top=4).to_json()
+            got = db.top(path.stem, fingers=3, mu=0.6, count=COUNT, top=4).to_json()
+            assert untimed(got) == untimed(four)
         assert found > 30
 
 
 def test_top_errors_name_the_problem(parts, reference):
-    with GraspDatabase(reference[0], create=False) as db:
+    with GraspDatabase(reference[0], readonly=True) as db:
         with pytest.raises(DatabaseError, match="no part 'nope'"):
             db.top("nope", fingers=3, mu=0.3, count=COUNT)
         with pytest.raises(DatabaseError, match="no parameter set fingers=4"):
             db.top(parts[0].stem, fingers=4, mu=0.3, count=COUNT)
-        with pytest.raises(DatabaseError, match="stored: .*count"):
-            db.top(parts[0].stem, fingers=3, mu=0.3)  # built with count=16, asked default
+        with pytest.raises(DatabaseError, match="stored: .*count=16"):
+            db.top(parts[0].stem, fingers=3, mu=0.3, count=64)  # built with count=16
+        # Options not given match any stored value: the one stored set answers.
+        assert db.top(parts[0].stem, fingers=3, mu=0.3).params.count == COUNT
+        with pytest.raises(DatabaseError, match="4 stored parameter sets match.*fingers, mu"):
+            db.top(parts[0].stem)
         with pytest.raises(InputError, match="limit"):
             db.top(parts[0].stem, fingers=3, mu=0.3, count=COUNT, limit=0)
+        with pytest.raises(InputError, match="center"):
+            db.top(parts[0].stem, fingers=3, mu=0.3, center=(0, 0))
+        with pytest.raises(DatabaseError, match="read-only"):
+            db.build(parts[:1])
     with pytest.raises(DatabaseError, match="no such database"):
         GraspDatabase(reference[0].with_name("missing.sqlite"), create=False)
+    with pytest.raises(DatabaseError, match="no such database"):
+        GraspDatabase(reference[0].with_name("missing.sqlite"), readonly=True)
 
 
 def test_identical_run_does_nothing(parts, reference, tmp_path):
@@ -182,37 +194,62 @@ def test_cli_build_top_stats_export(parts, tmp_path, capsys):
     bad = tmp_path / "bowtie.wkt"
     bad.write_text("POLYGON((0 0, 1 1, 1 0, 0 1, 0 0))")
     shapes = [*map(str, parts[:2])]
-    argv = ["db", "build", "--db", db, "--count", str(COUNT), "--workers", "1"]
-    assert run_cli([*argv, "--fingers", "2", "3", "--mu", "0.3", "0.6", "--", *shapes]) == 0
+    argv = ["db", "build", db, *shapes, "--count", COUNT, "--workers", "1"]
+    assert run_cli([*argv, "--fingers", "2", "3", "--mu", "0.3", "0.6"]) == 0
     out = capsys.readouterr().out
     assert "parts 2, parameter sets 4" in out and "failures 0" in out
-    assert run_cli([*argv, "--friction-angle", "20", "--", *shapes, str(bad)]) == 1
+    assert run_cli(["db", "build", db, *shapes, bad, "--count", COUNT, "--friction-angle", 20]) == 1
     captured = capsys.readouterr()
     assert captured.err.count("\n") == 1 and "1 failure(s)" in captured.err
 
     top = ["db", "top", db, "--shape", parts[0].stem, "--fingers", "3", "--mu", "0.6"]
-    assert run_cli([*top, "--count", str(COUNT), "--json"]) == 0
+    assert run_cli([*top, "--count", COUNT, "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
     want = plan(parts[0], fingers=3, mu=0.6, count=COUNT).to_json()
-    assert got["grasps"] == want["grasps"]
-    assert run_cli([*top, "--count", str(COUNT), "--limit", "2"]) == 0
+    assert untimed(got) == untimed(want)
+    assert run_cli([*top, "--limit", "2"]) == 0  # --count not given: matches the stored 16
     assert capsys.readouterr().out.count("\n") == 4  # title, header, 2 grasps
-    assert run_cli(top) == 1  # default count 64 was not built
-    assert "no parameter set" in capsys.readouterr().err
+    assert run_cli([*top, "--count", "64"]) == 1  # count 64 was not built
+    err = capsys.readouterr().err
+    assert "no parameter set" in err and "count=16" in err and err.count("\n") == 1
+    assert run_cli([*top, "--count", "0"]) == 1
+    assert "--count: expected a positive integer" in capsys.readouterr().err
 
     assert run_cli(["db", "stats", db, "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["parts"] == 2 and len(info["paramsets"]) == 5
-    assert run_cli(["db", "export", db, "--format", "csv", "-o", str(tmp_path / "g.csv")]) == 0
+    assert run_cli(["db", "stats", db]) == 0
+    assert "fingers=3 mu=0.6 count=16" in capsys.readouterr().out
+    assert run_cli(["db", "export", db, "--format", "csv", "-o", tmp_path / "g.csv"]) == 0
     assert len(read_export(tmp_path / "g.csv")) == info["grasps"]
-    assert run_cli(["db", "build", *map(str, parts[:1])]) == 2  # --db missing
-    assert run_cli(["db", "stats", str(tmp_path / "none.sqlite")]) == 1
+    assert run_cli(["db", "build", parts[0]]) == 2  # no shape after the database
+    assert run_cli(["db", "stats", tmp_path / "none.sqlite"]) == 1
+    assert not (tmp_path / "none.sqlite").exists()  # a read-only command creates nothing
+    assert run_cli(["db", "build", db, *shapes, "--fric", "0.5"]) == 2  # no abbreviations
     capsys.readouterr()
-    with pytest.raises(SystemExit) as exc:
-        _parser_for_tests().parse_args(["db", "build", "--help"])
-    assert exc.value.code == 0
+    assert run_cli(["db", "build", "--help"]) == 0
     help_text = capsys.readouterr().out
     assert "--fingers M [M ...]" in help_text and "--scheduler ADDRESS" in help_text
+    for flag in ("--layer", "--stroke", "--axis", "--height", "--input-format", "--part"):
+        assert flag in help_text
+    assert "--center" not in help_text  # not a database parameter
+
+
+def test_cli_build_takes_the_loading_flags(tmp_path, capsys):
+    """db build loads like plan: here a DXF layer, so the part is the one on that layer."""
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (10, 0), (10, 10), (0, 10)], close=True, dxfattribs={"layer": "A"})
+    msp.add_lwpolyline([(20, 0), (50, 0), (50, 5), (20, 5)], close=True, dxfattribs={"layer": "B"})
+    path = tmp_path / "two-layers.dxf"
+    doc.saveas(path)
+    db = tmp_path / "g.sqlite"
+    assert run_cli(["db", "build", db, path, "--layer", "B", "--count", 12, "--workers", 1]) == 0
+    assert run_cli(["db", "top", db, "--shape", path, "--layer", "B", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out.split("\n", 1)[1])
+    want = plan(load(path, layer="B"), count=12).to_json()
+    assert got["shape"]["key"] == want["shape"]["key"] and got["grasps"] == want["grasps"]
 
 
 def test_build_refuses_bad_arguments(parts, tmp_path):
@@ -225,7 +262,7 @@ def test_build_refuses_bad_arguments(parts, tmp_path):
             db.build(parts, mu=-1.0)
         with pytest.raises(InputError, match="workers"):
             db.build(parts, workers=0)
-        with pytest.raises(InputError, match="unknown plan option"):
+        with pytest.raises(InputError, match="unknown search option"):
             db.build(parts, cuont=3)
 
 
@@ -265,7 +302,7 @@ def test_export_round_trips(fmt, reference, tmp_path):
     if fmt == "parquet":
         pytest.importorskip("pyarrow", reason="parquet export needs pyarrow")
     out = tmp_path / f"g.{fmt}"
-    with GraspDatabase(reference[0], create=False) as db:
+    with GraspDatabase(reference[0], readonly=True) as db:
         n = db.export(out)
         rows = db.rows()
     assert n == len(rows) > 0
@@ -380,7 +417,7 @@ def test_dask_cluster_gives_the_same_rows(parts, reference, tmp_path):
 
 def test_missing_scheduler_is_a_clear_error(parts, tmp_path, monkeypatch):
     pytest.importorskip("distributed", reason="needs the dist extra (dask)")
-    monkeypatch.setattr("planargrasp.database._CONNECT_TIMEOUT", "1s")
+    monkeypatch.setattr("planargrasp.database._build._CONNECT_TIMEOUT", "1s")
     with GraspDatabase(tmp_path / "g.sqlite") as db:
         with pytest.raises(DatabaseError, match="tcp://127.0.0.1:9"):
             db.build(parts[:1], scheduler="tcp://127.0.0.1:9", count=COUNT)
@@ -399,3 +436,70 @@ def test_ctrl_c_keeps_whole_results(parts, tmp_path):
     with GraspDatabase(db) as g:
         assert g.integrity_check() == "ok"
         assert 2 <= g.stats()["results"] < 24
+
+
+# -- databases written by planargrasp 0.1.0 (schema 1) --------------------------------------
+
+
+def _fingerprint(path):
+    return path.read_bytes(), sorted(p.name for p in path.parent.iterdir())
+
+
+def test_schema_1_database_is_read_without_writing(tmp_path):
+    """Read-only: the 0.1.0 file is migrated in memory, never on disk, and answers as before."""
+    path = tmp_path / "old.sqlite"
+    path.write_bytes((V010 / "schema1.sqlite").read_bytes())
+    before = _fingerprint(path)
+    old = json.loads((V010 / "top_lshape.json").read_text())
+    with GraspDatabase(path, readonly=True) as db:
+        assert db.schema_version == SCHEMA_VERSION
+        got = db.top("l-shape", fingers=3, mu=0.5, count=16, top=4).to_json()
+        info = db.stats()
+    for key in ("indices", "points", "normals", "epsilon", "epsilon_linf", "min_friction"):
+        assert [g[key] for g in got["grasps"]] == [g[key] for g in old["grasps"]], key
+    assert got["contacts"] == old["contacts"] and got["center"] == old["center"]
+    assert got["stats"] == old["stats"] and got["planargrasp"] == "0.1.0"
+    assert (info["parts"], info["results"], info["grasps"]) == (4, 12, 24)
+    assert len(info["load_failures"]) == 1 and len(info["plan_failures"]) == 4
+    for argv in (["stats", path], ["top", path, "--shape", "l-shape", "--fingers", 3, "--mu", 0.5],
+                 ["export", path, "-o", "-"]):  # fmt: skip
+        assert run_cli(["db", *argv]) == 0
+    assert _fingerprint(path) == before
+
+
+def test_schema_1_database_is_migrated_in_place_by_a_writer(tmp_path):
+    path = tmp_path / "old.sqlite"
+    path.write_bytes((V010 / "schema1.sqlite").read_bytes())
+    with GraspDatabase(path, readonly=True) as db:
+        read_only = db.rows(), db.stats()["paramsets"]
+    with GraspDatabase(path) as db:
+        assert db.schema_version == SCHEMA_VERSION and db.integrity_check() == "ok"
+        assert db.rows() == read_only[0] and db.stats()["paramsets"] == read_only[1]
+        rows = db._con.execute("SELECT count(*) FROM grasps").fetchone()[0]
+        assert rows == 24
+        with pytest.raises(DatabaseError, match="failed: MultiplePartsError"):
+            db.top("two", fingers=2, mu=0.5)
+    con = sqlite3.connect(path)
+    assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+    columns = [r[1] for r in con.execute("PRAGMA table_info(grasps)")]
+    assert "record" in columns and "indices" not in columns
+    con.close()
+
+
+def test_a_failed_migration_leaves_the_file_as_it_was(tmp_path, monkeypatch):
+    from planargrasp.database import _schema
+
+    path = tmp_path / "old.sqlite"
+    path.write_bytes((V010 / "schema1.sqlite").read_bytes())
+
+    def broken(con):
+        con.execute("DROP TABLE grasps")
+        raise RuntimeError("disk on fire")
+
+    monkeypatch.setitem(_schema.MIGRATIONS, 1, (2, broken))
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        GraspDatabase(path)
+    con = sqlite3.connect(path)
+    assert con.execute("PRAGMA user_version").fetchone()[0] == 1
+    assert con.execute("SELECT count(*) FROM grasps").fetchone()[0] == 24
+    con.close()

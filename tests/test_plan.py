@@ -3,18 +3,14 @@ import json
 
 import numpy as np
 import pytest
+from helpers import V010, bundled
 from reference import epsilon_hull, fc_lp
 
 import planargrasp as pg
+from planargrasp._records import MARGINS
 from planargrasp.errors import InputError, MultiplePartsError
-from planargrasp.plan import Plan, plan
-
-
-@pytest.fixture(scope="module")
-def small_plan_setup():
-    shape = pg.load("shapes/l-shape.wkt")
-    contacts = pg.sample_contacts(shape, count=13)
-    return shape, contacts
+from planargrasp.plan import plan
+from planargrasp.results import Plan
 
 
 def _brute_force(shape, contacts, m, mu):
@@ -30,12 +26,12 @@ def _brute_force(shape, contacts, m, mu):
 
 
 @pytest.mark.parametrize(("m", "mu"), [(2, 0.4), (3, 0.3), (4, 0.2)])
-def test_counts_and_top_order_match_brute_force(small_plan_setup, m, mu):
-    shape, contacts = small_plan_setup
+def test_counts_and_top_order_match_brute_force(l_shape_contacts, m, mu):
+    shape, contacts = l_shape_contacts
     result = plan(shape, fingers=m, mu=mu, count=len(contacts), top=8)
     fc, eps = _brute_force(shape, contacts, m, mu)
-    assert result.stats["candidates"] == len(list(itertools.combinations(range(13), m)))
-    assert result.stats["force_closure"] == len(fc)
+    assert result.stats.candidates == len(list(itertools.combinations(range(13), m)))
+    assert result.stats.force_closure == len(fc)
     assert len(result.grasps) == min(8, len(fc))
     # The plan's top k are the k largest reference margins, in order (ties within 1e-9).
     ref_sorted = np.sort(eps)[::-1][: len(result.grasps)]
@@ -48,19 +44,19 @@ def test_counts_and_top_order_match_brute_force(small_plan_setup, m, mu):
 
 
 def test_results_do_not_depend_on_chunk_size():
-    a = plan("shapes/star.wkt", fingers=3, mu=0.3, count=30, top=15, chunk=65536)
-    b = plan("shapes/star.wkt", fingers=3, mu=0.3, count=30, top=15, chunk=7)
+    a = plan(bundled("star.wkt"), fingers=3, mu=0.3, count=30, top=15, chunk=65536)
+    b = plan(bundled("star.wkt"), fingers=3, mu=0.3, count=30, top=15, chunk=7)
     np.testing.assert_array_equal(a.grasps.indices, b.grasps.indices)
     np.testing.assert_array_equal(a.grasps.epsilon, b.grasps.epsilon)
-    assert a.stats["force_closure"] == b.stats["force_closure"]
+    assert a.stats.force_closure == b.stats.force_closure
 
 
 def test_every_bundled_shape_plans(shape_file):
     shape = pg.load(shape_file, part="largest")
     result = plan(shape, fingers=3, mu=0.5, count=24, top=3)
-    assert result.stats["candidates"] == 2024
-    assert len(result.grasps) == min(3, result.stats["force_closure"])
-    assert result.stats["force_closure"] > 0
+    assert result.stats.candidates == 2024
+    assert len(result.grasps) == min(3, result.stats.force_closure)
+    assert result.stats.force_closure > 0
     assert np.all(result.grasps.epsilon > 0)
     assert np.all(np.diff(result.grasps.epsilon) <= 0)
 
@@ -69,14 +65,14 @@ def test_explicit_contacts_antipodal_closed_form():
     r, mu = 2.0, 0.5
     contacts = pg.Contacts(points=[[-r, 0], [r, 0]], normals=[[1, 0], [-1, 0]])
     result = plan(contacts, fingers=2, mu=mu, torque_scale=r)
-    assert result.stats["force_closure"] == 1
+    assert result.stats.force_closure == 1
     assert result.grasps.epsilon[0] == pytest.approx(mu / np.sqrt(mu**2 + 2))
     np.testing.assert_array_equal(result.center, [0, 0])
-    assert plan(contacts, fingers=2, mu=0.0).stats["force_closure"] == 0
+    assert plan(contacts, fingers=2, mu=0.0).stats.force_closure == 0
 
 
-def test_rank_by_min_friction(small_plan_setup):
-    shape, contacts = small_plan_setup
+def test_rank_by_min_friction(l_shape_contacts):
+    shape, contacts = l_shape_contacts
     result = plan(shape, fingers=3, mu=0.6, count=13, top=5, rank_by="min_friction")
     assert np.all(np.diff(result.grasps.min_friction) >= 0)
     assert np.all(result.grasps.min_friction <= 0.6)
@@ -84,8 +80,8 @@ def test_rank_by_min_friction(small_plan_setup):
     assert np.all(np.diff(lin.grasps.epsilon_linf) <= 0)
 
 
-def test_min_separation_against_brute_force(small_plan_setup):
-    shape, contacts = small_plan_setup
+def test_min_separation_against_brute_force(l_shape_contacts):
+    shape, contacts = l_shape_contacts
     d = 25.0  # neighbouring contacts are about 17 apart
     result = plan(shape, fingers=3, mu=0.4, count=13, top=100, min_separation=d)
     fc, _ = _brute_force(shape, contacts, 3, 0.4)
@@ -95,22 +91,22 @@ def test_min_separation_against_brute_force(small_plan_setup):
         for row in fc
         if all(np.linalg.norm(p[a] - p[b]) >= d for a, b in itertools.combinations(row, 2))
     ]
-    assert result.stats["force_closure"] == len(ok)
-    assert result.stats["separated_out"] > 0
+    assert result.stats.force_closure == len(ok)
+    assert result.stats.separated_out > 0
 
 
 def test_budget_samples_uniformly_and_says_so():
-    a = plan("shapes/hexagon.geojson", fingers=3, mu=0.4, count=40, budget=500, rng=3)
-    b = plan("shapes/hexagon.geojson", fingers=3, mu=0.4, count=40, budget=500, rng=3)
-    assert a.stats["sampled"] and a.stats["candidates"] == 500
-    assert a.stats["total_sets"] == 9880
+    a = plan(bundled("hexagon.geojson"), fingers=3, mu=0.4, count=40, budget=500, rng=3)
+    b = plan(bundled("hexagon.geojson"), fingers=3, mu=0.4, count=40, budget=500, rng=3)
+    assert a.stats.sampled and a.stats.candidates == 500
+    assert a.stats.total_sets == 9880
     np.testing.assert_array_equal(a.grasps.indices, b.grasps.indices)
-    full = plan("shapes/hexagon.geojson", fingers=3, mu=0.4, count=40, budget=10**6)
-    assert not full.stats["sampled"] and full.stats["candidates"] == 9880
+    full = plan(bundled("hexagon.geojson"), fingers=3, mu=0.4, count=40, budget=10**6)
+    assert not full.stats.sampled and full.stats.candidates == 9880
 
 
 def test_check_access_blocks_contacts_across_a_hole():
-    shape = pg.load("shapes/plate-with-hole.wkt")
+    shape = pg.load(bundled("plate-with-hole.wkt"))
     contacts = pg.sample_contacts(shape, count=60)
     on_hole = contacts.ring == 1
     from planargrasp.plan import reachable
@@ -120,13 +116,13 @@ def test_check_access_blocks_contacts_across_a_hole():
     free = reachable(shape, contacts, 5.0)
     assert free.all()
     result = plan(shape, fingers=3, count=60, check_access=True, approach_length=20.0)
-    assert result.stats["usable_contacts"] == int((~on_hole).sum())
+    assert result.stats.usable_contacts == int((~on_hole).sum())
     assert not np.isin(result.grasps.indices, np.flatnonzero(on_hole)).any()
 
 
 def test_diversity_spreads_the_top_grasps():
-    dense = plan("shapes/square.geojson", fingers=2, mu=0.3, count=80, top=5)
-    spread = plan("shapes/square.geojson", fingers=2, mu=0.3, count=80, top=5, diversity=8.0)
+    dense = plan(bundled("square.geojson"), fingers=2, mu=0.3, count=80, top=5)
+    spread = plan(bundled("square.geojson"), fingers=2, mu=0.3, count=80, top=5, diversity=8.0)
     assert len(spread.grasps) == 5
     c = spread.contacts
     for a, b in itertools.combinations(range(5), 2):
@@ -137,20 +133,72 @@ def test_diversity_spreads_the_top_grasps():
 
 
 def test_json_round_trip(tmp_path):
-    result = plan("shapes/plate-with-hole.wkt", fingers=3, mu=0.5, count=20, top=4)
+    result = plan(bundled("plate-with-hole.wkt"), fingers=3, mu=0.5, count=20, top=4)
     data = result.to_json()
-    assert data["schema"] == "planargrasp.plan/1"
-    assert {"indices", "points", "normals", "epsilon", "min_friction"} <= set(data["grasps"][0])
+    assert data["schema"] == "planargrasp.plan/2"
+    assert set(data["grasps"][0]) == {
+        "rank", "indices", "points", "normals", "s", "ring", "force_closure", "epsilon",
+        "epsilon_linf", "min_friction",
+    }  # fmt: skip
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(data))
     back = Plan.from_json(path)
-    for name in ("indices", "points", "normals", "epsilon", "epsilon_linf", "min_friction"):
+    for name in ("indices", "points", "normals", "force_closure", *MARGINS):
         np.testing.assert_array_equal(getattr(back.grasps, name), getattr(result.grasps, name))
-    np.testing.assert_array_equal(back.contacts.points, result.contacts.points)
+    for name in ("points", "normals", "s", "ring", "edge", "ring_length"):
+        np.testing.assert_array_equal(getattr(back.contacts, name), getattr(result.contacts, name))
     assert back.shape.key == result.shape.key
-    assert back.stats == json.loads(json.dumps(result.to_json()["stats"]))
+    assert back.params == result.params and back.stats == result.stats
+    np.testing.assert_array_equal(back.center, result.center)
+    assert back.torque_scale == result.torque_scale and back.conventions == result.conventions
+    assert back.to_json() == json.loads(json.dumps(data))
     with pytest.raises(InputError, match="schema"):
         Plan.from_json({"schema": "other"})
+    with pytest.raises(InputError, match="not a complete"):
+        Plan.from_json({**data, "contacts": None})
+
+
+def test_plan_json_of_version_0_1_still_reads():
+    """A planargrasp.plan/1 file (written by 0.1.0) loads, with the same grasps as today."""
+    old = json.loads((V010 / "plan1.json").read_text())
+    back = Plan.from_json(V010 / "plan1.json")
+    assert old["schema"] == "planargrasp.plan/1" and back.version == "0.1.0"
+    assert back.params == pg.PlanParams(fingers=3, mu=0.5, count=20, top=4)
+    for k, row in enumerate(old["grasps"]):
+        assert back.grasps.indices[k].tolist() == row["indices"]
+        assert back.grasps.normals[k].tolist() == row["normals"]
+        assert [float(back.grasps.epsilon[k])] == [row["epsilon"]]
+    assert back.grasps.force_closure.all()
+    assert back.stats.force_closure == old["stats"]["force_closure"]
+    again = plan(bundled("plate-with-hole.wkt"), back.params)
+    np.testing.assert_array_equal(again.grasps.indices, back.grasps.indices)
+    np.testing.assert_array_equal(again.grasps.epsilon, back.grasps.epsilon)
+
+
+def test_params_and_keywords_are_one_api():
+    params = pg.PlanParams(fingers=2, mu=0.3, count=12, top=3)
+    a = plan(bundled("square.geojson"), params)
+    b = plan(bundled("square.geojson"), fingers=2, mu=0.3, count=12, top=3)
+    c = plan(bundled("square.geojson"), params.replace(top=5), top=3)
+    assert a.params == b.params == c.params == params
+    assert a.to_json()["grasps"] == b.to_json()["grasps"] == c.to_json()["grasps"]
+    with pytest.raises(InputError, match="unknown plan option"):
+        plan(bundled("square.geojson"), cuont=3)
+    with pytest.raises(InputError, match="rng: a plan records its seed"):
+        plan(bundled("square.geojson"), rng=np.random.default_rng(0))
+
+
+def test_final_margins_are_the_kernels():
+    """The top grasps' margins, taken from the search, equal the batch functions' values."""
+    result = plan(bundled("star.wkt"), fingers=3, mu=0.4, count=24, top=6, method="paper")
+    g, c, rho = result.grasps, result.center, result.torque_scale
+    kw = {"center": c, "torque_scale": rho}
+    np.testing.assert_array_equal(g.epsilon, pg.epsilon(g.points, g.normals, 0.4, **kw))
+    np.testing.assert_array_equal(
+        g.epsilon_linf, pg.epsilon(g.points, g.normals, 0.4, norm="linf", **kw)
+    )
+    np.testing.assert_array_equal(g.min_friction, pg.min_friction(g.points, g.normals))
+    np.testing.assert_array_equal(g.force_closure, pg.force_closure(g.points, g.normals, 0.4))
 
 
 @pytest.mark.parametrize(
@@ -170,7 +218,7 @@ def test_json_round_trip(tmp_path):
 )
 def test_bad_arguments(kwargs, match):
     with pytest.raises(InputError, match=match):
-        plan("shapes/square.geojson", count=8, **kwargs)
+        plan(bundled("square.geojson"), count=8, **kwargs)
 
 
 def test_several_parts_are_refused():
@@ -183,18 +231,18 @@ def test_several_parts_are_refused():
 
 
 def test_no_force_closure_gives_an_empty_batch():
-    result = plan("shapes/disk.wkt", fingers=3, mu=0.0, count=12)
-    assert result.stats["force_closure"] == 0 and len(result.grasps) == 0
+    result = plan(bundled("disk.wkt"), fingers=3, mu=0.0, count=12)
+    assert result.stats.force_closure == 0 and len(result.grasps) == 0
     assert result.grasps.indices.shape == (0, 3)
 
 
 @pytest.mark.parametrize(
     ("source", "m", "mu", "top", "diversity"),
     [
-        ("shapes/gear.svg", 3, 0.5, 5, 0.0),
-        ("shapes/star.wkt", 4, 0.4, 10, 0.0),
-        ("shapes/l-shape.wkt", 3, 0.6, 4, 6.0),
-        ("shapes/triangle.wkt", 2, 0.8, 3, 0.0),
+        (bundled("gear.svg"), 3, 0.5, 5, 0.0),
+        (bundled("star.wkt"), 4, 0.4, 10, 0.0),
+        (bundled("l-shape.wkt"), 3, 0.6, 4, 6.0),
+        (bundled("triangle.wkt"), 2, 0.8, 3, 0.0),
     ],
 )
 def test_min_friction_ranking_matches_scoring_every_grasp(source, m, mu, top, diversity):
@@ -214,10 +262,10 @@ def test_min_friction_ranking_matches_scoring_every_grasp(source, m, mu, top, di
 @pytest.mark.parametrize(
     ("source", "m", "top", "diversity"),
     [
-        ("shapes/gear.svg", 3, 5, 0.0),
-        ("shapes/star.wkt", 4, 10, 0.0),
-        ("shapes/l-shape.wkt", 3, 4, 6.0),
-        ("shapes/hexagon.geojson", 5, 3, 0.0),
+        (bundled("gear.svg"), 3, 5, 0.0),
+        (bundled("star.wkt"), 4, 10, 0.0),
+        (bundled("l-shape.wkt"), 3, 4, 6.0),
+        (bundled("hexagon.geojson"), 5, 3, 0.0),
     ],
 )
 def test_epsilon_linf_ranking_matches_scoring_every_grasp(source, m, top, diversity):
@@ -255,7 +303,7 @@ def test_near_marginal_float_grasps_only_flip_at_rounding_level():
     from planargrasp import closure
 
     mu = float(np.tan(np.radians(30)))
-    shape = pg.load("shapes/hexagon.geojson")
+    shape = pg.load(bundled("hexagon.geojson"))
     c = pg.sample_contacts(shape, count=24)
     idx = np.array(list(itertools.combinations(range(24), 4)))
     p, n = c.points[idx], c.normals[idx]
@@ -272,4 +320,4 @@ def test_near_marginal_float_grasps_only_flip_at_rounding_level():
     assert np.all(eps[verdicts[1] & ~flips] > 0)
     exact = plan(shape, fingers=4, mu=mu, count=24, top=5)
     paper = plan(shape, fingers=4, mu=mu, count=24, top=5, method="paper")
-    assert paper.stats["force_closure"] >= exact.stats["force_closure"]
+    assert paper.stats.force_closure >= exact.stats.force_closure

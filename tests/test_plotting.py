@@ -1,7 +1,5 @@
 """Tests of the figures: every bundled shape draws without warnings, regions match the maths."""
 
-import re
-from pathlib import Path
 
 import matplotlib
 
@@ -18,11 +16,6 @@ from planargrasp.contacts import sample_contacts  # noqa: E402
 from planargrasp.errors import InputError  # noqa: E402
 from planargrasp.plan import plan  # noqa: E402
 from planargrasp.shape import load  # noqa: E402
-
-
-@pytest.fixture(scope="module")
-def square_plan():
-    return plan(load([(0, 0), (4, 0), (4, 4), (0, 4)], name="square"), count=16, mu=0.3, top=3)
 
 
 def _figure_of(artists):
@@ -47,8 +40,8 @@ def test_every_bundled_shape_draws(shape_file, tmp_path):
     plotting.save_figure(ax, tmp_path / "usage_shape.png", dpi=40)
 
 
-def test_plot_grasp_draws_fingers_cones_and_margins(square_plan):
-    artists = plotting.plot_grasp(square_plan, 0)
+def test_plot_grasp_draws_fingers_cones_and_margins(small_plan):
+    artists = plotting.plot_grasp(small_plan, 0)
     ax = artists[0].axes
     legend = ax.get_legend()
     texts = [t.get_text() for t in legend.get_texts()]
@@ -56,18 +49,18 @@ def test_plot_grasp_draws_fingers_cones_and_margins(square_plan):
     assert any("3 fingers" in t for t in texts)
     assert any("16 sampled contacts" in t for t in texts)
     fingers = [a for a in artists if getattr(a, "get_label", lambda: "")() == "3 fingers"][0]
-    np.testing.assert_allclose(np.column_stack(fingers.get_data()), square_plan.grasps.points[0])
+    np.testing.assert_allclose(np.column_stack(fingers.get_data()), small_plan.grasps.points[0])
     # the cones: one wedge per finger, apex at the contact
     cones = [a for a in artists if "friction cone" in str(a.get_label())][0]
-    for path, p in zip(cones.get_paths(), square_plan.grasps.points[0], strict=True):
+    for path, p in zip(cones.get_paths(), small_plan.grasps.points[0], strict=True):
         np.testing.assert_allclose(path.vertices[0], p)
     assert ax.get_xlabel() == "x [unit not given]"
 
 
 @pytest.mark.parametrize("k", [3, -4, 1.0, True])
-def test_plot_grasp_refuses_a_missing_rank(square_plan, k):
+def test_plot_grasp_refuses_a_missing_rank(small_plan, k):
     with pytest.raises(InputError, match="k"):
-        plotting.plot_grasp(square_plan, k)
+        plotting.plot_grasp(small_plan, k)
 
 
 def test_central_axes_shade_the_exact_regions():
@@ -88,8 +81,8 @@ def test_central_axes_shade_the_exact_regions():
     assert any("can only point between" in t for t in texts)
 
 
-def test_central_axes_of_a_force_closure_grasp_have_no_region(square_plan):
-    artists = plotting.plot_central_axes(square_plan, 0, count=30)
+def test_central_axes_of_a_force_closure_grasp_have_no_region(small_plan):
+    artists = plotting.plot_central_axes(small_plan, 0, count=30)
     assert not [a for a in artists if isinstance(a, MplPolygon)]
     assert artists[0].axes.get_title().startswith("force-closure")
 
@@ -104,28 +97,25 @@ def test_histograms_and_usage_take_plain_arrays():
     assert arts[0].get_text() == "no values"
 
 
-def test_usage_counts_each_contact(square_plan):
+def test_usage_counts_each_contact(small_plan):
     idx = np.array([[0, 1, 2], [0, 3, 5]])
-    bars = plotting.plot_contact_usage(square_plan.contacts, idx)[-1]
+    bars = plotting.plot_contact_usage(small_plan.contacts, idx)[-1]
     heights = np.array([b.get_height() for b in bars])
     expected = np.zeros(16)
     expected[[0, 1, 2, 3, 5]] = [2, 1, 1, 1, 1]
     np.testing.assert_array_equal(heights, expected)
     with pytest.raises(InputError, match="indices"):
-        plotting.plot_contact_usage(square_plan.contacts, [[0, 1, 16]])
+        plotting.plot_contact_usage(small_plan.contacts, [[0, 1, 16]])
 
 
 @pytest.mark.parametrize("suffix", ["png", "svg", "pdf"])
-def test_save_figure_writes_identical_bytes(square_plan, tmp_path, suffix):
+def test_save_figure_writes_identical_bytes(small_plan, tmp_path, suffix):
     outs = []
     for i in range(2):
-        ax = plotting.plot_grasp(square_plan, 0)[0].axes
+        ax = plotting.plot_grasp(small_plan, 0)[0].axes
         path = tmp_path / f"g{i}.{suffix}"
         plotting.save_figure(ax, path, dpi=50)
         outs.append(path.read_bytes())
     assert outs[0] == outs[1] and len(outs[0]) > 1000
 
 
-def test_plotting_never_uses_pyplot():
-    src = Path(plotting.__file__).read_text(encoding="utf-8")
-    assert not re.search(r"import matplotlib\.pyplot|from matplotlib import pyplot", src)

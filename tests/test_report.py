@@ -10,17 +10,9 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from planargrasp.errors import InputError  # noqa: E402
-from planargrasp.plan import plan  # noqa: E402
 from planargrasp.report import GALLERY_PER_PAGE, page_count, write_report  # noqa: E402
-from planargrasp.shape import load  # noqa: E402
 
 PAGE = re.compile(rb"/Type\s*/Page(?![a-zA-Z])")
-
-
-@pytest.fixture(scope="module")
-def small_plan():
-    shape = load([(0, 0), (6, 0), (6, 2), (2, 2), (2, 5), (0, 5)], name="ell")
-    return plan(shape, fingers=3, count=14, mu=0.4, top=2)
 
 
 def test_pdf_has_the_expected_pages_and_the_same_bytes(small_plan, tmp_path):
@@ -29,7 +21,7 @@ def test_pdf_has_the_expected_pages_and_the_same_bytes(small_plan, tmp_path):
     write_report(small_plan, b)
     data = a.read_bytes()
     assert data.startswith(b"%PDF")
-    assert len(PAGE.findall(data)) == page_count(len(small_plan.grasps)) == 5
+    assert len(PAGE.findall(data)) == page_count(len(small_plan.grasps)) == 6
     assert data == b.read_bytes()
     assert b"CreationDate" not in data
 

@@ -4,6 +4,7 @@ import json
 import numpy as np
 import pytest
 import shapely
+from helpers import bundled
 from shapely.geometry import MultiPolygon, Polygon
 
 import planargrasp as pg
@@ -297,12 +298,12 @@ def test_errors_share_a_base_and_valueerror():
 
 
 def test_svg_units_are_recorded_and_converted():
-    gear = pg.load("shapes/gear.svg")
+    gear = pg.load(bundled("gear.svg"))
     assert gear.units == "mm" and gear.mm_per_unit == pytest.approx(1.0)
-    inches = pg.load("shapes/gear.svg", units="in")
+    inches = pg.load(bundled("gear.svg"), units="in")
     assert inches.units == "in"
     assert inches.area == pytest.approx(gear.area / 25.4**2)
-    icon = pg.load("shapes/icon-nut-fill.svg")
+    icon = pg.load(bundled("icon-nut-fill.svg"))
     assert icon.units == "px" and icon.mm_per_unit == pytest.approx(25.4 / 96)
 
 
@@ -319,17 +320,17 @@ def test_svg_stroke_option_through_load(tmp_path):
 
 
 def test_dxf_units_and_layer_through_load():
-    flange = pg.load("shapes/flange.dxf")
+    flange = pg.load(bundled("flange.dxf"))
     assert flange.units == "mm" and len(flange.geometry.interiors) == 6
-    assert pg.load("shapes/flange.dxf", units="cm").area == pytest.approx(flange.area / 100)
+    assert pg.load(bundled("flange.dxf"), units="cm").area == pytest.approx(flange.area / 100)
 
 
 def test_mesh_silhouette_and_section_through_load():
-    top = pg.load("shapes/bracket.stl")
-    cut = pg.load("shapes/bracket.stl", height=3.0)
+    top = pg.load(bundled("bracket.stl"))
+    cut = pg.load(bundled("bracket.stl"), height=3.0)
     assert top.units is None and len(top.geometry.interiors) == 2
     assert cut.area == pytest.approx(top.area, rel=1e-6)
-    side = pg.load("shapes/bracket.stl", axis="x")
+    side = pg.load(bundled("bracket.stl"), axis="x")
     assert side.area < top.area
     with pytest.raises(InputError, match="unknown option"):
-        pg.load("shapes/bracket.stl", layer="0")
+        pg.load(bundled("bracket.stl"), layer="0")

@@ -4,7 +4,8 @@ The pipeline, one module per stage: :mod:`~planargrasp.shape` (load, validate) -
 :mod:`~planargrasp.contacts` (sample points and inward normals) ->
 :mod:`~planargrasp.candidates` (m-finger contact sets, in chunks) ->
 :mod:`~planargrasp.closure` (exact test, margins) -> :mod:`~planargrasp.ranking` (top grasps),
-composed by :mod:`~planargrasp.plan`; then plots, reports and databases.
+composed by :mod:`~planargrasp.plan` with the options of :mod:`~planargrasp.params`, giving
+the carriers of :mod:`~planargrasp.results`; then plots, reports and databases.
 """
 
 from planargrasp import errors
@@ -12,14 +13,18 @@ from planargrasp._version import __version__
 from planargrasp.closure import epsilon, force_closure, min_friction, resists
 from planargrasp.contacts import Contacts, boundary_distance, sample_contacts
 from planargrasp.errors import PlanarGraspError
-from planargrasp.plan import Grasps, Plan, plan
+from planargrasp.params import PlanParams
+from planargrasp.plan import plan
+from planargrasp.results import Grasps, Plan, SearchStats
 from planargrasp.shape import Shape, load
 
 __all__ = [
     "Contacts",
     "Grasps",
     "Plan",
+    "PlanParams",
     "PlanarGraspError",
+    "SearchStats",
     "Shape",
     "__version__",
     "boundary_distance",

@@ -492,11 +492,21 @@ def force_closure(
     >>> force_closure([[1, 0], [-1, 0]], [[-1, 0], [1, 0]], 0.0)
     array(False)
     """
-    if method not in ("exact", "paper", "lp"):
-        raise InputError(f"method: expected 'exact', 'paper' or 'lp', got {method!r}")
+    _as_method(method)
     chunk = _as_chunk(chunk)
     p, n, mu_f, c, rho, batch, m = _flat(points, normals, mu, center, torque_scale)
-    k = p.shape[0]
+    return _decide_batch(p, n, mu_f, c, rho, method, chunk).reshape(batch)
+
+
+def _as_method(method):
+    if method not in ("exact", "paper", "lp"):
+        raise InputError(f"method: expected 'exact', 'paper' or 'lp', got {method!r}")
+    return method
+
+
+def _decide_batch(p, n, mu_f, c, rho, method, chunk):
+    """Verdicts of ``(K, m, 2)`` contacts with per-candidate ``mu_f (K,)``, chunk by chunk."""
+    k, m = p.shape[:2]
     out = np.zeros(k, dtype=bool)
     for s in range(0, k, chunk):
         e = min(k, s + chunk)
@@ -506,7 +516,7 @@ def force_closure(
             continue
         w = _chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho)
         out[s:e] = _decide_chunk(w, m) if method == "exact" else _paper_chunk(w, m)
-    return out.reshape(batch)
+    return out
 
 
 def _as_chunk(chunk):
@@ -810,7 +820,9 @@ def _readonly(a):
     return a
 
 
-def prepare(points, normals, mu, *, center=(0.0, 0.0), torque_scale=1.0) -> ContactTable:
+def prepare(
+    points, normals, mu, *, center=(0.0, 0.0), torque_scale=1.0, validate: bool = True
+) -> ContactTable:
     """Precompute the per-contact and per-pair data of a shared contact set.
 
     Parameters
@@ -825,6 +837,11 @@ def prepare(points, normals, mu, *, center=(0.0, 0.0), torque_scale=1.0) -> Cont
         Reference point of the torques.
     torque_scale : float
         Torque scale ``rho > 0``.
+    validate : bool, default True
+        Check the arguments. ``False`` trusts them, for callers that hold validated carriers
+        (a :class:`~planargrasp.Contacts` and a :class:`~planargrasp.params.PlanParams`):
+        ``(N, 2)`` finite float arrays with non-zero normals, a finite ``mu >= 0``, a finite
+        centre and ``torque_scale > 0``.
 
     Returns
     -------
@@ -837,12 +854,16 @@ def prepare(points, normals, mu, *, center=(0.0, 0.0), torque_scale=1.0) -> Cont
     >>> force_closure_indices(t, [[0, 1], [0, 2]])
     array([ True, False])
     """
-    p, n = _as_contacts(points, normals)
-    if p.ndim != 2:
-        raise InputError(f"points: expected shape (N, 2), got {p.shape}")
-    mu_f = float(_as_mu(mu, ()))
-    c = _as_center(center)
-    rho = _as_scale(torque_scale)
+    if validate:
+        p, n = _as_contacts(points, normals)
+        if p.ndim != 2:
+            raise InputError(f"points: expected shape (N, 2), got {p.shape}")
+        mu_f = float(_as_mu(mu, ()))
+        c = _as_center(center)
+        rho = _as_scale(torque_scale)
+    else:
+        p, n = np.asarray(points, dtype=float), np.asarray(normals, dtype=float)
+        mu_f, c, rho = float(mu), np.asarray(center, dtype=float), float(torque_scale)
     w1, w2, mg = _contact_wrenches(p[:, 0], p[:, 1], n[:, 0], n[:, 1], mu_f, c[0], c[1], rho)
     wrench = np.stack([*w1, *w2, mg])
     nu = n / np.hypot(n[:, 0], n[:, 1])[:, None]
@@ -1244,8 +1265,10 @@ def _reach(su, nu, w):
     return np.maximum(d1, d2) / nu
 
 
-def force_closure_indices(table: ContactTable, indices, *, chunk: int = CHUNK):
-    """Exact force closure of contact subsets of a shared contact set.
+def force_closure_indices(
+    table: ContactTable, indices, *, method: Method = "exact", chunk: int = CHUNK
+):
+    """Force closure of contact subsets of a shared contact set.
 
     Parameters
     ----------
@@ -1253,18 +1276,27 @@ def force_closure_indices(table: ContactTable, indices, *, chunk: int = CHUNK):
         From :func:`prepare`.
     indices : (K, m) int
         Contact indices of each candidate (sorted within each row before use).
+    method : {"exact", "paper", "lp"}
+        As in :func:`force_closure`; only ``"exact"`` uses the precomputed pair tables.
     chunk : int
         Candidates evaluated at once (memory bound).
 
     Returns
     -------
     (K,) bool
-        Bit-identical to ``force_closure(points[s], normals[s], mu, center=...,
-        torque_scale=...)`` with ``s`` the row-sorted indices.
+        Bit-identical to ``force_closure(points[s], normals[s], mu, method=method,
+        center=..., torque_scale=...)`` with ``s`` the row-sorted indices.
     """
+    _as_method(method)
     chunk = _as_chunk(chunk)
     idx = _as_indices(table, indices)
     k, m = idx.shape
+    if method != "exact":
+        mu_f = np.full(k, table.mu)
+        return _decide_batch(
+            table.points[idx], table.normals[idx], mu_f, table.center, table.torque_scale,
+            method, chunk,
+        )  # fmt: skip
     use_triples = m >= 4 and table.size <= TRIPLE_TABLE_MAX_N
     out = np.zeros(k, dtype=bool)
     for s in range(0, k, chunk):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import InitVar, dataclass
 
 import numpy as np
 
@@ -11,7 +11,10 @@ from planargrasp._arrays import readonly
 from planargrasp.errors import InputError
 from planargrasp.shape import Shape
 
-__all__ = ["Contacts", "sample_contacts", "boundary_distance"]
+__all__ = ["Contacts", "sample_contacts", "boundary_distance", "DEFAULT_COUNT"]
+
+#: Contacts sampled when neither ``count`` nor ``spacing`` is given.
+DEFAULT_COUNT = 64
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,6 +37,9 @@ class Contacts:
         Index of the ring edge (from vertex ``edge`` to ``edge + 1``) each contact lies on.
     ring_length : (R,) float, optional
         Length of every ring, for distances along the boundary.
+    unit_normals : bool, default False
+        The normals are unit already (read back from a record): keep them bit for bit instead
+        of normalising them again, which can move their last bit.
 
     Notes
     -----
@@ -48,8 +54,9 @@ class Contacts:
     ring: np.ndarray | None = None
     edge: np.ndarray | None = None
     ring_length: np.ndarray | None = None
+    unit_normals: InitVar[bool] = False
 
-    def __post_init__(self):
+    def __post_init__(self, unit_normals):
         points = np.asarray(self.points, dtype=float)
         normals = np.asarray(self.normals, dtype=float)
         if points.ndim != 2 or points.shape[1] != 2:
@@ -64,7 +71,11 @@ class Contacts:
         if (norm == 0).any():
             raise InputError(f"normals: zero-length normal at index {int(np.argmin(norm))}")
         object.__setattr__(self, "points", readonly(points, float))
-        object.__setattr__(self, "normals", readonly(normals / norm[:, None], float))
+        if not unit_normals:
+            normals = normals / norm[:, None]
+        elif np.abs(norm - 1.0).max(initial=0.0) > 1e-12:
+            raise InputError("normals: unit_normals=True, but some normals are not unit vectors")
+        object.__setattr__(self, "normals", readonly(normals, float))
         n = len(points)
         for name, dtype in (("s", float), ("ring", np.int64), ("edge", np.int64)):
             value = getattr(self, name)
@@ -220,7 +231,7 @@ def sample_contacts(
     starts = np.concatenate([[0.0], np.cumsum(span)])
     total = starts[-1]
     if count is None:
-        count = 64 if spacing is None else max(1, math.ceil(total / spacing - 1e-12))
+        count = DEFAULT_COUNT if spacing is None else max(1, math.ceil(total / spacing - 1e-12))
     count = int(count)
 
     u = (np.arange(count) + 0.5) * (total / count)

@@ -11,6 +11,9 @@ __all__ = [
     "NoRegionError",
     "SelfIntersectionError",
     "MultiplePartsError",
+    "DatabaseError",
+    "SchemaVersionError",
+    "BuildError",
 ]
 
 
@@ -57,3 +60,15 @@ class SelfIntersectionError(GeometryError):
 
 class MultiplePartsError(GeometryError):
     """Several disjoint parts where one is needed; ``part=`` selects one."""
+
+
+class DatabaseError(PlanarGraspError):
+    """A grasp database cannot be opened, read or written, or a query has no answer."""
+
+
+class SchemaVersionError(DatabaseError):
+    """The database file has a schema version this planargrasp cannot read or migrate."""
+
+
+class BuildError(DatabaseError):
+    """A build finished but some parts failed (their errors are recorded in the database)."""

@@ -271,7 +271,10 @@ def _draw_fingers(ax, p, n, mu, length, *, labels=True, marker_size=7.0, fontsiz
     return artists
 
 
-def _verdict(p, n, mu):
+def _verdict(p, n, mu, known):
+    """Return the exact verdict: ``known`` when the caller has it (a plan's), else compute it."""
+    if known is not None:
+        return bool(known)
     from planargrasp.closure import force_closure
 
     return bool(force_closure(p, n, mu, method="exact"))
@@ -290,6 +293,7 @@ def draw_grasp(
     legend: bool | str = True,
     cone_length: float | None = None,
     compact: bool = False,
+    force_closure: bool | None = None,
 ):
     """Draw one grasp: the part, the fingers, their friction cones and inward normals.
 
@@ -320,6 +324,8 @@ def draw_grasp(
         size.
     compact : bool, default False
         Small multiples: smaller markers, no legend box outside, short title.
+    force_closure : bool, optional
+        The grasp's exact verdict, when known (a plan's); default: the exact test decides.
 
     Returns
     -------
@@ -364,7 +370,7 @@ def draw_grasp(
     x0, y0, x1, y1 = ws.view_box(p, None if shape is None else shape.bounds, pad=0.12)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
-    fc = _verdict(p, n, mu)
+    fc = _verdict(p, n, mu, force_closure)
     if title is None:
         title = "force-closure" if fc else "not force-closure"
         if not compact:
@@ -437,7 +443,7 @@ def _plan_grasp(plan, k):
         "epsilon_linf": float(g.epsilon_linf[k]),
         "min_friction": float(g.min_friction[k]),
     }
-    return k, g.points[k], g.normals[k], float(plan.params["mu"]), margins
+    return k, g.points[k], g.normals[k], plan.params.mu, margins, bool(g.force_closure[k])
 
 
 def plot_grasp(plan, k: int = 0, ax=None, **options):
@@ -464,12 +470,15 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
         ax = plot_grasp(result, 0)[0].axes
         save_figure(ax, "best.png")
     """
-    k, p, n, mu, margins = _plan_grasp(plan, k)
+    k, p, n, mu, margins, fc = _plan_grasp(plan, k)
     options.setdefault("title", None)
     if options["title"] is None and not options.get("compact"):
         name = plan.shape.name if plan.shape is not None else "contacts"
         options["title"] = f"{name}: grasp #{k + 1}, {len(p)} fingers, μ = {mu:.3g}"
-    return draw_grasp(plan.shape, p, n, mu, ax, samples=plan.contacts, margins=margins, **options)
+    return draw_grasp(
+        plan.shape, p, n, mu, ax, samples=plan.contacts, margins=margins, force_closure=fc,
+        **options,
+    )  # fmt: skip
 
 
 # --------------------------------------------------------------------------------------------
@@ -523,6 +532,7 @@ def draw_central_axes(
     title: str | None = None,
     legend: bool = True,
     inset: bool = True,
+    force_closure: bool | None = None,
 ):
     """Draw the paper's central-axis figure of one grasp, with the exact torque regions.
 
@@ -546,6 +556,8 @@ def draw_central_axes(
         Legend below the axes.
     inset : bool, default True
         The dial of net force directions (reachable / blocked) in the upper-right corner.
+    force_closure : bool, optional
+        The grasp's exact verdict, when known (a plan's); default: the exact test decides.
 
     Returns
     -------
@@ -682,7 +694,7 @@ def draw_central_axes(
     if inset:
         ins, arcs = _draw_directions_inset(ax, n, mu, bounds=(*corner, 0.24, 0.24))
         artists.append(ins)
-    fc = _verdict(p, n, mu)
+    fc = _verdict(p, n, mu, force_closure)
     if title is None:
         title = _central_title(fc, found, arcs, area_box)
     ax.set_title(title, fontsize="medium")
@@ -765,8 +777,8 @@ def plot_central_axes(plan, k: int = 0, ax=None, **options):
     -------
     list of matplotlib.artist.Artist
     """
-    k, p, n, mu, _ = _plan_grasp(plan, k)
-    return draw_central_axes(plan.shape, p, n, mu, ax, **options)
+    k, p, n, mu, _, fc = _plan_grasp(plan, k)
+    return draw_central_axes(plan.shape, p, n, mu, ax, force_closure=fc, **options)
 
 
 # --------------------------------------------------------------------------------------------

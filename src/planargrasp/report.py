@@ -16,10 +16,10 @@ from typing import Literal
 
 import numpy as np
 
-from planargrasp import closure, plotting
+from planargrasp import plotting
 from planargrasp.errors import InputError
 
-__all__ = ["A4", "GALLERY_PER_PAGE", "page_count", "write_report"]
+__all__ = ["A4", "DISTRIBUTION_SAMPLE", "GALLERY_PER_PAGE", "page_count", "write_report"]
 
 #: A4 portrait in inches.
 A4 = (8.27, 11.69)
@@ -113,18 +113,13 @@ def _part_page(plan, fig):
             ("torque scale rho", plan.torque_scale),
         ],
     )
-    params = dict(p)
-    if "mu" in params:
-        params["mu"] = (
-            f"{params['mu']:.6g} (friction angle {math.degrees(math.atan(p['mu'])):.4g} deg)"
-        )
-        params.pop("friction_angle_deg", None)
+    params = p.to_json()
+    params["mu"] = f"{p.mu:.6g} (friction angle {p.friction_angle:.4g} deg)"
     text += _lines("Parameters", list(params.items()))
-    stats = {k: v for k, v in plan.stats.items() if k != "seconds"}
+    stats = {k: v for k, v in st.to_json().items() if k != "seconds"}
     text += _lines("Search", list(stats.items()))
     text += _lines("Conventions", list(plan.conventions.items()))
     bottom.text(0.02, 0.98, "\n".join(text), va="top", ha="left", fontdict=_MONO)
-    del st
 
 
 def _gallery_page(plan, fig, start, count):
@@ -164,29 +159,26 @@ def _grasp_page(plan, fig, k, *, count, rng):
     rows.append(
         f"epsilon (L1) = {_fmt(float(g.epsilon[k]))}   epsilon (Linf) = "
         f"{_fmt(float(g.epsilon_linf[k]))}   least mu for closure = "
-        f"{_fmt(float(g.min_friction[k]))}   plan mu = {_fmt(float(plan.params['mu']))}"
+        f"{_fmt(float(g.min_friction[k]))}   plan mu = {_fmt(plan.params.mu)}"
     )
     rows.append(f"coordinates in [{unit}]; normals point into the part; s = arc length")
     low.text(0.03, 0.95, "\n".join(rows), va="top", ha="left", fontdict=_MONO)
 
 
-#: Most force-closure grasps whose least friction the report computes (a seeded sample above).
-MIN_FRICTION_SAMPLE = 50_000
+#: Most force-closure grasps whose least friction ``planargrasp report`` asks the plan for
+#: (``plan(..., distribution=DISTRIBUTION_SAMPLE)``: a seeded sample above it).
+DISTRIBUTION_SAMPLE = 50_000
 
 
-def _least_friction(plan, fc_indices, rng):
-    """Least friction over every force-closure grasp, or a seeded sample; and a title."""
-    pick = np.arange(len(fc_indices))
-    if len(pick) > MIN_FRICTION_SAMPLE:
-        pick = np.sort(
-            np.random.default_rng(rng).choice(len(pick), MIN_FRICTION_SAMPLE, replace=False)
-        )
-    rows = np.asarray(fc_indices)[pick]
-    c = plan.contacts
-    values = closure.min_friction(c.points[rows], c.normals[rows])
-    if len(pick) < len(fc_indices):
-        return values, f"friction needed (sample of {len(pick):,} of {len(fc_indices):,})"
-    return values, None
+def _least_friction(plan):
+    """Return the plan's least friction over its force-closure grasps (or a sample), a title."""
+    if plan.fc_min_friction is not None:
+        return plan.fc_min_friction, None
+    d = plan.distribution
+    if d is None:
+        return None, None
+    title = f"friction needed (sample of {len(d.indices):,} of {d.total:,})" if d.sampled else None
+    return d.min_friction, title
 
 
 def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_title=None):
@@ -201,7 +193,7 @@ def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_ti
     plotting.plot_min_friction_histogram(
         mins,
         a2,
-        mu=float(plan.params["mu"]),
+        mu=plan.params.mu,
         marks=g.min_friction if fc_min_friction is not None else None,
     )
     if fc_epsilon is None:
@@ -252,7 +244,9 @@ def write_report(
         plan's ``fc_epsilon`` if it has them, else the top grasps only (said on the
         page).
     fc_min_friction : (F,) float, optional
-        Least friction of every force-closure grasp (default as above, ``fc_min_friction``).
+        Least friction of every force-closure grasp (default the plan's ``fc_min_friction``,
+        or its :attr:`~planargrasp.Plan.distribution` sample, which ``planargrasp report``
+        asks for; else the top grasps only).
     fc_indices : (F, m) int, optional
         Contact indices of every force-closure grasp, for the contact-usage view (default as
         above, ``fc_indices``).
@@ -271,7 +265,7 @@ def write_report(
     --------
     What ``planargrasp report SHAPE --out report.pdf`` does::
 
-        write_report(plan(shape), "report.pdf")
+        write_report(plan(shape, distribution=DISTRIBUTION_SAMPLE), "report.pdf")
     """
     if format not in ("pdf", "png"):
         raise InputError(f"format: expected 'pdf' or 'png', got {format!r}")
@@ -280,11 +274,10 @@ def write_report(
     path = Path(path)
     n = len(plan.grasps) if top is None else min(top, len(plan.grasps))
     fc_epsilon = plan.fc_epsilon if fc_epsilon is None else fc_epsilon
-    fc_min_friction = plan.fc_min_friction if fc_min_friction is None else fc_min_friction
     fc_indices = plan.fc_indices if fc_indices is None else fc_indices
     mf_title = None
-    if fc_min_friction is None and fc_indices is not None and len(fc_indices):
-        fc_min_friction, mf_title = _least_friction(plan, fc_indices, rng)
+    if fc_min_friction is None:
+        fc_min_friction, mf_title = _least_friction(plan)
 
     def pages():
         fig = _figure()

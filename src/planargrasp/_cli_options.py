@@ -1,0 +1,222 @@
+"""The command line's shared option groups: shape loading, the search (PlanParams), databases.
+
+Every subcommand that loads shapes takes :func:`add_loading_options`; every one that searches
+takes :func:`add_search_options`, whose flags are made from the fields of
+:class:`~planargrasp.params.PlanParams` (their ``cli`` metadata), and turns them back into one
+``PlanParams`` with :func:`params_from_args`, the one place the command line builds search
+parameters. Options a user did not give stay ``None`` here, so a database query can tell them
+from defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import types
+import typing
+from typing import Any
+
+from planargrasp.errors import InputError
+from planargrasp.params import PlanParams
+
+FORMATS = ("geojson", "wkt", "svg", "dxf", "mesh")
+
+
+def parser(**kwargs) -> argparse.ArgumentParser:
+    """Return an ArgumentParser that never takes abbreviations of long options."""
+    return argparse.ArgumentParser(allow_abbrev=False, **kwargs)
+
+
+# --------------------------------------------------------------------------------------------
+# shape loading
+# --------------------------------------------------------------------------------------------
+
+
+def add_loading_options(p: argparse.ArgumentParser) -> None:
+    """Add the ``shape loading`` group (every loader option; not the shape argument itself)."""
+    g = p.add_argument_group("shape loading")
+    g.add_argument(
+        "--input-format",
+        dest="shape_format",
+        choices=FORMATS,
+        help="read shapes as this format instead of guessing from the suffix",
+    )
+    g.add_argument(
+        "--part",
+        help="select one part: 'largest', an index (by decreasing area) or a GeoJSON feature id",
+    )
+    g.add_argument(
+        "--repair",
+        action="store_const",
+        const=True,
+        help="repair a self-intersecting outline with make_valid",
+    )
+    g.add_argument("--units", help="convert coordinates to this unit (mm, cm, m, in, ft, pt, px)")
+    g.add_argument(
+        "--stroke",
+        nargs="?",
+        const=True,
+        type=float,
+        metavar="WIDTH",
+        help="SVG: thicken stroke-only elements into outlines (optionally with WIDTH)",
+    )
+    g.add_argument("--layer", action="append", help="DXF: read only this layer (repeatable)")
+    g.add_argument("--axis", help="mesh: projection axis x, y or z (default z)")
+    g.add_argument(
+        "--height",
+        type=float,
+        help="mesh: cross-section at this height (shape units) instead of the silhouette",
+    )
+
+
+def load_options(args) -> dict[str, Any]:
+    """Return the :func:`planargrasp.load` keywords of the loading flags the user gave."""
+    options: dict[str, Any] = {}
+    if args.shape_format is not None:
+        options["format"] = args.shape_format
+    if args.repair:
+        options["repair"] = True
+    if args.units is not None:
+        options["units"] = args.units
+    if args.part is not None:
+        options["part"] = int(args.part) if args.part.lstrip("-").isdigit() else args.part
+    if args.stroke is not None:
+        options["stroke"] = args.stroke
+    if args.layer:
+        options["layer"] = args.layer if len(args.layer) > 1 else args.layer[0]
+    if args.axis is not None:
+        options["axis"] = args.axis
+    if args.height is not None:
+        options["height"] = args.height
+    return options
+
+
+# --------------------------------------------------------------------------------------------
+# the search: one flag per PlanParams field
+# --------------------------------------------------------------------------------------------
+
+_HINTS = typing.get_type_hints(PlanParams)
+
+
+def _kind(name: str):
+    """``(type, choices, is_flag)`` of a field, from its annotation."""
+    hint = _HINTS[name]
+    base = hint
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        base = next(a for a in typing.get_args(hint) if a is not type(None))
+    if typing.get_origin(base) is typing.Literal:
+        return str, typing.get_args(base), False
+    if base is bool:
+        return None, None, True
+    if typing.get_origin(base) is tuple:
+        return float, None, False
+    return base, None, False
+
+
+def add_search_options(p: argparse.ArgumentParser, *, grid=False, database=False) -> None:
+    """Add the ``contact sampling`` and ``grasp search`` groups, one flag per PlanParams field.
+
+    Parameters
+    ----------
+    grid : bool
+        ``--fingers`` and ``--mu`` (and ``--friction-angle``) take one or more values.
+    database : bool
+        Leave out the options that are not database parameters (the torque reference).
+    """
+    groups: dict[str, argparse._ArgumentGroup] = {}
+    exclusive: dict[str, Any] = {}
+    for f in dataclasses.fields(PlanParams):
+        cli = f.metadata["cli"]
+        if database and not f.metadata.get("database", True):
+            continue
+        group = groups.get(cli["group"]) or groups.setdefault(
+            cli["group"], p.add_argument_group(cli["group"])
+        )
+        kind, choices, flag = _kind(f.name)
+        many = grid and cli.get("grid", False)
+        kw: dict[str, Any] = {"dest": f.name, "help": cli["help"], "default": None}
+        if flag:
+            kw.update(action="store_const", const=True)
+        else:
+            kw.update(type=kind, metavar=cli.get("metavar"))
+            if choices:
+                kw.update(choices=choices, metavar=None)
+            if "nargs" in cli:
+                kw["nargs"] = cli["nargs"]
+            if many:
+                kw["nargs"] = "+"
+                kw["help"] = kw["help"].replace(" (default", ", one or more values (default")
+        where = group
+        if cli.get("exclusive") or f.name == "mu":
+            key = cli.get("exclusive", "friction")
+            where = exclusive.get(key) or exclusive.setdefault(
+                key, group.add_mutually_exclusive_group()
+            )
+        where.add_argument(cli["flag"], **kw)
+        if f.name == "mu":
+            where.add_argument(
+                "--friction-angle",
+                type=float,
+                nargs="+" if many else None,
+                metavar="DEG",
+                help="friction angle in degrees, mu = tan(angle)"
+                + (", one or more values" if many else ""),
+            )
+
+
+def _flag_of(name: str) -> str:
+    return PlanParams.__dataclass_fields__[name].metadata["cli"]["flag"]
+
+
+def _mu_of_angle(angle: float) -> float:
+    if not (math.isfinite(angle) and 0 <= angle < 90):
+        raise InputError(f"--friction-angle: expected degrees in [0, 90), got {angle:g}")
+    return math.tan(math.radians(angle))
+
+
+def search_options(args) -> dict[str, Any]:
+    """Return the PlanParams options the user gave (``--friction-angle`` turned into ``mu``)."""
+    given = {
+        f.name: getattr(args, f.name)
+        for f in dataclasses.fields(PlanParams)
+        if getattr(args, f.name, None) is not None
+    }
+    angle = getattr(args, "friction_angle", None)
+    if angle is not None:
+        given["mu"] = (
+            [_mu_of_angle(a) for a in angle] if isinstance(angle, list) else _mu_of_angle(angle)
+        )
+    if isinstance(given.get("center"), list):
+        given["center"] = tuple(given["center"])
+    return given
+
+
+def checked(make, *args, **kwargs):
+    """Call ``make`` (a PlanParams constructor), naming the flag in any error it raises."""
+    try:
+        return make(*args, **kwargs)
+    except InputError as exc:
+        name, sep, rest = str(exc).partition(": ")
+        if sep and name in PlanParams.__dataclass_fields__:
+            raise InputError(f"{_flag_of(name)}: {rest}") from None
+        raise
+
+
+def params_from_args(args) -> PlanParams:
+    """Return the one PlanParams of the search flags (defaults for what was not given)."""
+    return checked(PlanParams, **search_options(args))
+
+
+# --------------------------------------------------------------------------------------------
+# databases
+# --------------------------------------------------------------------------------------------
+
+
+def add_database_argument(p: argparse.ArgumentParser, *, creates=False) -> None:
+    """Add the database file, the first positional argument of every ``db`` subcommand."""
+    p.add_argument(
+        "database",
+        metavar="DB",
+        help="the database file" + (" (created if missing)" if creates else ""),
+    )

@@ -1,0 +1,380 @@
+"""The one record format: a plan, its grasps, contacts and shape as JSON objects and rows.
+
+Every output goes through here: :meth:`Plan.to_json` / :meth:`Plan.from_json`, the grasp
+database (a stored result is a plan record split in three: the part, the result record and one
+record per grasp), ``db export`` rows and the ``plan --csv`` rows. Adding a per-grasp field
+means adding it to :func:`grasp_records` and :func:`grasps_fields` (and to the carrier).
+
+This module maps to and from the carriers' *fields* (plain dicts of arrays and values); the
+carriers themselves live in :mod:`planargrasp.results`, which builds them from those fields.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import shapely
+
+from planargrasp.contacts import Contacts
+from planargrasp.errors import InputError
+from planargrasp.params import PlanParams
+from planargrasp.shape import Shape
+
+#: Schema of a plan record (:meth:`Plan.to_json`).
+PLAN_SCHEMA = "planargrasp.plan/2"
+
+#: The first schema: no per-grasp verdicts nor arc positions, params as the plan() keywords.
+PLAN_SCHEMA_V1 = "planargrasp.plan/1"
+
+#: The conventions every output states (see the README, "Conventions").
+CONVENTIONS = {
+    "normals": "unit, pointing into the material (the direction a finger pushes)",
+    "tangent": "t = rot90(n) = (-n_y, n_x)",
+    "cone_edges": "f = n +- mu t (unit normal component)",
+    "wrench": "w = (f_x, f_y, ((p - center) x f) / torque_scale)",
+    "force_closure": "strict: the origin is interior to the convex hull of the 2m "
+    "primitive wrenches (marginal grasps are not force-closure)",
+    "epsilon": "Ferrari-Canny L1: distance from the origin to the nearest facet of the hull "
+    "of the primitive wrenches; 0 if not force-closure",
+    "epsilon_linf": "the same on the Minkowski sum over contacts of {0, f_i1, f_i2}",
+    "min_friction": "infimum of mu at which the contacts are force-closure (inf if never)",
+    "orientation": "exteriors counter-clockwise, holes clockwise, y axis up",
+    "s": "arc length along the contact's ring from its first vertex, in the ring's direction",
+}
+
+#: The margins of a grasp, in record order (stored as indexed real columns in a database).
+MARGINS = ("epsilon", "epsilon_linf", "min_friction")
+
+#: Per-grasp record keys that hold arrays (JSON text in a CSV cell).
+GRASP_ARRAYS = ("indices", "points", "normals", "s", "ring")
+
+
+# --------------------------------------------------------------------------------------------
+# numbers
+# --------------------------------------------------------------------------------------------
+
+
+def num(x) -> float | str:
+    """Return a float for JSON: finite as is, else ``"inf"``, ``"-inf"`` or ``"nan"``."""
+    x = float(x)
+    return x if math.isfinite(x) else ("inf" if x > 0 else "-inf" if x < 0 else "nan")
+
+
+def real(x) -> float:
+    """Read back what :func:`num` wrote (``None``, as SQLite gives NaN, is NaN)."""
+    return math.nan if x is None else float(x)
+
+
+def dumps(value) -> str:
+    """Canonical compact JSON text (sorted keys), as stored in a database cell."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"))
+
+
+# --------------------------------------------------------------------------------------------
+# shape and contacts
+# --------------------------------------------------------------------------------------------
+
+
+def shape_record(shape: Shape) -> dict:
+    """Return a shape's identity and outline (exact WKT) as a JSON-ready dict."""
+    return {
+        "name": shape.name,
+        "source": shape.source,
+        "units": shape.units,
+        "mm_per_unit": shape.mm_per_unit,
+        "key": shape.key,
+        "wkt": shapely.to_wkt(shape.geometry, rounding_precision=-1),
+    }
+
+
+def shape_from_record(data: Mapping, geometry=None) -> Shape:
+    """Build the shape of a :func:`shape_record` (``geometry`` overrides its WKT)."""
+    return Shape(
+        geometry=shapely.from_wkt(data["wkt"]) if geometry is None else geometry,
+        name=data["name"],
+        source=data["source"],
+        units=data["units"],
+        mm_per_unit=data["mm_per_unit"],
+    )
+
+
+_CONTACT_KEYS = ("points", "normals", "s", "ring", "edge", "ring_length")
+
+
+def contacts_record(contacts: Contacts) -> dict:
+    """Return contacts as a JSON-ready dict (``None`` for positions they do not have)."""
+    return {
+        name: None if getattr(contacts, name) is None else getattr(contacts, name).tolist()
+        for name in _CONTACT_KEYS
+    }
+
+
+def contacts_from_record(data: Mapping) -> Contacts:
+    """Build the contacts of a :func:`contacts_record`, normals kept bit for bit."""
+    return Contacts(
+        points=np.asarray(data["points"], dtype=float).reshape(-1, 2),
+        normals=np.asarray(data["normals"], dtype=float).reshape(-1, 2),
+        **{k: None if data.get(k) is None else np.asarray(data[k]) for k in _CONTACT_KEYS[2:]},
+        unit_normals=True,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# grasps
+# --------------------------------------------------------------------------------------------
+
+
+def grasp_records(grasps, contacts: Contacts) -> list[dict]:
+    """Return one JSON-ready dict per grasp, best first.
+
+    Keys: ``rank`` (1-based), ``indices`` (m ints), ``points`` and ``normals`` (m x 2),
+    ``s`` and ``ring`` (each finger's arc position and ring, ``None`` for contacts without
+    boundary positions), ``force_closure``, ``epsilon``, ``epsilon_linf``, ``min_friction``.
+    """
+    g = grasps
+    s = None if contacts.s is None else contacts.s[g.indices]
+    ring = None if contacts.ring is None else contacts.ring[g.indices]
+    return [
+        {
+            "rank": k + 1,
+            "indices": g.indices[k].tolist(),
+            "points": g.points[k].tolist(),
+            "normals": g.normals[k].tolist(),
+            "s": None if s is None else s[k].tolist(),
+            "ring": None if ring is None else ring[k].tolist(),
+            "force_closure": bool(g.force_closure[k]),
+            **{name: num(getattr(g, name)[k]) for name in MARGINS},
+        }
+        for k in range(len(g))
+    ]
+
+
+def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndarray]:
+    """Return the :class:`~planargrasp.results.Grasps` fields of :func:`grasp_records` rows.
+
+    Rows without ``force_closure`` (schema ``/1``) get ``epsilon > 0``.
+    """
+    m = int(fingers)
+    out = {
+        "indices": np.asarray([r["indices"] for r in records], dtype=np.int64).reshape(-1, m),
+        "points": np.asarray([r["points"] for r in records], dtype=float).reshape(-1, m, 2),
+        "normals": np.asarray([r["normals"] for r in records], dtype=float).reshape(-1, m, 2),
+        **{name: np.asarray([real(r[name]) for r in records], dtype=float) for name in MARGINS},
+    }
+    if records and all("force_closure" in r for r in records):
+        out["force_closure"] = np.asarray([bool(r["force_closure"]) for r in records])
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# plans
+# --------------------------------------------------------------------------------------------
+
+
+def plan_record(plan) -> dict:
+    """Return the record of a plan: everything but the all-force-closure arrays."""
+    return {
+        "schema": PLAN_SCHEMA,
+        "planargrasp": plan.version,
+        "conventions": dict(plan.conventions),
+        "params": plan.params.to_json(),
+        "stats": plan.stats.to_json(),
+        "center": plan.center.tolist(),
+        "torque_scale": plan.torque_scale,
+        "shape": None if plan.shape is None else shape_record(plan.shape),
+        "contacts": contacts_record(plan.contacts),
+        "grasps": grasp_records(plan.grasps, plan.contacts),
+    }
+
+
+def plan_fields(data: Any) -> dict[str, Any]:
+    """Return the :class:`~planargrasp.results.Plan` fields of a plan record (``/2`` or ``/1``).
+
+    ``grasps`` and ``stats`` come back as plain dicts for the caller to wrap.
+    """
+    schema = data.get("schema") if isinstance(data, dict) else None
+    if schema not in (PLAN_SCHEMA, PLAN_SCHEMA_V1):
+        got = schema if isinstance(data, dict) else type(data).__name__
+        raise InputError(
+            f"data: expected a plan with schema {PLAN_SCHEMA!r} (or {PLAN_SCHEMA_V1!r}), "
+            f"got {got!r}"
+        )
+    try:
+        if schema == PLAN_SCHEMA:
+            params = PlanParams.from_json(data["params"])
+        else:
+            params = params_from_v1(data["params"])
+        stats = dict(data["stats"])
+        return {
+            "contacts": contacts_from_record(data["contacts"]),
+            "grasps": grasps_fields(data["grasps"], params.fingers),
+            "params": params,
+            "stats": stats,
+            "center": np.asarray(data["center"], dtype=float),
+            "torque_scale": float(data["torque_scale"]),
+            "conventions": dict(data["conventions"]),
+            "shape": shape_from_record(data["shape"]) if data.get("shape") else None,
+            "version": str(data.get("planargrasp", "unknown")),
+        }
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"data: not a complete {schema} plan record ({exc!r})") from None
+
+
+def params_from_v1(params: Mapping) -> PlanParams:
+    """Read the ``params`` of a ``planargrasp.plan/1`` record (the 0.1 plan() keywords).
+
+    ``/1`` wrote the count of contacts sampled as ``count`` even with ``spacing``, never its
+    seed (0 unless the caller gave another) nor ``approach_length``.
+    """
+    options = {
+        k: v
+        for k, v in params.items()
+        if k not in ("friction_angle_deg", "chunk") and v is not None
+    }
+    if options.get("spacing") is not None:
+        options.pop("count", None)
+    return PlanParams(**options)
+
+
+def plan_result_record(record: Mapping) -> dict:
+    """Return the part of a plan record a database stores per result: all but shape and grasps."""
+    return {k: v for k, v in record.items() if k not in ("shape", "grasps")}
+
+
+# --------------------------------------------------------------------------------------------
+# tables: plan --csv, database export rows
+# --------------------------------------------------------------------------------------------
+
+
+def grasp_csv(records: Sequence[Mapping], fingers: int) -> tuple[list[str], list[list]]:
+    """Header and rows of ``plan --csv``: one row per grasp, per-finger columns.
+
+    Columns: ``rank``, ``force_closure``, the margins, then for each finger j ``ij``, ``xj``,
+    ``yj``, ``nxj``, ``nyj``, ``sj``, ``ringj`` (floats written with ``repr``: exact).
+    """
+    head = ["rank", "force_closure", *MARGINS]
+    for j in range(fingers):
+        head += [f"i{j}", f"x{j}", f"y{j}", f"nx{j}", f"ny{j}", f"s{j}", f"ring{j}"]
+    rows = []
+    for r in records:
+        row = [r["rank"], int(r["force_closure"]), *(repr(real(r[k])) for k in MARGINS)]
+        for j in range(fingers):
+            row += [
+                r["indices"][j],
+                *map(repr, r["points"][j]),
+                *map(repr, r["normals"][j]),
+                "" if r["s"] is None else repr(r["s"][j]),
+                "" if r["ring"] is None else r["ring"][j],
+            ]
+        rows.append(row)
+    return head, rows
+
+
+#: Columns of a database export row, in order: the part, the parameter set, the grasp record.
+EXPORT_KEYS = (
+    "part",
+    "part_key",
+    "paramset_id",
+    "params_key",
+    "params",
+    "planargrasp",
+    "rank",
+    "indices",
+    "points",
+    "normals",
+    "s",
+    "ring",
+    "force_closure",
+    *MARGINS,
+)
+#: Export columns that hold JSON values (arrays, the params object).
+EXPORT_JSON = frozenset({*GRASP_ARRAYS, "params"})
+EXPORT_INT = frozenset({"paramset_id", "rank"})
+EXPORT_FLOAT = frozenset(MARGINS)
+
+
+def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
+    """One export row: ``part`` (name, key), ``paramset`` (id, key, params) and a grasp record."""
+    return {
+        "part": part["name"],
+        "part_key": part["key"],
+        "paramset_id": paramset["paramset_id"],
+        "params_key": paramset["params_key"],
+        "params": paramset["params"],
+        "planargrasp": paramset["planargrasp"],
+        **{k: grasp[k] for k in ("rank", *GRASP_ARRAYS, "force_closure")},
+        **{k: real(grasp[k]) for k in MARGINS},
+    }
+
+
+def export_csv_cell(key: str, value) -> Any:
+    """Encode one export value for a CSV cell (JSON for arrays and the params object)."""
+    if key in EXPORT_JSON:
+        return "" if value is None else dumps(value)
+    if key == "force_closure":
+        return int(value)
+    if key in EXPORT_FLOAT:
+        return repr(float(value))
+    return value
+
+
+def export_from_csv(row: Mapping[str, str]) -> dict:
+    """Decode one CSV export row (as :func:`export_csv_cell` wrote it)."""
+    out: dict[str, Any] = {}
+    for k in EXPORT_KEYS:
+        v = row[k]
+        if k in EXPORT_JSON:
+            out[k] = json.loads(v) if v != "" else None
+        elif k in EXPORT_INT:
+            out[k] = int(v)
+        elif k in EXPORT_FLOAT:
+            out[k] = float(v)
+        elif k == "force_closure":
+            out[k] = bool(int(v))
+        else:
+            out[k] = v
+    return out
+
+
+def export_json(row: Mapping) -> dict:
+    """One export row for a JSON file (margins as :func:`num` writes them)."""
+    return {**row, **{k: num(row[k]) for k in MARGINS}}
+
+
+def export_from_json(row: Mapping) -> dict:
+    """Read back :func:`export_json`."""
+    return {**row, **{k: real(row[k]) for k in MARGINS}}
+
+
+__all__ = [
+    "CONVENTIONS",
+    "EXPORT_KEYS",
+    "MARGINS",
+    "PLAN_SCHEMA",
+    "PLAN_SCHEMA_V1",
+    "contacts_from_record",
+    "contacts_record",
+    "dumps",
+    "export_csv_cell",
+    "export_from_csv",
+    "export_from_json",
+    "export_json",
+    "export_row",
+    "grasp_csv",
+    "grasp_records",
+    "grasps_fields",
+    "num",
+    "params_from_v1",
+    "plan_fields",
+    "plan_record",
+    "plan_result_record",
+    "real",
+    "shape_from_record",
+    "shape_record",
+]

@@ -1,0 +1,310 @@
+"""The database stage: offline grasp databases for catalogues of parts, stored in SQLite.
+
+One file, WAL mode, a versioned schema (``PRAGMA user_version``, see
+:mod:`planargrasp.database._schema`). A build plans every (part, parameter set) combination
+on a process pool or a Dask cluster; workers compute and return plan records, only the driver
+writes, and every result goes in one transaction, so a crash at any moment leaves only whole
+results and running the build again does only the missing work. Queries give back the same
+:class:`~planargrasp.Plan` (same record, field by field) as :func:`planargrasp.plan` with the
+same parameters.
+
+The package, one module per concern: ``_schema`` (tables, migrations, opening a file),
+``_store`` (transactions and writes), ``_build`` (the parameter grid, workers, executors),
+``_query`` (parts, parameter sets, stored plans, summaries) and ``_export`` (CSV, JSON,
+Parquet). :class:`GraspDatabase` is the one public entry to them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from planargrasp.database import _build, _export, _query, _schema
+from planargrasp.database._build import BuildSummary
+from planargrasp.database._export import EXPORT_SCHEMA, read_export
+from planargrasp.database._schema import APPLICATION_ID, SCHEMA_VERSION
+from planargrasp.errors import BuildError, DatabaseError, InputError, SchemaVersionError
+from planargrasp.params import PlanParams
+from planargrasp.results import Plan
+
+__all__ = [
+    "APPLICATION_ID",
+    "EXPORT_SCHEMA",
+    "SCHEMA_VERSION",
+    "BuildError",
+    "BuildSummary",
+    "DatabaseError",
+    "GraspDatabase",
+    "SchemaVersionError",
+    "read_export",
+]
+
+
+class GraspDatabase:
+    """An offline grasp database in one SQLite file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The database file.
+    create : bool, default True
+        Create the file (and its schema) when it does not exist; with ``False`` a missing file
+        is a :class:`DatabaseError`.
+    readonly : bool, default False
+        Open for queries only: the file is opened read-only and never written (a database of
+        an older schema is migrated in a copy in memory). Writers migrate it in place.
+    timeout : float, default 60
+        Seconds to wait for another writer's lock (SQLite busy timeout).
+
+    Raises
+    ------
+    DatabaseError
+        The file is missing (``create=False`` or ``readonly``), not a planargrasp database, or
+        cannot be opened.
+    SchemaVersionError
+        Its schema version is newer than this planargrasp reads.
+
+    Examples
+    --------
+    >>> import planargrasp as pg, tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> part = pg.load([(0, 0), (10, 0), (10, 10), (0, 10)], name="square")
+    >>> with GraspDatabase(folder / "grasps.sqlite") as db:
+    ...     print(db.build([part], fingers=(2, 3), mu=0.5, count=8, workers=1, progress=False))
+    ...     best = db.top("square", fingers=2, mu=0.5)
+    ... # doctest: +ELLIPSIS
+    parts 1, parameter sets 2, results 2 new + 0 already stored, grasps stored 20, ...
+    >>> best.grasps.indices[0].tolist(), best.params.count
+    ([0, 4], 8)
+    """
+
+    def __init__(self, path, *, create: bool = True, readonly: bool = False, timeout=60.0):
+        self.path = Path(path)
+        self.readonly = bool(readonly)
+        self._con = _schema.connect(self.path, create=create, readonly=readonly, timeout=timeout)
+
+    def close(self) -> None:
+        """Close the connection."""
+        self._con.close()
+
+    def __enter__(self) -> GraspDatabase:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def schema_version(self) -> int:
+        """int : ``PRAGMA user_version`` of the database (after any migration)."""
+        return self._con.execute("PRAGMA user_version").fetchone()[0]
+
+    def integrity_check(self) -> str:
+        """Return SQLite's ``PRAGMA integrity_check`` verdict (``"ok"`` when sound)."""
+        return "; ".join(r[0] for r in self._con.execute("PRAGMA integrity_check"))
+
+    # -- building ----------------------------------------------------------------------------
+
+    def build(
+        self,
+        sources: Iterable,
+        params: PlanParams | None = None,
+        *,
+        fingers: int | Sequence[int] | None = None,
+        mu: float | Sequence[float] | None = None,
+        workers: int | None = None,
+        scheduler=None,
+        progress: bool | None = None,
+        retry_failed: bool = False,
+        load_options: dict | None = None,
+        chunk: int = 65536,
+        **options: Any,
+    ) -> BuildSummary:
+        """Plan every (part, fingers, mu) combination and store the top grasps.
+
+        Parameters
+        ----------
+        sources : iterable of str, os.PathLike or Shape
+            Part outlines: files (read with :func:`planargrasp.load` and ``load_options``) or
+            loaded shapes. A part's name is its shape's name (by default the file's stem).
+        params : PlanParams, optional
+            The other search options (default: :class:`PlanParams`' defaults); ``options``
+            change them.
+        fingers : int or sequence of int, optional
+            Grid of finger counts m (default ``params.fingers``).
+        mu : float or sequence of float, optional
+            Grid of friction coefficients (default ``params.mu``).
+        workers : int, optional
+            Worker processes on this machine; default all cores. ``1`` plans in this process.
+        scheduler : str or dask.distributed.Client, optional
+            Send the work to a Dask distributed cluster (``"tcp://host:port"``) instead of
+            the local pool; needs the ``dist`` extra.
+        progress : bool or None, default None
+            A tqdm bar over parts on stderr; ``None`` shows it only on a terminal.
+        retry_failed : bool, default False
+            Plan again the (part, parameter set) results recorded as failed.
+        load_options : dict, optional
+            Keywords for :func:`planargrasp.load` (``repair``, ``part``, ``units``, ...).
+        chunk : int, default 65536
+            Contact sets per block in each search (memory, not results).
+        **options
+            Fields of :class:`PlanParams` (``count``, ``spacing``, ``top``, ``rank_by``,
+            ``method``, ...), except ``center`` and ``torque_scale``, which are each part's.
+
+        Returns
+        -------
+        BuildSummary
+
+        Notes
+        -----
+        Each result is written in one ``BEGIN IMMEDIATE`` transaction that first checks that
+        no other builder stored it, so concurrent builders on one file neither corrupt it nor
+        duplicate rows (they may plan the same result twice; the second is dropped). A
+        parameter set's identity includes the package version: a new planargrasp plans again.
+        """
+        self._writable()
+        base = _build.database_params(params, options)
+        paramsets = _build.paramset_grid(
+            base,
+            base.fingers if fingers is None else fingers,
+            base.mu if mu is None else mu,
+        )
+        if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+            raise InputError(f"chunk: expected a positive integer, got {chunk!r}")
+        return _build.build(
+            self._con,
+            sources,
+            paramsets,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+            retry_failed=retry_failed,
+            load_options=dict(load_options or {}),
+            chunk=chunk,
+        )
+
+    def _writable(self) -> None:
+        if self.readonly:
+            raise DatabaseError(f"{self.path}: opened read-only")
+
+    # -- queries -----------------------------------------------------------------------------
+
+    def part(self, shape, *, load_options: dict | None = None) -> dict:
+        """Find a stored part.
+
+        Parameters
+        ----------
+        shape : str, os.PathLike or Shape
+            A part's name (or the name of any source that loaded to it), its key (or a prefix
+            of at least 6 characters), a file (loaded with ``load_options``, then found by
+            content key) or a Shape.
+
+        Returns
+        -------
+        dict
+            ``part_id``, ``key``, ``name``, ``source``, ``units``, ``mm_per_unit``.
+        """
+        return _query.find_part(self._con, self.path, shape, load_options)
+
+    def top(
+        self,
+        shape,
+        params: PlanParams | None = None,
+        *,
+        limit: int | None = None,
+        load_options: dict | None = None,
+        **options: Any,
+    ) -> Plan:
+        """Return the stored plan of a part: the same record, grasps in the same order, as ``plan``.
+
+        Parameters
+        ----------
+        shape : str, os.PathLike or Shape
+            The part (see :meth:`part`).
+        params : PlanParams, optional
+            The parameter set, every option given. Without it, ``options`` name the ones
+            that matter; the others match any stored value (an error names the options
+            that tell several matching sets apart).
+        limit : int, optional
+            Return only the first ``limit`` grasps.
+        load_options : dict, optional
+            For ``shape`` given as a file: how to load it.
+        **options
+            Fields of :class:`PlanParams`. ``top`` is a lower bound here: a parameter set
+            built with a larger ``top`` answers a query for fewer; without ``top`` the stored
+            top grasps all come back.
+
+        Returns
+        -------
+        Plan
+            Contacts, grasps (best first), stats, params and conventions as stored, and the
+            stored part as its shape: ``plan(...).to_json()`` and ``db.top(...).to_json()``
+            are equal but for the timing in ``stats``.
+
+        Raises
+        ------
+        DatabaseError
+            No such part, no matching or several ambiguous parameter sets (the message says
+            which options tell them apart), or the result is missing or failed.
+        """
+        if limit is not None and (
+            isinstance(limit, bool) or not isinstance(limit, int) or limit < 1
+        ):
+            raise InputError(f"limit: expected a positive integer, got {limit!r}")
+        query = _build.database_params(params, options)
+        given = set(PlanParams.database_fields()) if params is not None else set(options)
+        part = self.part(shape, load_options=load_options)
+        psid, stored = _query.find_paramset(self._con, self.path, query, given)
+        want_top = query.top if "top" in given else stored.top
+        return _query.stored_plan(self._con, self.path, part, psid, stored, want_top, limit)
+
+    def stats(self) -> dict:
+        """Summarise the database.
+
+        Returns
+        -------
+        dict
+            ``path``, ``schema_version``, ``bytes``, ``parts``, ``results``, ``grasps``,
+            ``load_failures`` (list of ``{source, error, message}``), ``plan_failures`` (list of
+            ``{part, key, params, fingers, mu, error, message}``) and ``paramsets`` (one dict
+            per parameter set: ``fingers``, ``mu``, ``method``, ``rank_by``, ``top``,
+            ``params`` (every option), ``options`` (the non-default ones, as text), and
+            ``ok``, ``failed``, ``grasps``, ``seconds``, ``force_closure_share``).
+        """
+        return _query.summary(self._con, self.path, self.schema_version)
+
+    def rows(self) -> list[dict]:
+        """Return every stored grasp as a flat dict, ordered by part, parameter set and rank.
+
+        Returns
+        -------
+        list of dict
+            The keys of :data:`planargrasp._records.EXPORT_KEYS`: ``part``, ``part_key``,
+            ``paramset_id``, ``params_key``, ``params`` (a dict of every option),
+            ``planargrasp``, ``rank``, ``indices`` (m ints), ``points`` and ``normals``
+            (m x 2 floats), ``s`` (m floats or None), ``ring`` (m ints or None),
+            ``force_closure``, ``epsilon``, ``epsilon_linf``, ``min_friction``. This is the
+            row format of every export.
+        """
+        return _query.grasp_rows(self._con)
+
+    def export(self, path, *, format: _export.Format | None = None) -> int:
+        """Write every stored grasp to a file (one row per grasp, see :meth:`rows`).
+
+        Parameters
+        ----------
+        path : str, os.PathLike or file object
+            Output file (``"-"`` or a text stream for CSV/JSON on stdout).
+        format : {"csv", "json", "parquet"}, optional
+            Default from the suffix. CSV cells hold arrays and the params as JSON; JSON writes
+            ``{"schema", "planargrasp", "conventions", "parts", "grasps"}``; Parquet (needs
+            pyarrow) has list columns and the params as JSON text.
+
+        Returns
+        -------
+        int
+            Rows written.
+        """
+        fmt = format or _export.export_format(path)
+        parts = _query.part_records(self._con) if fmt == "json" else []
+        return _export.write(self.rows(), parts, path, fmt)

@@ -1,0 +1,355 @@
+"""Building a grasp database: the parameter grid, the work done in workers, the executors.
+
+Workers (a process pool, a Dask cluster, or this process) plan one (part, parameter set) each
+and return its plan record as data; only the driver writes (:mod:`._store`).
+"""
+
+from __future__ import annotations
+
+import importlib
+import multiprocessing
+import os
+import time
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+
+from planargrasp.database import _store
+from planargrasp.errors import DatabaseError, InputError
+from planargrasp.params import PlanParams
+from planargrasp.shape import Shape
+
+
+@dataclass(frozen=True)
+class BuildSummary:
+    """What a :meth:`GraspDatabase.build` did.
+
+    Parameters
+    ----------
+    parts : int
+        Sources given (files or shapes).
+    parameter_sets : int
+        Parameter sets in the grid (fingers x mu).
+    computed : int
+        (part, parameter set) results planned and stored by this run.
+    skipped : int
+        Results already in the database (from an earlier run, or another builder that stored
+        them first), not stored again.
+    grasps_stored : int
+        Grasp rows this run wrote.
+    load_failures : int
+        Sources that failed to load (this run).
+    plan_failures : int
+        Requested (part, parameter set) results recorded as failed (this run or earlier).
+    lost : int
+        Tasks whose worker died before returning (not recorded; a new run retries them).
+    seconds : float
+        Wall-clock time of the build.
+    write_seconds : float
+        Time the driver spent writing the database.
+    """
+
+    parts: int
+    parameter_sets: int
+    computed: int
+    skipped: int
+    grasps_stored: int
+    load_failures: int
+    plan_failures: int
+    lost: int
+    seconds: float
+    write_seconds: float
+
+    @property
+    def failures(self) -> int:
+        """int : load failures + plan failures + lost tasks."""
+        return self.load_failures + self.plan_failures + self.lost
+
+    def __str__(self) -> str:
+        lost = f", {self.lost} lost (run again)" if self.lost else ""
+        return (
+            f"parts {self.parts}, parameter sets {self.parameter_sets}, "
+            f"results {self.computed} new + {self.skipped} already stored, "
+            f"grasps stored {self.grasps_stored}, failures {self.failures} "
+            f"({self.load_failures} load, {self.plan_failures} plan{lost}), "
+            f"time {self.seconds:.2f} s (writing {self.write_seconds:.2f} s)"
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# The parameter grid
+# --------------------------------------------------------------------------------------------
+
+
+def grid_values(values, name: str) -> list:
+    """Return the distinct values of a grid axis (``fingers`` or ``mu``), in the order given.
+
+    The values are checked by :class:`PlanParams`, one parameter set each.
+    """
+    if isinstance(values, int | float | np.integer | np.floating):
+        values = [values]
+    try:
+        values = list(values)
+    except TypeError:
+        raise InputError(f"{name}: expected a value or a sequence of values") from None
+    if not values:
+        raise InputError(f"{name}: expected at least one value")
+    return list(dict.fromkeys(values))
+
+
+def database_params(params: PlanParams | None, options: dict[str, Any]) -> PlanParams:
+    """Return the parameters of a database build or query: ``params`` changed by ``options``.
+
+    Refuses the per-part options (the torque reference is each part's own).
+    """
+    per_part = set(PlanParams.__dataclass_fields__) - set(PlanParams.database_fields())
+    given = set(options) & per_part
+    if params is not None:
+        given |= {name for name in per_part if getattr(params, name) is not None}
+    if given:
+        raise InputError(
+            f"{', '.join(sorted(given))}: not a database parameter "
+            "(the torque reference is each part's own)"
+        )
+    base = PlanParams() if params is None else params
+    return base.replace(**options) if options else base
+
+
+def paramset_grid(params: PlanParams, fingers, mu) -> list[PlanParams]:
+    """One PlanParams per (fingers, mu) of the grid (each validated)."""
+    return [
+        params.replace(fingers=f, mu=m)
+        for f in grid_values(fingers, "fingers")
+        for m in grid_values(mu, "mu")
+    ]
+
+
+# --------------------------------------------------------------------------------------------
+# The work done in workers (importable, picklable, no database access)
+# --------------------------------------------------------------------------------------------
+
+
+def plan_task(task: dict) -> dict:
+    """Plan one (part, parameter set); return its plan record as data (runs in a worker).
+
+    Any exception is returned as data (``ok=False``) so that one bad part never stops a build.
+    """
+    out = {"part_id": task["part_id"], "paramset_id": task["paramset_id"]}
+    try:
+        plan_module = importlib.import_module("planargrasp.plan")  # per call: tests patch it
+
+        shape = Shape(
+            geometry=shapely.from_wkb(task["outline"]),
+            name=task["name"],
+            source=task["source"],
+            units=task["units"],
+            mm_per_unit=task["mm_per_unit"],
+        )
+        params = PlanParams.from_json(task["params"])
+        result = plan_module.plan(shape, params, chunk=task["chunk"])
+    except Exception as exc:  # noqa: BLE001 - a failed part is a recorded outcome
+        out.update(ok=False, error=type(exc).__name__, message=str(exc) or repr(exc))
+        return out
+    out.update(ok=True, record=result.to_json())
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Executors: serial, process pool, Dask
+# --------------------------------------------------------------------------------------------
+
+
+def _run_serial(tasks: Sequence[dict]) -> Iterator[tuple[dict, dict | BaseException]]:
+    for task in tasks:
+        yield task, plan_task(task)
+
+
+def _run_pool(tasks: Sequence[dict], workers: int) -> Iterator[tuple[dict, dict | BaseException]]:
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method))
+    try:
+        futures = {pool.submit(plan_task, t): t for t in tasks}
+        for future in as_completed(futures):
+            try:
+                yield futures[future], future.result()
+            except Exception as exc:  # noqa: BLE001 - a dead worker: report the task as lost
+                yield futures[future], exc
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+_CONNECT_TIMEOUT = "15s"  # how long to wait for a Dask scheduler
+
+
+def _run_dask(tasks: Sequence[dict], scheduler) -> Iterator[tuple[dict, dict | BaseException]]:
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise DatabaseError(
+            "--scheduler needs Dask distributed: pip install 'planargrasp[dist]' "
+            "(or 'dask[distributed]')"
+        ) from None
+    own = not isinstance(scheduler, Client)
+    if own:
+        try:
+            client = Client(scheduler, timeout=_CONNECT_TIMEOUT, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise DatabaseError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    else:
+        client = scheduler
+    try:
+        futures = [client.submit(plan_task, t, pure=False) for t in tasks]
+        by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+        for future in as_completed(futures, loop=client.loop):
+            task = by_key[future.key]
+            try:
+                yield task, future.result()
+            except Exception as exc:  # noqa: BLE001 - a lost worker: report the task as lost
+                yield task, exc
+            future.release()
+    finally:
+        if own:
+            client.close()
+
+
+def _default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+# --------------------------------------------------------------------------------------------
+# The build
+# --------------------------------------------------------------------------------------------
+
+
+def build(
+    con,
+    sources: Iterable,
+    paramsets: Sequence[PlanParams],
+    *,
+    workers: int | None,
+    scheduler,
+    progress: bool | None,
+    retry_failed: bool,
+    load_options: dict,
+    chunk: int,
+) -> BuildSummary:
+    """Plan every (part, parameter set) not stored yet and store it (``GraspDatabase.build``)."""
+    t0 = time.perf_counter()
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise InputError(f"workers: expected a positive integer, got {workers!r}")
+    if workers is not None and scheduler is not None:
+        raise InputError("workers, scheduler: give one (a Dask cluster has its own workers)")
+    if progress not in (None, True, False):
+        raise InputError(f"progress: expected True, False or None, got {progress!r}")
+    sources = list(sources)
+
+    write_seconds = 0.0
+    tw = time.perf_counter()
+    paramset_ids = _store.register_paramsets(con, paramsets)
+    parts, load_failed = _store.register_parts(con, sources, load_options)
+    write_seconds += time.perf_counter() - tw
+
+    # What is still missing (a part may appear under several sources: plan it once).
+    part_ids = sorted({pid for pid in parts if pid is not None})
+    done = _store.statuses(con, part_ids, paramset_ids)
+    tasks, failed_before = [], 0
+    outlines = _store.outlines(con, part_ids)
+    for pid in part_ids:
+        for ps, psid in zip(paramsets, paramset_ids, strict=True):
+            status = done.get((pid, psid))
+            if status == "ok" or (status == "failed" and not retry_failed):
+                failed_before += status == "failed"
+                continue
+            tasks.append(
+                {"part_id": pid, "paramset_id": psid, "params": ps.to_json(), "chunk": chunk,
+                 **outlines[pid]}
+            )  # fmt: skip
+    skipped = len(part_ids) * len(paramsets) - len(tasks) - failed_before
+
+    remaining = {pid: 0 for pid in part_ids}
+    for task in tasks:
+        remaining[task["part_id"]] += 1
+    bar = _bar(progress, len(sources))
+    # Sources with nothing to do (failed to load, or complete) count as done at once.
+    waiting: dict[int, int] = {}  # part id -> sources waiting for it
+    for pid in parts:
+        if pid is None or remaining[pid] == 0:
+            bar.update(1)
+        else:
+            waiting[pid] = waiting.get(pid, 0) + 1
+
+    if not tasks:
+        runner = iter(())
+    elif scheduler is not None:
+        runner = _run_dask(tasks, scheduler)
+    else:
+        n = min(_default_workers() if workers is None else workers, len(tasks))
+        runner = _run_serial(tasks) if n == 1 else _run_pool(tasks, n)
+
+    computed = grasps_stored = plan_failures = lost = 0
+    try:
+        for task, result in runner:
+            pid = task["part_id"]
+            if isinstance(result, BaseException):
+                lost += 1
+            else:
+                tw = time.perf_counter()
+                stored = _store.store_result(con, result, retry_failed)
+                write_seconds += time.perf_counter() - tw
+                if not result["ok"]:
+                    plan_failures += 1
+                if stored:
+                    computed += 1
+                    grasps_stored += len(result["record"]["grasps"]) if result["ok"] else 0
+                elif result["ok"]:
+                    skipped += 1
+            remaining[pid] -= 1
+            if remaining[pid] == 0:
+                bar.update(waiting.pop(pid, 0))
+                bar.set_postfix(failures=len(load_failed) + plan_failures + lost)
+    finally:
+        close = getattr(runner, "close", None)
+        if close is not None:
+            close()
+        bar.close()
+    return BuildSummary(
+        parts=len(sources),
+        parameter_sets=len(paramsets),
+        computed=computed,
+        skipped=skipped,
+        grasps_stored=grasps_stored,
+        load_failures=len(load_failed),
+        plan_failures=plan_failures + failed_before,
+        lost=lost,
+        seconds=time.perf_counter() - t0,
+        write_seconds=write_seconds,
+    )
+
+
+class _NoBar:
+    def update(self, n=1):
+        pass
+
+    def set_postfix(self, **kw):
+        pass
+
+    def close(self):
+        pass
+
+
+def _bar(progress, total):
+    if progress is False:
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="part", disable=None if progress is None else not progress)

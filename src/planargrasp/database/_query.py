@@ -1,0 +1,227 @@
+"""Reads from a grasp database: parts, parameter sets, stored plans, summaries, grasp rows."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+
+import shapely
+
+from planargrasp import _records
+from planargrasp._version import __version__
+from planargrasp.errors import DatabaseError, InputError
+from planargrasp.params import PlanParams
+from planargrasp.results import Plan
+from planargrasp.shape import Shape, load
+
+_PART_COLUMNS = ("part_id", "key", "name", "source", "units", "mm_per_unit")
+
+
+def find_part(con, path: Path, shape, load_options: dict | None = None) -> dict:
+    """Find a stored part by name, key (or a prefix of 6+ characters), file or Shape.
+
+    A file is loaded (with ``load_options``) and found by its content key.
+    """
+    cols = ", ".join(_PART_COLUMNS)
+    rows: list = []
+    if isinstance(shape, Shape):
+        rows = con.execute(f"SELECT {cols} FROM parts WHERE key = ?", (shape.key,)).fetchall()
+        label = shape.name
+    elif isinstance(shape, str | os.PathLike):
+        label = str(shape)
+        rows = con.execute(
+            f"SELECT DISTINCT {', '.join('p.' + c for c in _PART_COLUMNS)} FROM parts p "
+            "JOIN part_sources s ON s.part_id = p.part_id WHERE s.name = ? OR p.name = ?",
+            (label, label),
+        ).fetchall()
+        if not rows and len(label) >= 6:
+            rows = con.execute(
+                f"SELECT {cols} FROM parts WHERE key LIKE ? || '%'", (label.lower(),)
+            ).fetchall()
+        if not rows and Path(label).is_file():
+            key = load(label, **(load_options or {})).key
+            rows = con.execute(f"SELECT {cols} FROM parts WHERE key = ?", (key,)).fetchall()
+    else:
+        raise InputError(
+            f"shape: expected a name, a key, a file or a Shape, got {type(shape).__name__}"
+        )
+    if not rows:
+        raise DatabaseError(f"{path}: no part {label!r} (see `planargrasp db stats`)")
+    if len(rows) > 1:
+        keys = ", ".join(f"{r[2]} ({r[3] or 'in memory'}, key {r[1][:12]})" for r in rows)
+        raise DatabaseError(f"{path}: {len(rows)} parts are called {label!r}: {keys}; give a key")
+    return dict(zip(_PART_COLUMNS, rows[0], strict=True))
+
+
+def describe(params: PlanParams, names=None) -> str:
+    """``fingers=3 mu=0.5 count=16``: a parameter set by its options that are not defaults.
+
+    With ``names``, by those options instead.
+    """
+    if names is None:
+        shown = {"fingers": params.fingers, "mu": params.mu, **json.loads(params.identity())}
+    else:
+        shown = {n: getattr(params, n) for n in PlanParams.database_fields() if n in names}
+    return " ".join(f"{k}={v}" for k, v in shown.items()) or "(any options)"
+
+
+def find_paramset(con, path: Path, query: PlanParams, given: set[str]) -> tuple[int, PlanParams]:
+    """Find the stored parameter set that answers a query.
+
+    A stored set matches when it agrees with ``query`` on every option in ``given`` (the ones
+    the caller gave; the others match anything), ``top`` being a lower bound. Among several,
+    the one of this planargrasp version, then the one with exactly the given ``top``; sets
+    that still differ in another option are ambiguous, and the error names the options.
+    """
+    matches = []
+    for psid, text, version in con.execute(
+        "SELECT paramset_id, params, package_version FROM paramsets ORDER BY paramset_id"
+    ):
+        stored = PlanParams.from_json(text)
+        same = all(getattr(stored, n) == getattr(query, n) for n in given - {"top"})
+        if same and ("top" not in given or stored.top >= query.top):
+            matches.append((version == __version__, stored.top == query.top, psid, stored))
+    if not matches:
+        known = [PlanParams.from_json(r[0]) for r in con.execute("SELECT params FROM paramsets")]
+        listing = "; ".join(describe(p) for p in known[:8]) + ("; ..." if len(known) > 8 else "")
+        raise DatabaseError(
+            f"{path}: no parameter set {describe(query, given)} (stored: {listing or 'none'})"
+        )
+    best = max(m[:2] for m in matches)
+    chosen = [m for m in matches if m[:2] == best]
+    kinds = {m[3].replace(top=1) for m in chosen}
+    if len(kinds) > 1:
+        differ = [
+            name
+            for name in PlanParams.database_fields()
+            if len({getattr(k, name) for k in kinds}) > 1
+        ]
+        listing = "; ".join(describe(k, differ) for k in sorted(kinds, key=describe))
+        raise DatabaseError(
+            f"{path}: {len(kinds)} stored parameter sets match {describe(query, given)}: "
+            f"{listing}; give {', '.join(differ)} to choose"
+        )
+    _, _, psid, stored = max(chosen, key=lambda m: m[2])
+    return psid, stored
+
+
+def stored_plan(con, path: Path, part: dict, psid: int, stored: PlanParams, top, limit) -> Plan:
+    """Return the stored plan of (part, parameter set), cut to ``top`` (and ``limit``) grasps."""
+    row = con.execute(
+        "SELECT status, error, message, record FROM results WHERE part_id = ? AND paramset_id = ?",
+        (part["part_id"], psid),
+    ).fetchone()
+    what = f"{part['name']} with {describe(stored)}"
+    if row is None:
+        raise DatabaseError(f"{path}: {what} has no result yet (run `planargrasp db build` again)")
+    if row[0] != "ok":
+        raise DatabaseError(f"{path}: planning {what} failed: {row[1]}: {row[2]}")
+    record = json.loads(row[3])
+    n = top if limit is None else min(top, limit)
+    grasps = con.execute(
+        "SELECT record FROM grasps WHERE part_id = ? AND paramset_id = ? ORDER BY rank LIMIT ?",
+        (part["part_id"], psid, n),
+    ).fetchall()
+    record["grasps"] = [json.loads(g[0]) for g in grasps]
+    record["params"] = stored.replace(top=top).to_json()
+    record["stats"]["returned"] = len(grasps)
+    outline = con.execute("SELECT outline FROM parts WHERE part_id = ?", (part["part_id"],))
+    shape = Shape(
+        geometry=shapely.from_wkb(outline.fetchone()[0]),
+        **{k: part[k] for k in ("name", "source", "units", "mm_per_unit")},
+    )
+    return dataclasses.replace(Plan.from_json(record), shape=shape)
+
+
+def summary(con, path: Path, schema_version: int) -> dict:
+    """Return what :meth:`GraspDatabase.stats` returns."""
+    one = lambda sql: con.execute(sql).fetchone()[0]  # noqa: E731
+    paramsets = []
+    for row in con.execute(
+        "SELECT p.paramset_id, params, package_version, "
+        "(SELECT count(*) FROM results r WHERE r.paramset_id = p.paramset_id "
+        " AND status = 'ok'), "
+        "(SELECT count(*) FROM results r WHERE r.paramset_id = p.paramset_id "
+        " AND status = 'failed'), "
+        "(SELECT coalesce(sum(n_grasps), 0) FROM results r "
+        " WHERE r.paramset_id = p.paramset_id), "
+        "(SELECT coalesce(sum(seconds), 0.0) FROM results r "
+        " WHERE r.paramset_id = p.paramset_id), "
+        "(SELECT sum(force_closure) * 1.0 / nullif(sum(candidates), 0) FROM results r "
+        " WHERE r.paramset_id = p.paramset_id) "
+        "FROM paramsets p ORDER BY p.paramset_id"
+    ):
+        params = PlanParams.from_json(row[1])
+        paramsets.append(
+            {
+                "paramset_id": row[0],
+                **{k: getattr(params, k) for k in ("fingers", "mu", "method", "rank_by", "top")},
+                "params": params.to_json(),
+                "options": describe(params),
+                "planargrasp": row[2],
+                "ok": row[3],
+                "failed": row[4],
+                "grasps": row[5],
+                "seconds": row[6],
+                "force_closure_share": row[7],
+            }
+        )
+    return {
+        "path": str(path),
+        "schema_version": schema_version,
+        "bytes": path.stat().st_size if path.exists() else 0,
+        "parts": one("SELECT count(*) FROM parts"),
+        "results": one("SELECT count(*) FROM results WHERE status = 'ok'"),
+        "grasps": one("SELECT count(*) FROM grasps"),
+        "paramsets": paramsets,
+        "load_failures": [
+            dict(zip(("source", "error", "message"), r, strict=True))
+            for r in con.execute("SELECT source, error, message FROM load_failures ORDER BY source")
+        ],
+        "plan_failures": [
+            {"part": r[0], "key": r[1], "params": describe(PlanParams.from_json(r[2])),
+             "fingers": r[3], "mu": r[4], "error": r[5], "message": r[6]}
+            for r in con.execute(
+                "SELECT p.name, p.key, s.params, s.fingers, s.mu, r.error, r.message "
+                "FROM results r JOIN parts p ON p.part_id = r.part_id "
+                "JOIN paramsets s ON s.paramset_id = r.paramset_id "
+                "WHERE r.status = 'failed' ORDER BY p.name, s.paramset_id"
+            )
+        ],
+    }  # fmt: skip
+
+
+def grasp_rows(con) -> list[dict]:
+    """Every stored grasp as an export row (:data:`planargrasp._records.EXPORT_KEYS`)."""
+    out = []
+    for name, key, psid, pkey, params, version, record in con.execute(
+        "SELECT p.name, p.key, s.paramset_id, s.params_key, s.params, s.package_version, "
+        "g.record FROM grasps g JOIN parts p ON p.part_id = g.part_id "
+        "JOIN paramsets s ON s.paramset_id = g.paramset_id "
+        "ORDER BY p.key, s.params_key, g.rank"
+    ):
+        out.append(
+            _records.export_row(
+                {"name": name, "key": key},
+                {"paramset_id": psid, "params_key": pkey, "params": json.loads(params),
+                 "planargrasp": version},
+                json.loads(record),
+            )
+        )  # fmt: skip
+    return out
+
+
+def part_records(con) -> list[dict]:
+    """Every stored part as a shape record (exact WKT), by key."""
+    out = []
+    for key, name, source, units, mpu, outline in con.execute(
+        "SELECT key, name, source, units, mm_per_unit, outline FROM parts ORDER BY key"
+    ):
+        wkt = shapely.to_wkt(shapely.from_wkb(outline), rounding_precision=-1)
+        out.append(
+            {"key": key, "name": name, "source": source, "units": units, "mm_per_unit": mpu,
+             "wkt": wkt}
+        )  # fmt: skip
+    return out

@@ -1,0 +1,322 @@
+"""Schema and migrations of a grasp database, and opening a file (read-write or read-only).
+
+Schema (version 2)
+------------------
+``parts``
+    One row per distinct outline: ``key`` (the content key :attr:`Shape.key`, unique),
+    ``name`` (the first name seen, by default the file's stem), ``source``, ``units``,
+    ``mm_per_unit``, ``outline`` (WKB of the validated, oriented geometry that was planned).
+``part_sources``
+    Every (name, source) that loaded to a part, for look-ups by name.
+``paramsets``
+    One row per parameter set: ``params`` (the canonical JSON of a
+    :class:`~planargrasp.params.PlanParams`), ``package_version``, ``conventions`` (JSON),
+    ``params_key`` (a hash of the params' identity and the version, unique), and ``fingers``,
+    ``mu``, ``method``, ``rank_by``, ``top`` copied out of ``params`` for queries.
+``results``
+    One row per (part, parameter set): ``status`` (``ok`` or ``failed``, with ``error`` and
+    ``message``), the search statistics (``candidates``, ``force_closure``, ``n_grasps``,
+    ``seconds``), and ``record``: the plan record (:mod:`planargrasp._records`) without its
+    shape and grasps.
+``grasps``
+    ``(part_id, paramset_id, rank)`` primary key; ``record``, the grasp's record (JSON);
+    ``epsilon``, ``epsilon_linf``, ``min_friction`` copied out as reals for queries.
+``load_failures``
+    Sources that failed to load: ``source``, ``error``, ``message``.
+
+Version 1 (planargrasp 0.1) kept the grasp and result fields in columns of their own; it is
+migrated in place by a writer, and in a copy in memory by a reader (which never writes).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+from collections.abc import Callable
+from pathlib import Path
+
+from planargrasp import _records
+from planargrasp._version import __version__
+from planargrasp.errors import DatabaseError, SchemaVersionError
+from planargrasp.params import PlanParams
+
+#: Schema version this planargrasp writes and reads (``PRAGMA user_version``).
+SCHEMA_VERSION = 2
+
+#: ``PRAGMA application_id`` of planargrasp databases ("PGDB").
+APPLICATION_ID = 0x50474442
+
+_TABLES_V2 = """
+CREATE TABLE parts (
+    part_id     INTEGER PRIMARY KEY,
+    key         TEXT NOT NULL UNIQUE,
+    name        TEXT NOT NULL,
+    source      TEXT,
+    units       TEXT,
+    mm_per_unit REAL,
+    outline     BLOB NOT NULL
+);
+CREATE TABLE part_sources (
+    part_id INTEGER NOT NULL REFERENCES parts (part_id),
+    name    TEXT NOT NULL,
+    source  TEXT NOT NULL DEFAULT '',
+    PRIMARY KEY (part_id, name, source)
+) WITHOUT ROWID;
+CREATE TABLE paramsets{suffix} (
+    paramset_id     INTEGER PRIMARY KEY,
+    params_key      TEXT NOT NULL UNIQUE,
+    params          TEXT NOT NULL,
+    fingers         INTEGER NOT NULL,
+    mu              REAL NOT NULL,
+    method          TEXT NOT NULL,
+    rank_by         TEXT NOT NULL,
+    top             INTEGER NOT NULL,
+    package_version TEXT NOT NULL,
+    conventions     TEXT NOT NULL
+);
+CREATE TABLE results{suffix} (
+    part_id        INTEGER NOT NULL REFERENCES parts (part_id),
+    paramset_id    INTEGER NOT NULL REFERENCES paramsets (paramset_id),
+    status         TEXT NOT NULL CHECK (status IN ('ok', 'failed')),
+    error          TEXT,
+    message        TEXT,
+    n_grasps       INTEGER NOT NULL DEFAULT 0,
+    candidates     INTEGER,
+    force_closure  INTEGER,
+    seconds        REAL,
+    record         TEXT,
+    created        REAL NOT NULL,
+    PRIMARY KEY (part_id, paramset_id)
+) WITHOUT ROWID;
+CREATE TABLE grasps{suffix} (
+    part_id      INTEGER NOT NULL,
+    paramset_id  INTEGER NOT NULL,
+    rank         INTEGER NOT NULL,
+    epsilon      REAL,
+    epsilon_linf REAL,
+    min_friction REAL,
+    record       TEXT NOT NULL,
+    PRIMARY KEY (part_id, paramset_id, rank),
+    FOREIGN KEY (part_id, paramset_id) REFERENCES results (part_id, paramset_id)
+) WITHOUT ROWID;
+CREATE TABLE load_failures (
+    source  TEXT PRIMARY KEY,
+    error   TEXT NOT NULL,
+    message TEXT NOT NULL,
+    created REAL NOT NULL
+) WITHOUT ROWID;
+"""
+
+_INDEXES_V2 = {
+    "parts": "CREATE INDEX parts_name ON parts (name)",
+    "part_sources": "CREATE INDEX part_sources_name ON part_sources (name)",
+    "paramsets": "CREATE INDEX paramsets_query ON paramsets (fingers, mu, method, rank_by)",
+    "results": "CREATE INDEX results_paramset ON results (paramset_id, status)",
+    "grasps": "CREATE INDEX grasps_paramset_epsilon ON grasps (paramset_id, epsilon DESC)",
+}
+
+
+def params_key(params: PlanParams, version: str) -> str:
+    """Return the unique key of a parameter set: its identity and the planargrasp version."""
+    text = f"{params.identity()}\n{version}"
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _run(con: sqlite3.Connection, script: str) -> None:
+    for statement in script.split(";"):
+        if statement.strip():
+            con.execute(statement)
+
+
+def _tables(names: tuple[str, ...], suffix: str = "") -> str:
+    """Return the ``CREATE TABLE`` statements of some version-2 tables, ``suffix`` added."""
+    chosen = []
+    for statement in _TABLES_V2.split(";"):
+        words = statement.split()
+        if len(words) > 2 and words[2].replace("{suffix}", "").split("(")[0] in names:
+            chosen.append(statement.replace("{suffix}", suffix))
+    return ";".join(chosen)
+
+
+def _create_0_to_2(con: sqlite3.Connection) -> None:
+    _run(con, _TABLES_V2.replace("{suffix}", "") + ";".join(_INDEXES_V2.values()))
+
+
+def _migrate_1_to_2(con: sqlite3.Connection) -> None:
+    """Version 1 to 2: parameter sets as PlanParams JSON, results and grasps as records."""
+    _run(con, _tables(("paramsets", "results", "grasps"), suffix="_v2"))
+    ids: dict[int, int] = {}  # v1 paramset id -> v2 id (two v1 sets can be one v2 set)
+    meta: dict[int, tuple[dict, str, dict]] = {}
+    rows = con.execute(
+        "SELECT paramset_id, fingers, mu, sampling, options, package_version, conventions "
+        "FROM paramsets ORDER BY paramset_id"
+    ).fetchall()
+    for psid, fingers, mu, sampling, options, version, conventions in rows:
+        opts = {**json.loads(sampling), **json.loads(options)}
+        opts["seed"] = opts.pop("rng", 0)
+        opts = {k: v for k, v in opts.items() if v is not None}
+        params = PlanParams(fingers=fingers, mu=mu, **opts)
+        key = params_key(params, version)
+        found = con.execute("SELECT paramset_id FROM paramsets_v2 WHERE params_key = ?", (key,))
+        found = found.fetchone()
+        if found is None:
+            con.execute(
+                "INSERT INTO paramsets_v2 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (psid, key, _records.dumps(params.to_json()), params.fingers, params.mu,
+                 params.method, params.rank_by, params.top, version, conventions),
+            )  # fmt: skip
+        ids[psid] = psid if found is None else found[0]
+        meta[psid] = (params.to_json(), version, json.loads(conventions))
+    for row in con.execute(
+        "SELECT part_id, paramset_id, status, error, message, n_grasps, candidates, "
+        "force_closure, seconds, center, torque_scale, contacts, stats, created FROM results"
+    ).fetchall():
+        pid, psid, status = row[:3]
+        record = None
+        if status == "ok":
+            params, version, conventions = meta[psid]
+            record = _records.dumps(
+                {
+                    "schema": _records.PLAN_SCHEMA,
+                    "planargrasp": version,
+                    "conventions": conventions,
+                    "params": params,
+                    "stats": json.loads(row[12]),
+                    "center": json.loads(row[9]),
+                    "torque_scale": row[10],
+                    "contacts": json.loads(row[11]),
+                }
+            )
+        con.execute(
+            "INSERT OR IGNORE INTO results_v2 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (pid, ids[psid], *row[2:9], record, row[13]),
+        )
+    for row in con.execute(
+        "SELECT part_id, paramset_id, rank, indices, points, normals, s, ring, epsilon, "
+        "epsilon_linf, min_friction FROM grasps"
+    ).fetchall():
+        pid, psid, rank = row[:3]
+        margins = [_records.real(x) for x in row[8:11]]
+        exact = meta[psid][0]["method"] == "exact"
+        record = {
+            "rank": rank,
+            **{k: None if v is None else json.loads(v) for k, v in zip(
+                ("indices", "points", "normals", "s", "ring"), row[3:8], strict=True)},
+            "force_closure": exact or margins[0] > 0,
+            **{k: _records.num(v) for k, v in zip(_records.MARGINS, margins, strict=True)},
+        }  # fmt: skip
+        con.execute(
+            "INSERT OR IGNORE INTO grasps_v2 VALUES (?, ?, ?, ?, ?, ?, ?)",
+            (pid, ids[psid], rank, *row[8:11], _records.dumps(record)),
+        )
+    for name in ("grasps", "results", "paramsets"):
+        con.execute(f"DROP TABLE {name}")
+    for name in ("paramsets", "results", "grasps"):
+        con.execute(f"ALTER TABLE {name}_v2 RENAME TO {name}")
+    for name in ("paramsets", "results", "grasps"):
+        con.execute(_INDEXES_V2[name])
+    bad = con.execute("PRAGMA foreign_key_check").fetchall()
+    if bad:
+        raise DatabaseError(f"migration to schema 2 left {len(bad)} dangling reference(s)")
+
+
+#: ``MIGRATIONS[v]`` upgrades a database at version ``v`` to the version it returns with.
+MIGRATIONS: dict[int, tuple[int, Callable[[sqlite3.Connection], None]]] = {
+    0: (2, _create_0_to_2),
+    1: (2, _migrate_1_to_2),
+}
+
+
+def _wal(con: sqlite3.Connection) -> None:
+    # WAL with synchronous=NORMAL: a crash of the process (kill -9 included) never loses a
+    # committed transaction; only an OS crash or power cut can drop the last few commits, and
+    # the file stays consistent either way.
+    con.execute("PRAGMA journal_mode = WAL")
+    con.execute("PRAGMA synchronous = NORMAL")
+
+
+def _versions(con):
+    return (
+        con.execute("PRAGMA user_version").fetchone()[0],
+        con.execute("PRAGMA application_id").fetchone()[0],
+    )
+
+
+def _upgrade(con: sqlite3.Connection, path: Path) -> None:
+    """Bring the schema to :data:`SCHEMA_VERSION` in one transaction (foreign keys off)."""
+    con.execute("PRAGMA foreign_keys = OFF")  # no effect inside a transaction: set it first
+    con.execute("BEGIN IMMEDIATE")
+    try:
+        version, app = _versions(con)  # re-read under the lock
+        tables = con.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
+        if (version == 0 and tables) or (version and app != APPLICATION_ID):
+            raise DatabaseError(f"{path}: an SQLite file, but not a planargrasp database")
+        while version < SCHEMA_VERSION:
+            if version not in MIGRATIONS:
+                raise SchemaVersionError(
+                    f"{path}: schema version {version}, and planargrasp {__version__} "
+                    f"(schema version {SCHEMA_VERSION}) has no migration from it"
+                )
+            target, step = MIGRATIONS[version]
+            step(con)
+            version = target
+            con.execute(f"PRAGMA user_version = {version}")
+        con.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+        con.execute("COMMIT")
+    except BaseException:
+        con.execute("ROLLBACK")
+        raise
+    finally:
+        con.execute("PRAGMA foreign_keys = ON")
+
+
+def connect(path: Path, *, create: bool, readonly: bool, timeout: float) -> sqlite3.Connection:
+    """Open a grasp database at :data:`SCHEMA_VERSION`.
+
+    A writer (``readonly=False``) creates the file if ``create``, migrates an older schema in
+    place in one transaction and switches to WAL. A reader opens the file read-only (SQLite
+    ``mode=ro``) and never writes: an older schema is copied into memory and migrated there.
+
+    Raises
+    ------
+    DatabaseError
+        Missing file (reader, or ``create=False``), not SQLite, not a planargrasp database.
+    SchemaVersionError
+        A newer schema than this planargrasp reads, or one it cannot migrate.
+    """
+    if (readonly or not create) and not path.is_file():
+        raise DatabaseError(f"{path}: no such database")
+    try:
+        if readonly:
+            con = sqlite3.connect(
+                f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=timeout,
+                isolation_level=None,
+            )  # fmt: skip
+        else:
+            con = sqlite3.connect(path, timeout=timeout, isolation_level=None)
+        con.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
+        con.execute("PRAGMA foreign_keys = ON")
+        version, app = _versions(con)
+        if version > SCHEMA_VERSION:
+            raise SchemaVersionError(
+                f"{path}: schema version {version}, but planargrasp {__version__} reads "
+                f"schema version {SCHEMA_VERSION}: upgrade planargrasp to open it"
+            )
+        if version == SCHEMA_VERSION and app == APPLICATION_ID:
+            if not readonly:
+                _wal(con)
+            return con
+        if readonly:
+            if version == 0 or app != APPLICATION_ID:
+                raise DatabaseError(f"{path}: an SQLite file, but not a planargrasp database")
+            memory = sqlite3.connect(":memory:", isolation_level=None)
+            con.backup(memory)
+            con.close()
+            _upgrade(memory, path)
+            return memory
+        _upgrade(con, path)
+        _wal(con)
+        return con
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseError(f"{path}: not a usable SQLite database ({exc})") from None

@@ -1,0 +1,166 @@
+"""Writes to a grasp database: transactions, parts, parameter sets and results.
+
+Only the driver of a build writes; every result goes in one ``BEGIN IMMEDIATE`` transaction,
+so a crash at any moment leaves only whole results.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+import time
+from collections.abc import Sequence
+
+import shapely
+
+from planargrasp import _records
+from planargrasp._version import __version__
+from planargrasp.database._schema import params_key
+from planargrasp.errors import PlanarGraspError
+from planargrasp.params import PlanParams
+from planargrasp.shape import Shape, load
+
+
+class Transaction:
+    """``BEGIN IMMEDIATE`` ... ``COMMIT`` (``ROLLBACK`` on any exception, Ctrl-C included)."""
+
+    def __init__(self, con: sqlite3.Connection):
+        self.con = con
+
+    def __enter__(self) -> sqlite3.Connection:
+        self.con.execute("BEGIN IMMEDIATE")
+        return self.con
+
+    def __exit__(self, kind, exc, tb) -> None:
+        self.con.execute("COMMIT" if kind is None else "ROLLBACK")
+
+
+def register_paramsets(con: sqlite3.Connection, paramsets: Sequence[PlanParams]) -> list[int]:
+    """Store the parameter sets (once each, under this package version); return their ids."""
+    conventions = _records.dumps(_records.CONVENTIONS)
+    ids = []
+    with Transaction(con):
+        for ps in paramsets:
+            key = params_key(ps, __version__)
+            con.execute(
+                "INSERT OR IGNORE INTO paramsets (params_key, params, fingers, mu, method, "
+                "rank_by, top, package_version, conventions) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (key, _records.dumps(ps.to_json()), ps.fingers, ps.mu, ps.method, ps.rank_by,
+                 ps.top, __version__, conventions),
+            )  # fmt: skip
+            row = con.execute("SELECT paramset_id FROM paramsets WHERE params_key = ?", (key,))
+            ids.append(row.fetchone()[0])
+    return ids
+
+
+def register_parts(con, sources, load_options) -> tuple[list[int | None], list[str]]:
+    """Load every source; store parts and load failures; return part ids (None = failed)."""
+    loaded: list[Shape | tuple[str, BaseException]] = []
+    for source in sources:
+        label = source.source or source.name if isinstance(source, Shape) else str(source)
+        try:
+            shape = load(source, **load_options)  # a Shape is validated again
+            shape.key  # noqa: B018 - computed here, outside the transaction
+            loaded.append(shape)
+        except PlanarGraspError as exc:
+            loaded.append((label, exc))
+        except Exception as exc:  # noqa: BLE001 - any unreadable file is a recorded failure
+            loaded.append((label, exc))
+    ids: list[int | None] = []
+    failed: list[str] = []
+    now = time.time()
+    with Transaction(con):
+        for item in loaded:
+            if isinstance(item, tuple):
+                label, exc = item
+                con.execute(
+                    "INSERT OR REPLACE INTO load_failures VALUES (?, ?, ?, ?)",
+                    (label, type(exc).__name__, str(exc), now),
+                )
+                ids.append(None)
+                failed.append(label)
+                continue
+            shape = item
+            con.execute(
+                "INSERT OR IGNORE INTO parts (key, name, source, units, mm_per_unit, outline)"
+                " VALUES (?, ?, ?, ?, ?, ?)",
+                (shape.key, shape.name, shape.source, shape.units, shape.mm_per_unit,
+                 shapely.to_wkb(shape.geometry)),
+            )  # fmt: skip
+            pid = con.execute("SELECT part_id FROM parts WHERE key = ?", (shape.key,))
+            pid = pid.fetchone()[0]
+            con.execute(
+                "INSERT OR IGNORE INTO part_sources VALUES (?, ?, ?)",
+                (pid, shape.name, shape.source or ""),
+            )
+            if shape.source is not None:
+                con.execute("DELETE FROM load_failures WHERE source = ?", (shape.source,))
+            ids.append(pid)
+    return ids, failed
+
+
+def statuses(con, part_ids, paramset_ids) -> dict[tuple[int, int], str]:
+    """``{(part_id, paramset_id): status}`` of the stored results among these."""
+    wanted = set(part_ids)
+    out = {}
+    for psid in sorted(set(paramset_ids)):
+        for pid, status in con.execute(
+            "SELECT part_id, status FROM results WHERE paramset_id = ?", (psid,)
+        ):
+            if pid in wanted:
+                out[(pid, psid)] = status
+    return out
+
+
+def outlines(con, part_ids) -> dict[int, dict]:
+    """Return what a worker needs to rebuild each part: name, source, units, WKB outline."""
+    out = {}
+    for pid in part_ids:
+        row = con.execute(
+            "SELECT name, source, units, mm_per_unit, outline FROM parts WHERE part_id = ?",
+            (pid,),
+        ).fetchone()
+        keys = ("name", "source", "units", "mm_per_unit", "outline")
+        out[pid] = dict(zip(keys, row, strict=True))
+    return out
+
+
+def store_result(con, result: dict, retry_failed: bool) -> bool:
+    """Write one worker result in one transaction; return False if it was already stored.
+
+    ``result`` is what :func:`planargrasp.database._build.plan_task` returns: ``ok`` with a
+    plan ``record`` (split here into the result record and one row per grasp), or ``ok=False``
+    with ``error`` and ``message``.
+    """
+    key = (result["part_id"], result["paramset_id"])
+    with Transaction(con):
+        row = con.execute(
+            "SELECT status FROM results WHERE part_id = ? AND paramset_id = ?", key
+        ).fetchone()
+        if row is not None:
+            if not (row[0] == "failed" and retry_failed):
+                return False
+            con.execute("DELETE FROM results WHERE part_id = ? AND paramset_id = ?", key)
+        if not result["ok"]:
+            con.execute(
+                "INSERT INTO results (part_id, paramset_id, status, error, message, created)"
+                " VALUES (?, ?, 'failed', ?, ?, ?)",
+                (*key, result["error"], result["message"], time.time()),
+            )
+            return True
+        record = result["record"]
+        stats, grasps = record["stats"], record["grasps"]
+        con.execute(
+            "INSERT INTO results (part_id, paramset_id, status, n_grasps, candidates, "
+            "force_closure, seconds, record, created) VALUES (?, ?, 'ok', ?, ?, ?, ?, ?, ?)",
+            (*key, len(grasps), stats["candidates"], stats["force_closure"], stats["seconds"],
+             _records.dumps(_records.plan_result_record(record)), time.time()),
+        )  # fmt: skip
+        con.executemany(
+            "INSERT INTO grasps VALUES (?, ?, ?, ?, ?, ?, ?)",
+            [
+                (*key, g["rank"], *(_records.real(g[k]) for k in _records.MARGINS),
+                 _records.dumps(g))
+                for g in grasps
+            ],
+        )  # fmt: skip
+    return True

@@ -1,0 +1,377 @@
+"""The search parameters: one frozen, validated carrier for every option of a grasp search.
+
+:class:`PlanParams` is what :func:`planargrasp.plan` runs, what a :class:`~planargrasp.Plan`
+records, what the command line builds from its flags and what a grasp database stores and
+compares. Every option is declared once, here, as a field with its default, its check and its
+command-line flag (field metadata read by :mod:`planargrasp._cli_options`).
+
+Adding an option means adding a field here (default, ``_check`` entry, ``cli`` metadata) and
+reading it in the stage that uses it; the CLI flag, JSON, database identity and records follow.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, get_args
+
+import numpy as np
+
+from planargrasp.closure import Method
+from planargrasp.contacts import DEFAULT_COUNT
+from planargrasp.errors import InputError
+from planargrasp.ranking import RankBy
+
+__all__ = ["PlanParams", "MAX_FINGERS"]
+
+#: Largest finger count a search accepts (its cost grows like C(N, m)).
+MAX_FINGERS = 8
+
+
+def _cli(flag, help, *, group="grasp search", metavar=None, database=True, **extra):
+    """Field metadata for the command line: flag, help text, argparse group and extras.
+
+    ``database=False`` marks an option that is not a parameter of a grasp database (a
+    per-part choice such as the torque reference).
+    """
+    return {"cli": {"flag": flag, "help": help, "group": group, "metavar": metavar, **extra},
+            "database": database}  # fmt: skip
+
+
+def _opt(default, flag, help, **kw):
+    return field(default=default, metadata=_cli(flag, help, **kw))
+
+
+@dataclass(frozen=True)
+class PlanParams:
+    """Every option of a grasp search, validated once.
+
+    Lengths are in the shape's units. Build one directly, from keywords
+    (``plan(shape, fingers=3, mu=0.4)`` builds one), with :meth:`replace`, or from its JSON form
+    (:meth:`from_json`).
+
+    Parameters
+    ----------
+    fingers : int, default 3
+        Fingers m per grasp, 1 to 8.
+    mu : float, default 0.5
+        Coulomb friction coefficient, finite and ``>= 0`` (``tan`` of the friction angle).
+    count : int, optional
+        Contacts sampled evenly by arc length (default 64 when ``spacing`` is not given).
+    spacing : float, optional
+        Largest arc-length gap between contacts instead of a count (refused with ``count``).
+    corner_angle : float, default 15
+        Turning angle in degrees above which a vertex is a corner.
+    corner_clearance : float, optional
+        No contact within this arc length of a corner (default 0.5 % of the bounding-box
+        diagonal).
+    top : int, default 10
+        How many grasps to return.
+    rank_by : {"epsilon", "epsilon_linf", "min_friction"}
+        Ranking margin.
+    method : {"exact", "paper", "lp"}
+        Force-closure test.
+    min_separation : float, default 0
+        No two contact points of a grasp closer than this (straight line).
+    diversity : float, default 0
+        No two returned grasps whose contacts all lie within this distance along the boundary.
+    check_access : bool, default False
+        Drop contacts a finger cannot reach along the normal from outside.
+    approach_length : float, optional
+        Approach segment length for ``check_access`` (default 10 % of the bounding-box
+        diagonal).
+    budget : int, optional
+        Test a seeded uniform sample of this many contact sets when there are more.
+    seed : int, default 0
+        Seed of that sample.
+    center : (2,) float, optional
+        Torque reference point (default: the part's area centroid, or (0, 0) for contacts).
+    torque_scale : float, optional
+        Torque scale (default: the largest centroid-to-outline distance, or 1 for contacts).
+
+    Notes
+    -----
+    ``count`` is filled in (64) when neither ``count`` nor ``spacing`` is given, so two
+    parameter sets that search the same way compare equal and have the same :attr:`key`.
+    The key hashes only the options that differ from their defaults, so adding an option with
+    a default that keeps today's behaviour keeps every stored key valid.
+
+    Examples
+    --------
+    >>> p = PlanParams(fingers=2, mu=0.3)
+    >>> p.count, p.top
+    (64, 10)
+    >>> p == PlanParams.from_json(p.to_json())
+    True
+    >>> PlanParams(mu=-1)
+    Traceback (most recent call last):
+    ...
+    planargrasp.errors.InputError: mu: expected a finite friction coefficient >= 0, got -1
+    """
+
+    fingers: int = _opt(3, "--fingers", "fingers per grasp, 1 to 8 (default 3)", metavar="M",
+                        grid=True)  # fmt: skip
+    mu: float = _opt(0.5, "--mu", "Coulomb friction coefficient (default 0.5)", metavar="MU",
+                     grid=True)  # fmt: skip
+    count: int | None = _opt(None, "--count", "number of contacts (default 64)",
+                             group="contact sampling", exclusive="sampling")  # fmt: skip
+    spacing: float | None = _opt(
+        None, "--spacing", "largest arc-length gap between contacts (shape units)",
+        group="contact sampling", exclusive="sampling", metavar="D",
+    )  # fmt: skip
+    corner_angle: float = _opt(
+        15.0, "--corner-angle",
+        "turning angle in degrees above which a vertex is a corner (default 15)",
+        group="contact sampling", metavar="DEG",
+    )  # fmt: skip
+    corner_clearance: float | None = _opt(
+        None, "--corner-clearance",
+        "no contact within this arc length (shape units) of a corner "
+        "(default 0.5%% of the bounding-box diagonal)",
+        group="contact sampling", metavar="D",
+    )  # fmt: skip
+    top: int = _opt(10, "--top", "how many grasps to keep (default 10)", metavar="K")
+    rank_by: RankBy = _opt(
+        "epsilon", "--rank-by", "ranking margin (default epsilon, the L1 Ferrari-Canny margin)"
+    )
+    method: Method = _opt(
+        "exact", "--method",
+        "force-closure test: exact (default), the paper's eq. (23) as printed (not exact), "
+        "or a linear program (slow reference)",
+    )  # fmt: skip
+    min_separation: float = _opt(
+        0.0, "--min-separation",
+        "no two contacts of a grasp closer than D (straight line, shape units)", metavar="D",
+    )  # fmt: skip
+    diversity: float = _opt(
+        0.0, "--diversity",
+        "no two returned grasps whose contacts all lie within D of each other along the "
+        "boundary (shape units)", metavar="D",
+    )  # fmt: skip
+    check_access: bool = _opt(
+        False, "--check-access", "drop contacts a finger cannot reach along the normal from "
+        "outside",
+    )  # fmt: skip
+    approach_length: float | None = _opt(
+        None, "--approach-length",
+        "approach segment length for --check-access (shape units; default 10%% of the "
+        "bounding-box diagonal)", metavar="L",
+    )  # fmt: skip
+    budget: int | None = _opt(
+        None, "--budget",
+        "test a seeded uniform sample of this many contact sets when there are more",
+        metavar="K",
+    )  # fmt: skip
+    seed: int = _opt(0, "--seed", "seed for --budget sampling (default 0)")
+    center: tuple[float, float] | None = _opt(
+        None, "--center", "torque reference point (shape units; default the area centroid)",
+        metavar=("X", "Y"), nargs=2, database=False,
+    )  # fmt: skip
+    torque_scale: float | None = _opt(
+        None, "--torque-scale",
+        "torque scale (shape units; default the largest centroid-to-outline distance)",
+        metavar="RHO", database=False,
+    )  # fmt: skip
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = _CHECKS[f.name](f.name, getattr(self, f.name))
+            object.__setattr__(self, f.name, value)
+        if self.count is not None and self.spacing is not None:
+            raise InputError("count and spacing: give one or the other, not both")
+        if self.count is None and self.spacing is None:
+            object.__setattr__(self, "count", DEFAULT_COUNT)
+
+    # -- derived ---------------------------------------------------------------------------
+
+    @property
+    def friction_angle(self) -> float:
+        """float : The friction angle ``atan(mu)`` in degrees."""
+        return math.degrees(math.atan(self.mu))
+
+    # -- changing and serialising ------------------------------------------------------------
+
+    def replace(self, **changes: Any) -> PlanParams:
+        """Return a copy with some options changed (validated again).
+
+        Raises
+        ------
+        InputError
+            An unknown option name (the message lists the known ones).
+        """
+        unknown = set(changes) - set(_FIELDS)
+        if unknown:
+            raise InputError(
+                f"{', '.join(sorted(unknown))}: unknown search option(s); expected some of "
+                f"{', '.join(_FIELDS)}"
+            )
+        if "count" in changes and changes["count"] is not None and "spacing" not in changes:
+            changes["spacing"] = None
+        if "spacing" in changes and changes["spacing"] is not None and "count" not in changes:
+            changes["count"] = None
+        return dataclasses.replace(self, **changes)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return every option as a JSON-ready dict (field order, JSON types)."""
+        return {
+            name: list(v) if isinstance(v := getattr(self, name), tuple) else v for name in _FIELDS
+        }
+
+    @classmethod
+    def from_json(cls, data) -> PlanParams:
+        """Read the form :meth:`to_json` writes; a missing option takes its default.
+
+        Parameters
+        ----------
+        data : dict or str
+            The dict, or its JSON text.
+        """
+        if isinstance(data, str):
+            data = json.loads(data)
+        if not isinstance(data, dict):
+            raise InputError(f"params: expected a JSON object, got {type(data).__name__}")
+        values = dict(data)
+        if values.get("center") is not None:
+            values["center"] = tuple(values["center"])
+        unknown = set(values) - set(_FIELDS)
+        if unknown:
+            raise InputError(
+                f"params: unknown search option(s) {', '.join(sorted(unknown))} "
+                "(written by a newer planargrasp?)"
+            )
+        return cls(**values)
+
+    def identity(self) -> str:
+        """Return the canonical JSON of the options that differ from their defaults.
+
+        Two parameter sets that search the same way have the same identity.
+        """
+        default = _DEFAULT.to_json()
+        changed = {k: v for k, v in self.to_json().items() if v != default[k]}
+        return json.dumps(changed, sort_keys=True, separators=(",", ":"))
+
+    @property
+    def key(self) -> str:
+        """str : A stable 32-hex-digit hash of :meth:`identity`."""
+        return hashlib.sha256(self.identity().encode()).hexdigest()[:32]
+
+    @classmethod
+    def database_fields(cls) -> tuple[str, ...]:
+        """Return the names of the options a grasp database takes (all but per-part ones)."""
+        return tuple(f.name for f in dataclasses.fields(cls) if f.metadata.get("database", True))
+
+
+# --------------------------------------------------------------------------------------------
+# checks (one per field: the value, converted to its canonical type, or an InputError)
+# --------------------------------------------------------------------------------------------
+
+
+def _is_int(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, int | np.integer)
+
+
+def _is_real(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, int | float | np.integer | np.floating)
+
+
+def _positive_int(upper=None, optional=False):
+    def check(name, value):
+        if value is None and optional:
+            return None
+        if not _is_int(value) or value < 1:
+            raise InputError(f"{name}: expected a positive integer, got {value!r}")
+        if upper is not None and value > upper:
+            raise InputError(f"{name}: expected at most {upper}, got {value!r}")
+        return int(value)
+
+    return check
+
+
+def _length(positive=False, optional=False):
+    def check(name, value):
+        if value is None and optional:
+            return None
+        ok = _is_real(value) and math.isfinite(value) and (value > 0 if positive else value >= 0)
+        if not ok:
+            what = "a positive finite length" if positive else "a finite length >= 0"
+            raise InputError(f"{name}: expected {what}, got {value!r}")
+        return float(value)
+
+    return check
+
+
+def _mu(name, value):
+    if not (_is_real(value) and math.isfinite(value) and value >= 0):
+        raise InputError(f"{name}: expected a finite friction coefficient >= 0, got {value!r}")
+    return float(value)
+
+
+def _angle(name, value):
+    if not (_is_real(value) and math.isfinite(value) and 0 <= value < 180):
+        raise InputError(f"{name}: expected degrees in [0, 180), got {value!r}")
+    return float(value)
+
+
+def _choice(kind):
+    options = get_args(kind)
+
+    def check(name, value):
+        if value not in options:
+            raise InputError(
+                f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}"
+            )
+        return str(value)
+
+    return check
+
+
+def _flag(name, value):
+    if not isinstance(value, bool | np.bool_):
+        raise InputError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+def _seed(name, value):
+    if not _is_int(value) or value < 0:
+        raise InputError(f"{name}: expected an integer seed >= 0, got {value!r}")
+    return int(value)
+
+
+def _point(name, value):
+    if value is None:
+        return None
+    try:
+        xy = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected 2 finite coordinates, got {value!r}") from None
+    if len(xy) != 2 or not all(map(math.isfinite, xy)):
+        raise InputError(f"{name}: expected 2 finite coordinates, got {value!r}")
+    return xy
+
+
+_CHECKS = {
+    "fingers": _positive_int(upper=MAX_FINGERS),
+    "mu": _mu,
+    "count": _positive_int(optional=True),
+    "spacing": _length(positive=True, optional=True),
+    "corner_angle": _angle,
+    "corner_clearance": _length(optional=True),
+    "top": _positive_int(),
+    "rank_by": _choice(RankBy),
+    "method": _choice(Method),
+    "min_separation": _length(),
+    "diversity": _length(),
+    "check_access": _flag,
+    "approach_length": _length(positive=True, optional=True),
+    "budget": _positive_int(optional=True),
+    "seed": _seed,
+    "center": _point,
+    "torque_scale": _length(positive=True, optional=True),
+}
+
+_FIELDS = tuple(f.name for f in dataclasses.fields(PlanParams))
+assert set(_CHECKS) == set(_FIELDS), "every PlanParams field needs a check"  # noqa: S101
+_DEFAULT = PlanParams()

@@ -1,0 +1,242 @@
+"""The results of a grasp search: :class:`Grasps`, :class:`SearchStats`, :class:`Plan`.
+
+Frozen carriers with read-only arrays. Their JSON form (schema :data:`SCHEMA`) is the one
+record format of :mod:`planargrasp._records`, shared with the grasp database and its exports.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from planargrasp import _records
+from planargrasp._arrays import FrozenMap, readonly
+from planargrasp._version import __version__
+from planargrasp.contacts import Contacts
+from planargrasp.errors import InputError, PlanarGraspError
+from planargrasp.params import PlanParams
+from planargrasp.shape import Shape
+
+__all__ = ["CONVENTIONS", "SCHEMA", "Distribution", "Grasps", "Plan", "SearchStats"]
+
+#: Version of the JSON layout written by :meth:`Plan.to_json` (``/1`` files are still read).
+SCHEMA = _records.PLAN_SCHEMA
+
+#: The conventions every output states (see the README, "Conventions").
+CONVENTIONS = FrozenMap(_records.CONVENTIONS)
+
+
+@dataclass(frozen=True, eq=False)
+class Grasps:
+    """A batch of G grasps of m fingers, best first.
+
+    Parameters
+    ----------
+    indices : (G, m) int
+        Contact indices into the plan's :class:`~planargrasp.Contacts` (sorted rows).
+    points : (G, m, 2) float
+    normals : (G, m, 2) float
+        Unit inward normals.
+    epsilon : (G,) float
+        Ferrari-Canny L1 margin.
+    epsilon_linf : (G,) float
+        Ferrari-Canny L-infinity (Minkowski-sum) margin.
+    min_friction : (G,) float
+        Smallest friction coefficient at which the grasp is force-closure.
+    force_closure : (G,) bool, optional
+        The exact test's verdict at the plan's mu (default: ``epsilon > 0``). Every grasp of
+        an exact plan is force-closure; ``method="paper"`` can return grasps that are not.
+    """
+
+    indices: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    epsilon: np.ndarray
+    epsilon_linf: np.ndarray
+    min_friction: np.ndarray
+    force_closure: np.ndarray | None = None
+
+    def __post_init__(self):
+        for name in ("points", "normals", "epsilon", "epsilon_linf", "min_friction"):
+            object.__setattr__(self, name, readonly(getattr(self, name), float))
+        object.__setattr__(self, "indices", readonly(self.indices, np.int64))
+        verdict = self.epsilon > 0 if self.force_closure is None else self.force_closure
+        object.__setattr__(self, "force_closure", readonly(verdict, bool))
+        g = len(self.indices)
+        for f in dataclasses.fields(self):
+            if len(getattr(self, f.name)) != g:
+                raise InputError(f"{f.name}: expected {g} rows like indices")
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def __getitem__(self, item) -> Grasps:
+        """Return the grasps ``item`` selects (an int gives a batch of one)."""
+        if isinstance(item, int | np.integer):
+            item = slice(int(item), int(item) + 1 if item != -1 else None)
+        return Grasps(**{f.name: getattr(self, f.name)[item] for f in dataclasses.fields(self)})
+
+
+@dataclass(frozen=True)
+class SearchStats:
+    """What a search did.
+
+    Parameters
+    ----------
+    candidates : int
+        Contact sets considered (``total_sets``, or ``budget`` when sampled).
+    total_sets : int
+        C(N', m) over the N' usable contacts.
+    sampled : bool
+        Whether ``budget`` sampling was used.
+    separated_out : int
+        Sets removed by ``min_separation``.
+    force_closure : int
+        Sets that passed the force-closure test.
+    usable_contacts : int
+        Contacts left after ``check_access``.
+    contacts : int
+        Contacts sampled.
+    returned : int
+        Grasps returned.
+    seconds : float
+        Wall-clock time of the search.
+    """
+
+    candidates: int
+    total_sets: int
+    sampled: bool
+    separated_out: int
+    force_closure: int
+    usable_contacts: int
+    contacts: int
+    returned: int
+    seconds: float
+
+    def to_json(self) -> dict:
+        """Return the stats as a JSON-ready dict."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, data: Mapping) -> SearchStats:
+        """Read the dict :meth:`to_json` writes."""
+        return cls(**{f.name: data[f.name] for f in dataclasses.fields(cls)})
+
+
+@dataclass(frozen=True, eq=False)
+class Distribution:
+    """A seeded uniform sample of a search's force-closure grasps, for distributions.
+
+    Parameters
+    ----------
+    indices : (S, m) int
+        Contact sets, in enumeration order.
+    epsilon : (S,) float
+    min_friction : (S,) float
+    total : int
+        Force-closure grasps it was drawn from (``S == total`` when every one is in it).
+    """
+
+    indices: np.ndarray
+    epsilon: np.ndarray
+    min_friction: np.ndarray
+    total: int
+
+    def __post_init__(self):
+        object.__setattr__(self, "indices", readonly(self.indices, np.int64))
+        object.__setattr__(self, "epsilon", readonly(self.epsilon, float))
+        object.__setattr__(self, "min_friction", readonly(self.min_friction, float))
+
+    @property
+    def sampled(self) -> bool:
+        """bool : Whether this is a strict sample (fewer grasps than ``total``)."""
+        return len(self.indices) < self.total
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """The result of :func:`planargrasp.plan`: contacts, the top grasps, and how they were found.
+
+    Parameters
+    ----------
+    contacts : Contacts
+        The N contacts the search used.
+    grasps : Grasps
+        The top G grasps, best first.
+    params : PlanParams
+        The parameters of the search.
+    stats : SearchStats
+        What the search did.
+    center : (2,) float
+        Torque reference point (the area centroid for a shape).
+    torque_scale : float
+        Torque scale rho (for a shape: the largest distance from the centroid to the outline).
+    conventions : mapping
+        The conventions of the numbers (see :data:`CONVENTIONS`), read-only.
+    shape : Shape or None
+        The part, when the plan was made from one.
+    fc_indices : (F, m) int, optional
+        Every force-closure contact set the search found (not only the top G), for
+        distributions; not written to JSON.
+    fc_epsilon : (F,) float, optional
+        The epsilon (L1) of each of them.
+    fc_min_friction : (F,) float, optional
+        Their least friction, when ``rank_by="min_friction"`` computed it for all of them.
+    distribution : Distribution, optional
+        A seeded sample of the force-closure grasps with their least friction, when
+        ``plan(..., distribution=S)`` asked for one (the report does).
+    version : str
+        The planargrasp version that computed it.
+    """
+
+    contacts: Contacts
+    grasps: Grasps
+    params: PlanParams
+    stats: SearchStats
+    center: np.ndarray
+    torque_scale: float
+    conventions: Mapping[str, str] = CONVENTIONS
+    shape: Shape | None = None
+    fc_indices: np.ndarray | None = field(default=None, repr=False)
+    fc_epsilon: np.ndarray | None = field(default=None, repr=False)
+    fc_min_friction: np.ndarray | None = field(default=None, repr=False)
+    distribution: Distribution | None = field(default=None, repr=False)
+    version: str = __version__
+
+    def __post_init__(self):
+        object.__setattr__(self, "center", readonly(self.center, float))
+        object.__setattr__(self, "torque_scale", float(self.torque_scale))
+        if not isinstance(self.conventions, FrozenMap):
+            object.__setattr__(self, "conventions", FrozenMap(self.conventions))
+
+    def to_json(self) -> dict:
+        """Return the whole plan as a JSON-ready dict (schema :data:`SCHEMA`)."""
+        return _records.plan_record(self)
+
+    @classmethod
+    def from_json(cls, data) -> Plan:
+        """Read a plan written by :meth:`to_json` (a dict, a JSON string or a path).
+
+        Files of the earlier schema ``planargrasp.plan/1`` are read too.
+        """
+        if isinstance(data, str | os.PathLike) and not str(data).lstrip().startswith("{"):
+            path = Path(data)
+            try:
+                data = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, json.JSONDecodeError) as exc:
+                raise PlanarGraspError(f"{path}: cannot read a plan ({exc})") from None
+        elif isinstance(data, str):
+            try:
+                data = json.loads(data)
+            except json.JSONDecodeError as exc:
+                raise InputError(f"data: not JSON ({exc})") from None
+        fields = _records.plan_fields(data)
+        fields["grasps"] = Grasps(**fields["grasps"])
+        fields["stats"] = SearchStats.from_json(fields["stats"])
+        return cls(**fields)
