@@ -1,11 +1,15 @@
+import argparse
+import csv
+import dataclasses
 import json
+import math
 import subprocess
 import sys
 
 import pytest
-from helpers import bundled
+from helpers import bundled, run_cli
 
-from planargrasp.cli import main
+from planargrasp.cli import build_parser, main
 
 
 def test_sample_writes_json_and_plot(tmp_path, capsys):
@@ -75,3 +79,68 @@ def test_console_script_runs():
         check=False,
     )
     assert proc.returncode == 0 and proc.stdout.startswith("planargrasp ")
+
+
+def _parsers(parser):
+    """The parser and every subcommand parser under it."""
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                yield from _parsers(sub)
+
+
+def test_no_parser_takes_abbreviations():
+    parsers = list(_parsers(build_parser()))
+    assert len(parsers) >= 9 and all(not p.allow_abbrev for p in parsers)
+
+
+@pytest.mark.parametrize("flag", ["--friction", "--fric", "--frict", "--fing", "--mu-"])
+def test_abbreviated_flags_are_usage_errors(flag, capsys):
+    assert run_cli(["plan", bundled("square.geojson"), flag, "0.5"]) == 2
+    assert "unrecognized arguments" in capsys.readouterr().err
+
+
+def test_friction_angle_and_errors_name_the_flag(tmp_path, capsys):
+    out = tmp_path / "p.json"
+    argv = ["plan", bundled("square.geojson"), "--count", 12, "--fingers", 2]
+    assert run_cli([*argv, "--friction-angle", 30, "--json", out]) == 0
+    assert json.loads(out.read_text())["params"]["mu"] == math.tan(math.radians(30))
+    capsys.readouterr()
+    for bad, flag in ((["--mu", "-1"], "--mu"), (["--top", "0"], "--top"),
+                      (["--friction-angle", "95"], "--friction-angle"),
+                      (["--corner-angle", "200"], "--corner-angle")):  # fmt: skip
+        assert run_cli([*argv, *bad]) == 1
+        err = capsys.readouterr().err
+        assert err.startswith(f"planargrasp: error: {flag}: expected") and err.count("\n") == 1
+
+
+def test_every_search_option_has_its_flag_everywhere():
+    """The flags come from PlanParams: plan, report, db build (a grid) and db top all take them."""
+    from planargrasp.params import PlanParams
+
+    parsers = {p.prog.split(" ", 1)[1]: p for p in _parsers(build_parser()) if " " in p.prog}
+    for name in ("plan", "report", "db build", "db top"):
+        flags = {s for a in parsers[name]._actions for s in a.option_strings}
+        for f in dataclasses.fields(PlanParams):
+            per_part = not f.metadata["database"]
+            wanted = not (per_part and name.startswith("db"))
+            assert (f.metadata["cli"]["flag"] in flags) == wanted, (name, f.name)
+        loading = {"--input-format", "--part", "--repair", "--units", "--stroke", "--layer",
+                   "--axis", "--height"}  # fmt: skip
+        assert loading <= flags, name
+    assert {"--input-format", "--layer"} <= {
+        s for a in parsers["sample"]._actions for s in a.option_strings
+    }
+
+
+def test_csv_has_one_row_per_grasp_from_the_record(tmp_path):
+    out, js = tmp_path / "p.csv", tmp_path / "p.json"
+    argv = ["plan", bundled("star.wkt"), "--count", 20, "--top", 4, "--csv", out, "--json", js]
+    assert run_cli(argv) == 0
+    rows = list(csv.DictReader(out.read_text().splitlines()))
+    record = json.loads(js.read_text())["grasps"]
+    assert len(rows) == len(record) == 4
+    for row, rec in zip(rows, record, strict=True):
+        assert float(row["epsilon"]) == rec["epsilon"] and int(row["i2"]) == rec["indices"][2]
+        assert float(row["s1"]) == rec["s"][1] and row["force_closure"] == "1"

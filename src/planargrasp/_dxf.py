@@ -194,7 +194,7 @@ def read_dxf(path, *, layer=None):
     geometry = (
         shapely.union_all(regions, grid_size=grid_spacing(size)) if regions else shapely.Polygon()
     )
-    geometry = _polygonal(geometry)
+    geometry = polygonal(geometry)
     if geometry.is_empty or geometry.area <= 0.0:
         n_open = len(lines)
         raise NoRegionError(
@@ -287,7 +287,7 @@ def region_from_lines(lines, *, size=None):
     region = shapely.coverage_union_all(faces[material])
     if not region.is_valid:
         region = shapely.union_all(faces[material], grid_size=grid)
-    return _polygonal(region)
+    return polygonal(region)
 
 
 def grid_spacing(size):
@@ -740,7 +740,7 @@ def _odd_faces(faces: np.ndarray) -> np.ndarray:
     return finite & (np.where(finite, depth, 0).astype(np.int64) % 2 == 1)
 
 
-def _polygonal(geometry):
+def polygonal(geometry):
     """Keep the polygonal parts of a geometry as a valid Polygon or MultiPolygon."""
     if geometry.is_empty:
         return shapely.Polygon()

@@ -8,7 +8,7 @@ import os
 import numpy as np
 import shapely
 
-from planargrasp._dxf import _polygonal, region_from_lines
+from planargrasp._dxf import polygonal, region_from_lines
 from planargrasp.errors import InputError, NoRegionError, ShapeLoadError
 
 __all__ = ["MESH_SUFFIXES", "projection_frame", "read_mesh", "silhouette", "cross_section"]
@@ -202,7 +202,7 @@ def silhouette(vertices, faces, frame):
         return shapely.Polygon()
     rings = np.concatenate([tri, tri[:, :1]], axis=1)
     polys = shapely.polygons(rings)
-    union = _polygonal(shapely.union_all(polys))
+    union = polygonal(shapely.union_all(polys))
     return _close_pinholes(union, min_area)
 
 
@@ -252,7 +252,7 @@ def cross_section(vertices, faces, frame, height):
     if flat.any():
         cap = silhouette(vertices, np.asarray(faces)[flat], frame)
         if not cap.is_empty:
-            region = _polygonal(shapely.union_all([region, cap]))
+            region = polygonal(shapely.union_all([region, cap]))
     return region
 
 
@@ -326,4 +326,4 @@ def _close_pinholes(geometry, min_area):
         rings = [r for r in poly.interiors if shapely.Polygon(r).area >= min_area]
         polys.append(shapely.Polygon(poly.exterior, rings))
     out = polys[0] if len(polys) == 1 else shapely.MultiPolygon(polys)
-    return _polygonal(out)
+    return polygonal(out)

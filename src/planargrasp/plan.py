@@ -75,11 +75,13 @@ def plan(
     --------
     >>> import planargrasp as pg
     >>> square = pg.load([(0, 0), (10, 0), (10, 10), (0, 10)])
-    >>> result = pg.plan(square, fingers=2, mu=0.3, count=8, top=2)
-    >>> result.grasps.indices.tolist()
-    [[0, 4], [1, 5]]
-    >>> result.stats.force_closure, result.params.mu
-    (4, 0.3)
+    >>> result = pg.plan(square, fingers=2, mu=0.3, count=8, top=2, corner_clearance=0)
+    >>> result.contacts.points[[0, 5]].tolist()  # two fingers facing each other
+    [[2.5, 0.0], [2.5, 10.0]]
+    >>> result.grasps.indices.tolist(), result.stats.force_closure
+    ([[0, 5], [1, 4]], 4)
+    >>> pg.plan(square, result.params.replace(mu=0.0)).stats.force_closure  # no friction
+    0
     """
     t0 = time.perf_counter()
     if rng is not None:

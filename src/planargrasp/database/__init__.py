@@ -74,9 +74,9 @@ class GraspDatabase:
     ...     print(db.build([part], fingers=(2, 3), mu=0.5, count=8, workers=1, progress=False))
     ...     best = db.top("square", fingers=2, mu=0.5)
     ... # doctest: +ELLIPSIS
-    parts 1, parameter sets 2, results 2 new + 0 already stored, grasps stored 20, ...
+    parts 1, parameter sets 2, results 2 new + 0 already stored, grasps stored 18, ...
     >>> best.grasps.indices[0].tolist(), best.params.count
-    ([0, 4], 8)
+    ([0, 5], 8)
     """
 
     def __init__(self, path, *, create: bool = True, readonly: bool = False, timeout=60.0):

@@ -1,0 +1,100 @@
+"""PlanParams: one carrier of every search option, validated once, with a stable identity."""
+
+import dataclasses
+import hashlib
+import json
+import math
+
+import numpy as np
+import pytest
+
+import planargrasp as pg
+from planargrasp.errors import InputError
+from planargrasp.params import PlanParams
+
+FIELDS = [f.name for f in dataclasses.fields(PlanParams)]
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [
+        ("fingers", 0), ("fingers", 9), ("fingers", 2.0), ("fingers", True),
+        ("mu", -0.1), ("mu", math.nan), ("mu", math.inf), ("mu", "0.5"),
+        ("count", 0), ("count", 2.5), ("spacing", 0.0), ("spacing", -1.0),
+        ("corner_angle", 180.0), ("corner_angle", -1.0), ("corner_clearance", -1.0),
+        ("top", 0), ("rank_by", "area"), ("method", "guess"),
+        ("min_separation", -1.0), ("diversity", math.nan), ("check_access", 1),
+        ("approach_length", 0.0), ("budget", 0), ("seed", -1), ("seed", 1.5),
+        ("center", (0.0,)), ("center", (0.0, math.nan)), ("center", "xy"),
+        ("torque_scale", 0.0),
+    ],
+)  # fmt: skip
+def test_every_bad_value_is_refused_by_name(name, value):
+    with pytest.raises(InputError, match=rf"^{name}: expected"):
+        PlanParams(**{name: value})
+
+
+def test_every_field_is_checked_and_has_a_flag():
+    flags = [f.metadata["cli"]["flag"] for f in dataclasses.fields(PlanParams)]
+    assert len(set(flags)) == len(flags) == len(FIELDS)
+    assert all(f.metadata["cli"]["help"] for f in dataclasses.fields(PlanParams))
+    for name in FIELDS:  # an unchecked field would take any value
+        with pytest.raises(InputError):
+            PlanParams(**{name: object()})
+
+
+def test_canonical_values_and_equality():
+    p = PlanParams(fingers=np.int64(2), mu=1, center=[1, 2])
+    assert (p.fingers, p.mu, p.center) == (2, 1.0, (1.0, 2.0))
+    assert type(p.fingers) is int and type(p.mu) is float
+    # No count and no spacing means the default count: the same search, the same key.
+    assert PlanParams() == PlanParams(count=64) and PlanParams().key == PlanParams(count=64).key
+    assert PlanParams(spacing=2.0).count is None
+    with pytest.raises(InputError, match="count and spacing"):
+        PlanParams(count=8, spacing=2.0)
+    # replace switches between count and spacing instead of refusing.
+    assert PlanParams(count=8).replace(spacing=2.0) == PlanParams(spacing=2.0)
+    assert PlanParams(spacing=2.0).replace(count=8) == PlanParams(count=8)
+    with pytest.raises(InputError, match="unknown search option"):
+        PlanParams().replace(cuont=8)
+    assert math.isclose(PlanParams(mu=1.0).friction_angle, 45.0)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        PlanParams(),
+        PlanParams(fingers=4, mu=0.2, spacing=1.5, rank_by="min_friction", top=3, seed=7),
+        PlanParams(center=(1.5, -2.0), torque_scale=3.0, check_access=True, budget=100),
+    ],
+)
+def test_json_round_trip_and_stable_key(params):
+    data = params.to_json()
+    assert list(data) == FIELDS
+    assert PlanParams.from_json(data) == params
+    assert PlanParams.from_json(json.dumps(data)) == params
+    assert PlanParams.from_json(json.loads(json.dumps(data))).key == params.key
+
+
+def test_key_hashes_only_what_differs_from_the_defaults():
+    # Stable across releases: a stored key must not change when an option is added later
+    # with a default that keeps today's behaviour (the value is sha256 of the identity text).
+    assert PlanParams().identity() == "{}"
+    p = PlanParams(fingers=2, mu=0.3, count=16)
+    assert p.identity() == '{"count":16,"fingers":2,"mu":0.3}'
+    assert p.key == hashlib.sha256(p.identity().encode()).hexdigest()[:32]
+    assert p.key == "736b7e638349fb26b6bb2ab3c7574474"  # pinned: stored databases rely on it
+    assert p.key != PlanParams(fingers=2, mu=0.3, count=17).key
+    # A record that lacks an option (written before it existed) reads with its default.
+    older = {k: v for k, v in p.to_json().items() if k != "diversity"}
+    assert PlanParams.from_json(older) == p
+    with pytest.raises(InputError, match="unknown search option"):
+        PlanParams.from_json({**p.to_json(), "gripper": "jaw"})
+
+
+def test_plan_defaults_are_the_params_defaults():
+    square = pg.load([(0, 0), (1, 0), (1, 1), (0, 1)])
+    assert pg.plan(square).params == PlanParams()
+    assert PlanParams.database_fields() == tuple(
+        n for n in FIELDS if n not in ("center", "torque_scale")
+    )
