@@ -144,3 +144,17 @@ def test_csv_has_one_row_per_grasp_from_the_record(tmp_path):
     for row, rec in zip(rows, record, strict=True):
         assert float(row["epsilon"]) == rec["epsilon"] and int(row["i2"]) == rec["indices"][2]
         assert float(row["s1"]) == rec["s"][1] and row["force_closure"] == "1"
+
+
+@pytest.mark.parametrize("rank_by", ["epsilon", "min_friction"])
+def test_mu_is_validated_once_on_its_way_to_the_kernel(monkeypatch, rank_by, capsys):
+    """PlanParams checks mu; plan and the kernel trust the validated carrier."""
+    from planargrasp import closure, params
+
+    calls = []
+    check, as_mu = params._CHECKS["mu"], closure._as_mu
+    monkeypatch.setitem(params._CHECKS, "mu", lambda n, v: calls.append(n) or check(n, v))
+    monkeypatch.setattr(closure, "_as_mu", lambda *a, **k: calls.append("kernel") or as_mu(*a, **k))
+    argv = ["plan", bundled("square.geojson"), "--mu", "0.4", "--count", 12, "--rank-by", rank_by]
+    assert run_cli(argv) == 0
+    assert calls == ["mu"]

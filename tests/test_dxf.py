@@ -3,12 +3,12 @@
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import ezdxf
 import numpy as np
 import pytest
 import shapely
+from helpers import ROOT, SHAPES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
@@ -536,8 +536,7 @@ def test_plate_with_hole_from_loose_pieces(tmp_path, w, aspect, r_frac, angle, p
 
 # --- the bundled part and its generator ----------------------------------------------------
 
-ROOT = Path(__file__).resolve().parent.parent
-FLANGE = ROOT / "shapes" / "flange.dxf"
+FLANGE = SHAPES / "flange.dxf"
 
 
 def flange_area():

@@ -2,12 +2,12 @@
 
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
 import trimesh
+from helpers import SHAPES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
@@ -329,7 +329,7 @@ def test_unreadable_files(tmp_path, make, match):
     assert not isinstance(info.value, NoRegionError)
 
 
-BRACKET = Path(__file__).resolve().parent.parent / "shapes" / "bracket.stl"
+BRACKET = SHAPES / "bracket.stl"
 
 
 def test_bundled_bracket():

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
+from helpers import ROOT, SHAPES
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
@@ -15,8 +15,7 @@ from numpy.testing import assert_allclose
 from planargrasp._svg import CHORD_TOLERANCE, read_svg
 from planargrasp.errors import InputError, NoRegionError, ShapeLoadError
 
-DATA = Path(__file__).parent / "data" / "svg"
-SHAPES = Path(__file__).parent.parent / "shapes"
+DATA = ROOT / "tests" / "data" / "svg"
 HEAD = '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink"'
 
 

@@ -1526,10 +1526,16 @@ def min_friction(points, normals, *, chunk: int = 4096):
     return out.reshape(batch)
 
 
+def _exact(p, n, mu):
+    """Exact verdicts of validated ``(K, m, 2)`` contacts at ``mu`` (scalar or ``(K,)``)."""
+    mu_f = np.broadcast_to(np.asarray(mu, dtype=float), p.shape[:1])
+    return _decide_batch(p, n, mu_f, np.zeros(2), 1.0, "exact", CHUNK)
+
+
 def _min_friction_chunk(p, n):
     k = p.shape[0]
     out = np.full(k, np.inf)
-    at0 = force_closure(p, n, 0.0)
+    at0 = _exact(p, n, 0.0)
     out[at0] = 0.0
     rest = np.flatnonzero(~at0)
     if not rest.size:
@@ -1555,13 +1561,13 @@ def _min_friction_chunk(p, n):
     nxt = np.concatenate([b[:, 1:], np.full((rest.size, 1), np.inf)], axis=1)
     tests = np.where(np.isfinite(nxt), (b + nxt) / 2, np.inf)
     tests[rows, cnt] = 2 * last + 1
-    ok = force_closure(p, n, tests[rows, cnt])
+    ok = _exact(p, n, tests[rows, cnt])
     lo = np.zeros(rest.size, dtype=np.int64)
     hi = cnt.copy()
     act = np.flatnonzero(ok & (lo < hi))
     while act.size:
         mid = (lo[act] + hi[act]) // 2
-        fc = force_closure(p[act], n[act], tests[act, mid])
+        fc = _exact(p[act], n[act], tests[act, mid])
         hi[act] = np.where(fc, mid, hi[act])
         lo[act] = np.where(fc, lo[act], mid + 1)
         act = act[lo[act] < hi[act]]
