@@ -28,7 +28,7 @@ def test_sample_writes_json_and_plot(tmp_path, capsys):
     )
     assert rc == 0
     text = capsys.readouterr().out
-    assert "40 contacts" in text and "1 hole(s)" in text
+    assert "40 contacts" in text and "1 hole," in text and "1 part," in text
     data = json.loads(out_json.read_text())
     assert len(data["contacts"]["points"]) == 40 and data["shape"]["holes"] == 1
     assert "conventions" in data and data["shape"]["key"]

@@ -182,7 +182,7 @@ def test_params_and_keywords_are_one_api():
     c = plan(bundled("square.geojson"), params.replace(top=5), top=3)
     assert a.params == b.params == c.params == params
     assert a.to_json()["grasps"] == b.to_json()["grasps"] == c.to_json()["grasps"]
-    with pytest.raises(InputError, match="unknown plan option"):
+    with pytest.raises(InputError, match="cuont: unknown search option"):
         plan(bundled("square.geojson"), cuont=3)
     with pytest.raises(InputError, match="rng: a plan records its seed"):
         plan(bundled("square.geojson"), rng=np.random.default_rng(0))

@@ -271,7 +271,7 @@ def test_bad_arguments(square_ring, tmp_path):
         pg.load([(0, 0), (1, 1)])
     with pytest.raises(InputError, match="units"):
         pg.load(square_ring, units="furlong")
-    with pytest.raises(InputError, match="its unit is unknown"):
+    with pytest.raises(InputError, match="does not say its unit.*--source-units"):
         pg.load(square_ring, units="mm")
     path = tmp_path / "sq.wkt"
     path.write_text("POLYGON ((0 0, 1 0, 1 1, 0 0))")

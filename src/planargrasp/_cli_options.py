@@ -13,11 +13,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
+import sys
+import tempfile
 import types
 import typing
+from pathlib import Path
 from typing import Any
 
-from planargrasp.errors import InputError
+from planargrasp.errors import InputError, PlanarGraspError
 from planargrasp.params import PlanParams
 
 FORMATS = ("geojson", "wkt", "svg", "dxf", "mesh")
@@ -52,7 +56,17 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
         const=True,
         help="repair a self-intersecting outline with make_valid",
     )
-    g.add_argument("--units", help="convert coordinates to this unit (mm, cm, m, in, ft, pt, px)")
+    g.add_argument(
+        "--units",
+        help="convert coordinates to this unit (mm, cm, m, in, ft, pt, pc, px; any case, or "
+        "a name such as inch); the shape's units are then this unit",
+    )
+    g.add_argument(
+        "--source-units",
+        metavar="UNIT",
+        help="the unit the file is drawn in, for files that do not say (WKT, GeoJSON, meshes, "
+        "DXF without $INSUNITS); overrides what the file says",
+    )
     g.add_argument(
         "--stroke",
         nargs="?",
@@ -79,6 +93,8 @@ def load_options(args) -> dict[str, Any]:
         options["repair"] = True
     if args.units is not None:
         options["units"] = args.units
+    if args.source_units is not None:
+        options["source_units"] = args.source_units
     if args.part is not None:
         options["part"] = int(args.part) if args.part.lstrip("-").isdigit() else args.part
     if args.stroke is not None:
@@ -124,15 +140,13 @@ def add_search_options(p: argparse.ArgumentParser, *, grid=False, database=False
     database : bool
         Leave out the options that are not database parameters (the torque reference).
     """
-    groups: dict[str, argparse._ArgumentGroup] = {}
+    groups = {name: p.add_argument_group(name) for name in ("contact sampling", "grasp search")}
     exclusive: dict[str, Any] = {}
     for f in dataclasses.fields(PlanParams):
         cli = f.metadata["cli"]
         if database and not f.metadata.get("database", True):
             continue
-        group = groups.get(cli["group"]) or groups.setdefault(
-            cli["group"], p.add_argument_group(cli["group"])
-        )
+        group = groups[cli["group"]]
         kind, choices, flag = _kind(f.name)
         many = grid and cli.get("grid", False)
         kw: dict[str, Any] = {"dest": f.name, "help": cli["help"], "default": None}
@@ -175,14 +189,38 @@ def _mu_of_angle(angle: float) -> float:
     return math.tan(math.radians(angle))
 
 
+#: ``--mu`` above this is more likely an angle in degrees than a friction coefficient.
+MU_WARNING = 2.0
+
+#: ``--friction-angle`` below this (degrees, but above 0) is more likely a coefficient.
+ANGLE_WARNING = 2.0
+
+
 def search_options(args) -> dict[str, Any]:
-    """Return the PlanParams options the user gave (``--friction-angle`` turned into ``mu``)."""
+    """Return the PlanParams options the user gave (``--friction-angle`` turned into ``mu``).
+
+    Warns on stderr when a friction value looks like the other kind (``--mu 30``,
+    ``--friction-angle 0.5``).
+    """
     given = {
         f.name: getattr(args, f.name)
         for f in dataclasses.fields(PlanParams)
         if getattr(args, f.name, None) is not None
     }
     angle = getattr(args, "friction_angle", None)
+    for a in angle if isinstance(angle, list) else [] if angle is None else [angle]:
+        if 0 < a < ANGLE_WARNING:
+            warn(
+                f"--friction-angle {a:g} is {a:g} degrees (mu = {math.tan(math.radians(a)):.3g}), "
+                f"almost no friction; did you mean --mu {a:g}?"
+            )
+    mus = given.get("mu")
+    for mu in mus if isinstance(mus, list) else [] if mus is None else [mus]:
+        if math.isfinite(mu) and mu > MU_WARNING:
+            warn(
+                f"--mu {mu:g} is a friction coefficient (a friction angle of "
+                f"{math.degrees(math.atan(mu)):.1f} degrees); did you mean --friction-angle {mu:g}?"
+            )
     if angle is not None:
         given["mu"] = (
             [_mu_of_angle(a) for a in angle] if isinstance(angle, list) else _mu_of_angle(angle)
@@ -220,3 +258,59 @@ def add_database_argument(p: argparse.ArgumentParser, *, creates=False) -> None:
         metavar="DB",
         help="the database file" + (" (created if missing)" if creates else ""),
     )
+
+
+# --------------------------------------------------------------------------------------------
+# output
+# --------------------------------------------------------------------------------------------
+
+
+def warn(text: str) -> None:
+    """Write one warning line on stderr."""
+    sys.stderr.write(f"planargrasp: warning: {text}\n")
+
+
+#: Figure formats ``--plot`` writes (the suffix decides).
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".eps")
+
+
+def figure_path(path, flag: str = "--plot") -> Path:
+    """Check a figure's file name before any work: a known suffix, ``.png`` when it has none."""
+    path = Path(path)
+    if path.suffix == "":
+        return path.with_name(path.name + ".png")
+    if path.suffix.lower() not in FIGURE_SUFFIXES:
+        raise InputError(
+            f"{flag} {path}: unknown figure format {path.suffix!r}; give one of "
+            f"{', '.join(FIGURE_SUFFIXES)}"
+        )
+    return path
+
+
+def write_text(path, text: str, flag: str) -> str | None:
+    """Write ``text`` to ``path`` (``"-"``: stdout), whole or not at all; return what to print.
+
+    A file is written under a temporary name next to it and renamed into place, so a full disk
+    or an interruption never leaves a partial file (a device or a pipe is written directly).
+    """
+    if str(path) == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return None
+    path = Path(path)
+    try:
+        if path.exists() and not path.is_file():  # a device or a pipe: write to it as it is
+            with open(path, "w", encoding="utf-8", newline="") as fh:
+                fh.write(text)
+            return f"wrote {path}"
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+                fh.write(text)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+    except OSError as exc:
+        raise PlanarGraspError(f"{flag} {path}: cannot write ({exc.strerror or exc})") from None
+    return f"wrote {path}"

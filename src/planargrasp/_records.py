@@ -24,6 +24,9 @@ from planargrasp.errors import InputError
 from planargrasp.params import PlanParams
 from planargrasp.shape import Shape
 
+#: Schema of the JSON ``planargrasp sample --json`` writes (a shape and its contacts).
+CONTACTS_SCHEMA = "planargrasp.contacts/1"
+
 #: Schema of a plan record (:meth:`Plan.to_json`).
 PLAN_SCHEMA = "planargrasp.plan/2"
 
@@ -252,34 +255,76 @@ def plan_result_record(record: Mapping) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
-def grasp_csv(records: Sequence[Mapping], fingers: int) -> tuple[list[str], list[list]]:
+#: Per-finger CSV columns, each followed by the finger's number: ``i0 x0 y0 nx0 ny0 s0 ring0``.
+FINGER_COLUMNS = ("i", "x", "y", "nx", "ny", "s", "ring")
+
+
+def finger_columns(fingers: int) -> list[str]:
+    """Return the per-finger CSV column names for ``fingers`` fingers."""
+    return [f"{c}{j}" for j in range(fingers) for c in FINGER_COLUMNS]
+
+
+def finger_cells(grasp: Mapping, fingers: int) -> list:
+    """Return a grasp record's per-finger CSV cells, blank past its own finger count."""
+    m = len(grasp["indices"])
+    cells: list = []
+    for j in range(fingers):
+        if j >= m:
+            cells += [""] * len(FINGER_COLUMNS)
+            continue
+        cells += [
+            grasp["indices"][j],
+            *map(repr, grasp["points"][j]),
+            *map(repr, grasp["normals"][j]),
+            "" if grasp["s"] is None else repr(grasp["s"][j]),
+            "" if grasp["ring"] is None else grasp["ring"][j],
+        ]
+    return cells
+
+
+def finger_values(row: Mapping[str, str]) -> dict:
+    """Read the per-finger cells of a CSV row back into grasp-record arrays."""
+    out: dict[str, Any] = {"indices": [], "points": [], "normals": [], "s": [], "ring": []}
+    j = 0
+    while row.get(f"i{j}", "") != "":
+        out["indices"].append(int(row[f"i{j}"]))
+        out["points"].append([float(row[f"x{j}"]), float(row[f"y{j}"])])
+        out["normals"].append([float(row[f"nx{j}"]), float(row[f"ny{j}"])])
+        out["s"].append(None if row[f"s{j}"] == "" else float(row[f"s{j}"]))
+        out["ring"].append(None if row[f"ring{j}"] == "" else int(row[f"ring{j}"]))
+        j += 1
+    for key in ("s", "ring"):
+        if any(v is None for v in out[key]):
+            out[key] = None
+    return out
+
+
+def plan_csv(record: Mapping) -> tuple[list[str], list[list]]:
     """Header and rows of ``plan --csv``: one row per grasp, per-finger columns.
 
-    Columns: ``rank``, ``force_closure``, the margins, then for each finger j ``ij``, ``xj``,
-    ``yj``, ``nxj``, ``nyj``, ``sj``, ``ringj`` (floats written with ``repr``: exact).
+    Columns: ``part``, ``units`` (of every length), ``fingers``, ``mu``, ``rank``,
+    ``force_closure``, the margins, then for each finger j ``ij xj yj nxj nyj sj ringj``
+    (floats written with ``repr``: exact). The plan's JSON record says the rest (conventions,
+    every parameter).
     """
-    head = ["rank", "force_closure", *MARGINS]
-    for j in range(fingers):
-        head += [f"i{j}", f"x{j}", f"y{j}", f"nx{j}", f"ny{j}", f"s{j}", f"ring{j}"]
-    rows = []
-    for r in records:
-        row = [r["rank"], int(r["force_closure"]), *(repr(real(r[k])) for k in MARGINS)]
-        for j in range(fingers):
-            row += [
-                r["indices"][j],
-                *map(repr, r["points"][j]),
-                *map(repr, r["normals"][j]),
-                "" if r["s"] is None else repr(r["s"][j]),
-                "" if r["ring"] is None else r["ring"][j],
-            ]
-        rows.append(row)
+    shape, params = record.get("shape") or {}, record["params"]
+    m = params["fingers"]
+    head = ["part", "units", "fingers", "mu", "rank", "force_closure", *MARGINS]
+    head += finger_columns(m)
+    part = [shape.get("name", "contacts"), shape.get("units") or "", m, repr(params["mu"])]
+    rows = [
+        [*part, g["rank"], int(g["force_closure"]), *(repr(real(g[k])) for k in MARGINS),
+         *finger_cells(g, m)]
+        for g in record["grasps"]
+    ]  # fmt: skip
     return head, rows
 
 
-#: Columns of a database export row, in order: the part, the parameter set, the grasp record.
+#: Keys of a database export row, in order: the part, the parameter set, the grasp record.
 EXPORT_KEYS = (
     "part",
     "part_key",
+    "units",
     "paramset_id",
     "params_key",
     "params",
@@ -293,17 +338,16 @@ EXPORT_KEYS = (
     "force_closure",
     *MARGINS,
 )
-#: Export columns that hold JSON values (arrays, the params object).
-EXPORT_JSON = frozenset({*GRASP_ARRAYS, "params"})
 EXPORT_INT = frozenset({"paramset_id", "rank"})
 EXPORT_FLOAT = frozenset(MARGINS)
 
 
 def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
-    """One export row: ``part`` (name, key), ``paramset`` (id, key, params) and a grasp record."""
+    """One export row: ``part`` (name, key, units), ``paramset`` and a grasp record."""
     return {
         "part": part["name"],
         "part_key": part["key"],
+        "units": part["units"],
         "paramset_id": paramset["paramset_id"],
         "params_key": paramset["params_key"],
         "params": paramset["params"],
@@ -313,33 +357,47 @@ def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
     }
 
 
-def export_csv_cell(key: str, value) -> Any:
-    """Encode one export value for a CSV cell (JSON for arrays and the params object)."""
-    if key in EXPORT_JSON:
-        return "" if value is None else dumps(value)
-    if key == "force_closure":
-        return int(value)
-    if key in EXPORT_FLOAT:
-        return repr(float(value))
-    return value
+#: The CSV export's columns before the per-finger ones (the params as JSON text, and its
+#: fingers and mu on their own for filtering).
+EXPORT_CSV_HEAD = (
+    "part", "part_key", "units", "paramset_id", "params_key", "planargrasp", "fingers", "mu",
+    "params", "rank", "force_closure", *MARGINS,
+)  # fmt: skip
+
+
+def export_csv(rows: Sequence[Mapping]) -> tuple[list[str], list[list]]:
+    """Header and rows of a CSV export: the columns of ``plan --csv``, flat, per finger.
+
+    Rows with fewer fingers than the most leave the extra finger columns blank.
+    """
+    m = max((len(r["indices"]) for r in rows), default=0)
+    out = []
+    for r in rows:
+        params = r["params"]
+        margins = [repr(float(r[k])) for k in MARGINS]
+        head = [r["part"], r["part_key"], r["units"] or "", r["paramset_id"], r["params_key"],
+                r["planargrasp"], params["fingers"], repr(params["mu"]), dumps(params),
+                r["rank"], int(r["force_closure"]), *margins]  # fmt: skip
+        out.append([*head, *finger_cells(r, m)])
+    return [*EXPORT_CSV_HEAD, *finger_columns(m)], out
 
 
 def export_from_csv(row: Mapping[str, str]) -> dict:
-    """Decode one CSV export row (as :func:`export_csv_cell` wrote it)."""
-    out: dict[str, Any] = {}
-    for k in EXPORT_KEYS:
-        v = row[k]
-        if k in EXPORT_JSON:
-            out[k] = json.loads(v) if v != "" else None
-        elif k in EXPORT_INT:
-            out[k] = int(v)
-        elif k in EXPORT_FLOAT:
-            out[k] = float(v)
-        elif k == "force_closure":
-            out[k] = bool(int(v))
-        else:
-            out[k] = v
-    return out
+    """Decode one CSV export row (as :func:`export_csv` wrote it) into an export row."""
+    out: dict[str, Any] = {
+        "part": row["part"],
+        "part_key": row["part_key"],
+        "units": row["units"] or None,
+        "paramset_id": int(row["paramset_id"]),
+        "params_key": row["params_key"],
+        "params": json.loads(row["params"]),
+        "planargrasp": row["planargrasp"],
+        "rank": int(row["rank"]),
+        **finger_values(row),
+        "force_closure": bool(int(row["force_closure"])),
+        **{k: float(row[k]) for k in MARGINS},
+    }
+    return {k: out[k] for k in EXPORT_KEYS}
 
 
 def export_json(row: Mapping) -> dict:
@@ -353,6 +411,7 @@ def export_from_json(row: Mapping) -> dict:
 
 
 __all__ = [
+    "CONTACTS_SCHEMA",
     "CONVENTIONS",
     "EXPORT_KEYS",
     "MARGINS",
@@ -361,16 +420,19 @@ __all__ = [
     "contacts_from_record",
     "contacts_record",
     "dumps",
-    "export_csv_cell",
+    "export_csv",
     "export_from_csv",
     "export_from_json",
     "export_json",
     "export_row",
-    "grasp_csv",
+    "finger_cells",
+    "finger_columns",
+    "finger_values",
     "grasp_records",
     "grasps_fields",
     "num",
     "params_from_v1",
+    "plan_csv",
     "plan_fields",
     "plan_record",
     "plan_result_record",

@@ -164,12 +164,12 @@ def read_svg(
             raise NoRegionError(
                 source,
                 "no filled region: the drawing has only unfilled (stroke-only) elements; "
-                "stroke=True would thicken their strokes into outlines",
+                "stroke=True (--stroke) would thicken their strokes into outlines",
             )
         raise NoRegionError(
             source,
-            "no filled region and no painted stroke; stroke=<width> would thicken the "
-            "centre lines of the unfilled elements",
+            "no filled region and no painted stroke; stroke=<width> (--stroke WIDTH) would "
+            "thicken the centre lines of the unfilled elements",
         )
 
     tol = CHORD_TOLERANCE * _diagonal(filled_items + stroked_items)
@@ -188,7 +188,8 @@ def read_svg(
     geometry = _polygonal(shapely.union_all(pieces)) if pieces else Polygon()
     if geometry.is_empty or geometry.area <= 0:
         hint = (
-            "; unfilled (stroke-only) elements were skipped, stroke=True would thicken them"
+            "; unfilled (stroke-only) elements were skipped, stroke=True (--stroke) would "
+            "thicken them"
             if not stroke_mode and any(not item.filled for item in items)
             else ""
         )

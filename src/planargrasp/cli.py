@@ -8,13 +8,15 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
-from pathlib import Path
+
+import numpy as np
 
 from planargrasp import _cli_options as options
 from planargrasp._db_cli import add_db_commands
 from planargrasp._version import __version__
-from planargrasp.errors import PlanarGraspError
+from planargrasp.errors import InputError, PlanarGraspError
 
 
 def _load_shape(args):
@@ -36,32 +38,39 @@ def _shape_summary(shape):
     }
 
 
-def _write_json(path, payload):
-    Path(path).write_text(json.dumps(payload, indent=1) + "\n", encoding="utf-8")
+def _json_text(payload) -> str:
+    return json.dumps(payload, indent=1) + "\n"
+
+
+def _say(line) -> None:
+    if line:
+        print(line)
 
 
 def _cmd_sample(args):
-    from planargrasp._records import CONVENTIONS, contacts_record
+    from planargrasp._records import CONTACTS_SCHEMA, CONVENTIONS, contacts_record
     from planargrasp.contacts import sample_contacts
 
+    plot = None if args.plot is None else options.figure_path(args.plot)
     shape = _load_shape(args)
-    p = options.params_from_args(args)
+    params = options.params_from_args(args)
     contacts = options.checked(
         sample_contacts,
         shape,
-        count=p.count,
-        spacing=p.spacing,
-        corner_angle=p.corner_angle,
-        corner_clearance=p.corner_clearance,
+        count=params.count,
+        spacing=params.spacing,
+        corner_angle=params.corner_angle,
+        corner_clearance=params.corner_clearance,
     )
-    unit = shape.units or "units"
+    unit = _unit(shape)
     x0, y0, x1, y1 = shape.bounds
+    holes = sum(len(p.interiors) for p in shape.parts)
     print(
-        f"{shape.name}: {len(shape.parts)} part(s), "
-        f"{sum(len(p.interiors) for p in shape.parts)} hole(s), area {shape.area:.6g} "
-        f"{unit}^2, bounds [{x0:.4g}, {x1:.4g}] x [{y0:.4g}, {y1:.4g}] {unit}"
+        f"{shape.name}: {_count(len(shape.parts), 'part')}, {_count(holes, 'hole')}, "
+        f"area {shape.area:.6g} {unit}^2, bounds [{x0:.4g}, {x1:.4g}] x [{y0:.4g}, {y1:.4g}] "
+        f"{unit}"
     )
-    print(f"{len(contacts)} contacts, normals inward (unit)")
+    print(f"{len(contacts)} contacts, normals inward (unit), lengths in {unit}")
     print(f"{'i':>4} {'x':>10} {'y':>10} {'nx':>8} {'ny':>8} {'ring':>5} {'s':>10}")
     rows = (
         range(len(contacts))
@@ -72,29 +81,43 @@ def _cmd_sample(args):
         if i is None:
             print(f"{'...':>4}")
             continue
-        p, n = contacts.points[i], contacts.normals[i]
+        (px, py), (nx, ny) = contacts.points[i], contacts.normals[i]
         print(
-            f"{i:>4} {p[0]:>10.4f} {p[1]:>10.4f} {n[0]:>8.4f} {n[1]:>8.4f} "
-            f"{contacts.ring[i]:>5} {contacts.s[i]:>10.4f}"
+            f"{i:>4} {_f(px, 10, '.4f')} {_f(py, 10, '.4f')} {_f(nx, 8, '.4f')} "
+            f"{_f(ny, 8, '.4f')} {contacts.ring[i]:>5} {_f(contacts.s[i], 10, '.4f')}"
         )
     if args.json:
-        _write_json(
-            args.json,
-            {
-                "planargrasp": __version__,
-                "conventions": CONVENTIONS,
-                "shape": _shape_summary(shape),
-                "contacts": contacts_record(contacts),
-            },
-        )
-        print(f"wrote {args.json}")
-    if args.plot:
+        payload = {
+            "schema": CONTACTS_SCHEMA,
+            "planargrasp": __version__,
+            "conventions": CONVENTIONS,
+            "shape": _shape_summary(shape),
+            "contacts": contacts_record(contacts),
+        }
+        _say(options.write_text(args.json, _json_text(payload), "--json"))
+    if plot is not None:
         from planargrasp.plotting import plot_contacts, save_figure
 
-        ax = plot_contacts(shape, contacts)[0].axes
-        save_figure(ax, args.plot)
-        print(f"wrote {args.plot}")
+        ax = plot_contacts(shape, contacts, numbers=True)[0].axes
+        save_figure(ax, plot)
+        print(f"wrote {plot}")
     return 0
+
+
+def _unit(shape) -> str:
+    return shape.units or "units" if shape is not None else "units"
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def _f(x, width, spec) -> str:
+    """Format a number, printing a rounding-level zero (-1.4e-17) as 0."""
+    text = f"{x:{spec}}"
+    if float(text) == 0:
+        text = f"{0.0:{spec}}"
+    return f"{text:>{width}}"
 
 
 def _run_plan(args, **execution):
@@ -108,14 +131,22 @@ def _fmt(x, width=9):
     return f"{x:>{width}.4g}" if x == x else f"{'nan':>{width}}"
 
 
+def _point(x, y, size) -> str:
+    """``(x, y)`` to 3 significant digits, coordinates within rounding of 0 printed as 0."""
+    tiny = 1e-12 * max(size, 1.0)
+    return "({:.3g}, {:.3g})".format(*(0.0 if abs(v) <= tiny else v for v in (x, y)))
+
+
 def print_plan(result, file=None) -> None:
-    """Print a readable table of a plan's top grasps and its stats."""
+    """Print a readable table of a plan's top grasps, its stats and notes."""
     out = file or sys.stdout
     p, st, g = result.params, result.stats, result.grasps
     name = result.shape.name if result.shape is not None else "contacts"
+    size = result.shape.size if result.shape is not None else float(np.ptp(result.contacts.points))
     print(
-        f"{name}: {st.contacts} contacts, {p.fingers} fingers, mu = {p.mu:.4g} "
-        f"(friction angle {p.friction_angle:.3g} deg), method {p.method}",
+        f"{name}: {st.contacts} contacts, {_count(p.fingers, 'finger')}, mu = {p.mu:.4g} "
+        f"(friction angle {p.friction_angle:.3g} deg), method {p.method}, lengths in "
+        f"{_unit(result.shape)}",
         file=out,
     )
     sampled = f" (uniform sample of {st.total_sets})" if st.sampled else ""
@@ -124,6 +155,8 @@ def print_plan(result, file=None) -> None:
         f"{st.seconds:.3f} s",
         file=out,
     )
+    for note in st.notes:
+        print(f"note: {note}", file=out)
     if not len(g):
         print("no force-closure grasp found", file=out)
         return
@@ -135,7 +168,7 @@ def print_plan(result, file=None) -> None:
     )
     for k in range(len(g)):
         idx = " ".join(f"{i:>3}" for i in g.indices[k])
-        pts = " ".join(f"({x:.3g}, {y:.3g})" for x, y in g.points[k])
+        pts = " ".join(_point(x, y, size) for x, y in g.points[k])
         flag = "" if g.force_closure[k] else "  (not force-closure)"
         print(
             f"{k + 1:>4}  [{idx}] {_fmt(g.epsilon[k])} {_fmt(g.epsilon_linf[k])} "
@@ -144,46 +177,52 @@ def print_plan(result, file=None) -> None:
         )
 
 
-def write_csv(result, path) -> None:
-    """Write the top grasps as CSV: one row per grasp, per-finger columns (see ``_records``)."""
+def csv_text(result) -> str:
+    """Return the top grasps as CSV: one row per grasp, per-finger columns (``_records``)."""
     import csv
+    import io
 
-    from planargrasp._records import grasp_csv
+    from planargrasp._records import plan_csv
 
-    head, rows = grasp_csv(result.to_json()["grasps"], result.params.fingers)
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(head)
-        w.writerows(rows)
+    head, rows = plan_csv(result.to_json())
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(head)
+    writer.writerows(rows)
+    return buffer.getvalue()
 
 
 def _cmd_plan(args):
+    plot = None if args.plot is None else options.figure_path(args.plot)
+    if "-" in (args.json, args.csv) and args.json == args.csv:
+        raise InputError("--json -, --csv -: only one of them can go to stdout")
     result = _run_plan(args)
-    print_plan(result)
+    to_stdout = "-" in (args.json, args.csv)
+    print_plan(result, file=sys.stderr if to_stdout else None)
     if args.json:
-        _write_json(args.json, result.to_json())
-        print(f"wrote {args.json}")
+        _say(options.write_text(args.json, _json_text(result.to_json()), "--json"))
     if args.csv:
-        write_csv(result, args.csv)
-        print(f"wrote {args.csv}")
-    if args.plot:
-        from planargrasp.plotting import plot_grasp, save_figure
+        _say(options.write_text(args.csv, csv_text(result), "--csv"))
+    if plot is not None:
+        from planargrasp.plotting import plot_contacts, plot_grasp, save_figure
 
-        if not len(result.grasps):
-            raise PlanarGraspError(f"--plot {args.plot}: no force-closure grasp to draw")
-        ax = plot_grasp(result, 0)[0].axes
-        save_figure(ax, args.plot)
-        print(f"wrote {args.plot}")
+        if len(result.grasps):
+            ax = plot_grasp(result, 0)[0].axes
+        else:  # the part and its contacts, said to have no grasp: the file is always written
+            ax = plot_contacts(result.shape, result.contacts)[0].axes
+            ax.set_title(f"{result.shape.name}: no force-closure grasp found")
+        save_figure(ax, plot)
+        print(f"wrote {plot}", file=sys.stderr if to_stdout else None)
     return 0
 
 
 def _cmd_report(args):
-    from planargrasp.report import DISTRIBUTION_SAMPLE, write_report
+    from planargrasp.report import DISTRIBUTION_SAMPLE, report_format, write_report
 
+    fmt = report_format(args.out, args.format)
     result = _run_plan(args, distribution=DISTRIBUTION_SAMPLE)
     print_plan(result)
-    written = write_report(result, args.out, format=args.format)
-    for path in written or [args.out]:
+    for path in write_report(result, args.out, format=fmt):
         print(f"wrote {path}")
     return 0
 
@@ -230,9 +269,12 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument(
         "--json",
         metavar="OUT.json",
-        help="write the whole plan as JSON (readable with planargrasp.Plan.from_json)",
+        help="write the whole plan as JSON (readable with planargrasp.Plan.from_json); "
+        "- writes it to stdout (the table then goes to stderr)",
     )
-    pp.add_argument("--csv", metavar="OUT.csv", help="write the top grasps as CSV")
+    pp.add_argument(
+        "--csv", metavar="OUT.csv", help="write the top grasps as CSV (- for stdout)"
+    )
     pp.add_argument("--plot", metavar="OUT.png", help="draw the best grasp (.png, .svg, .pdf)")
     pp.set_defaults(func=_cmd_plan)
 
@@ -243,13 +285,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Plan a part like 'planargrasp plan' and write an A4 report: the part, "
         "a gallery of the top grasps, a page per grasp with its central axes, distributions.",
     )
-    rp.add_argument("--out", required=True, metavar="REPORT.pdf", help="output file")
+    rp.add_argument(
+        "--out",
+        required=True,
+        metavar="REPORT.pdf",
+        help="output file: .pdf (one file) or .png (one file per page, REPORT-01.png, ...)",
+    )
     rp.add_argument(
         "--format",
         dest="format",
         choices=["pdf", "png"],
-        default="pdf",
-        help="pdf (one file) or png (one file per page)",
+        help="pdf or png (default: from the suffix of --out)",
     )
     rp.set_defaults(func=_cmd_report)
 
@@ -268,11 +314,18 @@ def main(argv=None) -> int:
     except PlanarGraspError as exc:
         print(f"planargrasp: error: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:
+        # The reader went away (`planargrasp ... | head`): stop quietly, as other tools do.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     except OSError as exc:
-        print(f"planargrasp: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        where = exc.filename or getattr(args, "shape", None) or "planargrasp"
+        print(f"planargrasp: error: {where}: {exc.strerror or exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("planargrasp: interrupted", file=sys.stderr)
+        hint = getattr(args, "on_interrupt", None)
+        print(f"planargrasp: interrupted{'; ' + hint(args) if hint else ''}", file=sys.stderr)
         return 130
 
 

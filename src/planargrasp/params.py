@@ -184,6 +184,11 @@ class PlanParams:
             raise InputError("count and spacing: give one or the other, not both")
         if self.count is None and self.spacing is None:
             object.__setattr__(self, "count", DEFAULT_COUNT)
+        if self.count is not None and self.count < self.fingers:
+            raise InputError(
+                f"count: {self.count} contacts cannot make a {self.fingers}-finger grasp; "
+                f"give at least {self.fingers}"
+            )
 
     # -- derived ---------------------------------------------------------------------------
 

@@ -93,10 +93,10 @@ def plan(
             )
         options["seed"] = int(rng)
     if params is None:
-        params = PlanParams(**_known_options(options))
+        params = PlanParams()
     elif not isinstance(params, PlanParams):
         raise InputError(f"params: expected a PlanParams, got {type(params).__name__}")
-    elif options:
+    if options:
         params = params.replace(**options)
     chunk = _positive(chunk, "chunk")
     distribution = _positive(distribution, "distribution", zero=True)
@@ -105,6 +105,10 @@ def plan(
     shape = None
     if isinstance(source, Contacts):
         contacts = source
+        if len(contacts) < p.fingers:
+            raise InputError(
+                f"source: {len(contacts)} contacts cannot make a {p.fingers}-finger grasp"
+            )
         if p.check_access:
             raise InputError("check_access: needs a shape, but source is a Contacts")
         ref = np.zeros(2) if p.center is None else np.asarray(p.center, dtype=float)
@@ -164,7 +168,7 @@ def plan(
 
     fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, p.fingers), np.int32)
     fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
-    chosen, scored = _rank(p, table, contacts, fc_idx, fc_eps)
+    chosen, scored, complete = _rank(p, table, contacts, fc_idx, fc_eps)
     best = fc_idx[chosen]
     # Final margins from what the search computed; only the G winners get what it did not.
     known = _known(p.method, len(best))
@@ -191,8 +195,8 @@ def plan(
         min_friction=best_minf,
         force_closure=verdict,
     )
-    complete = "_pool" in scored and len(scored["_pool"]) == len(fc_idx)
     full_minf = minf if minf is not None and complete else None
+    notes = _notes(p, shape, contacts, usable, considered, separated_out, len(fc_idx), generator)
     stats = SearchStats(
         candidates=int(considered),
         total_sets=int(total),
@@ -203,6 +207,7 @@ def plan(
         contacts=int(len(contacts)),
         returned=int(len(grasps)),
         seconds=time.perf_counter() - t0,
+        notes=notes,
     )
     return Plan(
         contacts=contacts,
@@ -219,16 +224,55 @@ def plan(
     )
 
 
-def _known_options(options):
-    """Refuse unknown keywords by name before PlanParams sees them."""
-    params_fields = PlanParams.__dataclass_fields__
-    unknown = set(options) - set(params_fields)
-    if unknown:
-        raise InputError(
-            f"{', '.join(sorted(unknown))}: unknown plan option(s); expected some of "
-            f"{', '.join(params_fields)} (or rng, chunk, progress, distribution)"
+#: Contact sets whose least friction a plan with no grasp computes to say what was missing.
+EXPLAIN_SAMPLE = 20_000
+
+
+def _notes(p, shape, contacts, usable, considered, separated_out, n_fc, generator):
+    """Say in words what removed most of the work and, with no grasp, why none was found."""
+    notes = []
+    n_use = len(usable)
+    if shape is not None and contacts.ring is not None:
+        rings = 1 + sum(len(q.interiors) for q in shape.parts)
+        empty = sorted(set(range(rings)) - set(contacts.ring.tolist()))
+        if empty:
+            which = "the outer boundary" if 0 in empty else f"{len(empty)} hole(s)"
+            notes.append(
+                f"no contact on {which} ({len(empty)} of {rings} rings): the corner clearance "
+                f"leaves too little of it (corner_clearance, --corner-clearance)"
+            )
+    if n_use < len(contacts):
+        notes.append(
+            f"check_access: {len(contacts) - n_use} of {len(contacts)} contacts cannot be reached"
         )
-    return options
+    if considered and separated_out > considered / 2:
+        notes.append(
+            f"min_separation {p.min_separation:g} removed {separated_out:,} of {considered:,} "
+            f"contact sets ({100 * separated_out / considered:.0f} %)"
+        )
+    if n_fc:
+        return tuple(notes)
+    if p.fingers == 1:
+        notes.append("one finger cannot hold a part: force closure needs 2 fingers with friction")
+    elif p.mu == 0 and p.fingers < 4:
+        notes.append("without friction (mu = 0) force closure needs at least 4 fingers")
+    elif n_use < p.fingers:
+        notes.append(f"{n_use} usable contacts cannot make a {p.fingers}-finger grasp")
+    else:
+        total = candidates.count_combinations(n_use, p.fingers)
+        k = min(total, EXPLAIN_SAMPLE)
+        sets = usable[candidates.sample_combinations(n_use, p.fingers, k, generator)]
+        least = closure.min_friction(contacts.points[sets], contacts.normals[sets]).min()
+        where = "these contact sets" if k == total else f"{k:,} sampled contact sets"
+        if np.isfinite(least):
+            notes.append(
+                f"the least friction any of {where} needs is mu = {least:.4g} "
+                f"(friction angle {np.degrees(np.arctan(least)):.3g} deg); this plan has "
+                f"mu = {p.mu:g}"
+            )
+        else:
+            notes.append(f"no friction makes any of {where} force-closure")
+    return tuple(notes)
 
 
 def _positive(value, name, zero=False):
@@ -245,8 +289,10 @@ def _rank(p, table, contacts, fc_idx, fc_eps):
     -------
     chosen : (G,) int
     scored : dict
-        ``epsilon_linf`` or ``min_friction`` as (F,) arrays (NaN where not scored) when the
-        ranking computed them, and ``_pool``, the positions it scored.
+        ``{"epsilon_linf": (F,)}`` or ``{"min_friction": (F,)}`` when the ranking computed
+        that margin (NaN where it did not need to), else empty.
+    complete : bool
+        Whether ``scored`` covers every force-closure grasp.
     """
     points, normals = contacts.points, contacts.normals
     # Rank only as deep as needed: the top k, or more while diversity filtering needs them.
@@ -271,12 +317,11 @@ def _rank(p, table, contacts, fc_idx, fc_eps):
         if len(chosen) == p.top or complete:
             break
         limit *= 4
-    scored = {}
-    if pool is not None:
-        full = np.full(len(fc_idx), np.nan)
-        full[pool] = values
-        scored = {p.rank_by: full, "_pool": pool}
-    return chosen, scored
+    if pool is None:
+        return chosen, {}, False
+    full = np.full(len(fc_idx), np.nan)
+    full[pool] = values
+    return chosen, {p.rank_by: full}, len(pool) == len(fc_idx)
 
 
 def _distribution(contacts, fc_idx, fc_eps, fc_minf, size, seed):

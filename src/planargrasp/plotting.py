@@ -121,7 +121,13 @@ def plot_shape(shape: Shape, ax=None, *, face=PART_FACE, edge=PART_EDGE, alpha=1
 
 
 def plot_contacts(
-    shape: Shape, contacts: Contacts, ax=None, *, normal_length=None, color="#c2410c"
+    shape: Shape,
+    contacts: Contacts,
+    ax=None,
+    *,
+    normal_length=None,
+    color="#c2410c",
+    numbers: bool | None = None,
 ):
     """Draw the part, the sampled contact points and their inward normals.
 
@@ -135,11 +141,15 @@ def plot_contacts(
         Drawn length of the normals; default 4 % of the shape's size.
     color : color
         Colour of the points and normals.
+    numbers : bool, optional
+        Label each contact with its index, outside the part (default: when there are at most
+        80 contacts).
 
     Returns
     -------
     list of matplotlib.artist.Artist
-        The part patch, the normal arrows and the point markers.
+        The part patch, the normal arrows, the point markers, the centroid marker (the torque
+        reference) and the index labels.
     """
     ax = _axes(ax)
     artists = plot_shape(shape, ax)
@@ -163,9 +173,24 @@ def plot_contacts(
     artists.append(
         ax.scatter(p[:, 0], p[:, 1], s=10, color=color, zorder=4, label=f"{len(p)} contacts")
     )
+    artists.append(_centroid_marker(ax, shape))
+    if numbers or (numbers is None and len(p) <= 80):
+        at = p - 0.045 * shape.size * n  # just outside the part, against the normal
+        for i, (x, y) in enumerate(at):
+            artists.append(
+                ax.text(x, y, str(i), fontsize=6, color=color, ha="center", va="center", zorder=5)
+            )
     ax.set_title(f"{shape.name}: {len(p)} sampled contacts")
     ax.legend(loc="best", fontsize="small", framealpha=0.9)
     return artists
+
+
+def _centroid_marker(ax, shape):
+    """Mark the area centroid, the torque reference of a plan."""
+    cx, cy = shape.centroid
+    return ax.scatter(
+        [cx], [cy], marker="+", s=60, color=PART_EDGE, zorder=4, label="centroid (torque ref.)"
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -294,6 +319,7 @@ def draw_grasp(
     cone_length: float | None = None,
     compact: bool = False,
     force_closure: bool | None = None,
+    center=None,
 ):
     """Draw one grasp: the part, the fingers, their friction cones and inward normals.
 
@@ -326,12 +352,14 @@ def draw_grasp(
         Small multiples: smaller markers, no legend box outside, short title.
     force_closure : bool, optional
         The grasp's exact verdict, when known (a plan's); default: the exact test decides.
+    center : (2,) float, optional
+        The torque reference point, marked with a cross (a plan's: the area centroid).
 
     Returns
     -------
     list of matplotlib.artist.Artist
-        The part patch (if any), the sample markers, the cones, the normals, the finger markers
-        and labels, and the legend.
+        The part patch (if any), the sample markers, the torque reference, the cones, the
+        normals, the finger markers and labels, and the legend.
     """
     p, n, mu = _one_grasp(points, normals, mu)
     wide = legend is True or legend == "right"
@@ -358,6 +386,12 @@ def draw_grasp(
                 label=f"{len(sp)} sampled contacts",
             )
         )
+    if center is not None:
+        cx, cy = np.asarray(center, dtype=float)
+        artists.append(
+            ax.scatter([cx], [cy], marker="+", s=40 if compact else 60, color=PART_EDGE,
+                       zorder=4, label="torque reference")
+        )  # fmt: skip
     artists += _draw_fingers(
         ax,
         p,
@@ -475,6 +509,7 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
     if options["title"] is None and not options.get("compact"):
         name = plan.shape.name if plan.shape is not None else "contacts"
         options["title"] = f"{name}: grasp #{k + 1}, {len(p)} fingers, μ = {mu:.3g}"
+    options.setdefault("center", plan.center)
     return draw_grasp(
         plan.shape, p, n, mu, ax, samples=plan.contacts, margins=margins, force_closure=fc,
         **options,

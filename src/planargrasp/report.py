@@ -10,6 +10,7 @@ dates, no timings, seeded random central axes.
 from __future__ import annotations
 
 import math
+import os
 import textwrap
 from pathlib import Path
 from typing import Literal
@@ -19,7 +20,14 @@ import numpy as np
 from planargrasp import plotting
 from planargrasp.errors import InputError
 
-__all__ = ["A4", "DISTRIBUTION_SAMPLE", "GALLERY_PER_PAGE", "page_count", "write_report"]
+__all__ = [
+    "A4",
+    "DISTRIBUTION_SAMPLE",
+    "GALLERY_PER_PAGE",
+    "page_count",
+    "report_format",
+    "write_report",
+]
 
 #: A4 portrait in inches.
 A4 = (8.27, 11.69)
@@ -49,6 +57,32 @@ def page_count(n_grasps: int) -> int:
     (3, 6, 17)
     """
     return 1 + max(1, math.ceil(n_grasps / GALLERY_PER_PAGE)) + n_grasps + 1
+
+
+def report_format(path, format=None) -> str:
+    """Return the report format: ``format`` if given, else from the suffix of ``path``.
+
+    Raises
+    ------
+    InputError
+        An unknown format, or a suffix that says neither PDF nor PNG.
+
+    Examples
+    --------
+    >>> report_format("r.png"), report_format("r.pdf"), report_format("r.out", "pdf")
+    ('png', 'pdf', 'pdf')
+    """
+    if format is not None:
+        if format not in ("pdf", "png"):
+            raise InputError(f"format: expected 'pdf' or 'png', got {format!r}")
+        return format
+    suffix = Path(path).suffix.lower()
+    if suffix in (".pdf", ".png"):
+        return suffix[1:]
+    raise InputError(
+        f"--out {path}: cannot tell the report format from {suffix or 'no suffix'!r}; "
+        "name it .pdf or .png (or give --format)"
+    )
 
 
 def _figure():
@@ -212,7 +246,7 @@ def write_report(
     plan,
     path,
     *,
-    format: Literal["pdf", "png"] = "pdf",
+    format: Literal["pdf", "png"] | None = None,
     top: int | None = None,
     axes: int = 300,
     rng=0,
@@ -230,7 +264,8 @@ def write_report(
     path : str or os.PathLike
         The PDF to write; for ``format="png"`` the pages go to ``<stem>-01.png``,
         ``<stem>-02.png``, ... next to it.
-    format : {"pdf", "png"}, default "pdf"
+    format : {"pdf", "png"}, optional
+        Default: from the suffix of ``path`` (``.pdf`` or ``.png``).
     top : int, optional
         Grasps in the gallery and with a page each (default all of the plan's).
     axes : int, default 300
@@ -267,8 +302,7 @@ def write_report(
 
         write_report(plan(shape, distribution=DISTRIBUTION_SAMPLE), "report.pdf")
     """
-    if format not in ("pdf", "png"):
-        raise InputError(f"format: expected 'pdf' or 'png', got {format!r}")
+    format = report_format(path, format)
     if top is not None and (isinstance(top, bool) or not isinstance(top, int) or top < 0):
         raise InputError(f"top: expected an integer >= 0, got {top!r}")
     path = Path(path)
@@ -295,18 +329,31 @@ def write_report(
         _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_title)
         yield fig
 
-    written = []
-    if format == "pdf":
-        from matplotlib.backends.backend_pdf import PdfPages
+    # Every page is written under a temporary name, and renamed into place only once all of
+    # them are: an error or an interruption never leaves a partial report.
+    final = [path] if format == "pdf" else []
+    temps = []
+    try:
+        if format == "pdf":
+            from matplotlib.backends.backend_pdf import PdfPages
 
-        with PdfPages(path, metadata={"CreationDate": None, "ModDate": None}) as pdf:
-            for fig in pages():
-                pdf.savefig(fig)
-        written.append(path)
-    else:
-        stem = path.with_suffix("")
-        for i, fig in enumerate(pages(), start=1):
-            out = Path(f"{stem}-{i:02d}.png")
-            fig.savefig(out, dpi=dpi)
-            written.append(out)
-    return written
+            temps.append(_temporary(path))
+            with PdfPages(temps[0], metadata={"CreationDate": None, "ModDate": None}) as pdf:
+                for fig in pages():
+                    pdf.savefig(fig)
+        else:
+            stem = path.with_suffix("")
+            for i, fig in enumerate(pages(), start=1):
+                final.append(Path(f"{stem}-{i:02d}.png"))
+                temps.append(_temporary(final[-1]))
+                fig.savefig(temps[-1], dpi=dpi, format="png")
+        for tmp, out in zip(temps, final, strict=True):
+            os.replace(tmp, out)
+    finally:
+        for tmp in temps:
+            tmp.unlink(missing_ok=True)
+    return final
+
+
+def _temporary(path: Path) -> Path:
+    return path.with_name(f".{path.name}.tmp")

@@ -107,6 +107,9 @@ class SearchStats:
         Grasps returned.
     seconds : float
         Wall-clock time of the search.
+    notes : tuple of str
+        What a user should know about the outcome, in words: filters that removed most of
+        the work, and why no grasp was found when none was.
     """
 
     candidates: int
@@ -118,15 +121,19 @@ class SearchStats:
     contacts: int
     returned: int
     seconds: float
+    notes: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "notes", tuple(str(n) for n in self.notes))
 
     def to_json(self) -> dict:
         """Return the stats as a JSON-ready dict."""
-        return dataclasses.asdict(self)
+        return {**dataclasses.asdict(self), "notes": list(self.notes)}
 
     @classmethod
     def from_json(cls, data: Mapping) -> SearchStats:
-        """Read the dict :meth:`to_json` writes."""
-        return cls(**{f.name: data[f.name] for f in dataclasses.fields(cls)})
+        """Read the dict :meth:`to_json` writes (older records have no ``notes``)."""
+        return cls(**{f.name: data[f.name] for f in dataclasses.fields(cls) if f.name in data})
 
 
 @dataclass(frozen=True, eq=False)

@@ -34,7 +34,7 @@ from planargrasp.errors import (
     UnknownFormatError,
 )
 
-__all__ = ["Shape", "load", "FORMATS", "MM_PER_UNIT"]
+__all__ = ["Shape", "load", "unit_name", "FORMATS", "MM_PER_UNIT", "UNIT_ALIASES"]
 
 #: Millimetres per unit for the length units planargrasp converts between.
 MM_PER_UNIT = {
@@ -47,6 +47,41 @@ MM_PER_UNIT = {
     "pc": 25.4 / 6.0,
     "px": 25.4 / 96.0,
 }
+
+#: Other names of the units (matched case-insensitively, like the names themselves).
+UNIT_ALIASES = {
+    "millimeter": "mm", "millimeters": "mm", "millimetre": "mm", "millimetres": "mm",
+    "centimeter": "cm", "centimeters": "cm", "centimetre": "cm", "centimetres": "cm",
+    "meter": "m", "meters": "m", "metre": "m", "metres": "m",
+    "inch": "in", "inches": "in", '"': "in",
+    "foot": "ft", "feet": "ft", "'": "ft",
+    "point": "pt", "points": "pt", "pica": "pc", "picas": "pc",
+    "pixel": "px", "pixels": "px",
+}  # fmt: skip
+
+
+def unit_name(text, argument: str = "units") -> str:
+    """Return the canonical name of a length unit (``"MM"``, ``"inch"`` -> ``"mm"``, ``"in"``).
+
+    Raises
+    ------
+    InputError
+        An unknown unit (the message names ``argument`` and lists the known ones).
+
+    Examples
+    --------
+    >>> unit_name("MM"), unit_name("Inches"), unit_name(" ft ")
+    ('mm', 'in', 'ft')
+    """
+    key = text.strip().lower() if isinstance(text, str) else None
+    key = UNIT_ALIASES.get(key, key)
+    if key not in MM_PER_UNIT:
+        raise InputError(
+            f"{argument}: expected a length unit ({', '.join(MM_PER_UNIT)}, or a name such as "
+            f"'inch' or 'millimetre'), got {text!r}"
+        )
+    return key
+
 
 #: File suffix -> format name.
 FORMATS = {
@@ -157,6 +192,7 @@ def load(
     repair: bool = False,
     part: Literal["largest"] | int | str | None = None,
     units: str | None = None,
+    source_units: str | None = None,
     **options: Any,
 ) -> Shape:
     """Load a part outline and validate it.
@@ -180,8 +216,11 @@ def load(
         the GeoJSON feature whose ``id`` (or ``properties.name``) matches. By default all parts
         are kept.
     units : str, optional
-        Convert coordinates to this unit (one of :data:`MM_PER_UNIT`); the source's unit must
-        be known.
+        Convert coordinates to this unit (one of :data:`MM_PER_UNIT` or an alias such as
+        ``"inch"``, any case); the source's unit must be known, or given as ``source_units``.
+    source_units : str, optional
+        The unit of the source's coordinates, for sources that do not declare one (WKT,
+        GeoJSON, meshes, a DXF without ``$INSUNITS``); it overrides a unit the file declares.
     **options
         Reader options. SVG: ``stroke`` (bool or a stroke width: thicken stroke-only elements
         into outlines), ``ppi``. DXF: ``layer`` (a name or a list of names). Mesh: ``axis``
@@ -215,17 +254,19 @@ def load(
     ...
     planargrasp.errors.SelfIntersectionError: shape: the outline intersects itself ...
     """
-    if units is not None and units not in MM_PER_UNIT:
-        raise InputError(f"units: expected one of {sorted(MM_PER_UNIT)}, got {units!r}")
+    if units is not None:
+        units = unit_name(units, "units")
+    if source_units is not None:
+        source_units = unit_name(source_units, "source_units")
     if isinstance(part, bool) or (part is not None and not isinstance(part, (int, str))):
         raise InputError(f"part: expected 'largest', an index or an id, got {part!r}")
     feature_ids: dict[str, BaseGeometry] = {}
     mm_per_unit = None
-    unit_name = None
+    source_unit = None
     if isinstance(source, Shape):
         _check_options("geometry", options, str(source.source or source.name))
         geometry, label = source.geometry, source.source or source.name
-        unit_name, mm_per_unit = source.units, source.mm_per_unit
+        source_unit, mm_per_unit = source.units, source.mm_per_unit
         name = name or source.name
         src = source.source
     elif isinstance(source, BaseGeometry):
@@ -234,36 +275,43 @@ def load(
     elif isinstance(source, (str, os.PathLike)):
         path = Path(source)
         label = src = str(path)
+        if not path.is_file():
+            if path.is_dir():
+                raise ShapeLoadError(path, "a directory, not a part file")
+            raise ShapeLoadError(path, "not a regular file" if path.exists() else "no such file")
         fmt = format or FORMATS.get(path.suffix.lower())
         if fmt is None:
             raise UnknownFormatError(
                 path,
                 f"unknown format {path.suffix or '(no suffix)'!r}; "
-                f"expected one of {', '.join(sorted(FORMATS))} (or pass format=)",
+                f"expected one of {', '.join(sorted(FORMATS))} (or pass format=, --input-format)",
             )
         if fmt not in _READER_OPTIONS or fmt == "geometry":
             raise InputError(f"format: expected one of geojson, wkt, svg, dxf, mesh; got {fmt!r}")
         _check_options(fmt, options, label)
-        if not path.is_file():
-            raise ShapeLoadError(path, "no such file" if not path.exists() else "not a file")
-        geometry, unit_name, mm_per_unit, feature_ids = _read(fmt, path, options)
+        geometry, source_unit, mm_per_unit, feature_ids = _read(fmt, path, options)
         name = name or path.stem
     else:
         _check_options("geometry", options, "coordinates")
         geometry, label, src = _from_array(source, name or "shape"), name or "shape", None
     geometry = _validate(geometry, label, repair)
     geometry = _select_part(geometry, part, feature_ids, label, repair)
-    if units is not None and units != unit_name:
+    if source_units is not None:
+        source_unit, mm_per_unit = source_units, MM_PER_UNIT[source_units]
+    if units is not None and units != source_unit:
         if mm_per_unit is None:
-            raise InputError(f"units: cannot convert {label} to {units!r}: its unit is unknown")
+            raise InputError(
+                f"units: cannot convert {label} to {units!r}: it does not say its unit; "
+                "give the unit it is drawn in as source_units (--source-units)"
+            )
         factor = mm_per_unit / MM_PER_UNIT[units]
         geometry = affinity.scale(geometry, factor, factor, origin=(0, 0))
-        unit_name, mm_per_unit = units, MM_PER_UNIT[units]
+        source_unit, mm_per_unit = units, MM_PER_UNIT[units]
     return Shape(
         geometry=geometry,
         name=name or "shape",
         source=src,
-        units=unit_name,
+        units=source_unit,
         mm_per_unit=mm_per_unit,
     )
 
@@ -279,7 +327,7 @@ def _check_options(fmt, options, label):
 
 
 def _read(fmt, path, options):
-    """Run one reader; return ``(geometry, unit_name, mm_per_unit, feature_ids)``."""
+    """Run one reader; return ``(geometry, unit, mm_per_unit, feature_ids)``."""
     feature_ids: dict[str, BaseGeometry] = {}
     if fmt in ("geojson", "wkt"):
         try:
@@ -300,17 +348,17 @@ def _read(fmt, path, options):
         from planargrasp import _svg
 
         geometry, declared, mm_per_unit = _svg.read_svg(path, **options)
-        unit_name = _svg_unit_name(declared, mm_per_unit)
-        return geometry, unit_name, mm_per_unit, feature_ids
+        unit = _svg_unit_name(declared, mm_per_unit)
+        return geometry, unit, mm_per_unit, feature_ids
     if fmt == "dxf":
         from planargrasp import _dxf
 
-        geometry, unit_name, mm_per_unit = _dxf.read_dxf(path, **options)
-        return geometry, unit_name, mm_per_unit, feature_ids
+        geometry, unit, mm_per_unit = _dxf.read_dxf(path, **options)
+        return geometry, unit, mm_per_unit, feature_ids
     from planargrasp import _mesh
 
-    geometry, unit_name, mm_per_unit = _mesh.read_mesh(path, **options)
-    return geometry, unit_name, mm_per_unit, feature_ids
+    geometry, unit, mm_per_unit = _mesh.read_mesh(path, **options)
+    return geometry, unit, mm_per_unit, feature_ids
 
 
 def _svg_unit_name(declared, mm_per_unit):
@@ -462,6 +510,7 @@ def require_single_part(shape: Shape) -> Polygon:
         raise MultiplePartsError(
             shape.source or shape.name,
             f"{len(parts)} disjoint parts (areas {areas}{', ...' if len(parts) > 5 else ''}); "
-            "a grasp holds one rigid part: select one with part='largest', an index or an id",
+            "a grasp holds one rigid part: select one with part='largest' (--part largest), "
+            "an index or an id",
         )
     return parts[0]

@@ -1,8 +1,9 @@
 """Exports of a grasp database: every stored grasp as CSV, JSON or Parquet rows, and back.
 
-One row per grasp, in the columns of :data:`planargrasp._records.EXPORT_KEYS`: the part (name,
-key), the parameter set (id, key, its params as a JSON object, the planargrasp version) and
-the grasp's record (rank, indices, points, normals, arc positions, verdict, margins).
+One row per grasp, with the keys of :data:`planargrasp._records.EXPORT_KEYS`: the part (name,
+key, units), the parameter set (id, key, its params as a JSON object, the planargrasp version)
+and the grasp's record (rank, indices, points, normals, arc positions, verdict, margins). CSV
+has the flat per-finger columns of ``plan --csv`` instead of arrays.
 """
 
 from __future__ import annotations
@@ -51,9 +52,9 @@ def write(rows: list[dict], parts: list[dict], path, fmt: str) -> int:
     if fmt == "csv":
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
-        writer.writerow(_records.EXPORT_KEYS)
-        for row in rows:
-            writer.writerow([_records.export_csv_cell(k, row[k]) for k in _records.EXPORT_KEYS])
+        head, cells = _records.export_csv(rows)
+        writer.writerow(head)
+        writer.writerows(cells)
         text = buffer.getvalue()
     else:
         payload = {

@@ -196,15 +196,15 @@ def summary(con, path: Path, schema_version: int) -> dict:
 def grasp_rows(con) -> list[dict]:
     """Every stored grasp as an export row (:data:`planargrasp._records.EXPORT_KEYS`)."""
     out = []
-    for name, key, psid, pkey, params, version, record in con.execute(
-        "SELECT p.name, p.key, s.paramset_id, s.params_key, s.params, s.package_version, "
-        "g.record FROM grasps g JOIN parts p ON p.part_id = g.part_id "
+    for name, key, units, psid, pkey, params, version, record in con.execute(
+        "SELECT p.name, p.key, p.units, s.paramset_id, s.params_key, s.params, "
+        "s.package_version, g.record FROM grasps g JOIN parts p ON p.part_id = g.part_id "
         "JOIN paramsets s ON s.paramset_id = g.paramset_id "
         "ORDER BY p.key, s.params_key, g.rank"
     ):
         out.append(
             _records.export_row(
-                {"name": name, "key": key},
+                {"name": name, "key": key, "units": units},
                 {"paramset_id": psid, "params_key": pkey, "params": json.loads(params),
                  "planargrasp": version},
                 json.loads(record),
