@@ -20,7 +20,7 @@ def _out(text: str = "") -> None:
 
 
 def add_db_commands(subparsers) -> None:
-    """Add the ``db`` subcommand and its ``build``, ``top``, ``stats``, ``export`` commands.
+    """Add the ``db`` subcommand and its ``build``, ``top``, ``parts``, ``stats``, ``export``.
 
     Every one takes the database file as its first argument; ``build`` and ``top`` take the
     loading and search options of ``planargrasp plan`` (``build`` a grid of ``--fingers`` and
@@ -66,7 +66,7 @@ def add_db_commands(subparsers) -> None:
         "--retry-failed", action="store_true", help="plan again the results recorded as failed"
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    b.set_defaults(func=_cmd_build)
+    b.set_defaults(func=_cmd_build, on_interrupt=_build_interrupted)
 
     t = dbsub.add_parser(
         "top",
@@ -87,9 +87,25 @@ def add_db_commands(subparsers) -> None:
         "--json", nargs="?", const="-", metavar="OUT.json",
         help="write the plan as JSON (as `plan --json`) to OUT.json, or stdout without a name",
     )  # fmt: skip
+    t.add_argument(
+        "--mu-at-most", type=float, metavar="MU",
+        help="instead of --mu: the stored parameter set with the largest mu not above MU (its "
+        "grasps hold at MU too: closure only grows with friction)",
+    )  # fmt: skip
     options.add_loading_options(t)
     options.add_search_options(t, database=True)
     t.set_defaults(func=_cmd_top)
+
+    parts = dbsub.add_parser(
+        "parts",
+        allow_abbrev=False,
+        help="list the stored parts",
+        description="Every stored part: its name (what --shape takes), key, source files, "
+        "units, area and how many results and grasps are stored.",
+    )
+    options.add_database_argument(parts)
+    parts.add_argument("--json", action="store_true", help="print the list as JSON")
+    parts.set_defaults(func=_cmd_parts)
 
     s = dbsub.add_parser(
         "stats",
@@ -144,6 +160,13 @@ def _cmd_build(args):
     return 0
 
 
+def _build_interrupted(args) -> str:
+    return (
+        f"every result finished so far is saved in {args.database}; "
+        "run the same command again to do only the rest"
+    )
+
+
 def _cmd_top(args):
     from planargrasp.database import GraspDatabase
 
@@ -155,6 +178,7 @@ def _cmd_top(args):
             args.shape,
             limit=args.limit,
             load_options=options.load_options(args),
+            mu_at_most=args.mu_at_most,
             **options.search_options(args),
         )
     if args.json is not None:
@@ -166,9 +190,10 @@ def _cmd_top(args):
 
         Path(args.json).write_text(text, encoding="utf-8")
     g, p = result.grasps, result.params
+    unit = result.shape.units or "file units (unit not stated)"
     _out(
         f"{result.shape.name}: {len(g)} grasp(s), fingers={p.fingers}, mu={p.mu:g}, "
-        f"rank by {p.rank_by}"
+        f"rank by {p.rank_by}, lengths in {unit}"
     )
     _out(f"{'rank':>4}  {'epsilon':>10} {'eps_linf':>10} {'min_mu':>8}  contacts (index: x, y)")
     for k in range(len(g)):
@@ -181,6 +206,24 @@ def _cmd_top(args):
         )
     if args.json is not None:
         _out(f"wrote {args.json}")
+    return 0
+
+
+def _cmd_parts(args):
+    from planargrasp.database import GraspDatabase
+
+    with GraspDatabase(args.database, readonly=True) as db:
+        rows = db.parts()
+    if args.json:
+        _out(json.dumps(rows, indent=1))
+        return 0
+    _out(f"{'name':<24} {'key':<12} {'units':<6} {'area':>12} {'results':>7} {'failed':>6} "
+         f"{'grasps':>7}  source")  # fmt: skip
+    for r in rows:
+        _out(
+            f"{r['name']:<24} {r['key'][:12]:<12} {r['units'] or '-':<6} {r['area']:>12.6g} "
+            f"{r['results']:>7} {r['failed']:>6} {r['grasps']:>7}  {r['source'] or '(in memory)'}"
+        )
     return 0
 
 

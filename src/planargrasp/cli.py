@@ -62,7 +62,7 @@ def _cmd_sample(args):
         corner_angle=params.corner_angle,
         corner_clearance=params.corner_clearance,
     )
-    unit = _unit(shape)
+    unit = shape.units or "units"
     x0, y0, x1, y1 = shape.bounds
     holes = sum(len(p.interiors) for p in shape.parts)
     print(
@@ -70,7 +70,7 @@ def _cmd_sample(args):
         f"area {shape.area:.6g} {unit}^2, bounds [{x0:.4g}, {x1:.4g}] x [{y0:.4g}, {y1:.4g}] "
         f"{unit}"
     )
-    print(f"{len(contacts)} contacts, normals inward (unit), lengths in {unit}")
+    print(f"{len(contacts)} contacts, normals inward (unit), lengths in {_unit(shape)}")
     print(f"{'i':>4} {'x':>10} {'y':>10} {'nx':>8} {'ny':>8} {'ring':>5} {'s':>10}")
     rows = (
         range(len(contacts))
@@ -105,7 +105,8 @@ def _cmd_sample(args):
 
 
 def _unit(shape) -> str:
-    return shape.units or "units" if shape is not None else "units"
+    """Return the unit of a shape's lengths, or what to say when the file has none."""
+    return shape.units if shape is not None and shape.units else "file units (unit not stated)"
 
 
 def _count(n: int, word: str) -> str:

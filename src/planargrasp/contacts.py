@@ -17,7 +17,7 @@ __all__ = ["Contacts", "sample_contacts", "boundary_distance", "DEFAULT_COUNT"]
 DEFAULT_COUNT = 64
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Contacts:
     """A set of N candidate contacts: points, inward unit normals, and where they lie.
 
@@ -89,6 +89,11 @@ class Contacts:
 
     def __len__(self) -> int:
         return len(self.points)
+
+    def __repr__(self) -> str:
+        """Return a one-line summary (the arrays are in the fields)."""
+        where = "" if self.ring is None else f" on {len(np.unique(self.ring))} ring(s)"
+        return f"Contacts({len(self)} contacts{where})"
 
 
 def boundary_distance(contacts: Contacts, i, j) -> np.ndarray:

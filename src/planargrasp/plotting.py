@@ -982,7 +982,8 @@ def plot_min_friction_histogram(min_friction, ax=None, *, mu=None, marks=None):
 
 
 def _usage_counts(n_contacts, indices, weights=None):
-    idx = np.asarray(indices, dtype=np.int64).reshape(len(np.asarray(indices)), -1)
+    idx = np.asarray(indices, dtype=np.int64)
+    idx = idx.reshape(len(idx), -1) if idx.size else np.zeros((0, 1), dtype=np.int64)
     if idx.size and (idx.min() < 0 or idx.max() >= n_contacts):
         raise InputError(
             f"indices: expected contact indices in [0, {n_contacts}), got out of range"

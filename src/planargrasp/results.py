@@ -32,7 +32,7 @@ SCHEMA = _records.PLAN_SCHEMA
 CONVENTIONS = FrozenMap(_records.CONVENTIONS)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Grasps:
     """A batch of G grasps of m fingers, best first.
 
@@ -75,6 +75,16 @@ class Grasps:
 
     def __len__(self) -> int:
         return len(self.indices)
+
+    def __repr__(self) -> str:
+        """Return a one-line summary (the arrays are in the fields)."""
+        if not len(self):
+            return "Grasps(none)"
+        m = self.indices.shape[1]
+        return (
+            f"Grasps({len(self)} of {m} finger{'s' * (m != 1)}, epsilon "
+            f"{self.epsilon.max():.4g} .. {self.epsilon.min():.4g})"
+        )
 
     def __getitem__(self, item) -> Grasps:
         """Return the grasps ``item`` selects (an int gives a batch of one)."""
@@ -166,7 +176,7 @@ class Distribution:
         return len(self.indices) < self.total
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Plan:
     """The result of :func:`planargrasp.plan`: contacts, the top grasps, and how they were found.
 
@@ -225,6 +235,83 @@ class Plan:
     def to_json(self) -> dict:
         """Return the whole plan as a JSON-ready dict (schema :data:`SCHEMA`)."""
         return _records.plan_record(self)
+
+    def __repr__(self) -> str:
+        """Return a one-line summary (``_repr_html_`` gives notebooks the table)."""
+        p, st = self.params, self.stats
+        name = self.shape.name if self.shape is not None else "contacts"
+        best = f", best epsilon {self.grasps.epsilon[0]:.4g}" if len(self.grasps) else ""
+        return (
+            f"Plan({name}: {p.fingers} finger{'s' * (p.fingers != 1)}, mu {p.mu:g}, "
+            f"{st.contacts} contacts, {st.force_closure:,} of {st.candidates:,} sets "
+            f"force-closure, {len(self.grasps)} grasps{best})"
+        )
+
+    def _repr_html_(self) -> str:
+        """Return the summary, the notes and the table of grasps, for notebooks."""
+        import html
+
+        g = self.grasps
+        unit = (self.shape.units if self.shape is not None else None) or "file units"
+        rows = "".join(
+            f"<tr><td>{k + 1}</td><td>{' '.join(map(str, g.indices[k]))}</td>"
+            f"<td>{g.epsilon[k]:.4g}</td><td>{g.epsilon_linf[k]:.4g}</td>"
+            f"<td>{g.min_friction[k]:.4g}</td><td>"
+            + " ".join(f"({x:.4g}, {y:.4g})" for x, y in g.points[k])
+            + "</td></tr>"
+            for k in range(len(g))
+        )
+        notes = "".join(f"<li>{html.escape(n)}</li>" for n in self.stats.notes)
+        table = (
+            "<table><tr><th>rank</th><th>contacts</th><th>epsilon</th><th>eps_linf</th>"
+            f"<th>min_mu</th><th>points ({html.escape(unit)})</th></tr>{rows}</table>"
+            if len(g)
+            else "<p>no force-closure grasp found</p>"
+        )
+        return f"<p>{html.escape(repr(self))}</p>" + (f"<ul>{notes}</ul>" if notes else "") + table
+
+    def plot(self, k: int = 0, **options):
+        """Draw grasp ``k`` (0 is the best) and return the Figure (a notebook displays it).
+
+        Parameters
+        ----------
+        k : int, default 0
+        **options
+            For :func:`planargrasp.plotting.plot_grasp` (``legend``, ``cone_length``, ...).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from planargrasp import plotting
+
+        return plotting.plot_grasp(self, k, **options)[0].figure
+
+    def score(self, points, normals) -> dict[str, np.ndarray]:
+        """Return the margins of any grasps in this plan's frame (its mu, centre, torque scale).
+
+        Parameters
+        ----------
+        points : (..., m, 2) float
+        normals : (..., m, 2) float
+            Inward normals.
+
+        Returns
+        -------
+        dict of str to (...) array
+            ``force_closure``, ``epsilon``, ``epsilon_linf``, ``min_friction``: what the plan
+            reports for its own grasps, so that the numbers compare.
+        """
+        from planargrasp import closure
+
+        kw = {"center": self.center, "torque_scale": self.torque_scale}
+        mu = self.params.mu
+        return {
+            "force_closure": closure.force_closure(points, normals, mu),
+            "epsilon": closure.epsilon(points, normals, mu, norm="l1", **kw),
+            "epsilon_linf": closure.epsilon(points, normals, mu, norm="linf", **kw),
+            "min_friction": closure.min_friction(points, normals),
+        }
 
     @classmethod
     def from_json(cls, data) -> Plan:

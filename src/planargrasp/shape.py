@@ -106,7 +106,7 @@ _READER_OPTIONS = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Shape:
     """A validated part outline.
 
@@ -176,6 +176,21 @@ class Shape:
         """float : the largest distance from the centroid to the outline (the torque scale)."""
         xy = shapely.get_coordinates(self.geometry.boundary)
         return float(np.max(np.hypot(*(xy - self.centroid).T)))
+
+    def __repr__(self) -> str:
+        """Return a one-line summary (the geometry itself is in ``geometry``)."""
+        parts, holes = len(self.parts), sum(len(p.interiors) for p in self.parts)
+        x0, y0, x1, y1 = self.bounds
+        unit = self.units or "units"
+        return (
+            f"Shape({self.name!r}: {parts} part{'s' * (parts != 1)}, {holes} "
+            f"hole{'s' * (holes != 1)}, {x1 - x0:.4g} x {y1 - y0:.4g} {unit}, "
+            f"area {self.area:.4g}, source {self.source!r})"
+        )
+
+    def _repr_svg_(self) -> str:
+        """Return the outline as SVG, for notebooks (shapely draws it)."""
+        return self.geometry._repr_svg_()
 
 
 def _parts(geometry) -> tuple[Polygon, ...]:

@@ -49,8 +49,9 @@ class GraspDatabase:
     path : str or os.PathLike
         The database file.
     create : bool, default True
-        Create the file (and its schema) when it does not exist; with ``False`` a missing file
-        is a :class:`DatabaseError`.
+        Create the file (and its schema) when it does not exist, at the first :meth:`build`
+        (a query on a missing file is an error and creates nothing); with ``False`` a missing
+        file is a :class:`DatabaseError` at once.
     readonly : bool, default False
         Open for queries only: the file is opened read-only and never written (a database of
         an older schema is migrated in a copy in memory). Writers migrate it in place.
@@ -82,11 +83,24 @@ class GraspDatabase:
     def __init__(self, path, *, create: bool = True, readonly: bool = False, timeout=60.0):
         self.path = Path(path)
         self.readonly = bool(readonly)
-        self._con = _schema.connect(self.path, create=create, readonly=readonly, timeout=timeout)
+        self._timeout = timeout
+        self._conn = None
+        if readonly or not create or self.path.exists():
+            self._conn = _schema.connect(
+                self.path, create=create, readonly=readonly, timeout=timeout
+            )
+        # else: the file is created by the first build, so that a query never creates one
+
+    @property
+    def _con(self):
+        if self._conn is None:
+            raise DatabaseError(f"{self.path}: no such database (a build creates it)")
+        return self._conn
 
     def close(self) -> None:
         """Close the connection."""
-        self._con.close()
+        if self._conn is not None:
+            self._conn.close()
 
     def __enter__(self) -> GraspDatabase:
         return self
@@ -164,6 +178,10 @@ class GraspDatabase:
         """
         self._writable()
         base = _build.database_params(params, options)
+        if self._conn is None:
+            self._conn = _schema.connect(
+                self.path, create=True, readonly=False, timeout=self._timeout
+            )
         paramsets = _build.paramset_grid(
             base,
             base.fingers if fingers is None else fingers,
@@ -213,6 +231,7 @@ class GraspDatabase:
         *,
         limit: int | None = None,
         load_options: dict | None = None,
+        mu_at_most: float | None = None,
         **options: Any,
     ) -> Plan:
         """Return the stored plan of a part: the same record, grasps in the same order, as ``plan``.
@@ -229,6 +248,9 @@ class GraspDatabase:
             Return only the first ``limit`` grasps.
         load_options : dict, optional
             For ``shape`` given as a file: how to load it.
+        mu_at_most : float, optional
+            Instead of ``mu``: the stored set with the largest mu not above this (its grasps
+            are force-closure at every larger mu, so at this one too).
         **options
             Fields of :class:`PlanParams`. ``top`` is a lower bound here: a parameter set
             built with a larger ``top`` answers a query for fewer; without ``top`` the stored
@@ -253,10 +275,26 @@ class GraspDatabase:
             raise InputError(f"limit: expected a positive integer, got {limit!r}")
         query = _build.database_params(params, options)
         given = set(PlanParams.database_fields()) if params is not None else set(options)
+        if mu_at_most is not None:
+            if "mu" in options:
+                raise InputError("mu, mu_at_most: give one")
+            mu_at_most = PlanParams(mu=mu_at_most).mu  # checked like a friction coefficient
+            given.discard("mu")
         part = self.part(shape, load_options=load_options)
-        psid, stored = _query.find_paramset(self._con, self.path, query, given)
+        psid, stored = _query.find_paramset(self._con, self.path, query, given, mu_at_most)
         want_top = query.top if "top" in given else stored.top
         return _query.stored_plan(self._con, self.path, part, psid, stored, want_top, limit)
+
+    def parts(self) -> list[dict]:
+        """Return every stored part.
+
+        Returns
+        -------
+        list of dict
+            ``name``, ``key``, ``source`` (the first), ``sources`` (every file that loaded to
+            it), ``units``, ``area``, ``results`` (ok), ``failed``, ``grasps``.
+        """
+        return _query.parts(self._con)
 
     def stats(self) -> dict:
         """Summarise the database.

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 from pathlib import Path
 
@@ -67,11 +68,28 @@ def describe(params: PlanParams, names=None) -> str:
     return " ".join(f"{k}={v}" for k, v in shown.items()) or "(any options)"
 
 
-def find_paramset(con, path: Path, query: PlanParams, given: set[str]) -> tuple[int, PlanParams]:
+#: Relative tolerance of ``mu`` in queries: a stored 0.3 answers 0.30000000000000004, and
+#: ``--friction-angle 20`` finds the set built with ``--friction-angle 20``.
+MU_RTOL = 1e-9
+
+
+def _agrees(stored: PlanParams, query: PlanParams, name: str) -> bool:
+    a, b = getattr(stored, name), getattr(query, name)
+    if name == "mu":
+        return math.isclose(a, b, rel_tol=MU_RTOL, abs_tol=0.0)
+    return a == b
+
+
+def find_paramset(
+    con, path: Path, query: PlanParams, given: set[str], mu_at_most: float | None = None
+) -> tuple[int, PlanParams]:
     """Find the stored parameter set that answers a query.
 
     A stored set matches when it agrees with ``query`` on every option in ``given`` (the ones
-    the caller gave; the others match anything), ``top`` being a lower bound. Among several,
+    the caller gave; the others match anything; ``mu`` within a relative :data:`MU_RTOL`),
+    ``top`` being a lower bound. With ``mu_at_most``, the matching sets with ``mu <= X`` and,
+    among them, those of the largest such mu: a grasp that is force-closure at a friction
+    coefficient stays so at every larger one, so those grasps hold at X too. Among several,
     the one of this planargrasp version, then the one with exactly the given ``top``; sets
     that still differ in another option are ambiguous, and the error names the options.
     """
@@ -80,15 +98,19 @@ def find_paramset(con, path: Path, query: PlanParams, given: set[str]) -> tuple[
         "SELECT paramset_id, params, package_version FROM paramsets ORDER BY paramset_id"
     ):
         stored = PlanParams.from_json(text)
-        same = all(getattr(stored, n) == getattr(query, n) for n in given - {"top"})
+        same = all(_agrees(stored, query, n) for n in given - {"top"})
+        if mu_at_most is not None and stored.mu > mu_at_most * (1 + MU_RTOL):
+            same = False
         if same and ("top" not in given or stored.top >= query.top):
             matches.append((version == __version__, stored.top == query.top, psid, stored))
+    if mu_at_most is not None and matches:
+        top_mu = max(m[3].mu for m in matches)
+        matches = [m for m in matches if m[3].mu == top_mu]
     if not matches:
         known = [PlanParams.from_json(r[0]) for r in con.execute("SELECT params FROM paramsets")]
         listing = "; ".join(describe(p) for p in known[:8]) + ("; ..." if len(known) > 8 else "")
-        raise DatabaseError(
-            f"{path}: no parameter set {describe(query, given)} (stored: {listing or 'none'})"
-        )
+        asked = describe(query, given) + ("" if mu_at_most is None else f" mu<={mu_at_most:g}")
+        raise DatabaseError(f"{path}: no parameter set {asked} (stored: {listing or 'none'})")
     best = max(m[:2] for m in matches)
     chosen = [m for m in matches if m[:2] == best]
     kinds = {m[3].replace(top=1) for m in chosen}
@@ -223,5 +245,27 @@ def part_records(con) -> list[dict]:
         out.append(
             {"key": key, "name": name, "source": source, "units": units, "mm_per_unit": mpu,
              "wkt": wkt}
+        )  # fmt: skip
+    return out
+
+
+def parts(con) -> list[dict]:
+    """Every stored part: name, key, source, units, area, results and grasps stored."""
+    out = []
+    for pid, key, name, source, units, outline in con.execute(
+        "SELECT part_id, key, name, source, units, outline FROM parts ORDER BY name, key"
+    ):
+        ok, failed, grasps = con.execute(
+            "SELECT coalesce(sum(status = 'ok'), 0), coalesce(sum(status = 'failed'), 0), "
+            "coalesce(sum(n_grasps), 0) FROM results WHERE part_id = ?",
+            (pid,),
+        ).fetchone()
+        sources = [r[0] for r in con.execute(
+            "SELECT DISTINCT source FROM part_sources WHERE part_id = ? AND source != '' "
+            "ORDER BY source", (pid,))]  # fmt: skip
+        out.append(
+            {"name": name, "key": key, "source": source, "sources": sources, "units": units,
+             "area": shapely.from_wkb(outline).area, "results": ok, "failed": failed,
+             "grasps": grasps}
         )  # fmt: skip
     return out
