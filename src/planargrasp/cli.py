@@ -125,7 +125,7 @@ def _run_plan(args, **execution):
     from planargrasp.plan import plan
 
     shape = _load_shape(args)
-    return plan(shape, options.params_from_args(args), progress=None, **execution)
+    return options.checked(plan, shape, options.params_from_args(args), progress=None, **execution)
 
 
 def _fmt(x, width=9):

@@ -243,15 +243,19 @@ def _notes(p, shape, contacts, usable, considered, separated_out, n_fc, generato
             )
     if n_use < len(contacts):
         notes.append(
-            f"check_access: {len(contacts) - n_use} of {len(contacts)} contacts cannot be reached"
+            f"check_access (--check-access): {len(contacts) - n_use} of {len(contacts)} "
+            "contacts cannot be reached"
         )
     if considered and separated_out > considered / 2:
         notes.append(
-            f"min_separation {p.min_separation:g} removed {separated_out:,} of {considered:,} "
+            f"min_separation {p.min_separation:g} (--min-separation) removed "
+            f"{separated_out:,} of {considered:,} "
             f"contact sets ({100 * separated_out / considered:.0f} %)"
         )
     if n_fc:
         return tuple(notes)
+    if considered and separated_out == considered:
+        return tuple(notes)  # said above: no contact set is left to explain
     if p.fingers == 1:
         notes.append("one finger cannot hold a part: force closure needs 2 fingers with friction")
     elif p.mu == 0 and p.fingers < 4:
@@ -262,7 +266,11 @@ def _notes(p, shape, contacts, usable, considered, separated_out, n_fc, generato
         total = candidates.count_combinations(n_use, p.fingers)
         k = min(total, EXPLAIN_SAMPLE)
         sets = usable[candidates.sample_combinations(n_use, p.fingers, k, generator)]
-        least = closure.min_friction(contacts.points[sets], contacts.normals[sets]).min()
+        if p.min_separation > 0:
+            sets = sets[candidates.separated(contacts.points, sets, p.min_separation)]
+        least = closure.min_friction(contacts.points[sets], contacts.normals[sets]).min(
+            initial=np.inf
+        )
         where = "these contact sets" if k == total else f"{k:,} sampled contact sets"
         if np.isfinite(least):
             notes.append(
