@@ -521,7 +521,7 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
 # --------------------------------------------------------------------------------------------
 
 
-def _draw_directions_inset(ax, n, mu, *, bounds=(0.75, 0.72, 0.24, 0.24)):
+def _draw_directions_inset(ax, n, mu, *, bounds=(0.74, 0.66, 0.24, 0.24)):
     """Draw a small dial of the net force directions: reachable in green, blocked in red."""
     from matplotlib.patches import Circle, Wedge
 
@@ -546,10 +546,12 @@ def _draw_directions_inset(ax, n, mu, *, bounds=(0.75, 0.72, 0.24, 0.24)):
     ins.plot([0, 0], [-1.3, 1.3], color="#9ca3af", lw=0.5, zorder=0)
     ins.text(1.05, -0.08, "+x", fontsize=6, ha="left", va="top")
     ins.text(-0.08, 1.08, "+y", fontsize=6, ha="right", va="center")
+    # The title sits inside the main axes, on a white box, so it is never clipped.
     ins.set_title(
         "net force: every direction" if len(arcs) == 0 else "net force: red = impossible",
         fontsize=6.5,
         pad=3,
+        bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.9},
     )
     return ins, arcs
 
@@ -652,7 +654,7 @@ def draw_central_axes(
         if len(poly) >= 3 and ws.polygon_area(poly) > 1e-9 * area_box
     }
     # The inset goes in the corner that hides the least of the regions and the part.
-    corners = [(0.75, 0.72), (0.01, 0.72), (0.75, 0.01), (0.01, 0.01)]
+    corners = [(0.74, 0.68), (0.02, 0.68), (0.74, 0.02), (0.02, 0.02)]  # room for the title
     busy = shapely.union_all(
         list(shaded.values())
         + ([shape.geometry] if shape is not None else [])
@@ -1139,7 +1141,7 @@ def plot_usage_on_shape(shape: Shape, contacts: Contacts, indices, ax=None, *, w
     return artists
 
 
-def save_figure(ax, path, *, dpi=150, tight=False):
+def save_figure(ax, path, *, dpi=150, tight=True):
     """Save the figure holding ``ax`` to ``path`` (format from the suffix).
 
     Parameters
@@ -1149,8 +1151,9 @@ def save_figure(ax, path, *, dpi=150, tight=False):
         ``.png``, ``.svg``, ``.pdf`` (anything matplotlib writes).
     dpi : int, default 150
         Resolution of raster formats.
-    tight : bool, default False
-        Trim the white margins (``bbox_inches="tight"``).
+    tight : bool, default True
+        Fit the saved area to what is drawn (``bbox_inches="tight"``), so that a legend or a
+        label outside the axes is never cut off.
     """
     fig = ax if hasattr(ax, "savefig") else ax.figure
     fig = getattr(fig, "figure", fig) if not hasattr(fig, "savefig") else fig

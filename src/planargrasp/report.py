@@ -9,6 +9,7 @@ dates, no timings, seeded random central axes.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import textwrap
@@ -111,7 +112,7 @@ def _part_page(plan, fig):
     shape, p, st = plan.shape, plan.params, plan.stats
     name = shape.name if shape is not None else "contacts"
     fig.suptitle(f"planargrasp report: {name}", fontsize=14, fontweight="bold")
-    top, bottom = fig.subfigures(2, 1, height_ratios=[1.0, 1.15])
+    top, bottom = fig.subfigures(2, 1, height_ratios=[0.85, 1.3])
     ax = top.add_subplot()
     if shape is not None:
         plotting.plot_contacts(shape, plan.contacts, ax)
@@ -147,13 +148,55 @@ def _part_page(plan, fig):
             ("torque scale rho", plan.torque_scale),
         ],
     )
-    params = p.to_json()
-    params["mu"] = f"{p.mu:.6g} (friction angle {p.friction_angle:.4g} deg)"
-    text += _lines("Parameters", list(params.items()))
-    stats = {k: v for k, v in st.to_json().items() if k != "seconds"}
-    text += _lines("Search", list(stats.items()))
+    text += _lines("Parameters", _parameter_lines(p))
+    search = [
+        ("contact sets", f"{st.candidates:,}" + (f" (sample of {st.total_sets:,})" if st.sampled
+                                                 else "")),
+        ("force-closure", f"{st.force_closure:,}"),
+        ("contacts", f"{st.contacts} ({st.usable_contacts} usable)"),
+    ]  # fmt: skip
+    if st.separated_out:
+        search.append(("separated out", f"{st.separated_out:,} (min_separation)"))
+    search += [("note", n) for n in st.notes]
+    text += _lines("Search", search)
+    text += _top_table(plan)
     text += _lines("Conventions", list(plan.conventions.items()))
     bottom.text(0.02, 0.98, "\n".join(text), va="top", ha="left", fontdict=_MONO)
+
+
+def _parameter_lines(p) -> list[tuple[str, object]]:
+    """Return the parameters a reader needs: the main ones, then any that are not defaults."""
+    sampling = f"{p.count} contacts" if p.count is not None else f"spacing {p.spacing:g}"
+    lines = [
+        ("fingers", p.fingers),
+        ("mu", f"{p.mu:.6g} (friction angle {p.friction_angle:.4g} deg)"),
+        ("sampling", sampling),
+        ("method", p.method),
+        ("rank by", p.rank_by),
+        ("top", p.top),
+    ]
+    shown = {"fingers", "mu", "count", "spacing", "method", "rank_by", "top"}
+    for name, value in json.loads(p.identity()).items():
+        if name not in shown:
+            lines.append((name.replace("_", " "), value))
+    return lines
+
+
+def _top_table(plan, rows: int = 10) -> list[str]:
+    """Return the best grasps as a small table (the gallery and grasp pages draw them)."""
+    g = plan.grasps
+    if not len(g):
+        return ["Top grasps", "  none: no force-closure grasp found"]
+    m = g.indices.shape[1]
+    head = f"  {'rank':>4}  {'contacts':<{4 * m}} {'epsilon':>9} {'eps_linf':>9} {'min_mu':>9}"
+    out = [f"Top grasps ({min(rows, len(g))} of {len(g)})", head]
+    for k in range(min(rows, len(g))):
+        idx = " ".join(f"{i:>3}" for i in g.indices[k])
+        out.append(
+            f"  {k + 1:>4}  {idx:<{4 * m}} {_fmt(float(g.epsilon[k])):>9} "
+            f"{_fmt(float(g.epsilon_linf[k])):>9} {_fmt(float(g.min_friction[k])):>9}"
+        )
+    return out
 
 
 def _gallery_page(plan, fig, start, count):
@@ -163,7 +206,9 @@ def _gallery_page(plan, fig, start, count):
         else "Top grasps",
         fontsize=13,
     )
-    plotting.plot_gallery(plan, top=count, start=start, ncols=3, nrows=4, fig=fig)
+    fig.get_layout_engine().set(rect=(0, 0.02, 1, 0.98))  # room for the legend line below
+    # Few grasps get larger cells: two columns up to six, three above (12 per page).
+    plotting.plot_gallery(plan, top=count, start=start, ncols=2 if count <= 6 else 3, fig=fig)
     fig.text(
         0.5,
         0.005,
