@@ -1,4 +1,6 @@
+import csv
 import json
+import math
 import os
 import signal
 import sqlite3
@@ -503,3 +505,53 @@ def test_a_failed_migration_leaves_the_file_as_it_was(tmp_path, monkeypatch):
     assert con.execute("PRAGMA user_version").fetchone()[0] == 1
     assert con.execute("SELECT count(*) FROM grasps").fetchone()[0] == 24
     con.close()
+
+
+def test_queries_by_friction_angle_mu_at_most_and_parts(parts, tmp_path, capsys):
+    db = tmp_path / "g.sqlite"
+    argv = ["db", "build", db, *parts[:2], "--count", COUNT, "--workers", 1, "--no-progress"]
+    assert run_cli([*argv, "--friction-angle", 20, 30]) == 0
+    capsys.readouterr()
+    top = ["db", "top", db, "--shape", parts[0].stem, "--json"]
+    # tan(20 deg) computed again matches the stored mu (within 1e-9, not bit for bit).
+    assert run_cli([*top, "--friction-angle", 20]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert math.isclose(got["params"]["mu"], math.tan(math.radians(20)), rel_tol=1e-15)
+    # The largest stored mu not above 0.5 is tan(20 deg) = 0.364; above 0.58, tan(30 deg).
+    for at_most, angle in ((0.5, 20), (0.6, 30)):
+        assert run_cli([*top, "--mu-at-most", at_most]) == 0
+        got = json.loads(capsys.readouterr().out)
+        assert math.isclose(got["params"]["mu"], math.tan(math.radians(angle)))
+    assert run_cli([*top, "--mu-at-most", 0.1]) == 1
+    assert "no parameter set" in capsys.readouterr().err
+    assert run_cli([*top, "--mu-at-most", 0.5, "--mu", 0.3]) == 1
+    assert "mu, mu_at_most: give one" in capsys.readouterr().err
+    assert run_cli(["db", "parts", db, "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert [p["name"] for p in listed] == sorted(p.stem for p in parts[:2])
+    assert all(p["results"] == 2 and p["source"].endswith(".wkt") for p in listed)
+    assert run_cli(["db", "parts", db]) == 0
+    assert parts[0].stem in capsys.readouterr().out
+
+
+def test_a_query_never_creates_a_database(tmp_path):
+    path = tmp_path / "missing.sqlite"
+    db = GraspDatabase(path)  # may be built later, but a query on it is an error
+    with pytest.raises(DatabaseError, match="no such database"):
+        db.top("x", fingers=3, mu=0.5)
+    with pytest.raises(DatabaseError, match="no such database"):
+        db.stats()
+    db.close()
+    assert not path.exists()
+
+
+def test_csv_export_has_flat_finger_columns(reference, tmp_path):
+    out = tmp_path / "g.csv"
+    with GraspDatabase(reference[0], readonly=True) as db:
+        db.export(out)
+    rows = list(csv.DictReader(out.read_text().splitlines()))
+    two = next(r for r in rows if r["fingers"] == "2")
+    three = next(r for r in rows if r["fingers"] == "3")
+    assert two["x1"] != "" and two["x2"] == "" and three["x2"] != ""
+    assert float(three["nx0"]) ** 2 + float(three["ny0"]) ** 2 == pytest.approx(1.0)
+    assert json.loads(three["params"])["count"] == COUNT

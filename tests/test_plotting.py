@@ -119,3 +119,50 @@ def test_save_figure_writes_identical_bytes(small_plan, tmp_path, suffix):
     assert outs[0] == outs[1] and len(outs[0]) > 1000
 
 
+
+
+def test_figures_mark_the_torque_reference_and_number_the_contacts(small_plan):
+    artists = plotting.plot_contacts(small_plan.shape, small_plan.contacts)
+    labels = [a.get_label() for a in artists]
+    assert "centroid (torque ref.)" in labels
+    numbers = sorted(int(a.get_text()) for a in artists if hasattr(a, "get_text"))
+    assert numbers == list(range(len(small_plan.contacts)))
+    grasp = plotting.plot_grasp(small_plan, 0)
+    ref = next(a for a in grasp if a.get_label() == "torque reference")
+    np.testing.assert_allclose(ref.get_offsets()[0], small_plan.center)
+
+
+def test_saved_figures_keep_the_legend_outside_the_axes(small_plan, tmp_path):
+    """bbox_inches='tight' by default: the saved image grows to hold the outside legend."""
+    import matplotlib.image as mpimg
+
+    ax = plotting.plot_grasp(small_plan, 0)[0].axes
+    fig = ax.figure
+    fig.canvas.draw()
+    legend = ax.get_legend().get_window_extent()
+    path = tmp_path / "g.png"
+    plotting.save_figure(ax, path, dpi=100)
+    height, width = mpimg.imread(path).shape[:2]
+    assert legend.x1 > fig.bbox.width  # drawn past the figure's right edge ...
+    assert width >= ax.bbox.width + legend.width  # ... and still in the saved image
+
+
+def test_the_gallery_uses_the_page_for_few_grasps(small_plan):
+    from planargrasp import report
+
+    fig = report._figure()
+    report._gallery_page(small_plan, fig, 0, 3)
+    drawn = [a for a in fig.axes if a.axison]
+    assert len(drawn) == 3
+    widths = {round(a.get_position().width, 3) for a in drawn}
+    assert min(widths) > 0.35  # two columns, not three
+
+
+def test_report_first_page_lists_what_matters(small_plan):
+    from planargrasp import report
+
+    lines = dict(report._parameter_lines(small_plan.params))
+    assert lines["sampling"] == "16 contacts" and "spacing" not in lines
+    assert "center" not in lines and "chunk" not in lines
+    table = report._top_table(small_plan)
+    assert table[0] == "Top grasps (3 of 3)" and len(table) == 2 + 3

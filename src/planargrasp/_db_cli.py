@@ -209,13 +209,21 @@ def _cmd_top(args):
     return 0
 
 
-def _cmd_parts(args):
+def _read(args, query):
+    """Run ``query(db)`` on the database opened read-only; print it as JSON with ``--json``."""
     from planargrasp.database import GraspDatabase
 
     with GraspDatabase(args.database, readonly=True) as db:
-        rows = db.parts()
-    if args.json:
-        _out(json.dumps(rows, indent=1))
+        info = query(db)
+    if getattr(args, "json", False):
+        _out(json.dumps(info, indent=1))
+        return None
+    return info
+
+
+def _cmd_parts(args):
+    rows = _read(args, lambda db: db.parts())
+    if rows is None:
         return 0
     _out(f"{'name':<24} {'key':<12} {'units':<6} {'area':>12} {'results':>7} {'failed':>6} "
          f"{'grasps':>7}  source")  # fmt: skip
@@ -228,12 +236,8 @@ def _cmd_parts(args):
 
 
 def _cmd_stats(args):
-    from planargrasp.database import GraspDatabase
-
-    with GraspDatabase(args.database, readonly=True) as db:
-        info = db.stats()
-    if args.json:
-        _out(json.dumps(info, indent=1))
+    info = _read(args, lambda db: db.stats())
+    if info is None:
         return 0
     _out(
         f"{info['path']}: schema {info['schema_version']}, {info['bytes'] / 1e6:.2f} MB, "
