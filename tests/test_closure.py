@@ -361,6 +361,29 @@ def test_indexed_kernel_bit_identical(m, mu):
         assert np.array_equal(e, er)
 
 
+@pytest.mark.parametrize("m", [2, 3, 4])
+@pytest.mark.parametrize("method", ["exact", "paper"])
+def test_few_candidates_over_many_contacts_stay_bit_identical(m, method):
+    """Past EPS_TABLE_MIN_PAIRS a few candidates skip the shared tables: same numbers."""
+    from planargrasp import closure
+
+    n = 700  # 244,650 pairs
+    assert n * (n - 1) // 2 > closure.EPS_TABLE_MIN_PAIRS
+    pts, nrm = ellipse(n)
+    table = prepare(pts, nrm, 0.5, center=(0.1, -0.2), torque_scale=2.0)
+    rng = np.random.default_rng(m)
+    idx = np.sort(np.stack([rng.choice(n, m, replace=False) for _ in range(300)]), axis=1)
+    got = force_closure_indices(table, idx, method=method)
+    ref = force_closure(pts[idx], nrm[idx], 0.5, method=method, center=(0.1, -0.2),
+                        torque_scale=2.0)  # fmt: skip
+    assert np.array_equal(got, ref) and got.any()
+    for norm in ("l1", "linf"):
+        e = epsilon_indices(table, idx, norm=norm)
+        er = epsilon(pts[idx], nrm[idx], 0.5, center=(0.1, -0.2), torque_scale=2.0, norm=norm)
+        assert np.array_equal(e, er)
+    assert ("l1", m >= 4) not in table._cache  # the tables were not built
+
+
 def test_indexed_kernel_unsorted_and_repeated_indices():
     pts, nrm = ellipse(10)
     table = prepare(pts, nrm, 0.4)

@@ -73,6 +73,11 @@ _CURVES = frozenset(
 # Annotation whose graphics must not become part geometry.
 _NOT_GEOMETRY = frozenset({"DIMENSION", "ARC_DIMENSION", "LARGE_RADIAL_DIMENSION", "LEADER"})
 _MAX_BLOCK_DEPTH = 32
+
+#: Most entities a drawing may expand to, block references included (a block inserted into
+#: itself twice, or a chain of blocks each inserting the last four times, grows exponentially
+#: while the depth limit alone allows 2**32 copies).
+MAX_EXPANDED_ENTITIES = 1_000_000
 _BINARY_SENTINEL = b"AutoCAD Binary DXF"
 _SPLINE_FRAME_VERTEX = 16  # POLYLINE vertex flag: spline frame control point, not on the curve
 
@@ -151,7 +156,16 @@ def read_dxf(path, *, layer=None):
     if len(msp) == 0:
         raise ShapeLoadError(source, "the DXF modelspace has no entities (empty drawing)")
     skipped: list[str] = []
-    entities = list(_primitives(msp, layers, None, 0, skipped))
+    budget = [MAX_EXPANDED_ENTITIES]
+    try:
+        entities = list(_primitives(msp, layers, None, 0, skipped, budget))
+    except _TooMany:
+        raise ShapeLoadError(
+            source,
+            f"the drawing expands to more than {MAX_EXPANDED_ENTITIES:,} entities (block "
+            "references repeated or inserted into themselves); planargrasp reads at most that "
+            "many",
+        ) from None
     if skipped:
         raise GeometryError(
             source,
@@ -360,9 +374,23 @@ def _layer_of(entity, parent_layer):
     return name
 
 
-def _primitives(entities, layers, parent_layer, depth, skipped) -> Iterator:
-    """Yield the curve entities of `entities`, block references expanded (virtual copies)."""
+class _TooMany(Exception):
+    """The expansion went past :data:`MAX_EXPANDED_ENTITIES`."""
+
+
+def _spend(budget, n):
+    budget[0] -= n
+    if budget[0] < 0:
+        raise _TooMany
+
+
+def _primitives(entities, layers, parent_layer, depth, skipped, budget) -> Iterator:
+    """Yield the curve entities of `entities`, block references expanded (virtual copies).
+
+    ``budget`` is a one-item list: entities left before :data:`MAX_EXPANDED_ENTITIES`.
+    """
     for entity in entities:
+        _spend(budget, 1)
         kind = entity.dxftype()
         if kind in _NOT_GEOMETRY:
             continue
@@ -379,6 +407,7 @@ def _primitives(entities, layers, parent_layer, depth, skipped) -> Iterator:
                 if e.dxftype() in _CURVES:
                     skipped.append(f"{e.dxftype()} in block {_block!r}: {reason}")
 
+            _spend(budget, max(int(entity.mcount), 1))  # MINSERT: rows x columns copies
             inserts = entity.multi_insert() if entity.mcount > 1 else (entity,)
             for insert in inserts:
                 try:
@@ -386,7 +415,7 @@ def _primitives(entities, layers, parent_layer, depth, skipped) -> Iterator:
                 except Exception as exc:  # ezdxf raises several kinds for broken blocks
                     skipped.append(f"block {entity.dxf.get('name', '?')!r}: {exc}")
                     continue
-                yield from _primitives(children, layers, name, depth + 1, skipped)
+                yield from _primitives(children, layers, name, depth + 1, skipped, budget)
         elif kind in _CURVES:
             if layers is None or name.casefold() in layers:
                 yield entity

@@ -208,6 +208,63 @@ def _check_stroke(stroke):
     raise InputError(f"stroke must be True, False or a positive stroke width, got {stroke!r}")
 
 
+#: Deepest element nesting read (deeper is refused before svgelements recurses into it).
+MAX_SVG_DEPTH = 200
+
+#: Most elements an SVG may expand to, ``use`` references included (a 2 KB file of groups
+#: that each use the level below twice expands to millions of copies).
+MAX_SVG_ELEMENTS = 200_000
+
+_HREF = ("href", "{http://www.w3.org/1999/xlink}href")
+
+
+def _check_expansion(root, source):
+    """Refuse an SVG nested deeper than MAX_SVG_DEPTH or expanding past MAX_SVG_ELEMENTS."""
+    by_id = {}
+    stack = [(root, 1)]
+    while stack:
+        elem, depth = stack.pop()
+        if depth > MAX_SVG_DEPTH:
+            raise ShapeLoadError(
+                source, f"elements nested more than {MAX_SVG_DEPTH} deep; planargrasp reads at "
+                "most that depth"
+            )  # fmt: skip
+        if elem.get("id") is not None:
+            by_id.setdefault(elem.get("id"), elem)
+        stack.extend((child, depth + 1) for child in elem)
+    sizes: dict[int, int] = {}
+    active: set[int] = set()
+
+    def size(elem, chain):
+        key = id(elem)
+        if key in sizes:
+            return sizes[key]
+        if key in active or chain > MAX_SVG_DEPTH:
+            raise ShapeLoadError(
+                source, "a <use> refers to itself or its ancestors, or use references are "
+                f"chained more than {MAX_SVG_DEPTH} deep"
+            )  # fmt: skip
+        active.add(key)
+        total = 1
+        for child in elem:
+            total += size(child, chain + 1)
+        if _local(elem.tag) == "use":
+            ref = next((elem.get(a) for a in _HREF if elem.get(a)), None)
+            target = by_id.get(ref[1:]) if ref and ref.startswith("#") else None
+            if target is not None:
+                total += size(target, chain + 1)
+        active.discard(key)
+        if total > MAX_SVG_ELEMENTS:
+            raise ShapeLoadError(
+                source, f"the drawing expands to more than {MAX_SVG_ELEMENTS:,} elements (use "
+                "references repeated); planargrasp reads at most that many"
+            )  # fmt: skip
+        sizes[key] = total
+        return total
+
+    size(root, 1)
+
+
 def _read_xml(path, source):
     try:
         with open(path, "rb") as fh:
@@ -224,6 +281,7 @@ def _read_xml(path, source):
         raise ShapeLoadError(
             source, f"not an SVG document (the root element is <{_local(root.tag)}>, not <svg>)"
         )
+    _check_expansion(root, source)
     return root
 
 
@@ -322,6 +380,8 @@ def _hide_unrendered(root):
             if name in _NOT_RENDERED:
                 node.remove(child)
                 moved.append(child)
+            elif _negative_size(child, name):
+                node.remove(child)  # SVG: a negative size is an error; nothing is drawn
             else:
                 visit(child)
 
@@ -329,6 +389,18 @@ def _hide_unrendered(root):
     if moved:
         defs = ET.SubElement(root, f"{{{_SVG_NS}}}defs")
         defs.extend(moved)
+
+
+#: The size attributes of the basic shapes: a negative one means the shape is not drawn.
+_SIZES = {"rect": ("width", "height"), "circle": ("r",), "ellipse": ("rx", "ry")}
+
+
+def _negative_size(elem, name) -> bool:
+    for attr in _SIZES.get(name, ()):
+        length = _length(elem.get(attr))
+        if length is not None and length[0] < 0:
+            return True
+    return False
 
 
 def _collect(svg):

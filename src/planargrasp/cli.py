@@ -10,13 +10,14 @@ import json
 import logging
 import os
 import sys
+import warnings
 
 import numpy as np
 
 from planargrasp import _cli_options as options
 from planargrasp._db_cli import add_db_commands
 from planargrasp._version import __version__
-from planargrasp.errors import InputError, PlanarGraspError
+from planargrasp.errors import InputError, PlanarGraspError, PlanarGraspWarning
 
 
 def _load_shape(args):
@@ -63,7 +64,7 @@ def _cmd_sample(args):
         corner_clearance=params.corner_clearance,
     )
     unit = shape.units or "units"
-    x0, y0, x1, y1 = shape.bounds
+    x0, y0, x1, y1 = (v + 0.0 for v in shape.bounds)  # no "-0"
     holes = sum(len(p.interiors) for p in shape.parts)
     print(
         f"{shape.name}: {_count(len(shape.parts), 'part')}, {_count(holes, 'hole')}, "
@@ -310,6 +311,18 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     # ezdxf's recover mode logs every repair it makes; the loader's own errors say what matters.
     logging.getLogger("ezdxf").setLevel(logging.ERROR)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", PlanarGraspWarning)
+        warnings.showwarning = _show_warning
+        return _run(args)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """Print a warning on one line, as the errors are (``planargrasp: warning: ...``)."""
+    sys.stderr.write(f"planargrasp: warning: {message}\n")
+
+
+def _run(args) -> int:
     try:
         return args.func(args)
     except PlanarGraspError as exc:

@@ -820,6 +820,19 @@ def _readonly(a):
     return a
 
 
+#: Peak bytes of :func:`prepare` per ordered pair of contacts (the table's 106 and the
+#: temporaries of building it; measured: 955 MB for N = 2000).
+PREPARE_BYTES_PER_PAIR = 240
+
+#: The most memory a :func:`prepare` may take at its peak (a search refuses more up front).
+PREPARE_MEMORY_LIMIT = 4 * 2**30
+
+
+def prepare_bytes(n: int) -> int:
+    """Return the peak memory :func:`prepare` takes for ``n`` contacts, in bytes."""
+    return PREPARE_BYTES_PER_PAIR * int(n) * int(n)
+
+
 def prepare(
     points, normals, mu, *, center=(0.0, 0.0), torque_scale=1.0, validate: bool = True
 ) -> ContactTable:
@@ -957,6 +970,11 @@ def _indexed_verdicts(table, idx, use_triples):
 #: every contact, triple planes, triple planes against every contact); a table that would be
 #: larger is not built and its part is computed per candidate instead.
 EPS_TABLE_BYTES = 256 * 2**20
+
+#: Below this many contact pairs the epsilon tables are always built (they cost little); above
+#: it only when a call's candidates touch at least an eighth of the pairs (a sampled search
+#: over many contacts scores a few sets, and building tables for all pairs would dominate).
+EPS_TABLE_MIN_PAIRS = 200_000
 
 
 def _pair_id(i, j):
@@ -1125,10 +1143,18 @@ def _eps_l1_indexed(table, idx):
     """
     k, m = idx.shape
     nn = table.size
-    tabs = _l1_tables(table, m)
+    pp, p_oth, tp, t_pair, _ = _group_positions(m)
+    npair = nn * (nn - 1) // 2
+    if (
+        ("l1", m >= 4) not in table._cache
+        and npair > EPS_TABLE_MIN_PAIRS
+        and 8 * k * len(pp) < npair
+    ):
+        tabs = {}  # few candidates over many contacts: their own planes, no shared tables
+    else:
+        tabs = _l1_tables(table, m)
     ue = table.unit_wrench
     best = np.full(k, np.inf)
-    pp, p_oth, tp, t_pair, _ = _group_positions(m)
     cols = None if "pair_reach" in tabs and "triple" in tabs else _columns(ue, idx)
     we = None
     pair_rows = tabs.get("pair")

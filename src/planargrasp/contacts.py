@@ -16,6 +16,18 @@ __all__ = ["Contacts", "sample_contacts", "boundary_distance", "DEFAULT_COUNT"]
 #: Contacts sampled when neither ``count`` nor ``spacing`` is given.
 DEFAULT_COUNT = 64
 
+#: Most contacts one call samples (56 bytes each, and a search over them needs far more).
+MAX_CONTACTS = 10_000_000
+
+
+def _real(x) -> bool:
+    return isinstance(x, int | float | np.integer | np.floating) and not isinstance(x, bool)
+
+
+def _bytes(n) -> str:
+    """Return the memory of ``n`` contacts' arrays, in words."""
+    return f"{56 * float(n) / 1e9:.3g} GB"
+
 
 @dataclass(frozen=True, eq=False, repr=False)
 class Contacts:
@@ -200,15 +212,22 @@ def sample_contacts(
         raise InputError(f"shape: expected a Shape (see planargrasp.load), got {type(shape)}")
     if count is not None and spacing is not None:
         raise InputError("count and spacing: give one or the other, not both")
-    if count is not None and (isinstance(count, bool) or int(count) != count or count < 1):
+    if count is not None and not (
+        isinstance(count, int | np.integer) and not isinstance(count, bool) and count >= 1
+    ):
         raise InputError(f"count: expected a positive integer, got {count!r}")
-    if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
+    if count is not None and count > MAX_CONTACTS:
+        raise InputError(
+            f"count: {count:,} contacts would need {_bytes(count)}; planargrasp samples at most "
+            f"{MAX_CONTACTS:,}"
+        )
+    if spacing is not None and not (_real(spacing) and math.isfinite(spacing) and spacing > 0):
         raise InputError(f"spacing: expected a positive finite length, got {spacing!r}")
-    if not (math.isfinite(corner_angle) and 0 <= corner_angle < 180):
+    if not (_real(corner_angle) and math.isfinite(corner_angle) and 0 <= corner_angle < 180):
         raise InputError(f"corner_angle: expected degrees in [0, 180), got {corner_angle!r}")
     if corner_clearance is None:
         corner_clearance = 0.005 * shape.size
-    if not (math.isfinite(corner_clearance) and corner_clearance >= 0):
+    if not (_real(corner_clearance) and math.isfinite(corner_clearance) and corner_clearance >= 0):
         raise InputError(f"corner_clearance: expected a length >= 0, got {corner_clearance!r}")
 
     rings = _rings(shape)
@@ -235,9 +254,15 @@ def sample_contacts(
     span = iv[:, 2] - iv[:, 1]
     starts = np.concatenate([[0.0], np.cumsum(span)])
     total = starts[-1]
-    if count is None:
-        count = DEFAULT_COUNT if spacing is None else max(1, math.ceil(total / spacing - 1e-12))
-    count = int(count)
+    if count is None and spacing is not None:
+        wanted = total / spacing
+        if not wanted <= MAX_CONTACTS:
+            raise InputError(
+                f"spacing: {spacing:g} on {total:.6g} of boundary means {wanted:.3g} contacts "
+                f"({_bytes(wanted)}); planargrasp samples at most {MAX_CONTACTS:,}"
+            )
+        count = max(1, math.ceil(wanted - 1e-12))
+    count = DEFAULT_COUNT if count is None else int(count)
 
     u = (np.arange(count) + 0.5) * (total / count)
     k = np.clip(np.searchsorted(starts, u, side="right") - 1, 0, len(iv) - 1)

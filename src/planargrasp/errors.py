@@ -14,6 +14,7 @@ __all__ = [
     "DatabaseError",
     "SchemaVersionError",
     "BuildError",
+    "PlanarGraspWarning",
 ]
 
 
@@ -72,3 +73,7 @@ class SchemaVersionError(DatabaseError):
 
 class BuildError(DatabaseError):
     """A build finished but some parts failed (their errors are recorded in the database)."""
+
+
+class PlanarGraspWarning(UserWarning):
+    """Something was changed or dropped on the way in, and the user should know (Z dropped)."""

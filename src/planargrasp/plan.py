@@ -135,22 +135,35 @@ def plan(
     sampled = p.budget is not None and total > p.budget
     generator = np.random.default_rng(p.seed)
 
-    points, normals = contacts.points, contacts.normals
-    # The contacts and the parameters are validated carriers: the kernel trusts them.
-    table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho, validate=False)
     if sampled:
-        sets = candidates.sample_combinations(n_use, p.fingers, p.budget, generator)
+        sets = usable[candidates.sample_combinations(n_use, p.fingers, p.budget, generator)]
+        # A sampled search touches only the contacts of its sets: the kernel's pair table is
+        # built over those alone (sorted, so compact indices keep the lexicographic order).
+        used = np.unique(sets).astype(np.int32)
+        sets = np.searchsorted(used, sets).astype(np.int32)
         blocks = (sets[i : i + chunk] for i in range(0, len(sets), chunk))
         considered = p.budget
     else:
+        used = usable
         blocks = candidates.iter_combinations(n_use, p.fingers, chunk=chunk)
         considered = total
+    need = closure.prepare_bytes(len(used))
+    if need > closure.PREPARE_MEMORY_LIMIT:
+        raise InputError(
+            f"count: a search over {len(used):,} contacts needs {need / 1e9:.3g} GB for the "
+            f"kernel's pair table (at most {closure.PREPARE_MEMORY_LIMIT / 1e9:.3g} GB); give "
+            "fewer contacts, or a budget (a sampled search tables only the contacts it uses)"
+        )
+    work = contacts if len(used) == len(contacts) else _subset(contacts, used)
+    points, normals = work.points, work.normals
+    # The contacts and the parameters are validated carriers: the kernel trusts them.
+    table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho, validate=False)
 
     found_idx, found_eps = [], []
     separated_out = 0
     bar = _progress(progress, considered)
     for block in blocks:
-        idx = usable[block] if p.check_access else block
+        idx = block
         if p.min_separation > 0:
             keep = candidates.separated(points, idx, p.min_separation)
             separated_out += int(len(idx) - keep.sum())
@@ -168,7 +181,7 @@ def plan(
 
     fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, p.fingers), np.int32)
     fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
-    chosen, scored, complete = _rank(p, table, contacts, fc_idx, fc_eps)
+    chosen, scored, complete = _rank(p, table, work, fc_idx, fc_eps)
     best = fc_idx[chosen]
     # Final margins from what the search computed; only the G winners get what it did not.
     known = _known(p.method, len(best))
@@ -187,7 +200,7 @@ def plan(
     else:
         verdict = closure.force_closure_indices(table, best)
     grasps = Grasps(
-        indices=best,
+        indices=used[best],
         points=points[best],
         normals=normals[best],
         epsilon=fc_eps[chosen],
@@ -196,6 +209,7 @@ def plan(
         force_closure=verdict,
     )
     full_minf = minf if minf is not None and complete else None
+    fc_idx = used[fc_idx]  # back to the indices of `contacts`
     notes = _notes(p, shape, contacts, usable, considered, separated_out, len(fc_idx), generator)
     stats = SearchStats(
         candidates=int(considered),
@@ -346,6 +360,19 @@ def _distribution(contacts, fc_idx, fc_eps, fc_minf, size, seed):
         else closure.min_friction(contacts.points[rows], contacts.normals[rows])
     )
     return Distribution(indices=rows, epsilon=fc_eps[pick], min_friction=minf, total=len(fc_idx))
+
+
+def _subset(contacts, used):
+    """Return the contacts ``used`` (sorted indices) as their own Contacts, bit for bit."""
+    pick = {k: None if getattr(contacts, k) is None else getattr(contacts, k)[used]
+            for k in ("s", "ring", "edge")}  # fmt: skip
+    return Contacts(
+        points=contacts.points[used],
+        normals=contacts.normals[used],
+        ring_length=contacts.ring_length,
+        unit_normals=True,
+        **pick,
+    )
 
 
 def _known(method, k):

@@ -13,6 +13,8 @@ import hashlib
 import json
 import math
 import os
+import re
+import warnings
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -29,6 +31,8 @@ from planargrasp.errors import (
     InputError,
     MultiplePartsError,
     NoRegionError,
+    PlanarGraspError,
+    PlanarGraspWarning,
     SelfIntersectionError,
     ShapeLoadError,
     UnknownFormatError,
@@ -82,6 +86,15 @@ def unit_name(text, argument: str = "units") -> str:
         )
     return key
 
+
+#: Deepest bracket nesting read from WKT or GeoJSON text (GEOS and json recurse into it: a
+#: WKT GEOMETRYCOLLECTION nested 30,000 deep crashes GEOS).
+MAX_NESTING = 64
+
+#: Largest coordinate magnitude accepted, and the smallest drawing size: beyond them areas
+#: and distances overflow or underflow double precision.
+MAX_COORDINATE = 1e100
+MIN_SIZE = 1e-100
 
 #: File suffix -> format name.
 FORMATS = {
@@ -290,10 +303,14 @@ def load(
     elif isinstance(source, (str, os.PathLike)):
         path = Path(source)
         label = src = str(path)
-        if not path.is_file():
-            if path.is_dir():
-                raise ShapeLoadError(path, "a directory, not a part file")
-            raise ShapeLoadError(path, "not a regular file" if path.exists() else "no such file")
+        try:
+            if not path.is_file():
+                if path.is_dir():
+                    raise ShapeLoadError(path, "a directory, not a part file")
+                problem = "not a regular file" if path.exists() else "no such file"
+                raise ShapeLoadError(path, problem)
+        except OSError as exc:  # a name too long, a permission, ...
+            raise ShapeLoadError(path, f"cannot open ({exc.strerror or exc})") from None
         fmt = format or FORMATS.get(path.suffix.lower())
         if fmt is None:
             raise UnknownFormatError(
@@ -309,8 +326,11 @@ def load(
     else:
         _check_options("geometry", options, "coordinates")
         geometry, label, src = _from_array(source, name or "shape"), name or "shape", None
-    geometry = _validate(geometry, label, repair)
-    geometry = _select_part(geometry, part, feature_ids, label, repair)
+    try:
+        geometry = _validate(geometry, label, repair)
+        geometry = _select_part(geometry, part, feature_ids, label, repair)
+    except shapely.errors.ShapelyError as exc:  # GEOS on degenerate input: say so, by name
+        raise GeometryError(label, f"the outline cannot be processed ({exc})") from None
     if source_units is not None:
         source_unit, mm_per_unit = source_units, MM_PER_UNIT[source_units]
     if units is not None and units != source_unit:
@@ -339,10 +359,76 @@ def _check_options(fmt, options, label):
             f"{label}: unknown option(s) {', '.join(sorted(unknown))} for {fmt} input "
             f"(options for it: {allowed})"
         )
+    for name, value in options.items():
+        if not _OPTION_CHECKS[name](value):
+            raise InputError(f"{name}: expected {_OPTION_TYPES[name]}, got {value!r}")
+
+
+def _finite(value, positive=False) -> bool:
+    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+    return ok and math.isfinite(value) and (value > 0 or not positive)
+
+
+_OPTION_CHECKS = {
+    "layer": lambda v: isinstance(v, str)
+    or (isinstance(v, list | tuple) and bool(v) and all(isinstance(x, str) for x in v)),
+    "stroke": lambda v: isinstance(v, bool) or _finite(v, positive=True),
+    "ppi": lambda v: _finite(v, positive=True),
+    "axis": lambda v: (isinstance(v, str) and v.lower() in ("x", "y", "z"))
+    or (isinstance(v, list | tuple | np.ndarray) and len(v) == 3 and all(_finite(x) for x in v)),
+    "height": _finite,
+}
+_OPTION_TYPES = {
+    "layer": "a layer name or a list of layer names",
+    "stroke": "True, False or a positive stroke width",
+    "ppi": "a positive number of pixels per inch",
+    "axis": "'x', 'y', 'z' or a 3-vector",
+    "height": "a finite height",
+}
 
 
 def _read(fmt, path, options):
-    """Run one reader; return ``(geometry, unit, mm_per_unit, feature_ids)``."""
+    """Run one reader; return ``(geometry, unit, mm_per_unit, feature_ids)``.
+
+    Any failure of a reader or of the libraries under it is a :class:`ShapeLoadError` naming
+    the file: never an escaping traceback.
+    """
+    try:
+        geometry, unit, mm_per_unit, feature_ids = _read_format(fmt, path, options)
+    except PlanarGraspError:
+        raise
+    except RecursionError:
+        raise ShapeLoadError(path, "nested too deeply to read") from None
+    except MemoryError:
+        raise ShapeLoadError(path, "too large to read in memory") from None
+    except Exception as exc:  # noqa: BLE001 - the loader boundary: say what failed, and where
+        raise ShapeLoadError(
+            path, f"cannot read the file ({type(exc).__name__}: {exc})"[:300]
+        ) from None
+    if mm_per_unit is not None and not (math.isfinite(mm_per_unit) and mm_per_unit > 0):
+        raise ShapeLoadError(
+            path, f"its declared size gives {mm_per_unit!r} millimetres per unit (check the "
+            "width, height and viewBox, or $INSUNITS)"
+        )  # fmt: skip
+    return geometry, unit, mm_per_unit, feature_ids
+
+
+def _nesting(text: str, path, *, strings: bool) -> None:
+    """Refuse text whose brackets nest deeper than :data:`MAX_NESTING` (before any parser)."""
+    if strings:  # JSON: brackets inside strings do not count
+        text = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)
+    codes = np.frombuffer(text.encode("utf-8", "replace"), dtype=np.uint8)
+    step = np.isin(codes, (40, 91, 123)).astype(np.int64) - np.isin(codes, (41, 93, 125))
+    depth = int(np.cumsum(step).max(initial=0))
+    if depth > MAX_NESTING:
+        raise ShapeLoadError(
+            path, f"brackets nested {depth} deep; planargrasp reads at most {MAX_NESTING} "
+            "levels (a real outline needs a handful)"
+        )  # fmt: skip
+
+
+def _read_format(fmt, path, options):
+    """Run the reader of one format (see :func:`_read`)."""
     feature_ids: dict[str, BaseGeometry] = {}
     if fmt in ("geojson", "wkt"):
         try:
@@ -353,6 +439,7 @@ def _read(fmt, path, options):
             ) from None
         if not text.strip():
             raise ShapeLoadError(path, "the file is empty")
+        _nesting(text, path, strings=fmt == "geojson")
         if fmt == "wkt":
             return _parse_wkt(text, path), None, None, feature_ids
         geometry, feature_ids = _parse_geojson(text, path)
@@ -423,7 +510,10 @@ def _parse_geojson(text, path):
             geometry = shapely.geometry.shape(data)
     except ShapeLoadError:
         raise
-    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+    except (
+        KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError,
+        shapely.errors.ShapelyError,
+    ) as exc:  # fmt: skip
         raise ShapeLoadError(path, f"malformed GeoJSON ({exc.__class__.__name__}: {exc})") from None
     return geometry, feature_ids
 
@@ -454,9 +544,30 @@ def _from_array(source, label):
 
 def _validate(geometry, label, repair):
     """Check a geometry and return it oriented: exteriors CCW, holes CW."""
+    xyz = shapely.get_coordinates(geometry, include_z=True)
+    if xyz.size and not np.isnan(xyz[:, 2]).all():
+        warnings.warn(
+            f"{label}: 3D coordinates: the z values are dropped (a part outline is planar)",
+            PlanarGraspWarning,
+            stacklevel=3,
+        )
+        geometry = shapely.force_2d(geometry)
     coords = shapely.get_coordinates(geometry)
     if coords.size and not np.isfinite(coords).all():
         raise GeometryError(label, "non-finite coordinates (NaN or inf) in the outline")
+    if coords.size and np.abs(coords).max() > MAX_COORDINATE:
+        raise GeometryError(
+            label,
+            f"coordinates as large as {np.abs(coords).max():.3g}; planargrasp reads coordinates "
+            f"up to {MAX_COORDINATE:g} in magnitude (convert the units, or move the drawing)",
+        )
+    if coords.size:
+        extent = float(np.hypot(*np.ptp(coords, axis=0)))
+        if 0 < extent < MIN_SIZE:
+            raise GeometryError(
+                label, f"the drawing is {extent:.3g} across; planargrasp reads drawings at "
+                f"least {MIN_SIZE:g} across (convert the units)"
+            )  # fmt: skip
     polygons = _polygonal(geometry)
     if polygons is None:
         kinds = sorted({g.geom_type for g in _flatten(geometry)}) or ["nothing"]

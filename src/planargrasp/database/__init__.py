@@ -16,6 +16,9 @@ Parquet). :class:`GraspDatabase` is the one public entry to them.
 
 from __future__ import annotations
 
+import functools
+import json
+import sqlite3
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,7 +27,13 @@ from planargrasp.database import _build, _export, _query, _schema
 from planargrasp.database._build import BuildSummary
 from planargrasp.database._export import EXPORT_SCHEMA, read_export
 from planargrasp.database._schema import APPLICATION_ID, SCHEMA_VERSION
-from planargrasp.errors import BuildError, DatabaseError, InputError, SchemaVersionError
+from planargrasp.errors import (
+    BuildError,
+    DatabaseError,
+    InputError,
+    PlanarGraspError,
+    SchemaVersionError,
+)
 from planargrasp.params import PlanParams
 from planargrasp.results import Plan
 
@@ -39,6 +48,26 @@ __all__ = [
     "SchemaVersionError",
     "read_export",
 ]
+
+
+def _guarded(method):
+    """Turn damage found after opening (SQLite errors, broken records) into a DatabaseError."""
+
+    @functools.wraps(method)
+    def call(self, *args, **kwargs):
+        try:
+            return method(self, *args, **kwargs)
+        except PlanarGraspError:
+            raise
+        except (sqlite3.DatabaseError, json.JSONDecodeError, KeyError, TypeError, ValueError,
+                IndexError, AttributeError) as exc:  # fmt: skip
+            raise DatabaseError(
+                f"{self.path}: the database is damaged ({type(exc).__name__}: {exc}); check it "
+                f"with PRAGMA integrity_check (`sqlite3 {self.path} 'PRAGMA integrity_check'`) "
+                "or build it again"
+            ) from None
+
+    return call
 
 
 class GraspDatabase:
@@ -119,6 +148,7 @@ class GraspDatabase:
 
     # -- building ----------------------------------------------------------------------------
 
+    @_guarded
     def build(
         self,
         sources: Iterable,
@@ -182,6 +212,12 @@ class GraspDatabase:
             self._conn = _schema.connect(
                 self.path, create=True, readonly=False, timeout=self._timeout
             )
+        check = self._con.execute("PRAGMA quick_check").fetchone()[0]
+        if check != "ok":  # never write into a damaged file: it could only get worse
+            raise DatabaseError(
+                f"{self.path}: the database is damaged ({check}); a build would not write to "
+                "it: build into a new file"
+            )
         paramsets = _build.paramset_grid(
             base,
             base.fingers if fingers is None else fingers,
@@ -207,6 +243,7 @@ class GraspDatabase:
 
     # -- queries -----------------------------------------------------------------------------
 
+    @_guarded
     def part(self, shape, *, load_options: dict | None = None) -> dict:
         """Find a stored part.
 
@@ -224,6 +261,7 @@ class GraspDatabase:
         """
         return _query.find_part(self._con, self.path, shape, load_options)
 
+    @_guarded
     def top(
         self,
         shape,
@@ -285,6 +323,7 @@ class GraspDatabase:
         want_top = query.top if "top" in given else stored.top
         return _query.stored_plan(self._con, self.path, part, psid, stored, want_top, limit)
 
+    @_guarded
     def parts(self) -> list[dict]:
         """Return every stored part.
 
@@ -296,6 +335,7 @@ class GraspDatabase:
         """
         return _query.parts(self._con)
 
+    @_guarded
     def stats(self) -> dict:
         """Summarise the database.
 
@@ -311,6 +351,7 @@ class GraspDatabase:
         """
         return _query.summary(self._con, self.path, self.schema_version)
 
+    @_guarded
     def rows(self) -> list[dict]:
         """Return every stored grasp as a flat dict, ordered by part, parameter set and rank.
 
@@ -326,6 +367,7 @@ class GraspDatabase:
         """
         return _query.grasp_rows(self._con)
 
+    @_guarded
     def export(self, path, *, format: _export.Format | None = None) -> int:
         """Write every stored grasp to a file (one row per grasp, see :meth:`rows`).
 
