@@ -155,6 +155,15 @@ def read_dxf(path, *, layer=None):
     msp = doc.modelspace()
     if len(msp) == 0:
         raise ShapeLoadError(source, "the DXF modelspace has no entities (empty drawing)")
+    expanded = _expansion(doc, msp)
+    if expanded > MAX_EXPANDED_ENTITIES:
+        what = "without end (a block inserts itself)" if math.isinf(expanded) else (
+            f"to {expanded:.3g} entities")  # fmt: skip
+        raise ShapeLoadError(
+            source,
+            f"the drawing expands {what}: block references repeated or inserted into "
+            f"themselves; planargrasp reads at most {MAX_EXPANDED_ENTITIES:,} entities",
+        )
     skipped: list[str] = []
     budget = [MAX_EXPANDED_ENTITIES]
     try:
@@ -372,6 +381,42 @@ def _layer_of(entity, parent_layer):
     if parent_layer is not None and name == "0":
         return parent_layer
     return name
+
+
+def _expansion(doc, msp) -> float:
+    """Count the entities the modelspace expands to, block references included, unexpanded.
+
+    Memoised per block; a block that (indirectly) inserts itself counts as infinite. The
+    count stops growing once past :data:`MAX_EXPANDED_ENTITIES` (it only has to tell that).
+    """
+    counts: dict[str, float] = {}
+    active: set[str] = set()
+
+    def count(entities) -> float:
+        total = 0.0
+        for e in entities:
+            total += 1
+            if e.dxftype() == "INSERT":
+                name = e.dxf.get("name", "")
+                total += max(int(e.mcount), 1) * block(name)
+            if total > MAX_EXPANDED_ENTITIES:
+                return total
+        return total
+
+    def block(name) -> float:
+        if name in counts:
+            return counts[name]
+        if name in active or len(active) > _MAX_BLOCK_DEPTH:
+            return math.inf
+        layout = doc.blocks.get(name)
+        if layout is None:
+            return 0.0
+        active.add(name)
+        counts[name] = count(layout)
+        active.discard(name)
+        return counts[name]
+
+    return count(msp)
 
 
 class _TooMany(Exception):

@@ -212,12 +212,7 @@ class GraspDatabase:
             self._conn = _schema.connect(
                 self.path, create=True, readonly=False, timeout=self._timeout
             )
-        check = self._con.execute("PRAGMA quick_check").fetchone()[0]
-        if check != "ok":  # never write into a damaged file: it could only get worse
-            raise DatabaseError(
-                f"{self.path}: the database is damaged ({check}); a build would not write to "
-                "it: build into a new file"
-            )
+
         paramsets = _build.paramset_grid(
             base,
             base.fingers if fingers is None else fingers,

@@ -271,6 +271,16 @@ def _upgrade(con: sqlite3.Connection, path: Path) -> None:
         con.execute("PRAGMA foreign_keys = ON")
 
 
+def _writable(con: sqlite3.Connection, path: Path) -> None:
+    """Refuse to write into a file SQLite finds damaged (a write could only make it worse)."""
+    check = con.execute("PRAGMA quick_check").fetchone()[0]
+    if check != "ok":
+        raise DatabaseError(
+            f"{path}: the database is damaged ({check}); planargrasp does not write into it: "
+            "build into a new file (the read-only commands may still read what is intact)"
+        )
+
+
 def connect(path: Path, *, create: bool, readonly: bool, timeout: float) -> sqlite3.Connection:
     """Open a grasp database at :data:`SCHEMA_VERSION`.
 
@@ -305,6 +315,7 @@ def connect(path: Path, *, create: bool, readonly: bool, timeout: float) -> sqli
             )
         if version == SCHEMA_VERSION and app == APPLICATION_ID:
             if not readonly:
+                _writable(con, path)
                 _wal(con)
             return con
         if readonly:
@@ -315,8 +326,13 @@ def connect(path: Path, *, create: bool, readonly: bool, timeout: float) -> sqli
             con.close()
             _upgrade(memory, path)
             return memory
+        if version:
+            _writable(con, path)
         _upgrade(con, path)
         _wal(con)
         return con
     except sqlite3.DatabaseError as exc:
-        raise DatabaseError(f"{path}: not a usable SQLite database ({exc})") from None
+        raise DatabaseError(
+            f"{path}: not a usable SQLite database, or a damaged one ({exc}); check it with "
+            "PRAGMA integrity_check"
+        ) from None
