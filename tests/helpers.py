@@ -24,3 +24,15 @@ def run_cli(argv) -> int:
         return main([str(a) for a in argv])
     except SystemExit as exc:
         return exc.code
+
+
+def crash_on(task):
+    """A pool task for the crash-isolation tests: dies of SIGSEGV on ``"crash"``."""
+    import os
+    import signal
+
+    if task == "crash":
+        os.kill(os.getpid(), signal.SIGSEGV)
+    if task == "raise":
+        raise ValueError("a Python error")
+    return task.upper()

@@ -555,3 +555,18 @@ def test_csv_export_has_flat_finger_columns(reference, tmp_path):
     assert two["x1"] != "" and two["x2"] == "" and three["x2"] != ""
     assert float(three["nx0"]) ** 2 + float(three["ny0"]) ** 2 == pytest.approx(1.0)
     assert json.loads(three["params"])["count"] == COUNT
+
+
+@pytest.mark.skipif(os.name != "posix", reason="uses a POSIX signal")
+def test_a_task_that_crashes_its_worker_is_its_own_failure():
+    """The pool runs the tasks in flight at a crash again, each alone; the rest go on."""
+    from helpers import crash_on
+
+    from planargrasp.database._build import WorkerDied, _run_pool
+
+    tasks = ["a", "b", "crash", "c", "raise", "d", "e", "f"]
+    got = dict(_run_pool(tasks, 2, crash_on))
+    assert sorted(got) == sorted(tasks)
+    assert isinstance(got["crash"], WorkerDied) and "segmentation fault" in str(got["crash"])
+    assert isinstance(got["raise"], ValueError)
+    assert all(got[t] == t.upper() for t in "abcdef")

@@ -345,3 +345,28 @@ def test_a_zero_byte_file_is_not_a_database_and_stays_zero_bytes(tmp_path, capsy
     with pytest.raises(DatabaseError, match="not a planargrasp database"):
         GraspDatabase(path, readonly=True)
     assert path.read_bytes() == b""
+
+
+def test_a_damaged_outline_is_refused_not_replaced_by_a_hole(tmp_path):
+    """Two damaged vertex codes leave the plate's polyline with two vertices: recover mode
+    keeps it, the hole is all that encloses anything, and that would be a different part."""
+    path = _dxf(tmp_path, "plate.dxf", lambda d: (
+        d.modelspace().add_lwpolyline([(0, 0), (10, 0), (10, 10), (0, 10)], close=True),
+        d.modelspace().add_lwpolyline([(4, 4), (5, 4), (5, 5), (4, 5)], close=True),
+    ))  # fmt: skip
+    assert pg.load(path).area == 99.0
+    lines = path.read_text().split("\n")
+    start = lines.index("LWPOLYLINE")
+    codes = [i for i in range(start, start + 80) if lines[i].strip() == "10"][:2]
+    for i in codes:
+        lines[i] = "1X"
+    damaged = write(tmp_path, "damaged.dxf", "\n".join(lines))
+    with pytest.raises(GeometryError, match="encloses nothing .* reaches beyond the part"):
+        pg.load(damaged)
+    # A degenerate closed entity inside the part is only reported.
+    inside = _dxf(tmp_path, "inside.dxf", lambda d: (
+        d.modelspace().add_lwpolyline([(0, 0), (10, 0), (10, 10), (0, 10)], close=True),
+        d.modelspace().add_lwpolyline([(4, 4), (5, 4)], close=True),
+    ))  # fmt: skip
+    with pytest.warns(PlanarGraspWarning, match="1 closed entity enclose nothing"):
+        assert pg.load(inside).area == 100.0

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Iterator
 
 import numpy as np
@@ -17,7 +18,7 @@ from scipy.sparse import coo_array
 from scipy.sparse.csgraph import connected_components, shortest_path
 from scipy.spatial import cKDTree
 
-from planargrasp.errors import GeometryError, NoRegionError, ShapeLoadError
+from planargrasp.errors import GeometryError, NoRegionError, PlanarGraspWarning, ShapeLoadError
 
 __all__ = [
     "CHORD_TOLERANCE",
@@ -198,13 +199,18 @@ def read_dxf(path, *, layer=None):
 
     lines: list[np.ndarray] = []
     hatches: list[list[np.ndarray]] = []
+    degenerate: list[tuple[str, np.ndarray]] = []  # closed entities that enclose nothing
     for entity in entities:
         if entity.dxftype() == "HATCH":
             rings = _hatch_rings(entity, tol)
             if rings:
                 hatches.append(rings)
         else:
-            lines.extend(_flatten(entity, tol))
+            pieces = _flatten(entity, tol)
+            if _closed(entity) and not any(_encloses(q) for q in pieces):
+                label = f"{entity.dxftype()} on layer {entity.dxf.get('layer', '0')!r}"
+                degenerate.append((label, np.concatenate(pieces) if pieces else np.zeros((0, 2))))
+            lines.extend(pieces)
     lines = [p for p in lines if _finite_polyline(p)]
     hatches = [[r for r in rings if _finite_polyline(r)] for rings in hatches]
 
@@ -225,7 +231,57 @@ def read_dxf(path, *, layer=None):
             f"the {n_open} curves read form no closed region (only open lines whose ends "
             f"do not meet within {SNAP_TOLERANCE * size:.3g} drawing units)",
         )
+    _check_degenerate(source, degenerate, geometry, size)
     return geometry, unit_name, mm_per_unit
+
+
+def _closed(entity) -> bool:
+    """Whether an entity is closed by its own definition (a closed polyline, a circle)."""
+    kind = entity.dxftype()
+    if kind == "LWPOLYLINE":
+        return bool(entity.closed)
+    if kind == "POLYLINE":
+        return bool(entity.is_closed)
+    return kind == "CIRCLE"
+
+
+def _encloses(ring: np.ndarray) -> bool:
+    """Whether a flattened closed curve has three distinct vertices and a positive area."""
+    if len(ring) < 3:
+        return False
+    x, y = ring[:, 0], ring[:, 1]
+    return abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))) > 0.0
+
+
+def _check_degenerate(source, degenerate, geometry, size) -> None:
+    """Warn of closed entities that enclose nothing; refuse when one reaches past the part.
+
+    A closed polyline left with two vertices is what ezdxf's recover mode makes of one whose
+    vertex group codes are damaged: if it reaches beyond the part that is left, it was most
+    likely the outline, and returning the rest would be a silently different part.
+    """
+    if not degenerate:
+        return
+    bounds = shapely.box(*geometry.bounds).buffer(1e-6 * size)
+    outside = [
+        label
+        for label, pts in degenerate
+        if len(pts) and not shapely.contains_xy(bounds, pts[:, 0], pts[:, 1]).all()
+    ]
+    if outside:
+        raise GeometryError(
+            source,
+            f"{outside[0]} is closed but encloses nothing (fewer than 3 vertices or zero area: "
+            "a damaged entity?) and reaches beyond the part that is left; refusing rather than "
+            f"returning a different part ({len(outside)} such entit"
+            f"{'y' if len(outside) == 1 else 'ies'}; leave its layer out with layer=)",
+        )
+    warnings.warn(
+        f"{source}: {len(degenerate)} closed entit{'y' if len(degenerate) == 1 else 'ies'} "
+        f"enclose nothing and were skipped ({degenerate[0][0]})",
+        PlanarGraspWarning,
+        stacklevel=4,
+    )
 
 
 def dxf_units(doc):

@@ -157,36 +157,92 @@ def plan_task(task: dict) -> dict:
     return out
 
 
+def load_task(task: dict) -> dict:
+    """Load one file for a build (runs in a worker); see :func:`._store.load_part`."""
+    return _store.load_part(task["source"], task["load_options"])
+
+
 # --------------------------------------------------------------------------------------------
 # Executors: serial, process pool, Dask
 # --------------------------------------------------------------------------------------------
 
 
-def _run_serial(tasks: Sequence[dict]) -> Iterator[tuple[dict, dict | BaseException]]:
+class WorkerDied(Exception):
+    """A worker process died running one task alone (a crash below Python: a segfault...).
+
+    Returned, not raised, by the pool runner: the task is recorded as failed and the build
+    goes on.
+    """
+
+
+def _run_serial(tasks: Sequence[dict], fn) -> Iterator[tuple[dict, dict | BaseException]]:
     for task in tasks:
-        yield task, plan_task(task)
+        yield task, fn(task)
 
 
-def _run_pool(tasks: Sequence[dict], workers: int) -> Iterator[tuple[dict, dict | BaseException]]:
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
+def _context():
     method = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method))
-    try:
-        futures = {pool.submit(plan_task, t): t for t in tasks}
-        for future in as_completed(futures):
-            try:
-                yield futures[future], future.result()
-            except Exception as exc:  # noqa: BLE001 - a dead worker: report the task as lost
-                yield futures[future], exc
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    return multiprocessing.get_context(method)
+
+
+def _run_pool(tasks: Sequence[dict], workers: int, fn) -> Iterator[tuple[dict, object]]:
+    """Run ``fn`` on every task in a process pool, at most ``workers`` in flight.
+
+    When a worker dies (the pool breaks), the tasks that were in flight are run again, each
+    alone in a fresh process: the one that crashes again gets a :class:`WorkerDied` as its
+    result, the others their results, and the rest of the tasks go on in a new pool.
+    """
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    todo = list(reversed(tasks))
+    while todo:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=_context())
+        inflight: dict = {}
+        suspects: list = []
+        try:
+            while (todo or inflight) and not suspects:
+                while todo and len(inflight) < workers:
+                    task = todo.pop()
+                    inflight[pool.submit(fn, task)] = task
+                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                for future in done:
+                    task = inflight.pop(future)
+                    try:
+                        result = future.result()
+                    except BrokenProcessPool:
+                        suspects.append(task)
+                        continue
+                    except Exception as exc:  # noqa: BLE001 - reported as the task's outcome
+                        result = exc
+                    yield task, result
+            suspects += list(inflight.values())
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        for task in suspects:
+            yield task, _alone(fn, task)
+
+
+def _alone(fn, task):
+    """Run one task in its own process; a death of that process is the task's WorkerDied."""
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    with ProcessPoolExecutor(max_workers=1, mp_context=_context()) as pool:
+        try:
+            return pool.submit(fn, task).result()
+        except BrokenProcessPool:
+            return WorkerDied(
+                "the worker process died (a crash below Python, such as a segmentation fault)"
+            )
+        except Exception as exc:  # noqa: BLE001 - reported as the task's outcome
+            return exc
 
 
 _CONNECT_TIMEOUT = "15s"  # how long to wait for a Dask scheduler
 
 
-def _run_dask(tasks: Sequence[dict], scheduler) -> Iterator[tuple[dict, dict | BaseException]]:
+def _run_dask(tasks: Sequence[dict], scheduler, fn) -> Iterator[tuple[dict, object]]:
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -203,14 +259,15 @@ def _run_dask(tasks: Sequence[dict], scheduler) -> Iterator[tuple[dict, dict | B
     else:
         client = scheduler
     try:
-        futures = [client.submit(plan_task, t, pure=False) for t in tasks]
+        futures = [client.submit(fn, t, pure=False) for t in tasks]
         by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
         for future in as_completed(futures, loop=client.loop):
             task = by_key[future.key]
             try:
                 yield task, future.result()
             except Exception as exc:  # noqa: BLE001 - a lost worker: report the task as lost
-                yield task, exc
+                # A task that killed its workers again and again (Dask gave up) is a failure.
+                yield task, WorkerDied(str(exc)) if type(exc).__name__ == "KilledWorker" else exc
             future.release()
     finally:
         if own:
@@ -253,10 +310,36 @@ def build(
         raise InputError(f"progress: expected True, False or None, got {progress!r}")
     sources = list(sources)
 
+    def runner(tasks, fn):
+        if not tasks:
+            return iter(())
+        if scheduler is not None:
+            return _run_dask(tasks, scheduler, fn)
+        if workers == 1:  # in this process: fastest for small jobs, but no crash isolation
+            return _run_serial(tasks, fn)
+        n = min(_default_workers() if workers is None else workers, len(tasks))
+        return _run_pool(tasks, n, fn)
+
     write_seconds = 0.0
     tw = time.perf_counter()
     paramset_ids = _store.register_paramsets(con, paramsets)
-    parts, load_failed = _store.register_parts(con, sources, load_options)
+    write_seconds += time.perf_counter() - tw
+    # Files load in the workers (a crash while loading one is that file's failure); loaded
+    # shapes are checked here.
+    loaded: list = [None] * len(sources)
+    files = []
+    for i, source in enumerate(sources):
+        if isinstance(source, Shape):
+            loaded[i] = _store.load_part(source, load_options)
+        else:
+            files.append({"index": i, "source": str(source), "load_options": load_options})
+    for task, result in runner(files, load_task):
+        if isinstance(result, BaseException):
+            result = {"ok": False, "label": task["source"], "error": type(result).__name__,
+                      "message": str(result) or repr(result)}  # fmt: skip
+        loaded[task["index"]] = result
+    tw = time.perf_counter()
+    parts, load_failed = _store.register_parts(con, loaded)
     write_seconds += time.perf_counter() - tw
 
     # What is still missing (a part may appear under several sources: plan it once).
@@ -288,18 +371,14 @@ def build(
         else:
             waiting[pid] = waiting.get(pid, 0) + 1
 
-    if not tasks:
-        runner = iter(())
-    elif scheduler is not None:
-        runner = _run_dask(tasks, scheduler)
-    else:
-        n = min(_default_workers() if workers is None else workers, len(tasks))
-        runner = _run_serial(tasks) if n == 1 else _run_pool(tasks, n)
-
+    running = runner(tasks, plan_task)
     computed = grasps_stored = plan_failures = lost = 0
     try:
-        for task, result in runner:
+        for task, result in running:
             pid = task["part_id"]
+            if isinstance(result, WorkerDied):  # it crashed alone: a failure, not a loss
+                result = {"part_id": pid, "paramset_id": task["paramset_id"], "ok": False,
+                          "error": "WorkerDied", "message": str(result)}  # fmt: skip
             if isinstance(result, BaseException):
                 lost += 1
             else:
@@ -318,7 +397,7 @@ def build(
                 bar.update(waiting.pop(pid, 0))
                 bar.set_postfix(failures=len(load_failed) + plan_failures + lost)
     finally:
-        close = getattr(runner, "close", None)
+        close = getattr(running, "close", None)
         if close is not None:
             close()
         bar.close()

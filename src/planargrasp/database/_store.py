@@ -15,7 +15,6 @@ import shapely
 from planargrasp import _records
 from planargrasp._version import __version__
 from planargrasp.database._schema import params_key
-from planargrasp.errors import PlanarGraspError
 from planargrasp.params import PlanParams
 from planargrasp.shape import Shape, load
 
@@ -52,48 +51,57 @@ def register_paramsets(con: sqlite3.Connection, paramsets: Sequence[PlanParams])
     return ids
 
 
-def register_parts(con, sources, load_options) -> tuple[list[int | None], list[str]]:
-    """Load every source; store parts and load failures; return part ids (None = failed)."""
-    loaded: list[Shape | tuple[str, BaseException]] = []
-    for source in sources:
-        label = source.source or source.name if isinstance(source, Shape) else str(source)
-        try:
-            shape = load(source, **load_options)  # a Shape is validated again
-            shape.key  # noqa: B018 - computed here, outside the transaction
-            loaded.append(shape)
-        except PlanarGraspError as exc:
-            loaded.append((label, exc))
-        except Exception as exc:  # noqa: BLE001 - any unreadable file is a recorded failure
-            loaded.append((label, exc))
+def load_part(source, load_options) -> dict:
+    """Load one source; return its part as a dict (``ok``) or its failure (``error``, ``message``).
+
+    Runs in a worker for files, so that a crash while loading one is that part's failure.
+    """
+    label = source.source or source.name if isinstance(source, Shape) else str(source)
+    try:
+        shape = load(source, **load_options)  # a Shape is validated again
+        return {
+            "ok": True,
+            "label": label,
+            "key": shape.key,
+            "name": shape.name,
+            "source": shape.source,
+            "units": shape.units,
+            "mm_per_unit": shape.mm_per_unit,
+            "outline": shapely.to_wkb(shape.geometry),
+        }
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is a recorded failure
+        return {"ok": False, "label": label, "error": type(exc).__name__, "message": str(exc)}
+
+
+def register_parts(con, loaded: Sequence[dict]) -> tuple[list[int | None], list[str]]:
+    """Store loaded parts and load failures (from :func:`load_part`); return the part ids."""
     ids: list[int | None] = []
     failed: list[str] = []
     now = time.time()
     with Transaction(con):
         for item in loaded:
-            if isinstance(item, tuple):
-                label, exc = item
+            if not item["ok"]:
                 con.execute(
                     "INSERT OR REPLACE INTO load_failures VALUES (?, ?, ?, ?)",
-                    (label, type(exc).__name__, str(exc), now),
+                    (item["label"], item["error"], item["message"], now),
                 )
                 ids.append(None)
-                failed.append(label)
+                failed.append(item["label"])
                 continue
-            shape = item
             con.execute(
                 "INSERT OR IGNORE INTO parts (key, name, source, units, mm_per_unit, outline)"
                 " VALUES (?, ?, ?, ?, ?, ?)",
-                (shape.key, shape.name, shape.source, shape.units, shape.mm_per_unit,
-                 shapely.to_wkb(shape.geometry)),
+                tuple(item[k] for k in ("key", "name", "source", "units", "mm_per_unit",
+                                        "outline")),
             )  # fmt: skip
-            pid = con.execute("SELECT part_id FROM parts WHERE key = ?", (shape.key,))
+            pid = con.execute("SELECT part_id FROM parts WHERE key = ?", (item["key"],))
             pid = pid.fetchone()[0]
             con.execute(
                 "INSERT OR IGNORE INTO part_sources VALUES (?, ?, ?)",
-                (pid, shape.name, shape.source or ""),
+                (pid, item["name"], item["source"] or ""),
             )
-            if shape.source is not None:
-                con.execute("DELETE FROM load_failures WHERE source = ?", (shape.source,))
+            if item["source"] is not None:
+                con.execute("DELETE FROM load_failures WHERE source = ?", (item["source"],))
             ids.append(pid)
     return ids, failed
 
