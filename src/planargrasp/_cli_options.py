@@ -73,7 +73,8 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
         const=True,
         type=float,
         metavar="WIDTH",
-        help="SVG: thicken stroke-only elements into outlines (optionally with WIDTH)",
+        help="SVG: thicken stroke-only elements into outlines (optionally with WIDTH, in the "
+        "drawing's user units)",
     )
     g.add_argument("--layer", action="append", help="DXF: read only this layer (repeatable)")
     g.add_argument("--axis", help="mesh: projection axis x, y or z (default z)")
@@ -130,7 +131,9 @@ def _kind(name: str):
     return base, None, False
 
 
-def add_search_options(p: argparse.ArgumentParser, *, grid=False, database=False) -> None:
+def add_search_options(
+    p: argparse.ArgumentParser, *, grid=False, database=False, sampling_only=False
+) -> None:
     """Add the ``contact sampling`` and ``grasp search`` groups, one flag per PlanParams field.
 
     Parameters
@@ -139,12 +142,15 @@ def add_search_options(p: argparse.ArgumentParser, *, grid=False, database=False
         ``--fingers`` and ``--mu`` (and ``--friction-angle``) take one or more values.
     database : bool
         Leave out the options that are not database parameters (the torque reference).
+    sampling_only : bool
+        Only the ``contact sampling`` group (``planargrasp sample``).
     """
-    groups = {name: p.add_argument_group(name) for name in ("contact sampling", "grasp search")}
+    names = ("contact sampling",) if sampling_only else ("contact sampling", "grasp search")
+    groups = {name: p.add_argument_group(name) for name in names}
     exclusive: dict[str, Any] = {}
     for f in dataclasses.fields(PlanParams):
         cli = f.metadata["cli"]
-        if database and not f.metadata.get("database", True):
+        if (database and not f.metadata.get("database", True)) or cli["group"] not in groups:
             continue
         group = groups[cli["group"]]
         kind, choices, flag = _kind(f.name)

@@ -229,12 +229,12 @@ def _cmd_report(args):
     return 0
 
 
-def _shape_command(sub, name, **kw):
+def _shape_command(sub, name, *, sampling_only=False, **kw):
     """Add a subcommand that loads one shape: the shape argument, loading and search options."""
     p = sub.add_parser(name, allow_abbrev=False, **kw)
     p.add_argument("shape", help="part outline: .geojson/.json, .wkt, .svg, .dxf, .stl/.obj/.ply")
     options.add_loading_options(p)
-    options.add_search_options(p)
+    options.add_search_options(p, sampling_only=sampling_only)
     return p
 
 
@@ -250,10 +250,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp = _shape_command(
         sub,
         "sample",
+        sampling_only=True,
         help="load a shape and sample contacts with inward normals",
         description="Load a part outline, sample contacts evenly by arc length (holes "
-        "included) with inward unit normals, print them, optionally plot or write JSON. "
-        "Only the contact sampling options matter here.",
+        "included) with inward unit normals, print them, optionally plot or write JSON.",
     )
     sp.add_argument("--plot", metavar="OUT.png", help="draw the part and the contacts")
     sp.add_argument("--json", metavar="OUT.json", help="write the shape and contacts as JSON")
