@@ -556,6 +556,14 @@ def _arc(center, radius, start, sweep, tol):
     return pts
 
 
+def _lwpoints(entity) -> np.ndarray:
+    """Rows (x, y, bulge) of an LWPOLYLINE, read as one array (not point by point)."""
+    values = getattr(getattr(entity, "lwpoints", None), "values", None)
+    if values is not None and len(values) % 5 == 0:
+        return np.asarray(values, dtype=float).reshape(-1, 5)[:, [0, 1, 4]]
+    return np.asarray(list(entity.get_points("xyb")), dtype=float).reshape(-1, 3)
+
+
 def _bulge_polyline(xyb, closed, tol):
     """Points (k, 2) of a 2D polyline given by rows (x, y, bulge)."""
     xyb = np.asarray(xyb, dtype=float).reshape(-1, 3)
@@ -564,6 +572,10 @@ def _bulge_polyline(xyb, closed, tol):
     pts = xyb[:, :2]
     bulges = xyb[:, 2]
     count = len(pts) if closed else len(pts) - 1
+    if not bulges[:count].any():  # straight segments only: no per-vertex work
+        if closed and len(pts) and np.any(pts[-1] != pts[0]):
+            return np.vstack([pts, pts[:1]])
+        return pts.copy()
     out = [pts[:1]]
     for i in range(count):
         a = pts[i]
@@ -654,7 +666,7 @@ def _flatten(entity, tol) -> list[np.ndarray]:
             pts = np.vstack([pts, pts[:1]])
         return [pts]
     if kind == "LWPOLYLINE":
-        xyb = list(entity.get_points("xyb"))
+        xyb = _lwpoints(entity)
         pts = _bulge_polyline(xyb, entity.closed, tol)
         z = _elevation_z(dxf.get("elevation"))
         return [_to_wcs_xy(pts, dxf.get("extrusion", (0, 0, 1)), z)]

@@ -551,19 +551,28 @@ def _ring(pts):
 # --------------------------------------------------------------------------- filling
 
 
-def _winding(points, edges, chunk=4_000_000):
-    """Winding numbers of ``(F, 2)`` points about ``(E, 4)`` directed edges."""
-    x0, y0, x1, y1 = (edges[:, i] for i in range(4))
-    result = np.zeros(len(points), dtype=np.int64)
-    step = max(1, chunk // max(len(edges), 1))
-    for start in range(0, len(points), step):
-        px = points[start : start + step, 0:1]
-        py = points[start : start + step, 1:2]
-        cross = (x1 - x0) * (py - y0) - (px - x0) * (y1 - y0)
-        up = (y0 <= py) & (y1 > py) & (cross > 0)
-        down = (y1 <= py) & (y0 > py) & (cross < 0)
-        result[start : start + step] = up.sum(axis=1) - down.sum(axis=1)
-    return result
+def _winding(points, edges):
+    """Winding numbers of ``(F, 2)`` points about ``(E, 4)`` directed edges.
+
+    Only edges whose bounding box meets the rightward ray from a point can cross it (an
+    STRtree finds those pairs), so the work grows with the crossings, not with F x E; every
+    pair is then decided with the same formula as the all-pairs version.
+    """
+    if not len(points) or not len(edges):
+        return np.zeros(len(points), dtype=np.int64)
+    far = float(max(edges[:, [0, 2]].max(), points[:, 0].max())) + 1.0
+    tree = shapely.STRtree(shapely.linestrings(edges.reshape(-1, 2, 2)))
+    rays = shapely.linestrings(
+        np.stack([points, np.column_stack([np.full(len(points), far), points[:, 1]])], axis=1)
+    )
+    pi, ei = tree.query(rays)
+    px, py = points[pi, 0], points[pi, 1]
+    x0, y0, x1, y1 = (edges[ei, i] for i in range(4))
+    cross = (x1 - x0) * (py - y0) - (px - x0) * (y1 - y0)
+    up = (y0 <= py) & (y1 > py) & (cross > 0)
+    down = (y1 <= py) & (y0 > py) & (cross < 0)
+    step = up.astype(np.int64) - down.astype(np.int64)
+    return np.bincount(pi, weights=step, minlength=len(points)).astype(np.int64)
 
 
 def _fill(rings, evenodd, grid):
@@ -586,7 +595,8 @@ def _fill(rings, evenodd, grid):
     wn = _winding(inside, edges)
     keep = (wn % 2 == 1) if evenodd else (wn != 0)
     kept = [f for f, k in zip(faces, keep, strict=True) if k]
-    return shapely.union_all(kept) if kept else Polygon()
+    # The faces of polygonize meet only along shared edges: a coverage, whose union is fast.
+    return shapely.coverage_union_all(kept) if kept else Polygon()
 
 
 def _lines(rings):
