@@ -595,8 +595,7 @@ def _fill(rings, evenodd, grid):
     wn = _winding(inside, edges)
     keep = (wn % 2 == 1) if evenodd else (wn != 0)
     kept = [f for f, k in zip(faces, keep, strict=True) if k]
-    # The faces of polygonize meet only along shared edges: a coverage, whose union is fast.
-    return shapely.coverage_union_all(kept) if kept else Polygon()
+    return shapely.union_all(kept) if kept else Polygon()
 
 
 def _lines(rings):
