@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from planargrasp._svg import CHORD_TOLERANCE, read_svg
-from planargrasp.errors import InputError, NoRegionError, ShapeLoadError
+from planargrasp.errors import InputError, NoRegionError, PlanarGraspWarning, ShapeLoadError
 
 DATA = ROOT / "tests" / "data" / "svg"
 HEAD = '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink"'
@@ -544,3 +545,57 @@ def test_bundled_gear():
     assert_area(holes_by_area[4], math.pi * 6**2, tol=chord_tolerance(geometry))
     minx, miny, maxx, maxy = geometry.bounds
     assert 2 * 20 < maxx - minx <= 2 * 25 + 1e-6  # between root and tip diameter
+
+
+# -- stroke-only drawings (laser cutters, Inkscape, boxes.py) -------------------------------
+
+CUT = 'fill="none" stroke="#000" stroke-width="0.1"'
+SHEET = (
+    # a plate with a hole and an island in the hole, a separate gear-like part, drawn the way
+    # laser-cutter tools draw them: unfilled closed strokes (paths closed with Z or ending
+    # where they start, a rect, a circle)
+    f'<path d="M 5 5 H 45 V 45 H 5 Z" {CUT}/>'
+    f'<rect x="15" y="15" width="20" height="20" {CUT}/>'
+    f'<path d="M 20 20 L 30 20 L 30 30 L 20 30 L 20 20" {CUT}/>'
+    f'<circle cx="75" cy="25" r="15" {CUT}/>'
+    f'<circle cx="75" cy="25" r="3" {CUT}/>'
+)
+
+
+def test_a_stroke_only_sheet_reads_as_parts_and_holes(tmp_path):
+    path = write(tmp_path, SHEET, name="sheet.svg")
+    with pytest.warns(PlanarGraspWarning, match="reading its closed stroked paths as outlines"):
+        geometry, _unit, _mm = read_svg(path)
+    parts = sorted(getattr(geometry, "geoms", [geometry]), key=lambda g: -g.area)
+    assert len(parts) == 3  # the plate, the island in its hole, the disk
+    plate = next(p for p in parts if p.bounds[0] == 5)
+    assert plate.area == pytest.approx(40**2 - 20**2) and len(plate.interiors) == 1
+    disk = next(p for p in parts if p.bounds[0] > 50)
+    assert len(disk.interiors) == 1
+    assert disk.area == pytest.approx(math.pi * (15**2 - 3**2), rel=1e-3)
+    island = next(p for p in parts if p.bounds[0] == 20)
+    assert island.area == pytest.approx(100)
+
+
+def test_outlines_on_request_and_off(tmp_path):
+    path = write(tmp_path, SHEET, name="sheet.svg")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # on request: no warning
+        forced = read_svg(path, outlines=True)[0]
+    assert forced.area > 0
+    with pytest.raises(NoRegionError, match="stroke=True"):
+        read_svg(path, outlines=False)
+    # A filled drawing keeps the fill semantics; outlines=True reads its closed paths instead.
+    mixed = write(tmp_path, '<rect width="10" height="10"/>' + SHEET, name="mixed.svg")
+    assert read_svg(mixed)[0].area == pytest.approx(100)
+
+
+def test_the_cli_reads_outlines_and_can_refuse(tmp_path, capsys):
+    from helpers import run_cli
+
+    path = write(tmp_path, SHEET, name="sheet.svg")
+    assert run_cli(["sample", path, "--part", "largest", "--count", 8]) == 0
+    captured = capsys.readouterr()
+    assert "as outlines" in captured.err and "1 part, 1 hole" in captured.out
+    assert run_cli(["sample", path, "--no-outlines"]) == 1
+    assert run_cli(["sample", path, "--outlines", "--part", "0", "--count", 8]) == 0

@@ -76,6 +76,22 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
         help="SVG: thicken stroke-only elements into outlines (optionally with WIDTH, in the "
         "drawing's user units)",
     )
+    out = g.add_mutually_exclusive_group()
+    out.add_argument(
+        "--outlines",
+        action="store_const",
+        const=True,
+        dest="outlines",
+        help="SVG: read closed paths as part outlines and holes, nested even-odd, whatever "
+        "their fill (the default when nothing is filled)",
+    )
+    out.add_argument(
+        "--no-outlines",
+        action="store_const",
+        const=False,
+        dest="outlines",
+        help="SVG: never read closed strokes as outlines",
+    )
     g.add_argument("--layer", action="append", help="DXF: read only this layer (repeatable)")
     g.add_argument("--axis", help="mesh: projection axis x, y or z (default z)")
     g.add_argument(
@@ -102,6 +118,8 @@ def load_options(args) -> dict[str, Any]:
         options["stroke"] = args.stroke
     if args.layer:
         options["layer"] = args.layer if len(args.layer) > 1 else args.layer[0]
+    if getattr(args, "outlines", None) is not None:
+        options["outlines"] = args.outlines
     if args.axis is not None:
         options["axis"] = args.axis
     if args.height is not None:

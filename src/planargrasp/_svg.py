@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import math
 import re
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from os import PathLike
@@ -19,7 +20,7 @@ import svgelements as se
 from shapely import affinity
 from shapely.geometry import LineString, MultiPolygon, Polygon
 
-from planargrasp.errors import InputError, NoRegionError, ShapeLoadError
+from planargrasp.errors import InputError, NoRegionError, PlanarGraspWarning, ShapeLoadError
 
 __all__ = ["read_svg", "CHORD_TOLERANCE", "SNAP_FRACTION"]
 
@@ -67,7 +68,11 @@ class _Item:
 
 
 def read_svg(
-    path: str | PathLike, *, stroke: bool | float = False, ppi: float = 96.0
+    path: str | PathLike,
+    *,
+    stroke: bool | float = False,
+    ppi: float = 96.0,
+    outlines: bool | None = None,
 ) -> tuple[Polygon | MultiPolygon, str, float]:
     """Read the filled region of an SVG file.
 
@@ -84,6 +89,12 @@ def read_svg(
         with this stroke width, in root user units (whatever its own stroke says).
     ppi : float, default 96.0
         Pixels per inch used for ``px`` lengths (CSS says 96).
+    outlines : bool, optional
+        Read the closed paths of the drawing as region boundaries, nested even-odd (a loop
+        inside a loop is a hole), whatever their paint: what laser-cutter and CAD exports
+        draw, unfilled closed strokes for cuts. ``None`` (default) does so when the drawing
+        has no filled element but has closed stroked paths (with a warning saying so);
+        ``False`` never.
 
     Returns
     -------
@@ -148,6 +159,21 @@ def read_svg(
         items = _collect(svg)
     except Exception as exc:  # svgelements raises many kinds on malformed attributes
         raise ShapeLoadError(source, f"cannot interpret the SVG content ({exc})") from exc
+
+    if outlines or (
+        outlines is None
+        and not stroke_mode
+        and not any(item.filled for item in items)
+        and _outline_rings([item for item in items if item.stroked])
+    ):
+        if outlines is None:
+            warnings.warn(
+                f"{source}: no filled element: reading its closed stroked paths as outlines "
+                "(nested even-odd; outlines=False or --stroke to read it otherwise)",
+                PlanarGraspWarning,
+                stacklevel=4,
+            )
+        return _outline_region(items, source), unit, mm_per_unit
 
     stroked_items = []
     if stroke_mode:
@@ -541,6 +567,36 @@ def _flatten(item, tol):
         keep[1:] = np.any(pts[1:] != pts[:-1], axis=1)
         out.append((pts[keep], was_closed))
     return out
+
+
+def _outline_region(items, source):
+    """Return the region bounded by the closed paths of ``items``, nested even-odd."""
+    from planargrasp._dxf import region_from_lines
+
+    size = _diagonal(items)
+    if not size > 0:
+        raise NoRegionError(source, "the drawn elements have zero extent")
+    rings = _outline_rings(items)
+    geometry = _polygonal(region_from_lines(rings, size=size)) if rings else Polygon()
+    if geometry.is_empty or geometry.area <= 0:
+        raise NoRegionError(
+            source, f"reading outlines: the {len(rings)} closed paths enclose no area"
+        )
+    return geometry
+
+
+def _outline_rings(items) -> list[np.ndarray]:
+    """Return the closed subpaths of ``items`` (closed with ``Z``, or ending where they start)."""
+    size = _diagonal(items) if items else 0.0
+    if not size > 0:
+        return []
+    tol = CHORD_TOLERANCE * size
+    rings = []
+    for item in items:
+        for pts, closed in _flatten(item, tol):
+            if len(pts) >= 3 and (closed or np.hypot(*(pts[0] - pts[-1])) <= tol):
+                rings.append(_ring(pts))
+    return rings
 
 
 def _ring(pts):

@@ -112,7 +112,7 @@ FORMATS = {
 _READER_OPTIONS = {
     "geojson": set(),
     "wkt": set(),
-    "svg": {"stroke", "ppi"},
+    "svg": {"stroke", "ppi", "outlines"},
     "dxf": {"layer"},
     "mesh": {"axis", "height"},
     "geometry": set(),
@@ -251,9 +251,10 @@ def load(
         GeoJSON, meshes, a DXF without ``$INSUNITS``); it overrides a unit the file declares.
     **options
         Reader options. SVG: ``stroke`` (bool or a stroke width: thicken stroke-only elements
-        into outlines), ``ppi``. DXF: ``layer`` (a name or a list of names). Mesh: ``axis``
-        (``"x"``, ``"y"``, ``"z"`` or a 3-vector; default ``"z"``) and ``height`` (cross-section
-        at that height along the axis instead of the silhouette).
+        into outlines), ``ppi``, ``outlines`` (read closed paths as region boundaries, nested
+        even-odd; by default when nothing is filled). DXF: ``layer`` (a name or a list of
+        names). Mesh: ``axis`` (``"x"``, ``"y"``, ``"z"`` or a 3-vector; default ``"z"``) and
+        ``height`` (cross-section at that height along the axis instead of the silhouette).
 
     Returns
     -------
@@ -377,6 +378,7 @@ _OPTION_CHECKS = {
     "axis": lambda v: (isinstance(v, str) and v.lower() in ("x", "y", "z"))
     or (isinstance(v, list | tuple | np.ndarray) and len(v) == 3 and all(_finite(x) for x in v)),
     "height": _finite,
+    "outlines": lambda v: v is None or isinstance(v, bool),
 }
 _OPTION_TYPES = {
     "layer": "a layer name or a list of layer names",
@@ -384,6 +386,7 @@ _OPTION_TYPES = {
     "ppi": "a positive number of pixels per inch",
     "axis": "'x', 'y', 'z' or a 3-vector",
     "height": "a finite height",
+    "outlines": "True, False or None",
 }
 
 
@@ -395,7 +398,7 @@ def _read(fmt, path, options):
     """
     try:
         geometry, unit, mm_per_unit, feature_ids = _read_format(fmt, path, options)
-    except PlanarGraspError:
+    except (PlanarGraspError, Warning):  # a warning turned into an error (-W error) stays one
         raise
     except RecursionError:
         raise ShapeLoadError(path, "nested too deeply to read") from None
