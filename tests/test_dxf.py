@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from shapely import affinity
 
+import planargrasp as pg
 from planargrasp._dxf import (
     CHORD_TOLERANCE,
     INSUNITS,
@@ -21,7 +22,7 @@ from planargrasp._dxf import (
     read_dxf,
     region_from_lines,
 )
-from planargrasp.errors import GeometryError, NoRegionError, ShapeLoadError
+from planargrasp.errors import GeometryError, NoRegionError, PlanarGraspWarning, ShapeLoadError
 
 
 def new_doc(units=4):
@@ -572,3 +573,36 @@ def test_generator_is_deterministic(tmp_path):
     regenerated, _, _ = read_dxf(outs[0] / "flange.dxf")
     bundled, _, _ = read_dxf(FLANGE)
     assert regenerated.symmetric_difference(bundled).area < 1e-9
+
+
+def _open_plate(tmp_path, gap, name):
+    """A 516-unit plate whose outline is an open polyline with ends ``gap`` apart, and 3 holes."""
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(gap, 0), (516, 0), (516, 300), (0, 300), (0, 0)], close=False)
+    for x in (100, 250, 400):
+        msp.add_lwpolyline([(x, 100), (x + 20, 100), (x + 20, 120), (x, 120)], close=True)
+    path = tmp_path / name
+    doc.saveas(path)
+    return path
+
+
+def test_cad_noise_gaps_close_and_near_gaps_are_reported(tmp_path):
+    import warnings
+
+    # 0.6 um on a 516-unit drawing (1.2e-6 of the size): CAD noise, the plate loads.
+    plate = pg.load(_open_plate(tmp_path, 6e-4, "noise.dxf"))
+    assert plate.area == pytest.approx(516 * 300 - 3 * 400) and len(plate.parts) == 1
+    # A gap of 0.5 units (8e-4 of the size) is over the default tolerance: the outline is left
+    # out, which is said, and join_tolerance closes it.
+    path = _open_plate(tmp_path, 0.5, "gap.dxf")
+    with pytest.warns(PlanarGraspWarning, match=r"2 curve ends nearly meet \(gaps up to 0.5 "):
+        holes = pg.load(path)
+    assert len(holes.parts) == 3
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        closed = pg.load(path, join_tolerance=0.6)
+    assert len(closed.parts) == 1 and len(closed.geometry.interiors) == 3
+    with pytest.raises(pg.errors.InputError, match="join_tolerance"):
+        pg.load(path, join_tolerance=-1)

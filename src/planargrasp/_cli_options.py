@@ -93,6 +93,12 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
         help="SVG: never read closed strokes as outlines",
     )
     g.add_argument("--layer", action="append", help="DXF: read only this layer (repeatable)")
+    g.add_argument(
+        "--join-tolerance",
+        type=float,
+        metavar="D",
+        help="DXF: join curve ends closer than D (drawing units; default 1e-4 of the size)",
+    )
     g.add_argument("--axis", help="mesh: projection axis x, y or z (default z)")
     g.add_argument(
         "--height",
@@ -120,6 +126,8 @@ def load_options(args) -> dict[str, Any]:
         options["layer"] = args.layer if len(args.layer) > 1 else args.layer[0]
     if getattr(args, "outlines", None) is not None:
         options["outlines"] = args.outlines
+    if getattr(args, "join_tolerance", None) is not None:
+        options["join_tolerance"] = args.join_tolerance
     if args.axis is not None:
         options["axis"] = args.axis
     if args.height is not None:

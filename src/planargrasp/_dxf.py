@@ -35,8 +35,11 @@ __all__ = [
 CHORD_TOLERANCE = 1e-5
 #: Largest angle swept by one chord of a flattened circular arc, in degrees.
 MAX_ARC_STEP_DEG = 5.0
-#: Curve ends closer than this (relative to the drawing size) are joined.
-SNAP_TOLERANCE = 1e-6
+#: Curve ends closer than this (relative to the drawing size) are joined: CAD noise (an
+#: outline whose "closed" flag is off, ends 0.6 um apart on a 516-unit drawing; gaps of 0.02
+#: units on a 1300-unit sheet) closes, while a real gap of a part is far wider than 1e-4 of
+#: the drawing. ``join_tolerance=`` sets it in drawing units.
+SNAP_TOLERANCE = 1e-4
 #: Coordinates are snapped to a grid of this spacing (relative to the size) for noding.
 GRID_TOLERANCE = 1e-9
 
@@ -83,7 +86,7 @@ _BINARY_SENTINEL = b"AutoCAD Binary DXF"
 _SPLINE_FRAME_VERTEX = 16  # POLYLINE vertex flag: spline frame control point, not on the curve
 
 
-def read_dxf(path, *, layer=None):
+def read_dxf(path, *, layer=None, join_tolerance=None):
     """Read the filled region drawn in a DXF file's modelspace.
 
     Parameters
@@ -128,7 +131,7 @@ def read_dxf(path, *, layer=None):
     flattened so that no chord is farther than ``CHORD_TOLERANCE * size`` (1e-5) from the
     true curve, and circular arcs additionally use chords of at most ``MAX_ARC_STEP_DEG``
     (5 degrees), so that a chord's normal is within 2.5 degrees of the curve's.
-    Curve ends closer than ``SNAP_TOLERANCE * size`` (1e-6) are joined, so loops made of
+    Curve ends closer than ``SNAP_TOLERANCE * size`` (1e-4) are joined, so loops made of
     loose LINE/ARC pieces close; see :func:`region_from_lines` for how loops are filled.
     Each HATCH is filled from its own boundary paths by the same rule and the result is
     the union of the linework's region and the hatches' regions (a hatch drawn over an
@@ -216,10 +219,10 @@ def read_dxf(path, *, layer=None):
 
     regions = []
     if lines:
-        regions.append(region_from_lines(lines, size=size))
+        regions.append(region_from_lines(lines, size=size, join_tolerance=join_tolerance))
     for rings in hatches:
         if rings:
-            regions.append(region_from_lines(rings, size=size))
+            regions.append(region_from_lines(rings, size=size, join_tolerance=join_tolerance))
     geometry = (
         shapely.union_all(regions, grid_size=grid_spacing(size)) if regions else shapely.Polygon()
     )
@@ -229,10 +232,41 @@ def read_dxf(path, *, layer=None):
         raise NoRegionError(
             source,
             f"the {n_open} curves read form no closed region (only open lines whose ends "
-            f"do not meet within {SNAP_TOLERANCE * size:.3g} drawing units)",
+            f"do not meet within {_join(size, join_tolerance):.3g} drawing units; "
+            "join_tolerance= (--join-tolerance) joins wider gaps)",
         )
     _check_degenerate(source, degenerate, geometry, size)
+    _report_open_ends(source, lines, _join(size, join_tolerance))
     return geometry, unit_name, mm_per_unit
+
+
+def _join(size, join_tolerance) -> float:
+    return SNAP_TOLERANCE * size if join_tolerance is None else float(join_tolerance)
+
+
+#: Open curve ends nearer than this many join tolerances to another end look like an outline
+#: that does not quite close (centre lines and leaders end far from anything).
+NEAR_GAP_FACTOR = 100.0
+
+
+def _report_open_ends(source, lines, tol) -> None:
+    """Warn of curve ends that nearly meet another end: an outline left open was dropped."""
+    pieces = [p for p in lines if len(p) >= 2 and np.any(p[0] != p[-1])]
+    if len(pieces) < 1 or tol <= 0:
+        return
+    ends = np.concatenate([np.stack([p[0], p[-1]]) for p in pieces])
+    dist, _ = cKDTree(ends).query(ends, k=2)
+    near = (dist[:, 1] > tol) & (dist[:, 1] <= NEAR_GAP_FACTOR * tol)
+    if not near.any():
+        return
+    gap = float(dist[near, 1].max())
+    warnings.warn(
+        f"{source}: {int(near.sum())} curve ends nearly meet (gaps up to {gap:.3g} drawing "
+        f"units, over the join tolerance {tol:.3g}): an outline that does not close was left "
+        "out; join_tolerance= (--join-tolerance) above the gap closes it",
+        PlanarGraspWarning,
+        stacklevel=4,
+    )
 
 
 def _closed(entity) -> bool:
@@ -306,7 +340,7 @@ def dxf_units(doc):
     return INSUNITS.get(code, (None, None))
 
 
-def region_from_lines(lines, *, size=None):
+def region_from_lines(lines, *, size=None, join_tolerance=None):
     """Fill the closed loops formed by polylines.
 
     Parameters
@@ -317,6 +351,8 @@ def region_from_lines(lines, *, size=None):
     size : float, optional
         The drawing size that scales the tolerances; default the bounding-box diagonal of
         `lines`.
+    join_tolerance : float, optional
+        Ends closer than this (drawing units) are joined; default ``SNAP_TOLERANCE * size``.
 
     Returns
     -------
@@ -347,7 +383,8 @@ def region_from_lines(lines, *, size=None):
     if not size > 0.0:
         return shapely.Polygon()
     grid = grid_spacing(size)
-    pieces = _snap_ends(pieces, SNAP_TOLERANCE * size)
+    join = SNAP_TOLERANCE * size if join_tolerance is None else float(join_tolerance)
+    pieces = _snap_ends(pieces, join)
     pieces = [p for p in pieces if np.any(p != p[0])]
     if not pieces:
         return shapely.Polygon()
