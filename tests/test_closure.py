@@ -586,3 +586,45 @@ def test_min_friction_close_roots_regression():
     assert abs(float(min_friction(pts, nrm)) - ref) <= 1e-9 * ref
     assert force_closure(pts, nrm, ref * (1 + 1e-7))
     assert not force_closure(pts, nrm, ref * (1 - 1e-7))
+
+
+# ---------------------------------------------------------------- normal tolerance
+
+
+def _rotate(n, angles):
+    c, s = np.cos(angles), np.sin(angles)
+    return np.stack([c * n[..., 0] - s * n[..., 1], s * n[..., 0] + c * n[..., 1]], axis=-1)
+
+
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_normal_tolerance_is_certified_by_dense_sampling(m):
+    """Every rotation of the normals below the tolerance keeps closure (exact kernel)."""
+    from planargrasp.closure import normal_tolerance
+
+    rng = np.random.default_rng(10 + m)
+    pts, nrm = ellipse(40)
+    sets = np.array(list(combinations(range(40), m)))[::3]
+    mu = 0.6
+    fc = force_closure(pts[sets], nrm[sets], mu)
+    sets = sets[fc][:60]
+    tol = np.radians(normal_tolerance(mu, min_friction(pts[sets], nrm[sets])))
+    assert (tol > 0).all()
+    for _ in range(200):
+        # each normal its own angle and sense, the extremes (just under the bound) included
+        frac = rng.choice([-1.0, -0.999999, -0.5, 0.0, 0.5, 0.999999, 1.0], size=(len(sets), m))
+        frac = np.where(np.abs(frac) == 1.0, rng.uniform(-1, 1, frac.shape), frac)
+        angles = frac * tol[:, None]
+        assert force_closure(pts[sets], _rotate(nrm[sets], angles), mu).all()
+
+
+def test_normal_tolerance_is_tight_for_antipodal_fingers():
+    from planargrasp.closure import normal_tolerance
+
+    p = np.array([[-1.0, 0.0], [1.0, 0.0]])
+    n = np.array([[1.0, 0.0], [-1.0, 0.0]])
+    mu = 0.4
+    tol = np.radians(normal_tolerance(mu, min_friction(p, n)))
+    assert tol == pytest.approx(np.arctan(mu))
+    assert force_closure(p, _rotate(n, np.full(2, tol * 0.999)), mu)
+    assert not force_closure(p, _rotate(n, np.full(2, tol * 1.001)), mu)
+    assert normal_tolerance(0.3, 0.5) == 0.0 and normal_tolerance(0.3, np.inf) == 0.0

@@ -138,7 +138,7 @@ def test_json_round_trip(tmp_path):
     assert data["schema"] == "planargrasp.plan/2"
     assert set(data["grasps"][0]) == {
         "rank", "indices", "points", "normals", "s", "ring", "force_closure", "epsilon",
-        "epsilon_linf", "min_friction",
+        "epsilon_linf", "min_friction", "normal_tolerance_deg",
     }  # fmt: skip
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(data))

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from planargrasp.closure import normal_tolerance
 from planargrasp.contacts import Contacts
 from planargrasp.errors import InputError
 from planargrasp.params import PlanParams
@@ -131,16 +132,19 @@ def contacts_from_record(data: Mapping) -> Contacts:
 # --------------------------------------------------------------------------------------------
 
 
-def grasp_records(grasps, contacts: Contacts) -> list[dict]:
+def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[dict]:
     """Return one JSON-ready dict per grasp, best first.
 
     Keys: ``rank`` (1-based), ``indices`` (m ints), ``points`` and ``normals`` (m x 2),
     ``s`` and ``ring`` (each finger's arc position and ring, ``None`` for contacts without
-    boundary positions), ``force_closure``, ``epsilon``, ``epsilon_linf``, ``min_friction``.
+    boundary positions), ``force_closure``, ``epsilon``, ``epsilon_linf``, ``min_friction``,
+    and with ``mu`` the certified ``normal_tolerance_deg``
+    (:func:`planargrasp.closure.normal_tolerance`; derived, not read back).
     """
     g = grasps
     s = None if contacts.s is None else contacts.s[g.indices]
     ring = None if contacts.ring is None else contacts.ring[g.indices]
+    tol = None if mu is None else normal_tolerance(mu, g.min_friction)
     return [
         {
             "rank": k + 1,
@@ -151,6 +155,7 @@ def grasp_records(grasps, contacts: Contacts) -> list[dict]:
             "ring": None if ring is None else ring[k].tolist(),
             "force_closure": bool(g.force_closure[k]),
             **{name: num(getattr(g, name)[k]) for name in MARGINS},
+            **({} if tol is None else {"normal_tolerance_deg": float(tol[k])}),
         }
         for k in range(len(g))
     ]
@@ -190,7 +195,7 @@ def plan_record(plan) -> dict:
         "torque_scale": plan.torque_scale,
         "shape": None if plan.shape is None else shape_record(plan.shape),
         "contacts": contacts_record(plan.contacts),
-        "grasps": grasp_records(plan.grasps, plan.contacts),
+        "grasps": grasp_records(plan.grasps, plan.contacts, plan.params.mu),
     }
 
 
@@ -303,18 +308,19 @@ def plan_csv(record: Mapping) -> tuple[list[str], list[list]]:
     """Header and rows of ``plan --csv``: one row per grasp, per-finger columns.
 
     Columns: ``part``, ``units`` (of every length), ``fingers``, ``mu``, ``rank``,
-    ``force_closure``, the margins, then for each finger j ``ij xj yj nxj nyj sj ringj``
+    ``force_closure``, the margins, ``normal_tolerance_deg``, then for each finger j
+    ``ij xj yj nxj nyj sj ringj``
     (floats written with ``repr``: exact). The plan's JSON record says the rest (conventions,
     every parameter).
     """
     shape, params = record.get("shape") or {}, record["params"]
     m = params["fingers"]
-    head = ["part", "units", "fingers", "mu", "rank", "force_closure", *MARGINS]
-    head += finger_columns(m)
+    head = ["part", "units", "fingers", "mu", "rank", "force_closure", *MARGINS,
+            "normal_tolerance_deg", *finger_columns(m)]  # fmt: skip
     part = [shape.get("name", "contacts"), shape.get("units") or "", m, repr(params["mu"])]
     rows = [
         [*part, g["rank"], int(g["force_closure"]), *(repr(real(g[k])) for k in MARGINS),
-         *finger_cells(g, m)]
+         repr(g.get("normal_tolerance_deg", math.nan)), *finger_cells(g, m)]
         for g in record["grasps"]
     ]  # fmt: skip
     return head, rows
@@ -337,6 +343,7 @@ EXPORT_KEYS = (
     "ring",
     "force_closure",
     *MARGINS,
+    "normal_tolerance_deg",
 )
 EXPORT_INT = frozenset({"paramset_id", "rank"})
 EXPORT_FLOAT = frozenset(MARGINS)
@@ -354,6 +361,7 @@ def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
         "planargrasp": paramset["planargrasp"],
         **{k: grasp[k] for k in ("rank", *GRASP_ARRAYS, "force_closure")},
         **{k: real(grasp[k]) for k in MARGINS},
+        "normal_tolerance_deg": grasp.get("normal_tolerance_deg"),
     }
 
 
@@ -361,7 +369,7 @@ def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
 #: fingers and mu on their own for filtering).
 EXPORT_CSV_HEAD = (
     "part", "part_key", "units", "paramset_id", "params_key", "planargrasp", "fingers", "mu",
-    "params", "rank", "force_closure", *MARGINS,
+    "params", "rank", "force_closure", *MARGINS, "normal_tolerance_deg",
 )  # fmt: skip
 
 
@@ -375,9 +383,11 @@ def export_csv(rows: Sequence[Mapping]) -> tuple[list[str], list[list]]:
     for r in rows:
         params = r["params"]
         margins = [repr(float(r[k])) for k in MARGINS]
+        tol = r["normal_tolerance_deg"]
         head = [r["part"], r["part_key"], r["units"] or "", r["paramset_id"], r["params_key"],
                 r["planargrasp"], params["fingers"], repr(params["mu"]), dumps(params),
-                r["rank"], int(r["force_closure"]), *margins]  # fmt: skip
+                r["rank"], int(r["force_closure"]), *margins,
+                "" if tol is None else repr(tol)]  # fmt: skip
         out.append([*head, *finger_cells(r, m)])
     return [*EXPORT_CSV_HEAD, *finger_columns(m)], out
 
@@ -396,6 +406,9 @@ def export_from_csv(row: Mapping[str, str]) -> dict:
         **finger_values(row),
         "force_closure": bool(int(row["force_closure"])),
         **{k: float(row[k]) for k in MARGINS},
+        "normal_tolerance_deg": None
+        if row["normal_tolerance_deg"] == ""
+        else float(row["normal_tolerance_deg"]),
     }
     return {k: out[k] for k in EXPORT_KEYS}
 

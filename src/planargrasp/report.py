@@ -18,7 +18,7 @@ from typing import Literal
 
 import numpy as np
 
-from planargrasp import plotting
+from planargrasp import closure, plotting
 from planargrasp.errors import InputError
 
 __all__ = [
@@ -239,6 +239,11 @@ def _grasp_page(plan, fig, k, *, count, rng):
         f"epsilon (L1) = {_fmt(float(g.epsilon[k]))}   epsilon (Linf) = "
         f"{_fmt(float(g.epsilon_linf[k]))}   least mu for closure = "
         f"{_fmt(float(g.min_friction[k]))}   plan mu = {_fmt(plan.params.mu)}"
+    )
+    tol = float(closure.normal_tolerance(plan.params.mu, g.min_friction[k]))
+    rows.append(
+        f"tolerances: closure holds for every mu > {_fmt(float(g.min_friction[k]))} and for any "
+        f"rotation of the normals below {tol:.3g} deg each (certified)"
     )
     rows.append(f"coordinates in [{unit}]; normals point into the part; s = arc length")
     low.text(0.03, 0.95, "\n".join(rows), va="top", ha="left", fontdict=_MONO)

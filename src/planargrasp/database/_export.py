@@ -112,6 +112,7 @@ def _arrow_schema(pa):
         "normals": pa.list_(pa.list_(pa.float64())),
         "s": pa.list_(pa.float64()),
         "force_closure": pa.bool_(),
+        "normal_tolerance_deg": pa.float64(),
     }
     for k in _records.EXPORT_INT:
         types[k] = pa.int64()
