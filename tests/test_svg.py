@@ -258,7 +258,7 @@ def test_affine_scales_area_by_determinant(tmp_path_factory, a, b, c, d, e, f):
         return
     tmp_path = tmp_path_factory.mktemp("affine")
     body = f'<circle cx="3" cy="4" r="5" transform="matrix({a} {b} {c} {d} {e} {f})"/>'
-    geometry = load(tmp_path, body)
+    geometry = load(tmp_path, body, page=False)  # the transform may move it off the page
     assert_area(geometry, abs(det) * math.pi * 25)
 
 
@@ -464,7 +464,8 @@ def test_unpainted_lines_suggest_a_stroke_width(tmp_path):
     with pytest.raises(NoRegionError, match="bare.svg.*stroke=<width>"):
         read_svg(path, stroke=True)
     # corners snapped to the grid: within SNAP_FRACTION of the size
-    assert read_svg(path, stroke=2.0)[0].area == pytest.approx(2 * math.hypot(10, 10), rel=1e-5)
+    thick = read_svg(path, stroke=2.0, page=False)[0]  # the stroke's ends cross the page edge
+    assert thick.area == pytest.approx(2 * math.hypot(10, 10), rel=1e-5)
 
 
 def test_no_shape_at_all(tmp_path):
@@ -599,3 +600,33 @@ def test_the_cli_reads_outlines_and_can_refuse(tmp_path, capsys):
     assert "as outlines" in captured.err and "1 part, 1 hole" in captured.out
     assert run_cli(["sample", path, "--no-outlines"]) == 1
     assert run_cli(["sample", path, "--outlines", "--part", "0", "--count", 8]) == 0
+
+
+# -- the page: what a renderer shows -------------------------------------------------------
+
+
+def test_off_page_elements_are_left_out_and_said(tmp_path):
+    # cut outlines on a 100 x 100 page, and filled shapes far off it (no renderer shows them)
+    body = SHEET + '<rect x="300" y="10" width="50" height="50"/><circle cx="500" cy="0" r="9"/>'
+    path = write(tmp_path, body, name="offpage.svg")
+    with pytest.warns(PlanarGraspWarning) as record:
+        geometry, _u, _mm = read_svg(path)
+    said = " ".join(str(w.message) for w in record)
+    assert "2 of 7 elements lie wholly off the page" in said and "as outlines" in said
+    assert geometry.bounds[2] <= 100 and geometry.area == pytest.approx(
+        40**2 - 20**2 + 100 + math.pi * (15**2 - 3**2), rel=1e-3
+    )
+    whole = read_svg(path, page=False)[0]
+    assert whole.bounds[2] > 300 and whole.area == pytest.approx(50 * 50 + math.pi * 81, rel=1e-3)
+
+
+def test_a_shape_across_the_page_edge_is_clipped_to_it(tmp_path):
+    path = write(tmp_path, '<rect x="80" y="10" width="40" height="20"/>', name="edge.svg")
+    with pytest.warns(PlanarGraspWarning, match="50 % of the drawn area lies outside the page"):
+        geometry, _u, _mm = read_svg(path)
+    assert geometry.area == pytest.approx(20 * 20)
+    assert read_svg(path, page=False)[0].area == pytest.approx(40 * 20)
+    inside = write(tmp_path, '<rect x="10" y="10" width="40" height="20"/>', name="in.svg")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert read_svg(inside)[0].area == pytest.approx(800)  # on the page: no word, no change

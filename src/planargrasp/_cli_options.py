@@ -92,6 +92,13 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
         dest="outlines",
         help="SVG: never read closed strokes as outlines",
     )
+    g.add_argument(
+        "--whole-drawing",
+        action="store_const",
+        const=False,
+        dest="page",
+        help="SVG: read everything drawn, also off the page (default: what a renderer shows)",
+    )
     g.add_argument("--layer", action="append", help="DXF: read only this layer (repeatable)")
     g.add_argument(
         "--join-tolerance",
@@ -126,6 +133,8 @@ def load_options(args) -> dict[str, Any]:
         options["layer"] = args.layer if len(args.layer) > 1 else args.layer[0]
     if getattr(args, "outlines", None) is not None:
         options["outlines"] = args.outlines
+    if getattr(args, "page", None) is not None:
+        options["page"] = args.page
     if getattr(args, "join_tolerance", None) is not None:
         options["join_tolerance"] = args.join_tolerance
     if args.axis is not None:

@@ -73,6 +73,7 @@ def read_svg(
     stroke: bool | float = False,
     ppi: float = 96.0,
     outlines: bool | None = None,
+    page: bool = True,
 ) -> tuple[Polygon | MultiPolygon, str, float]:
     """Read the filled region of an SVG file.
 
@@ -95,6 +96,10 @@ def read_svg(
         draw, unfilled closed strokes for cuts. ``None`` (default) does so when the drawing
         has no filled element but has closed stroked paths (with a warning saying so);
         ``False`` never.
+    page : bool, default True
+        Keep what a renderer shows: the drawing clipped to the page (the viewBox, else the
+        width and height), with a warning when something was cut; ``False`` reads the whole
+        drawing.
 
     Returns
     -------
@@ -152,13 +157,15 @@ def read_svg(
         raise InputError(f"ppi must be a positive finite number, got {ppi!r}")
     source = str(path)
     root = _read_xml(path, source)
-    unit, mm_per_unit = _prepare_root(root, ppi)
+    unit, mm_per_unit, page_box = _prepare_root(root, ppi)
     _hide_unrendered(root)
     try:
         svg = se.SVG.parse(io.BytesIO(ET.tostring(root)), reify=False, ppi=ppi)
         items = _collect(svg)
     except Exception as exc:  # svgelements raises many kinds on malformed attributes
         raise ShapeLoadError(source, f"cannot interpret the SVG content ({exc})") from exc
+    if page and page_box is not None:
+        items = _on_page_items(items, page_box, source)
 
     if outlines or (
         outlines is None
@@ -173,7 +180,8 @@ def read_svg(
                 PlanarGraspWarning,
                 stacklevel=4,
             )
-        return _outline_region(items, source), unit, mm_per_unit
+        region = _outline_region(items, source)
+        return _on_page(region, page_box if page else None, source), unit, mm_per_unit
 
     stroked_items = []
     if stroke_mode:
@@ -220,7 +228,33 @@ def read_svg(
             else ""
         )
         raise NoRegionError(source, f"the filled elements enclose no area{hint}")
-    return geometry, unit, mm_per_unit
+    return _on_page(geometry, page_box if page else None, source), unit, mm_per_unit
+
+
+def _on_page(geometry, page_box, source):
+    """Keep what a renderer shows: the drawing clipped to the page, and say what was cut."""
+    if page_box is None:
+        return geometry
+    x0, y0, x1, y1 = page_box
+    page = shapely.box(x0, -y1, x1, -y0)  # y up
+    bx0, by0, bx1, by1 = geometry.bounds
+    if bx0 >= x0 and bx1 <= x1 and by0 >= -y1 and by1 <= -y0:
+        return geometry  # all on the page: unchanged
+    shown = _polygonal(shapely.intersection(geometry, page))
+    lost = 1.0 - shown.area / geometry.area
+    if shown.is_empty or shown.area <= 0:
+        raise NoRegionError(
+            source, "everything drawn lies outside the page (page=False, --whole-drawing, "
+            "reads the whole drawing)"
+        )  # fmt: skip
+    if lost > 1e-9:
+        warnings.warn(
+            f"{source}: {100 * lost:.3g} % of the drawn area lies outside the page and was "
+            "left out, as a renderer shows it (page=False, --whole-drawing, keeps it)",
+            PlanarGraspWarning,
+            stacklevel=4,
+        )
+    return shown
 
 
 # --------------------------------------------------------------------------- input
@@ -336,6 +370,8 @@ def _prepare_root(root, ppi):
     -------
     unit : str
     mm_per_unit : float
+    page : (4,) float or None
+        The page in user units (y down): the viewBox, else the width and height.
     """
     px_mm = 25.4 / ppi
     width = _length(root.get("width"))
@@ -380,14 +416,18 @@ def _prepare_root(root, ppi):
 
     for attribute in ("viewBox", "preserveAspectRatio", "width", "height"):
         root.attrib.pop(attribute, None)
+    page = None
     if box is not None:
         root.set("width", repr(box[2]))
         root.set("height", repr(box[3]))
+        page = (box[0], box[1], box[0] + box[2], box[1] + box[3])
     else:
         for name, length in (("width", pw), ("height", ph)):
             if length is not None:
                 root.set(name, repr(length[0] / px_mm))
-    return unit, mm_per_unit
+        if pw is not None and ph is not None:
+            page = (0.0, 0.0, pw[0] / px_mm, ph[0] / px_mm)
+    return unit, mm_per_unit, page
 
 
 def _hide_unrendered(root):
@@ -486,28 +526,54 @@ def _xy(point):
     return (float(point[0]), float(point[1]))
 
 
+def _item_box(item):
+    """Bounding box ``(lo, hi)`` of an item in root user units (y up), from coarse samples.
+
+    ``None`` when it has no finite point.
+    """
+    probe = np.linspace(0.0, 1.0, 9)
+    chunks = []
+    for seg in item.segments:
+        if isinstance(seg, se.Move):
+            if seg.end is not None:
+                chunks.append(np.array([_xy(seg.end)]))
+        elif seg.start is not None and seg.end is not None:
+            chunks.append(np.asarray(seg.npoint(probe), dtype=float))
+    if not chunks:
+        return None
+    pts = _apply(item.matrix, np.concatenate(chunks))
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    return (pts.min(axis=0), pts.max(axis=0)) if len(pts) else None
+
+
 def _diagonal(items):
     """Diagonal of the bounding box of all segments, from coarse samples of each."""
-    lo = np.full(2, np.inf)
-    hi = np.full(2, -np.inf)
-    probe = np.linspace(0.0, 1.0, 9)
-    for item in items:
-        chunks = []
-        for seg in item.segments:
-            if isinstance(seg, se.Move):
-                if seg.end is not None:
-                    chunks.append(np.array([_xy(seg.end)]))
-            elif seg.start is not None and seg.end is not None:
-                chunks.append(np.asarray(seg.npoint(probe), dtype=float))
-        if chunks:
-            pts = _apply(item.matrix, np.concatenate(chunks))
-            pts = pts[np.all(np.isfinite(pts), axis=1)]
-            if len(pts):
-                lo = np.minimum(lo, pts.min(axis=0))
-                hi = np.maximum(hi, pts.max(axis=0))
-    if not np.all(np.isfinite(lo)):
+    boxes = [b for b in map(_item_box, items) if b is not None]
+    if not boxes:
         return 0.0
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
     return float(np.hypot(*(hi - lo)))
+
+
+def _on_page_items(items, page_box, source):
+    """Drop the elements that lie wholly off the page (no renderer shows them), saying so."""
+    x0, y0, x1, y1 = page_box[0], -page_box[3], page_box[2], -page_box[1]  # y up
+    keep = []
+    for item in items:
+        box = _item_box(item)
+        if box is None or (box[0][0] <= x1 and box[1][0] >= x0 and box[0][1] <= y1
+                           and box[1][1] >= y0):  # fmt: skip
+            keep.append(item)
+    if len(keep) < len(items):
+        warnings.warn(
+            f"{source}: {len(items) - len(keep)} of {len(items)} elements lie wholly off the "
+            "page and were left out, as a renderer shows it (page=False, --whole-drawing, "
+            "keeps them)",
+            PlanarGraspWarning,
+            stacklevel=4,
+        )
+    return keep
 
 
 def _segment_points(seg, tol_local):

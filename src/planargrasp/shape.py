@@ -112,7 +112,7 @@ FORMATS = {
 _READER_OPTIONS = {
     "geojson": set(),
     "wkt": set(),
-    "svg": {"stroke", "ppi", "outlines"},
+    "svg": {"stroke", "ppi", "outlines", "page"},
     "dxf": {"layer", "join_tolerance"},
     "mesh": {"axis", "height"},
     "geometry": set(),
@@ -252,7 +252,8 @@ def load(
     **options
         Reader options. SVG: ``stroke`` (bool or a stroke width: thicken stroke-only elements
         into outlines), ``ppi``, ``outlines`` (read closed paths as region boundaries, nested
-        even-odd; by default when nothing is filled). DXF: ``layer`` (a name or a list of
+        even-odd; by default when nothing is filled), ``page`` (clip to the page, default
+        True). DXF: ``layer`` (a name or a list of
         names), ``join_tolerance`` (curve ends closer than this, in drawing units, are
         joined; default 1e-4 of the drawing's size). Mesh: ``axis`` (``"x"``, ``"y"``,
         ``"z"`` or a 3-vector; default ``"z"``) and ``height`` (cross-section at that height
@@ -381,6 +382,7 @@ _OPTION_CHECKS = {
     or (isinstance(v, list | tuple | np.ndarray) and len(v) == 3 and all(_finite(x) for x in v)),
     "height": _finite,
     "outlines": lambda v: v is None or isinstance(v, bool),
+    "page": lambda v: isinstance(v, bool),
     "join_tolerance": lambda v: v is None or (_finite(v) and v >= 0),
 }
 _OPTION_TYPES = {
@@ -390,6 +392,7 @@ _OPTION_TYPES = {
     "axis": "'x', 'y', 'z' or a 3-vector",
     "height": "a finite height",
     "outlines": "True, False or None",
+    "page": "True or False",
     "join_tolerance": "a length >= 0 in drawing units",
 }
 
