@@ -277,3 +277,12 @@ def test_a_closed_pipe_ends_quietly():
         check=False,
     )
     assert proc.stdout.startswith("ellipse:") and proc.stderr == ""
+
+
+def test_a_slow_load_says_so(monkeypatch, capsys):
+    from planargrasp import cli
+
+    monkeypatch.setattr(cli, "SLOW_LOAD_SECONDS", 0.0)
+    assert run_cli(["sample", bundled("gear.svg"), "--count", 4]) == 0
+    err = capsys.readouterr().err
+    assert "planargrasp: loading" in err and "gear.svg: " in err and err.rstrip().endswith(" s")

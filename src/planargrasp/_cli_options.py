@@ -11,11 +11,14 @@ from defaults.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import os
 import sys
 import tempfile
+import threading
+import time
 import types
 import typing
 from pathlib import Path
@@ -304,6 +307,28 @@ def add_database_argument(p: argparse.ArgumentParser, *, creates=False) -> None:
 # --------------------------------------------------------------------------------------------
 # output
 # --------------------------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def slow_note(what: str, after: float):
+    """Say on stderr that ``what`` runs once it takes over ``after`` seconds, then its time."""
+    t0 = time.perf_counter()
+    said = threading.Event()
+
+    def note():
+        said.set()
+        sys.stderr.write(f"planargrasp: {what} ...\n")
+        sys.stderr.flush()
+
+    timer = threading.Timer(after, note)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        if said.is_set():
+            sys.stderr.write(f"planargrasp: {what}: {time.perf_counter() - t0:.1f} s\n")
 
 
 def warn(text: str) -> None:

@@ -19,11 +19,15 @@ from planargrasp._db_cli import add_db_commands
 from planargrasp._version import __version__
 from planargrasp.errors import InputError, PlanarGraspError, PlanarGraspWarning
 
+#: Seconds after which a load that is still running says so on stderr.
+SLOW_LOAD_SECONDS = 2.0
+
 
 def _load_shape(args):
     from planargrasp.shape import load
 
-    return load(args.shape, **options.load_options(args))
+    with options.slow_note(f"loading {args.shape}", SLOW_LOAD_SECONDS):
+        return load(args.shape, **options.load_options(args))
 
 
 def _shape_summary(shape):
