@@ -231,14 +231,21 @@ def read_svg(
     return _on_page(geometry, page_box if page else None, source), unit, mm_per_unit
 
 
+#: Share of the drawn area cut at the page edge above which loading says so (below it, the
+#: cut is a curve flattened a hair past the edge, as icons often are).
+PAGE_WARN_FRACTION = 1e-4
+
+
 def _on_page(geometry, page_box, source):
     """Keep what a renderer shows: the drawing clipped to the page, and say what was cut."""
     if page_box is None:
         return geometry
     x0, y0, x1, y1 = page_box
     page = shapely.box(x0, -y1, x1, -y0)  # y up
+    # curves flattened against the page edge may cross it by the chord tolerance: on the page
+    slack = CHORD_TOLERANCE * math.hypot(x1 - x0, y1 - y0)
     bx0, by0, bx1, by1 = geometry.bounds
-    if bx0 >= x0 and bx1 <= x1 and by0 >= -y1 and by1 <= -y0:
+    if bx0 >= x0 - slack and bx1 <= x1 + slack and by0 >= -y1 - slack and by1 <= -y0 + slack:
         return geometry  # all on the page: unchanged
     shown = _polygonal(shapely.intersection(geometry, page))
     lost = 1.0 - shown.area / geometry.area
@@ -247,7 +254,7 @@ def _on_page(geometry, page_box, source):
             source, "everything drawn lies outside the page (page=False, --whole-drawing, "
             "reads the whole drawing)"
         )  # fmt: skip
-    if lost > 1e-9:
+    if lost > PAGE_WARN_FRACTION:
         warnings.warn(
             f"{source}: {100 * lost:.3g} % of the drawn area lies outside the page and was "
             "left out, as a renderer shows it (page=False, --whole-drawing, keeps it)",
