@@ -597,12 +597,68 @@ def test_cad_noise_gaps_close_and_near_gaps_are_reported(tmp_path):
     # A gap of 0.5 units (8e-4 of the size) is over the default tolerance: the outline is left
     # out, which is said, and join_tolerance closes it.
     path = _open_plate(tmp_path, 0.5, "gap.dxf")
-    with pytest.warns(PlanarGraspWarning, match=r"2 curve ends nearly meet \(gaps up to 0.5 "):
-        holes = pg.load(path)
-    assert len(holes.parts) == 3
+    with pytest.raises(GeometryError, match="an outline does not close .* up to 0.5 .* refusing"):
+        pg.load(path)  # its holes alone would be a confidently wrong part
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         closed = pg.load(path, join_tolerance=0.6)
     assert len(closed.parts) == 1 and len(closed.geometry.interiors) == 3
     with pytest.raises(pg.errors.InputError, match="join_tolerance"):
         pg.load(path, join_tolerance=-1)
+
+
+def test_a_bad_block_reference_is_left_out_and_named(tmp_path, monkeypatch):
+    """One INSERT that cannot be expanded no longer refuses the sheet: the others load."""
+    ezdxf = pytest.importorskip("ezdxf")
+    from ezdxf.entities import Insert
+
+    doc = ezdxf.new()
+    for name in ("GOOD", "BAD"):
+        doc.blocks.new(name).add_lwpolyline([(0, 0), (10, 0), (10, 10), (0, 10)], close=True)
+    msp = doc.modelspace()
+    msp.add_blockref("GOOD", (0, 0))
+    msp.add_blockref("BAD", (20, 0), dxfattribs={"zscale": 0})
+    path = tmp_path / "sheet.dxf"
+    doc.saveas(path)
+    real = Insert.virtual_entities
+
+    def broken(self, *args, **kwargs):
+        if self.dxf.name == "BAD":
+            raise ZeroDivisionError("float division by zero")
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Insert, "virtual_entities", broken)
+    with pytest.warns(PlanarGraspWarning, match="1 block reference.*'BAD'.*float division"):
+        shape = pg.load(path)
+    assert shape.area == 100.0 and shape.bounds[2] == 10.0
+    monkeypatch.setattr(Insert, "virtual_entities", real)
+    assert pg.load(path).area == 200.0  # a z scale of 0 is moot for planar content
+
+
+def test_a_hole_that_does_not_close_is_reported(tmp_path):
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (516, 0), (516, 300), (0, 300)], close=True)
+    msp.add_lwpolyline([(100.5, 100), (120, 100), (120, 120), (100, 120), (100, 100)])
+    path = tmp_path / "slot.dxf"
+    doc.saveas(path)
+    with pytest.warns(PlanarGraspWarning, match=r"2 curve ends nearly meet \(gaps up to 0.5 "):
+        plate = pg.load(path)
+    assert plate.area == 516 * 300  # the open hole is left out, and that is said
+    assert len(pg.load(path, join_tolerance=0.6).geometry.interiors) == 1
+
+
+def test_fill_outer_gives_the_silhouette(tmp_path):
+    plate = pg.load(SHAPES / "plate-with-hole.wkt")
+    outer = pg.load(SHAPES / "plate-with-hole.wkt", fill="outer")
+    assert len(plate.geometry.interiors) == 1 and len(outer.geometry.interiors) == 0
+    assert outer.area == pytest.approx(shapely_area(plate.geometry.exterior))
+    with pytest.raises(pg.errors.InputError, match="fill"):
+        pg.load(SHAPES / "plate-with-hole.wkt", fill="inner")
+
+
+def shapely_area(ring):
+    import shapely
+
+    return shapely.Polygon(ring).area

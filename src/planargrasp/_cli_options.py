@@ -65,6 +65,11 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
         "a name such as inch); the shape's units are then this unit",
     )
     g.add_argument(
+        "--fill",
+        choices=["as-drawn", "outer"],
+        help="outer: fill every part to its outer boundary, holes dropped (a silhouette)",
+    )
+    g.add_argument(
         "--source-units",
         metavar="UNIT",
         help="the unit the file is drawn in, for files that do not say (WKT, GeoJSON, meshes, "
@@ -128,6 +133,8 @@ def load_options(args) -> dict[str, Any]:
         options["units"] = args.units
     if args.source_units is not None:
         options["source_units"] = args.source_units
+    if getattr(args, "fill", None) is not None:
+        options["fill"] = args.fill.replace("-", " ")
     if args.part is not None:
         options["part"] = int(args.part) if args.part.lstrip("-").isdigit() else args.part
     if args.stroke is not None:

@@ -179,10 +179,12 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
             "references repeated or inserted into themselves); planargrasp reads at most that "
             "many",
         ) from None
-    if skipped:
-        raise GeometryError(
-            source,
-            f"could not expand block references: {'; '.join(sorted(set(skipped))[:3])}",
+    if skipped:  # the other parts load; the ones left out are named
+        warnings.warn(
+            f"{source}: {len(skipped)} block reference(s) could not be expanded and were left "
+            f"out: {'; '.join(sorted(set(skipped))[:3])}",
+            PlanarGraspWarning,
+            stacklevel=3,
         )
     if not entities:
         if layers is not None:
@@ -236,7 +238,7 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
             "join_tolerance= (--join-tolerance) joins wider gaps)",
         )
     _check_degenerate(source, degenerate, geometry, size)
-    _report_open_ends(source, lines, _join(size, join_tolerance))
+    _report_open_ends(source, lines, _join(size, join_tolerance), geometry)
     return geometry, unit_name, mm_per_unit
 
 
@@ -249,8 +251,12 @@ def _join(size, join_tolerance) -> float:
 NEAR_GAP_FACTOR = 100.0
 
 
-def _report_open_ends(source, lines, tol) -> None:
-    """Warn of curve ends that nearly meet another end: an outline left open was dropped."""
+def _report_open_ends(source, lines, tol, geometry) -> None:
+    """Report curve ends that nearly meet another end: an outline left open was dropped.
+
+    Refuse when that open linework reaches beyond the region that is left: it was most
+    likely the part's outline, and the rest (its holes) would be a confidently wrong part.
+    """
     pieces = [p for p in lines if len(p) >= 2 and np.any(p[0] != p[-1])]
     if len(pieces) < 1 or tol <= 0:
         return
@@ -260,6 +266,21 @@ def _report_open_ends(source, lines, tol) -> None:
     if not near.any():
         return
     gap = float(dist[near, 1].max())
+    owners = np.flatnonzero(near.reshape(-1, 2).any(axis=1))
+    open_pts = np.concatenate([pieces[i] for i in owners])
+    x0, y0, x1, y1 = geometry.bounds
+    outside = (
+        (open_pts[:, 0] < x0 - tol).any() or (open_pts[:, 0] > x1 + tol).any()
+        or (open_pts[:, 1] < y0 - tol).any() or (open_pts[:, 1] > y1 + tol).any()
+    )  # fmt: skip
+    if outside:
+        raise GeometryError(
+            source,
+            f"an outline does not close (its ends are up to {gap:.3g} drawing units apart, "
+            f"over the join tolerance {tol:.3g}) and reaches beyond what is left, which would "
+            f"be its holes: refusing; join_tolerance={gap * 1.5:.3g} (--join-tolerance) "
+            "closes it",
+        )
     warnings.warn(
         f"{source}: {int(near.sum())} curve ends nearly meet (gaps up to {gap:.3g} drawing "
         f"units, over the join tolerance {tol:.3g}): an outline that does not close was left "
@@ -546,6 +567,8 @@ def _primitives(entities, layers, parent_layer, depth, skipped, budget) -> Itera
                     skipped.append(f"{e.dxftype()} in block {_block!r}: {reason}")
 
             _spend(budget, max(int(entity.mcount), 1))  # MINSERT: rows x columns copies
+            if entity.dxf.get("zscale", 1.0) == 0:  # planar content: the z scale is moot
+                entity.dxf.zscale = 1.0
             inserts = entity.multi_insert() if entity.mcount > 1 else (entity,)
             for insert in inserts:
                 try:

@@ -221,6 +221,7 @@ def load(
     part: Literal["largest"] | int | str | None = None,
     units: str | None = None,
     source_units: str | None = None,
+    fill: Literal["as drawn", "outer"] = "as drawn",
     **options: Any,
 ) -> Shape:
     """Load a part outline and validate it.
@@ -249,6 +250,9 @@ def load(
     source_units : str, optional
         The unit of the source's coordinates, for sources that do not declare one (WKT,
         GeoJSON, meshes, a DXF without ``$INSUNITS``); it overrides a unit the file declares.
+    fill : {"as drawn", "outer"}, default "as drawn"
+        ``"outer"``: every part filled to its outer boundary, holes dropped (a silhouette,
+        e.g. a drafting side view whose thread lines close an inner rectangle).
     **options
         Reader options. SVG: ``stroke`` (bool or a stroke width: thicken stroke-only elements
         into outlines), ``ppi``, ``outlines`` (read closed paths as region boundaries, nested
@@ -290,6 +294,8 @@ def load(
         units = unit_name(units, "units")
     if source_units is not None:
         source_units = unit_name(source_units, "source_units")
+    if fill not in ("as drawn", "outer"):
+        raise InputError(f"fill: expected 'as drawn' or 'outer', got {fill!r}")
     if isinstance(part, bool) or (part is not None and not isinstance(part, (int, str))):
         raise InputError(f"part: expected 'largest', an index or an id, got {part!r}")
     feature_ids: dict[str, BaseGeometry] = {}
@@ -332,6 +338,9 @@ def load(
         geometry, label, src = _from_array(source, name or "shape"), name or "shape", None
     try:
         geometry = _validate(geometry, label, repair)
+        if fill == "outer":
+            outers = [Polygon(p.exterior) for p in getattr(geometry, "geoms", [geometry])]
+            geometry = _validate(shapely.union_all(outers), label, repair)
         geometry = _select_part(geometry, part, feature_ids, label, repair)
     except shapely.errors.ShapelyError as exc:  # GEOS on degenerate input: say so, by name
         raise GeometryError(label, f"the outline cannot be processed ({exc})") from None
