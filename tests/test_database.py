@@ -164,29 +164,37 @@ def test_process_pool_gives_the_same_rows(parts, reference, tmp_path):
 def test_failing_parts_are_recorded_and_the_build_goes_on(parts, tmp_path):
     bad = tmp_path / "bowtie.wkt"
     bad.write_text("POLYGON((0 0, 1 1, 1 0, 0 1, 0 0))")
-    two = tmp_path / "two.wkt"  # loads, but a grasp needs one connected part
-    two.write_text("MULTIPOLYGON(((0 0, 1 0, 1 1, 0 1, 0 0)), ((3 0, 4 0, 4 1, 3 1, 3 0)))")
-    sources = [parts[0], bad, tmp_path / "missing.wkt", two, parts[1]]
+    saw = tmp_path / "saw.wkt"  # loads, but every edge is within the corner clearance
+    saw.write_text("POLYGON((0 0, 0.5 0, 0.5 0.5, 0 0.5, 0 0))")
+    two = tmp_path / "two.wkt"  # a sheet of two parts: stored as two#0 and two#1
+    two.write_text("MULTIPOLYGON(((0 0, 10 0, 10 10, 0 10, 0 0)), ((30 0, 50 0, 50 10, 30 10, "
+                   "30 0)))")  # fmt: skip
+    sources = [parts[0], bad, tmp_path / "missing.wkt", saw, parts[1], two]
     with GraspDatabase(tmp_path / "g.sqlite") as db:
-        s = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT)
-        assert (s.computed, s.load_failures, s.plan_failures, s.failures) == (3, 2, 1, 3)
+        s = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT, corner_clearance=0.3)
+        assert (s.computed, s.load_failures, s.plan_failures, s.failures) == (5, 2, 1, 3)
         assert "failures 3 (2 load, 1 plan)" in str(s)
         info = db.stats()
         loads = {Path(f["source"]).name: f for f in info["load_failures"]}
         assert loads["bowtie.wkt"]["error"] == "SelfIntersectionError"
         assert "no such file" in loads["missing.wkt"]["message"]
         (failed,) = info["plan_failures"]
-        assert failed["part"] == "two" and failed["error"] == "MultiplePartsError"
-        with pytest.raises(DatabaseError, match="failed: MultiplePartsError"):
-            db.top("two", fingers=3, mu=0.5, count=COUNT)
+        assert failed["part"] == "saw" and "corner_clearance" in failed["message"]
+        with pytest.raises(DatabaseError, match="failed: InputError"):
+            db.top("saw", fingers=3, mu=0.5, count=COUNT)
+        # The sheet's parts are parts of their own, largest first.
+        assert db.top("two#0", fingers=3).shape.area == 200.0
+        assert db.top("two#1", fingers=3).shape.area == 100.0
+        sources = [parts[0], bad, tmp_path / "missing.wkt", saw, parts[1], two]
         # Failures are results: not retried, still counted, until asked.
-        again = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT)
+        kw = {"workers": 1, "fingers": 3, "mu": 0.5, "count": COUNT, "corner_clearance": 0.3}
+        again = db.build(sources, **kw)
         assert (again.computed, again.failures) == (0, 3)
-        retry = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT, retry_failed=True)
+        retry = db.build(sources, retry_failed=True, **kw)
         assert (retry.computed, retry.plan_failures) == (1, 1)
         # The fixed file is no longer a failure.
         bad.write_text("POLYGON((0 0, 2 0, 2 1, 0 1, 0 0))")
-        fixed = db.build(sources, workers=1, fingers=3, mu=0.5, count=COUNT)
+        fixed = db.build(sources, **kw)
         assert (fixed.computed, fixed.load_failures) == (1, 1)
         assert len(db.stats()["load_failures"]) == 1
 

@@ -662,3 +662,22 @@ def shapely_area(ring):
     import shapely
 
     return shapely.Polygon(ring).area
+
+
+def test_open_lines_that_change_the_part_are_named_by_layer(tmp_path):
+    """Leader lines crossing a plate close a cell that even-odd makes a hole: say which layer."""
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (100, 0), (100, 60), (0, 60)], close=True,
+                       dxfattribs={"layer": "CUT"})  # fmt: skip
+    for a, b in (((-10, 10), (60, 10)), ((20, 5), (40, 40)), ((50, 5), (30, 40))):
+        msp.add_line(a, b, dxfattribs={"layer": "NOTES"})
+    msp.add_line((50, -10), (50, 70), dxfattribs={"layer": "CENTER"})  # changes nothing alone
+    path = tmp_path / "leaders.dxf"
+    doc.saveas(path)
+    with pytest.warns(PlanarGraspWarning, match=r"open line\(s\) that cross the part change it, "
+                      r"on layer\(s\) .*'NOTES'"):  # fmt: skip
+        flipped = pg.load(path)
+    assert flipped.area < 6000  # the triangle became a hole
+    assert pg.load(path, layer="CUT").area == 6000

@@ -51,7 +51,8 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--part",
-        help="select one part: 'largest', an index (by decreasing area) or a GeoJSON feature id",
+        help="select one part: 'largest', an index (by decreasing area) or a GeoJSON feature "
+        "id; 'all' plans every part of a sheet, one result each (plan, report)",
     )
     g.add_argument(
         "--repair",
@@ -135,7 +136,7 @@ def load_options(args) -> dict[str, Any]:
         options["source_units"] = args.source_units
     if getattr(args, "fill", None) is not None:
         options["fill"] = args.fill.replace("-", " ")
-    if args.part is not None:
+    if args.part is not None and args.part != "all":  # "all": split by the command
         options["part"] = int(args.part) if args.part.lstrip("-").isdigit() else args.part
     if args.stroke is not None:
         options["stroke"] = args.stroke

@@ -205,6 +205,7 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
     lines: list[np.ndarray] = []
     hatches: list[list[np.ndarray]] = []
     degenerate: list[tuple[str, np.ndarray]] = []  # closed entities that enclose nothing
+    layers_of: list[str] = []  # the layer of each piece of `lines`
     for entity in entities:
         if entity.dxftype() == "HATCH":
             rings = _hatch_rings(entity, tol)
@@ -216,7 +217,10 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
                 label = f"{entity.dxftype()} on layer {entity.dxf.get('layer', '0')!r}"
                 degenerate.append((label, np.concatenate(pieces) if pieces else np.zeros((0, 2))))
             lines.extend(pieces)
-    lines = [p for p in lines if _finite_polyline(p)]
+            layers_of.extend([_layer_of(entity, None)] * len(pieces))
+    finite = [_finite_polyline(p) for p in lines]
+    lines = [p for p, ok in zip(lines, finite, strict=True) if ok]
+    layers_of = [name for name, ok in zip(layers_of, finite, strict=True) if ok]
     hatches = [[r for r in rings if _finite_polyline(r)] for rings in hatches]
 
     regions = []
@@ -239,7 +243,46 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
         )
     _check_degenerate(source, degenerate, geometry, size)
     _report_open_ends(source, lines, _join(size, join_tolerance), geometry)
+    _report_crossing_lines(source, lines, layers_of, _join(size, join_tolerance), geometry, size)
     return geometry, unit_name, mm_per_unit
+
+
+def _report_crossing_lines(source, lines, layers_of, tol, geometry, size) -> None:
+    """Name the layers of open lines that change the part (annotation such as leaders).
+
+    A line whose ends meet no other end bounds nothing by itself; when it crosses the part
+    and the part without it differs, it split or flipped faces, and its layers are named so
+    that the user can leave them out with ``layer=``.
+    """
+    dangling = []
+    if lines:
+        is_open = [len(p) >= 2 and np.any(p[0] != p[-1]) for p in lines]
+        ends = np.concatenate([np.stack([p[0], p[-1]]) for p in lines])
+        dist, _ = cKDTree(ends).query(ends, k=2)
+        lonely = (dist[:, 1] > tol).reshape(-1, 2).any(axis=1)
+        dangling = [i for i in range(len(lines)) if is_open[i] and lonely[i]]
+    if not dangling:
+        return
+    boundary = geometry.boundary
+    shapely.prepare(boundary)
+    crossing = [i for i in dangling if shapely.intersects(shapely.LineString(lines[i]), boundary)]
+    if not crossing:
+        return
+    drop = set(crossing)
+    without = region_from_lines(
+        [p for i, p in enumerate(lines) if i not in drop], size=size, join_tolerance=tol
+    )
+    if abs(without.area - geometry.area) <= 1e-9 * geometry.area:
+        return  # those lines change nothing (centre lines through a hole, say)
+    layers = sorted({layers_of[i] for i in crossing})
+    warnings.warn(
+        f"{source}: {len(crossing)} open line(s) that cross the part change it, on layer(s) "
+        f"{', '.join(map(repr, layers))}: if they are annotation (leaders, centre lines), "
+        f"leave them out with layer= (--layer); the drawing's layers: "
+        f"{', '.join(sorted(set(layers_of)))}",
+        PlanarGraspWarning,
+        stacklevel=4,
+    )
 
 
 def _join(size, join_tolerance) -> float:

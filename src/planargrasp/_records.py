@@ -28,6 +28,9 @@ from planargrasp.shape import Shape
 #: Schema of the JSON ``planargrasp sample --json`` writes (a shape and its contacts).
 CONTACTS_SCHEMA = "planargrasp.contacts/1"
 
+#: Schema of ``plan --part all --json``: ``{"schema", "plans": [plan records]}``.
+PLANS_SCHEMA = "planargrasp.plans/1"
+
 #: Schema of a plan record (:meth:`Plan.to_json`).
 PLAN_SCHEMA = "planargrasp.plan/2"
 
@@ -304,7 +307,7 @@ def finger_values(row: Mapping[str, str]) -> dict:
     return out
 
 
-def plan_csv(record: Mapping) -> tuple[list[str], list[list]]:
+def plan_csv(record: Mapping, fingers: int | None = None) -> tuple[list[str], list[list]]:
     """Header and rows of ``plan --csv``: one row per grasp, per-finger columns.
 
     Columns: ``part``, ``units`` (of every length), ``fingers``, ``mu``, ``rank``,
@@ -314,10 +317,11 @@ def plan_csv(record: Mapping) -> tuple[list[str], list[list]]:
     every parameter).
     """
     shape, params = record.get("shape") or {}, record["params"]
-    m = params["fingers"]
+    m = params["fingers"] if fingers is None else fingers
     head = ["part", "units", "fingers", "mu", "rank", "force_closure", *MARGINS,
             "normal_tolerance_deg", *finger_columns(m)]  # fmt: skip
-    part = [shape.get("name", "contacts"), shape.get("units") or "", m, repr(params["mu"])]
+    part = [shape.get("name", "contacts"), shape.get("units") or "", params["fingers"],
+            repr(params["mu"])]  # fmt: skip
     rows = [
         [*part, g["rank"], int(g["force_closure"]), *(repr(real(g[k])) for k in MARGINS),
          repr(g.get("normal_tolerance_deg", math.nan)), *finger_cells(g, m)]
@@ -428,6 +432,7 @@ __all__ = [
     "CONVENTIONS",
     "EXPORT_KEYS",
     "MARGINS",
+    "PLANS_SCHEMA",
     "PLAN_SCHEMA",
     "PLAN_SCHEMA_V1",
     "contacts_from_record",

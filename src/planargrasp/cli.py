@@ -127,10 +127,16 @@ def _f(x, width, spec) -> str:
 
 
 def _run_plan(args, **execution):
+    """Plan the shape, or with ``--part all`` every part of it; return the list of plans."""
     from planargrasp.plan import plan
+    from planargrasp.shape import split_parts
 
     shape = _load_shape(args)
-    return options.checked(plan, shape, options.params_from_args(args), progress=None, **execution)
+    params = options.params_from_args(args)
+    shapes = split_parts(shape) if args.part == "all" else (shape,)
+    return [
+        options.checked(plan, one, params, progress=None, **execution) for one in shapes
+    ]
 
 
 def _fmt(x, width=9):
@@ -183,18 +189,21 @@ def print_plan(result, file=None) -> None:
         )
 
 
-def csv_text(result) -> str:
-    """Return the top grasps as CSV: one row per grasp, per-finger columns (``_records``)."""
+def csv_text(results) -> str:
+    """Return the top grasps of plans as CSV: one row per grasp, per-finger columns."""
     import csv
     import io
 
     from planargrasp._records import plan_csv
 
-    head, rows = plan_csv(result.to_json())
+    fingers = max(r.params.fingers for r in results)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(head)
-    writer.writerows(rows)
+    for k, result in enumerate(results):
+        head, rows = plan_csv(result.to_json(), fingers=fingers)
+        if k == 0:
+            writer.writerow(head)
+        writer.writerows(rows)
     return buffer.getvalue()
 
 
@@ -202,23 +211,36 @@ def _cmd_plan(args):
     plot = None if args.plot is None else options.figure_path(args.plot)
     if "-" in (args.json, args.csv) and args.json == args.csv:
         raise InputError("--json -, --csv -: only one of them can go to stdout")
-    result = _run_plan(args)
+    results = _run_plan(args)
     to_stdout = "-" in (args.json, args.csv)
-    print_plan(result, file=sys.stderr if to_stdout else None)
+    out = sys.stderr if to_stdout else None
+    for k, result in enumerate(results):
+        if len(results) > 1:
+            x0, y0, x1, y1 = result.shape.bounds
+            print(f"== part {k} of {len(results)}: {result.shape.name}, area "
+                  f"{result.shape.area:.6g}, bounds [{x0:.4g}, {x1:.4g}] x [{y0:.4g}, {y1:.4g}]",
+                  file=out)  # fmt: skip
+        print_plan(result, file=out)
     if args.json:
-        _say(options.write_text(args.json, _json_text(result.to_json()), "--json"))
+        from planargrasp._records import PLANS_SCHEMA
+
+        payload = results[0].to_json() if len(results) == 1 else {
+            "schema": PLANS_SCHEMA, "plans": [r.to_json() for r in results]}  # fmt: skip
+        _say(options.write_text(args.json, _json_text(payload), "--json"))
     if args.csv:
-        _say(options.write_text(args.csv, csv_text(result), "--csv"))
+        _say(options.write_text(args.csv, csv_text(results), "--csv"))
     if plot is not None:
         from planargrasp.plotting import plot_contacts, plot_grasp, save_figure
 
-        if len(result.grasps):
-            ax = plot_grasp(result, 0)[0].axes
-        else:  # the part and its contacts, said to have no grasp: the file is always written
-            ax = plot_contacts(result.shape, result.contacts)[0].axes
-            ax.set_title(f"{result.shape.name}: no force-closure grasp found")
-        save_figure(ax, plot)
-        print(f"wrote {plot}", file=sys.stderr if to_stdout else None)
+        for k, result in enumerate(results):
+            where = plot if len(results) == 1 else plot.with_name(f"{plot.stem}-{k}{plot.suffix}")
+            if len(result.grasps):
+                ax = plot_grasp(result, 0)[0].axes
+            else:  # the part and its contacts, said to have no grasp: the file is written
+                ax = plot_contacts(result.shape, result.contacts)[0].axes
+                ax.set_title(f"{result.shape.name}: no force-closure grasp found")
+            save_figure(ax, where)
+            print(f"wrote {where}", file=out)
     return 0
 
 
@@ -226,9 +248,10 @@ def _cmd_report(args):
     from planargrasp.report import DISTRIBUTION_SAMPLE, report_format, write_report
 
     fmt = report_format(args.out, args.format)
-    result = _run_plan(args, distribution=DISTRIBUTION_SAMPLE)
-    print_plan(result)
-    for path in write_report(result, args.out, format=fmt):
+    results = _run_plan(args, distribution=DISTRIBUTION_SAMPLE)
+    for result in results:
+        print_plan(result)
+    for path in write_report(results, args.out, format=fmt):
         print(f"wrote {path}")
     return 0
 

@@ -309,8 +309,9 @@ def write_report(
 
     Parameters
     ----------
-    plan : Plan
-        The result of :func:`planargrasp.plan.plan`.
+    plan : Plan or list of Plan
+        The result of :func:`planargrasp.plan.plan`; a list (the parts of a sheet) gives their
+        pages one plan after the other.
     path : str or os.PathLike
         The PDF to write; for ``format="png"`` the pages go to ``<stem>-01.png``,
         ``<stem>-02.png``, ... next to it.
@@ -356,28 +357,35 @@ def write_report(
     if top is not None and (isinstance(top, bool) or not isinstance(top, int) or top < 0):
         raise InputError(f"top: expected an integer >= 0, got {top!r}")
     path = Path(path)
-    n = len(plan.grasps) if top is None else min(top, len(plan.grasps))
-    fc_epsilon = plan.fc_epsilon if fc_epsilon is None else fc_epsilon
-    fc_indices = plan.fc_indices if fc_indices is None else fc_indices
-    mf_title = None
-    if fc_min_friction is None:
-        fc_min_friction, mf_title = _least_friction(plan)
+    plans = list(plan) if isinstance(plan, list | tuple) else [plan]
+    if len(plans) > 1 and any(a is not None for a in (fc_epsilon, fc_min_friction, fc_indices)):
+        raise InputError("fc_epsilon, fc_min_friction, fc_indices: for one plan only")
 
-    def pages():
+    def pages_of(one):
+        n = len(one.grasps) if top is None else min(top, len(one.grasps))
+        eps = one.fc_epsilon if fc_epsilon is None else fc_epsilon
+        idx = one.fc_indices if fc_indices is None else fc_indices
+        mins, mf_title = (fc_min_friction, None)
+        if mins is None:
+            mins, mf_title = _least_friction(one)
         fig = _figure()
-        _part_page(plan, fig)
+        _part_page(one, fig)
         yield fig
         for start in range(0, max(n, 1), GALLERY_PER_PAGE):
             fig = _figure()
-            _gallery_page(plan, fig, start, min(GALLERY_PER_PAGE, n - start))
+            _gallery_page(one, fig, start, min(GALLERY_PER_PAGE, n - start))
             yield fig
         for k in range(n):
             fig = _figure()
-            _grasp_page(plan, fig, k, count=axes, rng=np.random.default_rng([rng, k]))
+            _grasp_page(one, fig, k, count=axes, rng=np.random.default_rng([rng, k]))
             yield fig
         fig = _figure()
-        _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_title)
+        _distribution_page(one, fig, eps, mins, idx, mf_title)
         yield fig
+
+    def pages():  # one plan after the other (a sheet of parts: one each)
+        for one in plans:
+            yield from pages_of(one)
 
     # Every page is written under a temporary name, and renamed into place only once all of
     # them are: an error or an interruption never leaves a partial report.

@@ -38,7 +38,7 @@ from planargrasp.errors import (
     UnknownFormatError,
 )
 
-__all__ = ["Shape", "load", "unit_name", "FORMATS", "MM_PER_UNIT", "UNIT_ALIASES"]
+__all__ = ["Shape", "load", "split_parts", "unit_name", "FORMATS", "MM_PER_UNIT", "UNIT_ALIASES"]
 
 #: Millimetres per unit for the length units planargrasp converts between.
 MM_PER_UNIT = {
@@ -204,6 +204,29 @@ class Shape:
     def _repr_svg_(self) -> str:
         """Return the outline as SVG, for notebooks (shapely draws it)."""
         return self.geometry._repr_svg_()
+
+
+def split_parts(shape: Shape) -> tuple[Shape, ...]:
+    """Return every connected part of a shape as a Shape of its own, largest first.
+
+    Part ``k`` is named ``"<name>#<k>"`` (``k`` is its index for ``part=k``); a shape of one
+    part comes back as it is.
+
+    Examples
+    --------
+    >>> wkt = "MULTIPOLYGON (((0 0, 2 0, 2 2, 0 2, 0 0)), ((5 0, 6 0, 6 1, 5 1, 5 0)))"
+    >>> two = load(shapely.from_wkt(wkt))
+    >>> [(p.name, p.area) for p in split_parts(two)]
+    [('shape#0', 4.0), ('shape#1', 1.0)]
+    """
+    parts = shape.parts
+    if len(parts) == 1:
+        return (shape,)
+    return tuple(
+        Shape(geometry=p, name=f"{shape.name}#{k}", source=shape.source, units=shape.units,
+              mm_per_unit=shape.mm_per_unit)  # fmt: skip
+        for k, p in enumerate(parts)
+    )
 
 
 def _parts(geometry) -> tuple[Polygon, ...]:

@@ -335,11 +335,12 @@ def build(
             files.append({"index": i, "source": str(source), "load_options": load_options})
     for task, result in runner(files, load_task):
         if isinstance(result, BaseException):
-            result = {"ok": False, "label": task["source"], "error": type(result).__name__,
-                      "message": str(result) or repr(result)}  # fmt: skip
+            result = [{"ok": False, "label": task["source"], "error": type(result).__name__,
+                       "message": str(result) or repr(result)}]  # fmt: skip
         loaded[task["index"]] = result
     tw = time.perf_counter()
-    parts, load_failed = _store.register_parts(con, loaded)
+    # one entry per part (a sheet gives several) or per failed source
+    parts, load_failed = _store.register_parts(con, [d for each in loaded for d in each])
     write_seconds += time.perf_counter() - tw
 
     # What is still missing (a part may appear under several sources: plan it once).
@@ -362,7 +363,7 @@ def build(
     remaining = {pid: 0 for pid in part_ids}
     for task in tasks:
         remaining[task["part_id"]] += 1
-    bar = _bar(progress, len(sources))
+    bar = _bar(progress, len(parts))
     # Sources with nothing to do (failed to load, or complete) count as done at once.
     waiting: dict[int, int] = {}  # part id -> sources waiting for it
     for pid in parts:

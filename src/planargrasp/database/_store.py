@@ -16,7 +16,7 @@ from planargrasp import _records
 from planargrasp._version import __version__
 from planargrasp.database._schema import params_key
 from planargrasp.params import PlanParams
-from planargrasp.shape import Shape, load
+from planargrasp.shape import Shape, load, split_parts
 
 
 class Transaction:
@@ -51,26 +51,32 @@ def register_paramsets(con: sqlite3.Connection, paramsets: Sequence[PlanParams])
     return ids
 
 
-def load_part(source, load_options) -> dict:
-    """Load one source; return its part as a dict (``ok``) or its failure (``error``, ``message``).
+def load_part(source, load_options) -> list[dict]:
+    """Load one source; return its parts as dicts (``ok``), or its failure (``error``, ...).
 
-    Runs in a worker for files, so that a crash while loading one is that part's failure.
+    A sheet of several disjoint parts gives one part each (named ``<name>#<k>``, ``k`` by
+    decreasing area) unless ``load_options`` selects one with ``part``. Runs in a worker for
+    files, so that a crash while loading one is that file's failure.
     """
     label = source.source or source.name if isinstance(source, Shape) else str(source)
     try:
         shape = load(source, **load_options)  # a Shape is validated again
-        return {
-            "ok": True,
-            "label": label,
-            "key": shape.key,
-            "name": shape.name,
-            "source": shape.source,
-            "units": shape.units,
-            "mm_per_unit": shape.mm_per_unit,
-            "outline": shapely.to_wkb(shape.geometry),
-        }
+        shapes = (shape,) if "part" in load_options else split_parts(shape)
+        return [
+            {
+                "ok": True,
+                "label": label,
+                "key": s.key,
+                "name": s.name,
+                "source": s.source,
+                "units": s.units,
+                "mm_per_unit": s.mm_per_unit,
+                "outline": shapely.to_wkb(s.geometry),
+            }
+            for s in shapes
+        ]
     except Exception as exc:  # noqa: BLE001 - any unreadable file is a recorded failure
-        return {"ok": False, "label": label, "error": type(exc).__name__, "message": str(exc)}
+        return [{"ok": False, "label": label, "error": type(exc).__name__, "message": str(exc)}]
 
 
 def register_parts(con, loaded: Sequence[dict]) -> tuple[list[int | None], list[str]]:
