@@ -681,3 +681,21 @@ def test_open_lines_that_change_the_part_are_named_by_layer(tmp_path):
         flipped = pg.load(path)
     assert flipped.area < 6000  # the triangle became a hole
     assert pg.load(path, layer="CUT").area == 6000
+
+
+def test_centre_and_hidden_lines_are_never_part_edges(tmp_path):
+    import warnings
+
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new(setup=True)  # the standard linetypes
+    doc.layers.add("AXES", linetype="CENTER")
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (100, 0), (100, 60), (0, 60)], close=True)
+    for a, b in (((-10, 10), (60, 10)), ((20, 5), (40, 40)), ((50, 5), (30, 40))):
+        msp.add_line(a, b, dxfattribs={"layer": "AXES"})  # would close a cell: ignored
+    msp.add_line((-5, 30), (105, 30), dxfattribs={"linetype": "HIDDEN"})
+    path = tmp_path / "axes.dxf"
+    doc.saveas(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert pg.load(path).area == 6000

@@ -75,7 +75,11 @@ _CURVES = frozenset(
     {"LINE", "ARC", "CIRCLE", "ELLIPSE", "SPLINE", "LWPOLYLINE", "POLYLINE", "HATCH"}
 )
 # Annotation whose graphics must not become part geometry.
-_NOT_GEOMETRY = frozenset({"DIMENSION", "ARC_DIMENSION", "LARGE_RADIAL_DIMENSION", "LEADER"})
+_NOT_GEOMETRY = frozenset(
+    {"DIMENSION", "ARC_DIMENSION", "LARGE_RADIAL_DIMENSION", "LEADER", "MLEADER", "MULTILEADER"}
+)
+#: Linetypes of drafting annotation (centre, hidden and phantom lines): never part edges.
+ANNOTATION_LINETYPES = ("CENTER", "HIDDEN", "PHANTOM", "DASHDOT", "DIVIDE")
 _MAX_BLOCK_DEPTH = 32
 
 #: Most entities a drawing may expand to, block references included (a block inserted into
@@ -533,6 +537,18 @@ def _layer_names(layer):
     return repr(layer) if isinstance(layer, str) else ", ".join(map(repr, layer))
 
 
+def _annotation_linetype(entity, layer_name) -> bool:
+    """Whether an entity is drawn in a centre, hidden or phantom line (its own or its layer's)."""
+    linetype = str(entity.dxf.get("linetype", "BYLAYER")).upper()
+    if linetype in ("BYLAYER", "BYBLOCK"):
+        doc = entity.doc
+        layers = doc.layers if doc is not None else None
+        if layers is None or not layers.has_entry(layer_name):
+            return False
+        linetype = str(layers.get(layer_name).dxf.get("linetype", "CONTINUOUS")).upper()
+    return linetype.startswith(ANNOTATION_LINETYPES)
+
+
 def _layer_of(entity, parent_layer):
     name = entity.dxf.get("layer", "0")
     if parent_layer is not None and name == "0":
@@ -599,6 +615,11 @@ def _primitives(entities, layers, parent_layer, depth, skipped, budget) -> Itera
         if entity.dxf.get("invisible", 0):
             continue
         name = _layer_of(entity, parent_layer)
+        explicit = layers is not None and name.casefold() in layers  # asked for by name
+        if kind in _CURVES and kind != "HATCH" and not explicit and _annotation_linetype(
+            entity, name
+        ):  # fmt: skip
+            continue
         if kind == "INSERT":
             if depth >= _MAX_BLOCK_DEPTH:
                 skipped.append(f"block nesting deeper than {_MAX_BLOCK_DEPTH}")
