@@ -283,21 +283,18 @@ def database(tmp_path):
     return path, parts
 
 
+_DAMAGE_SQL = {
+    "record": ["UPDATE grasps SET record = substr(record, 1, 20) WHERE rank = 1"],
+    "drop": ["PRAGMA foreign_keys = OFF", "DROP TABLE grasps"],
+    "rename": ["ALTER TABLE results RENAME COLUMN record TO rec"],
+}
+
+
 def _damage(path, how):
-    if how == "record":
+    if how in _DAMAGE_SQL:
         con = sqlite3.connect(path)
-        con.execute("UPDATE grasps SET record = substr(record, 1, 20) WHERE rank = 1")
-        con.commit()
-        con.close()
-    elif how == "drop":
-        con = sqlite3.connect(path)
-        con.execute("PRAGMA foreign_keys = OFF")
-        con.execute("DROP TABLE grasps")
-        con.commit()
-        con.close()
-    elif how == "rename":
-        con = sqlite3.connect(path)
-        con.execute("ALTER TABLE results RENAME COLUMN record TO rec")
+        for statement in _DAMAGE_SQL[how]:
+            con.execute(statement)
         con.commit()
         con.close()
     elif how == "page":  # zero the first page of the grasps table
