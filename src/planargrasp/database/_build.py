@@ -10,6 +10,7 @@ import importlib
 import multiprocessing
 import os
 import time
+import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -18,7 +19,7 @@ import numpy as np
 import shapely
 
 from planargrasp.database import _store
-from planargrasp.errors import DatabaseError, InputError
+from planargrasp.errors import DatabaseError, InputError, PlanarGraspWarning
 from planargrasp.params import PlanParams
 from planargrasp.shape import Shape
 
@@ -338,6 +339,9 @@ def build(
             result = [{"ok": False, "label": task["source"], "error": type(result).__name__,
                        "message": str(result) or repr(result)}]  # fmt: skip
         loaded[task["index"]] = result
+    for each in loaded:  # what loading said in a worker, said here, once per file
+        for text in each[0].get("warnings", ()):
+            warnings.warn(text, PlanarGraspWarning, stacklevel=3)
     tw = time.perf_counter()
     # one entry per part (a sheet gives several) or per failed source
     parts, load_failed = _store.register_parts(con, [d for each in loaded for d in each])

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sqlite3
 import time
+import warnings
 from collections.abc import Sequence
 
 import shapely
@@ -15,6 +16,7 @@ import shapely
 from planargrasp import _records
 from planargrasp._version import __version__
 from planargrasp.database._schema import params_key
+from planargrasp.errors import PlanarGraspWarning
 from planargrasp.params import PlanParams
 from planargrasp.shape import Shape, load, split_parts
 
@@ -60,7 +62,10 @@ def load_part(source, load_options) -> list[dict]:
     """
     label = source.source or source.name if isinstance(source, Shape) else str(source)
     try:
-        shape = load(source, **load_options)  # a Shape is validated again
+        with warnings.catch_warnings(record=True) as caught:  # said again by the driver
+            warnings.simplefilter("always", PlanarGraspWarning)
+            shape = load(source, **load_options)  # a Shape is validated again
+        said = [str(w.message) for w in caught if issubclass(w.category, PlanarGraspWarning)]
         shapes = (shape,) if "part" in load_options else split_parts(shape)
         return [
             {
@@ -72,8 +77,9 @@ def load_part(source, load_options) -> list[dict]:
                 "units": s.units,
                 "mm_per_unit": s.mm_per_unit,
                 "outline": shapely.to_wkb(s.geometry),
+                "warnings": said if k == 0 else [],
             }
-            for s in shapes
+            for k, s in enumerate(shapes)
         ]
     except Exception as exc:  # noqa: BLE001 - any unreadable file is a recorded failure
         return [{"ok": False, "label": label, "error": type(exc).__name__, "message": str(exc)}]
