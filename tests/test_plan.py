@@ -321,3 +321,23 @@ def test_near_marginal_float_grasps_only_flip_at_rounding_level():
     exact = plan(shape, fingers=4, mu=mu, count=24, top=5)
     paper = plan(shape, fingers=4, mu=mu, count=24, top=5, method="paper")
     assert paper.stats.force_closure >= exact.stats.force_closure
+
+
+def test_a_friction_range_gives_grasps_that_hold_over_all_of_it():
+    lo, hi = 0.25, 0.6
+    result = plan(bundled("star.wkt"), count=20, top=5, mu_range=(lo, hi))
+    assert result.params.mu == lo and result.params.mu_range == (lo, hi)
+    g = result.grasps
+    kw = {"center": result.center, "torque_scale": result.torque_scale}
+    for mu in np.linspace(lo, hi, 8):  # closure at every mu of the range
+        assert pg.force_closure(g.points, g.normals, mu).all()
+    assert (g.min_friction < lo).all()
+    record = result.to_json()
+    high = pg.epsilon(g.points, g.normals, hi, **kw)
+    assert [r["epsilon_at_mu_high"] for r in record["grasps"]] == high.tolist()
+    assert (high >= g.epsilon).all()  # margins only grow with friction
+    assert Plan.from_json(record).params == result.params
+    with pytest.raises(InputError, match="mu_range"):
+        pg.PlanParams(mu_range=(0.6, 0.3))
+    with pytest.raises(InputError, match="mu_range"):
+        pg.PlanParams(mu_range=(0.1, float("inf")))

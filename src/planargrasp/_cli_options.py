@@ -277,8 +277,9 @@ def search_options(args) -> dict[str, Any]:
         given["mu"] = (
             [_mu_of_angle(a) for a in angle] if isinstance(angle, list) else _mu_of_angle(angle)
         )
-    if isinstance(given.get("center"), list):
-        given["center"] = tuple(given["center"])
+    for name in ("center", "mu_range"):
+        if isinstance(given.get(name), list):
+            given[name] = tuple(given[name])
     return given
 
 

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from planargrasp.closure import normal_tolerance
+from planargrasp.closure import epsilon, normal_tolerance
 from planargrasp.contacts import Contacts
 from planargrasp.errors import InputError
 from planargrasp.params import PlanParams
@@ -187,7 +187,19 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
 
 
 def plan_record(plan) -> dict:
-    """Return the record of a plan: everything but the all-force-closure arrays."""
+    """Return the record of a plan: everything but the all-force-closure arrays.
+
+    With a friction range (``params.mu_range``) each grasp also has its margins at the top
+    of the range, ``epsilon_at_mu_high`` and ``epsilon_linf_at_mu_high`` (derived).
+    """
+    grasps = grasp_records(plan.grasps, plan.contacts, plan.params.mu)
+    if plan.params.mu_range is not None and len(plan.grasps):
+        g, hi = plan.grasps, plan.params.mu_range[1]
+        kw = {"center": plan.center, "torque_scale": plan.torque_scale}
+        for norm, key in (("l1", "epsilon_at_mu_high"), ("linf", "epsilon_linf_at_mu_high")):
+            values = epsilon(g.points, g.normals, hi, norm=norm, **kw)
+            for record, value in zip(grasps, values, strict=True):
+                record[key] = num(value)
     return {
         "schema": PLAN_SCHEMA,
         "planargrasp": plan.version,
@@ -198,7 +210,7 @@ def plan_record(plan) -> dict:
         "torque_scale": plan.torque_scale,
         "shape": None if plan.shape is None else shape_record(plan.shape),
         "contacts": contacts_record(plan.contacts),
-        "grasps": grasp_records(plan.grasps, plan.contacts, plan.params.mu),
+        "grasps": grasps,
     }
 
 

@@ -155,10 +155,12 @@ def print_plan(result, file=None) -> None:
     p, st, g = result.params, result.stats, result.grasps
     name = result.shape.name if result.shape is not None else "contacts"
     size = result.shape.size if result.shape is not None else float(np.ptp(result.contacts.points))
+    friction = f"mu = {p.mu:.4g} (friction angle {p.friction_angle:.3g} deg)"
+    if p.mu_range is not None:
+        friction = f"mu in [{p.mu_range[0]:.4g}, {p.mu_range[1]:.4g}] (closure over all of it)"
     print(
-        f"{name}: {st.contacts} contacts, {_count(p.fingers, 'finger')}, mu = {p.mu:.4g} "
-        f"(friction angle {p.friction_angle:.3g} deg), method {p.method}, lengths in "
-        f"{_unit(result.shape)}",
+        f"{name}: {st.contacts} contacts, {_count(p.fingers, 'finger')}, {friction}, "
+        f"method {p.method}, lengths in {_unit(result.shape)}",
         file=out,
     )
     sampled = f" (uniform sample of {st.total_sets})" if st.sampled else ""

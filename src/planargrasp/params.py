@@ -59,6 +59,10 @@ class PlanParams:
         Fingers m per grasp, 1 to 8.
     mu : float, default 0.5
         Coulomb friction coefficient, finite and ``>= 0`` (``tan`` of the friction angle).
+    mu_range : (2,) float, optional
+        The friction is known only to lie in ``[lo, hi]``: ``mu`` becomes ``lo`` (closure
+        only grows with friction, so a grasp force-closure at ``lo`` is so over the range),
+        and the records also give the margins at ``hi``. It overrides ``mu``.
     count : int, optional
         Contacts sampled evenly by arc length (default 64 when ``spacing`` is not given).
     spacing : float, optional
@@ -116,6 +120,12 @@ class PlanParams:
                         grid=True)  # fmt: skip
     mu: float = _opt(0.5, "--mu", "Coulomb friction coefficient (default 0.5)", metavar="MU",
                      grid=True)  # fmt: skip
+    mu_range: tuple[float, float] | None = _opt(
+        None, "--mu-range",
+        "friction known only to lie in [LO, HI]: every grasp returned is force-closure over "
+        "the whole range (the search runs at LO), margins are reported at both ends",
+        metavar=("LO", "HI"), nargs=2, exclusive="friction",
+    )  # fmt: skip
     count: int | None = _opt(None, "--count", "number of contacts (default 64)",
                              group="contact sampling", exclusive="sampling")  # fmt: skip
     spacing: float | None = _opt(
@@ -182,6 +192,11 @@ class PlanParams:
             object.__setattr__(self, f.name, value)
         if self.count is not None and self.spacing is not None:
             raise InputError("count and spacing: give one or the other, not both")
+        if self.mu_range is not None:
+            lo, hi = self.mu_range
+            if not (_is_real(lo) and _is_real(hi) and 0 <= lo <= hi):
+                raise InputError(f"mu_range: expected 0 <= LO <= HI, got {self.mu_range!r}")
+            object.__setattr__(self, "mu", float(lo))
         if self.count is None and self.spacing is None:
             object.__setattr__(self, "count", DEFAULT_COUNT)
         if self.count is not None and self.count < self.fingers:
@@ -239,8 +254,9 @@ class PlanParams:
         if not isinstance(data, dict):
             raise InputError(f"params: expected a JSON object, got {type(data).__name__}")
         values = dict(data)
-        if values.get("center") is not None:
-            values["center"] = tuple(values["center"])
+        for name in ("center", "mu_range"):
+            if values.get(name) is not None:
+                values[name] = tuple(values[name])
         unknown = set(values) - set(_FIELDS)
         if unknown:
             raise InputError(
@@ -314,6 +330,16 @@ def _mu(name, value):
     return float(value)
 
 
+def _pair_of_mu(name, value):
+    try:
+        pair = tuple(value)
+    except TypeError:
+        raise InputError(f"{name}: expected two friction coefficients, got {value!r}") from None
+    if len(pair) != 2:
+        raise InputError(f"{name}: expected two friction coefficients LO HI, got {value!r}")
+    return (_mu(name, pair[0]), _mu(name, pair[1]))
+
+
 def _angle(name, value):
     if not (_is_real(value) and math.isfinite(value) and 0 <= value < 180):
         raise InputError(f"{name}: expected degrees in [0, 180), got {value!r}")
@@ -360,6 +386,7 @@ def _point(name, value):
 _CHECKS = {
     "fingers": _positive_int(upper=MAX_FINGERS),
     "mu": _mu,
+    "mu_range": lambda name, value: None if value is None else _pair_of_mu(name, value),
     "count": _positive_int(optional=True),
     "spacing": _length(positive=True, optional=True),
     "corner_angle": _angle,
