@@ -341,3 +341,30 @@ def test_a_friction_range_gives_grasps_that_hold_over_all_of_it():
         pg.PlanParams(mu_range=(0.6, 0.3))
     with pytest.raises(InputError, match="mu_range"):
         pg.PlanParams(mu_range=(0.1, float("inf")))
+
+
+def test_symmetric_copies_of_better_grasps_are_left_out():
+    from planargrasp.ranking import drop_images
+    from planargrasp.shape import symmetries
+
+    star = pg.load(bundled("star.wkt"))
+    turns = symmetries(star)
+    assert len(turns) == 9  # 4 rotations and 5 mirrors of a five-pointed star
+    assert len(symmetries(pg.load(bundled("l-shape.wkt")))) == 0
+    plain = plan(star, count=40, top=2000)  # deep enough an order for five distinct ones
+    kept = plan(star, count=40, top=5, drop_symmetric=True)
+    spacing = float(np.sum(plain.contacts.ring_length)) / 40
+    # The kept grasps are the first of the plain order that are no image of a kept one.
+    expect = drop_images(plain.grasps.indices, np.arange(len(plain.grasps)),
+                         plain.contacts.points, turns, spacing)[:5]  # fmt: skip
+    np.testing.assert_array_equal(kept.grasps.indices, plain.grasps.indices[expect])
+    assert len(expect) < len(plain.grasps)  # some plain grasps were images
+    # No kept grasp is an image of another under any symmetry.
+    g = kept.grasps.points
+    for a in range(5):
+        for b in range(a + 1, 5):
+            for t in turns:
+                img = g[a] @ t[:, :2].T + t[:, 2]
+                d = np.hypot(*(img[:, None] - g[b][None]).transpose(2, 0, 1))
+                assert max(d.min(0).max(), d.min(1).max()) > spacing
+    assert kept.params.drop_symmetric and kept.params.key != plain.params.replace(top=5).key

@@ -82,6 +82,10 @@ class PlanParams:
         No two contact points of a grasp closer than this (straight line).
     diversity : float, default 0
         No two returned grasps whose contacts all lie within this distance along the boundary.
+    drop_symmetric : bool, default False
+        Leave out grasps that are images of a better one under a rotation symmetry of the
+        part (:func:`planargrasp.shape.symmetries`): an image lands within one mean contact
+        spacing of the better grasp's contacts (:func:`planargrasp.ranking.drop_images`).
     check_access : bool, default False
         Drop contacts a finger cannot reach along the normal from outside.
     approach_length : float, optional
@@ -160,6 +164,11 @@ class PlanParams:
         0.0, "--diversity",
         "no two returned grasps whose contacts all lie within D of each other along the "
         "boundary (shape units)", metavar="D",
+    )  # fmt: skip
+    drop_symmetric: bool = _opt(
+        False, "--drop-symmetric",
+        "leave out grasps that are images of a better one under a rotation symmetry of the "
+        "part (found from the outline; images within one contact spacing count)",
     )  # fmt: skip
     check_access: bool = _opt(
         False, "--check-access", "drop contacts a finger cannot reach along the normal from "
@@ -397,6 +406,7 @@ _CHECKS = {
     "min_separation": _length(),
     "diversity": _length(),
     "check_access": _flag,
+    "drop_symmetric": _flag,
     "approach_length": _length(positive=True, optional=True),
     "budget": _positive_int(optional=True),
     "seed": _seed,

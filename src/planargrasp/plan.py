@@ -18,7 +18,7 @@ from planargrasp.contacts import Contacts, sample_contacts
 from planargrasp.errors import InputError
 from planargrasp.params import PlanParams
 from planargrasp.results import Distribution, Grasps, Plan, SearchStats
-from planargrasp.shape import Shape, load, require_single_part
+from planargrasp.shape import Shape, load, require_single_part, symmetries
 
 __all__ = ["plan", "reachable"]
 
@@ -181,7 +181,13 @@ def plan(
 
     fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, p.fingers), np.int32)
     fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
-    chosen, scored, complete = _rank(p, table, work, fc_idx, fc_eps)
+    images = None
+    if p.drop_symmetric and shape is not None:
+        turns = symmetries(shape)
+        if len(turns):
+            spacing = float(np.sum(contacts.ring_length)) / max(len(contacts), 1)
+            images = (turns, spacing)
+    chosen, scored, complete = _rank(p, table, work, fc_idx, fc_eps, images)
     best = fc_idx[chosen]
     # Final margins from what the search computed; only the G winners get what it did not.
     known = _known(p.method, len(best))
@@ -304,7 +310,7 @@ def _positive(value, name, zero=False):
     return int(value)
 
 
-def _rank(p, table, contacts, fc_idx, fc_eps):
+def _rank(p, table, contacts, fc_idx, fc_eps, images=None):
     """Positions into ``fc_idx`` of the top grasps, and the margins scored on the way.
 
     Returns
@@ -317,8 +323,9 @@ def _rank(p, table, contacts, fc_idx, fc_eps):
         Whether ``scored`` covers every force-closure grasp.
     """
     points, normals = contacts.points, contacts.normals
-    # Rank only as deep as needed: the top k, or more while diversity filtering needs them.
-    limit = p.top if p.diversity <= 0 else max(8 * p.top, 256)
+    # Rank only as deep as needed: the top k, or more while the filters need them.
+    filtered = p.diversity > 0 or images is not None
+    limit = max(8 * p.top, 256) if filtered else p.top
     while True:
         if p.rank_by == "min_friction":
             # Score only a pool that provably holds the `limit` grasps of least friction.
@@ -335,6 +342,8 @@ def _rank(p, table, contacts, fc_idx, fc_eps):
             sub = ranking.rank_order(fc_idx[pool], {p.rank_by: values}, p.rank_by, limit=limit)
             order = pool[sub]
             complete = len(pool) == len(fc_idx)
+        if images is not None:  # images of better grasps under the part's symmetries
+            order = ranking.drop_images(fc_idx, order, points, *images)
         chosen = ranking.select_diverse(fc_idx, order, contacts, p.top, p.diversity)
         if len(chosen) == p.top or complete:
             break

@@ -8,7 +8,7 @@ import numpy as np
 
 from planargrasp.contacts import Contacts, boundary_distance
 
-__all__ = ["RankBy", "RANK_KEYS", "rank_order", "select_diverse"]
+__all__ = ["RankBy", "RANK_KEYS", "rank_order", "select_diverse", "drop_images"]
 
 RankBy = Literal["epsilon", "epsilon_linf", "min_friction"]
 
@@ -108,3 +108,54 @@ def select_diverse(
         picked.append(int(pos))
         chosen = np.vstack([chosen, row])
     return np.array(picked, dtype=np.int64)
+
+
+def drop_images(
+    indices: np.ndarray, order: np.ndarray, points: np.ndarray, transforms, tolerance: float
+) -> np.ndarray:
+    """Leave out, in ``order``, every grasp that is an image of a better one kept.
+
+    Parameters
+    ----------
+    indices : (F, m) int
+        Contact sets.
+    order : (P,) int
+        Ranking, best first (a prefix of it is enough).
+    points : (N, 2) float
+        The contact points the indices refer to.
+    transforms : (S, 2, 3) float
+        Maps ``x -> A x + b`` (a part's symmetries; include the identity to also drop grasps
+        that are near copies of a kept one in the plane).
+    tolerance : float
+        Grasp ``g`` is an image of grasp ``h`` under ``T`` when every contact of ``T(g)`` lies
+        within ``tolerance`` of a contact of ``h`` and back (a Hausdorff distance in the plane).
+
+    Returns
+    -------
+    (G,) int
+        The positions of ``order`` that are kept, best first.
+
+    Examples
+    --------
+    >>> pts = np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]])
+    >>> half_turn = np.array([[[-1.0, 0, 0], [0, -1, 0]]])
+    >>> drop_images(np.array([[0, 2], [1, 3], [0, 1]]), np.arange(3), pts, half_turn, 1e-9)
+    array([0, 2])
+    """
+    transforms = np.asarray(transforms, dtype=float).reshape(-1, 2, 3)
+    if not len(transforms):
+        return np.asarray(order, dtype=np.int64)
+    kept: list[int] = []
+    images = np.zeros((0, indices.shape[1], 2))  # every transform of every kept grasp
+    for pos in np.asarray(order):
+        p = points[indices[pos]]  # (m, 2)
+        if len(images):
+            d = np.hypot(*(p[None, :, None, :] - images[:, None, :, :]).transpose(3, 0, 1, 2))
+            hausdorff = np.maximum(d.min(axis=2).max(axis=1), d.min(axis=1).max(axis=1))
+            if (hausdorff <= tolerance).any():
+                continue
+        kept.append(int(pos))
+        q = points[indices[pos]]
+        new = np.einsum("sij,mj->smi", transforms[:, :, :2], q) + transforms[:, None, :, 2]
+        images = np.concatenate([images, new])
+    return np.array(kept, dtype=np.int64)

@@ -38,7 +38,16 @@ from planargrasp.errors import (
     UnknownFormatError,
 )
 
-__all__ = ["Shape", "load", "split_parts", "unit_name", "FORMATS", "MM_PER_UNIT", "UNIT_ALIASES"]
+__all__ = [
+    "Shape",
+    "load",
+    "split_parts",
+    "symmetries",
+    "unit_name",
+    "FORMATS",
+    "MM_PER_UNIT",
+    "UNIT_ALIASES",
+]
 
 #: Millimetres per unit for the length units planargrasp converts between.
 MM_PER_UNIT = {
@@ -204,6 +213,68 @@ class Shape:
     def _repr_svg_(self) -> str:
         """Return the outline as SVG, for notebooks (shapely draws it)."""
         return self.geometry._repr_svg_()
+
+
+#: Most rotational order tried when looking for a part's symmetries.
+MAX_SYMMETRY_ORDER = 72
+
+
+def symmetries(shape: Shape, *, tol: float = 1e-4) -> np.ndarray:
+    """Return the rotations about the centroid and mirrors through it that map a part onto itself.
+
+    Parameters
+    ----------
+    shape : Shape
+    tol : float, default 1e-4
+        A rotation is a symmetry when the area of the symmetric difference between the
+        rotated outline and the outline is at most ``tol`` times the area (curves flattened
+        into chords are symmetric only to about that).
+
+    Returns
+    -------
+    (S, 2, 3) float
+        Affine maps ``x -> A x + b``, the identity left out: the rotations by ``2 pi k / n``
+        (``n`` up to :data:`MAX_SYMMETRY_ORDER`; the largest ``n`` that fits gives them all),
+        then the mirrors.
+
+    Examples
+    --------
+    >>> square = load([(0, 0), (2, 0), (2, 2), (0, 2)])
+    >>> len(symmetries(square))  # 3 rotations, 4 mirrors
+    7
+    """
+    c = shape.centroid
+    geometry = shape.geometry
+
+    def fits(matrix):
+        moved = affinity.affine_transform(geometry, [*matrix.ravel(), *(c - matrix @ c)])
+        return shapely.symmetric_difference(moved, geometry).area <= tol * shape.area
+
+    out = []
+    for n in range(MAX_SYMMETRY_ORDER, 1, -1):
+        a = 2 * math.pi / n
+        if fits(np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])):
+            for k in range(1, n):
+                a = 2 * math.pi * k / n
+                out.append(np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]]))
+            break
+    # A mirror axis through the centroid maps the farthest vertices onto themselves: it runs
+    # through one of them or halfway between two neighbours (by angle).
+    xy = shapely.get_coordinates(geometry.boundary) - c
+    radius = np.hypot(xy[:, 0], xy[:, 1])
+    far = np.unique(np.round(np.arctan2(*xy[radius >= radius.max() * (1 - 1e-6)].T[::-1]), 9))
+    wrap = np.where(np.arange(len(far)) == len(far) - 1, 2 * np.pi, 0.0)
+    halves = (far + np.roll(far, -1) + wrap) / 2
+    seen: list[float] = []
+    for theta in np.concatenate([far, halves])[:4 * MAX_SYMMETRY_ORDER]:
+        t = float(theta % np.pi)
+        if any(abs(t - u) < 1e-6 or abs(abs(t - u) - np.pi) < 1e-6 for u in seen):
+            continue
+        seen.append(t)
+        mirror = np.array([[math.cos(2 * t), math.sin(2 * t)], [math.sin(2 * t), -math.cos(2 * t)]])
+        if fits(mirror):
+            out.append(mirror)
+    return np.array([np.column_stack([m, c - m @ c]) for m in out]).reshape(-1, 2, 3)
 
 
 def split_parts(shape: Shape) -> tuple[Shape, ...]:
