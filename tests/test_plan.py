@@ -368,3 +368,15 @@ def test_symmetric_copies_of_better_grasps_are_left_out():
                 d = np.hypot(*(img[:, None] - g[b][None]).transpose(2, 0, 1))
                 assert max(d.min(0).max(), d.min(1).max()) > spacing
     assert kept.params.drop_symmetric and kept.params.key != plain.params.replace(top=5).key
+
+
+def test_plane_diversity_keeps_grasps_apart_in_the_plane():
+    result = plan(bundled("star.wkt"), count=40, top=5, plane_diversity=6.0)
+    g = result.grasps.points
+    for a in range(len(g)):
+        for b in range(a + 1, len(g)):
+            d = np.hypot(*(g[a][:, None] - g[b][None]).transpose(2, 0, 1))
+            assert max(d.min(0).max(), d.min(1).max()) > 6.0
+    plain = plan(bundled("star.wkt"), count=40, top=5)
+    assert result.grasps.epsilon[0] == plain.grasps.epsilon[0]  # the best is always kept
+    assert not np.array_equal(result.grasps.indices, plain.grasps.indices)

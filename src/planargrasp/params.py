@@ -82,6 +82,10 @@ class PlanParams:
         No two contact points of a grasp closer than this (straight line).
     diversity : float, default 0
         No two returned grasps whose contacts all lie within this distance along the boundary.
+    plane_diversity : float, default 0
+        No two returned grasps whose contacts all lie within this distance of each other in
+        the plane (a Hausdorff distance, straight line), where ``diversity`` measures along
+        the boundary.
     drop_symmetric : bool, default False
         Leave out grasps that are images of a better one under a rotation symmetry of the
         part (:func:`planargrasp.shape.symmetries`): an image lands within one mean contact
@@ -164,6 +168,11 @@ class PlanParams:
         0.0, "--diversity",
         "no two returned grasps whose contacts all lie within D of each other along the "
         "boundary (shape units)", metavar="D",
+    )  # fmt: skip
+    plane_diversity: float = _opt(
+        0.0, "--plane-diversity",
+        "no two returned grasps whose contacts all lie within D of each other in the plane "
+        "(straight line, shape units)", metavar="D",
     )  # fmt: skip
     drop_symmetric: bool = _opt(
         False, "--drop-symmetric",
@@ -407,6 +416,7 @@ _CHECKS = {
     "diversity": _length(),
     "check_access": _flag,
     "drop_symmetric": _flag,
+    "plane_diversity": _length(),
     "approach_length": _length(positive=True, optional=True),
     "budget": _positive_int(optional=True),
     "seed": _seed,

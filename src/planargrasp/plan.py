@@ -181,12 +181,14 @@ def plan(
 
     fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, p.fingers), np.int32)
     fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
-    images = None
+    images = []  # (transforms, tolerance): drop images of better grasps under them
+    if p.plane_diversity > 0:
+        images.append((np.array([[[1.0, 0, 0], [0, 1.0, 0]]]), p.plane_diversity))
     if p.drop_symmetric and shape is not None:
         turns = symmetries(shape)
         if len(turns):
             spacing = float(np.sum(contacts.ring_length)) / max(len(contacts), 1)
-            images = (turns, spacing)
+            images.append((turns, spacing))
     chosen, scored, complete = _rank(p, table, work, fc_idx, fc_eps, images)
     best = fc_idx[chosen]
     # Final margins from what the search computed; only the G winners get what it did not.
@@ -310,7 +312,7 @@ def _positive(value, name, zero=False):
     return int(value)
 
 
-def _rank(p, table, contacts, fc_idx, fc_eps, images=None):
+def _rank(p, table, contacts, fc_idx, fc_eps, images=()):
     """Positions into ``fc_idx`` of the top grasps, and the margins scored on the way.
 
     Returns
@@ -324,7 +326,7 @@ def _rank(p, table, contacts, fc_idx, fc_eps, images=None):
     """
     points, normals = contacts.points, contacts.normals
     # Rank only as deep as needed: the top k, or more while the filters need them.
-    filtered = p.diversity > 0 or images is not None
+    filtered = p.diversity > 0 or bool(images)
     limit = max(8 * p.top, 256) if filtered else p.top
     while True:
         if p.rank_by == "min_friction":
@@ -342,8 +344,8 @@ def _rank(p, table, contacts, fc_idx, fc_eps, images=None):
             sub = ranking.rank_order(fc_idx[pool], {p.rank_by: values}, p.rank_by, limit=limit)
             order = pool[sub]
             complete = len(pool) == len(fc_idx)
-        if images is not None:  # images of better grasps under the part's symmetries
-            order = ranking.drop_images(fc_idx, order, points, *images)
+        for transforms, tolerance in images:  # near copies in the plane, symmetric images
+            order = ranking.drop_images(fc_idx, order, points, transforms, tolerance)
         chosen = ranking.select_diverse(fc_idx, order, contacts, p.top, p.diversity)
         if len(chosen) == p.top or complete:
             break
