@@ -699,3 +699,19 @@ def test_centre_and_hidden_lines_are_never_part_edges(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert pg.load(path).area == 6000
+
+
+def test_extension_lines_near_the_part_are_not_a_lost_outline(tmp_path):
+    """Open lines that nearly meet but close nothing bigger (hand-drawn dimension extension
+    lines beyond the part) are reported, never refused."""
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    msp = doc.modelspace()
+    msp.add_lwpolyline([(0, 0), (100, 0), (100, 60), (0, 60)], close=True)
+    msp.add_line((101, 0), (130, 0))  # extension lines, out to the right
+    msp.add_line((101, 60), (130, 60))
+    msp.add_line((130.5, 0), (130.5, 60))  # the dimension line, 0.5 short of both
+    path = tmp_path / "dims.dxf"
+    doc.saveas(path)
+    with pytest.warns(PlanarGraspWarning, match="nearly meet"):
+        assert pg.load(path).area == 6000  # joined, the gaps would close no larger outline

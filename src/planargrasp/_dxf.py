@@ -246,7 +246,7 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
             "join_tolerance= (--join-tolerance) joins wider gaps)",
         )
     _check_degenerate(source, degenerate, geometry, size)
-    _report_open_ends(source, lines, _join(size, join_tolerance), geometry)
+    _report_open_ends(source, lines, _join(size, join_tolerance), geometry, size)
     _report_crossing_lines(source, lines, layers_of, _join(size, join_tolerance), geometry, size)
     return geometry, unit_name, mm_per_unit
 
@@ -298,11 +298,12 @@ def _join(size, join_tolerance) -> float:
 NEAR_GAP_FACTOR = 100.0
 
 
-def _report_open_ends(source, lines, tol, geometry) -> None:
+def _report_open_ends(source, lines, tol, geometry, size) -> None:
     """Report curve ends that nearly meet another end: an outline left open was dropped.
 
-    Refuse when that open linework reaches beyond the region that is left: it was most
-    likely the part's outline, and the rest (its holes) would be a confidently wrong part.
+    Refuse when joining those gaps closes a region markedly larger than what is left and
+    holding it: the gaps were in the part's outline, and the rest (its holes) would be a
+    confidently wrong part.
     """
     pieces = [p for p in lines if len(p) >= 2 and np.any(p[0] != p[-1])]
     if len(pieces) < 1 or tol <= 0:
@@ -313,20 +314,18 @@ def _report_open_ends(source, lines, tol, geometry) -> None:
     if not near.any():
         return
     gap = float(dist[near, 1].max())
-    owners = np.flatnonzero(near.reshape(-1, 2).any(axis=1))
-    open_pts = np.concatenate([pieces[i] for i in owners])
-    x0, y0, x1, y1 = geometry.bounds
-    outside = (
-        (open_pts[:, 0] < x0 - tol).any() or (open_pts[:, 0] > x1 + tol).any()
-        or (open_pts[:, 1] < y0 - tol).any() or (open_pts[:, 1] > y1 + tol).any()
+    # The signature of a lost outline: joined, the gaps close a region that holds what is
+    # left (its holes, or a part of it) and is markedly larger.
+    joined = region_from_lines(lines, size=size, join_tolerance=1.5 * gap)
+    outer = shapely.union_all(
+        [shapely.Polygon(p.exterior) for p in getattr(joined, "geoms", [joined]) if not p.is_empty]
     )  # fmt: skip
-    if outside:
+    if joined.area > 1.5 * geometry.area and outer.buffer(tol).contains(geometry):
         raise GeometryError(
             source,
             f"an outline does not close (its ends are up to {gap:.3g} drawing units apart, "
-            f"over the join tolerance {tol:.3g}) and reaches beyond what is left, which would "
-            f"be its holes: refusing; join_tolerance={gap * 1.5:.3g} (--join-tolerance) "
-            "closes it",
+            f"over the join tolerance {tol:.3g}): what is left would be its holes, refusing; "
+            f"join_tolerance={gap * 1.5:.3g} (--join-tolerance) closes it",
         )
     warnings.warn(
         f"{source}: {int(near.sum())} curve ends nearly meet (gaps up to {gap:.3g} drawing "
