@@ -628,3 +628,28 @@ def test_normal_tolerance_is_tight_for_antipodal_fingers():
     assert force_closure(p, _rotate(n, np.full(2, tol * 0.999)), mu)
     assert not force_closure(p, _rotate(n, np.full(2, tol * 1.001)), mu)
     assert normal_tolerance(0.3, 0.5) == 0.0 and normal_tolerance(0.3, np.inf) == 0.0
+
+
+def test_friction_probability_matches_monte_carlo_with_the_exact_kernel():
+    """1 - F(min_friction) against sampled frictions decided one by one (Wilson 99.9 %)."""
+    from planargrasp.closure import friction_probability
+
+    rng = np.random.default_rng(7)
+    pts, nrm = ellipse(30)
+    sets = np.array(list(combinations(range(30), 3)))[::37][:12]
+    mf = min_friction(pts[sets], nrm[sets])
+    mu, sigma, n = 0.2, 0.15, 4000
+    p = friction_probability(mf, mu, sigma)
+    draws = rng.normal(mu, sigma, size=4 * n)
+    draws = draws[draws >= 0][:n]  # the truncated normal
+    z = 3.29
+    for k, row in enumerate(sets):
+        many_p = np.broadcast_to(pts[row], (n, 3, 2))
+        many_n = np.broadcast_to(nrm[row], (n, 3, 2))
+        fc = force_closure(many_p, many_n, draws)
+        phat = fc.mean()
+        centre = (phat + z * z / (2 * n)) / (1 + z * z / n)
+        half = z * np.sqrt(phat * (1 - phat) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+        assert centre - half - 1e-9 <= p[k] <= centre + half + 1e-9, (k, p[k], phat)
+    assert friction_probability(0.1, 0.2, 0.0) == 1.0 and friction_probability(0.3, 0.2, 0) == 0
+    assert float(friction_probability(0.0, 0.2, 0.1)) == 1.0

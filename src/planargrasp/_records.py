@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from planargrasp.closure import epsilon, normal_tolerance
+from planargrasp.closure import epsilon, friction_probability, normal_tolerance
 from planargrasp.contacts import Contacts
 from planargrasp.errors import InputError
 from planargrasp.params import PlanParams
@@ -190,9 +190,14 @@ def plan_record(plan) -> dict:
     """Return the record of a plan: everything but the all-force-closure arrays.
 
     With a friction range (``params.mu_range``) each grasp also has its margins at the top
-    of the range, ``epsilon_at_mu_high`` and ``epsilon_linf_at_mu_high`` (derived).
+    of the range, ``epsilon_at_mu_high`` and ``epsilon_linf_at_mu_high``; with a friction
+    spread (``params.mu_sigma``) its probability of closure ``pfc_friction`` (derived).
     """
     grasps = grasp_records(plan.grasps, plan.contacts, plan.params.mu)
+    if plan.params.mu_sigma is not None:
+        pfc = friction_probability(plan.grasps.min_friction, plan.params.mu, plan.params.mu_sigma)
+        for record, value in zip(grasps, pfc, strict=True):
+            record["pfc_friction"] = float(value)
     if plan.params.mu_range is not None and len(plan.grasps):
         g, hi = plan.grasps, plan.params.mu_range[1]
         kw = {"center": plan.center, "torque_scale": plan.torque_scale}

@@ -41,6 +41,7 @@ __all__ = [
     "epsilon_indices",
     "force_closure",
     "force_closure_indices",
+    "friction_probability",
     "min_friction",
     "normal_tolerance",
     "prepare",
@@ -1535,6 +1536,42 @@ def normal_tolerance(mu, min_friction):
     with np.errstate(invalid="ignore"):
         tol = np.degrees(np.arctan(mu) - np.arctan(mf))
     return np.where(np.isfinite(tol) & (mf < mu), np.maximum(tol, 0.0), 0.0)
+
+
+def friction_probability(min_friction, mu, sigma):
+    """Probability of force closure when only the friction is uncertain, in closed form.
+
+    Parameters
+    ----------
+    min_friction : (...) float
+        Least friction of the grasps (:func:`min_friction`).
+    mu : float
+        Mean of the friction coefficient.
+    sigma : float
+        Its standard deviation; the coefficient is normal, truncated to ``mu >= 0``.
+
+    Returns
+    -------
+    (...) float
+        ``P(mu' > min_friction | mu' >= 0)``: closure holds exactly for every friction above
+        the least one, so this is ``1 - F(min_friction)`` for the truncated normal ``F``, no
+        sampling. ``sigma = 0`` gives 1 where ``min_friction < mu`` and 0 elsewhere.
+
+    Examples
+    --------
+    >>> round(float(friction_probability(0.5, 0.5, 0.1)), 6)  # half the mass above the mean
+    0.5
+    >>> float(friction_probability(0.9, 0.5, 0.0))  # no spread: above the mean, never
+    0.0
+    """
+    from scipy.special import ndtr
+
+    mf = np.asarray(min_friction, dtype=float)
+    if sigma == 0:
+        return (mf < mu).astype(float)
+    above = ndtr((mu - mf) / sigma)  # P(mu' > mf) for the untruncated normal
+    kept = ndtr(mu / sigma)  # P(mu' >= 0)
+    return np.where(mf <= 0, 1.0, np.minimum(above / kept, 1.0))
 
 
 def min_friction(points, normals, *, chunk: int = 4096):

@@ -63,6 +63,10 @@ class PlanParams:
         The friction is known only to lie in ``[lo, hi]``: ``mu`` becomes ``lo`` (closure
         only grows with friction, so a grasp force-closure at ``lo`` is so over the range),
         and the records also give the margins at ``hi``. It overrides ``mu``.
+    mu_sigma : float, optional
+        Standard deviation of the friction coefficient (normal about ``mu``, truncated at 0):
+        records then give each grasp's probability of closure over it, ``pfc_friction``
+        (:func:`planargrasp.closure.friction_probability`, exact).
     count : int, optional
         Contacts sampled evenly by arc length (default 64 when ``spacing`` is not given).
     spacing : float, optional
@@ -133,6 +137,11 @@ class PlanParams:
         "friction known only to lie in [LO, HI]: every grasp returned is force-closure over "
         "the whole range (the search runs at LO), margins are reported at both ends",
         metavar=("LO", "HI"), nargs=2, exclusive="friction",
+    )  # fmt: skip
+    mu_sigma: float | None = _opt(
+        None, "--mu-sigma",
+        "standard deviation of the friction coefficient: every grasp record gets its "
+        "probability of closure over it (exact: 1 - F(least friction))", metavar="S",
     )  # fmt: skip
     count: int | None = _opt(None, "--count", "number of contacts (default 64)",
                              group="contact sampling", exclusive="sampling")  # fmt: skip
@@ -405,6 +414,7 @@ _CHECKS = {
     "fingers": _positive_int(upper=MAX_FINGERS),
     "mu": _mu,
     "mu_range": lambda name, value: None if value is None else _pair_of_mu(name, value),
+    "mu_sigma": _length(optional=True),
     "count": _positive_int(optional=True),
     "spacing": _length(positive=True, optional=True),
     "corner_angle": _angle,
