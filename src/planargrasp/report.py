@@ -240,6 +240,12 @@ def _grasp_page(plan, fig, k, *, count, rng):
         f"{_fmt(float(g.epsilon_linf[k]))}   least mu for closure = "
         f"{_fmt(float(g.min_friction[k]))}   plan mu = {_fmt(plan.params.mu)}"
     )
+    if plan.params.mu_range is not None:
+        lo, hi = plan.params.mu_range
+        e_hi = float(closure.epsilon(g.points[k], g.normals[k], hi, center=plan.center,
+                                     torque_scale=plan.torque_scale))  # fmt: skip
+        rows.append(f"friction range [{lo:.4g}, {hi:.4g}]: force-closure over all of it; "
+                    f"epsilon (L1) at {hi:.4g} = {_fmt(e_hi)}")  # fmt: skip
     tol = float(closure.normal_tolerance(plan.params.mu, g.min_friction[k]))
     rows.append(
         f"tolerances: closure holds for every mu > {_fmt(float(g.min_friction[k]))} and for any "

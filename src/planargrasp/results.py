@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planargrasp import _records
+from planargrasp import _records, closure
 from planargrasp._arrays import FrozenMap, readonly
 from planargrasp._version import __version__
 from planargrasp.contacts import Contacts
@@ -302,8 +302,6 @@ class Plan:
             ``force_closure``, ``epsilon``, ``epsilon_linf``, ``min_friction``: what the plan
             reports for its own grasps, so that the numbers compare.
         """
-        from planargrasp import closure
-
         kw = {"center": self.center, "torque_scale": self.torque_scale}
         mu = self.params.mu
         return {
