@@ -27,17 +27,20 @@ bit-identical.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 from functools import cache
 from itertools import combinations
 from typing import Literal
 
 import numpy as np
 
+from planargrasp._exact import IntWrenches
 from planargrasp.errors import InputError
 
 __all__ = [
     "ContactTable",
     "epsilon",
+    "exact_sign_count",
     "epsilon_indices",
     "force_closure",
     "force_closure_indices",
@@ -132,8 +135,11 @@ def _as_scale(torque_scale):
 def _contact_wrenches(px, py, nx, ny, mu, cx, cy, rho):
     """Primitive wrenches of contacts given as component arrays (any common shape).
 
-    Returns ``((w1x, w1y, w1t), (w2x, w2y, w2t), M)`` where ``M`` is the largest absolute
-    component of the two wrenches (the magnitude used by the determinant tolerance).
+    Returns ``((w1x, w1y, w1t), (w2x, w2y, w2t), M)`` where ``M`` bounds the absolute-value
+    polynomial of every component (``|n_x| + mu |n_y|``, ``|n_y| + mu |n_x|`` and
+    ``(|r_x| (|n_y| + mu |n_x|) + |r_y| (|n_x| + mu |n_y|)) / rho``), the magnitude of the
+    determinant error bound (see :func:`_det_bits`). ``M`` is ``inf`` for a contact with an
+    input outside the filter's safe range, so that its signs are always computed exactly.
     """
     tx, ty = -ny, nx
     f1x, f1y = nx + mu * tx, ny + mu * ty
@@ -141,10 +147,67 @@ def _contact_wrenches(px, py, nx, ny, mu, cx, cy, rho):
     rx, ry = px - cx, py - cy
     t1 = (rx * f1y - ry * f1x) / rho
     t2 = (rx * f2y - ry * f2x) / rho
-    mag = np.maximum.reduce(
-        [np.abs(f1x), np.abs(f1y), np.abs(t1), np.abs(f2x), np.abs(f2y), np.abs(t2)]
-    )
+    if not _FILTER[0]:  # the tolerance of versions up to 0.2 (kept for the benchmarks)
+        mag = np.maximum.reduce(
+            [np.abs(f1x), np.abs(f1y), np.abs(t1), np.abs(f2x), np.abs(f2y), np.abs(t2)]
+        )
+        return (f1x, f1y, t1), (f2x, f2y, t2), mag
+    ax, ay = np.abs(nx), np.abs(ny)
+    fxa, fya = ax + mu * ay, ay + mu * ax
+    mag = np.maximum(np.maximum(fxa, fya), (np.abs(rx) * fya + np.abs(ry) * fxa) / rho)
+    safe = _in_range(nx) & _in_range(ny) & _in_range(rx) & _in_range(ry) & _in_range(mu)
+    safe &= _in_range(rho) & (rho != 0)
+    if not np.all(safe):
+        mag = np.where(safe, mag, np.inf)
     return (f1x, f1y, t1), (f2x, f2y, t2), mag
+
+
+#: Non-zero inputs of the determinant filter (normal and lever-arm components, mu, rho) must
+#: lie in ``[2**-100, 2**100]`` in magnitude: then no intermediate value of a determinant
+#: underflows or overflows and the error bound of :func:`_det_bits` holds; other contacts are
+#: decided exactly throughout.
+_SAFE_LO, _SAFE_HI = 2.0**-100, 2.0**100
+
+#: ``[True]``: the exact path (filter and fallback); ``[False]``: the tolerance of versions up
+#: to 0.2, for the benchmarks' same-run baseline only (``_set_filter``).
+_FILTER = [True]
+
+
+#: Exact signs computed by the fallback since the module was imported (``exact_sign_count``).
+_EXACT_COUNT = [0]
+
+
+def _note_exact(ints):
+    _EXACT_COUNT[0] += ints.count
+    ints.count = 0
+
+
+def exact_sign_count() -> int:
+    """Return how many signs the exact fallback has computed since import (a diagnostic).
+
+    Every determinant sign is first evaluated in floating point with a rigorous error bound;
+    only signs the bound cannot separate from zero (exact zeros of marginal and symmetric
+    configurations, near-degenerate ones, contacts outside the filter's safe range) are
+    recomputed exactly. The benchmarks print this count.
+
+    Examples
+    --------
+    >>> before = exact_sign_count()
+    >>> _ = force_closure([[1, 0], [-1, 0]], [[-1, 0], [1, 0]], 0.0)  # every sign is zero
+    >>> exact_sign_count() > before
+    True
+    """
+    return _EXACT_COUNT[0]
+
+
+def _set_filter(enabled: bool) -> None:
+    """Select the exact path (True, the default) or the old tolerance path (benchmarks)."""
+    _FILTER[0] = bool(enabled)
+
+
+def _in_range(x):
+    a = np.abs(x)
+    return (a == 0) | ((a >= _SAFE_LO) & (a <= _SAFE_HI))
 
 
 def _cross(a, b):
@@ -161,6 +224,32 @@ _U8 = np.uint8
 def _bits(d, tol):
     """Sign of ``d`` as two bits: 1 if ``d > tol``, 2 if ``d < -tol``, 0 if ``|d| <= tol``."""
     return (d > tol).view(_U8) | ((d < -tol).view(_U8) << _U8(1))
+
+
+def _det_bits(d, tol, ex, edges):
+    """Sign bits (as :func:`_bits`) of a determinant, exact where the filter is not sure.
+
+    ``d`` is the floating-point value of ``det(w_a, w_b, w_c)`` and ``tol`` its error bound;
+    where ``|d| <= tol`` the sign is recomputed exactly. ``ex = (ints, ra, rb, rc[, keep])``:
+    the :class:`~planargrasp._exact.IntWrenches` of the rows, the row of each wrench
+    (arrays broadcastable to the shape of ``d``) and optionally a mask of the entries that
+    are ever read (the others keep their filter bits); ``edges = (ea, eb, ec)``. Without
+    ``ex`` the bits are the filter's (zero where unsure).
+    """
+    b = _bits(d, tol)
+    if ex is None or not _FILTER[0]:
+        return b
+    unc = b == 0
+    if len(ex) > 4:
+        unc &= ex[4]
+    if not unc.any():
+        return b
+    b = np.array(np.broadcast_to(b, unc.shape))
+    at = np.nonzero(unc)
+    rows = [np.broadcast_to(r, unc.shape)[at] for r in ex[1:4]]
+    sg = ex[0].det_sign(rows[0], edges[0], rows[1], edges[1], rows[2], edges[2])
+    b[at] = (sg > 0).view(_U8) | ((sg < 0).view(_U8) << _U8(1))
+    return b
 
 
 def _swap(b):
@@ -204,14 +293,17 @@ def _code_masks():
 _CODE_POS, _CODE_NEG = _code_masks()
 
 
-def _pair_part(wi, wj):
+def _pair_part(wi, wj, ex=None, track=None):
     """Compute the determinant signs that depend on the two contacts ``i < j`` only.
 
     ``wi = (wi1, wi2, Mi)`` as returned by :func:`_contact_wrenches`. Returns ``code``
     (uint16: bits 0-7 the four cross pairs ``(i_a, j_b)`` against the other edge of ``i`` and
     of ``j``, bits 8-9 the self pair of ``i`` against ``j``'s edges, bits 10-11 the self pair
     of ``j`` against ``i``'s edges), the four cross products ``u[a][b] = w_ia x w_jb`` and the
-    tolerance factor ``64 eps Mi Mj``.
+    error-bound factor ``64 eps Mi Mj``. ``ex = (ints, ri, rj)`` gives the exact fallback
+    (the rows of ``i`` and ``j``, see :func:`_det_bits`). ``track``: a bool array ``(K,)``
+    set where a sign is unknown (the filter was not sure and ``ex`` is not given), or
+    ``"code"`` to return a fourth value, the code with both bits set for each unknown sign.
     """
     wi1, wi2, mi = wi
     wj1, wj2, mj = wj
@@ -220,29 +312,65 @@ def _pair_part(wi, wj):
     ti = tij * mi
     tj = tij * mj
     u = [[_cross(wi1, wj1), _cross(wi1, wj2)], [_cross(wi2, wj1), _cross(wi2, wj2)]]
+    if ex is not None:
+        ints, ri, rj = ex[:3]
+        ea = (ints, ri, ri, rj, *ex[3:])
+        eb = (ints, ri, rj, rj, *ex[3:])
+    else:
+        ea = eb = None
     dets = (
-        (_dot(ui, wj1), ti, 0),  # A_1 = det(i1, i2, j1)
-        (_dot(ui, wj2), ti, 1),  # A_2 = det(i1, i2, j2)
-        (_dot(u[0][0], wj2), tj, 2),  # B_1 = det(i1, j1, j2)
-        (_dot(u[1][0], wj2), tj, 3),  # B_2 = det(i2, j1, j2)
+        (_dot(ui, wj1), ti, 0, ea, (0, 1, 0)),  # A_1 = det(i1, i2, j1)
+        (_dot(ui, wj2), ti, 1, ea, (0, 1, 1)),  # A_2 = det(i1, i2, j2)
+        (_dot(u[0][0], wj2), tj, 2, eb, (0, 0, 1)),  # B_1 = det(i1, j1, j2)
+        (_dot(u[1][0], wj2), tj, 3, eb, (1, 0, 1)),  # B_2 = det(i2, j1, j2)
     )
     code = None
-    for d, t, n in dets:
-        for bit, mask in ((d > t, _CODE_POS[n]), (d < -t, _CODE_NEG[n])):
-            c = bit.view(_U8) * mask
-            code = c if code is None else np.bitwise_or(code, c, out=code)
+    unknown = None
+    for d, t, n, e, edges in dets:
+        b = _det_bits(d, t, e, edges)
+        c = (b & _U8(1)) * _CODE_POS[n] | (b >> _U8(1)) * _CODE_NEG[n]
+        code = c if code is None else np.bitwise_or(code, c, out=code)
+        if track is not None:
+            z = (b == 0).view(_U8)
+            if isinstance(track, np.ndarray):
+                track |= z.view(bool)
+            else:
+                c = z * (_CODE_POS[n] | _CODE_NEG[n])
+                unknown = c if unknown is None else np.bitwise_or(unknown, c, out=unknown)
+    if isinstance(track, str):
+        return code, u, tij, unknown
     return code, u, tij
 
 
-def _triple_part(u, tij, wk):
+def _triple_part(u, tij, wk, ex=None, track=None):
     """Compute the determinant signs of three contacts ``i < j < k`` (three views, uint32).
 
     Bits 0-7: pairs ``(i_a, j_b)`` against ``k``'s edges; bits 8-15: pairs ``(i_a, k_c)``
     against ``j``'s edges; bits 16-23: pairs ``(j_b, k_c)`` against ``i``'s edges.
+    ``ex = (ints, ri, rj, rk[, keep])`` gives the exact fallback (see :func:`_det_bits`);
+    ``track`` as in :func:`_pair_part` (``"code"``: return ``(code, unknown code)``).
     """
     wk1, wk2, mk = wk
     t = tij * mk
-    d = [[[_bits(_dot(u[ia][jb], w), t) for w in (wk1, wk2)] for jb in range(2)] for ia in range(2)]
+    d = [
+        [[_det_bits(_dot(u[ia][jb], w), t, ex, (ia, jb, kc)) for kc, w in enumerate((wk1, wk2))]
+         for jb in range(2)]
+        for ia in range(2)
+    ]  # fmt: skip
+    if isinstance(track, np.ndarray):
+        for row in d:
+            for col in row:
+                for b in col:
+                    track |= b == 0
+    out = _triple_code(d)
+    if isinstance(track, str):
+        z = [[[(b == 0).view(_U8) * _U8(3) for b in col] for col in row] for row in d]
+        return out, _triple_code(z)
+    return out
+
+
+def _triple_code(d):
+    """Assemble the triple code from the bits ``d[ia][jb][kc]`` of ``det(i_ia, j_jb, k_kc)``."""
     out = np.zeros(np.shape(d[0][0][0]), dtype=np.uint32)
     for x in range(2):
         for y in range(2):
@@ -267,12 +395,10 @@ def _structure(m):
 _M55 = np.uint16(0x55)
 
 
-def _combine(m, pair_codes, triple_codes, *, alive=None):
-    """Verdict from the pair codes ``(P, K)`` uint16 and triple codes ``(T, K)`` uint32."""
+def _slot_masks(m, pair_codes, triple_codes):
+    """Per position pair an 8-bit mask (uint16), per position a 2-bit self mask."""
     pairs, triples, pidx = _structure(m)
-    k = pair_codes.shape[1] if pair_codes.ndim == 2 else 0
-    if m < 2 or k == 0:
-        return np.zeros(k, dtype=bool)
+    k = pair_codes.shape[1]
     masks = [pair_codes[n] & np.uint16(0xFF) for n in range(len(pairs))]
     for n, (p, q, r) in enumerate(triples):
         c = triple_codes[n]
@@ -284,34 +410,120 @@ def _combine(m, pair_codes, triple_codes, *, alive=None):
         c = pair_codes[n]
         selfm[p] |= (c >> np.uint16(8)) & np.uint16(3)
         selfm[q] |= (c >> np.uint16(10)) & np.uint16(3)
+    # a self mask is one slot (bits 0-1), like each of the four slots of a pair mask
+    return masks + selfm
+
+
+def _combine(m, pair_codes, triple_codes):
+    """Verdict from the pair codes ``(P, K)`` uint16 and triple codes ``(T, K)`` uint32.
+
+    Each slot (a pair of wrenches) collects the signs of its determinants against the other
+    wrenches: force closure iff no slot is one-sided and some sign is non-zero.
+    """
+    k = pair_codes.shape[1] if pair_codes.ndim == 2 else 0
+    if m < 2 or k == 0:
+        return np.zeros(k, dtype=bool)
     bad = np.zeros(k, dtype=np.uint16)
     anyb = np.zeros(k, dtype=np.uint16)
-    for mk in masks:
+    for mk in _slot_masks(m, pair_codes, triple_codes):
         bad |= (mk ^ (mk >> np.uint16(1))) & _M55
         anyb |= mk
-    for s in selfm:
-        bad |= (s ^ (s >> np.uint16(1))) & np.uint16(1)
-        anyb |= s
     return (bad == 0) & (anyb != 0)
 
 
-def _decide_chunk(w, m):
-    """Exact verdicts of one chunk; ``w[p] = (w1, w2, M)`` component arrays of shape (K,)."""
+def _settled(m, codes, unknown):
+    """Which verdicts the known signs settle whatever the unknown ones are.
+
+    ``codes = (pair, triple)`` with unknown signs as zero bits, ``unknown`` the same layout
+    with both bits set for each unknown sign. A slot with both signs known is good, one with
+    exactly one known sign and no unknown is bad; the verdict is settled True when every
+    slot is good or has no unknown and some known sign is non-zero, settled False when some
+    slot is bad. Returns ``(true, false)`` bool arrays ``(K,)``.
+    """
+    k = codes[0].shape[1]
+    bad = np.zeros(k, dtype=np.uint16)
+    open_ = np.zeros(k, dtype=np.uint16)
+    anyb = np.zeros(k, dtype=np.uint16)
+    known = _slot_masks(m, *codes)
+    unk = _slot_masks(m, *unknown)
+    for mk, uk in zip(known, unk, strict=True):
+        one = (mk ^ (mk >> np.uint16(1))) & _M55
+        both = mk & (mk >> np.uint16(1)) & _M55
+        has_u = uk & _M55
+        bad |= one & ~has_u
+        open_ |= has_u & ~both
+        anyb |= mk
+    false = bad != 0
+    return (~false) & (open_ == 0) & (anyb != 0), false
+
+
+def _chunk_codes(w, m, rows=None, ints=None, track=None):
+    """Pair and triple codes of one chunk (see :func:`_pair_part`, :func:`_triple_part`).
+
+    ``rows[p]``: the :class:`~planargrasp._exact.IntWrenches` row of position ``p`` of each
+    grasp, for the exact fallback (``ints``). Returns ``(pc, tc, unknown)`` with
+    ``unknown = (pair, triple)`` unknown codes when ``track == "code"``.
+    """
     pairs, triples, pidx = _structure(m)
     k = np.shape(w[0][2])[0]
-    if m < 2:
-        return np.zeros(k, dtype=bool)
+    code = isinstance(track, str)
     pc = np.empty((len(pairs), k), dtype=np.uint16)
+    pu = np.empty_like(pc) if code else None
     us, ts = [], []
     for n, (p, q) in enumerate(pairs):
-        pc[n], u, t = _pair_part(w[p], w[q])
+        ex = None if rows is None else (ints, rows[p], rows[q])
+        got = _pair_part(w[p], w[q], ex, track)
+        pc[n], u, t = got[:3]
+        if code:
+            pu[n] = got[3]
         us.append(u)
         ts.append(t)
     tc = np.empty((len(triples), k), dtype=np.uint32)
+    tu = np.empty_like(tc) if code else None
     for n, (p, q, r) in enumerate(triples):
         nn = pidx[(p, q)]
-        tc[n] = _triple_part(us[nn], ts[nn], w[r])
-    return _combine(m, pc, tc)
+        ex = None if rows is None else (ints, rows[p], rows[q], rows[r])
+        got = _triple_part(us[nn], ts[nn], w[r], ex, track)
+        if code:
+            tc[n], tu[n] = got
+        else:
+            tc[n] = got
+    return pc, tc, ((pu, tu) if code else None)
+
+
+def _decide_chunk(w, m, ints=None):
+    """Exact verdicts of one chunk; ``w[p] = (w1, w2, M)`` component arrays of shape (K,).
+
+    ``ints``: the :class:`~planargrasp._exact.IntWrenches` of the chunk's ``K m`` contact
+    rows (grasp-major), for the exact fallback; without it the filter's signs are used.
+
+    Three passes, each on fewer grasps: the filter on all (noting which grasps have a sign
+    it cannot decide); on those, which verdicts the known signs settle anyway (a pair with
+    both signs known needs no more, one with a single known sign and nothing unknown fails
+    the grasp); on the rest, every unknown sign computed exactly.
+    """
+    k = np.shape(w[0][2])[0]
+    if m < 2:
+        return np.zeros(k, dtype=bool)
+    if ints is None or not _FILTER[0]:
+        pc, tc, _ = _chunk_codes(w, m)
+        return _combine(m, pc, tc)
+    zero = np.zeros(k, dtype=bool)
+    pc, tc, _ = _chunk_codes(w, m, track=zero)
+    out = _combine(m, pc, tc)
+    sub = np.flatnonzero(zero)
+    if sub.size:
+        ws = [_select(x, sub) for x in w]
+        pc, tc, unk = _chunk_codes(ws, m, track="code")
+        true, false = _settled(m, (pc, tc), unk)
+        res = true
+        todo = np.flatnonzero(~true & ~false)
+        if todo.size:
+            rows = [sub[todo] * m + q for q in range(m)]
+            pc, tc, _ = _chunk_codes([_select(x, todo) for x in ws], m, rows, ints)
+            res[todo] = _combine(m, pc, tc)
+        out[sub] = res
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -329,34 +541,77 @@ def _both_signs_literal(vals):
     return np.abs(s) < a
 
 
-def _paper_chunk(w, m):
-    """Eq. (23) of the paper on one chunk (see :func:`force_closure`)."""
+def _exact_bits(v, tol, exact):
+    """Sign bits of values ``v (K,)`` with error bound ``tol``; ``exact(sel)`` decides the rest.
+
+    ``exact`` maps the positions where ``|v| <= tol`` to their exact signs (int8); ``None``
+    keeps the filter's bits (zero where unsure).
+    """
+    b = _bits(v, tol)
+    if exact is None or not _FILTER[0]:
+        return b
+    sel = np.flatnonzero(b == 0)
+    if sel.size:
+        sg = exact(sel)
+        b[sel] = (sg > 0).view(_U8) | ((sg < 0).view(_U8) << _U8(1))
+    return b
+
+
+#: Error bound of a cone-edge force component ``n_x -+ mu n_y`` (two roundings), times ``M``.
+_FORCE_RTOL = 4.0 * np.finfo(float).eps
+
+
+def _paper_chunk(w, m, ints=None):
+    """Eq. (23) of the paper on one chunk (see :func:`force_closure`), signs decided exactly."""
     k = np.shape(w[0][2])[0]
-    fx = [w[p][e][0] for p in range(m) for e in range(2)]
-    fy = [w[p][e][1] for p in range(m) for e in range(2)]
-    ok = _both_signs_literal(fx) & _both_signs_literal(fy)
+    rows = [np.arange(k, dtype=np.int64) * m + q for q in range(m)] if ints is not None else None
+
+    if _FILTER[0]:
+        ok = np.ones(k, dtype=bool)
+        for comp in range(2):
+            pos = np.zeros(k, dtype=bool)
+            neg = np.zeros(k, dtype=bool)
+            for p in range(m):
+                for e in range(2):
+                    ex = None
+                    if ints is not None:
+                        ex = lambda sel, p=p, e=e, c=comp: ints.force_sign(rows[p][sel], e, c)  # noqa: E731
+                    b = _exact_bits(w[p][e][comp], _FORCE_RTOL * w[p][2], ex)
+                    pos |= (b & _U8(1)).view(bool)
+                    neg |= (b >> _U8(1)).view(bool)
+            ok &= pos & neg
+    else:
+        fx = [w[p][e][0] for p in range(m) for e in range(2)]
+        fy = [w[p][e][1] for p in range(m) for e in range(2)]
+        ok = _both_signs_literal(fx) & _both_signs_literal(fy)
     for p, q in combinations(range(m), 2):
         _, u, tij = _pair_part(w[p], w[q])
-        wi = (w[p][0], w[p][1])
-        wj = (w[q][0], w[q][1])
         for ia in range(2):
             for jb in range(2):
                 uu = u[ia][jb]
                 # B_k exists when the two edge lines are not parallel: f_ia x f_jb != 0
-                fa, fb = wi[ia], wj[jb]
-                mag = np.abs(fa[0] * fb[1]) + np.abs(fa[1] * fb[0])
-                has_b = np.abs(uu[2]) > DET_RTOL * mag
+                if _FILTER[0]:
+                    ex = None
+                    if ints is not None:
+                        ex = lambda sel, a=ia, b=jb: ints.force_cross_sign(  # noqa: E731
+                            rows[p][sel], a, rows[q][sel], b
+                        )
+                    has_b = _exact_bits(uu[2], tij, ex) != 0
+                else:
+                    fa, fb = w[p][ia], w[q][jb]
+                    mag = np.abs(fa[0] * fb[1]) + np.abs(fa[1] * fb[0])
+                    has_b = np.abs(uu[2]) > DET_RTOL * mag
                 pos = np.zeros(k, dtype=bool)
                 neg = np.zeros(k, dtype=bool)
                 for r in range(m):
                     for e in range(2):
                         if (r, e) in ((p, ia), (q, jb)):
                             continue
-                        d = _dot(uu, w[r][e])
-                        t = tij * w[r][2]
                         # torque of edge (r, e) about B_k has the sign of d / (f_ia x f_jb)
-                        pos |= d > t
-                        neg |= d < -t
+                        ex = None if rows is None else (ints, rows[p], rows[q], rows[r])
+                        b = _det_bits(_dot(uu, w[r][e]), tij * w[r][2], ex, (ia, jb, e))
+                        pos |= (b & _U8(1)).view(bool)
+                        neg |= (b >> _U8(1)).view(bool)
                 ok &= ~has_b | (pos & neg)
     return ok
 
@@ -416,11 +671,15 @@ def _flat(points, normals, mu, center, torque_scale):
 
 
 def _chunk_wrenches(p, n, mu, c, rho):
-    """Component arrays ``w[p] = (w1, w2, M)`` of shape (K,) for a chunk ``(K, m, 2)``."""
+    """Component arrays ``w[p] = (w1, w2, M)`` of shape (K,) for a chunk ``(K, m, 2)``.
+
+    ``c``: the reference point ``(2,)``, or one per grasp ``(K, 2)``.
+    """
     pt = np.ascontiguousarray(p.transpose(1, 2, 0))
     nt = np.ascontiguousarray(n.transpose(1, 2, 0))
+    cx, cy = (c[0], c[1]) if c.ndim == 1 else (c[:, 0], c[:, 1])
     return [
-        _contact_wrenches(pt[q, 0], pt[q, 1], nt[q, 0], nt[q, 1], mu, c[0], c[1], rho)
+        _contact_wrenches(pt[q, 0], pt[q, 1], nt[q, 0], nt[q, 1], mu, cx, cy, rho)
         for q in range(p.shape[1])
     ]
 
@@ -516,8 +775,11 @@ def _decide_batch(p, n, mu_f, c, rho, method, chunk):
             for q in range(s, e):
                 out[q] = _lp_one(_wrench_matrix(p[q], n[q], mu_f[q], c, rho))
             continue
-        w = _chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho)
-        out[s:e] = _decide_chunk(w, m) if method == "exact" else _paper_chunk(w, m)
+        cs = c if c.ndim == 1 else c[s:e]
+        w = _chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], cs, rho)
+        ints = IntWrenches(p[s:e], n[s:e], mu_f[s:e], group=m)
+        out[s:e] = _decide_chunk(w, m, ints) if method == "exact" else _paper_chunk(w, m, ints)
+        _note_exact(ints)
     return out
 
 
@@ -681,8 +943,20 @@ def _epsilon_chunk(w, m, norm, fc):
     else:
         ws = [_select(x, fc) for x in w]
     val = _eps_l1_chunk(ws, m) if norm == "l1" else _eps_linf_chunk(ws, m)
-    out[fc] = np.where(np.isfinite(val), val, 0.0)
+    out[fc] = _positive(val)
     return out
+
+
+#: The margin reported for a force-closure grasp whose floating-point margin rounds to zero or
+#: below (the verdict is exact; the margin is only as accurate as floating point).
+MIN_MARGIN = np.finfo(float).tiny
+
+
+def _positive(val):
+    """Margins of force-closure grasps: at least :data:`MIN_MARGIN` (never 0 or negative)."""
+    if not _FILTER[0]:
+        return np.where(np.isfinite(val), val, 0.0)
+    return np.where(np.isfinite(val) & (val > MIN_MARGIN), val, MIN_MARGIN)
 
 
 def epsilon(
@@ -750,7 +1024,9 @@ def epsilon(
     out = np.zeros(k)
     for s in range(0, k, chunk):
         e = min(k, s + chunk)
-        fc = _decide_chunk(_chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho), m)
+        ints = IntWrenches(p[s:e], n[s:e], mu_f[s:e], group=m)
+        fc = _decide_chunk(_chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho), m, ints)
+        _note_exact(ints)
         w = _unit_chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho)
         out[s:e] = _epsilon_chunk(w, m, norm, fc)
     return out.reshape(batch)
@@ -886,7 +1162,10 @@ def prepare(
     unit = np.stack([*u1, *u2, ug])
     wi = _rows_to_w(wrench[:, :, None])
     wj = _rows_to_w(wrench[:, None, :])
-    code, u, tij = _pair_part(wi, wj)
+    ints = IntWrenches(p, n, mu_f)
+    ar = np.arange(len(p), dtype=np.int64)
+    code, u, tij = _pair_part(wi, wj, (ints, ar[:, None], ar[None, :]))
+    _note_exact(ints)
     big = len(p) * len(p)
     pair_u = np.empty((12, big))
     for a in range(2):
@@ -904,7 +1183,7 @@ def prepare(
         pair_code=_readonly(code.ravel()),
         pair_u=_readonly(pair_u),
         pair_tol=_readonly(np.broadcast_to(tij, code.shape).ravel()),
-        _cache={},
+        _cache={"ints": ints},
     )
 
 
@@ -919,10 +1198,18 @@ def _triple_table(table):
         nn = table.size
         got = np.empty(nn * nn * nn, dtype=np.uint32)
         wk = _rows_to_w(table.wrench[:, None, :])
+        ints = table._cache["ints"]
+        rj = np.arange(nn, dtype=np.int64)[:, None]
+        rk = np.arange(nn, dtype=np.int64)[None, :]
         for i in range(nn):
             rows = table.pair_u[:, i * nn : (i + 1) * nn, None]
             t = table.pair_tol[i * nn : (i + 1) * nn, None]
-            got[i * nn * nn : (i + 1) * nn * nn] = _triple_part(_u_from_rows(rows), t, wk).ravel()
+            # only entries i <= j <= k are ever read (candidate rows are sorted)
+            ex = (ints, np.int64(i), rj, rk, (rj >= i) & (rk >= rj))
+            got[i * nn * nn : (i + 1) * nn * nn] = _triple_part(
+                _u_from_rows(rows), t, wk, ex
+            ).ravel()
+        _note_exact(ints)
         got.setflags(write=False)
         table._cache["triple"] = got
     return got
@@ -959,13 +1246,47 @@ def _indexed_verdicts(table, idx, use_triples):
         tt = _triple_table(table)
         for n_, (p, q, r) in enumerate(triples):
             tc[n_] = tt[lin[(p, q)] * nn + idx[:, r]]
-    else:
-        for n_, (p, q, r) in enumerate(triples):
-            rows = np.take(table.pair_u, lin[(p, q)], axis=1)
-            t = table.pair_tol[lin[(p, q)]]
-            wk = _rows_to_w(np.take(table.wrench, idx[:, r], axis=1))
-            tc[n_] = _triple_part(_u_from_rows(rows), t, wk)
-    return _combine(m, pc, tc)
+        return _combine(m, pc, tc)
+    # the triple parts per candidate, in the three passes of _decide_chunk (the pair codes
+    # of the table are exact already)
+    filt = _FILTER[0]
+    zero = np.zeros(k, dtype=bool) if filt else None
+    _indexed_triples(table, idx, lin, tc, track=zero)
+    out = _combine(m, pc, tc)
+    if not filt or not zero.any():
+        return out
+    sub = np.flatnonzero(zero)
+    idx_s = idx[sub]
+    lin_s = {pq: v[sub] for pq, v in lin.items()}
+    pc_s, tc_s, tu_s = pc[:, sub], np.empty((len(triples), sub.size), np.uint32), None
+    tu_s = np.empty_like(tc_s)
+    _indexed_triples(table, idx_s, lin_s, tc_s, track="code", unknown=tu_s)
+    true, false = _settled(m, (pc_s, tc_s), (np.zeros_like(pc_s), tu_s))
+    todo = np.flatnonzero(~true & ~false)
+    if todo.size:
+        ints = table._cache["ints"]
+        lin_t = {pq: v[todo] for pq, v in lin_s.items()}
+        tc_t = np.empty((len(triples), todo.size), np.uint32)
+        _indexed_triples(table, idx_s[todo], lin_t, tc_t, ints=ints)
+        true[todo] = _combine(m, pc_s[:, todo], tc_t)
+        _note_exact(ints)
+    out[sub] = true
+    return out
+
+
+def _indexed_triples(table, idx, lin, tc, *, track=None, unknown=None, ints=None):
+    """Fill the triple codes ``tc (T, K)`` of candidates ``idx`` from the pair tables."""
+    _, triples, _ = _structure(idx.shape[1])
+    for n_, (p, q, r) in enumerate(triples):
+        rows = np.take(table.pair_u, lin[(p, q)], axis=1)
+        t = table.pair_tol[lin[(p, q)]]
+        wk = _rows_to_w(np.take(table.wrench, idx[:, r], axis=1))
+        ex = None if ints is None else (ints, idx[:, p], idx[:, q], idx[:, r])
+        got = _triple_part(_u_from_rows(rows), t, wk, ex, track)
+        if unknown is not None:
+            tc[n_], unknown[n_] = got
+        else:
+            tc[n_] = got
 
 
 #: Largest size in bytes of one margin table of :func:`epsilon_indices` (pair planes against
@@ -1387,13 +1708,11 @@ def epsilon_indices(
         step = _WORK // 8
         if good.all():
             for b in range(0, k, step):
-                val = _eps_l1_indexed(table, idx[b : b + step])
-                out[b : b + step] = np.where(np.isfinite(val), val, 0.0)
+                out[b : b + step] = _positive(_eps_l1_indexed(table, idx[b : b + step]))
             return out
         good = np.flatnonzero(good)
         for b in range(0, good.size, step):
-            val = _eps_l1_indexed(table, idx[good[b : b + step]])
-            out[good[b : b + step]] = np.where(np.isfinite(val), val, 0.0)
+            out[good[b : b + step]] = _positive(_eps_l1_indexed(table, idx[good[b : b + step]]))
         fc_all = fc_all & ~distinct
     sel = np.flatnonzero(fc_all)
     for s in range(0, sel.size, chunk):
@@ -1624,28 +1943,32 @@ def min_friction(points, normals, *, chunk: int = 4096):
     if m < 2 or k == 0:
         return out.reshape(batch)
     for s in range(0, k, chunk):
-        ps = p[s : s + chunk]
-        out[s : s + chunk] = _min_friction_chunk(
-            ps - ps.mean(axis=1, keepdims=True), n[s : s + chunk]
-        )
+        out[s : s + chunk] = _min_friction_chunk(p[s : s + chunk], n[s : s + chunk])
     return out.reshape(batch)
 
 
-def _exact(p, n, mu):
-    """Exact verdicts of validated ``(K, m, 2)`` contacts at ``mu`` (scalar or ``(K,)``)."""
+def _verdicts_at(p, n, c, mu):
+    """Exact verdicts of validated ``(K, m, 2)`` contacts at ``mu`` (scalar or ``(K,)``).
+
+    ``c (K, 2)``: each grasp's reference point (it never changes a verdict; the floating-point
+    filter is tightest near the contacts).
+    """
     mu_f = np.broadcast_to(np.asarray(mu, dtype=float), p.shape[:1])
-    return _decide_batch(p, n, mu_f, np.zeros(2), 1.0, "exact", CHUNK)
+    return _decide_batch(p, n, mu_f, c, 1.0, "exact", CHUNK)
 
 
 def _min_friction_chunk(p, n):
     k = p.shape[0]
     out = np.full(k, np.inf)
-    at0 = _exact(p, n, 0.0)
+    c = p.mean(axis=1)
+    at0 = _verdicts_at(p, n, c, 0.0)
     out[at0] = 0.0
     rest = np.flatnonzero(~at0)
     if not rest.size:
         return out
-    p, n = p[rest], n[rest]
+    # the polynomials in mu only propose breakpoints: centred points keep them accurate
+    pv, n, c = p[rest], n[rest], c[rest]
+    p = pv - c[:, None, :]
     ntrip = len(_plane_indices(p.shape[1])[0]) * 4 + len(_plane_indices(p.shape[1])[1]) * 8
     step = max(1, _WORK // ntrip)  # grasps per block of polynomials (small temporaries)
     roots = np.empty((rest.size, 3 * ntrip))
@@ -1666,13 +1989,13 @@ def _min_friction_chunk(p, n):
     nxt = np.concatenate([b[:, 1:], np.full((rest.size, 1), np.inf)], axis=1)
     tests = np.where(np.isfinite(nxt), (b + nxt) / 2, np.inf)
     tests[rows, cnt] = 2 * last + 1
-    ok = _exact(p, n, tests[rows, cnt])
+    ok = _verdicts_at(pv, n, c, tests[rows, cnt])
     lo = np.zeros(rest.size, dtype=np.int64)
     hi = cnt.copy()
     act = np.flatnonzero(ok & (lo < hi))
     while act.size:
         mid = (lo[act] + hi[act]) // 2
-        fc = _exact(p[act], n[act], tests[act, mid])
+        fc = _verdicts_at(pv[act], n[act], c[act], tests[act, mid])
         hi[act] = np.where(fc, mid, hi[act])
         lo[act] = np.where(fc, lo[act], mid + 1)
         act = act[lo[act] < hi[act]]
@@ -1685,60 +2008,60 @@ def _min_friction_chunk(p, n):
 # --------------------------------------------------------------------------------------------
 
 
+def _icross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _idot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
 def _in_cone(w, v):
-    """Is ``v (3,)`` in the closed convex cone of the rows of ``w (n, 3)``? Exact up to tol."""
-    mags = np.abs(w).max(1)
-    vm = max(np.abs(v).max(), np.finfo(float).tiny)
-    n = w.shape[0]
-    if not np.any(v):
+    """Is ``v`` in the closed convex cone of the vectors ``w``? Exact (integers, Fractions).
+
+    ``w``: ``n`` 3-tuples of Python integers; ``v``: a 3-tuple of Fractions. Farkas: ``v`` is
+    in the cone iff no plane through two generators with every generator on one closed side
+    has ``v`` strictly on the other (rank 3); in rank 2 and 1 the same inside the span.
+    """
+    if not any(v):
         return True
-    best = None
-    rank3 = False
     facets = []
-    for a, b in combinations(range(n), 2):
-        u = np.cross(w[a], w[b])
-        tol_u = DET_RTOL * mags[a] * mags[b]
-        if np.abs(u).max() <= tol_u:
+    plane = None
+    rank3 = False
+    for a, b in combinations(range(len(w)), 2):
+        u = _icross(w[a], w[b])
+        if not any(u):
             continue
-        if best is None or np.abs(u).max() / (mags[a] * mags[b]) > best[0]:
-            best = (np.abs(u).max() / (mags[a] * mags[b]), u, tol_u)
-        d = w @ u
-        tol = tol_u * mags
-        pos, neg = np.any(d > tol), np.any(d < -tol)
+        plane = u if plane is None else plane
+        d = [_idot(u, x) for x in w]
+        pos, neg = any(x > 0 for x in d), any(x < 0 for x in d)
         rank3 |= pos or neg
-        facets.append((u, tol_u, pos, neg))
+        facets.append((u, pos, neg))
     if rank3:
-        for u, tol_u, pos, neg in facets:
-            if pos and neg:
+        for u, pos, neg in facets:
+            if pos == neg:  # both sides (not a facet) or all in the plane (impossible)
                 continue
-            s = -1.0 if neg else 1.0
-            if not (pos or neg):
-                continue
-            if s * float(u @ v) < -tol_u * vm:
+            if (1 if pos else -1) * _idot(u, v) < 0:
                 return False
         return True
-    if best is not None:  # rank 2: a planar cone in the plane with normal u
-        _, u, tol_u = best
-        if abs(float(u @ v)) > tol_u * vm:
+    if plane is not None:  # rank 2: a planar cone in the plane with normal ``plane``
+        if _idot(plane, v) != 0:
             return False
-        um = np.abs(u).max()
-        for c in range(n):
-            g = np.cross(u, w[c])
-            d = w @ g
-            tol = DET_RTOL * um * mags[c] * mags
-            pos, neg = np.any(d > tol), np.any(d < -tol)
+        for c in range(len(w)):
+            g = _icross(plane, w[c])
+            d = [_idot(g, x) for x in w]
+            pos, neg = any(x > 0 for x in d), any(x < 0 for x in d)
             if pos and neg:
                 continue
-            tv = DET_RTOL * um * mags[c] * vm
-            gv = float(g @ v)
-            if (not neg and gv < -tv) or (not pos and gv > tv):
+            gv = _idot(g, v)
+            if (not neg and gv < 0) or (not pos and gv > 0):
                 return False
         return True
-    # rank 1: every wrench is a multiple of w[0]
-    if np.abs(np.cross(w[0], v)).max() > DET_RTOL * mags[0] * vm:
+    # rank 1 (or 0): every generator is a multiple of one of them
+    base = next((x for x in w if any(x)), None)
+    if base is None or any(_icross(base, v)):
         return False
-    d = w @ w[0]
-    return bool(np.any(d < 0) or float(v @ w[0]) >= 0)
+    return any(_idot(x, base) < 0 for x in w) or _idot(v, base) >= 0
 
 
 def resists(points, normals, mu, wrench, *, center=(0.0, 0.0), torque_scale=1.0):
@@ -1791,8 +2114,14 @@ def resists(points, normals, mu, wrench, *, center=(0.0, 0.0), torque_scale=1.0)
     nb = np.broadcast_to(n, full + (m, 2)).reshape(-1, m, 2)
     mb = np.broadcast_to(mu_b, full).reshape(-1)
     vb = np.broadcast_to(wr, full + (3,)).reshape(-1, 3)
-    out = np.array(
-        [_in_cone(_wrench_matrix(pb[q], nb[q], mb[q], c, rho), -vb[q]) for q in range(len(pb))],
-        dtype=bool,
-    )
+    ints = IntWrenches(pb, nb, mb, group=m)
+    fc, fr = Fraction(float(c[0])), Fraction(float(c[1]))
+    rr = Fraction(rho)
+    out = np.zeros(len(pb), dtype=bool)
+    for q in range(len(pb)):
+        wq = ints.rows(np.arange(q * m, (q + 1) * m))
+        gens = [tuple(wq[i, e]) for i in range(m) for e in range(2)]
+        fx, fy, tau = (Fraction(float(x)) for x in -vb[q])
+        # the wrench in the frame of the origin (unit torque scale), like the generators
+        out[q] = _in_cone(gens, (fx, fy, rr * tau + fc * fy - fr * fx))
     return out.reshape(full)
