@@ -593,8 +593,8 @@ def _paper_chunk(w, m, ints=None):
                 if _FILTER[0]:
                     ex = None
                     if ints is not None:
-                        ex = lambda sel, a=ia, b=jb: ints.force_cross_sign(  # noqa: E731
-                            rows[p][sel], a, rows[q][sel], b
+                        ex = lambda sel, a=ia, b=jb, rp=rows[p], rq=rows[q]: (  # noqa: E731
+                            ints.force_cross_sign(rp[sel], a, rq[sel], b)
                         )
                     has_b = _exact_bits(uu[2], tij, ex) != 0
                 else:
