@@ -23,8 +23,10 @@ from math import comb
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from planargrasp import closure
 from planargrasp.closure import (
     epsilon,
+    exact_sign_count,
     epsilon_indices,
     force_closure,
     force_closure_indices,
@@ -171,6 +173,59 @@ def part2(args):
     print()
 
 
+def best_rate(fn, k, repeat):
+    """Best of ``repeat`` rates (items per second) and the last output."""
+    best, out = 0.0, None
+    for _ in range(repeat):
+        r, out = rate(fn, k)
+        best = max(best, r)
+    return best, out
+
+
+def square_grasps(rng, k, m):
+    """Contacts on the sides of the square [0, 10]^2 at multiples of 0.1 (many exact zeros)."""
+    side = rng.integers(0, 4, (k, m))
+    s = rng.integers(1, 100, (k, m)) / 10
+    corner = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]])
+    along = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    pts = corner[side] + s[..., None] * along[side]
+    nrm = np.stack([-along[side][..., 1], along[side][..., 0]], -1)
+    return pts, nrm
+
+
+def part3(args):
+    """Exact path against the tolerance path of 0.2 on the same grasps, same run."""
+    rng = np.random.default_rng(args.seed + 1)
+    print("## exact path (filter + exact fallback) against the tolerance path of 0.2")
+    print()
+    print(
+        "| grasps | m | 0.2 tolerance M/s | exact M/s | change | verdicts changed | "
+        "signs computed exactly | per grasp |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    k = args.batch // 2
+    for name, make in (
+        ("ellipse", random_grasps),
+        ("ellipse + 1e6", lambda r, k, m: (lambda p, n: (p + 1e6, n))(*random_grasps(r, k, m))),
+        ("square (0.1 grid)", square_grasps),
+    ):
+        for m in (2, 3, 4, 5):
+            pts, nrm = make(rng, k, m)
+            closure._set_filter(False)
+            r_old, v_old = best_rate(lambda p=pts, n=nrm: force_closure(p, n, 0.5), k, 3)
+            closure._set_filter(True)
+            c0 = exact_sign_count()
+            r_new, v_new = best_rate(lambda p=pts, n=nrm: force_closure(p, n, 0.5), k, 3)
+            signs = (exact_sign_count() - c0) / 3
+            print(
+                f"| {name} | {m} | {r_old / 1e6:.2f} | {r_new / 1e6:.2f} | "
+                f"{r_old / r_new - 1:+.0%} | {int((v_old != v_new).sum()):,} of {k:,} | "
+                f"{signs:,.0f} | {signs / k:.2g} |",
+                flush=True,
+            )
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--batch", type=int, default=200_000)
@@ -180,6 +235,8 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skip-batch", action="store_true")
     ap.add_argument("--skip-indexed", action="store_true")
+    ap.add_argument("--skip-exact", action="store_true")
+    ap.add_argument("--exact-only", action="store_true")
     args = ap.parse_args()
     try:
         from threadpoolctl import threadpool_info
@@ -191,6 +248,10 @@ def main():
         libs = "threadpoolctl not installed"
     print(f"BLAS: {libs}")
     print()
+    if not args.skip_exact:
+        part3(args)
+    if args.exact_only:
+        return
     if not args.skip_batch:
         part1(args)
     if not args.skip_indexed:

@@ -33,16 +33,22 @@ ROOT = Path(__file__).resolve().parents[1]
 def one(args):
     """Run one configuration ``--repeat`` times in this process; print a JSON line."""
     import planargrasp
+    from planargrasp import closure
 
+    closure._set_filter(not args.tolerance_path)
     best = None
     for _ in range(args.repeat):
+        signs = closure.exact_sign_count()
         t = time.perf_counter()
         res = planargrasp.plan(
             args.shape, fingers=args.m, count=args.n, mu=args.mu, top=10, rank_by=args.rank_by
         )
         dt = time.perf_counter() - t
         best = dt if best is None else min(best, dt)
+        signs = closure.exact_sign_count() - signs
     out = {
+        "exact_signs": signs,
+        "dets": dets_per_plan(res),
         "seconds": best,
         "candidates": res.stats.candidates,
         "force_closure": res.stats.force_closure,
@@ -52,6 +58,12 @@ def one(args):
     if args.baseline:
         out.update(baseline(res, args))
     print(json.dumps(out))
+
+
+def dets_per_plan(res):
+    """Determinant signs the exact test evaluates in one plan (pair tables, then per set)."""
+    n, m = len(res.contacts), res.params.fingers
+    return 4 * n * n + 8 * comb(m, 3) * res.stats.candidates
 
 
 def baseline(res, args):
@@ -100,9 +112,10 @@ def baseline(res, args):
     }
 
 
-def run(args, n, m, base):
+def run(args, n, m, base, *, shape=None, tolerance_path=False):
     cmd = [sys.executable, __file__, "--one", "--n", str(n), "--m", str(m)]
-    cmd += ["--shape", args.shape, "--mu", str(args.mu), "--repeat", str(args.repeat)]
+    cmd += ["--shape", shape or args.shape, "--mu", str(args.mu), "--repeat", str(args.repeat)]
+    cmd += ["--tolerance-path"] if tolerance_path else []
     cmd += ["--hull-samples", str(args.hull_samples)] + (["--baseline"] if base else [])
     cmd += ["--rank-by", args.rank_by]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=os.environ)
@@ -125,6 +138,12 @@ def main():
     ap.add_argument("--n", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--m", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--tolerance-path", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument(
+        "--exact-only",
+        action="store_true",
+        help="only the table of the exact path against the tolerance path of 0.2",
+    )
     args = ap.parse_args()
     if args.one:
         one(args)
@@ -143,6 +162,9 @@ def main():
         "each configuration in a fresh process"
     )
     print()
+    exact_table(args)
+    if args.exact_only:
+        return
     configs = [(60, 3), (30, 4), (20, 5)] if args.quick else [(200, 3), (100, 4), (60, 5)]
     if args.configs:
         configs = [tuple(int(v) for v in c.split(":")) for c in args.configs.split(",")]
@@ -181,6 +203,35 @@ def main():
             f"{r['candidates'] / r['seconds'] / 1e6:.2f} M | {r['peak_mb']:.0f} |",
             flush=True,
         )
+
+
+def exact_table(args):
+    """The exact path (filter and fallback) against the tolerance path of 0.2, same run."""
+    cfgs = [("ellipse.geojson", 200, 3), ("ellipse.geojson", 100, 4), ("ellipse.geojson", 60, 5)]
+    cfgs += [("gear.svg", 200, 3), ("square.geojson", 200, 3), ("hexagon.geojson", 100, 4)]
+    cfgs += [("flange.dxf", 100, 4)]
+    if args.quick:
+        cfgs = [(s, 40, 3) for s in ("ellipse.geojson", "square.geojson")]
+    print("exact path (floating-point filter, exact fallback) against the tolerance path of 0.2:")
+    print()
+    print(
+        "| shape | N | m | candidates | 0.2 tolerance s | exact s | change | FC (0.2) | "
+        "FC (exact) | signs computed exactly | of all signs |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for shape, n, m in cfgs:
+        path = str(ROOT / "shapes" / shape)
+        old = run(args, n, m, False, shape=path, tolerance_path=True)
+        new = run(args, n, m, False, shape=path)
+        ch = new["seconds"] / old["seconds"] - 1
+        print(
+            f"| {shape} | {n} | {m} | {new['candidates']:,} | {old['seconds']:.2f} | "
+            f"{new['seconds']:.2f} | {ch:+.0%} | {old['force_closure']:,} | "
+            f"{new['force_closure']:,} | {new['exact_signs']:,} | "
+            f"{new['exact_signs'] / new['dets']:.1e} |",
+            flush=True,
+        )
+    print()
 
 
 if __name__ == "__main__":

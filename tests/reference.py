@@ -66,6 +66,93 @@ def fc_fraction(points, normals, mu, center=(0, 0), torque_scale=1):
     return full
 
 
+def paper_fraction(points, normals, mu):
+    """Eq. (23) of Bounab et al. in exact rational arithmetic (the mathematics, not floats).
+
+    The X and Y components of the ``2 m`` cone edges take both strict signs, and about every
+    intersection point ``B`` of an edge line of one contact with a non-parallel edge line of
+    another, the torques ``(p_r - B) x f_r`` of the other edges take both strict signs (the
+    two edges through ``B`` have torque exactly zero and are left out).
+    """
+    w = wrenches_exact(points, normals, mu)
+    pts = [tuple(Fraction(v) for v in p) for p in points for _ in range(2)]
+    f = [(x[0], x[1]) for x in w]
+    for comp in range(2):
+        if not (any(v[comp] > 0 for v in f) and any(v[comp] < 0 for v in f)):
+            return False
+    n = len(f)
+    for a in range(n):
+        for b in range(n):
+            if a // 2 >= b // 2:
+                continue
+            den = f[a][0] * f[b][1] - f[a][1] * f[b][0]
+            if den == 0:
+                continue  # parallel edge lines: no test point (the case eq. 22 misses)
+            # B = p_a + s f_a with (p_b - p_a) x f_b = s (f_a x f_b)
+            dx, dy = pts[b][0] - pts[a][0], pts[b][1] - pts[a][1]
+            s = (dx * f[b][1] - dy * f[b][0]) / den
+            bx, by = pts[a][0] + s * f[a][0], pts[a][1] + s * f[a][1]
+            tq = [
+                (pts[r][0] - bx) * f[r][1] - (pts[r][1] - by) * f[r][0]
+                for r in range(n)
+                if r not in (a, b)
+            ]
+            if not (any(t > 0 for t in tq) and any(t < 0 for t in tq)):
+                return False
+    return True
+
+
+def resists_fraction(points, normals, mu, wrench, center=(0, 0), torque_scale=1):
+    """Exact equilibrium test: is ``-wrench`` a non-negative combination of the wrenches?
+
+    Fourier-Motzkin-free brute force: ``-wrench`` is in the closed cone of the generators
+    iff it is ``0`` or lies in the cone of some linearly independent subset of at most three
+    of them (Caratheodory), each decided by solving the small system exactly.
+    """
+    w = wrenches_exact(points, normals, mu, center, torque_scale)
+    v = tuple(-Fraction(x) for x in wrench)
+    if not any(v):
+        return True
+    for r in (1, 2, 3):
+        for sub in combinations(w, r):
+            lam = _solve_nonneg(sub, v)
+            if lam is not None:
+                return True
+    return False
+
+
+def _solve_nonneg(gens, v):
+    """Non-negative ``lam`` with ``sum lam_i g_i = v`` for independent ``gens``, else None."""
+    r = len(gens)
+    # least-squares-free: pick r independent rows of the 3 x r system and check the rest
+    for rows in combinations(range(3), r):
+        a = [[gens[j][i] for j in range(r)] for i in rows]
+        b = [v[i] for i in rows]
+        sol = _gauss(a, b)
+        if sol is None:
+            continue
+        if all(sum(gens[j][i] * sol[j] for j in range(r)) == v[i] for i in range(3)):
+            return sol if all(x >= 0 for x in sol) else None
+        return None
+    return None
+
+
+def _gauss(a, b):
+    """Exact solution of the square system ``a x = b`` (Fractions), None when singular."""
+    n = len(a)
+    m = [row[:] + [b[i]] for i, row in enumerate(a)]
+    for c in range(n):
+        piv = next((r for r in range(c, n) if m[r][c] != 0), None)
+        if piv is None:
+            return None
+        m[c], m[piv] = m[piv], m[c]
+        for r in range(n):
+            if r != c and m[r][c] != 0:
+                k = m[r][c] / m[c][c]
+                m[r] = [x - k * y for x, y in zip(m[r], m[c], strict=True)]
+    return [m[i][n] / m[i][i] for i in range(n)]
+
+
 def wrenches_float(points, normals, mu, center=(0.0, 0.0), torque_scale=1.0, unit=True):
     """Primitive wrenches ``(2 m, 3)`` as floats; normals normalised when ``unit``."""
     p = np.asarray(points, float)
@@ -183,6 +270,8 @@ __all__ = [
     "fc_lp",
     "min_friction_fraction_bracket",
     "min_friction_scan",
+    "paper_fraction",
+    "resists_fraction",
     "wrenches_exact",
     "wrenches_float",
 ]

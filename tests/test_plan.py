@@ -296,10 +296,12 @@ def test_epsilon_linf_ranking_matches_scoring_every_grasp(source, m, top, divers
     np.testing.assert_allclose(result.grasps.epsilon_linf, every[want], rtol=1e-12)
 
 
-def test_near_marginal_float_grasps_only_flip_at_rounding_level():
+def test_near_marginal_float_grasps_never_flip_with_the_frame():
     # A regular hexagon at a friction angle of exactly 30 degrees puts cone edges parallel to
-    # the sides: many grasps are marginal up to rounding. Their verdict may depend on the
-    # torque frame (rounding), but only for grasps whose margin is at rounding level.
+    # the sides up to rounding: many grasps are within rounding of marginal. Up to 0.2 their
+    # verdict depended on the torque frame; now it is the exact answer for the given doubles.
+    from reference import fc_fraction
+
     from planargrasp import closure
 
     mu = float(np.tan(np.radians(30)))
@@ -313,11 +315,12 @@ def test_near_marginal_float_grasps_only_flip_at_rounding_level():
         {"center": (7.0, -3.0), "torque_scale": 0.1},
     ]
     verdicts = [closure.force_closure(p, n, mu, **f) for f in frames]
-    flips = ~np.all([v == verdicts[0] for v in verdicts], axis=0)
+    assert all((v == verdicts[0]).all() for v in verdicts)
     eps = closure.epsilon(p, n, mu, center=shape.centroid, torque_scale=shape.radius)
-    assert flips.any()  # the case does exercise rounding-level verdicts
-    assert np.all(eps[flips] < 1e-9)
-    assert np.all(eps[verdicts[1] & ~flips] > 0)
+    assert ((eps > 0) == verdicts[0]).all()
+    near = np.flatnonzero((eps < 1e-9) | ~verdicts[0])[:: 97]
+    for q in near[:40]:
+        assert fc_fraction(p[q].tolist(), n[q].tolist(), mu) == bool(verdicts[0][q])
     exact = plan(shape, fingers=4, mu=mu, count=24, top=5)
     paper = plan(shape, fingers=4, mu=mu, count=24, top=5, method="paper")
     assert paper.stats.force_closure >= exact.stats.force_closure

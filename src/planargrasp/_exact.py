@@ -5,7 +5,7 @@ with a rigorous error bound (the filter). Where the bound does not separate the 
 zero, the sign is recomputed here exactly.
 
 Every double is an integer multiple of a power of two. With ``2**E`` the least such power
-over the inputs of a batch (points, normals and friction coefficients; ``E <= 0``) and
+over the inputs converted so far (points, normals and friction coefficients; ``E <= 0``) and
 ``S = 2**-E``, every input ``x`` is ``X / S`` with ``X`` an integer, and the primitive wrench of
 cone edge ``n + s mu t`` (``s = +-1``, ``t = (-n_y, n_x)``) in the frame of the origin is
 ``W / S**3`` with the integer vector
@@ -41,8 +41,13 @@ def _low_exponent(values):
 
 def _to_int(x, shift):
     """``x * 2**shift`` as Python integers (exact: ``x`` is a multiple of ``2**-shift``)."""
+    x = np.asarray(x, dtype=float)
+    if shift <= 1000:
+        y = np.ldexp(x, shift)  # exact: a power-of-two scaling that stays finite
+        if np.all(np.abs(y) < 2.0**62):
+            return y.astype(np.int64).astype(object)
     out = []
-    for v in np.asarray(x, dtype=float).tolist():
+    for v in x.tolist():
         num, den = v.as_integer_ratio()  # den is a power of two dividing 2**shift
         out.append(num * ((1 << shift) // den))
     return np.array(out, dtype=object)
@@ -73,25 +78,39 @@ class IntWrenches:
         self.count = 0
 
     def _setup(self):
-        """Flatten the rows, find the common scale and allocate the cache (on first use)."""
+        """Flatten the rows and allocate the cache (on first use)."""
         self.p = np.asarray(self.p, dtype=float).reshape(-1, 2)
         self.n = np.asarray(self.n, dtype=float).reshape(-1, 2)
         r = self.p.shape[0]
         mu = np.asarray(self.mu, dtype=float).ravel()
         self.mu = np.repeat(mu, self.group) if mu.size > 1 else np.broadcast_to(mu, (r,))
-        low = _low_exponent(np.concatenate([self.p.ravel(), self.n.ravel(), mu]))
-        self.shift = -min(0, low)
+        self.shift = 0
         self._w = np.empty((r, 2, 3), dtype=object)
         self._have = np.zeros(r, dtype=bool)
 
     def rows(self, r):
-        """Integer wrenches ``(len(r), 2, 3)`` object array of rows ``r`` (edge +mu, -mu)."""
+        """Integer wrenches ``(len(r), 2, 3)`` object array of rows ``r`` (edge +mu, -mu).
+
+        All rows converted so far share one scale ``S**3``; a row that needs a finer one
+        rescales the cache (every value times the same power of two, which keeps signs).
+        """
         if self.shift is None:
             self._setup()
         r = np.asarray(r, dtype=np.int64)
-        need = np.unique(r[~self._have[r]])
+        miss = ~self._have[r]
+        if not miss.any():
+            return self._w[r]
+        need = np.unique(r[miss])
         if need.size:
-            sh = self.shift
+            low = _low_exponent(
+                np.concatenate([self.p[need].ravel(), self.n[need].ravel(), self.mu[need]])
+            )
+            sh = max(self.shift, -min(0, low))
+            if sh > self.shift:
+                old = np.flatnonzero(self._have)
+                if old.size:
+                    self._w[old] = self._w[old] * (1 << (3 * (sh - self.shift)))
+                self.shift = sh
             px, py = _to_int(self.p[need, 0], sh), _to_int(self.p[need, 1], sh)
             nx, ny = _to_int(self.n[need, 0], sh), _to_int(self.n[need, 1], sh)
             mm = _to_int(self.mu[need], sh)
@@ -116,10 +135,10 @@ class IntWrenches:
         if k == 0:
             return np.zeros(0, dtype=np.int8)
         self.count += k
-        sel = np.arange(k)
-        a = self.rows(ra)[sel, np.broadcast_to(ea, (k,))]
-        b = self.rows(rb)[sel, np.broadcast_to(eb, (k,))]
-        c = self.rows(rc)[sel, np.broadcast_to(ec, (k,))]
+        self.rows(np.concatenate([ra, np.asarray(rb).ravel(), np.asarray(rc).ravel()]))
+        a = self._w[ra, ea]
+        b = self._w[rb, eb]
+        c = self._w[rc, ec]
         d = (
             a[:, 0] * (b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1])
             + a[:, 1] * (b[:, 2] * c[:, 0] - b[:, 0] * c[:, 2])
@@ -134,7 +153,8 @@ class IntWrenches:
         if k == 0:
             return np.zeros(0, dtype=np.int8)
         self.count += k
-        v = self.rows(r)[np.arange(k), np.broadcast_to(e, (k,)), comp]
+        self.rows(r)
+        v = self._w[r, e, comp]
         return (v > 0).astype(np.int8) - (v < 0).astype(np.int8)
 
     def force_cross_sign(self, ra, ea, rb, eb):
@@ -144,8 +164,8 @@ class IntWrenches:
         if k == 0:
             return np.zeros(0, dtype=np.int8)
         self.count += k
-        sel = np.arange(k)
-        a = self.rows(ra)[sel, np.broadcast_to(ea, (k,))]
-        b = self.rows(rb)[sel, np.broadcast_to(eb, (k,))]
+        self.rows(np.concatenate([ra, np.asarray(rb).ravel()]))
+        a = self._w[ra, ea]
+        b = self._w[rb, eb]
         d = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
         return (d > 0).astype(np.int8) - (d < 0).astype(np.int8)

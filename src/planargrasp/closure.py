@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import cache
+from functools import cache, wraps
 from itertools import combinations
 from typing import Literal
 
@@ -153,11 +153,14 @@ def _contact_wrenches(px, py, nx, ny, mu, cx, cy, rho):
         )
         return (f1x, f1y, t1), (f2x, f2y, t2), mag
     ax, ay = np.abs(nx), np.abs(ny)
+    arx, ary = np.abs(rx), np.abs(ry)
     fxa, fya = ax + mu * ay, ay + mu * ax
-    mag = np.maximum(np.maximum(fxa, fya), (np.abs(rx) * fya + np.abs(ry) * fxa) / rho)
-    safe = _in_range(nx) & _in_range(ny) & _in_range(rx) & _in_range(ry) & _in_range(mu)
-    safe &= _in_range(rho) & (rho != 0)
-    if not np.all(safe):
+    mag = np.maximum(np.maximum(fxa, fya), (arx * fya + ary * fxa) / rho)
+    parts = (ax, ay, arx, ary, mu, rho)
+    if not all(_all_in_range(a) for a in parts):
+        safe = _in_range(ax)
+        for a in parts[1:]:
+            safe = safe & _in_range(a)
         mag = np.where(safe, mag, np.inf)
     return (f1x, f1y, t1), (f2x, f2y, t2), mag
 
@@ -205,9 +208,32 @@ def _set_filter(enabled: bool) -> None:
     _FILTER[0] = bool(enabled)
 
 
+def _quiet(fn):
+    """Run a kernel with floating-point overflow ignored: a non-finite determinant or bound
+    is never trusted (the filter leaves it unsure and the exact fallback decides it)."""
+
+    @wraps(fn)
+    def run(*args, **kwargs):
+        with np.errstate(over="ignore", invalid="ignore"):
+            return fn(*args, **kwargs)
+
+    return run
+
+
 def _in_range(x):
     a = np.abs(x)
     return (a == 0) | ((a >= _SAFE_LO) & (a <= _SAFE_HI))
+
+
+def _all_in_range(a):
+    """Are all of the non-negative values ``a`` zero or in the safe range? (fast, whole array)"""
+    a = np.asarray(a)
+    if a.size == 0:
+        return True
+    if not a.max() <= _SAFE_HI:  # also catches nan
+        return False
+    small = a < _SAFE_LO
+    return not small.any() or not a[small].any()
 
 
 def _cross(a, b):
@@ -244,9 +270,10 @@ def _det_bits(d, tol, ex, edges):
         unc &= ex[4]
     if not unc.any():
         return b
-    b = np.array(np.broadcast_to(b, unc.shape))
+    if b.shape != unc.shape:
+        b = np.array(np.broadcast_to(b, unc.shape))
     at = np.nonzero(unc)
-    rows = [np.broadcast_to(r, unc.shape)[at] for r in ex[1:4]]
+    rows = [(r if np.shape(r) == unc.shape else np.broadcast_to(r, unc.shape))[at] for r in ex[1:4]]
     sg = ex[0].det_sign(rows[0], edges[0], rows[1], edges[1], rows[2], edges[2])
     b[at] = (sg > 0).view(_U8) | ((sg < 0).view(_U8) << _U8(1))
     return b
@@ -301,9 +328,9 @@ def _pair_part(wi, wj, ex=None, track=None):
     of ``j``, bits 8-9 the self pair of ``i`` against ``j``'s edges, bits 10-11 the self pair
     of ``j`` against ``i``'s edges), the four cross products ``u[a][b] = w_ia x w_jb`` and the
     error-bound factor ``64 eps Mi Mj``. ``ex = (ints, ri, rj)`` gives the exact fallback
-    (the rows of ``i`` and ``j``, see :func:`_det_bits`). ``track``: a bool array ``(K,)``
-    set where a sign is unknown (the filter was not sure and ``ex`` is not given), or
-    ``"code"`` to return a fourth value, the code with both bits set for each unknown sign.
+    (the rows of ``i`` and ``j``, see :func:`_det_bits`). ``track=True`` returns a fourth
+    value: ``None`` when every sign is known, else the code with both bits set for each
+    unknown sign (the filter was not sure and ``ex`` is not given).
     """
     wi1, wi2, mi = wi
     wj1, wj2, mj = wj
@@ -325,21 +352,25 @@ def _pair_part(wi, wj, ex=None, track=None):
         (_dot(u[1][0], wj2), tj, 3, eb, (1, 0, 1)),  # B_2 = det(i2, j1, j2)
     )
     code = None
-    unknown = None
+    bits = []
     for d, t, n, e, edges in dets:
         b = _det_bits(d, t, e, edges)
         c = (b & _U8(1)) * _CODE_POS[n] | (b >> _U8(1)) * _CODE_NEG[n]
         code = c if code is None else np.bitwise_or(code, c, out=code)
-        if track is not None:
-            z = (b == 0).view(_U8)
-            if isinstance(track, np.ndarray):
-                track |= z.view(bool)
-            else:
-                c = z * (_CODE_POS[n] | _CODE_NEG[n])
-                unknown = c if unknown is None else np.bitwise_or(unknown, c, out=unknown)
-    if isinstance(track, str):
-        return code, u, tij, unknown
-    return code, u, tij
+        bits.append(b)
+    if not track:
+        return code, u, tij
+    unknown = None
+    if any(_has_zero(b) for b in bits):
+        unknown = np.zeros(code.shape, dtype=np.uint16)
+        for n, b in enumerate(bits):
+            unknown |= (b == 0).view(_U8) * (_CODE_POS[n] | _CODE_NEG[n])
+    return code, u, tij, unknown
+
+
+def _has_zero(b):
+    """Does the sign-bit array ``b`` (values 0, 1, 2) hold a zero (an unknown sign)?"""
+    return b.size > 0 and int(b.min()) == 0
 
 
 def _triple_part(u, tij, wk, ex=None, track=None):
@@ -348,7 +379,7 @@ def _triple_part(u, tij, wk, ex=None, track=None):
     Bits 0-7: pairs ``(i_a, j_b)`` against ``k``'s edges; bits 8-15: pairs ``(i_a, k_c)``
     against ``j``'s edges; bits 16-23: pairs ``(j_b, k_c)`` against ``i``'s edges.
     ``ex = (ints, ri, rj, rk[, keep])`` gives the exact fallback (see :func:`_det_bits`);
-    ``track`` as in :func:`_pair_part` (``"code"``: return ``(code, unknown code)``).
+    ``track`` as in :func:`_pair_part` (then returns ``(code, unknown code or None)``).
     """
     wk1, wk2, mk = wk
     t = tij * mk
@@ -357,16 +388,14 @@ def _triple_part(u, tij, wk, ex=None, track=None):
          for jb in range(2)]
         for ia in range(2)
     ]  # fmt: skip
-    if isinstance(track, np.ndarray):
-        for row in d:
-            for col in row:
-                for b in col:
-                    track |= b == 0
     out = _triple_code(d)
-    if isinstance(track, str):
+    if not track:
+        return out
+    unknown = None
+    if any(_has_zero(b) for row in d for col in row for b in col):
         z = [[[(b == 0).view(_U8) * _U8(3) for b in col] for col in row] for row in d]
-        return out, _triple_code(z)
-    return out
+        unknown = _triple_code(z)
+    return out, unknown
 
 
 def _triple_code(d):
@@ -457,38 +486,46 @@ def _settled(m, codes, unknown):
     return (~false) & (open_ == 0) & (anyb != 0), false
 
 
-def _chunk_codes(w, m, rows=None, ints=None, track=None):
+def _chunk_codes(w, m, rows=None, ints=None, track=False):
     """Pair and triple codes of one chunk (see :func:`_pair_part`, :func:`_triple_part`).
 
     ``rows[p]``: the :class:`~planargrasp._exact.IntWrenches` row of position ``p`` of each
-    grasp, for the exact fallback (``ints``). Returns ``(pc, tc, unknown)`` with
-    ``unknown = (pair, triple)`` unknown codes when ``track == "code"``.
+    grasp, for the exact fallback (``ints``). Returns ``(pc, tc, unknown)``: with ``track``,
+    ``unknown = (pair, triple)`` unknown codes, or ``None`` when every sign is known.
     """
     pairs, triples, pidx = _structure(m)
     k = np.shape(w[0][2])[0]
-    code = isinstance(track, str)
     pc = np.empty((len(pairs), k), dtype=np.uint16)
-    pu = np.empty_like(pc) if code else None
+    tc = np.empty((len(triples), k), dtype=np.uint32)
+    pu, tu = {}, {}
     us, ts = [], []
     for n, (p, q) in enumerate(pairs):
         ex = None if rows is None else (ints, rows[p], rows[q])
         got = _pair_part(w[p], w[q], ex, track)
         pc[n], u, t = got[:3]
-        if code:
+        if track and got[3] is not None:
             pu[n] = got[3]
         us.append(u)
         ts.append(t)
-    tc = np.empty((len(triples), k), dtype=np.uint32)
-    tu = np.empty_like(tc) if code else None
     for n, (p, q, r) in enumerate(triples):
         nn = pidx[(p, q)]
         ex = None if rows is None else (ints, rows[p], rows[q], rows[r])
         got = _triple_part(us[nn], ts[nn], w[r], ex, track)
-        if code:
-            tc[n], tu[n] = got
+        if track:
+            tc[n] = got[0]
+            if got[1] is not None:
+                tu[n] = got[1]
         else:
             tc[n] = got
-    return pc, tc, ((pu, tu) if code else None)
+    if not (pu or tu):
+        return pc, tc, None
+    pcu = np.zeros_like(pc)
+    tcu = np.zeros_like(tc)
+    for n, v in pu.items():
+        pcu[n] = v
+    for n, v in tu.items():
+        tcu[n] = v
+    return pc, tc, (pcu, tcu)
 
 
 def _decide_chunk(w, m, ints=None):
@@ -497,10 +534,10 @@ def _decide_chunk(w, m, ints=None):
     ``ints``: the :class:`~planargrasp._exact.IntWrenches` of the chunk's ``K m`` contact
     rows (grasp-major), for the exact fallback; without it the filter's signs are used.
 
-    Three passes, each on fewer grasps: the filter on all (noting which grasps have a sign
-    it cannot decide); on those, which verdicts the known signs settle anyway (a pair with
-    both signs known needs no more, one with a single known sign and nothing unknown fails
-    the grasp); on the rest, every unknown sign computed exactly.
+    Two passes: the filter on every grasp, noting the signs it cannot decide; then, for the
+    grasps whose verdict the known signs do not settle (a pair of wrenches with both signs
+    known needs no more, one with a single known sign and nothing unknown fails the grasp),
+    every unknown sign computed exactly.
     """
     k = np.shape(w[0][2])[0]
     if m < 2:
@@ -508,22 +545,51 @@ def _decide_chunk(w, m, ints=None):
     if ints is None or not _FILTER[0]:
         pc, tc, _ = _chunk_codes(w, m)
         return _combine(m, pc, tc)
-    zero = np.zeros(k, dtype=bool)
-    pc, tc, _ = _chunk_codes(w, m, track=zero)
-    out = _combine(m, pc, tc)
-    sub = np.flatnonzero(zero)
-    if sub.size:
-        ws = [_select(x, sub) for x in w]
-        pc, tc, unk = _chunk_codes(ws, m, track="code")
-        true, false = _settled(m, (pc, tc), unk)
-        res = true
-        todo = np.flatnonzero(~true & ~false)
-        if todo.size:
-            rows = [sub[todo] * m + q for q in range(m)]
-            pc, tc, _ = _chunk_codes([_select(x, todo) for x in ws], m, rows, ints)
-            res[todo] = _combine(m, pc, tc)
-        out[sub] = res
+    pc, tc, unk = _chunk_codes(w, m, track=True)
+    if unk is None:
+        return _combine(m, pc, tc)
+    out, false = _settled(m, (pc, tc), unk)
+    todo = np.flatnonzero(~out & ~false)
+    if todo.size:
+        rows = [todo * m + q for q in range(m)]
+        ws = [_select(x, todo) for x in w]
+        batch = _Batched(ints)
+        _chunk_codes(ws, m, rows, batch)  # collect the unknown signs
+        batch.resolve()  # all of them in one exact computation
+        pc, tc, _ = _chunk_codes(ws, m, rows, batch)  # the same codes, signs filled in
+        out[todo] = _combine(m, pc, tc)
     return out
+
+
+class _Batched:
+    """Stands in for an :class:`~planargrasp._exact.IntWrenches` over two identical runs.
+
+    The first run records every exact sign asked for (answering 0), :meth:`resolve` computes
+    them all in one call (the fixed cost of exact arithmetic is per call), and the second run
+    gets them back in the same order.
+    """
+
+    def __init__(self, ints):
+        self.ints = ints
+        self.asked = []
+        self.answers = None
+
+    def det_sign(self, ra, ea, rb, eb, rc, ec):
+        if self.answers is None:
+            self.asked.append((ra, ea, rb, eb, rc, ec))
+            return np.zeros(len(ra), dtype=np.int8)
+        return self.answers.pop()
+
+    def resolve(self):
+        sizes = [len(a[0]) for a in self.asked]
+        cols = [
+            np.concatenate([np.full(n, a[c], dtype=np.int64) if np.ndim(a[c]) == 0 else a[c]
+                            for a, n in zip(self.asked, sizes, strict=True)])
+            if sizes else np.zeros(0, np.int64)
+            for c in range(6)
+        ]  # fmt: skip
+        signs = self.ints.det_sign(*cols)
+        self.answers = np.split(signs, np.cumsum(sizes)[:-1])[::-1] if sizes else []
 
 
 # --------------------------------------------------------------------------------------------
@@ -561,6 +627,7 @@ def _exact_bits(v, tol, exact):
 _FORCE_RTOL = 4.0 * np.finfo(float).eps
 
 
+@_quiet
 def _paper_chunk(w, m, ints=None):
     """Eq. (23) of the paper on one chunk (see :func:`force_closure`), signs decided exactly."""
     k = np.shape(w[0][2])[0]
@@ -765,6 +832,7 @@ def _as_method(method):
     return method
 
 
+@_quiet
 def _decide_batch(p, n, mu_f, c, rho, method, chunk):
     """Verdicts of ``(K, m, 2)`` contacts with per-candidate ``mu_f (K,)``, chunk by chunk."""
     k, m = p.shape[:2]
@@ -776,10 +844,35 @@ def _decide_batch(p, n, mu_f, c, rho, method, chunk):
                 out[q] = _lp_one(_wrench_matrix(p[q], n[q], mu_f[q], c, rho))
             continue
         cs = c if c.ndim == 1 else c[s:e]
-        w = _chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], cs, rho)
-        ints = IntWrenches(p[s:e], n[s:e], mu_f[s:e], group=m)
-        out[s:e] = _decide_chunk(w, m, ints) if method == "exact" else _paper_chunk(w, m, ints)
-        _note_exact(ints)
+        out[s:e] = _verdict_chunk(p[s:e], n[s:e], mu_f[s:e], method, cs, rho)
+    return out
+
+
+def _local_frame(p):
+    """A reference point ``(K, 2)`` and torque scale ``(K,)`` near each grasp ``p (K, m, 2)``.
+
+    Verdicts do not depend on the frame, but the floating-point filter is sharpest in one
+    centred on the grasp with torques of the size of forces (far from the origin, torques about
+    it are large and cancel, and the filter would leave most signs to the exact fallback).
+    """
+    c = p[:, 0]  # the first contact (any point near the grasp will do)
+    rho = np.zeros(p.shape[0])
+    for q in range(1, p.shape[1]):
+        d = p[:, q] - c
+        np.maximum(rho, np.maximum(np.abs(d[:, 0]), np.abs(d[:, 1])), out=rho)
+    rho = np.where(_in_range(rho) & (rho > 0), rho, 1.0)
+    return c, rho
+
+
+def _verdict_chunk(p, n, mu, method, c, rho):
+    """Exact (or paper) verdicts of one chunk ``(K, m, 2)``, ``mu (K,)``."""
+    m = p.shape[1]
+    if _FILTER[0]:
+        c, rho = _local_frame(p)
+    w = _chunk_wrenches(p, n, mu, c, rho)
+    ints = IntWrenches(p, n, mu, group=m)
+    out = _decide_chunk(w, m, ints) if method == "exact" else _paper_chunk(w, m, ints)
+    _note_exact(ints)
     return out
 
 
@@ -959,6 +1052,7 @@ def _positive(val):
     return np.where(np.isfinite(val) & (val > MIN_MARGIN), val, MIN_MARGIN)
 
 
+@_quiet
 def epsilon(
     points,
     normals,
@@ -1024,9 +1118,7 @@ def epsilon(
     out = np.zeros(k)
     for s in range(0, k, chunk):
         e = min(k, s + chunk)
-        ints = IntWrenches(p[s:e], n[s:e], mu_f[s:e], group=m)
-        fc = _decide_chunk(_chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho), m, ints)
-        _note_exact(ints)
+        fc = _verdict_chunk(p[s:e], n[s:e], mu_f[s:e], "exact", c, rho)
         w = _unit_chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho)
         out[s:e] = _epsilon_chunk(w, m, norm, fc)
     return out.reshape(batch)
@@ -1058,7 +1150,8 @@ class ContactTable:
     torque_scale : float
         Torque scale.
     wrench : (7, N) float
-        Primitive wrench components ``f1x, f1y, t1, f2x, f2y, t2, M`` (normals as given).
+        Primitive wrench components ``f1x, f1y, t1, f2x, f2y, t2, M`` (normals as given), in
+        the frame the verdicts use (centred on the contacts; verdicts never depend on it).
     unit_wrench : (7, N) float
         The same with unit normals (for the margins).
     pair_code : (N * N,) uint16
@@ -1111,6 +1204,7 @@ def prepare_bytes(n: int) -> int:
     return PREPARE_BYTES_PER_PAIR * int(n) * int(n)
 
 
+@_quiet
 def prepare(
     points, normals, mu, *, center=(0.0, 0.0), torque_scale=1.0, validate: bool = True
 ) -> ContactTable:
@@ -1155,7 +1249,10 @@ def prepare(
     else:
         p, n = np.asarray(points, dtype=float), np.asarray(normals, dtype=float)
         mu_f, c, rho = float(mu), np.asarray(center, dtype=float), float(torque_scale)
-    w1, w2, mg = _contact_wrenches(p[:, 0], p[:, 1], n[:, 0], n[:, 1], mu_f, c[0], c[1], rho)
+    # the verdicts' wrenches in a frame of their own (see _local_frame)
+    cv, rv = _local_frame(p[None]) if _FILTER[0] and len(p) else ((c,), (rho,))
+    cv, rv = cv[0], rv[0]
+    w1, w2, mg = _contact_wrenches(p[:, 0], p[:, 1], n[:, 0], n[:, 1], mu_f, cv[0], cv[1], rv)
     wrench = np.stack([*w1, *w2, mg])
     nu = n / np.hypot(n[:, 0], n[:, 1])[:, None]
     u1, u2, ug = _contact_wrenches(p[:, 0], p[:, 1], nu[:, 0], nu[:, 1], mu_f, c[0], c[1], rho)
@@ -1191,6 +1288,7 @@ def _u_from_rows(r):
     return [[(r[0], r[1], r[2]), (r[3], r[4], r[5])], [(r[6], r[7], r[8]), (r[9], r[10], r[11])]]
 
 
+@_quiet
 def _triple_table(table):
     """Dense ``(N^3,)`` uint32 triple codes (built once, on demand, for small N)."""
     got = table._cache.get("triple")
@@ -1230,6 +1328,7 @@ def _as_indices(table, indices):
     return idx
 
 
+@_quiet
 def _indexed_verdicts(table, idx, use_triples):
     k, m = idx.shape
     nn = table.size
@@ -1247,46 +1346,49 @@ def _indexed_verdicts(table, idx, use_triples):
         for n_, (p, q, r) in enumerate(triples):
             tc[n_] = tt[lin[(p, q)] * nn + idx[:, r]]
         return _combine(m, pc, tc)
-    # the triple parts per candidate, in the three passes of _decide_chunk (the pair codes
-    # of the table are exact already)
+    # the triple parts per candidate, in the two passes of _decide_chunk (the pair codes of
+    # the table are exact already)
     filt = _FILTER[0]
-    zero = np.zeros(k, dtype=bool) if filt else None
-    _indexed_triples(table, idx, lin, tc, track=zero)
-    out = _combine(m, pc, tc)
-    if not filt or not zero.any():
-        return out
-    sub = np.flatnonzero(zero)
-    idx_s = idx[sub]
-    lin_s = {pq: v[sub] for pq, v in lin.items()}
-    pc_s, tc_s, tu_s = pc[:, sub], np.empty((len(triples), sub.size), np.uint32), None
-    tu_s = np.empty_like(tc_s)
-    _indexed_triples(table, idx_s, lin_s, tc_s, track="code", unknown=tu_s)
-    true, false = _settled(m, (pc_s, tc_s), (np.zeros_like(pc_s), tu_s))
-    todo = np.flatnonzero(~true & ~false)
+    tu = np.zeros_like(tc) if filt else None
+    if not _indexed_triples(table, idx, lin, tc, unknown=tu):
+        return _combine(m, pc, tc)
+    out, false = _settled(m, (pc, tc), (np.zeros_like(pc), tu))
+    todo = np.flatnonzero(~out & ~false)
     if todo.size:
         ints = table._cache["ints"]
-        lin_t = {pq: v[todo] for pq, v in lin_s.items()}
+        lin_t = {pq: v[todo] for pq, v in lin.items()}
         tc_t = np.empty((len(triples), todo.size), np.uint32)
-        _indexed_triples(table, idx_s[todo], lin_t, tc_t, ints=ints)
-        true[todo] = _combine(m, pc_s[:, todo], tc_t)
+        batch = _Batched(ints)
+        _indexed_triples(table, idx[todo], lin_t, tc_t, ints=batch)
+        batch.resolve()
+        _indexed_triples(table, idx[todo], lin_t, tc_t, ints=batch)
+        out[todo] = _combine(m, pc[:, todo], tc_t)
         _note_exact(ints)
-    out[sub] = true
     return out
 
 
-def _indexed_triples(table, idx, lin, tc, *, track=None, unknown=None, ints=None):
-    """Fill the triple codes ``tc (T, K)`` of candidates ``idx`` from the pair tables."""
+def _indexed_triples(table, idx, lin, tc, *, unknown=None, ints=None):
+    """Fill the triple codes ``tc (T, K)`` of candidates ``idx`` from the pair tables.
+
+    With ``unknown (T, K)``: fill it with the unknown codes and return whether any sign is
+    unknown; with ``ints``: decide unknown signs exactly.
+    """
     _, triples, _ = _structure(idx.shape[1])
+    some = False
     for n_, (p, q, r) in enumerate(triples):
         rows = np.take(table.pair_u, lin[(p, q)], axis=1)
         t = table.pair_tol[lin[(p, q)]]
         wk = _rows_to_w(np.take(table.wrench, idx[:, r], axis=1))
         ex = None if ints is None else (ints, idx[:, p], idx[:, q], idx[:, r])
-        got = _triple_part(_u_from_rows(rows), t, wk, ex, track)
-        if unknown is not None:
-            tc[n_], unknown[n_] = got
-        else:
+        got = _triple_part(_u_from_rows(rows), t, wk, ex, unknown is not None)
+        if unknown is None:
             tc[n_] = got
+            continue
+        tc[n_] = got[0]
+        if got[1] is not None:
+            unknown[n_] = got[1]
+            some = True
+    return some
 
 
 #: Largest size in bytes of one margin table of :func:`epsilon_indices` (pair planes against
@@ -1653,6 +1755,7 @@ def force_closure_indices(
     return out
 
 
+@_quiet
 def epsilon_indices(
     table: ContactTable, indices, *, norm: Norm = "l1", verdicts=None, chunk: int = CHUNK
 ):
@@ -1950,13 +2053,14 @@ def min_friction(points, normals, *, chunk: int = 4096):
 def _verdicts_at(p, n, c, mu):
     """Exact verdicts of validated ``(K, m, 2)`` contacts at ``mu`` (scalar or ``(K,)``).
 
-    ``c (K, 2)``: each grasp's reference point (it never changes a verdict; the floating-point
-    filter is tightest near the contacts).
+    ``c (K, 2)``: each grasp's reference point (the frame of the tolerance path; the exact
+    path works in a frame of its own near each grasp).
     """
     mu_f = np.broadcast_to(np.asarray(mu, dtype=float), p.shape[:1])
     return _decide_batch(p, n, mu_f, c, 1.0, "exact", CHUNK)
 
 
+@_quiet
 def _min_friction_chunk(p, n):
     k = p.shape[0]
     out = np.full(k, np.inf)
