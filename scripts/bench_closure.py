@@ -26,8 +26,8 @@ from scipy.spatial import ConvexHull, QhullError
 from planargrasp import closure
 from planargrasp.closure import (
     epsilon,
-    exact_sign_count,
     epsilon_indices,
+    exact_sign_count,
     force_closure,
     force_closure_indices,
     min_friction,

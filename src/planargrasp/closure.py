@@ -13,9 +13,20 @@ for every pair ``(a, b)``, the determinants ``det(w_a, w_b, w_c)`` over the othe
 are either all zero or take both strict signs. Each pair of edges from two contacts is one
 central-axis test point of the paper (the intersection of the two edge lines, where the torque
 of the plane spanned by the two wrenches vanishes); the pairs of edges of one contact are the
-contact points themselves. A determinant counts as zero when its magnitude is below
-``64 eps`` times the product of the magnitudes of its three wrenches, so integer and dyadic
-inputs are decided exactly.
+contact points themselves.
+
+Every verdict is the exact answer for the floating-point numbers given (points, normals, mu;
+``center`` and ``torque_scale`` never matter), decided the way robust geometry libraries do it.
+Each determinant is first evaluated in floating point, in a frame near the grasp, with a
+rigorous forward error bound (:func:`_det_bits`: ``64 eps`` times the product of the three
+wrenches' absolute-value polynomials bounds the rounding error of the whole chain from the
+inputs); where the bound does not separate the value from zero the sign is unknown. A grasp
+whose verdict the known signs settle needs nothing more (a pair of wrenches with both signs
+known is satisfied whatever its unknown signs are; one with a single known sign and nothing
+unknown fails the grasp); for the rest, the unknown signs are recomputed exactly in integer
+arithmetic from the raw doubles (:mod:`planargrasp._exact`), in the frame of the origin. On
+curved outlines the fallback almost never runs; on polygons it proves the exact zeros of
+parallel edges and concurrent edge lines. :func:`exact_sign_count` counts it.
 
 The decision is split into parts that depend on one contact, on a pair of contacts and on a
 triple of contacts, so that a grasp search over one shared contact set (:func:`prepare`,
@@ -51,7 +62,15 @@ __all__ = [
     "resists",
 ]
 
-#: Relative tolerance of a determinant (times the product of the wrench magnitudes).
+#: Error bound of a floating-point determinant, relative to the product of the three wrenches'
+#: magnitudes ``M`` (see :func:`_contact_wrenches`). Proof sketch: every operation rounds with
+#: relative error at most ``u = eps / 2``; the determinant ``(w_a x w_b) . w_c`` of wrenches
+#: computed from the inputs passes through at most 15 roundings on any path (2 for a force
+#: component, 6 for a torque, 4 more for a cross product, 3 for the dot product), so its error
+#: is at most ``gamma_15 = 15 u / (1 - 15 u)`` times the absolute-value polynomial, which is at
+#: most ``6 Ma Mb Mc``: ``90 u (1 + 1e-14)`` in all, below ``64 eps = 128 u`` with room for the
+#: rounding of the bound itself. Inputs in the safe range (``_SAFE_LO``) never underflow or
+#: overflow on the way.
 DET_RTOL = 64.0 * np.finfo(float).eps
 
 #: Default number of candidates evaluated at once (memory is O(chunk) whatever the batch).
@@ -209,8 +228,11 @@ def _set_filter(enabled: bool) -> None:
 
 
 def _quiet(fn):
-    """Run a kernel with floating-point overflow ignored: a non-finite determinant or bound
-    is never trusted (the filter leaves it unsure and the exact fallback decides it)."""
+    """Run a kernel with floating-point overflow ignored.
+
+    A non-finite determinant or bound is never trusted: the filter leaves it unsure and the
+    exact fallback decides it.
+    """
 
     @wraps(fn)
     def run(*args, **kwargs):
@@ -226,7 +248,7 @@ def _in_range(x):
 
 
 def _all_in_range(a):
-    """Are all of the non-negative values ``a`` zero or in the safe range? (fast, whole array)"""
+    """Return whether all the non-negative values ``a`` are zero or in the safe range."""
     a = np.asarray(a)
     if a.size == 0:
         return True
@@ -369,7 +391,7 @@ def _pair_part(wi, wj, ex=None, track=None):
 
 
 def _has_zero(b):
-    """Does the sign-bit array ``b`` (values 0, 1, 2) hold a zero (an unknown sign)?"""
+    """Return whether the sign-bit array ``b`` (values 0, 1, 2) holds a zero (unknown sign)."""
     return b.size > 0 and int(b.min()) == 0
 
 
@@ -849,7 +871,7 @@ def _decide_batch(p, n, mu_f, c, rho, method, chunk):
 
 
 def _local_frame(p):
-    """A reference point ``(K, 2)`` and torque scale ``(K,)`` near each grasp ``p (K, m, 2)``.
+    """Return a reference point ``(K, 2)`` and torque scale ``(K,)`` near each grasp ``p``.
 
     Verdicts do not depend on the frame, but the floating-point filter is sharpest in one
     centred on the grasp with torques of the size of forces (far from the origin, torques about
@@ -1290,27 +1312,61 @@ def _u_from_rows(r):
 
 @_quiet
 def _triple_table(table):
-    """Dense ``(N^3,)`` uint32 triple codes (built once, on demand, for small N)."""
+    """Dense ``(N^3,)`` uint32 triple codes (built once, on demand, for small N).
+
+    The filter's signs first; the unknown ones of the entries ever read (``i <= j <= k``:
+    candidate rows are sorted) are then computed exactly in one call and or-ed into their
+    three views (see :func:`_triple_code`).
+    """
     got = table._cache.get("triple")
     if got is None:
         nn = table.size
         got = np.empty(nn * nn * nn, dtype=np.uint32)
         wk = _rows_to_w(table.wrench[:, None, :])
-        ints = table._cache["ints"]
         rj = np.arange(nn, dtype=np.int64)[:, None]
         rk = np.arange(nn, dtype=np.int64)[None, :]
+        asked = []
         for i in range(nn):
             rows = table.pair_u[:, i * nn : (i + 1) * nn, None]
-            t = table.pair_tol[i * nn : (i + 1) * nn, None]
-            # only entries i <= j <= k are ever read (candidate rows are sorted)
-            ex = (ints, np.int64(i), rj, rk, (rj >= i) & (rk >= rj))
-            got[i * nn * nn : (i + 1) * nn * nn] = _triple_part(
-                _u_from_rows(rows), t, wk, ex
-            ).ravel()
-        _note_exact(ints)
+            t = table.pair_tol[i * nn : (i + 1) * nn, None] * wk[2]
+            u = _u_from_rows(rows)
+            d = [[[_bits(_dot(u[a][b], w), t) for w in wk[:2]] for b in range(2)] for a in range(2)]
+            got[i * nn * nn : (i + 1) * nn * nn] = _triple_code(d).ravel()
+            if not _FILTER[0]:
+                continue
+            keep = (rj >= i) & (rk >= rj)
+            for a in range(2):
+                for b in range(2):
+                    for c in range(2):
+                        pos = np.flatnonzero((d[a][b][c] == 0) & keep)
+                        if pos.size:
+                            asked.append((i, a, b, c, pos))
+        if asked:
+            _patch_triples(table, got, asked)
         got.setflags(write=False)
         table._cache["triple"] = got
     return got
+
+
+def _patch_triples(table, got, asked):
+    """Or the exact signs of the entries ``asked = [(i, a, b, c, positions)]`` into ``got``."""
+    nn = table.size
+    ints = table._cache["ints"]
+    pos = np.concatenate([x[4] for x in asked])
+    size = [x[4].size for x in asked]
+    col = [np.repeat(np.array([x[q] for x in asked], dtype=np.int64), size) for q in range(4)]
+    sg = ints.det_sign(col[0], col[1], pos // nn, col[2], pos % nn, col[3])
+    bits = ((sg > 0).view(_U8) | ((sg < 0).view(_U8) << _U8(1))).astype(np.uint32)
+    swapped = _swap(bits.astype(_U8)).astype(np.uint32)
+    a, b, c = col[1], col[2], col[3]
+    # det(i_a, j_b, k_c) is seen by the slots (i_a, j_b), (i_a, k_c) (sign flipped), (j_b, k_c)
+    code = (
+        (bits << (2 * (2 * a + b)).astype(np.uint32))
+        | (swapped << (8 + 2 * (2 * a + c)).astype(np.uint32))
+        | (bits << (16 + 2 * (2 * b + c)).astype(np.uint32))
+    )
+    np.bitwise_or.at(got, col[0] * nn * nn + pos, code)
+    _note_exact(ints)
 
 
 def _as_indices(table, indices):
@@ -2025,10 +2081,11 @@ def min_friction(points, normals, *, chunk: int = 4096):
     with ``0 = b_0 < b_1 < ... < b_n`` those values, the verdict is constant on each open
     interval, and the result is the left end ``b_i`` of the first interval whose midpoint
     (``2 b_n + 1`` for the last) is force-closure, found by a bisection over ``i`` that
-    evaluates the exact test on all grasps at once (about ``log2(3 C(2 m, 3))`` rounds). On
-    float inputs the exact test resolves friction angles down to about ``1e-7`` (effects of
-    order ``mu^2`` fall below the determinant tolerance), so a grasp that is force-closure for
-    every ``mu > 0`` may return a value within rounding of 0 rather than 0.
+    evaluates the exact test on all grasps at once (about ``log2(3 C(2 m, 3))`` rounds). Every
+    verdict in it is exact (0 is returned exactly when the grasp is frictionless form
+    closure); the breakpoints are floating-point roots, so a positive result is within
+    rounding of the true threshold, and a grasp that is force-closure for every ``mu > 0``
+    may return a value within rounding of 0 rather than 0.
 
     Examples
     --------
