@@ -31,8 +31,8 @@ parallel edges and concurrent edge lines. :func:`exact_sign_count` counts it.
 The decision is split into parts that depend on one contact, on a pair of contacts and on a
 triple of contacts, so that a grasp search over one shared contact set (:func:`prepare`,
 :func:`force_closure_indices`, :func:`epsilon_indices`) computes each part once; the batch
-functions evaluate the same parts per candidate, with the same arithmetic, so the verdicts are
-bit-identical.
+functions evaluate the same parts per candidate. The verdicts are the same because they are
+exact; the margins are bit-identical because they use the same arithmetic.
 """
 
 from __future__ import annotations
@@ -151,19 +151,24 @@ def _as_scale(torque_scale):
 # --------------------------------------------------------------------------------------------
 
 
-def _contact_wrenches(px, py, nx, ny, mu, cx, cy, rho):
+def _contact_wrenches(px, py, nx, ny, mu, cx, cy, rho, lever=None):
     """Primitive wrenches of contacts given as component arrays (any common shape).
 
     Returns ``((w1x, w1y, w1t), (w2x, w2y, w2t), M)`` where ``M`` bounds the absolute-value
     polynomial of every component (``|n_x| + mu |n_y|``, ``|n_y| + mu |n_x|`` and
     ``(|r_x| (|n_y| + mu |n_x|) + |r_y| (|n_x| + mu |n_y|)) / rho``), the magnitude of the
-    determinant error bound (see :func:`_det_bits`). ``M`` is ``inf`` for a contact with an
-    input outside the filter's safe range, so that its signs are always computed exactly.
+    determinant error bound (see :func:`_det_bits`). ``M`` is ``inf`` for a contact outside
+    the filter's safe range (``_SAFE_LO``), so that its signs are always computed exactly.
+    ``lever = (rx, ry, |rx|, |ry|)``: the lever arms ``p - c``, computed by the caller.
     """
     tx, ty = -ny, nx
     f1x, f1y = nx + mu * tx, ny + mu * ty
     f2x, f2y = nx - mu * tx, ny - mu * ty
-    rx, ry = px - cx, py - cy
+    if lever is None:
+        rx, ry = px - cx, py - cy
+        arx = ary = None
+    else:
+        rx, ry, arx, ary = lever
     t1 = (rx * f1y - ry * f1x) / rho
     t2 = (rx * f2y - ry * f2x) / rho
     if not _FILTER[0]:  # the tolerance of versions up to 0.2 (kept for the benchmarks)
@@ -172,22 +177,21 @@ def _contact_wrenches(px, py, nx, ny, mu, cx, cy, rho):
         )
         return (f1x, f1y, t1), (f2x, f2y, t2), mag
     ax, ay = np.abs(nx), np.abs(ny)
-    arx, ary = np.abs(rx), np.abs(ry)
+    if arx is None:
+        arx, ary = np.abs(rx), np.abs(ry)
     fxa, fya = ax + mu * ay, ay + mu * ax
     mag = np.maximum(np.maximum(fxa, fya), (arx * fya + ary * fxa) / rho)
-    parts = (ax, ay, arx, ary, mu, rho)
-    if not all(_all_in_range(a) for a in parts):
-        safe = _in_range(ax)
-        for a in parts[1:]:
-            safe = safe & _in_range(a)
-        mag = np.where(safe, mag, np.inf)
+    if not (_all_in_range(mag) and _all_in_range(rho)):
+        mag = np.where(_in_range(mag) & _in_range(rho), mag, np.inf)
     return (f1x, f1y, t1), (f2x, f2y, t2), mag
 
 
-#: Non-zero inputs of the determinant filter (normal and lever-arm components, mu, rho) must
-#: lie in ``[2**-100, 2**100]`` in magnitude: then no intermediate value of a determinant
-#: underflows or overflows and the error bound of :func:`_det_bits` holds; other contacts are
-#: decided exactly throughout.
+#: The filter trusts a contact whose magnitude ``M`` (see :func:`_contact_wrenches`) and torque
+#: scale lie in ``[2**-100, 2**100]``: every intermediate value of a determinant is then below
+#: ``M**3 rho**2 <= 2**500`` (no overflow), and an underflow anywhere (an absolute error of at
+#: most ``2**-1075`` per operation, carried through at most two more factors of size ``M`` or
+#: ``1 / rho``) stays far below the bound's slack of ``38 u Ma Mb Mc >= 2**-350``. Other
+#: contacts are decided exactly throughout.
 _SAFE_LO, _SAFE_HI = 2.0**-100, 2.0**100
 
 #: ``[True]``: the exact path (filter and fallback); ``[False]``: the tolerance of versions up
@@ -242,20 +246,15 @@ def _quiet(fn):
     return run
 
 
-def _in_range(x):
-    a = np.abs(x)
-    return (a == 0) | ((a >= _SAFE_LO) & (a <= _SAFE_HI))
+def _in_range(a):
+    """Where the positive values ``a`` lie in the filter's safe range (False for nan)."""
+    return (a >= _SAFE_LO) & (a <= _SAFE_HI)
 
 
 def _all_in_range(a):
-    """Return whether all the non-negative values ``a`` are zero or in the safe range."""
+    """Return whether all the positive values ``a`` lie in the filter's safe range."""
     a = np.asarray(a)
-    if a.size == 0:
-        return True
-    if not a.max() <= _SAFE_HI:  # also catches nan
-        return False
-    small = a < _SAFE_LO
-    return not small.any() or not a[small].any()
+    return a.size == 0 or bool(a.min() >= _SAFE_LO and a.max() <= _SAFE_HI)
 
 
 def _cross(a, b):
@@ -762,10 +761,21 @@ def _flat(points, normals, mu, center, torque_scale):
 def _chunk_wrenches(p, n, mu, c, rho):
     """Component arrays ``w[p] = (w1, w2, M)`` of shape (K,) for a chunk ``(K, m, 2)``.
 
-    ``c``: the reference point ``(2,)``, or one per grasp ``(K, 2)``.
+    ``c``: the reference point ``(2,)``, or one per grasp ``(K, 2)``; ``None`` (with ``rho``
+    ``None``): a frame near each grasp (see :func:`_local_frame`).
     """
     pt = np.ascontiguousarray(p.transpose(1, 2, 0))
     nt = np.ascontiguousarray(n.transpose(1, 2, 0))
+    if c is None:
+        r = pt - pt[0]  # lever arms about the first contact
+        ar = np.abs(r)
+        rho = ar.reshape(-1, ar.shape[-1]).max(axis=0) if pt.shape[2] else np.ones(0)
+        rho = np.where(_in_range(rho), rho, 1.0)
+        return [
+            _contact_wrenches(None, None, nt[q, 0], nt[q, 1], mu, None, None, rho,
+                              (r[q, 0], r[q, 1], ar[q, 0], ar[q, 1]))
+            for q in range(p.shape[1])
+        ]  # fmt: skip
     cx, cy = (c[0], c[1]) if c.ndim == 1 else (c[:, 0], c[:, 1])
     return [
         _contact_wrenches(pt[q, 0], pt[q, 1], nt[q, 0], nt[q, 1], mu, cx, cy, rho)
@@ -890,7 +900,7 @@ def _verdict_chunk(p, n, mu, method, c, rho):
     """Exact (or paper) verdicts of one chunk ``(K, m, 2)``, ``mu (K,)``."""
     m = p.shape[1]
     if _FILTER[0]:
-        c, rho = _local_frame(p)
+        c = rho = None  # a frame near each grasp
     w = _chunk_wrenches(p, n, mu, c, rho)
     ints = IntWrenches(p, n, mu, group=m)
     out = _decide_chunk(w, m, ints) if method == "exact" else _paper_chunk(w, m, ints)
@@ -1791,7 +1801,7 @@ def force_closure_indices(
     Returns
     -------
     (K,) bool
-        Bit-identical to ``force_closure(points[s], normals[s], mu, method=method,
+        The same as ``force_closure(points[s], normals[s], mu, method=method,
         center=..., torque_scale=...)`` with ``s`` the row-sorted indices.
     """
     _as_method(method)
