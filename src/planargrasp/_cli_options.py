@@ -196,14 +196,16 @@ def add_search_options(
     exclusive: dict[str, Any] = {}
     for f in dataclasses.fields(PlanParams):
         cli = f.metadata["cli"]
+        if cli.get("custom"):
+            continue
         if (database and not f.metadata.get("database", True)) or cli["group"] not in groups:
             continue
         group = groups[cli["group"]]
         kind, choices, flag = _kind(f.name)
         many = grid and cli.get("grid", False)
         kw: dict[str, Any] = {"dest": f.name, "help": cli["help"], "default": None}
-        if flag:
-            kw.update(action="store_const", const=True)
+        if flag or "const" in cli:
+            kw.update(action="store_const", const=cli.get("const", True))
         else:
             kw.update(type=kind, metavar=cli.get("metavar"))
             if choices:
@@ -220,6 +222,8 @@ def add_search_options(
                 key, group.add_mutually_exclusive_group()
             )
         where.add_argument(cli["flag"], **kw)
+        if f.name == "check_access" and not sampling_only:
+            _add_gripper_options(p)
         if f.name == "mu":
             where.add_argument(
                 "--friction-angle",
@@ -229,6 +233,65 @@ def add_search_options(
                 help="friction angle in degrees, mu = tan(angle)"
                 + (", one or more values" if many else ""),
             )
+
+
+#: The gripper flags: one PlanParams field (``gripper``), several flags.
+GRIPPER_FLAGS = {"radius": "--finger-radius", "min_spacing": "--min-spacing",
+                 "max_span": "--max-span"}  # fmt: skip
+
+
+def _add_gripper_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group(
+        "gripper", "a round-fingertip hand (lengths in the shape's units, like every length)"
+    )
+    g.add_argument(
+        "--gripper",
+        dest="gripper_file",
+        metavar="FILE.json",
+        help='the gripper as JSON: {"type": "fingertips", "radius": R, "min_spacing": D, '
+        '"max_span": D}',
+    )
+    g.add_argument(
+        "--finger-radius",
+        type=float,
+        metavar="R",
+        help="fingertip radius: contacts whose fingertip disk would cut the part are dropped, "
+        "convex corners get rolling contacts, each grasp gets its fingertip centres",
+    )
+    g.add_argument(
+        "--min-spacing",
+        type=float,
+        metavar="D",
+        help="least distance between fingertip centres (at least 2 R: fingertips never overlap)",
+    )
+    g.add_argument(
+        "--max-span", type=float, metavar="D", help="largest distance between fingertip centres"
+    )
+
+
+def _gripper_of(args):
+    """Return the gripper the gripper flags describe, or None (errors name the flag)."""
+    from planargrasp.gripper import Fingertips, load_gripper
+
+    path = getattr(args, "gripper_file", None)
+    given = {k: getattr(args, k.replace("radius", "finger_radius"), None) for k in GRIPPER_FLAGS}
+    given = {k: v for k, v in given.items() if v is not None}
+    if path is not None:
+        if given:
+            flags = ", ".join(GRIPPER_FLAGS[k] for k in given)
+            raise InputError(f"--gripper: give the gripper as a file or by {flags}, not both")
+        return load_gripper(path)
+    if not given:
+        return None
+    if "radius" not in given:
+        flags = ", ".join(GRIPPER_FLAGS[k] for k in given)
+        raise InputError(f"{flags}: needs --finger-radius (or --gripper FILE.json)")
+    try:
+        return Fingertips(**given)
+    except InputError as exc:
+        name, sep, rest = str(exc).partition(": ")
+        flag = GRIPPER_FLAGS.get(name.removeprefix("gripper."))
+        raise InputError(f"{flag}: {rest}" if flag and sep else str(exc)) from None
 
 
 def _flag_of(name: str) -> str:
@@ -280,6 +343,9 @@ def search_options(args) -> dict[str, Any]:
     for name in ("center", "mu_range"):
         if isinstance(given.get(name), list):
             given[name] = tuple(given[name])
+    gripper = _gripper_of(args)
+    if gripper is not None:
+        given["gripper"] = gripper
     return given
 
 

@@ -142,7 +142,8 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
     ``s`` and ``ring`` (each finger's arc position and ring, ``None`` for contacts without
     boundary positions), ``force_closure``, ``epsilon``, ``epsilon_linf``, ``min_friction``,
     and with ``mu`` the certified ``normal_tolerance_deg``
-    (:func:`planargrasp.closure.normal_tolerance`; derived, not read back).
+    (:func:`planargrasp.closure.normal_tolerance`; derived, not read back); with a fingertip
+    gripper the pose, ``fingertips`` (m x 2 fingertip centres).
     """
     g = grasps
     s = None if contacts.s is None else contacts.s[g.indices]
@@ -159,6 +160,7 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
             "force_closure": bool(g.force_closure[k]),
             **{name: num(getattr(g, name)[k]) for name in MARGINS},
             **({} if tol is None else {"normal_tolerance_deg": float(tol[k])}),
+            **({} if g.tip_centers is None else {"fingertips": g.tip_centers[k].tolist()}),
         }
         for k in range(len(g))
     ]
@@ -178,6 +180,8 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
     }
     if records and all("force_closure" in r for r in records):
         out["force_closure"] = np.asarray([bool(r["force_closure"]) for r in records])
+    if records and all(r.get("fingertips") is not None for r in records):
+        out["tip_centers"] = np.asarray([r["fingertips"] for r in records], dtype=float)
     return out
 
 
@@ -215,6 +219,7 @@ def plan_record(plan) -> dict:
         "torque_scale": plan.torque_scale,
         "shape": None if plan.shape is None else shape_record(plan.shape),
         "contacts": contacts_record(plan.contacts),
+        "usable": None if plan.usable is None else plan.usable.tolist(),
         "grasps": grasps,
     }
 
@@ -246,6 +251,7 @@ def plan_fields(data: Any) -> dict[str, Any]:
             "torque_scale": float(data["torque_scale"]),
             "conventions": dict(data["conventions"]),
             "shape": shape_from_record(data["shape"]) if data.get("shape") else None,
+            "usable": None if data.get("usable") is None else np.asarray(data["usable"], bool),
             "version": str(data.get("planargrasp", "unknown")),
         }
     except (KeyError, TypeError, ValueError) as exc:
@@ -329,7 +335,7 @@ def plan_csv(record: Mapping, fingers: int | None = None) -> tuple[list[str], li
 
     Columns: ``part``, ``units`` (of every length), ``fingers``, ``mu``, ``rank``,
     ``force_closure``, the margins, ``normal_tolerance_deg``, then for each finger j
-    ``ij xj yj nxj nyj sj ringj``
+    ``ij xj yj nxj nyj sj ringj``, and with a fingertip gripper ``tipxj tipyj`` (the pose)
     (floats written with ``repr``: exact). The plan's JSON record says the rest (conventions,
     every parameter).
     """
@@ -344,7 +350,28 @@ def plan_csv(record: Mapping, fingers: int | None = None) -> tuple[list[str], li
          repr(g.get("normal_tolerance_deg", math.nan)), *finger_cells(g, m)]
         for g in record["grasps"]
     ]  # fmt: skip
+    if any(g.get("fingertips") is not None for g in record["grasps"]):
+        head += tip_columns(m)
+        for row, g in zip(rows, record["grasps"], strict=True):
+            row += tip_cells(g, m)
     return head, rows
+
+
+def tip_columns(fingers: int) -> list[str]:
+    """Per-finger columns of the fingertip pose: ``tipx0 tipy0 tipx1 ...``."""
+    return [f"tip{c}{j}" for j in range(fingers) for c in ("x", "y")]
+
+
+def tip_cells(grasp: Mapping, fingers: int) -> list:
+    """Return a grasp record's fingertip-centre cells (blank without a pose, past its m)."""
+    tips = grasp.get("fingertips")
+    cells: list = []
+    for j in range(fingers):
+        if tips is None or j >= len(tips):
+            cells += ["", ""]
+        else:
+            cells += [repr(tips[j][0]), repr(tips[j][1])]
+    return cells
 
 
 #: Keys of a database export row, in order: the part, the parameter set, the grasp record.
@@ -365,6 +392,7 @@ EXPORT_KEYS = (
     "force_closure",
     *MARGINS,
     "normal_tolerance_deg",
+    "fingertips",
 )
 EXPORT_INT = frozenset({"paramset_id", "rank"})
 EXPORT_FLOAT = frozenset(MARGINS)
@@ -383,6 +411,7 @@ def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
         **{k: grasp[k] for k in ("rank", *GRASP_ARRAYS, "force_closure")},
         **{k: real(grasp[k]) for k in MARGINS},
         "normal_tolerance_deg": grasp.get("normal_tolerance_deg"),
+        "fingertips": grasp.get("fingertips"),
     }
 
 
@@ -410,7 +439,11 @@ def export_csv(rows: Sequence[Mapping]) -> tuple[list[str], list[list]]:
                 r["rank"], int(r["force_closure"]), *margins,
                 "" if tol is None else repr(tol)]  # fmt: skip
         out.append([*head, *finger_cells(r, m)])
-    return [*EXPORT_CSV_HEAD, *finger_columns(m)], out
+    tips = any(r.get("fingertips") is not None for r in rows)
+    if tips:
+        for row, r in zip(out, rows, strict=True):
+            row += tip_cells(r, m)
+    return [*EXPORT_CSV_HEAD, *finger_columns(m), *(tip_columns(m) if tips else [])], out
 
 
 def export_from_csv(row: Mapping[str, str]) -> dict:
@@ -430,7 +463,12 @@ def export_from_csv(row: Mapping[str, str]) -> dict:
         "normal_tolerance_deg": None
         if row["normal_tolerance_deg"] == ""
         else float(row["normal_tolerance_deg"]),
+        "fingertips": None,
     }
+    if row.get("tipx0", "") != "":
+        out["fingertips"] = [
+            [float(row[f"tipx{j}"]), float(row[f"tipy{j}"])] for j in range(len(out["indices"]))
+        ]
     return {k: out[k] for k in EXPORT_KEYS}
 
 
@@ -474,4 +512,6 @@ __all__ = [
     "real",
     "shape_from_record",
     "shape_record",
+    "tip_cells",
+    "tip_columns",
 ]

@@ -341,7 +341,7 @@ def _code_masks():
 _CODE_POS, _CODE_NEG = _code_masks()
 
 
-def _pair_part(wi, wj, ex=None, track=None):
+def _pair_part(wi, wj, ex=None, track=None, frictionless=None):
     """Compute the determinant signs that depend on the two contacts ``i < j`` only.
 
     ``wi = (wi1, wi2, Mi)`` as returned by :func:`_contact_wrenches`. Returns ``code``
@@ -351,7 +351,9 @@ def _pair_part(wi, wj, ex=None, track=None):
     error-bound factor ``64 eps Mi Mj``. ``ex = (ints, ri, rj)`` gives the exact fallback
     (the rows of ``i`` and ``j``, see :func:`_det_bits`). ``track=True`` returns a fourth
     value: ``None`` when every sign is known, else the code with both bits set for each
-    unknown sign (the filter was not sure and ``ex`` is not given).
+    unknown sign (the filter was not sure and ``ex`` is not given). ``frictionless``: a bool
+    array (or scalar) true where ``mu = 0``; there the two edges of a contact are one and the
+    same vector, so all four determinants are exactly zero and need no fallback.
     """
     wi1, wi2, mi = wi
     wj1, wj2, mj = wj
@@ -360,10 +362,15 @@ def _pair_part(wi, wj, ex=None, track=None):
     ti = tij * mi
     tj = tij * mj
     u = [[_cross(wi1, wj1), _cross(wi1, wj2)], [_cross(wi2, wj1), _cross(wi2, wj2)]]
+    known = None if frictionless is None or not np.any(frictionless) else ~np.asarray(frictionless)
     if ex is not None:
         ints, ri, rj = ex[:3]
-        ea = (ints, ri, ri, rj, *ex[3:])
-        eb = (ints, ri, rj, rj, *ex[3:])
+        keep = ex[3] if len(ex) > 3 else None
+        if known is not None:
+            keep = known if keep is None else keep & known
+        rest = () if keep is None else (keep,)
+        ea = (ints, ri, ri, rj, *rest)
+        eb = (ints, ri, rj, rj, *rest)
     else:
         ea = eb = None
     dets = (
@@ -386,6 +393,10 @@ def _pair_part(wi, wj, ex=None, track=None):
         unknown = np.zeros(code.shape, dtype=np.uint16)
         for n, b in enumerate(bits):
             unknown |= (b == 0).view(_U8) * (_CODE_POS[n] | _CODE_NEG[n])
+        if known is not None:
+            unknown *= known.astype(np.uint16)
+            if not unknown.any():
+                unknown = None
     return code, u, tij, unknown
 
 
@@ -507,7 +518,7 @@ def _settled(m, codes, unknown):
     return (~false) & (open_ == 0) & (anyb != 0), false
 
 
-def _chunk_codes(w, m, rows=None, ints=None, track=False):
+def _chunk_codes(w, m, rows=None, ints=None, track=False, frictionless=None):
     """Pair and triple codes of one chunk (see :func:`_pair_part`, :func:`_triple_part`).
 
     ``rows[p]``: the :class:`~planargrasp._exact.IntWrenches` row of position ``p`` of each
@@ -522,7 +533,7 @@ def _chunk_codes(w, m, rows=None, ints=None, track=False):
     us, ts = [], []
     for n, (p, q) in enumerate(pairs):
         ex = None if rows is None else (ints, rows[p], rows[q])
-        got = _pair_part(w[p], w[q], ex, track)
+        got = _pair_part(w[p], w[q], ex, track, frictionless)
         pc[n], u, t = got[:3]
         if track and got[3] is not None:
             pu[n] = got[3]
@@ -549,7 +560,7 @@ def _chunk_codes(w, m, rows=None, ints=None, track=False):
     return pc, tc, (pcu, tcu)
 
 
-def _decide_chunk(w, m, ints=None):
+def _decide_chunk(w, m, ints=None, frictionless=None):
     """Exact verdicts of one chunk; ``w[p] = (w1, w2, M)`` component arrays of shape (K,).
 
     ``ints``: the :class:`~planargrasp._exact.IntWrenches` of the chunk's ``K m`` contact
@@ -566,7 +577,7 @@ def _decide_chunk(w, m, ints=None):
     if ints is None or not _FILTER[0]:
         pc, tc, _ = _chunk_codes(w, m)
         return _combine(m, pc, tc)
-    pc, tc, unk = _chunk_codes(w, m, track=True)
+    pc, tc, unk = _chunk_codes(w, m, track=True, frictionless=frictionless)
     if unk is None:
         return _combine(m, pc, tc)
     out, false = _settled(m, (pc, tc), unk)
@@ -574,10 +585,11 @@ def _decide_chunk(w, m, ints=None):
     if todo.size:
         rows = [todo * m + q for q in range(m)]
         ws = [_select(x, todo) for x in w]
+        fl = None if frictionless is None else np.broadcast_to(frictionless, (k,))[todo]
         batch = _Batched(ints)
-        _chunk_codes(ws, m, rows, batch)  # collect the unknown signs
+        _chunk_codes(ws, m, rows, batch, frictionless=fl)  # collect the unknown signs
         batch.resolve()  # all of them in one exact computation
-        pc, tc, _ = _chunk_codes(ws, m, rows, batch)  # the same codes, signs filled in
+        pc, tc, _ = _chunk_codes(ws, m, rows, batch, frictionless=fl)  # signs filled in
         out[todo] = _combine(m, pc, tc)
     return out
 
@@ -903,7 +915,10 @@ def _verdict_chunk(p, n, mu, method, c, rho):
         c = rho = None  # a frame near each grasp
     w = _chunk_wrenches(p, n, mu, c, rho)
     ints = IntWrenches(p, n, mu, group=m)
-    out = _decide_chunk(w, m, ints) if method == "exact" else _paper_chunk(w, m, ints)
+    if method == "exact":
+        out = _decide_chunk(w, m, ints, mu == 0)
+    else:
+        out = _paper_chunk(w, m, ints)
     _note_exact(ints)
     return out
 
@@ -1293,7 +1308,7 @@ def prepare(
     wj = _rows_to_w(wrench[:, None, :])
     ints = IntWrenches(p, n, mu_f)
     ar = np.arange(len(p), dtype=np.int64)
-    code, u, tij = _pair_part(wi, wj, (ints, ar[:, None], ar[None, :]))
+    code, u, tij = _pair_part(wi, wj, (ints, ar[:, None], ar[None, :]), frictionless=mu_f == 0)
     _note_exact(ints)
     big = len(p) * len(p)
     pair_u = np.empty((12, big))

@@ -11,7 +11,14 @@ from planargrasp._arrays import readonly
 from planargrasp.errors import InputError
 from planargrasp.shape import Shape
 
-__all__ = ["Contacts", "sample_contacts", "boundary_distance", "DEFAULT_COUNT"]
+__all__ = [
+    "Contacts",
+    "DEFAULT_COUNT",
+    "boundary_distance",
+    "corner_contacts",
+    "join_contacts",
+    "sample_contacts",
+]
 
 #: Contacts sampled when neither ``count`` nor ``spacing`` is given.
 DEFAULT_COUNT = 64
@@ -283,6 +290,95 @@ def sample_contacts(
         normals[sel] = np.stack([-seg[:, 1], seg[:, 0]], axis=1) / seg_len[:, None] + 0.0
         edge[sel] = e
     return Contacts(points=points, normals=normals, s=s, ring=ring, edge=edge, ring_length=lengths)
+
+
+def corner_contacts(shape: Shape, *, corner_angle: float = 15.0, step: float = 30.0) -> Contacts:
+    """Contacts at the convex corners of a shape, for fingertips that roll onto a corner.
+
+    A round fingertip touching a convex vertex can push along any direction of the vertex's
+    normal cone (between the inward normals of its two edges). Each convex corner (turning
+    angle above ``corner_angle``, turning towards the material) gets contacts at the vertex
+    with normals spread evenly strictly inside that cone: an odd number, about one per ``step``
+    degrees, so the bisector is always one of them (one at a corner that turns by less than
+    ``2 step``, three at a right angle with the default step).
+
+    Parameters
+    ----------
+    shape : Shape
+    corner_angle : float, default 15
+        Turning angle in degrees above which a vertex is a corner (as in
+        :func:`sample_contacts`).
+    step : float, default 30
+        About the angle in degrees between the normals offered at one corner.
+
+    Returns
+    -------
+    Contacts
+        In boundary order; ``s`` is the vertex's arc length, ``edge`` the edge it starts.
+
+    Examples
+    --------
+    >>> import planargrasp
+    >>> sq = planargrasp.load([(0, 0), (2, 0), (2, 2), (0, 2)])
+    >>> c = corner_contacts(sq)
+    >>> len(c), c.points[1].tolist(), c.normals[1].round(4).tolist()
+    (12, [0.0, 0.0], [0.7071, 0.7071])
+    """
+    if not (_real(step) and math.isfinite(step) and step > 0):
+        raise InputError(f"step: expected a positive angle in degrees, got {step!r}")
+    rings = _rings(shape)
+    cum = [np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))]) for xy in rings]
+    lengths = np.array([c[-1] for c in cum])
+    pts, nrm, ss, rr, ee = [], [], [], [], []
+    threshold = math.radians(corner_angle)
+    for r, (xy, c) in enumerate(zip(rings, cum, strict=True)):
+        d = np.diff(xy, axis=0)
+        d_in = np.roll(d, 1, axis=0)
+        cross = d_in[:, 0] * d[:, 1] - d_in[:, 1] * d[:, 0]
+        turn = np.arctan2(cross, (d_in * d).sum(axis=1))
+        for k in np.flatnonzero(turn > threshold):  # left turns: convex (material on the left)
+            a_in = math.atan2(d_in[k, 1], d_in[k, 0]) + math.pi / 2  # inward normal, edge in
+            count = 2 * math.floor(math.degrees(turn[k]) / (2 * step)) + 1  # odd: the bisector
+            for j in range(1, count + 1):
+                a = a_in + turn[k] * (j - 0.5) / count
+                pts.append(xy[k])
+                nrm.append((math.cos(a), math.sin(a)))
+                ss.append(c[k])
+                rr.append(r)
+                ee.append(k)
+    if not pts:
+        empty = np.zeros((0, 2))
+        return Contacts(points=empty, normals=empty, s=np.zeros(0), ring=np.zeros(0, int),
+                        edge=np.zeros(0, int), ring_length=lengths)  # fmt: skip
+    return Contacts(
+        points=np.array(pts), normals=np.array(nrm), s=np.array(ss), ring=np.array(rr),
+        edge=np.array(ee), ring_length=lengths,
+    )  # fmt: skip
+
+
+def join_contacts(*parts: Contacts) -> Contacts:
+    """Join contact sets of one shape into one, in boundary order (by ring, then arc length).
+
+    Examples
+    --------
+    >>> import planargrasp
+    >>> sq = planargrasp.load([(0, 0), (2, 0), (2, 2), (0, 2)])
+    >>> both = join_contacts(sample_contacts(sq, count=4), corner_contacts(sq, step=60))
+    >>> len(both), both.s.round(6).tolist()[:3]
+    (8, [0.0, 1.0, 2.0])
+    """
+    pts = np.concatenate([c.points for c in parts])
+    order = np.lexsort((np.concatenate([c.s for c in parts]),
+                        np.concatenate([c.ring for c in parts])))  # fmt: skip
+    return Contacts(
+        points=pts[order],
+        normals=np.concatenate([c.normals for c in parts])[order],
+        s=np.concatenate([c.s for c in parts])[order],
+        ring=np.concatenate([c.ring for c in parts])[order],
+        edge=np.concatenate([c.edge for c in parts])[order],
+        ring_length=parts[0].ring_length,
+        unit_normals=True,
+    )
 
 
 def _free_intervals(ring, corners, length, clearance):

@@ -16,14 +16,17 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field
-from typing import Any, get_args
+from typing import Any, Literal, get_args
 
 import numpy as np
 
 from planargrasp.closure import Method
 from planargrasp.contacts import DEFAULT_COUNT
 from planargrasp.errors import InputError
+from planargrasp.gripper import Fingertips, gripper_from_json
 from planargrasp.ranking import RankBy
+
+Holes = Literal["include", "exclude"]
 
 __all__ = ["PlanParams", "MAX_FINGERS"]
 
@@ -94,8 +97,17 @@ class PlanParams:
         Leave out grasps that are images of a better one under a rotation symmetry of the
         part (:func:`planargrasp.shape.symmetries`): an image lands within one mean contact
         spacing of the better grasp's contacts (:func:`planargrasp.ranking.drop_images`).
+    holes : {"include", "exclude"}, default "include"
+        ``"exclude"``: no finger on a hole's boundary (for users who never grasp from inside
+        holes), whatever the gripper.
+    gripper : Fingertips, optional
+        The hand (:class:`~planargrasp.Fingertips`): contacts its fingertip disks cannot touch
+        without cutting the part are dropped, convex corners get rolling contacts, fingertips
+        keep their spacing and span, and every grasp gets its pose (``tip_centers``). None:
+        ideal point fingers.
     check_access : bool, default False
-        Drop contacts a finger cannot reach along the normal from outside.
+        Drop contacts a finger cannot reach along the normal from outside (with a fingertip
+        gripper: the finger's body, a capsule of the fingertip radius).
     approach_length : float, optional
         Approach segment length for ``check_access`` (default 10 % of the bounding-box
         diagonal).
@@ -188,9 +200,16 @@ class PlanParams:
         "leave out grasps that are images of a better one under a rotation symmetry of the "
         "part (found from the outline; images within one contact spacing count)",
     )  # fmt: skip
+    holes: Holes = _opt(
+        "include", "--exterior-only",
+        "never touch a hole's boundary (only the outer outline)", const="exclude",
+    )  # fmt: skip
+    gripper: Fingertips | None = _opt(
+        None, "--gripper", "the hand (see the gripper flags)", group="gripper", custom=True,
+    )  # fmt: skip
     check_access: bool = _opt(
         False, "--check-access", "drop contacts a finger cannot reach along the normal from "
-        "outside",
+        "outside (with --finger-radius: the finger's body, a capsule of that radius)",
     )  # fmt: skip
     approach_length: float | None = _opt(
         None, "--approach-length",
@@ -263,9 +282,7 @@ class PlanParams:
 
     def to_json(self) -> dict[str, Any]:
         """Return every option as a JSON-ready dict (field order, JSON types)."""
-        return {
-            name: list(v) if isinstance(v := getattr(self, name), tuple) else v for name in _FIELDS
-        }
+        return {name: _json_value(getattr(self, name)) for name in _FIELDS}
 
     @classmethod
     def from_json(cls, data) -> PlanParams:
@@ -310,6 +327,14 @@ class PlanParams:
     def database_fields(cls) -> tuple[str, ...]:
         """Return the names of the options a grasp database takes (all but per-part ones)."""
         return tuple(f.name for f in dataclasses.fields(cls) if f.metadata.get("database", True))
+
+
+def _json_value(value):
+    if isinstance(value, tuple):
+        return list(value)
+    if isinstance(value, Fingertips):
+        return value.to_json()
+    return value
 
 
 # --------------------------------------------------------------------------------------------
@@ -410,6 +435,16 @@ def _point(name, value):
     return xy
 
 
+def _gripper(name, value):
+    if value is None or isinstance(value, Fingertips):
+        return value
+    if isinstance(value, dict):
+        return gripper_from_json(value, where=name)
+    raise InputError(
+        f"{name}: expected a planargrasp.Fingertips (or its JSON form), got {type(value).__name__}"
+    )
+
+
 _CHECKS = {
     "fingers": _positive_int(upper=MAX_FINGERS),
     "mu": _mu,
@@ -424,6 +459,8 @@ _CHECKS = {
     "method": _choice(Method),
     "min_separation": _length(),
     "diversity": _length(),
+    "holes": _choice(Holes),
+    "gripper": _gripper,
     "check_access": _flag,
     "drop_symmetric": _flag,
     "plane_diversity": _length(),

@@ -14,8 +14,9 @@ import shapely
 
 from planargrasp import candidates, closure, ranking
 from planargrasp._arrays import readonly
-from planargrasp.contacts import Contacts, sample_contacts
+from planargrasp.contacts import Contacts, corner_contacts, join_contacts, sample_contacts
 from planargrasp.errors import InputError
+from planargrasp.gripper import body_clear, spread_ok, tip_centers, touchable
 from planargrasp.params import PlanParams
 from planargrasp.results import Distribution, Grasps, Plan, SearchStats
 from planargrasp.shape import Shape, load, require_single_part, symmetries
@@ -111,6 +112,10 @@ def plan(
             )
         if p.check_access:
             raise InputError("check_access: needs a shape, but source is a Contacts")
+        if p.gripper is not None:
+            raise InputError("gripper: needs a shape (its fingertips are tested against it)")
+        if p.holes != "include":
+            raise InputError("holes: needs a shape, but source is a Contacts")
         ref = np.zeros(2) if p.center is None else np.asarray(p.center, dtype=float)
         rho = 1.0 if p.torque_scale is None else p.torque_scale
     else:
@@ -123,13 +128,14 @@ def plan(
             corner_angle=p.corner_angle,
             corner_clearance=p.corner_clearance,
         )
+        if p.gripper is not None:  # rolling fingertips can also touch convex corners
+            corners = corner_contacts(shape, corner_angle=p.corner_angle)
+            contacts = join_contacts(contacts, corners)
         ref = shape.centroid if p.center is None else np.asarray(p.center, dtype=float)
         rho = shape.radius if p.torque_scale is None else p.torque_scale
 
-    usable = np.arange(len(contacts), dtype=np.int32)  # int32 keeps F x m index lists small
-    if p.check_access:
-        length = 0.1 * shape.size if p.approach_length is None else p.approach_length
-        usable = np.flatnonzero(reachable(shape, contacts, length)).astype(np.int32)
+    mask, dropped = _usable(p, shape, contacts)
+    usable = np.flatnonzero(mask).astype(np.int32)  # int32 keeps F x m index lists small
     n_use = len(usable)
     total = candidates.count_combinations(n_use, p.fingers)
     sampled = p.budget is not None and total > p.budget
@@ -160,13 +166,18 @@ def plan(
     table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho, validate=False)
 
     found_idx, found_eps = [], []
-    separated_out = 0
+    separated_out = gripper_out = 0
+    tips = None if p.gripper is None else tip_centers(points, normals, p.gripper.radius)
     bar = _progress(progress, considered)
     for block in blocks:
         idx = block
         if p.min_separation > 0:
             keep = candidates.separated(points, idx, p.min_separation)
             separated_out += int(len(idx) - keep.sum())
+            idx = idx[keep]
+        if tips is not None:
+            keep = spread_ok(tips[idx], p.gripper)
+            gripper_out += int(len(idx) - keep.sum())
             idx = idx[keep]
         fc = closure.force_closure_indices(table, idx, method=p.method)
         idx = idx[fc]
@@ -215,10 +226,12 @@ def plan(
         epsilon_linf=best_linf,
         min_friction=best_minf,
         force_closure=verdict,
+        tip_centers=None if tips is None else tips[best],
     )
     full_minf = minf if minf is not None and complete else None
     fc_idx = used[fc_idx]  # back to the indices of `contacts`
-    notes = _notes(p, shape, contacts, usable, considered, separated_out, len(fc_idx), generator)
+    notes = _notes(p, shape, contacts, usable, considered, separated_out, len(fc_idx), generator,
+                   dropped, gripper_out)  # fmt: skip
     stats = SearchStats(
         candidates=int(considered),
         total_sets=int(total),
@@ -230,6 +243,7 @@ def plan(
         returned=int(len(grasps)),
         seconds=time.perf_counter() - t0,
         notes=notes,
+        gripper_out=int(gripper_out),
     )
     return Plan(
         contacts=contacts,
@@ -243,17 +257,57 @@ def plan(
         fc_epsilon=readonly(fc_eps, float, copy=False),
         fc_min_friction=None if full_minf is None else readonly(full_minf, float),
         distribution=_distribution(contacts, fc_idx, fc_eps, full_minf, distribution, p.seed),
+        usable=None if mask.all() else mask,
     )
+
+
+def _usable(p, shape, contacts):
+    """Which contacts the search may use, and ``{reason: count}`` of those it may not.
+
+    Reasons, applied in this order: ``holes`` (a hole's boundary, with ``holes="exclude"``),
+    ``fingertip`` (the fingertip disk would cut the part), ``access`` (the approach: the
+    segment, or with a gripper the finger's capsule, would cut the part).
+    """
+    mask = np.ones(len(contacts), dtype=bool)
+    dropped = {}
+    if shape is None:
+        return mask, dropped
+    if p.holes == "exclude":
+        outer = set()
+        ring = 0
+        for poly in shape.parts:
+            outer.add(ring)
+            ring += 1 + len(poly.interiors)
+        keep = np.isin(contacts.ring, sorted(outer))
+        dropped["holes"] = int((mask & ~keep).sum())
+        mask &= keep
+    if p.gripper is not None:
+        r = p.gripper.radius
+        keep = touchable(shape.geometry, contacts.points, contacts.normals, r, size=shape.size)
+        dropped["fingertip"] = int((mask & ~keep).sum())
+        mask &= keep
+    if p.check_access:
+        length = 0.1 * shape.size if p.approach_length is None else p.approach_length
+        if p.gripper is None:
+            keep = reachable(shape, contacts, length)
+        else:
+            keep = body_clear(shape.geometry, contacts.points, contacts.normals,
+                              p.gripper.radius, length, size=shape.size)  # fmt: skip
+        dropped["access"] = int((mask & ~keep).sum())
+        mask &= keep
+    return mask, dropped
 
 
 #: Contact sets whose least friction a plan with no grasp computes to say what was missing.
 EXPLAIN_SAMPLE = 20_000
 
 
-def _notes(p, shape, contacts, usable, considered, separated_out, n_fc, generator):
+def _notes(p, shape, contacts, usable, considered, separated_out, n_fc, generator,
+           dropped=None, gripper_out=0):  # fmt: skip
     """Say in words what removed most of the work and, with no grasp, why none was found."""
     notes = []
     n_use = len(usable)
+    dropped = dropped or {}
     if shape is not None and contacts.ring is not None:
         rings = 1 + sum(len(q.interiors) for q in shape.parts)
         empty = sorted(set(range(rings)) - set(contacts.ring.tolist()))
@@ -263,10 +317,26 @@ def _notes(p, shape, contacts, usable, considered, separated_out, n_fc, generato
                 f"no contact on {which} ({len(empty)} of {rings} rings): the corner clearance "
                 f"leaves too little of it (corner_clearance, --corner-clearance)"
             )
-    if n_use < len(contacts):
+    n = len(contacts)
+    if dropped.get("holes"):
+        notes.append(f"holes='exclude' (--exterior-only): {dropped['holes']} of {n} contacts "
+                     "lie on holes")  # fmt: skip
+    if dropped.get("fingertip"):
         notes.append(
-            f"check_access (--check-access): {len(contacts) - n_use} of {len(contacts)} "
-            "contacts cannot be reached"
+            f"fingertip radius {p.gripper.radius:g} (--finger-radius): {dropped['fingertip']} "
+            f"of {n} contacts cannot be touched without the fingertip cutting the part"
+        )
+    if dropped.get("access"):
+        what = "the finger's body" if p.gripper is not None else "the approach"
+        notes.append(
+            f"check_access (--check-access): {dropped['access']} of {n} contacts cannot be "
+            f"reached ({what} would cut the part)"
+        )
+    if considered and gripper_out > considered / 2:
+        notes.append(
+            f"the gripper's spacing {p.gripper.spacing:g} and span {p.gripper.max_span:g} "
+            f"(--min-spacing, --max-span) removed {gripper_out:,} of {considered:,} contact "
+            f"sets ({100 * gripper_out / considered:.0f} %)"
         )
     if considered and separated_out > considered / 2:
         notes.append(

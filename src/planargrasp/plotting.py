@@ -46,6 +46,9 @@ AXIS_LINE = "#1d4ed8"
 NO_POS = "#dc2626"  # region without counter-clockwise torque
 NO_NEG = "#7c3aed"  # region without clockwise torque
 REACH = "#16a34a"
+TIP_FACE = "#93c5fd"  # fingertip disks and finger bodies
+TIP_EDGE = "#1e40af"
+UNUSABLE = "#9ca3af"  # contacts the gripper (or the filters) cannot use
 
 
 def _axes(ax, figsize=(6, 6)):
@@ -320,6 +323,10 @@ def draw_grasp(
     compact: bool = False,
     force_closure: bool | None = None,
     center=None,
+    unusable=None,
+    tips=None,
+    tip_radius: float | None = None,
+    approach: float | None = None,
 ):
     """Draw one grasp: the part, the fingers, their friction cones and inward normals.
 
@@ -354,12 +361,22 @@ def draw_grasp(
         The grasp's exact verdict, when known (a plan's); default: the exact test decides.
     center : (2,) float, optional
         The torque reference point, marked with a cross (a plan's: the area centroid).
+    unusable : (N,) bool, optional
+        Samples the search could not use (the gripper's disk cuts the part, a hole with
+        ``holes="exclude"``, no access): drawn as grey crosses, the others as dots.
+    tips : (m, 2) float, optional
+        Fingertip centres (the pose of a fingertip hand), drawn as disks of ``tip_radius``.
+    tip_radius : float, optional
+        Fingertip radius.
+    approach : float, optional
+        Length of each finger's body (a capsule of ``tip_radius`` from the fingertip outwards
+        along the approach), drawn when given.
 
     Returns
     -------
     list of matplotlib.artist.Artist
-        The part patch (if any), the sample markers, the torque reference, the cones, the
-        normals, the finger markers and labels, and the legend.
+        The part patch (if any), the sample markers, the torque reference, the fingertips,
+        the cones, the normals, the finger markers and labels, and the legend.
     """
     p, n, mu = _one_grasp(points, normals, mu)
     wide = legend is True or legend == "right"
@@ -374,18 +391,29 @@ def draw_grasp(
     length = 0.12 * size if cone_length is None else float(cone_length)
     if samples is not None and len(samples):
         sp = samples.points
+        bad = np.zeros(len(sp), bool) if unusable is None else np.asarray(unusable, bool)
         artists.append(
             ax.scatter(
-                sp[:, 0],
-                sp[:, 1],
+                sp[~bad, 0],
+                sp[~bad, 1],
                 s=6 if compact else 8,
                 color=SAMPLE,
                 alpha=0.55,
                 linewidths=0,
                 zorder=2,
-                label=f"{len(sp)} sampled contacts",
+                label=f"{int((~bad).sum())} usable contacts"
+                if bad.any()
+                else f"{len(sp)} sampled contacts",
             )
         )
+        if bad.any():
+            artists.append(
+                ax.scatter(sp[bad, 0], sp[bad, 1], s=12 if compact else 18, marker="x",
+                           color=UNUSABLE, linewidths=0.8, zorder=2,
+                           label=f"{int(bad.sum())} contacts the gripper cannot use")
+            )  # fmt: skip
+    if tips is not None and tip_radius is not None:
+        artists += _draw_tips(ax, np.asarray(tips, float), n, float(tip_radius), approach)
     if center is not None:
         cx, cy = np.asarray(center, dtype=float)
         artists.append(
@@ -402,6 +430,11 @@ def draw_grasp(
         fontsize=7 if compact else 10,
     )
     x0, y0, x1, y1 = ws.view_box(p, None if shape is None else shape.bounds, pad=0.12)
+    if tips is not None and tip_radius is not None:  # keep the fingertips in view
+        t = np.asarray(tips, float)
+        r = 1.15 * float(tip_radius)
+        x0, y0 = min(x0, t[:, 0].min() - r), min(y0, t[:, 1].min() - r)
+        x1, y1 = max(x1, t[:, 0].max() + r), max(y1, t[:, 1].max() + r)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     fc = _verdict(p, n, mu, force_closure)
@@ -433,6 +466,36 @@ def draw_grasp(
             )
         artists.append(leg)
     return artists
+
+
+def _draw_tips(ax, tips, normals, radius, approach):
+    """Fingertip disks at their centres and, with ``approach``, the finger bodies behind."""
+    from matplotlib.patches import Circle, Polygon
+
+    out = []
+    for j, (c, nj) in enumerate(zip(tips, normals, strict=True)):
+        nj = nj / np.hypot(*nj)
+        if approach:
+            side = np.array([-nj[1], nj[0]]) * radius
+            far = c - approach * nj
+            body = Polygon([c + side, far + side, far - side, c - side], closed=True,
+                           facecolor=TIP_FACE, edgecolor="none", alpha=0.35, zorder=3,
+                           label="finger bodies (approach)" if j == 0 else None)  # fmt: skip
+            out.append(ax.add_patch(body))
+            out.append(ax.add_patch(Circle(far, radius, facecolor=TIP_FACE, edgecolor="none",
+                                           alpha=0.35, zorder=3)))  # fmt: skip
+        disk = Circle(
+            c,
+            radius,
+            facecolor=TIP_FACE,
+            edgecolor=TIP_EDGE,
+            lw=1.0,
+            alpha=0.8,
+            zorder=3,
+            label=f"fingertips (r = {radius:g})" if j == 0 else None,
+        )
+        out.append(ax.add_patch(disk))
+    return out
 
 
 def _legend_below(ax, handles, labels, *, gap=36.0):
@@ -510,6 +573,15 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
         name = plan.shape.name if plan.shape is not None else "contacts"
         options["title"] = f"{name}: grasp #{k + 1}, {len(p)} fingers, μ = {mu:.3g}"
     options.setdefault("center", plan.center)
+    if plan.usable is not None:
+        options.setdefault("unusable", ~plan.usable)
+    g, grip = plan.grasps, plan.params.gripper
+    if g.tip_centers is not None and grip is not None:
+        options.setdefault("tips", g.tip_centers[k])
+        options.setdefault("tip_radius", grip.radius)
+        if plan.params.check_access and plan.shape is not None:
+            length = plan.params.approach_length or 0.1 * plan.shape.size
+            options.setdefault("approach", length)
     return draw_grasp(
         plan.shape, p, n, mu, ax, samples=plan.contacts, margins=margins, force_closure=fc,
         **options,

@@ -52,6 +52,9 @@ class Grasps:
     force_closure : (G,) bool, optional
         The exact test's verdict at the plan's mu (default: ``epsilon > 0``). Every grasp of
         an exact plan is force-closure; ``method="paper"`` can return grasps that are not.
+    tip_centers : (G, m, 2) float, optional
+        The pose for a fingertip hand (a plan with a :class:`~planargrasp.Fingertips`
+        gripper): the centre of each fingertip, ``p - r n``. None without a gripper.
     """
 
     indices: np.ndarray
@@ -61,6 +64,7 @@ class Grasps:
     epsilon_linf: np.ndarray
     min_friction: np.ndarray
     force_closure: np.ndarray | None = None
+    tip_centers: np.ndarray | None = None
 
     def __post_init__(self):
         for name in ("points", "normals", "epsilon", "epsilon_linf", "min_friction"):
@@ -68,9 +72,14 @@ class Grasps:
         object.__setattr__(self, "indices", readonly(self.indices, np.int64))
         verdict = self.epsilon > 0 if self.force_closure is None else self.force_closure
         object.__setattr__(self, "force_closure", readonly(verdict, bool))
+        if self.tip_centers is not None:
+            tips = readonly(np.asarray(self.tip_centers, dtype=float).reshape(self.points.shape),
+                            float)  # fmt: skip
+            object.__setattr__(self, "tip_centers", tips)
         g = len(self.indices)
         for f in dataclasses.fields(self):
-            if len(getattr(self, f.name)) != g:
+            value = getattr(self, f.name)
+            if value is not None and len(value) != g:
                 raise InputError(f"{f.name}: expected {g} rows like indices")
 
     def __len__(self) -> int:
@@ -90,7 +99,12 @@ class Grasps:
         """Return the grasps ``item`` selects (an int gives a batch of one)."""
         if isinstance(item, int | np.integer):
             item = slice(int(item), int(item) + 1 if item != -1 else None)
-        return Grasps(**{f.name: getattr(self, f.name)[item] for f in dataclasses.fields(self)})
+        return Grasps(
+            **{
+                f.name: None if (v := getattr(self, f.name)) is None else v[item]
+                for f in dataclasses.fields(self)
+            }
+        )
 
 
 @dataclass(frozen=True)
@@ -120,6 +134,8 @@ class SearchStats:
     notes : tuple of str
         What a user should know about the outcome, in words: filters that removed most of
         the work, and why no grasp was found when none was.
+    gripper_out : int
+        Sets removed because the gripper's fingertips would overlap or exceed its span.
     """
 
     candidates: int
@@ -132,6 +148,7 @@ class SearchStats:
     returned: int
     seconds: float
     notes: tuple[str, ...] = ()
+    gripper_out: int = 0
 
     def __post_init__(self):
         object.__setattr__(self, "notes", tuple(str(n) for n in self.notes))
@@ -210,6 +227,9 @@ class Plan:
         ``plan(..., distribution=S)`` asked for one (the report does).
     version : str
         The planargrasp version that computed it.
+    usable : (N,) bool, optional
+        Which contacts the search could use (the gripper, ``holes`` and ``check_access``
+        filters); None when every contact was usable.
     """
 
     contacts: Contacts
@@ -225,8 +245,11 @@ class Plan:
     fc_min_friction: np.ndarray | None = field(default=None, repr=False)
     distribution: Distribution | None = field(default=None, repr=False)
     version: str = __version__
+    usable: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self):
+        if self.usable is not None:
+            object.__setattr__(self, "usable", readonly(self.usable, bool))
         object.__setattr__(self, "center", readonly(self.center, float))
         object.__setattr__(self, "torque_scale", float(self.torque_scale))
         if not isinstance(self.conventions, FrozenMap):

@@ -1,0 +1,282 @@
+"""Gripper models as data: what a real hand can touch, and where its fingers go.
+
+A :class:`Fingertips` hand has ``m`` round fingertips of radius ``r``, each pushing along its
+contact's inward normal ``n``: touching the part at ``p``, the fingertip's centre is
+``p - r n`` (the pose to send). A contact is usable only if that disk does not cut the part, so
+holes and notches narrower than the fingertip, and concave corners too tight for it, drop out
+by themselves; fingertips must not overlap (``min_spacing`` between centres, at least ``2 r``)
+and the hand spans at most ``max_span`` between centres. With ``check_access`` the finger's
+body is a capsule of radius ``r`` from the centre outwards along ``-n``, which must not cut the
+part either.
+
+Lengths are in the shape's units. The geometric tests use shapely's exact distances with a
+tolerance of :data:`TOUCH_RTOL` of the shape's size: a disk that touches the part along a
+straight edge is at distance ``r`` from it, exactly in the mathematics and within rounding in
+floating point.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+import shapely
+
+from planargrasp.errors import InputError
+
+__all__ = [
+    "Fingertips",
+    "TOUCH_RTOL",
+    "body_clear",
+    "gripper_from_json",
+    "load_gripper",
+    "spread_ok",
+    "tip_centers",
+    "touchable",
+]
+
+#: A fingertip disk (or finger capsule) counts as clear of the part when its distance to the
+#: part is at least ``r - TOUCH_RTOL * size`` (``size``: the shape's bounding-box diagonal).
+TOUCH_RTOL = 1e-9
+
+
+def _size(name, value, *, positive=False, infinite=False):
+    ok = (
+        not isinstance(value, bool)
+        and isinstance(value, int | float | np.integer | np.floating)
+        and not math.isnan(value)
+        and (math.isfinite(value) or (infinite and value > 0))
+        and (value > 0 if positive else value >= 0)
+    )
+    if not ok:
+        what = "a positive" if positive else "a non-negative"
+        raise InputError(f"{name}: expected {what} {'length' if not infinite else 'length or inf'}"
+                         f" in the shape's units, got {value!r}")  # fmt: skip
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Fingertips:
+    """``m`` round fingertips (``m`` is the plan's ``fingers``), each pushing along its normal.
+
+    Parameters
+    ----------
+    radius : float
+        Fingertip radius ``r > 0`` (shape units). The fingertip touching at ``p`` with inward
+        normal ``n`` is the disk of radius ``r`` centred at ``p - r n``.
+    min_spacing : float, default 0
+        Least distance between two fingertip centres; fingertips never overlap, so the
+        distance used is ``max(2 r, min_spacing)``.
+    max_span : float, default inf
+        Largest distance between two fingertip centres (the hand's reach).
+
+    Examples
+    --------
+    >>> Fingertips(2.0, max_span=50).to_json()
+    {'type': 'fingertips', 'radius': 2.0, 'min_spacing': 0.0, 'max_span': 50.0}
+    >>> Fingertips(-1)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    planargrasp.errors.InputError: gripper.radius: expected a positive length ..., got -1
+    """
+
+    radius: float
+    min_spacing: float = 0.0
+    max_span: float = math.inf
+
+    kind: ClassVar[str] = "fingertips"
+
+    def __post_init__(self):
+        object.__setattr__(self, "radius", _size("gripper.radius", self.radius, positive=True))
+        object.__setattr__(self, "min_spacing", _size("gripper.min_spacing", self.min_spacing))
+        span = _size("gripper.max_span", self.max_span, positive=True, infinite=True)
+        object.__setattr__(self, "max_span", span)
+        if span < self.spacing:
+            raise InputError(
+                f"gripper.max_span: {span:g} is less than the least spacing of two fingertips "
+                f"({self.spacing:g} = max(2 radius, min_spacing)): no grasp could fit"
+            )
+
+    @property
+    def spacing(self) -> float:
+        """float : The least distance between two fingertip centres, ``max(2 r, min_spacing)``."""
+        return max(2.0 * self.radius, self.min_spacing)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the JSON form (``max_span`` ``inf`` is written as ``None``)."""
+        return {
+            "type": self.kind,
+            "radius": self.radius,
+            "min_spacing": self.min_spacing,
+            "max_span": None if math.isinf(self.max_span) else self.max_span,
+        }
+
+
+_FIELDS = {"fingertips": ("radius", "min_spacing", "max_span")}
+
+
+def gripper_from_json(data, *, where: str = "gripper") -> Fingertips:
+    """Build a gripper from its JSON form (a dict, or JSON text).
+
+    Parameters
+    ----------
+    data : dict or str
+        ``{"type": "fingertips", "radius": ..., "min_spacing": ..., "max_span": ...}``;
+        ``type`` may be left out when ``radius`` is given.
+    where : str
+        What to name in error messages (a file name, say).
+
+    Raises
+    ------
+    InputError
+        Unknown type or field, a missing radius, or a value of the wrong type or sign; the
+        message names the field.
+    """
+    if isinstance(data, str):
+        try:
+            data = json.loads(data)
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{where}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{where}: expected a JSON object, got {type(data).__name__}")
+    values = dict(data)
+    kind = values.pop("type", "fingertips")
+    if kind == "parallel_jaw":
+        raise InputError(
+            f"{where}: type 'parallel_jaw' is not supported yet; planargrasp plans for "
+            "'fingertips' hands"
+        )
+    if kind not in _FIELDS:
+        raise InputError(f"{where}: unknown gripper type {kind!r}; expected 'fingertips'")
+    unknown = sorted(set(values) - set(_FIELDS[kind]))
+    if unknown:
+        raise InputError(
+            f"{where}: unknown field(s) {', '.join(unknown)} for a {kind} gripper; expected "
+            f"{', '.join(_FIELDS[kind])}"
+        )
+    if "radius" not in values:
+        raise InputError(f"{where}: a {kind} gripper needs 'radius'")
+    if values.get("max_span", 0) is None:
+        values["max_span"] = math.inf
+    try:
+        return Fingertips(**values)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def load_gripper(path) -> Fingertips:
+    """Read a gripper from a JSON file (the form :meth:`Fingertips.to_json` writes).
+
+    Raises
+    ------
+    InputError
+        The file cannot be read, or holds no valid gripper (the message names the file).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{p}: no such gripper file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{p}: cannot read the gripper file ({exc})") from None
+    return gripper_from_json(text, where=str(p))
+
+
+def tip_centers(points, normals, radius: float) -> np.ndarray:
+    """Fingertip centres ``p - r n`` for contacts ``points, normals (..., 2)`` (unit normals).
+
+    Examples
+    --------
+    >>> tip_centers([[1.0, 0.0]], [[0.0, 1.0]], 2.0).tolist()
+    [[1.0, -2.0]]
+    """
+    p = np.asarray(points, dtype=float)
+    n = np.asarray(normals, dtype=float)
+    return p - radius * n
+
+
+def _clearance(region, geoms, radius, size):
+    """Whether each geometry keeps at least ``radius`` (less the tolerance) from ``region``."""
+    if len(geoms) == 0:
+        return np.zeros(0, dtype=bool)
+    shapely.prepare(region)
+    d = shapely.distance(geoms, region)
+    return d >= radius - TOUCH_RTOL * size
+
+
+def touchable(region, points, normals, radius: float, *, size: float) -> np.ndarray:
+    """Which contacts a fingertip of radius ``radius`` can touch without cutting the part.
+
+    Parameters
+    ----------
+    region : shapely.Polygon or shapely.MultiPolygon
+        The part.
+    points, normals : (N, 2) float
+        Contacts on its boundary, unit inward normals.
+    radius : float
+        Fingertip radius.
+    size : float
+        The part's length scale (for the tolerance, :data:`TOUCH_RTOL`).
+
+    Returns
+    -------
+    (N,) bool
+        True where the disk of radius ``radius`` centred at ``p - radius n`` stays outside
+        the part's interior.
+
+    Examples
+    --------
+    >>> import shapely
+    >>> slot = shapely.Polygon([(0, 0), (10, 0), (10, 10), (6, 10), (6, 4), (4, 4), (4, 10),
+    ...                         (0, 10)])  # a 2-wide slot from the top
+    >>> touchable(slot, [[5, 4], [5, 0]], [[0, 1], [0, 1]], 1.5, size=15).tolist()
+    [False, True]
+    """
+    c = tip_centers(points, normals, radius)
+    return _clearance(region, shapely.points(c), radius, size)
+
+
+def body_clear(region, points, normals, radius: float, length: float, *, size: float):
+    """Tell which fingertips can approach without the finger's body cutting the part.
+
+    The body is the capsule of radius ``radius`` from the centre ``p - r n`` outwards to
+    ``p - (r + length) n``.
+
+    Returns
+    -------
+    (N,) bool
+    """
+    p = np.asarray(points, dtype=float)
+    n = np.asarray(normals, dtype=float)
+    a = p - radius * n
+    b = p - (radius + length) * n
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    return _clearance(region, lines, radius, size)
+
+
+def spread_ok(centers, gripper: Fingertips) -> np.ndarray:
+    """Which fingertip sets keep their centres between ``spacing`` and ``max_span`` apart.
+
+    Parameters
+    ----------
+    centers : (K, m, 2) float
+        Fingertip centres of each candidate.
+    gripper : Fingertips
+
+    Returns
+    -------
+    (K,) bool
+    """
+    c = np.asarray(centers, dtype=float)
+    k, m = c.shape[:2]
+    ok = np.ones(k, dtype=bool)
+    lo, hi = gripper.spacing, gripper.max_span
+    for a in range(m):
+        for b in range(a + 1, m):
+            d = np.hypot(c[:, a, 0] - c[:, b, 0], c[:, a, 1] - c[:, b, 1])
+            ok &= (d >= lo) & (d <= hi)
+    return ok
