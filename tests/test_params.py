@@ -89,7 +89,7 @@ def test_key_hashes_only_what_differs_from_the_defaults():
     older = {k: v for k, v in p.to_json().items() if k != "diversity"}
     assert PlanParams.from_json(older) == p
     with pytest.raises(InputError, match="unknown search option"):
-        PlanParams.from_json({**p.to_json(), "gripper": "jaw"})
+        PlanParams.from_json({**p.to_json(), "teleport": True})
 
 
 def test_plan_defaults_are_the_params_defaults():

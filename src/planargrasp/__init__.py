@@ -4,6 +4,7 @@ The pipeline, one module per stage: :mod:`~planargrasp.shape` (load, validate) -
 :mod:`~planargrasp.contacts` (sample points and inward normals) ->
 :mod:`~planargrasp.candidates` (m-finger contact sets, in chunks) ->
 :mod:`~planargrasp.closure` (exact test, margins) -> :mod:`~planargrasp.ranking` (top grasps),
+with the hand's limits from :mod:`~planargrasp.gripper`,
 composed by :mod:`~planargrasp.plan` with the options of :mod:`~planargrasp.params`, giving
 the carriers of :mod:`~planargrasp.results`; then plots, reports and databases.
 """
@@ -13,6 +14,7 @@ from planargrasp._version import __version__
 from planargrasp.closure import epsilon, force_closure, min_friction, resists
 from planargrasp.contacts import Contacts, boundary_distance, sample_contacts
 from planargrasp.errors import PlanarGraspError
+from planargrasp.gripper import Fingertips, load_gripper
 from planargrasp.params import PlanParams
 from planargrasp.plan import plan
 from planargrasp.results import Grasps, Plan, SearchStats
@@ -20,6 +22,7 @@ from planargrasp.shape import Shape, load
 
 __all__ = [
     "Contacts",
+    "Fingertips",
     "Grasps",
     "Plan",
     "PlanParams",
@@ -32,6 +35,7 @@ __all__ = [
     "errors",
     "force_closure",
     "load",
+    "load_gripper",
     "min_friction",
     "plan",
     "resists",

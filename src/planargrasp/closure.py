@@ -219,7 +219,7 @@ def exact_sign_count() -> int:
     Examples
     --------
     >>> before = exact_sign_count()
-    >>> _ = force_closure([[1, 0], [-1, 0]], [[-1, 0], [1, 0]], 0.0)  # every sign is zero
+    >>> _ = force_closure([[1, 0], [0, 1]], [[-1, 0], [0, -1]], 1.0)  # exactly marginal
     >>> exact_sign_count() > before
     True
     """

@@ -1,0 +1,235 @@
+"""Tests of planargrasp.gripper: fingertip hands, their geometry, poses and bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import shapely
+from helpers import bundled, run_cli
+
+import planargrasp as pg
+from planargrasp.contacts import corner_contacts
+from planargrasp.errors import InputError
+from planargrasp.gripper import (
+    Fingertips,
+    body_clear,
+    gripper_from_json,
+    load_gripper,
+    spread_ok,
+    tip_centers,
+    touchable,
+)
+
+SLOT = shapely.Polygon([(0, 0), (10, 0), (10, 10), (6, 10), (6, 4), (4, 4), (4, 10), (0, 10)])
+
+
+# ------------------------------------------------------------------ the model and its input
+
+
+def test_fingertips_json_round_trip():
+    g = Fingertips(2.5, min_spacing=8, max_span=60)
+    assert gripper_from_json(g.to_json()) == g
+    assert gripper_from_json(json.dumps(g.to_json())) == g
+    assert gripper_from_json({"radius": 1.0}).max_span == math.inf
+    assert Fingertips(3.0).spacing == 6.0 and Fingertips(1.0, min_spacing=5).spacing == 5.0
+
+
+@pytest.mark.parametrize(
+    ("data", "word"),
+    [
+        ({"radius": -1}, "gripper.radius"),
+        ({"radius": float("nan")}, "gripper.radius"),
+        ({"radius": float("inf")}, "gripper.radius"),
+        ({"radius": "3"}, "gripper.radius"),
+        ({"radius": True}, "gripper.radius"),
+        ({"radius": 1, "min_spacing": -2}, "gripper.min_spacing"),
+        ({"radius": 1, "max_span": 0}, "gripper.max_span"),
+        ({"radius": 2, "max_span": 3}, "gripper.max_span"),  # below 2 r
+        ({"radius": 1, "finger_width": 3}, "finger_width"),
+        ({"min_spacing": 3}, "radius"),
+        ({"type": "suction", "radius": 1}, "suction"),
+        ({"type": "parallel_jaw", "max_opening": 80}, "parallel_jaw"),
+        ([1, 2], "JSON object"),
+    ],
+)
+def test_bad_gripper_fields_are_named(data, word):
+    with pytest.raises(InputError, match=word):
+        gripper_from_json(data)
+
+
+def test_gripper_file_errors_name_the_file(tmp_path):
+    with pytest.raises(InputError, match="no such gripper file"):
+        load_gripper(tmp_path / "none.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{radius: 1}")
+    with pytest.raises(InputError, match="bad.json: not valid JSON"):
+        load_gripper(bad)
+    good = tmp_path / "hand.json"
+    good.write_text(json.dumps({"type": "fingertips", "radius": 2, "max_span": None}))
+    assert load_gripper(good) == Fingertips(2.0)
+
+
+def test_params_carry_the_gripper():
+    p = pg.PlanParams(gripper=Fingertips(2.0, max_span=40), holes="exclude")
+    assert pg.PlanParams.from_json(p.to_json()) == p
+    assert p.key != pg.PlanParams(holes="exclude").key
+    assert pg.PlanParams().key == pg.PlanParams(gripper=None).key  # no gripper: same search
+    with pytest.raises(InputError, match="gripper: expected a planargrasp.Fingertips"):
+        pg.PlanParams(gripper=3.0)
+    with pytest.raises(InputError, match="holes"):
+        pg.PlanParams(holes="outside")
+
+
+# ------------------------------------------------------------------------------ geometry
+
+
+def test_touchable_against_dense_disk_sampling():
+    """The disk test agrees with the area of the disk inside the part, contact by contact."""
+    shape = pg.load(bundled("gear.svg"))
+    c = pg.sample_contacts(shape, count=300)
+    for r in (0.5, 2.0, 4.0):
+        got = touchable(shape.geometry, c.points, c.normals, r, size=shape.size)
+        centers = tip_centers(c.points, c.normals, r)
+        disks = shapely.buffer(shapely.points(centers), r * (1 - 1e-6), quad_segs=64)
+        cut = shapely.area(shapely.intersection(disks, shape.geometry)) > 1e-9 * r * r
+        assert (got == ~cut).all(), r
+        assert 0 < got.sum() < len(c)  # both kinds occur
+
+
+def test_narrow_slot_and_tight_concave_corners_drop_out():
+    p = np.array([[5, 4], [5, 0], [4, 7], [4.5, 4], [1, 0]], float)  # slot bottom, outer side
+    n = np.array([[0, -1], [0, 1], [-1, 0], [0, -1], [0, 1]], float)  # inward: into material
+    # slot width 2: a fingertip of radius 1.5 fits nowhere inside, radius 0.9 does
+    assert touchable(SLOT, p, n, 1.5, size=15).tolist() == [False, True, False, False, True]
+    assert touchable(SLOT, p, n, 0.9, size=15).tolist() == [True, True, True, False, True]
+
+
+def test_body_capsule_blocks_what_the_segment_lets_through():
+    # a contact at the bottom of the slot, the finger coming straight down the slot
+    p, n = np.array([[5.0, 4.0]]), np.array([[0.0, -1.0]])
+    assert body_clear(SLOT, p, n, 0.9, 20.0, size=15).tolist() == [True]
+    assert body_clear(SLOT, p, n, 1.1, 20.0, size=15).tolist() == [False]
+
+
+def test_corner_contacts_sit_in_the_normal_cone():
+    shape = pg.load(bundled("l-shape.wkt"))
+    c = corner_contacts(shape)
+    assert len(c) > 0
+    r = 2.0
+    ok = touchable(shape.geometry, c.points, c.normals, r, size=shape.size)
+    assert ok.all()  # a fingertip rolling onto a convex corner touches only the corner
+    d = shapely.distance(shapely.points(tip_centers(c.points, c.normals, r)), shape.geometry)
+    np.testing.assert_allclose(d, r, rtol=1e-9)
+    # no corner contact at the concave corner of the L
+    reflex = [v for v in np.asarray(shape.geometry.exterior.coords)[:-1]
+              if not any(np.allclose(v, q) for q in c.points)]  # fmt: skip
+    assert len(reflex) >= 1
+
+
+def test_spread_keeps_fingertips_apart_and_within_span():
+    g = Fingertips(1.0, min_spacing=3.0, max_span=10.0)
+    c = np.array([[[0, 0], [3, 0]], [[0, 0], [2.9, 0]], [[0, 0], [10, 0]], [[0, 0], [10.1, 0]]])
+    assert spread_ok(c, g).tolist() == [True, False, True, False]
+
+
+# ------------------------------------------------------------------------------ planning
+
+
+@pytest.fixture(scope="module")
+def gear_plan():
+    return pg.plan(bundled("gear.svg"), fingers=3, top=5, gripper=Fingertips(4.0, max_span=70))
+
+
+def test_plan_with_fingertips_gives_poses_and_respects_the_hand(gear_plan):
+    res = gear_plan
+    g, grip = res.grasps, res.params.gripper
+    assert len(g) == 5 and g.tip_centers.shape == (5, 3, 2)
+    np.testing.assert_allclose(g.tip_centers, g.points - 4.0 * g.normals)
+    assert spread_ok(g.tip_centers, grip).all()
+    shape = res.shape
+    flat = g.tip_centers.reshape(-1, 2)
+    d = shapely.distance(shapely.points(flat), shape.geometry)
+    assert (d >= 4.0 - 1e-6).all()  # no fingertip cuts the part (so none in a 7 mm hole)
+    assert res.usable is not None and (~res.usable).sum() > 0
+    assert set(g.indices.ravel()) <= set(np.flatnonzero(res.usable))
+    assert any("fingertip radius 4" in note for note in res.stats.notes)
+    assert res.stats.gripper_out > 0
+
+
+def test_plan_record_round_trip_keeps_the_pose(gear_plan):
+    rec = gear_plan.to_json()
+    assert rec["params"]["gripper"] == {"type": "fingertips", "radius": 4.0,
+                                        "min_spacing": 0.0, "max_span": 70.0}  # fmt: skip
+    assert rec["grasps"][0]["fingertips"] == gear_plan.grasps.tip_centers[0].tolist()
+    back = pg.Plan.from_json(json.dumps(rec))
+    np.testing.assert_array_equal(back.grasps.tip_centers, gear_plan.grasps.tip_centers)
+    np.testing.assert_array_equal(back.usable, gear_plan.usable)
+    assert back.params == gear_plan.params
+
+
+def test_without_a_gripper_nothing_changes():
+    a = pg.plan(bundled("l-shape.wkt"), fingers=3, top=3)
+    assert a.grasps.tip_centers is None and a.usable is None
+    assert "fingertips" not in a.to_json()["grasps"][0]
+
+
+def test_holes_excluded():
+    res = pg.plan(bundled("plate-with-hole.wkt"), fingers=3, top=10, holes="exclude")
+    assert (res.contacts.ring[res.grasps.indices] == 0).all()
+    assert (res.contacts.ring[~res.usable] != 0).all()
+    assert any("lie on holes" in n for n in res.stats.notes)
+    with pytest.raises(InputError, match="holes: needs a shape"):
+        pg.plan(res.contacts, holes="exclude")
+    with pytest.raises(InputError, match="gripper: needs a shape"):
+        pg.plan(res.contacts, gripper=Fingertips(1.0))
+
+
+def test_a_fingertip_too_big_for_the_part_leaves_no_grasp_and_says_why():
+    res = pg.plan(bundled("l-shape.wkt"), fingers=2, gripper=Fingertips(1.0, max_span=2.5))
+    assert len(res.grasps) == 0
+    assert res.stats.notes
+
+
+# ------------------------------------------------------------------------------ the CLI
+
+
+def test_cli_fingertips_json_csv_and_errors(tmp_path, capsys):
+    shape = bundled("gear.svg")
+    assert run_cli(["plan", shape, "--finger-radius", "3", "--max-span", "60", "--top", "2",
+                    "--json", "-"]) == 0  # fmt: skip
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["params"]["gripper"]["radius"] == 3.0
+    assert len(rec["grasps"][0]["fingertips"]) == 3
+    assert run_cli(["plan", shape, "--finger-radius", "3", "--top", "2", "--csv", "-"]) == 0
+    head = capsys.readouterr().out.splitlines()[0].split(",")
+    assert "tipx0" in head and "tipy2" in head
+    hand = tmp_path / "hand.json"
+    hand.write_text(json.dumps({"type": "fingertips", "radius": 3, "max_span": 60}))
+    assert run_cli(["plan", shape, "--gripper", hand, "--top", "2", "--json", "-"]) == 0
+    assert json.loads(capsys.readouterr().out)["params"]["gripper"]["max_span"] == 60.0
+    for argv, word in [
+        (["--finger-radius", "-3"], "--finger-radius"),
+        (["--max-span", "10"], "needs --finger-radius"),
+        (["--gripper", hand, "--finger-radius", "2"], "not both"),
+        (["--gripper", tmp_path / "missing.json"], "no such gripper file"),
+    ]:
+        assert run_cli(["plan", shape, *argv]) == 1  # a bad value, like every flag's (exit 1)
+        err = capsys.readouterr().err
+        assert word in err and len(err.strip().splitlines()) == 1, err
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"radius": 3, "pad": 1}))
+    assert run_cli(["plan", shape, "--gripper", bad]) == 1
+    assert "pad" in capsys.readouterr().err
+
+
+def test_cli_exterior_only_and_help(capsys):
+    assert run_cli(["plan", bundled("plate-with-hole.wkt"), "--exterior-only", "--json", "-"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["params"]["holes"] == "exclude"
+    assert all(set(g["ring"]) == {0} for g in rec["grasps"])
+    assert run_cli(["plan", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "--finger-radius" in out and "shape's units" in out and "--exterior-only" in out
