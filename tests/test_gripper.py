@@ -14,6 +14,7 @@ import planargrasp as pg
 from planargrasp.contacts import corner_contacts
 from planargrasp.errors import InputError
 from planargrasp.gripper import (
+    TOUCH_RTOL,
     Fingertips,
     body_clear,
     gripper_from_json,
@@ -86,17 +87,31 @@ def test_params_carry_the_gripper():
 # ------------------------------------------------------------------------------ geometry
 
 
-def test_touchable_against_dense_disk_sampling():
-    """The disk test agrees with the area of the disk inside the part, contact by contact."""
+def test_touchable_against_disk_polygons():
+    """The disk test agrees with intersecting the (tolerance-shrunk) disk with the part."""
     shape = pg.load(bundled("gear.svg"))
     c = pg.sample_contacts(shape, count=300)
-    for r in (0.5, 2.0, 4.0):
+    tol = TOUCH_RTOL * shape.size
+    for r in (0.5, 2.0, 3.0, 4.0):
         got = touchable(shape.geometry, c.points, c.normals, r, size=shape.size)
         centers = tip_centers(c.points, c.normals, r)
-        disks = shapely.buffer(shapely.points(centers), r * (1 - 1e-6), quad_segs=64)
-        cut = shapely.area(shapely.intersection(disks, shape.geometry)) > 1e-9 * r * r
-        assert (got == ~cut).all(), r
-        assert 0 < got.sum() < len(c)  # both kinds occur
+        disks = shapely.buffer(shapely.points(centers), r - tol, quad_segs=256)
+        cut = shapely.area(shapely.intersection(disks, shape.geometry)) > 0
+        d = shapely.distance(shapely.points(centers), shape.geometry)
+        clear_of_edge = np.abs(d - (r - tol)) > 1e-3 * tol  # the polygons are not exact disks
+        assert (got == ~cut)[clear_of_edge].all(), r
+        assert clear_of_edge.mean() > 0.95
+        assert 0 < got.sum() < len(c) or r < 1  # both kinds occur (a 0.5 fingertip fits all)
+
+
+def test_fingertips_fit_holes_as_wide_as_they_are():
+    """Flattened 7 mm holes take a 3 mm fingertip everywhere, a 3.6 mm one nowhere."""
+    shape = pg.load(bundled("gear.svg"))
+    c = pg.sample_contacts(shape, count=400)
+    hole = np.isin(c.ring, [2, 3, 4, 5])  # the four 6.99 mm lightening holes
+    for r, want in ((3.0, True), (3.6, False)):
+        ok = touchable(shape.geometry, c.points, c.normals, r, size=shape.size)
+        assert (ok[hole] == want).all(), r
 
 
 def test_narrow_slot_and_tight_concave_corners_drop_out():

@@ -195,11 +195,17 @@ def _cmd_top(args):
         f"{result.shape.name}: {len(g)} grasp(s), fingers={p.fingers}, mu={p.mu:g}, "
         f"rank by {p.rank_by}, lengths in {unit}"
     )
-    _out(f"{'rank':>4}  {'epsilon':>10} {'eps_linf':>10} {'min_mu':>8}  contacts (index: x, y)")
+    tips = g.tip_centers
+    pose = "  ->  fingertip centres (x, y)" if tips is not None else ""
+    _out(
+        f"{'rank':>4}  {'epsilon':>10} {'eps_linf':>10} {'min_mu':>8}  contacts (index: x, y){pose}"
+    )
     for k in range(len(g)):
         where = "  ".join(
             f"{i}: {q[0]:.4g}, {q[1]:.4g}" for i, q in zip(g.indices[k], g.points[k], strict=True)
         )
+        if tips is not None:
+            where += "  ->  " + "  ".join(f"{q[0]:.4g}, {q[1]:.4g}" for q in tips[k])
         _out(
             f"{k + 1:>4}  {g.epsilon[k]:>10.4g} {g.epsilon_linf[k]:>10.4g} "
             f"{g.min_friction[k]:>8.4g}  {where}"

@@ -134,9 +134,7 @@ def _run_plan(args, **execution):
     shape = _load_shape(args)
     params = options.params_from_args(args)
     shapes = split_parts(shape) if args.part == "all" else (shape,)
-    return [
-        options.checked(plan, one, params, progress=None, **execution) for one in shapes
-    ]
+    return [options.checked(plan, one, params, progress=None, **execution) for one in shapes]
 
 
 def _fmt(x, width=9):
@@ -175,14 +173,18 @@ def print_plan(result, file=None) -> None:
         print("no force-closure grasp found", file=out)
         return
     m = g.indices.shape[1]
+    tips = g.tip_centers
     print(
         f"{'rank':>4}  {'contacts':<{4 * m + 2}} {'epsilon':>9} {'eps_linf':>9} "
-        f"{'min_mu':>9}  points",
+        f"{'min_mu':>9}  points" + ("  ->  fingertip centres (the pose)" if tips is not None
+                                   else ""),
         file=out,
-    )
+    )  # fmt: skip
     for k in range(len(g)):
         idx = " ".join(f"{i:>3}" for i in g.indices[k])
         pts = " ".join(_point(x, y, size) for x, y in g.points[k])
+        if tips is not None:
+            pts += "  ->  " + " ".join(_point(x, y, size) for x, y in tips[k])
         flag = "" if g.force_closure[k] else "  (not force-closure)"
         print(
             f"{k + 1:>4}  [{idx}] {_fmt(g.epsilon[k])} {_fmt(g.epsilon_linf[k])} "
@@ -303,9 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the whole plan as JSON (readable with planargrasp.Plan.from_json); "
         "- writes it to stdout (the table then goes to stderr)",
     )
-    pp.add_argument(
-        "--csv", metavar="OUT.csv", help="write the top grasps as CSV (- for stdout)"
-    )
+    pp.add_argument("--csv", metavar="OUT.csv", help="write the top grasps as CSV (- for stdout)")
     pp.add_argument("--plot", metavar="OUT.png", help="draw the best grasp (.png, .svg, .pdf)")
     pp.set_defaults(func=_cmd_plan)
 

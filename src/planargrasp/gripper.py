@@ -10,9 +10,9 @@ body is a capsule of radius ``r`` from the centre outwards along ``-n``, which m
 part either.
 
 Lengths are in the shape's units. The geometric tests use shapely's exact distances with a
-tolerance of :data:`TOUCH_RTOL` of the shape's size: a disk that touches the part along a
-straight edge is at distance ``r`` from it, exactly in the mathematics and within rounding in
-floating point.
+tolerance of :data:`TOUCH_RTOL` of the shape's size (the loaders' chord tolerance for curves):
+a disk that touches the part along a straight edge is at distance ``r`` from it, exactly in the
+mathematics and within rounding in floating point.
 """
 
 from __future__ import annotations
@@ -41,7 +41,13 @@ __all__ = [
 
 #: A fingertip disk (or finger capsule) counts as clear of the part when its distance to the
 #: part is at least ``r - TOUCH_RTOL * size`` (``size``: the shape's bounding-box diagonal).
-TOUCH_RTOL = 1e-9
+#: The loaders flatten curves to a chord deviation ``delta`` of ``1e-4`` of the drawing size.
+#: A fingertip of radius ``r`` resting on a flattened arc of radius ``R >= r`` that curves
+#: towards it (a hole's wall) overlaps the next chord by up to ``r (1 - cos theta) ~ 4 delta
+#: r / R <= 4 delta`` (``theta`` the turn per vertex), although it fits the true arc: the
+#: tolerance covers that (with room for a part smaller than its drawing), and is far below
+#: any physical fit.
+TOUCH_RTOL = 5e-4
 
 
 def _size(name, value, *, positive=False, infinite=False):

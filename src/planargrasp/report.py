@@ -228,13 +228,23 @@ def _grasp_page(plan, fig, k, *, count, rng):
     plotting.plot_grasp(plan, k, top.add_subplot(), title="the grasp")
     plotting.plot_central_axes(plan, k, mid.add_subplot(), count=count, rng=rng)
     unit = plotting._unit_label(plan.shape)
-    rows = [f"{'finger':>6}  {'contact':>7}  {'x':>10} {'y':>10}  {'n_x':>7} {'n_y':>7}  s"]
+    tips = g.tip_centers
+    pose = f"  {'tip x':>10} {'tip y':>10}" if tips is not None else ""
+    rows = [f"{'finger':>6}  {'contact':>7}  {'x':>10} {'y':>10}  {'n_x':>7} {'n_y':>7}{pose}  s"]
     c = plan.contacts
     for i, idx in enumerate(g.indices[k]):
         s = "" if c.s is None else f"{c.s[idx]:.5g} (ring {c.ring[idx]})"
         x, y = g.points[k, i]
         nx, ny = g.normals[k, i]
-        rows.append(f"{i + 1:>6}  {idx:>7}  {x:>10.5g} {y:>10.5g}  {nx:>7.3f} {ny:>7.3f}  {s}")
+        tip = "" if tips is None else f"  {tips[k, i, 0]:>10.5g} {tips[k, i, 1]:>10.5g}"
+        rows.append(f"{i + 1:>6}  {idx:>7}  {x:>10.5g} {y:>10.5g}  {nx:>7.3f} {ny:>7.3f}{tip}  {s}")
+    grip = plan.params.gripper
+    if grip is not None:
+        span = "" if math.isinf(grip.max_span) else f", span at most {grip.max_span:g}"
+        rows.append(
+            f"gripper: round fingertips of radius {grip.radius:g}, centres at least "
+            f"{grip.spacing:g} apart{span}; tip x, y: fingertip centres (the pose)"
+        )
     rows.append(
         f"epsilon (L1) = {_fmt(float(g.epsilon[k]))}   epsilon (Linf) = "
         f"{_fmt(float(g.epsilon_linf[k]))}   least mu for closure = "
