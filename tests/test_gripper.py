@@ -16,6 +16,7 @@ from planargrasp.errors import InputError
 from planargrasp.gripper import (
     TOUCH_RTOL,
     Fingertips,
+    ParallelJaw,
     body_clear,
     gripper_from_json,
     load_gripper,
@@ -23,6 +24,7 @@ from planargrasp.gripper import (
     tip_centers,
     touchable,
 )
+from planargrasp.jaw import jaw_candidates, jaw_polygons
 
 SLOT = shapely.Polygon([(0, 0), (10, 0), (10, 10), (6, 10), (6, 4), (4, 4), (4, 10), (0, 10)])
 
@@ -52,7 +54,11 @@ def test_fingertips_json_round_trip():
         ({"radius": 1, "finger_width": 3}, "finger_width"),
         ({"min_spacing": 3}, "radius"),
         ({"type": "suction", "radius": 1}, "suction"),
-        ({"type": "parallel_jaw", "max_opening": 80}, "parallel_jaw"),
+        ({"type": "parallel_jaw", "max_opening": -80}, "gripper.max_opening"),
+        ({"type": "parallel_jaw", "max_opening": 80, "min_opening": 90}, "gripper.min_opening"),
+        ({"type": "parallel_jaw", "max_opening": 80, "pad_width": float("inf")}, "pad_width"),
+        ({"type": "parallel_jaw", "max_opening": 80, "radius": 2}, "radius"),
+        ({"type": "parallel_jaw", "pad_width": 2}, "max_opening"),
         ([1, 2], "JSON object"),
     ],
 )
@@ -248,3 +254,119 @@ def test_cli_exterior_only_and_help(capsys):
     assert run_cli(["plan", "--help"]) == 0
     out = capsys.readouterr().out
     assert "--finger-radius" in out and "shape's units" in out and "--exterior-only" in out
+
+
+# ------------------------------------------------------------------------------ parallel jaws
+
+
+def rect(w, h):
+    return pg.load([(0, 0), (w, 0), (w, h), (0, h)])
+
+
+def test_jaw_json_and_params():
+    j = ParallelJaw(80, min_opening=5, pad_width=10, finger_thickness=4)
+    assert gripper_from_json(j.to_json()) == j
+    assert gripper_from_json({"max_opening": 80}) == ParallelJaw(80)  # the type is implied
+    p = pg.PlanParams(fingers=2, gripper=j)
+    assert pg.PlanParams.from_json(p.to_json()) == p
+    with pytest.raises(InputError, match="fingers: a parallel jaw grasps with 2 fingers"):
+        pg.PlanParams(gripper=j)
+
+
+def test_jaws_on_parallel_edges_never_beat_mu_and_wider_pads_never_lose():
+    """Closing across the long sides of a 40 x 20 box, the pads centred: epsilon <= mu, and
+    growing with the pad width (the contact segments only grow)."""
+    shape = rect(40, 20)
+    kw = {"center": shape.centroid, "torque_scale": shape.radius}
+    for mu in (0.2, 0.5, 1.0, 3.0):
+        eps = []
+        for w in (0.0, 2.0, 6.0, 12.0, 30.0):
+            c = jaw_candidates(shape, ParallelJaw(30, pad_width=w))
+            at = np.flatnonzero(np.isclose(c.theta, np.pi / 2) & np.isclose(c.offset, -20.0))
+            assert at.size >= 1  # (both long sides put a pad centred there)
+            e = float(pg.epsilon(c.points[at[:1]], c.normals[at[:1]], mu, **kw)[0])
+            assert e <= mu * (1 + 1e-12)  # force along the faces comes only from friction
+            eps.append(e)
+        assert all(b >= a * (1 - 1e-12) for a, b in zip(eps, eps[1:], strict=False)), eps
+        assert eps[-1] > eps[0]
+    # and over the whole search, no grasp on the two long sides beats mu either
+    res = pg.plan(shape, fingers=2, mu=0.3, top=20, gripper=ParallelJaw(30, pad_width=8))
+    flat = np.isclose(np.degrees(res.grasps.jaw_theta) % 180, 90)
+    assert flat.any() and (res.grasps.epsilon[flat] <= 0.3 * (1 + 1e-12)).all()
+
+
+def test_a_part_wider_than_the_opening_has_no_grasp_and_says_why():
+    res = pg.plan(rect(40, 30), fingers=2, gripper=ParallelJaw(25, pad_width=5))
+    assert len(res.grasps) == 0  # only corner pinches fit, and they need mu > 1
+    assert any("needs an opening of 30 (closing at 90 deg)" in n for n in res.stats.notes)
+    assert len(pg.plan(rect(40, 30), fingers=2, mu=1.2, gripper=ParallelJaw(25)).grasps)
+    res = pg.plan(rect(40, 30), fingers=2, gripper=ParallelJaw(25, min_opening=24))
+    assert any("narrowest width of the part found" in n or "needs an opening" in n
+               for n in res.stats.notes)  # fmt: skip
+
+
+def test_jaw_contacts_are_what_the_jaws_touch_and_the_sweep_is_clear():
+    shape = pg.load(bundled("gear.svg"))
+    jaw = ParallelJaw(80, pad_width=6, finger_thickness=3)
+    res = pg.plan(shape, fingers=2, top=8, gripper=jaw)
+    g = res.grasps
+    assert len(g) == 8 and g.jaw_center.shape == (8, 2)
+    assert (g.jaw_opening <= 80 + 1e-9).all()
+    for k in range(len(g)):
+        u = np.array([np.cos(g.jaw_theta[k]), np.sin(g.jaw_theta[k])])
+        # the contact ends lie on the jaw faces, the faces opening apart, and on the outline
+        a = (g.points[k, :2] - g.jaw_center[k]) @ u
+        b = (g.points[k, 2:] - g.jaw_center[k]) @ u
+        np.testing.assert_allclose(a, -g.jaw_opening[k] / 2, atol=1e-9 * shape.size)
+        np.testing.assert_allclose(b, g.jaw_opening[k] / 2, atol=1e-9 * shape.size)
+        d = shapely.distance(shapely.points(g.points[k]), shape.geometry.boundary)
+        assert (d <= 1e-7 * shape.size).all()
+        # dense check of the sweep: no point of the part strictly inside a swept jaw
+        polys = jaw_polygons(jaw, g.jaw_center[k], g.jaw_theta[k], g.jaw_opening[k],
+                             swept=True, size=shape.size)  # fmt: skip
+        inner = shapely.buffer(shape.geometry, -1e-6 * shape.size)
+        assert not shapely.intersects(polys, inner).any()
+    # the exact verdicts, recomputed
+    assert pg.force_closure(g.points, g.normals, res.params.mu).all()
+
+
+def test_jaw_results_do_not_depend_on_the_grid_phase_at_flats():
+    shape = rect(40, 20)
+    jaw = ParallelJaw(30, pad_width=8)
+    a = jaw_candidates(shape, jaw, theta_step=1.0)
+    b = jaw_candidates(shape, jaw, theta_step=0.7)  # 90 degrees is not on this grid
+    for c in (a, b):
+        assert np.isclose(c.theta, np.pi / 2).any()  # the flats' normal is always tried
+    ra = pg.plan(shape, fingers=2, top=1, gripper=jaw)
+    assert np.isclose(np.degrees(ra.grasps.jaw_theta[0]) % 180, 90)
+
+
+def test_jaw_plan_records_csv_and_cli(tmp_path, capsys):
+    shape = bundled("flange.dxf")
+    assert run_cli(["plan", shape, "--gripper", "jaw", "--max-opening", "80", "--pad-width",
+                    "10", "--top", "2", "--json", "-"]) == 0  # fmt: skip
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["params"]["fingers"] == 2
+    assert rec["params"]["gripper"]["type"] == "parallel_jaw"
+    jaw = rec["grasps"][0]["jaw"]
+    assert set(jaw) == {"center", "theta_deg", "opening", "contacts"} and jaw["opening"] <= 80
+    back = pg.Plan.from_json(rec)
+    assert back.grasps.jaw_opening[0] == jaw["opening"]
+    assert run_cli(["plan", shape, "--gripper", "jaw", "--max-opening", "80", "--csv", "-"]) == 0
+    head = capsys.readouterr().out.splitlines()[0].split(",")
+    assert head[-4:] == ["jaw_x", "jaw_y", "jaw_theta_deg", "jaw_opening"]
+    assert "x3" in head and "ny3" in head  # both ends of both jaws' contacts
+    for argv, word in [
+        (["--gripper", "jaw"], "needs --max-opening"),
+        (["--max-opening", "80"], "need --gripper jaw"),
+        (["--gripper", "jaw", "--max-opening", "80", "--min-opening", "90"], "--min-opening"),
+        (["--gripper", "jaw", "--max-opening", "-1"], "--max-opening"),
+        (["--gripper", "jaw", "--max-opening", "80", "--finger-radius", "2"], "do not apply"),
+        (["--gripper", "jaw", "--max-opening", "80", "--fingers", "3"], "2 fingers"),
+    ]:
+        assert run_cli(["plan", shape, *argv]) == 1
+        err = capsys.readouterr().err
+        assert word in err and len(err.strip().splitlines()) == 1, err
+    out = tmp_path / "jaw.png"
+    assert run_cli(["plan", shape, "--gripper", "jaw", "--max-opening", "80", "--plot", out]) == 0
+    assert out.stat().st_size > 10_000

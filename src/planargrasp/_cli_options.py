@@ -238,6 +238,8 @@ def add_search_options(
 #: The gripper flags: one PlanParams field (``gripper``), several flags.
 GRIPPER_FLAGS = {"radius": "--finger-radius", "min_spacing": "--min-spacing",
                  "max_span": "--max-span"}  # fmt: skip
+JAW_FLAGS = {"max_opening": "--max-opening", "min_opening": "--min-opening",
+             "pad_width": "--pad-width", "finger_thickness": "--finger-thickness"}  # fmt: skip
 
 
 def _add_gripper_options(p: argparse.ArgumentParser) -> None:
@@ -247,9 +249,24 @@ def _add_gripper_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--gripper",
         dest="gripper_file",
-        metavar="FILE.json",
-        help='the gripper as JSON: {"type": "fingertips", "radius": R, "min_spacing": D, '
-        '"max_span": D}',
+        metavar="jaw|FILE.json",
+        help="'jaw': a parallel jaw (with --max-opening ...; fingers 2); or the gripper as a "
+        'JSON file: {"type": "fingertips", "radius": R, ...} or {"type": "parallel_jaw", '
+        '"max_opening": W, ...}',
+    )
+    g.add_argument("--max-opening", type=float, metavar="W", help="parallel jaw: widest opening")
+    g.add_argument("--min-opening", type=float, metavar="W", help="parallel jaw: narrowest opening")
+    g.add_argument(
+        "--pad-width",
+        type=float,
+        metavar="D",
+        help="parallel jaw: width of each flat pad along its face (default 0, a knife edge)",
+    )
+    g.add_argument(
+        "--finger-thickness",
+        type=float,
+        metavar="D",
+        help="parallel jaw: extent of each jaw behind its face (swept as the jaws close)",
     )
     g.add_argument(
         "--finger-radius",
@@ -271,11 +288,31 @@ def _add_gripper_options(p: argparse.ArgumentParser) -> None:
 
 def _gripper_of(args):
     """Return the gripper the gripper flags describe, or None (errors name the flag)."""
-    from planargrasp.gripper import Fingertips, load_gripper
+    from planargrasp.gripper import Fingertips, ParallelJaw, load_gripper
 
     path = getattr(args, "gripper_file", None)
     given = {k: getattr(args, k.replace("radius", "finger_radius"), None) for k in GRIPPER_FLAGS}
     given = {k: v for k, v in given.items() if v is not None}
+    jaw = {k: getattr(args, k, None) for k in JAW_FLAGS}
+    jaw = {k: v for k, v in jaw.items() if v is not None}
+    if path == "jaw" or (jaw and path is None):
+        if path is None:
+            flags = ", ".join(JAW_FLAGS[k] for k in jaw)
+            raise InputError(f"{flags}: parallel-jaw options need --gripper jaw")
+        if given:
+            flags = ", ".join(GRIPPER_FLAGS[k] for k in given)
+            raise InputError(f"{flags}: fingertip options do not apply to --gripper jaw")
+        if "max_opening" not in jaw:
+            raise InputError("--gripper jaw: needs --max-opening W")
+        try:
+            return ParallelJaw(**jaw)
+        except InputError as exc:
+            name, sep, rest = str(exc).partition(": ")
+            flag = JAW_FLAGS.get(name.removeprefix("gripper."))
+            raise InputError(f"{flag}: {rest}" if flag and sep else str(exc)) from None
+    if path is not None and jaw:
+        flags = ", ".join(JAW_FLAGS[k] for k in jaw)
+        raise InputError(f"--gripper: give the gripper as a file or by {flags}, not both")
     if path is not None:
         if given:
             flags = ", ".join(GRIPPER_FLAGS[k] for k in given)
@@ -346,6 +383,8 @@ def search_options(args) -> dict[str, Any]:
     gripper = _gripper_of(args)
     if gripper is not None:
         given["gripper"] = gripper
+        if gripper.kind == "parallel_jaw" and given.get("fingers") is None:
+            given["fingers"] = 2  # a parallel jaw has two fingers
     return given
 
 

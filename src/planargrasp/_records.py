@@ -161,9 +161,20 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
             **{name: num(getattr(g, name)[k]) for name in MARGINS},
             **({} if tol is None else {"normal_tolerance_deg": float(tol[k])}),
             **({} if g.tip_centers is None else {"fingertips": g.tip_centers[k].tolist()}),
+            **({} if g.jaw_center is None else {"jaw": jaw_record(g, k)}),
         }
         for k in range(len(g))
     ]
+
+
+def jaw_record(g, k: int) -> dict:
+    """Return the pose of parallel-jaw grasp ``k``: centre, axis angle (degrees), opening."""
+    return {
+        "center": g.jaw_center[k].tolist(),
+        "theta_deg": float(np.degrees(g.jaw_theta[k])),
+        "opening": float(g.jaw_opening[k]),
+        "contacts": [g.points[k, :2].tolist(), g.points[k, 2:].tolist()],
+    }
 
 
 def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndarray]:
@@ -171,7 +182,8 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
 
     Rows without ``force_closure`` (schema ``/1``) get ``epsilon > 0``.
     """
-    m = int(fingers)
+    # a parallel-jaw grasp has four contact ends for its two fingers
+    m = len(records[0]["indices"]) if records else int(fingers)
     out = {
         "indices": np.asarray([r["indices"] for r in records], dtype=np.int64).reshape(-1, m),
         "points": np.asarray([r["points"] for r in records], dtype=float).reshape(-1, m, 2),
@@ -182,6 +194,10 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
         out["force_closure"] = np.asarray([bool(r["force_closure"]) for r in records])
     if records and all(r.get("fingertips") is not None for r in records):
         out["tip_centers"] = np.asarray([r["fingertips"] for r in records], dtype=float)
+    if records and all(r.get("jaw") is not None for r in records):
+        out["jaw_center"] = np.asarray([r["jaw"]["center"] for r in records], dtype=float)
+        out["jaw_theta"] = np.radians([r["jaw"]["theta_deg"] for r in records])
+        out["jaw_opening"] = np.asarray([r["jaw"]["opening"] for r in records], dtype=float)
     return out
 
 
@@ -335,12 +351,16 @@ def plan_csv(record: Mapping, fingers: int | None = None) -> tuple[list[str], li
 
     Columns: ``part``, ``units`` (of every length), ``fingers``, ``mu``, ``rank``,
     ``force_closure``, the margins, ``normal_tolerance_deg``, then for each finger j
-    ``ij xj yj nxj nyj sj ringj``, and with a fingertip gripper ``tipxj tipyj`` (the pose)
+    ``ij xj yj nxj nyj sj ringj``, and with a fingertip gripper ``tipxj tipyj`` (the pose; a
+    parallel jaw: ``jaw_x jaw_y jaw_theta_deg jaw_opening``)
     (floats written with ``repr``: exact). The plan's JSON record says the rest (conventions,
     every parameter).
     """
     shape, params = record.get("shape") or {}, record["params"]
-    m = params["fingers"] if fingers is None else fingers
+    if fingers is not None:
+        m = fingers
+    else:  # the most contacts of a grasp (a parallel jaw's four contact ends)
+        m = max((len(g["indices"]) for g in record["grasps"]), default=params["fingers"])
     head = ["part", "units", "fingers", "mu", "rank", "force_closure", *MARGINS,
             "normal_tolerance_deg", *finger_columns(m)]  # fmt: skip
     part = [shape.get("name", "contacts"), shape.get("units") or "", params["fingers"],
@@ -354,7 +374,23 @@ def plan_csv(record: Mapping, fingers: int | None = None) -> tuple[list[str], li
         head += tip_columns(m)
         for row, g in zip(rows, record["grasps"], strict=True):
             row += tip_cells(g, m)
+    if any(g.get("jaw") is not None for g in record["grasps"]):
+        head += list(JAW_COLUMNS)
+        for row, g in zip(rows, record["grasps"], strict=True):
+            row += jaw_cells(g)
     return head, rows
+
+
+#: The pose columns of a parallel-jaw grasp in ``plan --csv``.
+JAW_COLUMNS = ("jaw_x", "jaw_y", "jaw_theta_deg", "jaw_opening")
+
+
+def jaw_cells(grasp: Mapping) -> list:
+    """Return a grasp record's parallel-jaw pose cells (blank without a jaw pose)."""
+    jaw = grasp.get("jaw")
+    if jaw is None:
+        return [""] * len(JAW_COLUMNS)
+    return [*map(repr, jaw["center"]), repr(jaw["theta_deg"]), repr(jaw["opening"])]
 
 
 def tip_columns(fingers: int) -> list[str]:
@@ -393,6 +429,7 @@ EXPORT_KEYS = (
     *MARGINS,
     "normal_tolerance_deg",
     "fingertips",
+    "jaw",
 )
 EXPORT_INT = frozenset({"paramset_id", "rank"})
 EXPORT_FLOAT = frozenset(MARGINS)
@@ -412,6 +449,7 @@ def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
         **{k: real(grasp[k]) for k in MARGINS},
         "normal_tolerance_deg": grasp.get("normal_tolerance_deg"),
         "fingertips": grasp.get("fingertips"),
+        "jaw": grasp.get("jaw"),
     }
 
 
@@ -440,10 +478,11 @@ def export_csv(rows: Sequence[Mapping]) -> tuple[list[str], list[list]]:
                 "" if tol is None else repr(tol)]  # fmt: skip
         out.append([*head, *finger_cells(r, m)])
     tips = any(r.get("fingertips") is not None for r in rows)
-    if tips:
-        for row, r in zip(out, rows, strict=True):
-            row += tip_cells(r, m)
-    return [*EXPORT_CSV_HEAD, *finger_columns(m), *(tip_columns(m) if tips else [])], out
+    jaws = any(r.get("jaw") is not None for r in rows)
+    for row, r in zip(out, rows, strict=True):
+        row += (tip_cells(r, m) if tips else []) + (jaw_cells(r) if jaws else [])
+    head = [*EXPORT_CSV_HEAD, *finger_columns(m)]
+    return [*head, *(tip_columns(m) if tips else []), *(JAW_COLUMNS if jaws else ())], out
 
 
 def export_from_csv(row: Mapping[str, str]) -> dict:
@@ -464,7 +503,15 @@ def export_from_csv(row: Mapping[str, str]) -> dict:
         if row["normal_tolerance_deg"] == ""
         else float(row["normal_tolerance_deg"]),
         "fingertips": None,
+        "jaw": None,
     }
+    if row.get("jaw_x", "") != "":
+        out["jaw"] = {
+            "center": [float(row["jaw_x"]), float(row["jaw_y"])],
+            "theta_deg": float(row["jaw_theta_deg"]),
+            "opening": float(row["jaw_opening"]),
+            "contacts": [out["points"][:2], out["points"][2:]],
+        }
     if row.get("tipx0", "") != "":
         out["fingertips"] = [
             [float(row[f"tipx{j}"]), float(row[f"tipy{j}"])] for j in range(len(out["indices"]))
@@ -512,6 +559,8 @@ __all__ = [
     "real",
     "shape_from_record",
     "shape_record",
+    "jaw_cells",
+    "jaw_record",
     "tip_cells",
     "tip_columns",
 ]

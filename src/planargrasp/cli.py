@@ -200,7 +200,9 @@ def csv_text(results) -> str:
 
     from planargrasp._records import plan_csv
 
-    fingers = max(r.params.fingers for r in results)
+    # per-finger columns for the most contacts of a grasp (a parallel jaw has four ends)
+    fingers = max(r.grasps.indices.shape[1] if len(r.grasps) else r.params.fingers
+                  for r in results)  # fmt: skip
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     for k, result in enumerate(results):

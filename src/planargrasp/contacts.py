@@ -15,6 +15,7 @@ __all__ = [
     "Contacts",
     "DEFAULT_COUNT",
     "boundary_distance",
+    "boundary_rings",
     "corner_contacts",
     "join_contacts",
     "sample_contacts",
@@ -140,8 +141,12 @@ def boundary_distance(contacts: Contacts, i, j) -> np.ndarray:
     return np.where(contacts.ring[i] == contacts.ring[j], along, np.inf)
 
 
-def _rings(shape: Shape):
-    """Return the closed rings as (k + 1, 2) arrays without repeated consecutive vertices."""
+def boundary_rings(shape: Shape):
+    """Return the closed rings as (k + 1, 2) arrays without repeated consecutive vertices.
+
+    Rings are numbered part by part (largest part first), the exterior before the holes;
+    each runs with the material on its left (exteriors counter-clockwise, holes clockwise).
+    """
     rings = []
     for poly in shape.parts:
         for ring in (poly.exterior, *poly.interiors):
@@ -237,7 +242,7 @@ def sample_contacts(
     if not (_real(corner_clearance) and math.isfinite(corner_clearance) and corner_clearance >= 0):
         raise InputError(f"corner_clearance: expected a length >= 0, got {corner_clearance!r}")
 
-    rings = _rings(shape)
+    rings = boundary_rings(shape)
     cum = [np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))]) for xy in rings]
     lengths = np.array([c[-1] for c in cum])
 
@@ -326,7 +331,7 @@ def corner_contacts(shape: Shape, *, corner_angle: float = 15.0, step: float = 3
     """
     if not (_real(step) and math.isfinite(step) and step > 0):
         raise InputError(f"step: expected a positive angle in degrees, got {step!r}")
-    rings = _rings(shape)
+    rings = boundary_rings(shape)
     cum = [np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))]) for xy in rings]
     lengths = np.array([c[-1] for c in cum])
     pts, nrm, ss, rr, ee = [], [], [], [], []

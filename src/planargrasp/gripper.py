@@ -30,6 +30,8 @@ from planargrasp.errors import InputError
 
 __all__ = [
     "Fingertips",
+    "Gripper",
+    "ParallelJaw",
     "TOUCH_RTOL",
     "body_clear",
     "gripper_from_json",
@@ -122,17 +124,80 @@ class Fingertips:
         }
 
 
-_FIELDS = {"fingertips": ("radius", "min_spacing", "max_span")}
+@dataclass(frozen=True)
+class ParallelJaw:
+    """Two parallel jaws closing along an axis, with flat pads.
+
+    Parameters
+    ----------
+    max_opening : float
+        Widest opening ``> 0`` (shape units): the part must fit between the jaws' faces.
+    min_opening : float, default 0
+        Narrowest opening the jaws can close to.
+    pad_width : float, default 0
+        Width of each jaw's flat face along the face (``0``: a knife edge, which touches the
+        part at a point). A pad lying on a straight edge is a line contact, whose wrench cone
+        is exactly that of two point contacts at the ends of the contact segment.
+    finger_thickness : float, default 0
+        Extent of each jaw behind its face, along the closing axis (drawn, and swept when the
+        jaws close; see :mod:`planargrasp.jaw`).
+
+    Examples
+    --------
+    >>> ParallelJaw(80, pad_width=10).to_json()["type"]
+    'parallel_jaw'
+    >>> ParallelJaw(80, min_opening=90)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    planargrasp.errors.InputError: gripper.min_opening: 90 is more than max_opening 80
+    """
+
+    max_opening: float
+    min_opening: float = 0.0
+    pad_width: float = 0.0
+    finger_thickness: float = 0.0
+
+    kind: ClassVar[str] = "parallel_jaw"
+
+    def __post_init__(self):
+        top = _size("gripper.max_opening", self.max_opening, positive=True)
+        object.__setattr__(self, "max_opening", top)
+        for name in ("min_opening", "pad_width", "finger_thickness"):
+            object.__setattr__(self, name, _size(f"gripper.{name}", getattr(self, name)))
+        if self.min_opening > top:
+            raise InputError(
+                f"gripper.min_opening: {self.min_opening:g} is more than max_opening {top:g}"
+            )
+
+    def to_json(self) -> dict[str, Any]:
+        """Return the JSON form."""
+        return {
+            "type": self.kind,
+            "max_opening": self.max_opening,
+            "min_opening": self.min_opening,
+            "pad_width": self.pad_width,
+            "finger_thickness": self.finger_thickness,
+        }
 
 
-def gripper_from_json(data, *, where: str = "gripper") -> Fingertips:
+Gripper = Fingertips | ParallelJaw
+
+_FIELDS = {
+    "fingertips": ("radius", "min_spacing", "max_span"),
+    "parallel_jaw": ("max_opening", "min_opening", "pad_width", "finger_thickness"),
+}
+_CLASSES = {"fingertips": Fingertips, "parallel_jaw": ParallelJaw}
+
+
+def gripper_from_json(data, *, where: str = "gripper") -> Gripper:
     """Build a gripper from its JSON form (a dict, or JSON text).
 
     Parameters
     ----------
     data : dict or str
-        ``{"type": "fingertips", "radius": ..., "min_spacing": ..., "max_span": ...}``;
-        ``type`` may be left out when ``radius`` is given.
+        ``{"type": "fingertips", "radius": ..., "min_spacing": ..., "max_span": ...}`` or
+        ``{"type": "parallel_jaw", "max_opening": ..., "min_opening": ..., "pad_width": ...,
+        "finger_thickness": ...}``; ``type`` may be left out.
     where : str
         What to name in error messages (a file name, say).
 
@@ -150,32 +215,30 @@ def gripper_from_json(data, *, where: str = "gripper") -> Fingertips:
     if not isinstance(data, dict):
         raise InputError(f"{where}: expected a JSON object, got {type(data).__name__}")
     values = dict(data)
-    kind = values.pop("type", "fingertips")
-    if kind == "parallel_jaw":
-        raise InputError(
-            f"{where}: type 'parallel_jaw' is not supported yet; planargrasp plans for "
-            "'fingertips' hands"
-        )
+    kind = values.pop("type", "parallel_jaw" if "max_opening" in values else "fingertips")
     if kind not in _FIELDS:
-        raise InputError(f"{where}: unknown gripper type {kind!r}; expected 'fingertips'")
+        raise InputError(
+            f"{where}: unknown gripper type {kind!r}; expected 'fingertips' or 'parallel_jaw'"
+        )
     unknown = sorted(set(values) - set(_FIELDS[kind]))
     if unknown:
         raise InputError(
             f"{where}: unknown field(s) {', '.join(unknown)} for a {kind} gripper; expected "
             f"{', '.join(_FIELDS[kind])}"
         )
-    if "radius" not in values:
-        raise InputError(f"{where}: a {kind} gripper needs 'radius'")
+    need = _FIELDS[kind][0]
+    if need not in values:
+        raise InputError(f"{where}: a {kind} gripper needs {need!r}")
     if values.get("max_span", 0) is None:
         values["max_span"] = math.inf
     try:
-        return Fingertips(**values)
+        return _CLASSES[kind](**values)
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
 
 
-def load_gripper(path) -> Fingertips:
-    """Read a gripper from a JSON file (the form :meth:`Fingertips.to_json` writes).
+def load_gripper(path) -> Gripper:
+    """Read a gripper from a JSON file (the form the grippers' ``to_json`` writes).
 
     Raises
     ------

@@ -23,7 +23,7 @@ import numpy as np
 from planargrasp.closure import Method
 from planargrasp.contacts import DEFAULT_COUNT
 from planargrasp.errors import InputError
-from planargrasp.gripper import Fingertips, gripper_from_json
+from planargrasp.gripper import Fingertips, ParallelJaw, gripper_from_json
 from planargrasp.ranking import RankBy
 
 Holes = Literal["include", "exclude"]
@@ -100,11 +100,14 @@ class PlanParams:
     holes : {"include", "exclude"}, default "include"
         ``"exclude"``: no finger on a hole's boundary (for users who never grasp from inside
         holes), whatever the gripper.
-    gripper : Fingertips, optional
-        The hand (:class:`~planargrasp.Fingertips`): contacts its fingertip disks cannot touch
+    gripper : Fingertips or ParallelJaw, optional
+        The hand. :class:`~planargrasp.Fingertips`: contacts its fingertip disks cannot touch
         without cutting the part are dropped, convex corners get rolling contacts, fingertips
-        keep their spacing and span, and every grasp gets its pose (``tip_centers``). None:
-        ideal point fingers.
+        keep their spacing and span, and every grasp gets its pose (``tip_centers``).
+        :class:`~planargrasp.ParallelJaw` (with ``fingers=2``): grasps are found by closing the
+        jaws (:mod:`planargrasp.jaw`; the contact sampling options do not apply) and every
+        grasp gets its pose (``jaw_center``, ``jaw_theta``, ``jaw_opening``). None: ideal
+        point fingers.
     check_access : bool, default False
         Drop contacts a finger cannot reach along the normal from outside (with a fingertip
         gripper: the finger's body, a capsule of the fingertip radius).
@@ -204,7 +207,7 @@ class PlanParams:
         "include", "--exterior-only",
         "never touch a hole's boundary (only the outer outline)", const="exclude",
     )  # fmt: skip
-    gripper: Fingertips | None = _opt(
+    gripper: Fingertips | ParallelJaw | None = _opt(
         None, "--gripper", "the hand (see the gripper flags)", group="gripper", custom=True,
     )  # fmt: skip
     check_access: bool = _opt(
@@ -243,6 +246,11 @@ class PlanParams:
             if not (_is_real(lo) and _is_real(hi) and 0 <= lo <= hi):
                 raise InputError(f"mu_range: expected 0 <= LO <= HI, got {self.mu_range!r}")
             object.__setattr__(self, "mu", float(lo))
+        if isinstance(self.gripper, ParallelJaw) and self.fingers != 2:
+            raise InputError(
+                f"fingers: a parallel jaw grasps with 2 fingers, got fingers={self.fingers}; "
+                "pass fingers=2"
+            )
         if self.count is None and self.spacing is None:
             object.__setattr__(self, "count", DEFAULT_COUNT)
         if self.count is not None and self.count < self.fingers:
@@ -332,7 +340,7 @@ class PlanParams:
 def _json_value(value):
     if isinstance(value, tuple):
         return list(value)
-    if isinstance(value, Fingertips):
+    if isinstance(value, Fingertips | ParallelJaw):
         return value.to_json()
     return value
 
@@ -436,12 +444,13 @@ def _point(name, value):
 
 
 def _gripper(name, value):
-    if value is None or isinstance(value, Fingertips):
+    if value is None or isinstance(value, Fingertips | ParallelJaw):
         return value
     if isinstance(value, dict):
         return gripper_from_json(value, where=name)
     raise InputError(
-        f"{name}: expected a planargrasp.Fingertips (or its JSON form), got {type(value).__name__}"
+        f"{name}: expected a planargrasp.Fingertips or ParallelJaw (or its JSON form), got "
+        f"{type(value).__name__}"
     )
 
 

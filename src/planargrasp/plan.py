@@ -16,7 +16,8 @@ from planargrasp import candidates, closure, ranking
 from planargrasp._arrays import readonly
 from planargrasp.contacts import Contacts, corner_contacts, join_contacts, sample_contacts
 from planargrasp.errors import InputError
-from planargrasp.gripper import body_clear, spread_ok, tip_centers, touchable
+from planargrasp.gripper import ParallelJaw, body_clear, spread_ok, tip_centers, touchable
+from planargrasp.jaw import boundary_edges, jaw_candidates, jaw_sweep_clear
 from planargrasp.params import PlanParams
 from planargrasp.results import Distribution, Grasps, Plan, SearchStats
 from planargrasp.shape import Shape, load, require_single_part, symmetries
@@ -121,6 +122,8 @@ def plan(
     else:
         shape = source if isinstance(source, Shape) else load(source)
         require_single_part(shape)
+        if isinstance(p.gripper, ParallelJaw):
+            return _plan_jaw(shape, p, t0)
         contacts = sample_contacts(
             shape,
             count=p.count,
@@ -259,6 +262,144 @@ def plan(
         distribution=_distribution(contacts, fc_idx, fc_eps, full_minf, distribution, p.seed),
         usable=None if mask.all() else mask,
     )
+
+
+def _plan_jaw(shape: Shape, p: PlanParams, t0: float) -> Plan:
+    """Plan for a parallel jaw: close the jaws over every placement (:mod:`planargrasp.jaw`).
+
+    The placements whose opening fits are decided by the exact kernel at ``mu``; the top ones
+    by the ranking margin (then the smaller opening, the smaller angle and offset) that the
+    swept jaws leave clear of the part are returned, each distinct contact geometry once.
+    """
+    jaw = p.gripper
+    ref = shape.centroid if p.center is None else np.asarray(p.center, dtype=float)
+    rho = shape.radius if p.torque_scale is None else p.torque_scale
+    cand = jaw_candidates(shape, jaw)
+    fit = np.flatnonzero(cand.fits)
+    pts, nrm = cand.points[fit], cand.normals[fit]
+    kw = {"center": ref, "torque_scale": rho}
+    fc = _distinct(closure.force_closure, pts, nrm, p.mu, method=p.method)
+    ok = fit[fc]
+    eps = _distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu, **kw)
+    if p.rank_by == "epsilon":
+        key = -eps
+    elif p.rank_by == "epsilon_linf":
+        key = -_distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu, norm="linf",
+                         **kw)  # fmt: skip
+    else:
+        key = _distinct(closure.min_friction, cand.points[ok], cand.normals[ok])
+    order = np.lexsort((cand.offset[ok], cand.theta[ok], cand.opening[ok], key))
+    size = shape.size
+    chosen, seen, blocked = [], set(), 0
+    for q in order:
+        geom = tuple(np.round(cand.points[ok[q]].ravel() / (1e-9 * size)).astype(np.int64))
+        if geom in seen:
+            continue
+        seen.add(geom)
+        i = ok[q]
+        if not jaw_sweep_clear(shape, jaw, cand.center[i], cand.theta[i], cand.opening[i]):
+            blocked += 1
+            continue
+        chosen.append(q)
+        if len(chosen) == p.top:
+            break
+    chosen = np.asarray(chosen, dtype=np.int64)
+    best = ok[chosen]
+    g_pts, g_nrm = cand.points[best], cand.normals[best]
+    p_all, _, _, rings, starts, lengths = boundary_edges(shape)
+    e = cand.edges[best].reshape(-1)
+    flat_pts = g_pts.reshape(-1, 2)
+    s_arc = starts[e] + np.hypot(*(flat_pts - p_all[e]).T)
+    contacts = Contacts(points=flat_pts, normals=g_nrm.reshape(-1, 2), s=s_arc, ring=rings[e],
+                        edge=e, ring_length=lengths)  # fmt: skip
+    grasps = Grasps(
+        indices=np.arange(4 * len(best)).reshape(-1, 4),
+        points=g_pts,
+        normals=g_nrm,
+        epsilon=eps[chosen],
+        epsilon_linf=_distinct(closure.epsilon, g_pts, g_nrm, p.mu, norm="linf", **kw),
+        min_friction=_distinct(closure.min_friction, g_pts, g_nrm),
+        force_closure=_distinct(closure.force_closure, g_pts, g_nrm, p.mu),
+        jaw_center=cand.center[best],
+        jaw_theta=cand.theta[best],
+        jaw_opening=cand.opening[best],
+    )
+    notes = [
+        f"parallel jaw (max opening {jaw.max_opening:g}, pad width {jaw.pad_width:g}): "
+        f"{len(cand.theta):,} placements over {len(np.unique(cand.theta))} closing angles; "
+        "the contacts are where the jaws touch (the contact sampling options do not apply)"
+    ]
+    if not len(fit) and len(cand.opening):
+        i = int(np.argmin(cand.opening))
+        notes.append(
+            f"no jaw opening fits: the narrowest width of the part found is "
+            f"{cand.opening[i]:.4g} (closing at {np.degrees(cand.theta[i]):.3g} deg), "
+            f"max_opening is {jaw.max_opening:g}"
+        )
+    elif len(fit) and not len(ok):
+        least = _distinct(closure.min_friction, pts, nrm).min(initial=np.inf)
+        notes.append(f"no placement that fits is force-closure at mu = {p.mu:g} (the least "
+                     f"friction any of them needs is {least:.4g})")  # fmt: skip
+    if not len(ok) and (~cand.fits).any():
+        wide = np.flatnonzero(~cand.fits)
+        fc_wide = wide[_distinct(closure.force_closure, cand.points[wide], cand.normals[wide],
+                                 p.mu, method=p.method)]  # fmt: skip
+        if fc_wide.size:
+            i = fc_wide[np.argmin(cand.opening[fc_wide])]
+            notes.append(
+                f"the narrowest force-closure placement needs an opening of "
+                f"{cand.opening[i]:.4g} (closing at {np.degrees(cand.theta[i]):.3g} deg); "
+                f"the jaw opens {jaw.min_opening:g} to {jaw.max_opening:g}"
+            )
+    if blocked:
+        notes.append(f"{blocked} placements dropped: the swept jaws would cut the part")
+    stats = SearchStats(
+        candidates=int(len(cand.theta)),
+        total_sets=int(len(cand.theta)),
+        sampled=False,
+        separated_out=0,
+        force_closure=int(len(ok)),
+        usable_contacts=int(len(fit)),
+        contacts=int(len(contacts)),
+        returned=int(len(grasps)),
+        seconds=time.perf_counter() - t0,
+        notes=tuple(notes),
+    )
+    return Plan(
+        contacts=contacts,
+        grasps=grasps,
+        params=p,
+        stats=stats,
+        center=ref,
+        torque_scale=float(rho),
+        shape=shape,
+        fc_indices=readonly(np.zeros((0, 4), np.int32), np.int32),
+        fc_epsilon=readonly(np.zeros(0), float),
+    )
+
+
+def _distinct(fn, points, normals, *args, **kwargs):
+    """``fn`` on jaw grasps ``(K, 4, 2)`` with each point contact counted once.
+
+    A jaw that touches at a point has its two contact ends equal; the grasp is the same with
+    the copy left out (a repeated wrench changes no hull), and leaving it out spares the exact
+    kernel the zero determinants of identical wrenches.
+    """
+    k = len(points)
+    a_pt = (points[:, 0] == points[:, 1]).all(-1) & (normals[:, 0] == normals[:, 1]).all(-1)
+    b_pt = (points[:, 2] == points[:, 3]).all(-1) & (normals[:, 2] == normals[:, 3]).all(-1)
+    out = None
+    for a in (False, True):
+        for b in (False, True):
+            sel = np.flatnonzero((a_pt == a) & (b_pt == b))
+            if not sel.size:
+                continue
+            cols = [0] + ([] if a else [1]) + [2] + ([] if b else [3])
+            got = fn(points[sel][:, cols], normals[sel][:, cols], *args, **kwargs)
+            if out is None:
+                out = np.empty(k, dtype=np.asarray(got).dtype)
+            out[sel] = got
+    return np.zeros(k) if out is None else out
 
 
 def _usable(p, shape, contacts):

@@ -327,6 +327,7 @@ def draw_grasp(
     tips=None,
     tip_radius: float | None = None,
     approach: float | None = None,
+    jaws=None,
 ):
     """Draw one grasp: the part, the fingers, their friction cones and inward normals.
 
@@ -371,6 +372,9 @@ def draw_grasp(
     approach : float, optional
         Length of each finger's body (a capsule of ``tip_radius`` from the fingertip outwards
         along the approach), drawn when given.
+    jaws : tuple, optional
+        ``(at_contact, open)``: a parallel jaw's two jaws at the grasp and at their open
+        width, shapely polygons (:func:`planargrasp.jaw.jaw_polygons`).
 
     Returns
     -------
@@ -414,6 +418,8 @@ def draw_grasp(
             )  # fmt: skip
     if tips is not None and tip_radius is not None:
         artists += _draw_tips(ax, np.asarray(tips, float), n, float(tip_radius), approach)
+    if jaws is not None:
+        artists += _draw_jaws(ax, *jaws)
     if center is not None:
         cx, cy = np.asarray(center, dtype=float)
         artists.append(
@@ -430,6 +436,17 @@ def draw_grasp(
         fontsize=7 if compact else 10,
     )
     x0, y0, x1, y1 = ws.view_box(p, None if shape is None else shape.bounds, pad=0.12)
+    if jaws is not None:  # keep the jaws in view, open ones included
+        import shapely
+
+        bx0, by0, bx1, by1 = shapely.total_bounds(np.concatenate([jaws[0], jaws[1]]))
+        pad = 0.04 * max(bx1 - bx0, by1 - by0)
+        x0, y0, x1, y1 = (
+            min(x0, bx0 - pad),
+            min(y0, by0 - pad),
+            max(x1, bx1 + pad),
+            max(y1, by1 + pad),
+        )
     if tips is not None and tip_radius is not None:  # keep the fingertips in view
         t = np.asarray(tips, float)
         r = 1.15 * float(tip_radius)
@@ -495,6 +512,24 @@ def _draw_tips(ax, tips, normals, radius, approach):
             label=f"fingertips (r = {radius:g})" if j == 0 else None,
         )
         out.append(ax.add_patch(disk))
+    return out
+
+
+def _draw_jaws(ax, at_contact, opened):
+    """Draw a parallel jaw: the jaws at the grasp (filled) and at their open width (dashed)."""
+    from matplotlib.patches import Polygon
+
+    out = []
+    for j, poly in enumerate(at_contact):
+        patch = Polygon(np.asarray(poly.exterior.coords), closed=True, facecolor=TIP_FACE,
+                        edgecolor=TIP_EDGE, lw=1.0, alpha=0.85, zorder=3,
+                        label="jaws at the grasp" if j == 0 else None)  # fmt: skip
+        out.append(ax.add_patch(patch))
+    for j, poly in enumerate(opened):
+        patch = Polygon(np.asarray(poly.exterior.coords), closed=True, fill=False,
+                        edgecolor=TIP_EDGE, lw=0.8, ls="--", zorder=3,
+                        label="jaws open (max opening)" if j == 0 else None)  # fmt: skip
+        out.append(ax.add_patch(patch))
     return out
 
 
@@ -569,13 +604,25 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
     """
     k, p, n, mu, margins, fc = _plan_grasp(plan, k)
     options.setdefault("title", None)
+    jaw = plan.grasps.jaw_center is not None
     if options["title"] is None and not options.get("compact"):
         name = plan.shape.name if plan.shape is not None else "contacts"
-        options["title"] = f"{name}: grasp #{k + 1}, {len(p)} fingers, μ = {mu:.3g}"
+        what = "parallel jaw (4 contact ends)" if jaw else f"{len(p)} fingers"
+        options["title"] = f"{name}: grasp #{k + 1}, {what}, μ = {mu:.3g}"
     options.setdefault("center", plan.center)
     if plan.usable is not None:
         options.setdefault("unusable", ~plan.usable)
     g, grip = plan.grasps, plan.params.gripper
+    if g.jaw_center is not None and grip is not None and plan.shape is not None:
+        from planargrasp.jaw import jaw_polygons
+
+        size = plan.shape.size
+        c, th, w = g.jaw_center[k], float(g.jaw_theta[k]), float(g.jaw_opening[k])
+        options.setdefault(
+            "jaws",
+            (jaw_polygons(grip, c, th, w, swept=False, size=size, draw=True),
+             jaw_polygons(grip, c, th, grip.max_opening, swept=False, size=size, draw=True)),
+        )  # fmt: skip
     if g.tip_centers is not None and grip is not None:
         options.setdefault("tips", g.tip_centers[k])
         options.setdefault("tip_radius", grip.radius)
@@ -583,8 +630,8 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
             length = plan.params.approach_length or 0.1 * plan.shape.size
             options.setdefault("approach", length)
     return draw_grasp(
-        plan.shape, p, n, mu, ax, samples=plan.contacts, margins=margins, force_closure=fc,
-        **options,
+        plan.shape, p, n, mu, ax, samples=None if jaw else plan.contacts, margins=margins,
+        force_closure=fc, **options,
     )  # fmt: skip
 
 

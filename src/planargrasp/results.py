@@ -55,6 +55,12 @@ class Grasps:
     tip_centers : (G, m, 2) float, optional
         The pose for a fingertip hand (a plan with a :class:`~planargrasp.Fingertips`
         gripper): the centre of each fingertip, ``p - r n``. None without a gripper.
+    jaw_center : (G, 2) float, optional
+        The pose for a parallel jaw: the gripper's centre (midway between the jaw faces).
+    jaw_theta : (G,) float, optional
+        The closing axis angle in radians, in ``[0, pi)``.
+    jaw_opening : (G,) float, optional
+        The distance between the jaw faces at contact.
     """
 
     indices: np.ndarray
@@ -65,6 +71,9 @@ class Grasps:
     min_friction: np.ndarray
     force_closure: np.ndarray | None = None
     tip_centers: np.ndarray | None = None
+    jaw_center: np.ndarray | None = None
+    jaw_theta: np.ndarray | None = None
+    jaw_opening: np.ndarray | None = None
 
     def __post_init__(self):
         for name in ("points", "normals", "epsilon", "epsilon_linf", "min_friction"):
@@ -76,6 +85,9 @@ class Grasps:
             tips = readonly(np.asarray(self.tip_centers, dtype=float).reshape(self.points.shape),
                             float)  # fmt: skip
             object.__setattr__(self, "tip_centers", tips)
+        for name in ("jaw_center", "jaw_theta", "jaw_opening"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, readonly(getattr(self, name), float))
         g = len(self.indices)
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
