@@ -10,6 +10,9 @@ per contact, the fingertip disk as a buffered polygon intersected with the part 
 straightforward shapely script does), on a sample, extrapolated. The two must agree.
 
 Part 2: ``plan`` on the bundled parts with and without a fingertip gripper (best of 3).
+
+Part 3: ``plan`` with a parallel jaw (1 degree closing-angle grid plus the flats' normals, 64
+lateral offsets per angle), next to the point-finger plan of the same part in the same run.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import numpy as np
 import shapely
 
 import planargrasp as pg
-from planargrasp.gripper import Fingertips, body_clear, tip_centers, touchable
+from planargrasp.gripper import Fingertips, ParallelJaw, body_clear, tip_centers, touchable
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -104,6 +107,31 @@ def part2(args):
     print()
 
 
+def part3(args):
+    print("## parallel jaw plans (max opening 80, pad width 10 and knife edges)")
+    print()
+    print(
+        "| shape | pad width | placements | angles | fit | FC | seconds | point fingers s "
+        "(same run) | best epsilon | opening |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name in ("flange.dxf", "gear.svg", "l-shape.wkt"):
+        path = ROOT / "shapes" / name
+        t_pt, _ = best(partial(pg.plan, path, fingers=2), args.repeat)
+        for w in (10.0, 0.0):
+            jaw = ParallelJaw(80.0, pad_width=w)
+            t, res = best(partial(pg.plan, path, fingers=2, gripper=jaw), args.repeat)
+            st, g = res.stats, res.grasps
+            angles = st.notes[0].split(" over ")[1].split(" closing")[0]
+            print(
+                f"| {name} | {w:g} | {st.candidates:,} | {angles} | {st.usable_contacts:,} | "
+                f"{st.force_closure:,} | {t:.3f} | {t_pt:.3f} | {g.epsilon[0]:.4f} | "
+                f"{g.jaw_opening[0]:.4g} |",
+                flush=True,
+            )
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=200, help="baseline contacts timed")
@@ -111,6 +139,7 @@ def main():
     args = ap.parse_args()
     part1(args)
     part2(args)
+    part3(args)
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ or raises a :class:`~planargrasp.errors.PlanarGraspError` (printed as one line, 
 from __future__ import annotations
 
 import json
+import math
 import sys
 
 from planargrasp import _cli_options as options
@@ -206,6 +207,10 @@ def _cmd_top(args):
         )
         if tips is not None:
             where += "  ->  " + "  ".join(f"{q[0]:.4g}, {q[1]:.4g}" for q in tips[k])
+        if g.jaw_center is not None:
+            c = g.jaw_center[k]
+            where += (f"  jaw at {c[0]:.4g}, {c[1]:.4g}, axis {math.degrees(g.jaw_theta[k]):.4g} "
+                      f"deg, opening {g.jaw_opening[k]:.4g}")  # fmt: skip
         _out(
             f"{k + 1:>4}  {g.epsilon[k]:>10.4g} {g.epsilon_linf[k]:>10.4g} "
             f"{g.min_friction[k]:>8.4g}  {where}"

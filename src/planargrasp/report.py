@@ -239,12 +239,20 @@ def _grasp_page(plan, fig, k, *, count, rng):
         tip = "" if tips is None else f"  {tips[k, i, 0]:>10.5g} {tips[k, i, 1]:>10.5g}"
         rows.append(f"{i + 1:>6}  {idx:>7}  {x:>10.5g} {y:>10.5g}  {nx:>7.3f} {ny:>7.3f}{tip}  {s}")
     grip = plan.params.gripper
-    if grip is not None:
+    if grip is not None and grip.kind == "fingertips":
         span = "" if math.isinf(grip.max_span) else f", span at most {grip.max_span:g}"
         rows.append(
             f"gripper: round fingertips of radius {grip.radius:g}, centres at least "
             f"{grip.spacing:g} apart{span}; tip x, y: fingertip centres (the pose)"
         )
+    elif grip is not None and g.jaw_center is not None:
+        c = g.jaw_center[k]
+        rows.append(
+            f"parallel jaw (opening {grip.min_opening:g} to {grip.max_opening:g}, pad width "
+            f"{grip.pad_width:g}): centre ({c[0]:.5g}, {c[1]:.5g}), closing axis "
+            f"{math.degrees(g.jaw_theta[k]):.4g} deg, opening {g.jaw_opening[k]:.5g}"
+        )
+        rows.append("fingers 1-2: the ends of the first jaw's contact, 3-4: the second jaw's")
     rows.append(
         f"epsilon (L1) = {_fmt(float(g.epsilon[k]))}   epsilon (Linf) = "
         f"{_fmt(float(g.epsilon_linf[k]))}   least mu for closure = "

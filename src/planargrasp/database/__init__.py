@@ -207,6 +207,9 @@ class GraspDatabase:
         parameter set's identity includes the package version: a new planargrasp plans again.
         """
         self._writable()
+        if fingers is not None and "fingers" not in options:
+            # the base takes the grid's first finger count (a parallel jaw needs 2)
+            options = {**options, "fingers": _build.grid_values(fingers, "fingers")[0]}
         base = _build.database_params(params, options)
         if self._conn is None:
             self._conn = _schema.connect(
