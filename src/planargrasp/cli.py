@@ -187,8 +187,9 @@ def print_plan(result, file=None) -> None:
             pts += "  ->  " + " ".join(_point(x, y, size) for x, y in tips[k])
         if g.jaw_center is not None:
             c = g.jaw_center[k]
-            pts += (f"  jaw at {_point(c[0], c[1], size)}, axis "
-                    f"{np.degrees(g.jaw_theta[k]):.4g} deg, opening {g.jaw_opening[k]:.4g}")  # fmt: skip
+            axis = np.degrees(g.jaw_theta[k])
+            pts += (f"  jaw at {_point(c[0], c[1], size)}, axis {axis:.4g} deg, "
+                    f"opening {g.jaw_opening[k]:.4g}")  # fmt: skip
         flag = "" if g.force_closure[k] else "  (not force-closure)"
         print(
             f"{k + 1:>4}  [{idx}] {_fmt(g.epsilon[k])} {_fmt(g.epsilon_linf[k])} "
