@@ -26,7 +26,14 @@ import numpy as np
 import shapely
 
 import planargrasp as pg
-from planargrasp.gripper import Fingertips, ParallelJaw, body_clear, tip_centers, touchable
+from planargrasp.gripper import (
+    TOUCH_RTOL,
+    Fingertips,
+    ParallelJaw,
+    body_clear,
+    tip_centers,
+    touchable,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -40,12 +47,13 @@ def best(fn, repeat=3):
     return t_best, out
 
 
-def baseline(region, points, normals, r):
-    """Per contact: buffer the centre into a disk polygon, intersect with the part."""
+def baseline(region, points, normals, r, tol):
+    """Per contact: buffer the centre into a disk polygon (radius less the same tolerance),
+    intersect it with the part."""
     out = np.zeros(len(points), dtype=bool)
     for q, c in enumerate(tip_centers(points, normals, r)):
-        disk = shapely.Point(c).buffer(r * (1 - 1e-6), quad_segs=32)
-        out[q] = disk.intersection(region).area <= 1e-9 * r * r
+        disk = shapely.Point(c).buffer(r - tol, quad_segs=64)
+        out[q] = disk.intersection(region).area == 0
     return out
 
 
@@ -67,7 +75,7 @@ def part1(args):
         t_body, _ = best(partial(body_clear, region, c.points, c.normals, r, length, size=size))
         k = args.samples
         t = time.perf_counter()
-        ref = baseline(region, c.points[:k], c.normals[:k], r)
+        ref = baseline(region, c.points[:k], c.normals[:k], r, TOUCH_RTOL * size)
         t_base = (time.perf_counter() - t) * len(c) / k
         edges = sum(len(p.exterior.coords) - 1 + sum(len(i.coords) - 1 for i in p.interiors)
                     for p in shape.parts)  # fmt: skip

@@ -162,6 +162,16 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
             **({} if tol is None else {"normal_tolerance_deg": float(tol[k])}),
             **({} if g.tip_centers is None else {"fingertips": g.tip_centers[k].tolist()}),
             **({} if g.jaw_center is None else {"jaw": jaw_record(g, k)}),
+            **(
+                {}
+                if g.regions is None
+                else {
+                    "regions": [
+                        None if np.isnan(a) else [float(a), float(b)] for a, b in g.regions[k]
+                    ],
+                    "tolerance": float(g.tolerance[k]),
+                }
+            ),
         }
         for k in range(len(g))
     ]
@@ -194,6 +204,12 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
         out["force_closure"] = np.asarray([bool(r["force_closure"]) for r in records])
     if records and all(r.get("fingertips") is not None for r in records):
         out["tip_centers"] = np.asarray([r["fingertips"] for r in records], dtype=float)
+    if records and all(r.get("regions") is not None for r in records):
+        out["regions"] = np.asarray(
+            [[[math.nan, math.nan] if v is None else v for v in r["regions"]] for r in records],
+            dtype=float,
+        )
+        out["tolerance"] = np.asarray([r["tolerance"] for r in records], dtype=float)
     if records and all(r.get("jaw") is not None for r in records):
         out["jaw_center"] = np.asarray([r["jaw"]["center"] for r in records], dtype=float)
         out["jaw_theta"] = np.radians([r["jaw"]["theta_deg"] for r in records])

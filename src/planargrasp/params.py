@@ -81,8 +81,10 @@ class PlanParams:
         diagonal).
     top : int, default 10
         How many grasps to return.
-    rank_by : {"epsilon", "epsilon_linf", "min_friction"}
-        Ranking margin.
+    rank_by : {"epsilon", "epsilon_linf", "min_friction", "tolerance"}
+        Ranking margin. ``"tolerance"``: the certified contact-region half-width
+        (:func:`planargrasp.robust.contact_regions`), over the best ``max(4 top, 40)`` grasps
+        by epsilon, ties broken by epsilon.
     method : {"exact", "paper", "lp"}
         Force-closure test.
     min_separation : float, default 0
@@ -97,6 +99,9 @@ class PlanParams:
         Leave out grasps that are images of a better one under a rotation symmetry of the
         part (:func:`planargrasp.shape.symmetries`): an image lands within one mean contact
         spacing of the better grasp's contacts (:func:`planargrasp.ranking.drop_images`).
+    regions : bool, default False
+        Give every grasp returned its certified contact regions and tolerance
+        (:func:`planargrasp.robust.contact_regions`).
     holes : {"include", "exclude"}, default "include"
         ``"exclude"``: no finger on a hole's boundary (for users who never grasp from inside
         holes), whatever the gripper.
@@ -209,6 +214,12 @@ class PlanParams:
     )  # fmt: skip
     gripper: Fingertips | ParallelJaw | None = _opt(
         None, "--gripper", "the hand (see the gripper flags)", group="gripper", custom=True,
+    )  # fmt: skip
+    regions: bool = _opt(
+        False, "--regions",
+        "certified contact regions for every grasp returned: an arc-length interval per "
+        "finger inside which every placement is force-closure, and the common half-width "
+        "(tolerance, shape units)",
     )  # fmt: skip
     check_access: bool = _opt(
         False, "--check-access", "drop contacts a finger cannot reach along the normal from "
@@ -468,6 +479,7 @@ _CHECKS = {
     "method": _choice(Method),
     "min_separation": _length(),
     "diversity": _length(),
+    "regions": _flag,
     "holes": _choice(Holes),
     "gripper": _gripper,
     "check_access": _flag,

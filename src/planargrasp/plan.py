@@ -203,7 +203,20 @@ def plan(
         if len(turns):
             spacing = float(np.sum(contacts.ring_length)) / max(len(contacts), 1)
             images.append((turns, spacing))
-    chosen, scored, complete = _rank(p, table, work, fc_idx, fc_eps, images)
+    if p.rank_by == "tolerance":
+        if shape is None:
+            raise InputError("rank_by: 'tolerance' needs a shape (regions run along its outline)")
+        # rank a pool of the best grasps by epsilon by their certified tolerance
+        pool = max(4 * p.top, 40)
+        chosen, scored, complete = _rank(p.replace(rank_by="epsilon", top=pool), table, work,
+                                         fc_idx, fc_eps, images)  # fmt: skip
+        regs = _regions(shape, p, work.points[fc_idx[chosen]], symmetric=True)
+        tol = np.array([r.radius for r in regs])
+        sub = ranking.rank_order(fc_idx[chosen], {"tolerance": tol, "epsilon": fc_eps[chosen]},
+                                 "tolerance", limit=p.top)  # fmt: skip
+        chosen, complete = chosen[sub], False
+    else:
+        chosen, scored, complete = _rank(p, table, work, fc_idx, fc_eps, images)
     best = fc_idx[chosen]
     # Final margins from what the search computed; only the G winners get what it did not.
     known = _known(p.method, len(best))
@@ -230,6 +243,7 @@ def plan(
         min_friction=best_minf,
         force_closure=verdict,
         tip_centers=None if tips is None else tips[best],
+        **_region_fields(shape, p, points[best]),
     )
     full_minf = minf if minf is not None and complete else None
     fc_idx = used[fc_idx]  # back to the indices of `contacts`
@@ -262,6 +276,39 @@ def plan(
         distribution=_distribution(contacts, fc_idx, fc_eps, full_minf, distribution, p.seed),
         usable=None if mask.all() else mask,
     )
+
+
+def _regions(shape, p, points, *, symmetric=False):
+    """Certified contact regions of grasps ``points (G, m, 2)`` (the plan's conventions)."""
+    from planargrasp.robust import contact_regions
+
+    return [
+        contact_regions(
+            shape,
+            g,
+            p.mu,
+            symmetric=symmetric,
+            center=p.center,
+            torque_scale=p.torque_scale,
+            corner_angle=p.corner_angle,
+            corner_clearance=p.corner_clearance,
+        )  # fmt: skip
+        for g in points
+    ]
+
+
+def _region_fields(shape, p, points):
+    """``regions`` and ``tolerance`` for the Grasps of a plan with ``regions=True``."""
+    if not p.regions:
+        return {}
+    if shape is None:
+        raise InputError("regions: needs a shape (the regions run along its outline)")
+    regs = _regions(shape, p, points)
+    m = points.shape[1] if points.ndim == 3 else p.fingers
+    return {
+        "regions": np.array([np.stack([r.lo, r.hi], -1) for r in regs]).reshape(-1, m, 2),
+        "tolerance": np.array([r.radius for r in regs], dtype=float),
+    }
 
 
 def _plan_jaw(shape: Shape, p: PlanParams, t0: float) -> Plan:

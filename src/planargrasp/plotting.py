@@ -328,6 +328,7 @@ def draw_grasp(
     tip_radius: float | None = None,
     approach: float | None = None,
     jaws=None,
+    regions=None,
 ):
     """Draw one grasp: the part, the fingers, their friction cones and inward normals.
 
@@ -375,6 +376,9 @@ def draw_grasp(
     jaws : tuple, optional
         ``(at_contact, open)``: a parallel jaw's two jaws at the grasp and at their open
         width, shapely polygons (:func:`planargrasp.jaw.jaw_polygons`).
+    regions : list of (k, 2) float, optional
+        Certified contact regions, one polyline along the outline per finger, drawn as thick
+        segments.
 
     Returns
     -------
@@ -420,6 +424,14 @@ def draw_grasp(
         artists += _draw_tips(ax, np.asarray(tips, float), n, float(tip_radius), approach)
     if jaws is not None:
         artists += _draw_jaws(ax, *jaws)
+    if regions is not None:
+        for j, line in enumerate(regions):
+            if line is None or len(line) < 2:
+                continue
+            (h,) = ax.plot(line[:, 0], line[:, 1], color=REACH, lw=5.0, alpha=0.55,
+                           solid_capstyle="butt", zorder=3,
+                           label="certified contact regions" if j == 0 else None)  # fmt: skip
+            artists.append(h)
     if center is not None:
         cx, cy = np.asarray(center, dtype=float)
         artists.append(
@@ -512,6 +524,25 @@ def _draw_tips(ax, tips, normals, radius, approach):
             label=f"fingertips (r = {radius:g})" if j == 0 else None,
         )
         out.append(ax.add_patch(disk))
+    return out
+
+
+def _region_lines(plan, k):
+    """Polylines along the outline of grasp ``k``'s certified regions (None where empty)."""
+    from planargrasp.robust import boundary_point
+
+    c = plan.contacts
+    lengths = c.ring_length
+    out = []
+    for j, (lo, hi) in enumerate(plan.grasps.regions[k]):
+        if np.isnan(lo):
+            out.append(None)
+            continue
+        ring = int(c.ring[plan.grasps.indices[k, j]])
+        span = (hi - lo) % lengths[ring]
+        s = lo + np.linspace(0.0, span, 64)
+        pts, _ = boundary_point(plan.shape, np.full(s.shape, ring), s)
+        out.append(pts)
     return out
 
 
@@ -613,6 +644,8 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
     if plan.usable is not None:
         options.setdefault("unusable", ~plan.usable)
     g, grip = plan.grasps, plan.params.gripper
+    if g.regions is not None and plan.shape is not None:
+        options.setdefault("regions", _region_lines(plan, k))
     if g.jaw_center is not None and grip is not None and plan.shape is not None:
         from planargrasp.jaw import jaw_polygons
 

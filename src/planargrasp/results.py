@@ -61,6 +61,11 @@ class Grasps:
         The closing axis angle in radians, in ``[0, pi)``.
     jaw_opening : (G,) float, optional
         The distance between the jaw faces at contact.
+    regions : (G, m, 2) float, optional
+        Certified contact regions (``plan(..., regions=True)``): each finger's arc-length
+        interval ``[lo, hi]`` on its ring (:func:`planargrasp.robust.contact_regions`).
+    tolerance : (G,) float, optional
+        The certified common half-width of the regions.
     """
 
     indices: np.ndarray
@@ -74,6 +79,8 @@ class Grasps:
     jaw_center: np.ndarray | None = None
     jaw_theta: np.ndarray | None = None
     jaw_opening: np.ndarray | None = None
+    regions: np.ndarray | None = None
+    tolerance: np.ndarray | None = None
 
     def __post_init__(self):
         for name in ("points", "normals", "epsilon", "epsilon_linf", "min_friction"):
@@ -85,7 +92,7 @@ class Grasps:
             tips = readonly(np.asarray(self.tip_centers, dtype=float).reshape(self.points.shape),
                             float)  # fmt: skip
             object.__setattr__(self, "tip_centers", tips)
-        for name in ("jaw_center", "jaw_theta", "jaw_opening"):
+        for name in ("jaw_center", "jaw_theta", "jaw_opening", "regions", "tolerance"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, readonly(getattr(self, name), float))
         g = len(self.indices)

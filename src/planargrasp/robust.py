@@ -1,0 +1,387 @@
+"""Robust grasps: certified independent contact regions along the outline.
+
+:func:`contact_regions` finds, for a force-closure grasp whose contacts lie on a part's
+outline, an arc-length interval per finger such that **every** choice of contact positions
+inside the intervals is force-closure (and keeps ``epsilon >= min_epsilon`` when asked), with
+the normals the outline has there.
+
+Why two corners certify a box on straight edges
+------------------------------------------------
+Finger ``i`` at arc length ``s_i`` on a straight edge with unit direction ``d`` (the ring's
+direction) and inward normal ``n = rot90(d)`` has the cone edges ``f = n +- mu t`` (``t = d``)
+and the wrenches ``w(s_i) = (f, (p(s_i) - c) x f / rho)``. Sliding by ``ds`` adds
+``ds (d x f) / rho`` to the torque of both cone edges, and ``d x f = d x n = 1``: both torques
+grow by the same ``ds / rho``. So for any direction ``u`` of wrench space the support value
+``h(u; s) = max_k u . w_k(s)`` is ``max_i (A_i(u) + s_i u_z / rho)``: monotone in every
+``s_i``, increasing when ``u_z > 0`` and decreasing when ``u_z < 0``. Over a box of positions
+its least value is therefore at the corner ``lo`` (every finger at the low end of its
+interval) for ``u_z > 0`` and at the corner ``hi`` for ``u_z < 0`` (``u_z = 0``: any). The
+origin is interior to the hull (force closure) iff ``h(u) > 0`` for every ``u``, and epsilon is
+the least ``h(u)`` over unit ``u``, so::
+
+    box force-closure  <=>  force-closure at lo and at hi
+    min over the box of epsilon  >=  min(epsilon(lo), epsilon(hi))
+
+(the first "<=" direction because ``lo`` and ``hi`` are in the box). Two exact-kernel tests
+certify a whole box, whatever the number of fingers.
+
+Across vertices the normal jumps and this fails (on star-like flattened curves about one box in
+ten whose corners are force-closure has a failing interior point). Each finger's interval is
+therefore cut at the outline's vertices into pieces, one edge each; the box is the union of the
+sub-boxes that take one piece per finger, and each sub-box is certified by its own two corners
+(at a vertex each piece uses its own edge's normal). The certificate is exact: no sampling, no
+Lipschitz constant. Intervals never cross a real corner (turning angle above
+``corner_angle``, where the normal is undefined) and keep ``corner_clearance`` from it.
+
+The intervals are found by bisection on their half-width (certification is monotone: a smaller
+box lies inside a larger one): the largest common half-width ``radius`` first, then, unless
+``symmetric``, each finger's ends pushed further out in turn, the others held. The work grows
+like the product of the edge counts the intervals span, so an interval spans at most
+:data:`MAX_PIECES` outline edges (on finely flattened curves a region may then be smaller than
+the largest certifiable one; it is certified all the same).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from itertools import product
+
+import numpy as np
+
+from planargrasp import closure
+from planargrasp.contacts import boundary_rings
+from planargrasp.errors import InputError
+from planargrasp.shape import Shape
+
+__all__ = ["Regions", "contact_regions", "boundary_position", "boundary_point"]
+
+#: Points farther than this fraction of the part's size from its outline are refused.
+ON_BOUNDARY_RTOL = 1e-6
+
+#: Bisection steps on an interval's half-width (the result is within 2**-30 of the bound).
+BISECTION_STEPS = 30
+
+#: Most outline edges one finger's interval may span, and most sub-boxes a box may be cut
+#: into: a box that needs more counts as not certified and is shrunk (on finely flattened
+#: curves a region can then be smaller than the largest certifiable one; it is still
+#: certified). A cap on the work, which grows like the product of the edge counts.
+MAX_PIECES = 8
+MAX_SUBBOXES = 1024
+
+
+@dataclass(frozen=True, eq=False)
+class Regions:
+    """Certified contact regions of a grasp: one arc-length interval per finger.
+
+    Attributes
+    ----------
+    ring : (m,) int
+        Each finger's ring (numbered as in :class:`~planargrasp.Contacts`).
+    lo, hi : (m,) float
+        Each finger's interval ``[lo, hi]`` of arc length along its ring, in the convention of
+        ``Contacts.s`` (``lo`` may exceed ``hi`` for an interval through the ring's start:
+        then it runs from ``lo`` to the ring's end and on from 0 to ``hi``). NaN when the grasp
+        is not force-closure.
+    radius : float
+        The largest common half-width certified around the given positions (0 when the
+        grasp is not force-closure).
+    force_closure : bool
+        The exact verdict of the grasp as given.
+    """
+
+    ring: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    radius: float
+    force_closure: bool
+
+    def to_json(self) -> list:
+        """Return ``[[lo, hi], ...]`` per finger (``None`` for an empty region)."""
+        if not self.force_closure:
+            return [None] * len(self.ring)
+        return [[float(a), float(b)] for a, b in zip(self.lo, self.hi, strict=True)]
+
+
+class _Outline:
+    """The rings of a shape with arc lengths, edge directions and normals, and real corners."""
+
+    def __init__(self, shape: Shape, corner_angle: float, clearance: float):
+        self.rings = boundary_rings(shape)
+        self.cum = [np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+                    for xy in self.rings]  # fmt: skip
+        self.length = np.array([c[-1] for c in self.cum])
+        self.corners = []
+        for xy, c in zip(self.rings, self.cum, strict=True):
+            d = np.diff(xy, axis=0)
+            d_in = np.roll(d, 1, axis=0)
+            turn = np.abs(np.arctan2(d_in[:, 0] * d[:, 1] - d_in[:, 1] * d[:, 0],
+                                     (d_in * d).sum(axis=1)))  # fmt: skip
+            self.corners.append(c[:-1][turn > math.radians(corner_angle)])
+        self.clearance = clearance
+
+    def locate(self, ring: int, s):
+        """Edge index, point and inward unit normal at arc lengths ``s`` (wrapped) on a ring.
+
+        A point exactly at a vertex takes the edge after it.
+        """
+        xy, c = self.rings[ring], self.cum[ring]
+        s = np.mod(np.asarray(s, dtype=float), self.length[ring])
+        e = np.clip(np.searchsorted(c, s, side="right") - 1, 0, len(xy) - 2)
+        seg = xy[e + 1] - xy[e]
+        ln = c[e + 1] - c[e]
+        pts = xy[e] + ((s - c[e]) / ln)[..., None] * seg
+        nrm = np.stack([-seg[..., 1], seg[..., 0]], -1) / ln[..., None]
+        return e, pts, nrm
+
+    def limits(self, ring: int, s0: float):
+        """How far a finger at ``s0`` may slide back and forward before a real corner."""
+        L = self.length[ring]
+        cs = self.corners[ring]
+        if len(cs) == 0:
+            return L / 2, L / 2
+        fwd = np.mod(cs - s0, L)
+        back = np.mod(s0 - cs, L)
+        return max(0.0, back.min() - self.clearance), max(0.0, fwd.min() - self.clearance)
+
+    def pieces(self, ring: int, a: float, b: float):
+        """Cut ``[a, b]`` (unwrapped, ``a <= b``) at the ring's vertices: ``[(a_k, b_k)]``."""
+        L = self.length[ring]
+        c = self.cum[ring]
+        k0 = math.floor(a / L)
+        cuts = []
+        for k in range(k0, math.floor(b / L) + 1):
+            v = c[:-1] + k * L
+            cuts.extend(v[(v > a) & (v < b)].tolist())
+        ends = [a, *sorted(cuts), b]
+        return list(zip(ends[:-1], ends[1:], strict=True)) or [(a, b)]
+
+
+def boundary_position(shape: Shape, points, *, tol: float | None = None):
+    """Ring and arc length of points on a shape's outline (the nearest outline point).
+
+    Parameters
+    ----------
+    shape : Shape
+    points : (m, 2) float
+    tol : float, optional
+        Largest accepted distance from the outline (default :data:`ON_BOUNDARY_RTOL` of the
+        shape's size).
+
+    Returns
+    -------
+    ring : (m,) int
+    s : (m,) float
+
+    Raises
+    ------
+    InputError
+        A point farther than ``tol`` from the outline (the message names it).
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    tol = ON_BOUNDARY_RTOL * shape.size if tol is None else tol
+    best = np.full(len(p), np.inf)
+    ring = np.zeros(len(p), dtype=np.int64)
+    s = np.zeros(len(p))
+    for r, xy in enumerate(boundary_rings(shape)):
+        a, b = xy[:-1], xy[1:]
+        d = b - a
+        ln2 = (d * d).sum(1)
+        cum = np.concatenate([[0.0], np.cumsum(np.sqrt(ln2))])
+        t = ((p[:, None, :] - a[None]) * d[None]).sum(-1) / ln2[None]
+        t = np.clip(t, 0.0, 1.0)
+        q = a[None] + t[..., None] * d[None]
+        dist = np.hypot(*(p[:, None, :] - q).transpose(2, 0, 1))
+        e = dist.argmin(1)
+        dm = dist[np.arange(len(p)), e]
+        better = dm < best
+        best = np.where(better, dm, best)
+        ring = np.where(better, r, ring)
+        s = np.where(better, cum[e] + t[np.arange(len(p)), e] * np.sqrt(ln2[e]), s)
+    far = np.flatnonzero(best > tol)
+    if far.size:
+        i = int(far[0])
+        raise InputError(
+            f"points[{i}]: ({p[i, 0]:.6g}, {p[i, 1]:.6g}) is {best[i]:.3g} from the outline, "
+            f"more than {tol:.3g} ({ON_BOUNDARY_RTOL:g} of the part's size)"
+        )
+    return ring, s
+
+
+def boundary_point(shape: Shape, ring, s):
+    """Points and inward unit normals at arc lengths ``s`` on rings ``ring`` (wrapped).
+
+    Returns
+    -------
+    points, normals : (..., 2) float
+    """
+    out = _Outline(shape, 180.0, 0.0)
+    ring = np.asarray(ring)
+    s = np.asarray(s, dtype=float)
+    pts = np.empty(s.shape + (2,))
+    nrm = np.empty(s.shape + (2,))
+    for r in np.unique(ring):
+        sel = ring == r
+        _, pts[sel], nrm[sel] = out.locate(int(r), s[sel])
+    return pts, nrm
+
+
+def _certified(outline, rings, lo, hi, mu, min_eps, kw):
+    """Whether every configuration in the box ``[lo_i, hi_i]`` (unwrapped) is certified."""
+    per = [outline.pieces(int(r), a, b) for r, a, b in zip(rings, lo, hi, strict=True)]
+    count = math.prod(len(p) for p in per)
+    if count > MAX_SUBBOXES or max(len(p) for p in per) > MAX_PIECES:
+        return False
+    combos = list(product(*per))
+    m = len(rings)
+    pts = np.empty((2 * count, m, 2))
+    nrm = np.empty((2 * count, m, 2))
+    for i, r in enumerate(rings):
+        r = int(r)
+        a = np.array([c[i][0] for c in combos])
+        b = np.array([c[i][1] for c in combos])
+        xy, cum, L = outline.rings[r], outline.cum[r], outline.length[r]
+        mid = 0.5 * (a + b)  # inside the piece's edge (at its start for an empty piece)
+        e, _, n = outline.locate(r, mid)
+        k = np.floor(mid / L)
+        seg = xy[e + 1] - xy[e]
+        ln = cum[e + 1] - cum[e]
+        for rows, s in ((slice(0, count), a), (slice(count, 2 * count), b)):
+            t = (s - k * L - cum[e]) / ln
+            pts[rows, i] = xy[e] + t[:, None] * seg
+            nrm[rows, i] = n
+    fc = closure.force_closure(pts, nrm, mu)
+    if not fc.all():
+        return False
+    if min_eps > 0:
+        return bool((closure.epsilon(pts, nrm, mu, **kw) >= min_eps).all())
+    return True
+
+
+def contact_regions(
+    shape: Shape,
+    points,
+    mu: float,
+    *,
+    min_epsilon: float = 0.0,
+    symmetric: bool = False,
+    center=None,
+    torque_scale=None,
+    corner_angle: float = 15.0,
+    corner_clearance: float | None = None,
+) -> Regions:
+    """Certified independent contact regions of one grasp (see the module notes).
+
+    Parameters
+    ----------
+    shape : Shape
+        The part; the contacts must lie on its outline.
+    points : (m, 2) float
+        The contact points (normals are the outline's).
+    mu : float
+        Friction coefficient.
+    min_epsilon : float, default 0
+        Also keep epsilon (L1, with ``center`` and ``torque_scale``) at least this.
+    symmetric : bool, default False
+        One common half-width for every finger (``radius``); else each finger's interval is
+        then pushed out on both sides as far as it certifies.
+    center, torque_scale : optional
+        The torque frame of epsilon (default: the area centroid and the largest
+        centroid-to-outline distance, as :func:`planargrasp.plan` uses).
+    corner_angle : float, default 15
+        Turning angle in degrees above which a vertex is a real corner (never crossed).
+    corner_clearance : float, optional
+        Distance kept from real corners (default 0.5 % of the bounding-box diagonal).
+
+    Returns
+    -------
+    Regions
+
+    Examples
+    --------
+    The square ``[-1, 1]^2`` held at opposite mid-edges closes iff the two offsets along
+    the edges differ by less than ``2 mu``, so the common half-width is ``min(mu, 1)``:
+
+    >>> import planargrasp as pg
+    >>> sq = pg.load([(-1, -1), (1, -1), (1, 1), (-1, 1)])
+    >>> r = contact_regions(sq, [[0, -1], [0, 1]], 0.3, symmetric=True, corner_clearance=0)
+    >>> round(r.radius, 9)
+    0.3
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise InputError(f"points: expected shape (m, 2), got {p.shape}")
+    mu = float(mu)
+    if not (math.isfinite(mu) and mu >= 0):
+        raise InputError(f"mu: expected a finite friction coefficient >= 0, got {mu!r}")
+    if not (math.isfinite(min_epsilon) and min_epsilon >= 0):
+        raise InputError(f"min_epsilon: expected a finite margin >= 0, got {min_epsilon!r}")
+    clearance = 0.005 * shape.size if corner_clearance is None else float(corner_clearance)
+    if not (math.isfinite(clearance) and clearance >= 0):
+        raise InputError(f"corner_clearance: expected a length >= 0, got {corner_clearance!r}")
+    outline = _Outline(shape, corner_angle, clearance)
+    rings, s0 = boundary_position(shape, p)
+    kw = {
+        "center": shape.centroid if center is None else center,
+        "torque_scale": shape.radius if torque_scale is None else torque_scale,
+    }
+    _, pts0, nrm0 = zip(*(outline.locate(int(r), s) for r, s in zip(rings, s0, strict=True)),
+                        strict=True)  # fmt: skip
+    pts0, nrm0 = np.array(pts0), np.array(nrm0)
+    fc = bool(closure.force_closure(pts0, nrm0, mu))
+    if fc and min_epsilon > 0:
+        fc = bool(closure.epsilon(pts0, nrm0, mu, **kw) >= min_epsilon)
+    m = len(p)
+    if not fc:
+        nan = np.full(m, np.nan)
+        return Regions(ring=rings, lo=nan, hi=nan.copy(), radius=0.0, force_closure=False)
+    lim = np.array([outline.limits(int(r), s) for r, s in zip(rings, s0, strict=True)])
+
+    def ok(lo, hi):
+        return _certified(outline, rings, lo, hi, mu, min_epsilon, kw)
+
+    # the common half-width, by bisection up to the nearest limit
+    top = float(lim.min())
+    r_lo, r_hi = 0.0, top
+    if ok(s0 - top, s0 + top):
+        r_lo = top
+    else:
+        for _ in range(BISECTION_STEPS):
+            r = 0.5 * (r_lo + r_hi)
+            if ok(s0 - r, s0 + r):
+                r_lo = r
+            else:
+                r_hi = r
+    lo, hi = s0 - r_lo, s0 + r_lo
+    if not symmetric:
+        for i in range(m):
+            for side in (0, 1):
+                room = lim[i, side] - r_lo
+                if room <= 0:
+                    continue
+                a, b = 0.0, room
+
+                def trial(x, i=i, side=side):
+                    l2, h2 = lo.copy(), hi.copy()
+                    if side == 0:
+                        l2[i] -= x
+                    else:
+                        h2[i] += x
+                    return ok(l2, h2)
+
+                if trial(room):
+                    a = room
+                else:
+                    for _ in range(BISECTION_STEPS):
+                        x = 0.5 * (a + b)
+                        if trial(x):
+                            a = x
+                        else:
+                            b = x
+                if side == 0:
+                    lo[i] -= a
+                else:
+                    hi[i] += a
+    L = outline.length[rings]
+    return Regions(ring=rings, lo=np.mod(lo, L), hi=np.mod(hi, L), radius=float(r_lo),
+                   force_closure=True)  # fmt: skip

@@ -1,0 +1,164 @@
+"""Tests of planargrasp.robust: certified contact regions against closed forms and sampling."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from helpers import bundled, run_cli
+
+import planargrasp as pg
+from planargrasp.closure import epsilon, force_closure
+from planargrasp.errors import InputError
+from planargrasp.robust import _Outline, boundary_point, boundary_position, contact_regions
+
+SQUARE = pg.load([(-1, -1), (1, -1), (1, 1), (-1, 1)])
+
+
+@pytest.mark.parametrize("mu", [0.1, 0.3, 0.7, 1.5, 2.0])
+def test_square_mid_edges_radius_is_min_mu_one(mu):
+    r = contact_regions(SQUARE, [[0, -1], [0, 1]], mu, symmetric=True, corner_clearance=0)
+    assert r.force_closure
+    assert r.radius == pytest.approx(min(mu, 1.0), rel=1e-8)
+    # the offsets along the two edges differ by less than 2 mu everywhere in the regions
+    assert r.radius <= min(mu, 1.0)
+
+
+def _samples(shape, regions, k, rng):
+    out = _Outline(shape, 180.0, 0.0)
+    span = np.mod(regions.hi - regions.lo, out.length[regions.ring])
+    s = regions.lo + rng.uniform(0, 1, (k, len(span))) * span
+    corners = regions.lo + np.array([[0.0] * len(span), list(span)])
+    s = np.concatenate([s, corners])
+    return boundary_point(shape, np.broadcast_to(regions.ring, s.shape), s)
+
+
+@pytest.mark.parametrize(
+    ("name", "m"),
+    [("l-shape.wkt", 3), ("hexagon.geojson", 3), ("gear.svg", 3), ("star.wkt", 3),
+     ("ellipse.geojson", 2), ("star.wkt", 4)],
+)  # fmt: skip
+def test_certified_regions_never_hold_a_sampled_failure(name, m):
+    """Dense sampling inside every certified box finds only force-closure grasps."""
+    rng = np.random.default_rng(hash(name) % 2**32)
+    res = pg.plan(bundled(name), fingers=m, count=40, top=6)
+    shape = res.shape
+    grown = 0
+    for g in res.grasps.points:
+        r = contact_regions(shape, g, 0.5)
+        assert r.force_closure
+        pts, nrm = _samples(shape, r, 2000, rng)
+        assert force_closure(pts, nrm, 0.5).all()
+        grown += r.radius > 0
+    assert grown == len(res.grasps)
+
+
+def test_min_epsilon_is_kept_everywhere():
+    rng = np.random.default_rng(1)
+    res = pg.plan(bundled("star.wkt"), fingers=3, count=40, top=3)
+    shape = res.shape
+    for g, e in zip(res.grasps.points, res.grasps.epsilon, strict=True):
+        floor = 0.5 * e
+        r = contact_regions(shape, g, 0.5, min_epsilon=floor)
+        pts, nrm = _samples(shape, r, 1000, rng)
+        eps = epsilon(pts, nrm, 0.5, center=shape.centroid, torque_scale=shape.radius)
+        assert (eps >= floor * (1 - 1e-9)).all()
+        wider = contact_regions(shape, g, 0.5)
+        assert wider.radius >= r.radius  # asking for less margin never shrinks the region
+
+
+def wavy_star():
+    """A flattened curve r = 1 + 0.35 cos(5 theta): 240 short edges, no real corner."""
+    th = np.linspace(0, 2 * np.pi, 241)[:-1]
+    r = 1 + 0.35 * np.cos(5 * th)
+    return pg.load(np.stack([r * np.cos(th), r * np.sin(th)], 1).tolist())
+
+
+def test_the_two_corner_certificate_needs_the_vertex_cuts():
+    """Across vertices, two corners can pass while the box holds a failure; the cut boxes
+    never let such a box through."""
+    rng = np.random.default_rng(7)
+    shape = wavy_star()
+    c = pg.sample_contacts(shape, count=60)
+    naive_passed = found = 0
+    for _ in range(300):
+        idx = np.sort(rng.choice(len(c), 3, replace=False))
+        if not force_closure(c.points[idx], c.normals[idx], 0.5):
+            continue
+        r = rng.uniform(0.05, 0.4)
+        lo, hi = c.s[idx] - r, c.s[idx] + r
+        ring = c.ring[idx]
+        corners = [boundary_point(shape, ring, x) for x in (lo, hi)]
+        if not all(force_closure(p, n, 0.5) for p, n in corners):
+            continue
+        naive_passed += 1
+        s = lo + rng.uniform(0, 1, (400, 3)) * (hi - lo)
+        pts, nrm = boundary_point(shape, np.broadcast_to(ring, s.shape), s)
+        if not force_closure(pts, nrm, 0.5).all():
+            found += 1
+            reg = contact_regions(shape, c.points[idx], 0.5, symmetric=True)
+            assert reg.radius < r  # the certificate refuses that box
+    assert found > 0.1 * naive_passed > 0
+
+
+def test_regions_on_a_flattened_curve_hold_under_sampling():
+    rng = np.random.default_rng(3)
+    shape = wavy_star()
+    c = pg.sample_contacts(shape, count=60)
+    done = 0
+    for _ in range(200):
+        idx = np.sort(rng.choice(len(c), 3, replace=False))
+        if not force_closure(c.points[idx], c.normals[idx], 0.5):
+            continue
+        reg = contact_regions(shape, c.points[idx], 0.5)
+        pts, nrm = _samples(shape, reg, 1500, rng)
+        assert force_closure(pts, nrm, 0.5).all()
+        done += 1
+        if done == 12:
+            break
+    assert done == 12
+
+
+def test_bad_points_and_not_force_closure():
+    with pytest.raises(InputError, match=r"points\[1\]: .* from the outline"):
+        contact_regions(SQUARE, [[0, -1], [0, 0.5]], 0.5)
+    with pytest.raises(InputError, match="mu"):
+        contact_regions(SQUARE, [[0, -1], [0, 1]], -1)
+    with pytest.raises(InputError, match="min_epsilon"):
+        contact_regions(SQUARE, [[0, -1], [0, 1]], 0.5, min_epsilon=-1)
+    r = contact_regions(SQUARE, [[0, -1], [1, 0]], 0.5)  # adjacent edges: needs mu > 1
+    assert not r.force_closure and r.radius == 0 and np.isnan(r.lo).all()
+    assert r.to_json() == [None, None]
+
+
+def test_boundary_position_round_trip():
+    shape = pg.load(bundled("gear.svg"))
+    c = pg.sample_contacts(shape, count=50)
+    ring, s = boundary_position(shape, c.points)
+    assert (ring == c.ring).all()
+    np.testing.assert_allclose(s, c.s, atol=1e-9 * shape.size)
+    p, n = boundary_point(shape, ring, s)
+    np.testing.assert_allclose(p, c.points, atol=1e-9 * shape.size)
+    np.testing.assert_allclose(n, c.normals, atol=1e-9)
+
+
+def test_plan_regions_records_and_rank_by_tolerance(capsys):
+    res = pg.plan(bundled("l-shape.wkt"), fingers=3, count=40, top=5, regions=True)
+    g = res.grasps
+    assert g.regions.shape == (5, 3, 2) and (g.tolerance > 0).all()
+    rec = res.to_json()["grasps"][0]
+    assert len(rec["regions"]) == 3 and rec["tolerance"] == float(g.tolerance[0])
+    back = pg.Plan.from_json(json.dumps(res.to_json()))
+    np.testing.assert_array_equal(back.grasps.regions, g.regions)
+    by_tol = pg.plan(bundled("l-shape.wkt"), fingers=3, count=40, top=5, rank_by="tolerance",
+                     regions=True)  # fmt: skip
+    t = by_tol.grasps.tolerance
+    assert (np.diff(t) <= 1e-12).all()  # best tolerance first
+    assert t[0] >= g.tolerance.max() - 1e-12
+    assert run_cli(["plan", bundled("l-shape.wkt"), "--count", "30", "--regions", "--top", "2",
+                    "--json", "-"]) == 0  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert "regions" in out["grasps"][0] and "tolerance" in out["grasps"][0]
+    with pytest.raises(InputError, match="needs a shape"):
+        pg.plan(res.contacts, fingers=3, rank_by="tolerance")
