@@ -264,6 +264,11 @@ def _grasp_page(plan, fig, k, *, count, rng):
                                      torque_scale=plan.torque_scale))  # fmt: skip
         rows.append(f"friction range [{lo:.4g}, {hi:.4g}]: force-closure over all of it; "
                     f"epsilon (L1) at {hi:.4g} = {_fmt(e_hi)}")  # fmt: skip
+    if g.regions is not None:
+        spans = "  ".join("-" if np.isnan(a) else f"[{a:.4g}, {b:.4g}]" for a, b in g.regions[k])
+        rows.append(f"certified contact regions (arc length s, green): {spans}")
+        rows.append(f"every placement inside them is force-closure; tolerance "
+                    f"{g.tolerance[k]:.4g} (their common half-width)")  # fmt: skip
     tol = float(closure.normal_tolerance(plan.params.mu, g.min_friction[k]))
     rows.append(
         f"tolerances: closure holds for every mu > {_fmt(float(g.min_friction[k]))} and for any "
