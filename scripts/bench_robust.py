@@ -1,0 +1,51 @@
+"""Benchmark certified contact regions: the top 20 grasps of the README's gear plan and more.
+
+Run on one core, e.g.:
+    OMP_NUM_THREADS=1 python scripts/bench_robust.py
+
+For each part, ``plan`` (64 contacts, 3 fingers, top 20) and then ``contact_regions`` for each
+of its grasps; printed next to the plan's own time (the baseline of the same run) and with a
+dense-sampling check of every region (placements drawn uniformly inside it, each decided by
+the exact kernel: the count of failures must be 0).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+import planargrasp as pg
+from planargrasp.closure import force_closure
+from planargrasp.robust import _Outline, boundary_point, contact_regions
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main():
+    rng = np.random.default_rng(0)
+    print("| shape | grasps | plan s (same run) | regions s | mean tolerance | samples | fails |")
+    print("|---|---|---|---|---|---|---|")
+    for name in ("gear.svg", "l-shape.wkt", "star.wkt", "ellipse.geojson"):
+        t = time.perf_counter()
+        res = pg.plan(ROOT / "shapes" / name, fingers=3, count=64, top=20)
+        t_plan = time.perf_counter() - t
+        t = time.perf_counter()
+        regs = [contact_regions(res.shape, g, res.params.mu) for g in res.grasps.points]
+        t_reg = time.perf_counter() - t
+        outline = _Outline(res.shape, 180.0, 0.0)
+        fails = total = 0
+        for r in regs:
+            span = np.mod(r.hi - r.lo, outline.length[r.ring])
+            s = r.lo + rng.uniform(0, 1, (2000, 3)) * span
+            pts, nrm = boundary_point(res.shape, np.broadcast_to(r.ring, s.shape), s)
+            fails += int((~force_closure(pts, nrm, res.params.mu)).sum())
+            total += len(s)
+        tol = np.mean([r.radius for r in regs])
+        print(f"| {name} | {len(regs)} | {t_plan:.3f} | {t_reg:.3f} | {tol:.4g} | {total:,} | "
+              f"{fails} |", flush=True)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
