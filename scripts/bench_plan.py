@@ -142,7 +142,8 @@ def main():
     ap.add_argument(
         "--exact-only",
         action="store_true",
-        help="only the table of the exact path against the tolerance path of 0.2",
+        help="only the table of the exact path against the tolerance path of 0.2 (printed "
+        "first without --configs)",
     )
     args = ap.parse_args()
     if args.one:
@@ -162,7 +163,8 @@ def main():
         "each configuration in a fresh process"
     )
     print()
-    exact_table(args)
+    if args.exact_only or not args.configs:
+        exact_table(args)
     if args.exact_only:
         return
     configs = [(60, 3), (30, 4), (20, 5)] if args.quick else [(200, 3), (100, 4), (60, 5)]

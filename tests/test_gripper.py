@@ -370,3 +370,15 @@ def test_jaw_plan_records_csv_and_cli(tmp_path, capsys):
     out = tmp_path / "jaw.png"
     assert run_cli(["plan", shape, "--gripper", "jaw", "--max-opening", "80", "--plot", out]) == 0
     assert out.stat().st_size > 10_000
+
+
+def test_jaw_results_do_not_depend_on_where_the_outline_starts():
+    """The same outline listed from another vertex (and reversed) gives the same grasps."""
+    xy = np.asarray(pg.load(bundled("l-shape.wkt")).geometry.exterior.coords)[:-1]
+    jaw = ParallelJaw(80, pad_width=6)
+    ref = pg.plan(pg.load(xy.tolist()), fingers=2, top=5, gripper=jaw)
+    for order in (np.roll(xy, 3, axis=0), xy[::-1]):
+        got = pg.plan(pg.load(order.tolist()), fingers=2, top=5, gripper=jaw)
+        np.testing.assert_allclose(got.grasps.epsilon, ref.grasps.epsilon, rtol=1e-12)
+        np.testing.assert_allclose(got.grasps.jaw_theta, ref.grasps.jaw_theta, atol=1e-12)
+        np.testing.assert_allclose(got.grasps.jaw_center, ref.grasps.jaw_center, atol=1e-9)

@@ -1339,59 +1339,38 @@ def _u_from_rows(r):
 def _triple_table(table):
     """Dense ``(N^3,)`` uint32 triple codes (built once, on demand, for small N).
 
-    The filter's signs first; the unknown ones of the entries ever read (``i <= j <= k``:
-    candidate rows are sorted) are then computed exactly in one call and or-ed into their
-    three views (see :func:`_triple_code`).
+    Returns ``(codes, unknown)``: the filter's signs, and the unknown codes of the entries
+    ever read (``i <= j <= k``: candidate rows are sorted), or None when every sign is known.
+    Unknown signs are settled per candidate by :func:`_indexed_verdicts` (most candidates
+    need none of them) and computed exactly only for the rest.
     """
     got = table._cache.get("triple")
     if got is None:
         nn = table.size
-        got = np.empty(nn * nn * nn, dtype=np.uint32)
+        codes = np.empty(nn * nn * nn, dtype=np.uint32)
+        unknown = None
         wk = _rows_to_w(table.wrench[:, None, :])
         rj = np.arange(nn, dtype=np.int64)[:, None]
         rk = np.arange(nn, dtype=np.int64)[None, :]
-        asked = []
         for i in range(nn):
             rows = table.pair_u[:, i * nn : (i + 1) * nn, None]
             t = table.pair_tol[i * nn : (i + 1) * nn, None] * wk[2]
             u = _u_from_rows(rows)
             d = [[[_bits(_dot(u[a][b], w), t) for w in wk[:2]] for b in range(2)] for a in range(2)]
-            got[i * nn * nn : (i + 1) * nn * nn] = _triple_code(d).ravel()
-            if not _FILTER[0]:
+            block = slice(i * nn * nn, (i + 1) * nn * nn)
+            codes[block] = _triple_code(d).ravel()
+            if not _FILTER[0] or not any(_has_zero(x) for y in d for z in y for x in z):
                 continue
-            keep = (rj >= i) & (rk >= rj)
-            for a in range(2):
-                for b in range(2):
-                    for c in range(2):
-                        pos = np.flatnonzero((d[a][b][c] == 0) & keep)
-                        if pos.size:
-                            asked.append((i, a, b, c, pos))
-        if asked:
-            _patch_triples(table, got, asked)
-        got.setflags(write=False)
-        table._cache["triple"] = got
+            keep = ((rj >= i) & (rk >= rj)).view(_U8) * _U8(3)
+            z = [[[(x == 0).view(_U8) * keep for x in col] for col in row] for row in d]
+            if unknown is None:
+                unknown = np.zeros(nn * nn * nn, dtype=np.uint32)
+            unknown[block] = _triple_code(z).ravel()
+        codes.setflags(write=False)
+        if unknown is not None:
+            unknown.setflags(write=False)
+        got = table._cache["triple"] = (codes, unknown)
     return got
-
-
-def _patch_triples(table, got, asked):
-    """Or the exact signs of the entries ``asked = [(i, a, b, c, positions)]`` into ``got``."""
-    nn = table.size
-    ints = table._cache["ints"]
-    pos = np.concatenate([x[4] for x in asked])
-    size = [x[4].size for x in asked]
-    col = [np.repeat(np.array([x[q] for x in asked], dtype=np.int64), size) for q in range(4)]
-    sg = ints.det_sign(col[0], col[1], pos // nn, col[2], pos % nn, col[3])
-    bits = ((sg > 0).view(_U8) | ((sg < 0).view(_U8) << _U8(1))).astype(np.uint32)
-    swapped = _swap(bits.astype(_U8)).astype(np.uint32)
-    a, b, c = col[1], col[2], col[3]
-    # det(i_a, j_b, k_c) is seen by the slots (i_a, j_b), (i_a, k_c) (sign flipped), (j_b, k_c)
-    code = (
-        (bits << (2 * (2 * a + b)).astype(np.uint32))
-        | (swapped << (8 + 2 * (2 * a + c)).astype(np.uint32))
-        | (bits << (16 + 2 * (2 * b + c)).astype(np.uint32))
-    )
-    np.bitwise_or.at(got, col[0] * nn * nn + pos, code)
-    _note_exact(ints)
 
 
 def _as_indices(table, indices):
@@ -1422,16 +1401,22 @@ def _indexed_verdicts(table, idx, use_triples):
         lin[(p, q)] = idx[:, p] * nn + idx[:, q]
         pc[n_] = table.pair_code[lin[(p, q)]]
     tc = np.empty((len(triples), k), dtype=np.uint32)
-    if use_triples:
-        tt = _triple_table(table)
-        for n_, (p, q, r) in enumerate(triples):
-            tc[n_] = tt[lin[(p, q)] * nn + idx[:, r]]
-        return _combine(m, pc, tc)
-    # the triple parts per candidate, in the two passes of _decide_chunk (the pair codes of
-    # the table are exact already)
     filt = _FILTER[0]
     tu = np.zeros_like(tc) if filt else None
-    if not _indexed_triples(table, idx, lin, tc, unknown=tu):
+    if use_triples:
+        tt, tt_unknown = _triple_table(table)
+        some = False
+        for n_, (p, q, r) in enumerate(triples):
+            at = lin[(p, q)] * nn + idx[:, r]
+            tc[n_] = tt[at]
+            if tt_unknown is not None:
+                tu[n_] = tt_unknown[at]
+                some = True
+        if not some or not tu.any():
+            return _combine(m, pc, tc)
+    # the triple parts per candidate, in the two passes of _decide_chunk (the pair codes of
+    # the table are exact already)
+    elif not _indexed_triples(table, idx, lin, tc, unknown=tu):
         return _combine(m, pc, tc)
     out, false = _settled(m, (pc, tc), (np.zeros_like(pc), tu))
     todo = np.flatnonzero(~out & ~false)
