@@ -162,3 +162,64 @@ def test_plan_regions_records_and_rank_by_tolerance(capsys):
     assert "regions" in out["grasps"][0] and "tolerance" in out["grasps"][0]
     with pytest.raises(InputError, match="needs a shape"):
         pg.plan(res.contacts, fingers=3, rank_by="tolerance")
+
+
+# ------------------------------------------------------------------ probability of closure
+
+
+def test_friction_only_probability_matches_the_closed_form():
+    from scipy.stats import norm
+
+    from planargrasp.closure import friction_probability, min_friction
+    from planargrasp.robust import closure_probability
+
+    res = pg.plan(bundled("star.wkt"), fingers=3, count=40, top=5)
+    g = res.grasps
+    mu, sigma = 0.3, 0.15
+    prob = closure_probability(res.shape, g.points, mu, mu_sigma=sigma, samples=20_000, rng=1)
+    exact = friction_probability(min_friction(g.points, g.normals), mu, sigma)
+    assert ((prob.low <= exact) & (exact <= prob.high)).all(), (prob.value, exact)
+    # uniform friction: 1 - F(min_friction) for the truncated uniform law
+    prob_u = closure_probability(res.shape, g.points, mu, mu_sigma=sigma, mu_dist="uniform",
+                                 samples=20_000, rng=2)  # fmt: skip
+    half = sigma * np.sqrt(3)
+    lo, hi = max(0.0, mu - half), mu + half
+    want = np.clip((hi - min_friction(g.points, g.normals)) / (hi - lo), 0, 1)
+    assert ((prob_u.low <= want) & (want <= prob_u.high)).all()
+    assert norm.cdf(0) == 0.5  # (scipy is there for the closed forms)
+
+
+def test_slip_probability_is_bounded_below_by_the_regions():
+    from planargrasp.robust import closure_probability, slip_lower_bound
+
+    shape = pg.load(bundled("l-shape.wkt"))
+    res = pg.plan(shape, fingers=3, count=40, top=4)
+    for gp in res.grasps.points:
+        reg = contact_regions(shape, gp, 0.5)
+        ring, s0 = boundary_position(shape, gp)
+        for slip in (0.5, 2.0, 8.0):
+            p, lo, hi = closure_probability(shape, gp, 0.5, slip=slip, samples=4000, rng=3)
+            bound = slip_lower_bound(reg, s0, slip, res.contacts.ring_length)
+            assert bound <= hi + 1e-12  # certified: never above the interval
+            assert 0 <= lo <= p <= hi <= 1
+
+
+def test_probability_facts_and_bad_input():
+    from planargrasp.robust import closure_probability
+
+    g = [[0, -1], [0, 1]]
+    p, lo, hi = closure_probability(SQUARE, g, 0.5, samples=50, rng=0)  # no noise
+    assert p == 1.0 and hi == 1.0
+    adj = [[0, -1], [1, 0]]  # adjacent mid-edges: closed iff mu > 1
+    assert closure_probability(SQUARE, adj, 0.5, samples=50, rng=0).value[0] == 0.0
+    # adaptive: stops once the interval is narrow enough
+    prob = closure_probability(SQUARE, g, 0.5, slip=0.4, normal=5.0, samples=100_000,
+                               width=0.05, rng=4)  # fmt: skip
+    assert prob.samples[0] < 100_000 and prob.high[0] - prob.low[0] <= 0.05
+    for kw, word in [({"slip": -1}, "slip"), ({"normal": float("nan")}, "normal"),
+                     ({"mu_sigma": -0.1}, "mu_sigma"), ({"samples": 0}, "samples"),
+                     ({"mu_dist": "beta"}, "mu_dist"), ({"width": 0}, "width")]:  # fmt: skip
+        with pytest.raises(InputError, match=word):
+            closure_probability(SQUARE, g, 0.5, **kw)
+    with pytest.raises(InputError, match=r"points\[0\]"):
+        closure_probability(SQUARE, [[0, 0], [0, 1]], 0.5)

@@ -1,4 +1,4 @@
-"""Robust grasps: certified independent contact regions along the outline.
+"""Robust grasps: certified contact regions along the outline, and the probability of closure.
 
 :func:`contact_regions` finds, for a force-closure grasp whose contacts lie on a part's
 outline, an arc-length interval per finger such that **every** choice of contact positions
@@ -54,7 +54,16 @@ from planargrasp.contacts import boundary_rings
 from planargrasp.errors import InputError
 from planargrasp.shape import Shape
 
-__all__ = ["Regions", "contact_regions", "boundary_position", "boundary_point"]
+__all__ = [
+    "Probability",
+    "Regions",
+    "boundary_point",
+    "boundary_position",
+    "closure_probability",
+    "contact_regions",
+    "slip_lower_bound",
+    "wilson",
+]
 
 #: Points farther than this fraction of the part's size from its outline are refused.
 ON_BOUNDARY_RTOL = 1e-6
@@ -385,3 +394,229 @@ def contact_regions(
     L = outline.length[rings]
     return Regions(ring=rings, lo=np.mod(lo, L), hi=np.mod(hi, L), radius=float(r_lo),
                    force_closure=True)  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------
+# probability of force closure under a noise model
+# --------------------------------------------------------------------------------------------
+
+#: The normal quantile of a two-sided 95 % interval.
+Z95 = 1.959963984540054
+
+
+def wilson(k, n, z: float = Z95):
+    """Wilson score interval ``(low, high)`` for ``k`` successes of ``n`` trials (arrays).
+
+    Examples
+    --------
+    >>> [round(float(v), 4) for v in wilson(25, 25)]
+    [0.8668, 1.0]
+    """
+    k = np.asarray(k, dtype=float)
+    n = np.asarray(n, dtype=float)
+    p = k / n
+    den = 1 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return np.clip(mid - half, 0.0, 1.0), np.clip(mid + half, 0.0, 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Probability:
+    """A Monte Carlo probability of force closure with its 95 % Wilson interval.
+
+    Attributes
+    ----------
+    value : (G,) float
+        Share of the samples that are force-closure.
+    low, high : (G,) float
+        The Wilson 95 % interval.
+    samples : (G,) int
+        Samples drawn per grasp.
+    model : dict
+        The noise model (``slip``, ``normal_deg``, ``mu``, ``mu_sigma``, ``mu_dist``).
+
+    Unpacks as ``p, low, high`` (for one grasp: floats).
+    """
+
+    value: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    samples: np.ndarray
+    model: dict
+
+    def __iter__(self):
+        one = self.value.shape == (1,)
+        for x in (self.value, self.low, self.high):
+            yield float(x[0]) if one else x
+
+    def record(self, k: int = 0) -> dict:
+        """Return grasp ``k``'s JSON record: value, interval, samples and model."""
+        return {"value": float(self.value[k]), "ci": [float(self.low[k]), float(self.high[k])],
+                "samples": int(self.samples[k]), "model": dict(self.model)}  # fmt: skip
+
+
+def _sigma(name, value):
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InputError(f"{name}: expected a standard deviation >= 0, got {value!r}")
+    if not (math.isfinite(value) and value >= 0):
+        raise InputError(f"{name}: expected a finite standard deviation >= 0, got {value!r}")
+    return float(value)
+
+
+def _sample_mu(rng, mu, sigma, dist, shape):
+    """Friction coefficients about ``mu``: normal or uniform with standard deviation
+    ``sigma``, truncated at 0 (a negative draw is drawn again)."""
+    if sigma == 0:
+        return np.full(shape, mu)
+
+    def draw(size):
+        if dist == "normal":
+            return rng.normal(mu, sigma, size)
+        half = sigma * math.sqrt(3.0)
+        return rng.uniform(mu - half, mu + half, size)
+
+    out = draw(shape)
+    for _ in range(64):
+        bad = out < 0
+        if not bad.any():
+            break
+        out[bad] = draw(int(bad.sum()))
+    return np.maximum(out, 0.0)
+
+
+def closure_probability(
+    shape: Shape,
+    points,
+    mu: float,
+    *,
+    slip: float = 0.0,
+    normal: float = 0.0,
+    mu_sigma: float = 0.0,
+    mu_dist: str = "normal",
+    samples: int = 10_000,
+    width: float | None = None,
+    rng=None,
+) -> Probability:
+    """Probability of force closure of grasps under a noise model, by Monte Carlo.
+
+    The model, each sample drawn independently: every contact slips along the outline by a
+    normal arc length of standard deviation ``slip`` (the point and its normal then follow the
+    outline, around corners too), its normal is then rotated by a normal angle of standard
+    deviation ``normal`` degrees, and the friction coefficient is drawn about ``mu``
+    (``mu_dist`` normal or uniform, standard deviation ``mu_sigma``, truncated at 0). Every
+    sample is decided by the exact kernel.
+
+    Parameters
+    ----------
+    shape : Shape
+        The part; the contacts must lie on its outline.
+    points : (m, 2) or (G, m, 2) float
+        One grasp or a batch.
+    mu : float
+    slip : float, default 0
+        Standard deviation of the slip along the outline (shape units).
+    normal : float, default 0
+        Standard deviation of the normal error, in degrees.
+    mu_sigma : float, default 0
+    mu_dist : {"normal", "uniform"}
+    samples : int, default 10000
+        Samples per grasp (the most, with ``width``).
+    width : float, optional
+        Stop early, in batches of 1,000, once the 95 % interval is narrower than this.
+    rng : int or numpy.random.Generator, optional
+
+    Returns
+    -------
+    Probability
+        ``p, low, high = closure_probability(...)`` for one grasp.
+
+    Notes
+    -----
+    With friction noise alone the probability is exactly ``1 - F(min_friction)``
+    (:func:`planargrasp.closure.friction_probability`); a run of this function agrees with it
+    within its interval (tested). Part pose error is not modelled.
+
+    Examples
+    --------
+    >>> import planargrasp as pg
+    >>> sq = pg.load([(-1, -1), (1, -1), (1, 1), (-1, 1)])
+    >>> p, lo, hi = closure_probability(sq, [[0, -1], [0, 1]], 0.5, slip=0.2, rng=0)
+    >>> 0.9 < lo < p < hi <= 1
+    True
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim == 2:
+        p = p[None]
+    if p.ndim != 3 or p.shape[2] != 2:
+        raise InputError(f"points: expected shape (m, 2) or (G, m, 2), got {np.shape(points)}")
+    mu = float(mu)
+    if not (math.isfinite(mu) and mu >= 0):
+        raise InputError(f"mu: expected a finite friction coefficient >= 0, got {mu!r}")
+    slip, normal, mu_sigma = _sigma("slip", slip), _sigma("normal", normal), _sigma(
+        "mu_sigma", mu_sigma
+    )
+    if mu_dist not in ("normal", "uniform"):
+        raise InputError(f"mu_dist: expected 'normal' or 'uniform', got {mu_dist!r}")
+    if isinstance(samples, bool) or not isinstance(samples, int | np.integer) or samples < 1:
+        raise InputError(f"samples: expected a positive integer, got {samples!r}")
+    if width is not None and not (math.isfinite(width) and 0 < width <= 1):
+        raise InputError(f"width: expected an interval width in (0, 1], got {width!r}")
+    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    g, m = p.shape[:2]
+    ring, s0 = boundary_position(shape, p.reshape(-1, 2))
+    ring, s0 = ring.reshape(g, m), s0.reshape(g, m)
+    outline = _Outline(shape, 180.0, 0.0)
+    hits = np.zeros(g, dtype=np.int64)
+    drawn = np.zeros(g, dtype=np.int64)
+    step = 1000 if width is not None else samples
+    live = np.arange(g)
+    while live.size:
+        k = int(min(step, samples - drawn[live].max()))
+        s = s0[live, None, :] + (gen.normal(0.0, slip, (live.size, k, m)) if slip else 0.0)
+        s = np.broadcast_to(s, (live.size, k, m))
+        rr = np.broadcast_to(ring[live, None, :], s.shape)
+        pts = np.empty(s.shape + (2,))
+        nrm = np.empty(s.shape + (2,))
+        for r in np.unique(rr):
+            sel = rr == r
+            _, pts[sel], nrm[sel] = outline.locate(int(r), s[sel])
+        if normal:
+            a = np.radians(gen.normal(0.0, normal, s.shape))
+            c, sn = np.cos(a), np.sin(a)
+            nrm = np.stack([c * nrm[..., 0] - sn * nrm[..., 1],
+                            sn * nrm[..., 0] + c * nrm[..., 1]], -1)  # fmt: skip
+        mus = _sample_mu(gen, mu, mu_sigma, mu_dist, (live.size, k))
+        fc = closure.force_closure(pts.reshape(-1, m, 2), nrm.reshape(-1, m, 2), mus.ravel())
+        hits[live] += fc.reshape(live.size, k).sum(1)
+        drawn[live] += k
+        lo, hi = wilson(hits[live], drawn[live])
+        done = drawn[live] >= samples
+        if width is not None:
+            done |= (hi - lo) <= width
+        live = live[~done]
+    low, high = wilson(hits, drawn)
+    model = {"slip": slip, "normal_deg": normal, "mu": mu, "mu_sigma": mu_sigma,
+             "mu_dist": mu_dist}  # fmt: skip
+    return Probability(value=hits / drawn, low=low, high=high, samples=drawn, model=model)
+
+
+def slip_lower_bound(regions: Regions, s0, slip: float, ring_length) -> float:
+    """Certified lower bound of the probability of closure under slip alone.
+
+    The probability that every finger, slipping by a normal arc length of standard deviation
+    ``slip`` from ``s0``, stays inside its certified region: the product over fingers of
+    ``Phi((hi - s0) / slip) - Phi((lo - s0) / slip)`` (regions measured from ``s0`` along the
+    ring). Every such placement is force-closure, so the probability of closure is at least it.
+    """
+    from scipy.special import ndtr
+
+    if not regions.force_closure:
+        return 0.0
+    slip = _sigma("slip", slip)
+    if slip == 0:
+        return 1.0
+    L = np.asarray(ring_length, dtype=float)[regions.ring]
+    back = np.mod(np.asarray(s0) - regions.lo, L)
+    fwd = np.mod(regions.hi - np.asarray(s0), L)
+    return float(np.prod(ndtr(fwd / slip) - ndtr(-back / slip)))
