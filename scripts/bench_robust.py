@@ -6,7 +6,8 @@ Run on one core, e.g.:
 For each part, ``plan`` (64 contacts, 3 fingers, top 20) and then ``contact_regions`` for each
 of its grasps; printed next to the plan's own time (the baseline of the same run) and with a
 dense-sampling check of every region (placements drawn uniformly inside it, each decided by
-the exact kernel: the count of failures must be 0).
+the exact kernel: the count of failures must be 0). Then ``closure_probability`` with 10,000
+samples for the same 20 grasps (slip 0.5 % of the size, normals 2 degrees, mu sigma 0.05).
 """
 
 from __future__ import annotations
@@ -18,15 +19,16 @@ import numpy as np
 
 import planargrasp as pg
 from planargrasp.closure import force_closure
-from planargrasp.robust import _Outline, boundary_point, contact_regions
+from planargrasp.robust import _Outline, boundary_point, closure_probability, contact_regions
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main():
     rng = np.random.default_rng(0)
-    print("| shape | grasps | plan s (same run) | regions s | mean tolerance | samples | fails |")
-    print("|---|---|---|---|---|---|---|")
+    print("| shape | grasps | plan s (same run) | regions s | mean tolerance | samples | fails "
+          "| PFC 10k samples s | PFC range |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in ("gear.svg", "l-shape.wkt", "star.wkt", "ellipse.geojson"):
         t = time.perf_counter()
         res = pg.plan(ROOT / "shapes" / name, fingers=3, count=64, top=20)
@@ -43,8 +45,14 @@ def main():
             fails += int((~force_closure(pts, nrm, res.params.mu)).sum())
             total += len(s)
         tol = np.mean([r.radius for r in regs])
+        t = time.perf_counter()
+        prob = closure_probability(res.shape, res.grasps.points, res.params.mu,
+                                   slip=0.005 * res.shape.size, normal=2.0, mu_sigma=0.05,
+                                   samples=10_000, rng=0)  # fmt: skip
+        t_pfc = time.perf_counter() - t
         print(f"| {name} | {len(regs)} | {t_plan:.3f} | {t_reg:.3f} | {tol:.4g} | {total:,} | "
-              f"{fails} |", flush=True)  # fmt: skip
+              f"{fails} | {t_pfc:.3f} | {prob.value.min():.3f} .. {prob.value.max():.3f} |",
+              flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":

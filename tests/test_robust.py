@@ -223,3 +223,29 @@ def test_probability_facts_and_bad_input():
             closure_probability(SQUARE, g, 0.5, **kw)
     with pytest.raises(InputError, match=r"points\[0\]"):
         closure_probability(SQUARE, [[0, 0], [0, 1]], 0.5)
+
+
+def test_plan_pfc_fields_ranking_and_cli(capsys):
+    kw = {"fingers": 3, "count": 40, "top": 5, "pfc": 1000, "slip_sigma": 1.0,
+          "normal_sigma": 3.0, "mu_sigma": 0.1}  # fmt: skip
+    res = pg.plan(bundled("l-shape.wkt"), **kw)
+    g = res.grasps
+    assert g.pfc.shape == (5,)
+    assert (g.pfc_ci[:, 0] <= g.pfc).all() and (g.pfc <= g.pfc_ci[:, 1]).all()
+    rec = res.to_json()["grasps"][0]["pfc"]
+    assert rec["samples"] == 1000 and rec["model"]["slip"] == 1.0 and rec["model"]["seed"] == 0
+    again = pg.plan(bundled("l-shape.wkt"), **kw)
+    np.testing.assert_array_equal(again.grasps.pfc, g.pfc)  # seeded: reproducible
+    ranked = pg.plan(bundled("l-shape.wkt"), **kw, rank_by="pfc")
+    assert (np.diff(ranked.grasps.pfc) <= 0).all()  # best probability first
+    assert ranked.grasps.pfc[0] >= g.pfc.max()
+    back = pg.Plan.from_json(json.dumps(res.to_json()))
+    np.testing.assert_array_equal(back.grasps.pfc, g.pfc)
+    with pytest.raises(InputError, match="rank_by: 'pfc' needs pfc"):
+        pg.PlanParams(rank_by="pfc")
+    with pytest.raises(InputError, match="slip_sigma"):
+        pg.PlanParams(pfc=10, slip_sigma=-1)
+    assert run_cli(["plan", bundled("l-shape.wkt"), "--count", "30", "--pfc", "500",
+                    "--slip-sigma", "0.5", "--top", "2", "--json", "-"]) == 0  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert out["grasps"][0]["pfc"]["samples"] == 500

@@ -164,6 +164,11 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
             **({} if g.jaw_center is None else {"jaw": jaw_record(g, k)}),
             **(
                 {}
+                if g.pfc is None
+                else {"pfc": {"value": float(g.pfc[k]), "ci": g.pfc_ci[k].tolist()}}
+            ),  # fmt: skip
+            **(
+                {}
                 if g.regions is None
                 else {
                     "regions": [
@@ -204,6 +209,9 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
         out["force_closure"] = np.asarray([bool(r["force_closure"]) for r in records])
     if records and all(r.get("fingertips") is not None for r in records):
         out["tip_centers"] = np.asarray([r["fingertips"] for r in records], dtype=float)
+    if records and all(r.get("pfc") is not None for r in records):
+        out["pfc"] = np.asarray([r["pfc"]["value"] for r in records], dtype=float)
+        out["pfc_ci"] = np.asarray([r["pfc"]["ci"] for r in records], dtype=float)
     if records and all(r.get("regions") is not None for r in records):
         out["regions"] = np.asarray(
             [[[math.nan, math.nan] if v is None else v for v in r["regions"]] for r in records],
@@ -230,6 +238,13 @@ def plan_record(plan) -> dict:
     spread (``params.mu_sigma``) its probability of closure ``pfc_friction`` (derived).
     """
     grasps = grasp_records(plan.grasps, plan.contacts, plan.params.mu)
+    if plan.params.pfc is not None:
+        p = plan.params
+        model = {"slip": p.slip_sigma, "normal_deg": p.normal_sigma, "mu": p.mu,
+                 "mu_sigma": p.mu_sigma or 0.0, "mu_dist": "normal", "seed": p.seed}  # fmt: skip
+        for record in grasps:
+            if "pfc" in record:
+                record["pfc"].update(samples=p.pfc, model=model)
     if plan.params.mu_sigma is not None:
         pfc = friction_probability(plan.grasps.min_friction, plan.params.mu, plan.params.mu_sigma)
         for record, value in zip(grasps, pfc, strict=True):

@@ -48,7 +48,7 @@ def _opt(default, flag, help, **kw):
     return field(default=default, metadata=_cli(flag, help, **kw))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class PlanParams:
     """Every option of a grasp search, validated once.
 
@@ -99,6 +99,14 @@ class PlanParams:
         Leave out grasps that are images of a better one under a rotation symmetry of the
         part (:func:`planargrasp.shape.symmetries`): an image lands within one mean contact
         spacing of the better grasp's contacts (:func:`planargrasp.ranking.drop_images`).
+    pfc : int, optional
+        Give every grasp returned its probability of force closure from this many samples
+        (:func:`planargrasp.robust.closure_probability`: slip along the outline of standard
+        deviation ``slip_sigma``, normal error ``normal_sigma`` degrees, friction ``mu_sigma``;
+        seeded by ``seed``), with a Wilson 95 % interval. ``rank_by="pfc"`` ranks by it over
+        the best ``max(4 top, 40)`` grasps by epsilon.
+    slip_sigma, normal_sigma : float, default 0
+        The noise model of ``pfc``.
     regions : bool, default False
         Give every grasp returned its certified contact regions and tolerance
         (:func:`planargrasp.robust.contact_regions`).
@@ -215,6 +223,22 @@ class PlanParams:
     gripper: Fingertips | ParallelJaw | None = _opt(
         None, "--gripper", "the hand (see the gripper flags)", group="gripper", custom=True,
     )  # fmt: skip
+    pfc: int | None = _opt(
+        None, "--pfc",
+        "probability of force closure of every grasp returned, from this many Monte Carlo "
+        "samples of the noise model (--slip-sigma, --normal-sigma, --mu-sigma), each decided "
+        "by the exact kernel, with a Wilson 95%% interval", metavar="SAMPLES",
+    )  # fmt: skip
+    slip_sigma: float = _opt(
+        0.0, "--slip-sigma",
+        "for --pfc: standard deviation of each contact's slip along the outline (shape units)",
+        metavar="S",
+    )  # fmt: skip
+    normal_sigma: float = _opt(
+        0.0, "--normal-sigma",
+        "for --pfc: standard deviation of each contact normal's error, in degrees",
+        metavar="DEG",
+    )  # fmt: skip
     regions: bool = _opt(
         False, "--regions",
         "certified contact regions for every grasp returned: an arc-length interval per "
@@ -257,6 +281,8 @@ class PlanParams:
             if not (_is_real(lo) and _is_real(hi) and 0 <= lo <= hi):
                 raise InputError(f"mu_range: expected 0 <= LO <= HI, got {self.mu_range!r}")
             object.__setattr__(self, "mu", float(lo))
+        if self.rank_by == "pfc" and self.pfc is None:
+            raise InputError("rank_by: 'pfc' needs pfc=SAMPLES (--pfc SAMPLES)")
         if isinstance(self.gripper, ParallelJaw) and self.fingers != 2:
             raise InputError(
                 f"fingers: a parallel jaw grasps with 2 fingers, got fingers={self.fingers}; "
@@ -269,6 +295,15 @@ class PlanParams:
                 f"count: {self.count} contacts cannot make a {self.fingers}-finger grasp; "
                 f"give at least {self.fingers}"
             )
+
+    def __repr__(self) -> str:
+        """Return ``fingers``, ``mu`` and the options that differ from their defaults."""
+        shown = [
+            f"{f.name}={getattr(self, f.name)!r}"
+            for f in dataclasses.fields(self)
+            if f.name in ("fingers", "mu") or getattr(self, f.name) != f.default
+        ]
+        return f"PlanParams({', '.join(shown)})"
 
     # -- derived ---------------------------------------------------------------------------
 
@@ -479,6 +514,9 @@ _CHECKS = {
     "method": _choice(Method),
     "min_separation": _length(),
     "diversity": _length(),
+    "pfc": _positive_int(optional=True),
+    "slip_sigma": _length(),
+    "normal_sigma": _length(),
     "regions": _flag,
     "holes": _choice(Holes),
     "gripper": _gripper,

@@ -203,17 +203,20 @@ def plan(
         if len(turns):
             spacing = float(np.sum(contacts.ring_length)) / max(len(contacts), 1)
             images.append((turns, spacing))
-    if p.rank_by == "tolerance":
+    if p.rank_by in ("tolerance", "pfc"):
         if shape is None:
-            raise InputError("rank_by: 'tolerance' needs a shape (regions run along its outline)")
-        # rank a pool of the best grasps by epsilon by their certified tolerance
+            raise InputError(f"rank_by: {p.rank_by!r} needs a shape (it runs along the outline)")
+        # rank a pool of the best grasps by epsilon by their tolerance or probability
         pool = max(4 * p.top, 40)
         chosen, scored, complete = _rank(p.replace(rank_by="epsilon", top=pool), table, work,
                                          fc_idx, fc_eps, images)  # fmt: skip
-        regs = _regions(shape, p, work.points[fc_idx[chosen]], symmetric=True)
-        tol = np.array([r.radius for r in regs])
-        sub = ranking.rank_order(fc_idx[chosen], {"tolerance": tol, "epsilon": fc_eps[chosen]},
-                                 "tolerance", limit=p.top)  # fmt: skip
+        pts = work.points[fc_idx[chosen]]
+        if p.rank_by == "tolerance":
+            key = np.array([r.radius for r in _regions(shape, p, pts, symmetric=True)])
+        else:
+            key = _pfc(shape, p, pts).value
+        sub = ranking.rank_order(fc_idx[chosen], {p.rank_by: key, "epsilon": fc_eps[chosen]},
+                                 p.rank_by, limit=p.top)  # fmt: skip
         chosen, complete = chosen[sub], False
     else:
         chosen, scored, complete = _rank(p, table, work, fc_idx, fc_eps, images)
@@ -244,6 +247,7 @@ def plan(
         force_closure=verdict,
         tip_centers=None if tips is None else tips[best],
         **_region_fields(shape, p, points[best]),
+        **_pfc_fields(shape, p, points[best]),
     )
     full_minf = minf if minf is not None and complete else None
     fc_idx = used[fc_idx]  # back to the indices of `contacts`
@@ -295,6 +299,44 @@ def _regions(shape, p, points, *, symmetric=False):
         )  # fmt: skip
         for g in points
     ]
+
+
+def _pfc(shape, p, points):
+    """Return the probability of closure of grasps ``points (G, m, 2)`` (the plan's model).
+
+    Each grasp draws from its own stream, seeded by the plan's ``seed`` and the grasp's
+    contact points, so its value does not depend on which other grasps are evaluated with it
+    (the ranking pool and the grasps returned agree).
+    """
+    import zlib
+
+    from planargrasp.robust import Probability, closure_probability
+
+    parts = [
+        closure_probability(shape, g, p.mu, slip=p.slip_sigma, normal=p.normal_sigma,
+                            mu_sigma=p.mu_sigma or 0.0, samples=p.pfc,
+                            rng=np.random.default_rng([p.seed, zlib.crc32(g.tobytes())]))
+        for g in np.ascontiguousarray(points, dtype=float)
+    ]  # fmt: skip
+    return Probability(
+        value=np.array([float(q.value[0]) for q in parts]),
+        low=np.array([float(q.low[0]) for q in parts]),
+        high=np.array([float(q.high[0]) for q in parts]),
+        samples=np.array([int(q.samples[0]) for q in parts]),
+        model=parts[0].model if parts else {},
+    )
+
+
+def _pfc_fields(shape, p, points):
+    """``pfc`` and ``pfc_ci`` for the Grasps of a plan with ``pfc=SAMPLES``."""
+    if p.pfc is None:
+        return {}
+    if shape is None:
+        raise InputError("pfc: needs a shape (contacts slip along its outline)")
+    if not len(points):
+        return {"pfc": np.zeros(0), "pfc_ci": np.zeros((0, 2))}
+    prob = _pfc(shape, p, points)
+    return {"pfc": prob.value, "pfc_ci": np.stack([prob.low, prob.high], -1)}
 
 
 def _region_fields(shape, p, points):

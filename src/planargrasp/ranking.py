@@ -10,15 +10,17 @@ from planargrasp.contacts import Contacts, boundary_distance
 
 __all__ = ["RankBy", "RANK_KEYS", "rank_order", "select_diverse", "drop_images"]
 
-RankBy = Literal["epsilon", "epsilon_linf", "min_friction", "tolerance"]
+RankBy = Literal["epsilon", "epsilon_linf", "min_friction", "tolerance", "pfc"]
 
 #: For each ranking: the margins it sorts by, in priority order, and whether larger is better.
-#: ``tolerance`` (the certified contact-region half-width) breaks its ties by epsilon.
+#: ``tolerance`` (the certified contact-region half-width) and ``pfc`` (the Monte Carlo
+#: probability of closure) break their ties by epsilon.
 RANK_KEYS: dict[str, tuple[tuple[str, bool], ...]] = {
     "epsilon": (("epsilon", True), ("epsilon_linf", True), ("min_friction", False)),
     "epsilon_linf": (("epsilon_linf", True), ("epsilon", True), ("min_friction", False)),
     "min_friction": (("min_friction", False), ("epsilon", True), ("epsilon_linf", True)),
     "tolerance": (("tolerance", True), ("epsilon", True), ("epsilon_linf", True)),
+    "pfc": (("pfc", True), ("epsilon", True), ("epsilon_linf", True)),
 }
 
 

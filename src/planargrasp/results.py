@@ -66,6 +66,10 @@ class Grasps:
         interval ``[lo, hi]`` on its ring (:func:`planargrasp.robust.contact_regions`).
     tolerance : (G,) float, optional
         The certified common half-width of the regions.
+    pfc : (G,) float, optional
+        Probability of force closure under the plan's noise model (``plan(..., pfc=S)``).
+    pfc_ci : (G, 2) float, optional
+        Its Wilson 95 % interval.
     """
 
     indices: np.ndarray
@@ -81,6 +85,8 @@ class Grasps:
     jaw_opening: np.ndarray | None = None
     regions: np.ndarray | None = None
     tolerance: np.ndarray | None = None
+    pfc: np.ndarray | None = None
+    pfc_ci: np.ndarray | None = None
 
     def __post_init__(self):
         for name in ("points", "normals", "epsilon", "epsilon_linf", "min_friction"):
@@ -92,7 +98,8 @@ class Grasps:
             tips = readonly(np.asarray(self.tip_centers, dtype=float).reshape(self.points.shape),
                             float)  # fmt: skip
             object.__setattr__(self, "tip_centers", tips)
-        for name in ("jaw_center", "jaw_theta", "jaw_opening", "regions", "tolerance"):
+        for name in ("jaw_center", "jaw_theta", "jaw_opening", "regions", "tolerance", "pfc",
+                     "pfc_ci"):  # fmt: skip
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, readonly(getattr(self, name), float))
         g = len(self.indices)

@@ -418,7 +418,9 @@ def wilson(k, n, z: float = Z95):
     den = 1 + z * z / n
     mid = (p + z * z / (2 * n)) / den
     half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return np.clip(mid - half, 0.0, 1.0), np.clip(mid + half, 0.0, 1.0)
+    low = np.where(k <= 0, 0.0, np.clip(mid - half, 0.0, 1.0))  # exact ends, not rounded
+    high = np.where(k >= n, 1.0, np.clip(mid + half, 0.0, 1.0))
+    return low, high
 
 
 @dataclass(frozen=True, eq=False)
@@ -465,8 +467,10 @@ def _sigma(name, value):
 
 
 def _sample_mu(rng, mu, sigma, dist, shape):
-    """Friction coefficients about ``mu``: normal or uniform with standard deviation
-    ``sigma``, truncated at 0 (a negative draw is drawn again)."""
+    """Draw friction coefficients about ``mu``, truncated at 0 (negative draws are redrawn).
+
+    Normal or uniform, with standard deviation ``sigma``.
+    """
     if sigma == 0:
         return np.full(shape, mu)
 
@@ -553,8 +557,10 @@ def closure_probability(
     mu = float(mu)
     if not (math.isfinite(mu) and mu >= 0):
         raise InputError(f"mu: expected a finite friction coefficient >= 0, got {mu!r}")
-    slip, normal, mu_sigma = _sigma("slip", slip), _sigma("normal", normal), _sigma(
-        "mu_sigma", mu_sigma
+    slip, normal, mu_sigma = (
+        _sigma("slip", slip),
+        _sigma("normal", normal),
+        _sigma("mu_sigma", mu_sigma),
     )
     if mu_dist not in ("normal", "uniform"):
         raise InputError(f"mu_dist: expected 'normal' or 'uniform', got {mu_dist!r}")
