@@ -242,7 +242,7 @@ def test_plan_pfc_fields_ranking_and_cli(capsys):
     back = pg.Plan.from_json(json.dumps(res.to_json()))
     np.testing.assert_array_equal(back.grasps.pfc, g.pfc)
     with pytest.raises(InputError, match="rank_by: 'pfc' needs pfc"):
-        pg.PlanParams(rank_by="pfc")
+        pg.plan(bundled("l-shape.wkt"), rank_by="pfc")
     with pytest.raises(InputError, match="slip_sigma"):
         pg.PlanParams(pfc=10, slip_sigma=-1)
     assert run_cli(["plan", bundled("l-shape.wkt"), "--count", "30", "--pfc", "500",

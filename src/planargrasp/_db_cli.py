@@ -205,6 +205,10 @@ def _cmd_top(args):
         where = "  ".join(
             f"{i}: {q[0]:.4g}, {q[1]:.4g}" for i, q in zip(g.indices[k], g.points[k], strict=True)
         )
+        if g.tolerance is not None:
+            where += f"  tolerance {g.tolerance[k]:.4g}"
+        if g.pfc is not None:
+            where += f"  pfc {g.pfc[k]:.3f} [{g.pfc_ci[k, 0]:.3f}, {g.pfc_ci[k, 1]:.3f}]"
         if tips is not None:
             where += "  ->  " + "  ".join(f"{q[0]:.4g}, {q[1]:.4g}" for q in tips[k])
         if g.jaw_center is not None:

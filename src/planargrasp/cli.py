@@ -183,6 +183,10 @@ def print_plan(result, file=None) -> None:
     for k in range(len(g)):
         idx = " ".join(f"{i:>3}" for i in g.indices[k])
         pts = " ".join(_point(x, y, size) for x, y in g.points[k])
+        if g.tolerance is not None:
+            pts += f"  tolerance {g.tolerance[k]:.4g}"
+        if g.pfc is not None:
+            pts += f"  pfc {g.pfc[k]:.3f} [{g.pfc_ci[k, 0]:.3f}, {g.pfc_ci[k, 1]:.3f}]"
         if tips is not None:
             pts += "  ->  " + " ".join(_point(x, y, size) for x, y in tips[k])
         if g.jaw_center is not None:

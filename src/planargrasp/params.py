@@ -281,8 +281,6 @@ class PlanParams:
             if not (_is_real(lo) and _is_real(hi) and 0 <= lo <= hi):
                 raise InputError(f"mu_range: expected 0 <= LO <= HI, got {self.mu_range!r}")
             object.__setattr__(self, "mu", float(lo))
-        if self.rank_by == "pfc" and self.pfc is None:
-            raise InputError("rank_by: 'pfc' needs pfc=SAMPLES (--pfc SAMPLES)")
         if isinstance(self.gripper, ParallelJaw) and self.fingers != 2:
             raise InputError(
                 f"fingers: a parallel jaw grasps with 2 fingers, got fingers={self.fingers}; "

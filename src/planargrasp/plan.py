@@ -203,6 +203,8 @@ def plan(
         if len(turns):
             spacing = float(np.sum(contacts.ring_length)) / max(len(contacts), 1)
             images.append((turns, spacing))
+    if p.rank_by == "pfc" and p.pfc is None:
+        raise InputError("rank_by: 'pfc' needs pfc=SAMPLES (--pfc SAMPLES)")
     if p.rank_by in ("tolerance", "pfc"):
         if shape is None:
             raise InputError(f"rank_by: {p.rank_by!r} needs a shape (it runs along the outline)")
