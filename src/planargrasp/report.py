@@ -269,6 +269,13 @@ def _grasp_page(plan, fig, k, *, count, rng):
         rows.append(f"certified contact regions (arc length s, green): {spans}")
         rows.append(f"every placement inside them is force-closure; tolerance "
                     f"{g.tolerance[k]:.4g} (their common half-width)")  # fmt: skip
+    if g.pfc is not None:
+        q = plan.params
+        rows.append(
+            f"probability of closure {g.pfc[k]:.3f} (95 % interval {g.pfc_ci[k, 0]:.3f} to "
+            f"{g.pfc_ci[k, 1]:.3f}, {q.pfc} samples; slip sigma {q.slip_sigma:g}, normal sigma "
+            f"{q.normal_sigma:g} deg, mu sigma {q.mu_sigma or 0:g})"
+        )
     tol = float(closure.normal_tolerance(plan.params.mu, g.min_friction[k]))
     rows.append(
         f"tolerances: closure holds for every mu > {_fmt(float(g.min_friction[k]))} and for any "
