@@ -13,6 +13,7 @@ from itertools import combinations
 
 import numpy as np
 import pytest
+from helpers import bundled
 from reference import fc_fraction, paper_fraction, resists_fraction
 
 import planargrasp
@@ -80,7 +81,7 @@ def test_square_mid_edges_survive_translation_and_scale(transform):
 
 
 def test_hexagon_verdicts_do_not_move_with_translation():
-    shape = planargrasp.load(planargrasp.__path__[0] + "/../../shapes/hexagon.geojson")
+    shape = planargrasp.load(bundled("hexagon.geojson"))
     c = planargrasp.sample_contacts(shape, count=24)
     p, n = c.points, c.normals
     mu = float(np.tan(np.radians(30)))
