@@ -11,6 +11,7 @@ import shapely
 from helpers import bundled, run_cli
 
 import planargrasp as pg
+from planargrasp.closure import force_closure
 from planargrasp.contacts import corner_contacts
 from planargrasp.errors import InputError
 from planargrasp.gripper import (
@@ -382,3 +383,33 @@ def test_jaw_results_do_not_depend_on_where_the_outline_starts():
         np.testing.assert_allclose(got.grasps.epsilon, ref.grasps.epsilon, rtol=1e-12)
         np.testing.assert_allclose(got.grasps.jaw_theta, ref.grasps.jaw_theta, atol=1e-12)
         np.testing.assert_allclose(got.grasps.jaw_center, ref.grasps.jaw_center, atol=1e-9)
+
+
+def test_regions_stay_where_the_fingertip_can_touch():
+    from planargrasp.gripper import free_arcs
+    from planargrasp.robust import _Outline, boundary_point
+
+    shape = pg.load(bundled("gear.svg"))
+    r = 3.0
+    arcs = free_arcs(shape, r)
+    # every sampled point of every free arc is touchable (the Lipschitz certificate)
+    rng = np.random.default_rng(0)
+    for ring, a in enumerate(arcs):
+        s = a[:, 0] + rng.uniform(0, 1, (200, len(a))) * (a[:, 1] - a[:, 0])
+        p, n = boundary_point(shape, np.full(s.shape, ring), s)
+        assert touchable(shape.geometry, p.reshape(-1, 2), n.reshape(-1, 2), r,
+                         size=shape.size).all()  # fmt: skip
+    res = pg.plan(shape, fingers=3, top=6, gripper=Fingertips(r), regions=True)
+    out = _Outline(shape, 180.0, 0.0)
+    for k in range(len(res.grasps)):
+        lo, hi = res.grasps.regions[k].T
+        ring = res.contacts.ring[res.grasps.indices[k]]
+        span = np.mod(hi - lo, out.length[ring])
+        s = lo + rng.uniform(0, 1, (1000, 3)) * span
+        p, n = boundary_point(shape, np.broadcast_to(ring, s.shape), s)
+        rolled = lo == hi  # a fingertip rolled onto a corner keeps its own point and normal
+        p[:, rolled] = res.grasps.points[k, rolled]
+        n[:, rolled] = res.grasps.normals[k, rolled]
+        assert touchable(shape.geometry, p.reshape(-1, 2), n.reshape(-1, 2), r,
+                         size=shape.size).all()  # fmt: skip
+        assert force_closure(p, n, res.params.mu).all()

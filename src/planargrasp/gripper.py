@@ -34,6 +34,7 @@ __all__ = [
     "ParallelJaw",
     "TOUCH_RTOL",
     "body_clear",
+    "free_arcs",
     "gripper_from_json",
     "load_gripper",
     "spread_ok",
@@ -43,12 +44,13 @@ __all__ = [
 
 #: A fingertip disk (or finger capsule) counts as clear of the part when its distance to the
 #: part is at least ``r - TOUCH_RTOL * size`` (``size``: the shape's bounding-box diagonal).
-#: The loaders flatten curves to a chord deviation ``delta`` of ``1e-4`` of the drawing size.
-#: A fingertip of radius ``r`` resting on a flattened arc of radius ``R >= r`` that curves
-#: towards it (a hole's wall) overlaps the next chord by up to ``r (1 - cos theta) ~ 4 delta
-#: r / R <= 4 delta`` (``theta`` the turn per vertex), although it fits the true arc: the
-#: tolerance covers that (with room for a part smaller than its drawing), and is far below
-#: any physical fit.
+#: The loaders flatten curves to a chord deviation ``delta`` of at most ``1e-4`` of the
+#: drawing size. A fingertip of radius ``r`` resting near a chord's end on a flattened arc of
+#: radius ``R > r`` that curves towards it (a hole's wall) is tangent to the chord, not to the
+#: arc, and overlaps the outline by about ``delta r / (R - r)``, although it fits the true
+#: arc. The tolerance covers that while ``r / (R - r) <= 5`` at the loaders' largest
+#: ``delta`` (a fingertip up to 5/6 of the arc's radius; the gear's 7 mm holes, flattened
+#: finer, take a 3 mm fingertip everywhere), and stays far below any physical fit.
 TOUCH_RTOL = 5e-4
 
 
@@ -349,3 +351,55 @@ def spread_ok(centers, gripper: Fingertips) -> np.ndarray:
             d = np.hypot(c[:, a, 0] - c[:, b, 0], c[:, a, 1] - c[:, b, 1])
             ok &= (d >= lo) & (d <= hi)
     return ok
+
+
+def free_arcs(shape, radius: float) -> list[np.ndarray]:
+    """Where along the outline a fingertip of ``radius`` can touch: arc-length intervals.
+
+    For each ring (numbered as :class:`~planargrasp.Contacts` rings), the ``(k, 2)`` sorted
+    intervals ``[a, b]`` of arc length on which every contact passes :func:`touchable`.
+    Certified by a Lipschitz argument, not by sampling alone: along an edge the fingertip's
+    centre moves at unit speed on the edge's offset, and its distance to the part is
+    1-Lipschitz, so samples ``h`` apart that keep a distance of at least
+    ``r - tol + h / 2`` (``tol`` the touch tolerance, ``h = tol / 4``) prove every point
+    between them. An arc at the limit may be left out, never an untouchable one put in.
+
+    Examples
+    --------
+    >>> import planargrasp as pg
+    >>> sq = pg.load([(0, 0), (10, 0), (10, 10), (0, 10)])
+    >>> free_arcs(sq, 1.0)[0].round(6).tolist()  # the whole outline (convex corners)
+    [[0.0, 40.0]]
+    """
+    from planargrasp.contacts import boundary_rings
+
+    size = shape.size
+    tol = TOUCH_RTOL * size
+    h = tol / 4
+    shapely.prepare(shape.geometry)
+    out = []
+    for xy in boundary_rings(shape):
+        d = np.diff(xy, axis=0)
+        ln = np.hypot(d[:, 0], d[:, 1])
+        cum = np.concatenate([[0.0], np.cumsum(ln)])
+        n = np.stack([-d[:, 1], d[:, 0]], 1) / ln[:, None]
+        runs = []
+        for e in range(len(d)):
+            k = max(1, math.ceil(ln[e] / h))
+            t = np.linspace(0.0, 1.0, k + 1)
+            c = xy[e] + t[:, None] * d[e] - radius * n[e]
+            dist = shapely.distance(shapely.points(c), shape.geometry)
+            good = dist >= radius - tol + 0.5 * ln[e] / k
+            s = cum[e] + t * ln[e]
+            # runs of consecutive good samples on this edge
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], good.view(np.int8), [0]])))
+            for i0, i1 in zip(edges[::2], edges[1::2], strict=True):
+                runs.append([s[i0], s[i1 - 1]])
+        merged = []
+        for lo, hi in runs:  # across a vertex the fingertip rolls from one edge to the next
+            if merged and lo <= merged[-1][1] + 1e-12 * size:
+                merged[-1][1] = max(merged[-1][1], hi)
+            else:
+                merged.append([lo, hi])
+        out.append(np.array(merged, dtype=float).reshape(-1, 2))
+    return out

@@ -214,7 +214,8 @@ def plan(
                                          fc_idx, fc_eps, images)  # fmt: skip
         pts = work.points[fc_idx[chosen]]
         if p.rank_by == "tolerance":
-            key = np.array([r.radius for r in _regions(shape, p, pts, symmetric=True)])
+            nrms = work.normals[fc_idx[chosen]]
+            key = np.array([r.radius for r in _regions(shape, p, pts, nrms, symmetric=True)])
         else:
             key = _pfc(shape, p, pts).value
         sub = ranking.rank_order(fc_idx[chosen], {p.rank_by: key, "epsilon": fc_eps[chosen]},
@@ -248,7 +249,7 @@ def plan(
         min_friction=best_minf,
         force_closure=verdict,
         tip_centers=None if tips is None else tips[best],
-        **_region_fields(shape, p, points[best]),
+        **_region_fields(shape, p, points[best], normals[best]),
         **_pfc_fields(shape, p, points[best]),
     )
     full_minf = minf if minf is not None and complete else None
@@ -284,10 +285,15 @@ def plan(
     )
 
 
-def _regions(shape, p, points, *, symmetric=False):
-    """Certified contact regions of grasps ``points (G, m, 2)`` (the plan's conventions)."""
+def _regions(shape, p, points, normals, *, symmetric=False):
+    """Certified contact regions of grasps ``points (G, m, 2)`` (the plan's conventions).
+
+    With a fingertip hand every interval also stays where its fingertip can touch.
+    """
+    from planargrasp.gripper import Fingertips, free_arcs
     from planargrasp.robust import contact_regions
 
+    free = free_arcs(shape, p.gripper.radius) if isinstance(p.gripper, Fingertips) else None
     return [
         contact_regions(
             shape,
@@ -298,8 +304,10 @@ def _regions(shape, p, points, *, symmetric=False):
             torque_scale=p.torque_scale,
             corner_angle=p.corner_angle,
             corner_clearance=p.corner_clearance,
+            free=free,
+            normals=nrm,
         )  # fmt: skip
-        for g in points
+        for g, nrm in zip(points, normals, strict=True)
     ]
 
 
@@ -341,13 +349,13 @@ def _pfc_fields(shape, p, points):
     return {"pfc": prob.value, "pfc_ci": np.stack([prob.low, prob.high], -1)}
 
 
-def _region_fields(shape, p, points):
+def _region_fields(shape, p, points, normals):
     """``regions`` and ``tolerance`` for the Grasps of a plan with ``regions=True``."""
     if not p.regions:
         return {}
     if shape is None:
         raise InputError("regions: needs a shape (the regions run along its outline)")
-    regs = _regions(shape, p, points)
+    regs = _regions(shape, p, points, normals)
     m = points.shape[1] if points.ndim == 3 else p.fingers
     return {
         "regions": np.array([np.stack([r.lo, r.hi], -1) for r in regs]).reshape(-1, m, 2),

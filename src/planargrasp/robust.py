@@ -143,15 +143,33 @@ class _Outline:
         nrm = np.stack([-seg[..., 1], seg[..., 0]], -1) / ln[..., None]
         return e, pts, nrm
 
-    def limits(self, ring: int, s0: float):
-        """How far a finger at ``s0`` may slide back and forward before a real corner."""
+    def limits(self, ring: int, s0: float, free=None):
+        """How far a finger at ``s0`` may slide back and forward before a real corner.
+
+        ``free``: the ring's usable arcs ``(k, 2)`` (a gripper's); the finger then also stays
+        on the run of usable arcs that holds ``s0`` (nothing, if none holds it).
+        """
         L = self.length[ring]
         cs = self.corners[ring]
         if len(cs) == 0:
-            return L / 2, L / 2
-        fwd = np.mod(cs - s0, L)
-        back = np.mod(s0 - cs, L)
-        return max(0.0, back.min() - self.clearance), max(0.0, fwd.min() - self.clearance)
+            back, fwd = L / 2, L / 2
+        else:
+            back = max(0.0, np.mod(s0 - cs, L).min() - self.clearance)
+            fwd = max(0.0, np.mod(cs - s0, L).min() - self.clearance)
+        if free is not None:
+            arcs = np.asarray(free, dtype=float).reshape(-1, 2)
+            s = float(np.mod(s0, L))
+            at = np.flatnonzero((arcs[:, 0] <= s) & (s <= arcs[:, 1]))
+            if not at.size:
+                return 0.0, 0.0
+            lo, hi = arcs[at[0]]
+            wraps = len(arcs) > 1 and arcs[0, 0] <= 1e-12 * L and arcs[-1, 1] >= L * (1 - 1e-12)
+            if wraps and at[0] == 0:
+                lo = arcs[-1, 0] - L
+            if wraps and at[0] == len(arcs) - 1:
+                hi = arcs[0, 1] + L
+            back, fwd = min(back, s - lo), min(fwd, hi - s)
+        return back, fwd
 
     def pieces(self, ring: int, a: float, b: float):
         """Cut ``[a, b]`` (unwrapped, ``a <= b``) at the ring's vertices: ``[(a_k, b_k)]``."""
@@ -235,8 +253,12 @@ def boundary_point(shape: Shape, ring, s):
     return pts, nrm
 
 
-def _certified(outline, rings, lo, hi, mu, min_eps, kw):
-    """Whether every configuration in the box ``[lo_i, hi_i]`` (unwrapped) is certified."""
+def _certified(outline, rings, lo, hi, mu, min_eps, kw, fixed=None):
+    """Whether every configuration in the box ``[lo_i, hi_i]`` (unwrapped) is certified.
+
+    ``fixed = (mask (m,), points (m, 2), normals (m, 2))``: fingers that stay where they are,
+    with their own point and normal.
+    """
     per = [outline.pieces(int(r), a, b) for r, a, b in zip(rings, lo, hi, strict=True)]
     count = math.prod(len(p) for p in per)
     if count > MAX_SUBBOXES or max(len(p) for p in per) > MAX_PIECES:
@@ -259,6 +281,9 @@ def _certified(outline, rings, lo, hi, mu, min_eps, kw):
             t = (s - k * L - cum[e]) / ln
             pts[rows, i] = xy[e] + t[:, None] * seg
             nrm[rows, i] = n
+        if fixed is not None and fixed[0][i]:
+            pts[:, i] = fixed[1][i]
+            nrm[:, i] = fixed[2][i]
     fc = closure.force_closure(pts, nrm, mu)
     if not fc.all():
         return False
@@ -278,6 +303,8 @@ def contact_regions(
     torque_scale=None,
     corner_angle: float = 15.0,
     corner_clearance: float | None = None,
+    free=None,
+    normals=None,
 ) -> Regions:
     """Certified independent contact regions of one grasp (see the module notes).
 
@@ -301,6 +328,14 @@ def contact_regions(
         Turning angle in degrees above which a vertex is a real corner (never crossed).
     corner_clearance : float, optional
         Distance kept from real corners (default 0.5 % of the bounding-box diagonal).
+    free : list of (k, 2) float, optional
+        Per ring, the arcs a gripper can use (:func:`planargrasp.gripper.free_arcs` for a
+        fingertip hand): every interval stays on the usable run that holds its contact.
+    normals : (m, 2) float, optional
+        The contacts' normals, when some are not the outline's (a round fingertip rolled onto
+        a corner pushes along a normal of the corner's cone): those fingers keep their point
+        and normal (an empty interval ``[s, s]``), the others get regions, and ``radius`` is
+        the common half-width of the others.
 
     Returns
     -------
@@ -337,6 +372,16 @@ def contact_regions(
     _, pts0, nrm0 = zip(*(outline.locate(int(r), s) for r, s in zip(rings, s0, strict=True)),
                         strict=True)  # fmt: skip
     pts0, nrm0 = np.array(pts0), np.array(nrm0)
+    fixed = None
+    if normals is not None:
+        given = np.asarray(normals, dtype=float).reshape(p.shape)
+        given = given / np.hypot(given[:, 0], given[:, 1])[:, None]
+        own = np.abs(given[:, 0] * nrm0[:, 1] - given[:, 1] * nrm0[:, 0]) > 1e-9
+        own |= (given * nrm0).sum(1) < 0
+        if own.any():
+            fixed = (own, p, given)
+            pts0 = np.where(own[:, None], p, pts0)
+            nrm0 = np.where(own[:, None], given, nrm0)
     fc = bool(closure.force_closure(pts0, nrm0, mu))
     if fc and min_epsilon > 0:
         fc = bool(closure.epsilon(pts0, nrm0, mu, **kw) >= min_epsilon)
@@ -344,26 +389,32 @@ def contact_regions(
     if not fc:
         nan = np.full(m, np.nan)
         return Regions(ring=rings, lo=nan, hi=nan.copy(), radius=0.0, force_closure=False)
-    lim = np.array([outline.limits(int(r), s) for r, s in zip(rings, s0, strict=True)])
+    lim = np.array([outline.limits(int(r), s, None if free is None else free[int(r)])
+                    for r, s in zip(rings, s0, strict=True)])  # fmt: skip
+    moving = np.ones(m, dtype=bool) if fixed is None else ~fixed[0]
+    lim[~moving] = 0.0
 
     def ok(lo, hi):
-        return _certified(outline, rings, lo, hi, mu, min_epsilon, kw)
+        return _certified(outline, rings, lo, hi, mu, min_epsilon, kw, fixed)
+
+    def box(r):
+        return s0 - r * moving, s0 + r * moving
 
     # the common half-width, by bisection up to the nearest limit
-    top = float(lim.min())
+    top = float(lim[moving].min()) if moving.any() else 0.0
     r_lo, r_hi = 0.0, top
-    if ok(s0 - top, s0 + top):
+    if ok(*box(top)):
         r_lo = top
     else:
         for _ in range(BISECTION_STEPS):
             r = 0.5 * (r_lo + r_hi)
-            if ok(s0 - r, s0 + r):
+            if ok(*box(r)):
                 r_lo = r
             else:
                 r_hi = r
-    lo, hi = s0 - r_lo, s0 + r_lo
+    lo, hi = box(r_lo)
     if not symmetric:
-        for i in range(m):
+        for i in np.flatnonzero(moving):
             for side in (0, 1):
                 room = lim[i, side] - r_lo
                 if room <= 0:
