@@ -249,3 +249,35 @@ def test_plan_pfc_fields_ranking_and_cli(capsys):
                     "--slip-sigma", "0.5", "--top", "2", "--json", "-"]) == 0  # fmt: skip
     out = json.loads(capsys.readouterr().out)
     assert out["grasps"][0]["pfc"]["samples"] == 500
+
+
+def test_pose_error_moves_the_contacts_along_the_finger_lines():
+    from planargrasp.robust import closure_probability
+
+    g = [[0, -1], [0, 1]]  # antipodal mid-edges of [-1, 1]^2, mu = 0.5
+    none = closure_probability(SQUARE, g, 0.5, samples=500, rng=0)
+    zero = closure_probability(SQUARE, g, 0.5, samples=500, rng=0, pose=(0, 0, 0))
+    assert none.value[0] == zero.value[0] == 1.0
+    # a shift along the fingers' line changes nothing; a rotation tilts the contact normals
+    along = closure_probability(SQUARE, g, 0.5, samples=2000, rng=1, pose=(0, 0.3, 0))
+    assert along.value[0] == 1.0
+    tilt = closure_probability(SQUARE, g, 0.5, samples=2000, rng=1, pose=(0, 0, 40))
+    # closed iff the rotation, modulo the square's quarter turns, stays below the friction
+    # angle atan(0.5) = 26.57 deg: the fingers then meet two opposite sides tilted by it
+    from scipy.special import ndtr
+
+    a = np.degrees(np.arctan(0.5))
+    want = sum(ndtr((90 * q + a) / 40) - ndtr((90 * q - a) / 40) for q in range(-4, 5))
+    assert tilt.low[0] <= want <= tilt.high[0], (tilt.value, want)
+    # a shift far sideways leaves the fingers nothing to touch
+    away = closure_probability(SQUARE, g, 0.5, samples=500, rng=2, pose=(50, 0, 0))
+    assert away.value[0] < 0.1
+    with pytest.raises(InputError, match="pose"):
+        closure_probability(SQUARE, g, 0.5, pose=(1, 2))
+    with pytest.raises(InputError, match="pose"):
+        closure_probability(SQUARE, g, 0.5, pose=(1, -2, 0))
+    res = pg.plan(SQUARE, fingers=2, count=8, top=1, corner_clearance=0, pfc=500,
+                  pose_sigma=(0.0, 0.0, 40.0))  # fmt: skip
+    assert res.to_json()["grasps"][0]["pfc"]["model"]["pose"] == [0.0, 0.0, 40.0]
+    with pytest.raises(InputError, match="pose_sigma"):
+        pg.PlanParams(pose_sigma=(1.0, -1.0, 0.0))

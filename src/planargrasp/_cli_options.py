@@ -377,7 +377,7 @@ def search_options(args) -> dict[str, Any]:
         given["mu"] = (
             [_mu_of_angle(a) for a in angle] if isinstance(angle, list) else _mu_of_angle(angle)
         )
-    for name in ("center", "mu_range"):
+    for name in ("center", "mu_range", "pose_sigma"):
         if isinstance(given.get(name), list):
             given[name] = tuple(given[name])
     gripper = _gripper_of(args)

@@ -241,7 +241,8 @@ def plan_record(plan) -> dict:
     if plan.params.pfc is not None:
         p = plan.params
         model = {"slip": p.slip_sigma, "normal_deg": p.normal_sigma, "mu": p.mu,
-                 "mu_sigma": p.mu_sigma or 0.0, "mu_dist": "normal", "seed": p.seed}  # fmt: skip
+                 "mu_sigma": p.mu_sigma or 0.0, "mu_dist": "normal", "seed": p.seed,
+                 "pose": None if p.pose_sigma is None else list(p.pose_sigma)}  # fmt: skip
         for record in grasps:
             if "pfc" in record:
                 record["pfc"].update(samples=p.pfc, model=model)

@@ -107,6 +107,9 @@ class PlanParams:
         the best ``max(4 top, 40)`` grasps by epsilon.
     slip_sigma, normal_sigma : float, default 0
         The noise model of ``pfc``.
+    pose_sigma : (3,) float, optional
+        Also the part's pose error for ``pfc``: standard deviations of ``x``, ``y`` and the
+        rotation in degrees (the fingers come in along their planned lines).
     regions : bool, default False
         Give every grasp returned its certified contact regions and tolerance
         (:func:`planargrasp.robust.contact_regions`).
@@ -239,6 +242,12 @@ class PlanParams:
         "for --pfc: standard deviation of each contact normal's error, in degrees",
         metavar="DEG",
     )  # fmt: skip
+    pose_sigma: tuple[float, float, float] | None = _opt(
+        None, "--pose-sigma",
+        "for --pfc: standard deviations of the part's pose error, x and y (shape units) and "
+        "the rotation in degrees; the fingers come in along their planned lines",
+        metavar=("SX", "SY", "DEG"), nargs=3,
+    )  # fmt: skip
     regions: bool = _opt(
         False, "--regions",
         "certified contact regions for every grasp returned: an arc-length interval per "
@@ -350,7 +359,7 @@ class PlanParams:
         if not isinstance(data, dict):
             raise InputError(f"params: expected a JSON object, got {type(data).__name__}")
         values = dict(data)
-        for name in ("center", "mu_range"):
+        for name in ("center", "mu_range", "pose_sigma"):
             if values.get(name) is not None:
                 values[name] = tuple(values[name])
         unknown = set(values) - set(_FIELDS)
@@ -487,6 +496,16 @@ def _point(name, value):
     return xy
 
 
+def _triple(name, value):
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected three standard deviations, got {value!r}") from None
+    if len(out) != 3 or not all(math.isfinite(v) and v >= 0 for v in out):
+        raise InputError(f"{name}: expected three finite standard deviations >= 0, got {value!r}")
+    return out
+
+
 def _gripper(name, value):
     if value is None or isinstance(value, Fingertips | ParallelJaw):
         return value
@@ -515,6 +534,7 @@ _CHECKS = {
     "pfc": _positive_int(optional=True),
     "slip_sigma": _length(),
     "normal_sigma": _length(),
+    "pose_sigma": lambda name, value: None if value is None else _triple(name, value),
     "regions": _flag,
     "holes": _choice(Holes),
     "gripper": _gripper,

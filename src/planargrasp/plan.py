@@ -324,7 +324,7 @@ def _pfc(shape, p, points):
 
     parts = [
         closure_probability(shape, g, p.mu, slip=p.slip_sigma, normal=p.normal_sigma,
-                            mu_sigma=p.mu_sigma or 0.0, samples=p.pfc,
+                            mu_sigma=p.mu_sigma or 0.0, samples=p.pfc, pose=p.pose_sigma,
                             rng=np.random.default_rng([p.seed, zlib.crc32(g.tobytes())]))
         for g in np.ascontiguousarray(points, dtype=float)
     ]  # fmt: skip

@@ -552,12 +552,18 @@ def closure_probability(
     samples: int = 10_000,
     width: float | None = None,
     rng=None,
+    pose=None,
 ) -> Probability:
     """Probability of force closure of grasps under a noise model, by Monte Carlo.
 
-    The model, each sample drawn independently: every contact slips along the outline by a
-    normal arc length of standard deviation ``slip`` (the point and its normal then follow the
-    outline, around corners too), its normal is then rotated by a normal angle of standard
+    The model, each sample drawn independently: with ``pose``, the part first lies displaced
+    by a small rigid motion (normal ``x, y`` shifts and a rotation about its centroid) while
+    each finger still comes in along its planned line (from one part size outside the planned
+    contact, along the planned normal), and touches where that line first enters the part
+    (a finger that meets nothing misses: not force-closure); then every contact slips along
+    the outline by a normal arc length of standard deviation ``slip`` (the point and its
+    normal then follow the outline, around corners too), its normal is then rotated by a
+    normal angle of standard
     deviation ``normal`` degrees, and the friction coefficient is drawn about ``mu``
     (``mu_dist`` normal or uniform, standard deviation ``mu_sigma``, truncated at 0). Every
     sample is decided by the exact kernel.
@@ -580,6 +586,9 @@ def closure_probability(
     width : float, optional
         Stop early, in batches of 1,000, once the 95 % interval is narrower than this.
     rng : int or numpy.random.Generator, optional
+    pose : (3,) float, optional
+        Standard deviations of the part's pose error: ``x``, ``y`` (shape units) and the
+        rotation in degrees.
 
     Returns
     -------
@@ -590,7 +599,7 @@ def closure_probability(
     -----
     With friction noise alone the probability is exactly ``1 - F(min_friction)``
     (:func:`planargrasp.closure.friction_probability`); a run of this function agrees with it
-    within its interval (tested). Part pose error is not modelled.
+    within its interval (tested).
 
     Examples
     --------
@@ -619,6 +628,16 @@ def closure_probability(
         raise InputError(f"samples: expected a positive integer, got {samples!r}")
     if width is not None and not (math.isfinite(width) and 0 < width <= 1):
         raise InputError(f"width: expected an interval width in (0, 1], got {width!r}")
+    if pose is not None:
+        try:
+            pose = tuple(float(v) for v in pose)
+        except (TypeError, ValueError):
+            raise InputError(f"pose: expected three standard deviations, got {pose!r}") from None
+        if len(pose) != 3:
+            raise InputError(f"pose: expected three standard deviations (x, y, deg), got {pose!r}")
+        pose = tuple(_sigma("pose", v) for v in pose)
+        if not any(pose):
+            pose = None
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     g, m = p.shape[:2]
     ring, s0 = boundary_position(shape, p.reshape(-1, 2))
@@ -630,9 +649,13 @@ def closure_probability(
     live = np.arange(g)
     while live.size:
         k = int(min(step, samples - drawn[live].max()))
-        s = s0[live, None, :] + (gen.normal(0.0, slip, (live.size, k, m)) if slip else 0.0)
-        s = np.broadcast_to(s, (live.size, k, m))
-        rr = np.broadcast_to(ring[live, None, :], s.shape)
+        s = np.broadcast_to(s0[live, None, :], (live.size, k, m)).copy()
+        rr = np.broadcast_to(ring[live, None, :], s.shape).copy()
+        missed = np.zeros((live.size, k), dtype=bool)
+        if pose is not None:
+            rr, s, missed = _pose_contacts(shape, outline, p[live], pose, k, gen)
+        if slip:
+            s = s + gen.normal(0.0, slip, s.shape)
         pts = np.empty(s.shape + (2,))
         nrm = np.empty(s.shape + (2,))
         for r in np.unique(rr):
@@ -645,7 +668,7 @@ def closure_probability(
                             sn * nrm[..., 0] + c * nrm[..., 1]], -1)  # fmt: skip
         mus = _sample_mu(gen, mu, mu_sigma, mu_dist, (live.size, k))
         fc = closure.force_closure(pts.reshape(-1, m, 2), nrm.reshape(-1, m, 2), mus.ravel())
-        hits[live] += fc.reshape(live.size, k).sum(1)
+        hits[live] += (fc.reshape(live.size, k) & ~missed).sum(1)
         drawn[live] += k
         lo, hi = wilson(hits[live], drawn[live])
         done = drawn[live] >= samples
@@ -654,8 +677,68 @@ def closure_probability(
         live = live[~done]
     low, high = wilson(hits, drawn)
     model = {"slip": slip, "normal_deg": normal, "mu": mu, "mu_sigma": mu_sigma,
-             "mu_dist": mu_dist}  # fmt: skip
+             "mu_dist": mu_dist, "pose": None if pose is None else list(pose)}  # fmt: skip
     return Probability(value=hits / drawn, low=low, high=high, samples=drawn, model=model)
+
+
+def _pose_contacts(shape, outline, points, pose, k, gen):
+    """Where fingers coming in along their planned lines touch a displaced part.
+
+    ``points (G, m, 2)`` planned contacts; returns ring ``(G, k, m)``, arc length
+    ``(G, k, m)`` and ``missed (G, k)`` (some finger met nothing).
+    """
+    g, m = points.shape[:2]
+    sx, sy, sth = pose
+    c = shape.centroid
+    dx = gen.normal(0.0, sx, (g, k)) if sx else np.zeros((g, k))
+    dy = gen.normal(0.0, sy, (g, k)) if sy else np.zeros((g, k))
+    th = np.radians(gen.normal(0.0, sth, (g, k))) if sth else np.zeros((g, k))
+    ring0, s0 = boundary_position(shape, points.reshape(-1, 2))
+    _, _, n0 = zip(*(outline.locate(int(r), s) for r, s in zip(ring0, s0, strict=True)),
+                   strict=True)  # fmt: skip
+    n0 = np.array(n0).reshape(g, m, 2)
+    start = points - shape.size * n0  # world frame, well outside the planned part
+    # into the displaced part's frame: x_part = R(-th) (x_world - c - d) + c
+    cos, sin = np.cos(th)[..., None], np.sin(th)[..., None]
+    o = start[:, None] - c - np.stack([dx, dy], -1)[:, :, None, :]
+    o = np.stack([cos * o[..., 0] + sin * o[..., 1], -sin * o[..., 0] + cos * o[..., 1]], -1) + c
+    dr = np.broadcast_to(n0[:, None], o.shape)
+    dr = np.stack([cos * dr[..., 0] + sin * dr[..., 1], -sin * dr[..., 0] + cos * dr[..., 1]], -1)
+    # first edge each ray enters the material through (inward normal against the ray)
+    rings = outline.rings
+    best_t = np.full(o.shape[:-1], np.inf)
+    best_r = np.zeros(o.shape[:-1], dtype=np.int64)
+    best_s = np.zeros(o.shape[:-1])
+    flat_o = o.reshape(-1, 2)
+    flat_d = dr.reshape(-1, 2)
+    for r, xy in enumerate(rings):
+        a, b = xy[:-1], xy[1:]
+        e = b - a
+        nrm = np.stack([-e[:, 1], e[:, 0]], 1)
+        cum = outline.cum[r]
+        for lo in range(0, len(flat_o), 2048):
+            oo, dd = flat_o[lo : lo + 2048, None, :], flat_d[lo : lo + 2048, None, :]
+            den = dd[..., 0] * e[None, :, 1] - dd[..., 1] * e[None, :, 0]
+            w = a[None] - oo
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / den
+                u = (w[..., 0] * dd[..., 1] - w[..., 1] * dd[..., 0]) / den
+            entering = (dd[..., 0] * nrm[None, :, 0] + dd[..., 1] * nrm[None, :, 1]) > 0
+            ok = entering & (t >= 0) & (u >= 0) & (u <= 1) & np.isfinite(t)
+            t = np.where(ok, t, np.inf)
+            j = t.argmin(1)
+            tj = t[np.arange(len(j)), j]
+            uj = u[np.arange(len(j)), j]
+            sl = slice(lo, lo + len(j))
+            view_t = best_t.reshape(-1)[sl]
+            better = tj < view_t
+            best_t.reshape(-1)[sl] = np.where(better, tj, view_t)
+            best_r.reshape(-1)[sl] = np.where(better, r, best_r.reshape(-1)[sl])
+            arc = cum[j] + np.clip(uj, 0, 1) * (cum[j + 1] - cum[j])
+            best_s.reshape(-1)[sl] = np.where(better, arc, best_s.reshape(-1)[sl])
+    missed = ~np.isfinite(best_t).reshape(g, k, m)
+    best_s = np.where(missed, 0.0, best_s)
+    return best_r, best_s, missed.any(-1)
 
 
 def slip_lower_bound(regions: Regions, s0, slip: float, ring_length) -> float:
