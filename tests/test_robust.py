@@ -176,16 +176,23 @@ def test_friction_only_probability_matches_the_closed_form():
     res = pg.plan(bundled("star.wkt"), fingers=3, count=40, top=5)
     g = res.grasps
     mu, sigma = 0.3, 0.15
-    prob = closure_probability(res.shape, g.points, mu, mu_sigma=sigma, samples=20_000, rng=1)
     exact = friction_probability(min_friction(g.points, g.normals), mu, sigma)
+    given = closure_probability(res.shape, g.points, mu, mu_sigma=sigma)
+    np.testing.assert_allclose(given.value, exact, rtol=1e-12)  # the closed form, no sampling
+    assert (given.samples == 0).all() and given.model["exact"]
+    # sampling the same model agrees (a tiny slip forces the Monte Carlo path)
+    prob = closure_probability(res.shape, g.points, mu, mu_sigma=sigma, slip=1e-12,
+                               samples=20_000, rng=1)  # fmt: skip
     assert ((prob.low <= exact) & (exact <= prob.high)).all(), (prob.value, exact)
     # uniform friction: 1 - F(min_friction) for the truncated uniform law
     prob_u = closure_probability(res.shape, g.points, mu, mu_sigma=sigma, mu_dist="uniform",
-                                 samples=20_000, rng=2)  # fmt: skip
+                                 slip=1e-12, samples=20_000, rng=2)  # fmt: skip
     half = sigma * np.sqrt(3)
     lo, hi = max(0.0, mu - half), mu + half
     want = np.clip((hi - min_friction(g.points, g.normals)) / (hi - lo), 0, 1)
     assert ((prob_u.low <= want) & (want <= prob_u.high)).all()
+    exact_u = closure_probability(res.shape, g.points, mu, mu_sigma=sigma, mu_dist="uniform")
+    np.testing.assert_allclose(exact_u.value, want, rtol=1e-12)
     assert norm.cdf(0) == 0.5  # (scipy is there for the closed forms)
 
 
@@ -208,10 +215,12 @@ def test_probability_facts_and_bad_input():
     from planargrasp.robust import closure_probability
 
     g = [[0, -1], [0, 1]]
-    p, lo, hi = closure_probability(SQUARE, g, 0.5, samples=50, rng=0)  # no noise
-    assert p == 1.0 and hi == 1.0
+    p, lo, hi = closure_probability(SQUARE, g, 0.5, samples=50, rng=0)  # no noise: exact
+    assert p == lo == hi == 1.0
     adj = [[0, -1], [1, 0]]  # adjacent mid-edges: closed iff mu > 1
     assert closure_probability(SQUARE, adj, 0.5, samples=50, rng=0).value[0] == 0.0
+    assert closure_probability(SQUARE, adj, 1.0).value[0] == 0.0  # marginal at mu = 1
+    assert closure_probability(SQUARE, adj, 1.0 + 1e-9).value[0] == 1.0
     # adaptive: stops once the interval is narrow enough
     prob = closure_probability(SQUARE, g, 0.5, slip=0.4, normal=5.0, samples=100_000,
                                width=0.05, rng=4)  # fmt: skip
@@ -255,8 +264,8 @@ def test_pose_error_moves_the_contacts_along_the_finger_lines():
     from planargrasp.robust import closure_probability
 
     g = [[0, -1], [0, 1]]  # antipodal mid-edges of [-1, 1]^2, mu = 0.5
-    none = closure_probability(SQUARE, g, 0.5, samples=500, rng=0)
-    zero = closure_probability(SQUARE, g, 0.5, samples=500, rng=0, pose=(0, 0, 0))
+    none = closure_probability(SQUARE, g, 0.5, samples=500, rng=0, slip=1e-12)
+    zero = closure_probability(SQUARE, g, 0.5, samples=500, rng=0, slip=1e-12, pose=(0, 0, 0))
     assert none.value[0] == zero.value[0] == 1.0
     # a shift along the fingers' line changes nothing; a rotation tilts the contact normals
     along = closure_probability(SQUARE, g, 0.5, samples=2000, rng=1, pose=(0, 0.3, 0))

@@ -597,9 +597,10 @@ def closure_probability(
 
     Notes
     -----
-    With friction noise alone the probability is exactly ``1 - F(min_friction)``
-    (:func:`planargrasp.closure.friction_probability`); a run of this function agrees with it
-    within its interval (tested).
+    With friction noise alone (or no noise) the probability is exactly ``1 - F(min_friction)``
+    (:func:`planargrasp.closure.friction_probability` for the normal law, the uniform one
+    likewise), and that is what is returned, with an interval of width 0 and ``samples`` 0;
+    sampling that model agrees with it within its interval (tested).
 
     Examples
     --------
@@ -640,6 +641,8 @@ def closure_probability(
             pose = None
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     g, m = p.shape[:2]
+    if not slip and not normal and pose is None:
+        return _friction_only(shape, p, mu, mu_sigma, mu_dist)
     ring, s0 = boundary_position(shape, p.reshape(-1, 2))
     ring, s0 = ring.reshape(g, m), s0.reshape(g, m)
     outline = _Outline(shape, 180.0, 0.0)
@@ -679,6 +682,37 @@ def closure_probability(
     model = {"slip": slip, "normal_deg": normal, "mu": mu, "mu_sigma": mu_sigma,
              "mu_dist": mu_dist, "pose": None if pose is None else list(pose)}  # fmt: skip
     return Probability(value=hits / drawn, low=low, high=high, samples=drawn, model=model)
+
+
+def _friction_only(shape, points, mu, mu_sigma, mu_dist):
+    """Return the exact probability of closure when only the friction is uncertain."""
+    g, m = points.shape[:2]
+    ring, s0 = boundary_position(shape, points.reshape(-1, 2))
+    outline = _Outline(shape, 180.0, 0.0)
+    nrm = np.empty((g * m, 2))
+    pts = np.empty((g * m, 2))
+    for r in np.unique(ring):
+        sel = ring == r
+        _, pts[sel], nrm[sel] = outline.locate(int(r), s0[sel])
+    if mu_sigma == 0:  # no noise at all: the exact verdict
+        value = closure.force_closure(pts.reshape(g, m, 2), nrm.reshape(g, m, 2), mu)
+        value = value.astype(float)
+        least = None
+    else:
+        least = closure.min_friction(pts.reshape(g, m, 2), nrm.reshape(g, m, 2))
+    if least is None:
+        pass
+    elif mu_dist == "normal":
+        value = closure.friction_probability(least, mu, mu_sigma)
+    else:
+        half = mu_sigma * math.sqrt(3.0)
+        lo, hi = max(0.0, mu - half), mu + half
+        value = np.clip((hi - least) / (hi - lo), 0.0, 1.0)
+    value = np.asarray(value, dtype=float)
+    model = {"slip": 0.0, "normal_deg": 0.0, "mu": mu, "mu_sigma": mu_sigma,
+             "mu_dist": mu_dist, "pose": None, "exact": True}  # fmt: skip
+    return Probability(value=value, low=value.copy(), high=value.copy(),
+                       samples=np.zeros(g, dtype=np.int64), model=model)  # fmt: skip
 
 
 def _pose_contacts(shape, outline, points, pose, k, gen):
