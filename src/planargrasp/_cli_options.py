@@ -304,12 +304,7 @@ def _gripper_of(args):
             raise InputError(f"{flags}: fingertip options do not apply to --gripper jaw")
         if "max_opening" not in jaw:
             raise InputError("--gripper jaw: needs --max-opening W")
-        try:
-            return ParallelJaw(**jaw)
-        except InputError as exc:
-            name, sep, rest = str(exc).partition(": ")
-            flag = JAW_FLAGS.get(name.removeprefix("gripper."))
-            raise InputError(f"{flag}: {rest}" if flag and sep else str(exc)) from None
+        return _built(ParallelJaw, jaw, JAW_FLAGS)
     if path is not None and jaw:
         flags = ", ".join(JAW_FLAGS[k] for k in jaw)
         raise InputError(f"--gripper: give the gripper as a file or by {flags}, not both")
@@ -323,11 +318,16 @@ def _gripper_of(args):
     if "radius" not in given:
         flags = ", ".join(GRIPPER_FLAGS[k] for k in given)
         raise InputError(f"{flags}: needs --finger-radius (or --gripper FILE.json)")
+    return _built(Fingertips, given, GRIPPER_FLAGS)
+
+
+def _built(kind, values, flags):
+    """Build a gripper from flag values; an error names the flag, not the field."""
     try:
-        return Fingertips(**given)
+        return kind(**values)
     except InputError as exc:
         name, sep, rest = str(exc).partition(": ")
-        flag = GRIPPER_FLAGS.get(name.removeprefix("gripper."))
+        flag = flags.get(name.removeprefix("gripper."))
         raise InputError(f"{flag}: {rest}" if flag and sep else str(exc)) from None
 
 
