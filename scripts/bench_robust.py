@@ -7,7 +7,8 @@ For each part, ``plan`` (64 contacts, 3 fingers, top 20) and then ``contact_regi
 of its grasps; printed next to the plan's own time (the baseline of the same run) and with a
 dense-sampling check of every region (placements drawn uniformly inside it, each decided by
 the exact kernel: the count of failures must be 0). Then ``closure_probability`` with 10,000
-samples for the same 20 grasps (slip 0.5 % of the size, normals 2 degrees, mu sigma 0.05).
+samples for the same 20 grasps (slip 0.5 % of the size, normals 2 degrees, mu sigma 0.05),
+and the pose-error model once (part shifts of 0.5 % of the size and 2 degrees).
 """
 
 from __future__ import annotations
@@ -55,5 +56,18 @@ def main():
               flush=True)  # fmt: skip
 
 
+def pose_model():
+    """The pose-error model on the gear's top 20 grasps (ray casting in numpy)."""
+    res = pg.plan(ROOT / "shapes" / "gear.svg", fingers=3, count=64, top=20)
+    t = time.perf_counter()
+    prob = closure_probability(res.shape, res.grasps.points, res.params.mu,
+                               pose=(0.005 * res.shape.size,) * 2 + (2.0,), samples=10_000,
+                               rng=0)  # fmt: skip
+    print(f"\npose error (x, y 0.5 % of the size, 2 deg), 10,000 samples of 20 gear grasps: "
+          f"{time.perf_counter() - t:.2f} s, PFC {prob.value.min():.3f} .. "
+          f"{prob.value.max():.3f}")  # fmt: skip
+
+
 if __name__ == "__main__":
     main()
+    pose_model()
