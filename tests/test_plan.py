@@ -318,7 +318,7 @@ def test_near_marginal_float_grasps_never_flip_with_the_frame():
     assert all((v == verdicts[0]).all() for v in verdicts)
     eps = closure.epsilon(p, n, mu, center=shape.centroid, torque_scale=shape.radius)
     assert ((eps > 0) == verdicts[0]).all()
-    near = np.flatnonzero((eps < 1e-9) | ~verdicts[0])[:: 97]
+    near = np.flatnonzero((eps < 1e-9) | ~verdicts[0])[::97]
     for q in near[:40]:
         assert fc_fraction(p[q].tolist(), n[q].tolist(), mu) == bool(verdicts[0][q])
     exact = plan(shape, fingers=4, mu=mu, count=24, top=5)
@@ -383,3 +383,40 @@ def test_plane_diversity_keeps_grasps_apart_in_the_plane():
     plain = plan(bundled("star.wkt"), count=40, top=5)
     assert result.grasps.epsilon[0] == plain.grasps.epsilon[0]  # the best is always kept
     assert not np.array_equal(result.grasps.indices, plain.grasps.indices)
+
+
+def test_time_limit_and_ctrl_c_give_the_best_so_far(monkeypatch, capsys):
+    import importlib
+
+    from helpers import run_cli
+
+    from planargrasp.errors import SearchInterrupted
+
+    plan_module = importlib.import_module("planargrasp.plan")  # the module, not the function
+
+    part = bundled("ellipse.geojson")
+    res = plan(part, fingers=3, count=60, chunk=1000, time_limit=1e-9)
+    assert res.stats.partial and res.stats.candidates == 1000  # one block, then it stopped
+    assert res.stats.notes[0].startswith("partial: stopped by time_limit")
+    full = plan(part, fingers=3, count=60)
+    assert not full.stats.partial and full.stats.candidates == 34_220
+    with pytest.raises(InputError, match="time_limit"):
+        plan(part, time_limit=float("nan"))
+    real, calls = plan_module._search_block, []
+
+    def interrupting(*args):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*args)
+
+    monkeypatch.setattr(plan_module, "_search_block", interrupting)
+    with pytest.raises(SearchInterrupted) as info:
+        plan(part, fingers=3, count=60, chunk=1000)
+    got = info.value.plan
+    assert got.stats.partial and got.stats.candidates == 2000 and len(got.grasps)
+    assert "Ctrl-C" in got.stats.notes[0]
+    calls.clear()
+    assert run_cli(["plan", part, "--count", "100", "--top", "2"]) == 130  # 3 blocks
+    err = capsys.readouterr()
+    assert "partial: stopped by Ctrl-C" in err.out and "interrupted" in err.err

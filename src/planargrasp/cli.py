@@ -226,7 +226,7 @@ def _cmd_plan(args):
     plot = None if args.plot is None else options.figure_path(args.plot)
     if "-" in (args.json, args.csv) and args.json == args.csv:
         raise InputError("--json -, --csv -: only one of them can go to stdout")
-    results = _run_plan(args)
+    results = _run_plan(args, time_limit=args.time_limit)
     to_stdout = "-" in (args.json, args.csv)
     out = sys.stderr if to_stdout else None
     for k, result in enumerate(results):
@@ -257,6 +257,15 @@ def _cmd_plan(args):
             save_figure(ax, where)
             print(f"wrote {where}", file=out)
     return 0
+
+
+def _plan_interrupted(args, exc=None):
+    """On Ctrl-C: print the best grasps found so far (the table), say how far it got."""
+    plan = getattr(exc, "plan", None)
+    if plan is None:
+        return "nothing was written"
+    print_plan(plan, file=sys.stderr if "-" in (args.json, args.csv) else None)
+    return "the table above is the best of the contact sets tested; nothing was written"
 
 
 def _cmd_report(args):
@@ -318,7 +327,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pp.add_argument("--csv", metavar="OUT.csv", help="write the top grasps as CSV (- for stdout)")
     pp.add_argument("--plot", metavar="OUT.png", help="draw the best grasp (.png, .svg, .pdf)")
-    pp.set_defaults(func=_cmd_plan)
+    pp.add_argument(
+        "--time-limit",
+        type=float,
+        metavar="SECONDS",
+        help="stop testing contact sets after this long and give the best of those tested, "
+        "marked partial (Ctrl-C does the same, then exits 130)",
+    )
+    pp.set_defaults(func=_cmd_plan, on_interrupt=_plan_interrupted)
 
     rp = _shape_command(
         sub,
@@ -377,9 +393,12 @@ def _run(args) -> int:
         where = exc.filename or getattr(args, "shape", None) or "planargrasp"
         print(f"planargrasp: error: {where}: {exc.strerror or exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         hint = getattr(args, "on_interrupt", None)
-        print(f"planargrasp: interrupted{'; ' + hint(args) if hint else ''}", file=sys.stderr)
+        said = None
+        if hint is not None:
+            said = hint(args, exc) if hint is _plan_interrupted else hint(args)
+        print(f"planargrasp: interrupted{'; ' + said if said else ''}", file=sys.stderr)
         return 130
 
 

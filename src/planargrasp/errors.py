@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 __all__ = [
+    "SearchInterrupted",
     "PlanarGraspError",
     "InputError",
     "ShapeLoadError",
@@ -73,6 +74,18 @@ class SchemaVersionError(DatabaseError):
 
 class BuildError(DatabaseError):
     """A build finished but some parts failed (their errors are recorded in the database)."""
+
+
+class SearchInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a grasp search: ``plan`` holds the best grasps found so far.
+
+    A ``KeyboardInterrupt``, so code that does not expect it still stops; ``plan.stats.partial``
+    is True and its notes say how much was searched.
+    """
+
+    def __init__(self, plan):
+        super().__init__("grasp search interrupted")
+        self.plan = plan
 
 
 class PlanarGraspWarning(UserWarning):

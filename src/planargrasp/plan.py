@@ -15,7 +15,7 @@ import shapely
 from planargrasp import candidates, closure, ranking
 from planargrasp._arrays import readonly
 from planargrasp.contacts import Contacts, corner_contacts, join_contacts, sample_contacts
-from planargrasp.errors import InputError
+from planargrasp.errors import InputError, SearchInterrupted
 from planargrasp.gripper import ParallelJaw, body_clear, spread_ok, tip_centers, touchable
 from planargrasp.jaw import boundary_edges, jaw_candidates, jaw_sweep_clear
 from planargrasp.params import PlanParams
@@ -33,6 +33,7 @@ def plan(
     chunk: int = 65536,
     progress: bool | None = False,
     distribution: int = 0,
+    time_limit: float | None = None,
     **options,
 ) -> Plan:
     """Find the best force-closure grasps of a part.
@@ -55,6 +56,11 @@ def plan(
     distribution : int, default 0
         Also keep a seeded uniform sample of at most this many force-closure grasps with
         their least friction (:attr:`Plan.distribution`, for the report's histograms).
+    time_limit : float, optional
+        Stop testing contact sets after this many seconds and return the best grasps of the
+        sets tested, with ``stats.partial`` True and a note saying how far it got. Ctrl-C
+        (``KeyboardInterrupt``) does the same but raises
+        :class:`~planargrasp.errors.SearchInterrupted`, whose ``plan`` holds that result.
     **options
         Any field of :class:`~planargrasp.params.PlanParams`: ``fingers``, ``mu``,
         ``count``, ``spacing``, ``top``, ``rank_by``, ``method``, ``min_separation``,
@@ -101,6 +107,11 @@ def plan(
     if options:
         params = params.replace(**options)
     chunk = _positive(chunk, "chunk")
+    if time_limit is not None and not (
+        isinstance(time_limit, int | float) and not isinstance(time_limit, bool)
+        and math.isfinite(time_limit) and time_limit > 0
+    ):  # fmt: skip
+        raise InputError(f"time_limit: expected a finite number of seconds > 0, got {time_limit!r}")
     distribution = _positive(distribution, "distribution", zero=True)
     p = params
 
@@ -156,6 +167,7 @@ def plan(
         used = usable
         blocks = candidates.iter_combinations(n_use, p.fingers, chunk=chunk)
         considered = total
+    total_planned = considered
     need = closure.prepare_bytes(len(used))
     if need > closure.PREPARE_MEMORY_LIMIT:
         raise InputError(
@@ -169,29 +181,25 @@ def plan(
     table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho, validate=False)
 
     found_idx, found_eps = [], []
-    separated_out = gripper_out = 0
+    counts = [0, 0]  # contact sets removed by min_separation, by the gripper's spread
     tips = None if p.gripper is None else tip_centers(points, normals, p.gripper.radius)
     bar = _progress(progress, considered)
-    for block in blocks:
-        idx = block
-        if p.min_separation > 0:
-            keep = candidates.separated(points, idx, p.min_separation)
-            separated_out += int(len(idx) - keep.sum())
-            idx = idx[keep]
-        if tips is not None:
-            keep = spread_ok(tips[idx], p.gripper)
-            gripper_out += int(len(idx) - keep.sum())
-            idx = idx[keep]
-        fc = closure.force_closure_indices(table, idx, method=p.method)
-        idx = idx[fc]
-        found_idx.append(idx)
-        found_eps.append(
-            closure.epsilon_indices(table, idx, norm="l1", verdicts=_known(p.method, len(idx)))
-        )
-        if bar is not None:
-            bar.update(len(block))
+    tested, stopped, interrupted = 0, None, False
+    try:
+        for block in blocks:
+            tested += _search_block(block, p, points, table, tips, found_idx, found_eps, counts)
+            if bar is not None:
+                bar.update(len(block))
+            if time_limit is not None and time.perf_counter() - t0 > time_limit:
+                stopped = f"time_limit {time_limit:g} s"
+                break
+    except KeyboardInterrupt:
+        interrupted, stopped = True, "Ctrl-C"
     if bar is not None:
         bar.close()
+    separated_out, gripper_out = counts
+    if stopped is not None:
+        considered = tested
 
     fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, p.fingers), np.int32)
     fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
@@ -256,6 +264,9 @@ def plan(
     fc_idx = used[fc_idx]  # back to the indices of `contacts`
     notes = _notes(p, shape, contacts, usable, considered, separated_out, len(fc_idx), generator,
                    dropped, gripper_out)  # fmt: skip
+    if stopped is not None:
+        notes = (f"partial: stopped by {stopped} after {tested:,} of {total_planned:,} contact "
+                 f"sets; the grasps are the best of those", *notes)  # fmt: skip
     stats = SearchStats(
         candidates=int(considered),
         total_sets=int(total),
@@ -268,8 +279,9 @@ def plan(
         seconds=time.perf_counter() - t0,
         notes=notes,
         gripper_out=int(gripper_out),
+        partial=stopped is not None,
     )
-    return Plan(
+    result = Plan(
         contacts=contacts,
         grasps=grasps,
         params=p,
@@ -283,6 +295,9 @@ def plan(
         distribution=_distribution(contacts, fc_idx, fc_eps, full_minf, distribution, p.seed),
         usable=None if mask.all() else mask,
     )
+    if interrupted:
+        raise SearchInterrupted(result)
+    return result
 
 
 def _regions(shape, p, points, normals, *, symmetric=False):
@@ -499,6 +514,30 @@ def _distinct(fn, points, normals, *args, **kwargs):
                 out = np.empty(k, dtype=np.asarray(got).dtype)
             out[sel] = got
     return np.zeros(k) if out is None else out
+
+
+def _search_block(block, p, points, table, tips, found_idx, found_eps, counts):
+    """Test one block of contact sets: keep the force-closure ones and their epsilon.
+
+    Returns the number of sets in the block; ``counts`` gathers the sets removed by
+    ``min_separation`` and by the gripper's spread.
+    """
+    idx = block
+    if p.min_separation > 0:
+        keep = candidates.separated(points, idx, p.min_separation)
+        counts[0] += int(len(idx) - keep.sum())
+        idx = idx[keep]
+    if tips is not None:
+        keep = spread_ok(tips[idx], p.gripper)
+        counts[1] += int(len(idx) - keep.sum())
+        idx = idx[keep]
+    fc = closure.force_closure_indices(table, idx, method=p.method)
+    idx = idx[fc]
+    eps = closure.epsilon_indices(table, idx, norm="l1", verdicts=_known(p.method, len(idx)))
+    # appended together, so an interruption between blocks leaves the two lists aligned
+    found_idx.append(idx)
+    found_eps.append(eps)
+    return len(block)
 
 
 def _usable(p, shape, contacts):

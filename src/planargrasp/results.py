@@ -162,6 +162,9 @@ class SearchStats:
         the work, and why no grasp was found when none was.
     gripper_out : int
         Sets removed because the gripper's fingertips would overlap or exceed its span.
+    partial : bool
+        The search stopped early (``time_limit``, or Ctrl-C): ``candidates`` counts the sets
+        tested, and the grasps are the best of those.
     """
 
     candidates: int
@@ -175,6 +178,7 @@ class SearchStats:
     seconds: float
     notes: tuple[str, ...] = ()
     gripper_out: int = 0
+    partial: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "notes", tuple(str(n) for n in self.notes))
