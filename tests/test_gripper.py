@@ -413,3 +413,25 @@ def test_regions_stay_where_the_fingertip_can_touch():
         assert touchable(shape.geometry, p.reshape(-1, 2), n.reshape(-1, 2), r,
                          size=shape.size).all()  # fmt: skip
         assert force_closure(p, n, res.params.mu).all()
+
+
+def test_regions_with_check_access_keep_the_finger_body_clear():
+    from planargrasp.robust import _Outline, boundary_point
+
+    shape = pg.load(bundled("gear.svg"))
+    res = pg.plan(shape, fingers=3, top=4, gripper=Fingertips(2.0), check_access=True,
+                  regions=True)  # fmt: skip
+    out = _Outline(shape, 180.0, 0.0)
+    length = 0.1 * shape.size
+    rng = np.random.default_rng(5)
+    for k in range(len(res.grasps)):
+        lo, hi = res.grasps.regions[k].T
+        ring = res.contacts.ring[res.grasps.indices[k]]
+        span = np.mod(hi - lo, out.length[ring])
+        s = lo + rng.uniform(0, 1, (500, 3)) * span
+        p, n = boundary_point(shape, np.broadcast_to(ring, s.shape), s)
+        rolled = lo == hi
+        p[:, rolled] = res.grasps.points[k, rolled]
+        n[:, rolled] = res.grasps.normals[k, rolled]
+        assert body_clear(shape.geometry, p.reshape(-1, 2), n.reshape(-1, 2), 2.0, length,
+                          size=shape.size).all()  # fmt: skip

@@ -353,7 +353,7 @@ def spread_ok(centers, gripper: Fingertips) -> np.ndarray:
     return ok
 
 
-def free_arcs(shape, radius: float) -> list[np.ndarray]:
+def free_arcs(shape, radius: float, approach: float | None = None) -> list[np.ndarray]:
     """Where along the outline a fingertip of ``radius`` can touch: arc-length intervals.
 
     For each ring (numbered as :class:`~planargrasp.Contacts` rings), the ``(k, 2)`` sorted
@@ -363,6 +363,8 @@ def free_arcs(shape, radius: float) -> list[np.ndarray]:
     1-Lipschitz, so samples ``h`` apart that keep a distance of at least
     ``r - tol + h / 2`` (``tol`` the touch tolerance, ``h = tol / 4``) prove every point
     between them. An arc at the limit may be left out, never an untouchable one put in.
+    With ``approach`` the finger's body must also be clear (:func:`body_clear`: its capsule
+    moves with the centre, so the same argument holds).
 
     Examples
     --------
@@ -389,6 +391,9 @@ def free_arcs(shape, radius: float) -> list[np.ndarray]:
             t = np.linspace(0.0, 1.0, k + 1)
             c = xy[e] + t[:, None] * d[e] - radius * n[e]
             dist = shapely.distance(shapely.points(c), shape.geometry)
+            if approach:
+                body = shapely.linestrings(np.stack([c, c - approach * n[e]], 1))
+                dist = np.minimum(dist, shapely.distance(body, shape.geometry))
             good = dist >= radius - tol + 0.5 * ln[e] / k
             s = cum[e] + t * ln[e]
             # runs of consecutive good samples on this edge

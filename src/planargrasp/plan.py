@@ -308,7 +308,12 @@ def _regions(shape, p, points, normals, *, symmetric=False):
     from planargrasp.gripper import Fingertips, free_arcs
     from planargrasp.robust import contact_regions
 
-    free = free_arcs(shape, p.gripper.radius) if isinstance(p.gripper, Fingertips) else None
+    free = None
+    if isinstance(p.gripper, Fingertips):
+        reach = None
+        if p.check_access:
+            reach = 0.1 * shape.size if p.approach_length is None else p.approach_length
+        free = free_arcs(shape, p.gripper.radius, reach)
     return [
         contact_regions(
             shape,
