@@ -420,3 +420,15 @@ def test_time_limit_and_ctrl_c_give_the_best_so_far(monkeypatch, capsys):
     assert run_cli(["plan", part, "--count", "100", "--top", "2"]) == 130  # 3 blocks
     err = capsys.readouterr()
     assert "partial: stopped by Ctrl-C" in err.out and "interrupted" in err.err
+
+
+def test_progress_eta_uses_the_whole_run_rate():
+    import importlib
+
+    plan_module = importlib.import_module("planargrasp.plan")
+    bar = plan_module._progress(True, 10)
+    try:
+        assert bar.smoothing == 0 and bar.desc.startswith("search")
+    finally:
+        bar.close()
+    assert plan_module._progress(False, 10) is None

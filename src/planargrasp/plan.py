@@ -848,14 +848,21 @@ def reachable(shape: Shape, contacts: Contacts, length: float) -> np.ndarray:
 
 
 def _progress(progress, total):
+    """Return the search's progress bar (or None).
+
+    Its ETA uses the rate over the whole run (``smoothing=0``), which the chunked search keeps
+    steady, rather than the last few updates.
+    """
     if progress is False:
         return None
     from tqdm import tqdm
 
     return tqdm(
         total=total,
+        desc="search",
         unit="sets",
         unit_scale=True,
+        smoothing=0,
         disable=None if progress is None else not progress,
         leave=False,
     )
