@@ -192,6 +192,12 @@ def adversarial(rng, m):
     return pts, nrm, mu
 
 
+def stacked(cases):
+    """One batch ``points (K, m, 2), normals (K, m, 2), mu (K,)`` of grasp cases."""
+    return (np.stack([c[0] for c in cases]), np.stack([c[1] for c in cases]),
+            np.array([c[2] for c in cases]))  # fmt: skip
+
+
 @pytest.mark.parametrize("m", [2, 3, 4])
 def test_adversarial_grasps_match_the_rational_reference(m):
     rng = np.random.default_rng(1500 + m)
@@ -213,9 +219,7 @@ def test_adversarial_grasps_match_the_rational_reference(m):
 def test_batch_with_many_grasps_matches_per_grasp_reference():
     rng = np.random.default_rng(7)
     cases = [adversarial(rng, 3) for _ in range(200)]
-    p = np.stack([c[0] for c in cases])
-    n = np.stack([c[1] for c in cases])
-    mu = np.array([c[2] for c in cases])
+    p, n, mu = stacked(cases)
     got = force_closure(p, n, mu, chunk=37)
     want = [ref(*c) for c in cases]
     assert got.tolist() == want
@@ -310,10 +314,7 @@ def test_resists_matches_the_rational_reference():
 
 def test_verdicts_never_depend_on_center_or_torque_scale():
     rng = np.random.default_rng(5)
-    cases = [adversarial(rng, 3) for _ in range(300)]
-    p = np.stack([c[0] for c in cases])
-    n = np.stack([c[1] for c in cases])
-    mu = np.array([c[2] for c in cases])
+    p, n, mu = stacked([adversarial(rng, 3) for _ in range(300)])
     base = force_closure(p, n, mu)
     for c, rho in [((0.0, 0.0), 1.0), ((1e6, -1e6), 1e-3), ((3.3, 0.1), 1e4), ((-1e-9, 0), 7.0)]:
         assert (force_closure(p, n, mu, center=c, torque_scale=rho) == base).all()

@@ -385,9 +385,25 @@ def test_jaw_results_do_not_depend_on_where_the_outline_starts():
         np.testing.assert_allclose(got.grasps.jaw_center, ref.grasps.jaw_center, atol=1e-9)
 
 
+def region_samples(res, k, count, rng):
+    """Placements drawn uniformly inside grasp ``k``'s certified regions: ``(count, m, 2)``
+    points and normals; a fingertip rolled onto a corner (an empty interval) keeps its own."""
+    from planargrasp.robust import _Outline, boundary_point
+
+    lo, hi = res.grasps.regions[k].T
+    ring = res.contacts.ring[res.grasps.indices[k]]
+    span = np.mod(hi - lo, _Outline(res.shape, 180.0, 0.0).length[ring])
+    s = lo + rng.uniform(0, 1, (count, len(lo))) * span
+    p, n = boundary_point(res.shape, np.broadcast_to(ring, s.shape), s)
+    rolled = lo == hi
+    p[:, rolled] = res.grasps.points[k, rolled]
+    n[:, rolled] = res.grasps.normals[k, rolled]
+    return p, n
+
+
 def test_regions_stay_where_the_fingertip_can_touch():
     from planargrasp.gripper import free_arcs
-    from planargrasp.robust import _Outline, boundary_point
+    from planargrasp.robust import boundary_point
 
     shape = pg.load(bundled("gear.svg"))
     r = 3.0
@@ -400,38 +416,20 @@ def test_regions_stay_where_the_fingertip_can_touch():
         assert touchable(shape.geometry, p.reshape(-1, 2), n.reshape(-1, 2), r,
                          size=shape.size).all()  # fmt: skip
     res = pg.plan(shape, fingers=3, top=6, gripper=Fingertips(r), regions=True)
-    out = _Outline(shape, 180.0, 0.0)
     for k in range(len(res.grasps)):
-        lo, hi = res.grasps.regions[k].T
-        ring = res.contacts.ring[res.grasps.indices[k]]
-        span = np.mod(hi - lo, out.length[ring])
-        s = lo + rng.uniform(0, 1, (1000, 3)) * span
-        p, n = boundary_point(shape, np.broadcast_to(ring, s.shape), s)
-        rolled = lo == hi  # a fingertip rolled onto a corner keeps its own point and normal
-        p[:, rolled] = res.grasps.points[k, rolled]
-        n[:, rolled] = res.grasps.normals[k, rolled]
+        p, n = region_samples(res, k, 1000, rng)
         assert touchable(shape.geometry, p.reshape(-1, 2), n.reshape(-1, 2), r,
                          size=shape.size).all()  # fmt: skip
         assert force_closure(p, n, res.params.mu).all()
 
 
 def test_regions_with_check_access_keep_the_finger_body_clear():
-    from planargrasp.robust import _Outline, boundary_point
-
     shape = pg.load(bundled("gear.svg"))
     res = pg.plan(shape, fingers=3, top=4, gripper=Fingertips(2.0), check_access=True,
                   regions=True)  # fmt: skip
-    out = _Outline(shape, 180.0, 0.0)
     length = 0.1 * shape.size
     rng = np.random.default_rng(5)
     for k in range(len(res.grasps)):
-        lo, hi = res.grasps.regions[k].T
-        ring = res.contacts.ring[res.grasps.indices[k]]
-        span = np.mod(hi - lo, out.length[ring])
-        s = lo + rng.uniform(0, 1, (500, 3)) * span
-        p, n = boundary_point(shape, np.broadcast_to(ring, s.shape), s)
-        rolled = lo == hi
-        p[:, rolled] = res.grasps.points[k, rolled]
-        n[:, rolled] = res.grasps.normals[k, rolled]
+        p, n = region_samples(res, k, 500, rng)
         assert body_clear(shape.geometry, p.reshape(-1, 2), n.reshape(-1, 2), 2.0, length,
                           size=shape.size).all()  # fmt: skip
