@@ -468,7 +468,8 @@ def test_schema_1_database_is_read_without_writing(tmp_path):
     for key in ("indices", "points", "normals", "epsilon", "epsilon_linf", "min_friction"):
         assert [g[key] for g in got["grasps"]] == [g[key] for g in old["grasps"]], key
     assert got["contacts"] == old["contacts"] and got["center"] == old["center"]
-    new = {"notes": [], "gripper_out": 0, "partial": False}  # fields added since: defaults
+    new = {"notes": [], "gripper_out": 0, "partial": False, "tested": 0, "pruned": 0,
+           "scored": 0, "fc_counted": True, "workers": 1}  # fields added since: defaults
     assert got["stats"] == {**old["stats"], **new}
     assert got["planargrasp"] == "0.1.0"
     assert (info["parts"], info["results"], info["grasps"]) == (4, 12, 24)

@@ -7,6 +7,7 @@ from helpers import V010, bundled
 from reference import epsilon_hull, fc_lp
 
 import planargrasp as pg
+from planargrasp import search
 from planargrasp._records import MARGINS
 from planargrasp.errors import InputError, MultiplePartsError
 from planargrasp.plan import plan
@@ -249,7 +250,8 @@ def test_min_friction_ranking_matches_scoring_every_grasp(source, m, mu, top, di
     from planargrasp import closure, ranking
 
     result = plan(
-        source, fingers=m, mu=mu, count=36, top=top, rank_by="min_friction", diversity=diversity
+        source, fingers=m, mu=mu, count=36, top=top, rank_by="min_friction", diversity=diversity,
+        keep_all=True,
     )
     c, fc = result.contacts, result.fc_indices
     every = closure.min_friction(c.points[fc], c.normals[fc])
@@ -279,6 +281,7 @@ def test_epsilon_linf_ranking_matches_scoring_every_grasp(source, m, top, divers
         top=top,
         rank_by="epsilon_linf",
         diversity=diversity,
+        keep_all=True,
     )
     c, fc = result.contacts, result.fc_indices
     assert len(fc) > 1100  # more than the first pool: the bound is exercised
@@ -386,13 +389,10 @@ def test_plane_diversity_keeps_grasps_apart_in_the_plane():
 
 
 def test_time_limit_and_ctrl_c_give_the_best_so_far(monkeypatch, capsys):
-    import importlib
 
     from helpers import run_cli
 
     from planargrasp.errors import SearchInterrupted
-
-    plan_module = importlib.import_module("planargrasp.plan")  # the module, not the function
 
     part = bundled("ellipse.geojson")
     res = plan(part, fingers=3, count=60, chunk=1000, time_limit=1e-9)
@@ -402,19 +402,20 @@ def test_time_limit_and_ctrl_c_give_the_best_so_far(monkeypatch, capsys):
     assert not full.stats.partial and full.stats.candidates == 34_220
     with pytest.raises(InputError, match="time_limit"):
         plan(part, time_limit=float("nan"))
-    real, calls = plan_module._search_block, []
+    real, calls = search.Job._decide, []
 
-    def interrupting(*args):
+    def interrupting(*args, **kwargs):
         calls.append(1)
         if len(calls) == 3:
             raise KeyboardInterrupt
-        return real(*args)
+        return real(*args, **kwargs)
 
-    monkeypatch.setattr(plan_module, "_search_block", interrupting)
+    monkeypatch.setattr(search.Job, "_decide", interrupting)
     with pytest.raises(SearchInterrupted) as info:
         plan(part, fingers=3, count=60, chunk=1000)
     got = info.value.plan
-    assert got.stats.partial and got.stats.candidates == 2000 and len(got.grasps)
+    # the first contact's 1711 sets came in two blocks; the third block was interrupted
+    assert got.stats.partial and got.stats.candidates == 1711 and len(got.grasps)
     assert "Ctrl-C" in got.stats.notes[0]
     calls.clear()
     assert run_cli(["plan", part, "--count", "100", "--top", "2"]) == 130  # 3 blocks

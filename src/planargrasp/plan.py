@@ -7,19 +7,21 @@ The carriers it returns live in :mod:`planargrasp.results`, the parameters it ru
 from __future__ import annotations
 
 import math
+import os
+import sys
 import time
 
 import numpy as np
 import shapely
 
-from planargrasp import candidates, closure, ranking
+from planargrasp import candidates, closure, ranking, search
 from planargrasp._arrays import readonly
 from planargrasp.contacts import Contacts, corner_contacts, join_contacts, sample_contacts
 from planargrasp.errors import InputError, SearchInterrupted
 from planargrasp.gripper import ParallelJaw, body_clear, spread_ok, tip_centers, touchable
 from planargrasp.jaw import boundary_edges, jaw_candidates, jaw_sweep_clear
 from planargrasp.params import PlanParams
-from planargrasp.results import Distribution, Grasps, Plan, SearchStats
+from planargrasp.results import Distribution, Grasps, Histogram, Plan, SearchStats
 from planargrasp.shape import Shape, load, require_single_part, symmetries
 
 __all__ = ["plan", "reachable"]
@@ -34,6 +36,9 @@ def plan(
     progress: bool | None = False,
     distribution: int = 0,
     time_limit: float | None = None,
+    prune: bool = True,
+    keep_all: bool = False,
+    workers: int | None = None,
     **options,
 ) -> Plan:
     """Find the best force-closure grasps of a part.
@@ -61,6 +66,17 @@ def plan(
         sets tested, with ``stats.partial`` True and a note saying how far it got. Ctrl-C
         (``KeyboardInterrupt``) does the same but raises
         :class:`~planargrasp.errors.SearchInterrupted`, whose ``plan`` holds that result.
+    prune : bool, default True
+        Skip the contact sets whose upper bound on epsilon cannot reach the top (see
+        :mod:`planargrasp.search`); the grasps returned are the same as with ``False``, which
+        scores every force-closure set and keeps exact histograms (:attr:`Plan.histogram`).
+    keep_all : bool, default False
+        Also return every force-closure set and its epsilon (``Plan.fc_indices``,
+        ``Plan.fc_epsilon``): memory grows with their number. Otherwise memory is bounded:
+        the top sets, the histograms and the ``distribution`` sample.
+    workers : int, optional
+        Processes to search in (default: every core, for searches of at least
+        :data:`PARALLEL_MIN_SETS` sets; one otherwise). The result is the same for any count.
     **options
         Any field of :class:`~planargrasp.params.PlanParams`: ``fingers``, ``mu``,
         ``count``, ``spacing``, ``top``, ``rank_by``, ``method``, ``min_separation``,
@@ -113,6 +129,11 @@ def plan(
     ):  # fmt: skip
         raise InputError(f"time_limit: expected a finite number of seconds > 0, got {time_limit!r}")
     distribution = _positive(distribution, "distribution", zero=True)
+    for name, value in (("prune", prune), ("keep_all", keep_all)):
+        if not isinstance(value, bool | np.bool_):
+            raise InputError(f"{name}: expected True or False, got {value!r}")
+    if workers is not None:
+        workers = _positive(workers, "workers")
     p = params
 
     shape = None
@@ -155,17 +176,16 @@ def plan(
     sampled = p.budget is not None and total > p.budget
     generator = np.random.default_rng(p.seed)
 
+    sets = None
     if sampled:
         sets = usable[candidates.sample_combinations(n_use, p.fingers, p.budget, generator)]
         # A sampled search touches only the contacts of its sets: the kernel's pair table is
         # built over those alone (sorted, so compact indices keep the lexicographic order).
         used = np.unique(sets).astype(np.int32)
         sets = np.searchsorted(used, sets).astype(np.int32)
-        blocks = (sets[i : i + chunk] for i in range(0, len(sets), chunk))
         considered = p.budget
     else:
         used = usable
-        blocks = candidates.iter_combinations(n_use, p.fingers, chunk=chunk)
         considered = total
     total_planned = considered
     need = closure.prepare_bytes(len(used))
@@ -175,34 +195,15 @@ def plan(
             f"kernel's pair table (at most {closure.PREPARE_MEMORY_LIMIT / 1e9:.3g} GB); give "
             "fewer contacts, or a budget (a sampled search tables only the contacts it uses)"
         )
+    keep_every = keep_all or p.rank_by == "min_friction"
+    if keep_all:
+        _check_keep_all(considered, p.fingers)
     work = contacts if len(used) == len(contacts) else _subset(contacts, used)
     points, normals = work.points, work.normals
     # The contacts and the parameters are validated carriers: the kernel trusts them.
     table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho, validate=False)
-
-    found_idx, found_eps = [], []
-    counts = [0, 0]  # contact sets removed by min_separation, by the gripper's spread
     tips = None if p.gripper is None else tip_centers(points, normals, p.gripper.radius)
-    bar = _progress(progress, considered)
-    tested, stopped, interrupted = 0, None, False
-    try:
-        for block in blocks:
-            tested += _search_block(block, p, points, table, tips, found_idx, found_eps, counts)
-            if bar is not None:
-                bar.update(len(block))
-            if time_limit is not None and time.perf_counter() - t0 > time_limit:
-                stopped = f"time_limit {time_limit:g} s"
-                break
-    except KeyboardInterrupt:
-        interrupted, stopped = True, "Ctrl-C"
-    if bar is not None:
-        bar.close()
-    separated_out, gripper_out = counts
-    if stopped is not None:
-        considered = tested
 
-    fc_idx = np.concatenate(found_idx) if found_idx else np.zeros((0, p.fingers), np.int32)
-    fc_eps = np.concatenate(found_eps) if found_eps else np.zeros(0)
     images = []  # (transforms, tolerance): drop images of better grasps under them
     if p.plane_diversity > 0:
         images.append((np.array([[[1.0, 0, 0], [0, 1.0, 0]]]), p.plane_diversity))
@@ -213,24 +214,47 @@ def plan(
             images.append((turns, spacing))
     if p.rank_by == "pfc" and p.pfc is None:
         raise InputError("rank_by: 'pfc' needs pfc=SAMPLES (--pfc SAMPLES)")
-    if p.rank_by in ("tolerance", "pfc"):
-        if shape is None:
-            raise InputError(f"rank_by: {p.rank_by!r} needs a shape (it runs along the outline)")
-        # rank a pool of the best grasps by epsilon by their tolerance or probability
-        pool = max(4 * p.top, 40)
-        chosen, scored, complete = _rank(p.replace(rank_by="epsilon", top=pool), table, work,
-                                         fc_idx, fc_eps, images)  # fmt: skip
-        pts = work.points[fc_idx[chosen]]
-        if p.rank_by == "tolerance":
-            nrms = work.normals[fc_idx[chosen]]
-            key = np.array([r.radius for r in _regions(shape, p, pts, nrms, symmetric=True)])
-        else:
-            key = _pfc(shape, p, pts).value
-        sub = ranking.rank_order(fc_idx[chosen], {p.rank_by: key, "epsilon": fc_eps[chosen]},
-                                 p.rank_by, limit=p.top)  # fmt: skip
-        chosen, complete = chosen[sub], False
-    else:
-        chosen, scored, complete = _rank(p, table, work, fc_idx, fc_eps, images)
+    if p.rank_by in ("tolerance", "pfc") and shape is None:
+        raise InputError(f"rank_by: {p.rank_by!r} needs a shape (it runs along the outline)")
+
+    use_prune = prune and not keep_every and distribution == 0
+    want = sys.maxsize if keep_every else _want(p, bool(images) or p.diversity > 0)
+    if workers is None:
+        workers = os.cpu_count() or 1 if considered >= PARALLEL_MIN_SETS else 1
+    filters = _Filters(p, points, tips)
+    deadline = None if time_limit is None else t0 + time_limit
+    while True:
+        floor = 0.0
+        if use_prune and sets is None and considered >= SEED_MIN_SETS:
+            floor = search.seed_threshold(table, p.fingers, want, filters.score(table, p.method))
+        job = search.Job(table=table, m=p.fingers, method=p.method, filters=filters, want=want,
+                         prune=use_prune, tally=not use_prune, sample=distribution,
+                         seed=p.seed, chunk=chunk, floor=floor, sets=sets)  # fmt: skip
+        bar = _progress(progress, considered)
+        try:
+            out = search.run(job, workers=workers, bar=bar, deadline=deadline)
+        finally:
+            if bar is not None:
+                bar.close()
+        fc_idx = out.indices.astype(np.int32, copy=False).reshape(-1, p.fingers)
+        fc_eps = out.epsilon
+        exhaustive = (not out.dropped and out.counts.pruned == 0) or out.stopped is not None
+        try:
+            chosen, scored, complete = _choose(shape, p, table, work, fc_idx, fc_eps, images,
+                                               None if exhaustive else out)  # fmt: skip
+        except _NeedMore:
+            want *= 4
+            continue
+        break
+    counts = out.counts
+    stopped = out.stopped
+    if stopped == "time_limit":
+        stopped = f"time_limit {time_limit:g} s"
+    interrupted = out.stopped == "Ctrl-C"
+    tested = counts.covered
+    separated_out, gripper_out = counts.separated_out, counts.gripper_out
+    if stopped is not None:
+        considered = tested
     best = fc_idx[chosen]
     # Final margins from what the search computed; only the G winners get what it did not.
     known = _known(p.method, len(best))
@@ -260,10 +284,16 @@ def plan(
         **_region_fields(shape, p, points[best], normals[best]),
         **_pfc_fields(shape, p, points[best]),
     )
-    full_minf = minf if minf is not None and complete else None
-    fc_idx = used[fc_idx]  # back to the indices of `contacts`
-    notes = _notes(p, shape, contacts, usable, considered, separated_out, len(fc_idx), generator,
+    full_minf = minf if minf is not None and complete and keep_all else None
+    n_fc = counts.force_closure
+    notes = _notes(p, shape, contacts, usable, considered, separated_out, n_fc, generator,
                    dropped, gripper_out)  # fmt: skip
+    fc_counted = counts.tested + separated_out + gripper_out == counts.covered
+    if not fc_counted:
+        notes = (*notes, f"pruned: {counts.pruned:,} of {considered:,} contact sets were "
+                 f"skipped untested (their epsilon bound is below the top {p.top}); "
+                 f"force_closure counts the {counts.tested:,} tested (prune=False, --no-prune "
+                 "tests and scores every set)")  # fmt: skip
     if stopped is not None:
         notes = (f"partial: stopped by {stopped} after {tested:,} of {total_planned:,} contact "
                  f"sets; the grasps are the best of those", *notes)  # fmt: skip
@@ -272,7 +302,7 @@ def plan(
         total_sets=int(total),
         sampled=bool(sampled),
         separated_out=int(separated_out),
-        force_closure=int(len(fc_idx)),
+        force_closure=int(n_fc),
         usable_contacts=int(n_use),
         contacts=int(len(contacts)),
         returned=int(len(grasps)),
@@ -280,7 +310,18 @@ def plan(
         notes=notes,
         gripper_out=int(gripper_out),
         partial=stopped is not None,
+        tested=int(counts.tested),
+        pruned=int(counts.pruned),
+        scored=int(counts.scored),
+        fc_counted=bool(fc_counted),
+        workers=int(out.workers),
     )
+    histogram = None
+    if out.tally is not None:
+        usage = np.zeros(len(contacts), dtype=np.int64)
+        usage[used] = out.tally.usage
+        histogram = Histogram(edges=out.tally.edges, counts=out.tally.counts, usage=usage,
+                              total=out.tally.total)  # fmt: skip
     result = Plan(
         contacts=contacts,
         grasps=grasps,
@@ -289,10 +330,11 @@ def plan(
         center=ref,
         torque_scale=float(rho),
         shape=shape,
-        fc_indices=readonly(fc_idx, np.int32, copy=False),
-        fc_epsilon=readonly(fc_eps, float, copy=False),
+        fc_indices=readonly(used[fc_idx], np.int32) if keep_all else None,
+        fc_epsilon=readonly(fc_eps, float, copy=False) if keep_all else None,
         fc_min_friction=None if full_minf is None else readonly(full_minf, float),
-        distribution=_distribution(contacts, fc_idx, fc_eps, full_minf, distribution, p.seed),
+        distribution=_distribution(work, used, out.tally, distribution, p.fingers),
+        histogram=histogram,
         usable=None if mask.all() else mask,
     )
     if interrupted:
@@ -521,28 +563,97 @@ def _distinct(fn, points, normals, *args, **kwargs):
     return np.zeros(k) if out is None else out
 
 
-def _search_block(block, p, points, table, tips, found_idx, found_eps, counts):
-    """Test one block of contact sets: keep the force-closure ones and their epsilon.
+#: Searches of at least this many contact sets run in every core by default.
+PARALLEL_MIN_SETS = 2_000_000
 
-    Returns the number of sets in the block; ``counts`` gathers the sets removed by
-    ``min_separation`` and by the gripper's spread.
+#: Searches of at least this many sets start their threshold from a sample (a local search).
+SEED_MIN_SETS = 200_000
+
+
+class _Filters:
+    """The plan's per-set filters (``min_separation``, the gripper's spread), picklable."""
+
+    def __init__(self, p, points, tips):
+        self.min_separation = p.min_separation
+        self.gripper = p.gripper
+        self.points = points
+        self.tips = tips
+
+    def __call__(self, idx):
+        """Return the sets kept and how many each filter removed."""
+        sep = grip = 0
+        if self.min_separation > 0:
+            keep = candidates.separated(self.points, idx, self.min_separation)
+            sep = int(len(idx) - keep.sum())
+            idx = idx[keep]
+        if self.tips is not None:
+            keep = spread_ok(self.tips[idx], self.gripper)
+            grip = int(len(idx) - keep.sum())
+            idx = idx[keep]
+        return idx, sep, grip
+
+    def score(self, table, method):
+        """``score(idx) -> (force-closure idx, epsilon)`` through these filters (the seed)."""
+
+        def score(idx):
+            idx = self(idx)[0]
+            idx = idx[closure.force_closure_indices(table, idx, method=method)]
+            return idx, closure.epsilon_indices(table, idx, verdicts=_known(method, len(idx)))
+
+        return score
+
+
+def _want(p, filtered):
+    """How many of the best by epsilon the ranking needs exactly (it may ask for more)."""
+    base = max(4 * p.top, 40) if p.rank_by in ("tolerance", "pfc") else p.top
+    limit = max(8 * base, 256) if filtered else base
+    if p.rank_by == "epsilon_linf":
+        return max(4 * limit, 1024) + 1
+    return limit
+
+
+class _NeedMore(Exception):
+    """The sets kept do not prove the ranking: search again keeping more."""
+
+
+def _check_keep_all(sets, m):
+    """Refuse ``keep_all`` when every set being force-closure would not fit in memory."""
+    need = sets * (4 * m + 8)
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return
+    if need > avail:
+        raise InputError(
+            f"keep_all: keeping every force-closure set of {sets:,} contact sets could need "
+            f"{need / 1e9:.3g} GB ({4 * m + 8} bytes a set) and {avail / 1e9:.3g} GB is "
+            "available; leave keep_all off (the top grasps, exact histograms and a sample are "
+            "kept in bounded memory)"
+        )
+
+
+def _choose(shape, p, table, work, fc_idx, fc_eps, images, out):
+    """Rank the sets kept: positions of the top grasps, margins scored, completeness.
+
+    ``out`` is the search outcome when sets were left out (pruned or dropped), else None;
+    raises :class:`_NeedMore` when the sets kept cannot prove the ranking.
     """
-    idx = block
-    if p.min_separation > 0:
-        keep = candidates.separated(points, idx, p.min_separation)
-        counts[0] += int(len(idx) - keep.sum())
-        idx = idx[keep]
-    if tips is not None:
-        keep = spread_ok(tips[idx], p.gripper)
-        counts[1] += int(len(idx) - keep.sum())
-        idx = idx[keep]
-    fc = closure.force_closure_indices(table, idx, method=p.method)
-    idx = idx[fc]
-    eps = closure.epsilon_indices(table, idx, norm="l1", verdicts=_known(p.method, len(idx)))
-    # appended together, so an interruption between blocks leaves the two lists aligned
-    found_idx.append(idx)
-    found_eps.append(eps)
-    return len(block)
+    rest = None if out is None else out.threshold
+    if p.rank_by in ("tolerance", "pfc"):
+        # rank a pool of the best grasps by epsilon by their tolerance or probability
+        pool = max(4 * p.top, 40)
+        chosen, scored, complete = _rank(p.replace(rank_by="epsilon", top=pool), table, work,
+                                         fc_idx, fc_eps, images, rest)  # fmt: skip
+        pts = work.points[fc_idx[chosen]]
+        if p.rank_by == "tolerance":
+            nrms = work.normals[fc_idx[chosen]]
+            key = np.array([r.radius for r in _regions(shape, p, pts, nrms, symmetric=True)])
+        else:
+            key = _pfc(shape, p, pts).value
+        sub = ranking.rank_order(fc_idx[chosen], {p.rank_by: key, "epsilon": fc_eps[chosen]},
+                                 p.rank_by, limit=p.top)  # fmt: skip
+        return chosen[sub], scored, False
+    return _rank(p, table, work, fc_idx, fc_eps, images, rest)
 
 
 def _usable(p, shape, contacts):
@@ -666,8 +777,12 @@ def _positive(value, name, zero=False):
     return int(value)
 
 
-def _rank(p, table, contacts, fc_idx, fc_eps, images=()):
+def _rank(p, table, contacts, fc_idx, fc_eps, images=(), rest=None):
     """Positions into ``fc_idx`` of the top grasps, and the margins scored on the way.
+
+    ``rest``: when the search left sets out, every one of them has an epsilon below it
+    (None: ``fc_idx`` holds every force-closure set). Raises :class:`_NeedMore` when the sets
+    kept cannot prove the top.
 
     Returns
     -------
@@ -688,7 +803,7 @@ def _rank(p, table, contacts, fc_idx, fc_eps, images=()):
             pool = _least_friction_pool(table, fc_idx, limit)
             values = closure.min_friction(points[fc_idx[pool]], normals[fc_idx[pool]])
         elif p.rank_by == "epsilon_linf":
-            pool, values = _linf_pool(table, fc_idx, fc_eps, limit, p.method)
+            pool, values = _linf_pool(table, fc_idx, fc_eps, limit, p.method, rest)
         else:
             pool, values = None, None
         if pool is None:
@@ -701,7 +816,11 @@ def _rank(p, table, contacts, fc_idx, fc_eps, images=()):
         for transforms, tolerance in images:  # near copies in the plane, symmetric images
             order = ranking.drop_images(fc_idx, order, points, transforms, tolerance)
         chosen = ranking.select_diverse(fc_idx, order, contacts, p.top, p.diversity)
-        if len(chosen) == p.top or complete:
+        if len(chosen) == p.top:
+            break
+        if complete:
+            if rest is not None:
+                raise _NeedMore
             break
         limit *= 4
     if pool is None:
@@ -711,20 +830,14 @@ def _rank(p, table, contacts, fc_idx, fc_eps, images=()):
     return chosen, {p.rank_by: full}, len(pool) == len(fc_idx)
 
 
-def _distribution(contacts, fc_idx, fc_eps, fc_minf, size, seed):
-    """Return a seeded uniform sample of at most ``size`` force-closure grasps (None for 0)."""
-    if size == 0:
+def _distribution(work, used, tally, size, m):
+    """Return the tally's seeded sample with its least friction (None without one)."""
+    if size == 0 or tally is None:
         return None
-    pick = np.arange(len(fc_idx))
-    if len(pick) > size:
-        pick = np.sort(np.random.default_rng(seed).choice(len(pick), size, replace=False))
-    rows = fc_idx[pick]
-    minf = (
-        fc_minf[pick]
-        if fc_minf is not None
-        else closure.min_friction(contacts.points[rows], contacts.normals[rows])
-    )
-    return Distribution(indices=rows, epsilon=fc_eps[pick], min_friction=minf, total=len(fc_idx))
+    rows, eps = tally.sampled()
+    rows = rows.reshape(-1, m)
+    minf = closure.min_friction(work.points[rows], work.normals[rows]) if len(rows) else eps
+    return Distribution(indices=used[rows], epsilon=eps, min_friction=minf, total=tally.total)
 
 
 def _subset(contacts, used):
@@ -745,13 +858,15 @@ def _known(method, k):
     return np.ones(k, dtype=bool) if method == "exact" else None
 
 
-def _linf_pool(table, fc_idx, fc_eps, want, method):
+def _linf_pool(table, fc_idx, fc_eps, want, method, rest=None):
     """Return a pool holding the ``want`` grasps of largest epsilon_linf, and their margins.
 
     For a force-closure grasp ``epsilon <= epsilon_linf <= m * epsilon``: the Minkowski sum of
     the triangles ``{0, w_i1, w_i2}`` contains the hull of the wrenches and lies inside ``m``
     times it. So once the ``T`` grasps of largest epsilon are scored, no other grasp can beat
     the ``want``-th best epsilon_linf among them if ``m`` times the next epsilon is below it.
+    ``rest`` bounds the epsilon of the sets the search left out (see :func:`_rank`): with it,
+    the whole pool must beat ``m * rest`` too, else :class:`_NeedMore`.
 
     Returns
     -------
@@ -778,9 +893,15 @@ def _linf_pool(table, fc_idx, fc_eps, want, method):
                 ),
             ]
         )
-        if last:
+        if last and rest is None:
             return pool, linf
+        if last and len(linf) < want:
+            raise _NeedMore
         kth = np.partition(linf, len(linf) - want)[len(linf) - want]
+        if last:
+            if m * rest * (1 + 1e-9) < kth:
+                return pool, linf
+            raise _NeedMore
         if m * nxt * (1 + 1e-9) < kth:
             return pool, linf
         size *= 4

@@ -1040,12 +1040,24 @@ def plot_gallery(
     return out
 
 
-def _histogram(values, ax, *, xlabel, title, color, marks, mark_label, ref=None, ref_label=None):
+def _histogram(values, ax, *, xlabel, title, color, marks, mark_label, ref=None, ref_label=None,
+               counted=None):  # fmt: skip
     ax = _axes(ax, figsize=(6, 4))
     v = np.asarray(values, dtype=float).ravel()
     v = v[np.isfinite(v)]
     artists = []
-    if len(v):
+    if counted is not None and int(np.sum(counted[1])):
+        edges, counts = (np.asarray(x) for x in counted)
+        nz = np.flatnonzero(counts)
+        lo, hi = nz[0], nz[-1] + 1
+        step = -(-(hi - lo) // 40)  # merge the fixed bins into at most 40 bars
+        hi = lo + step * -(-(hi - lo) // step)
+        pad = np.zeros(max(0, hi - len(counts)), dtype=counts.dtype)
+        merged = np.concatenate([counts, pad])[lo:hi].reshape(-1, step).sum(axis=1)
+        e = np.concatenate([edges, edges[-1] + (edges[1] - edges[0]) * np.arange(1, len(pad) + 1)])
+        artists.append(ax.stairs(merged, e[lo : hi + 1 : step], fill=True, color=color, alpha=0.8,
+                                 label=f"{int(counts.sum()):,} grasps"))  # fmt: skip
+    elif len(v):
         bins = min(40, max(5, int(np.sqrt(len(v)))))
         artists.append(ax.hist(v, bins=bins, color=color, alpha=0.8, label=f"{len(v)} grasps")[2])
     else:
@@ -1079,7 +1091,7 @@ def _histogram(values, ax, *, xlabel, title, color, marks, mark_label, ref=None,
     return artists
 
 
-def plot_epsilon_histogram(epsilon, ax=None, *, marks=None):
+def plot_epsilon_histogram(epsilon, ax=None, *, marks=None, histogram=None):
     """Histogram of the Ferrari-Canny L1 margin over force-closure grasps.
 
     Parameters
@@ -1089,6 +1101,9 @@ def plot_epsilon_histogram(epsilon, ax=None, *, marks=None):
     ax : matplotlib.axes.Axes, optional
     marks : (G,) float, optional
         Values to mark with vertical lines (e.g. the top grasps).
+    histogram : Histogram, optional
+        Exact counts in fixed bins (:attr:`planargrasp.Plan.histogram`, a search that kept
+        no list of its grasps); drawn instead of ``epsilon``.
 
     Returns
     -------
@@ -1102,6 +1117,7 @@ def plot_epsilon_histogram(epsilon, ax=None, *, marks=None):
         color="#2563eb",
         marks=marks,
         mark_label="top grasps",
+        counted=None if histogram is None else (histogram.edges, histogram.counts),
     )
 
 

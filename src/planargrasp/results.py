@@ -23,7 +23,7 @@ from planargrasp.errors import InputError, PlanarGraspError
 from planargrasp.params import PlanParams
 from planargrasp.shape import Shape
 
-__all__ = ["CONVENTIONS", "SCHEMA", "Distribution", "Grasps", "Plan", "SearchStats"]
+__all__ = ["CONVENTIONS", "SCHEMA", "Distribution", "Grasps", "Histogram", "Plan", "SearchStats"]
 
 #: Version of the JSON layout written by :meth:`Plan.to_json` (``/1`` files are still read).
 SCHEMA = _records.PLAN_SCHEMA
@@ -165,6 +165,19 @@ class SearchStats:
     partial : bool
         The search stopped early (``time_limit``, or Ctrl-C): ``candidates`` counts the sets
         tested, and the grasps are the best of those.
+    tested : int
+        Sets decided by the force-closure test. With pruning (``plan(prune=True)``, the
+        default) the sets whose bound could not reach the top are skipped untested for four
+        or more fingers, and ``force_closure`` counts the force-closure sets among the tested
+        ones; it is the exact count when ``pruned`` is 0 or ``fc_counted`` is True.
+    pruned : int
+        Sets skipped because an upper bound of their epsilon was below the top's threshold.
+    scored : int
+        Sets whose epsilon was computed.
+    fc_counted : bool
+        Whether ``force_closure`` counts every force-closure set (every set was tested).
+    workers : int
+        Processes the search ran in.
     """
 
     candidates: int
@@ -179,6 +192,11 @@ class SearchStats:
     notes: tuple[str, ...] = ()
     gripper_out: int = 0
     partial: bool = False
+    tested: int = 0
+    pruned: int = 0
+    scored: int = 0
+    fc_counted: bool = True
+    workers: int = 1
 
     def __post_init__(self):
         object.__setattr__(self, "notes", tuple(str(n) for n in self.notes))
@@ -191,6 +209,34 @@ class SearchStats:
     def from_json(cls, data: Mapping) -> SearchStats:
         """Read the dict :meth:`to_json` writes (older records have no ``notes``)."""
         return cls(**{f.name: data[f.name] for f in dataclasses.fields(cls) if f.name in data})
+
+
+@dataclass(frozen=True, eq=False)
+class Histogram:
+    """Exact counts over every force-closure grasp of a search, in bounded memory.
+
+    Parameters
+    ----------
+    edges : (B + 1,) float
+        Fixed, equal bins of epsilon over ``[0, E]`` (``E`` bounds every epsilon).
+    counts : (B,) int
+        Force-closure grasps per bin.
+    usage : (N,) int
+        How many force-closure grasps use each contact.
+    total : int
+        Force-closure grasps counted (``counts.sum()``).
+    """
+
+    edges: np.ndarray
+    counts: np.ndarray
+    usage: np.ndarray
+    total: int
+
+    def __post_init__(self):
+        object.__setattr__(self, "edges", readonly(self.edges, float))
+        object.__setattr__(self, "counts", readonly(self.counts, np.int64))
+        object.__setattr__(self, "usage", readonly(self.usage, np.int64))
+        object.__setattr__(self, "total", int(self.total))
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,10 +292,13 @@ class Plan:
     shape : Shape or None
         The part, when the plan was made from one.
     fc_indices : (F, m) int, optional
-        Every force-closure contact set the search found (not only the top G), for
-        distributions; not written to JSON.
+        Every force-closure contact set the search found (not only the top G), with
+        ``plan(..., keep_all=True)``; not written to JSON.
     fc_epsilon : (F,) float, optional
         The epsilon (L1) of each of them.
+    histogram : Histogram, optional
+        Exact epsilon counts in fixed bins and per-contact usage over every force-closure
+        set, when every one was scored (``prune=False``, or ``distribution=``).
     fc_min_friction : (F,) float, optional
         Their least friction, when ``rank_by="min_friction"`` computed it for all of them.
     distribution : Distribution, optional
@@ -274,6 +323,7 @@ class Plan:
     fc_epsilon: np.ndarray | None = field(default=None, repr=False)
     fc_min_friction: np.ndarray | None = field(default=None, repr=False)
     distribution: Distribution | None = field(default=None, repr=False)
+    histogram: Histogram | None = field(default=None, repr=False)
     version: str = __version__
     usable: np.ndarray | None = field(default=None, repr=False)
 
