@@ -1184,7 +1184,8 @@ def plot_contact_usage(
     shape : Shape, optional
         For the length unit of the x axis.
     weights : (F,) float, optional
-        Weight of each grasp (e.g. its epsilon); default 1.
+        Weight of each grasp (e.g. its epsilon); default 1. Integer weights are counts (one
+        row per contact with its count: :attr:`planargrasp.Plan.histogram`'s ``usage``).
     what : str
         What the grasps are, for the y label.
 
@@ -1228,7 +1229,8 @@ def plot_contact_usage(
         from matplotlib.ticker import MaxNLocator
 
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_ylabel(("weighted " if weights is not None else "") + f"number of\n{what}")
+    weighted = weights is not None and not np.issubdtype(np.asarray(weights).dtype, np.integer)
+    ax.set_ylabel(("weighted " if weighted else "") + f"number of\n{what}")
     ax.xaxis.label.set_fontsize(8)
     return artists
 

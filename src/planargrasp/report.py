@@ -306,26 +306,34 @@ def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_ti
     fig.suptitle("Distributions over the force-closure grasps", fontsize=13, fontweight="bold")
     top, mid, low = fig.subfigures(3, 1, height_ratios=[1.0, 0.8, 1.2])
     a1, a2 = top.subplots(1, 2)
+    hist = plan.histogram if fc_epsilon is None else None
     eps = g.epsilon if fc_epsilon is None else fc_epsilon
     mins = g.min_friction if fc_min_friction is None else fc_min_friction
     idx = g.indices if fc_indices is None else fc_indices
-    plotting.plot_epsilon_histogram(eps, a1, marks=g.epsilon if fc_epsilon is not None else None)
+    weights = None
+    if fc_indices is None and plan.histogram is not None:  # exact counts, no list of grasps
+        idx = np.arange(len(plan.contacts))[:, None]
+        weights = plan.histogram.usage
+    full = fc_epsilon is not None or hist is not None
+    plotting.plot_epsilon_histogram(eps, a1, marks=g.epsilon if full else None, histogram=hist)
     plotting.plot_min_friction_histogram(
         mins,
         a2,
         mu=plan.params.mu,
         marks=g.min_friction if fc_min_friction is not None else None,
     )
-    if fc_epsilon is None:
+    if not full:
         a1.set_title("grasp margin ε (top grasps only)", fontsize="medium")
     if fc_min_friction is None:
         a2.set_title("friction needed (top grasps only)", fontsize="medium")
     elif mf_title:
         a2.set_title(mf_title, fontsize="medium")
-    what = "force-closure grasps" if fc_indices is not None else "top grasps"
-    plotting.plot_contact_usage(plan.contacts, idx, mid.add_subplot(), shape=plan.shape, what=what)
+    what = "force-closure grasps" if fc_indices is not None or weights is not None else "top grasps"
+    plotting.plot_contact_usage(plan.contacts, idx, mid.add_subplot(), shape=plan.shape,
+                                weights=weights, what=what)  # fmt: skip
     if plan.shape is not None:
-        plotting.plot_usage_on_shape(plan.shape, plan.contacts, idx, low.add_subplot())
+        plotting.plot_usage_on_shape(plan.shape, plan.contacts, idx, low.add_subplot(),
+                                     weights=weights)  # fmt: skip
 
 
 def write_report(

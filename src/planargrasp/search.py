@@ -101,7 +101,7 @@ class TopKeeper:
         self._idx.append(idx)
         self._eps.append(eps)
         self._held += len(eps)
-        if self._held > 2 * self.want + 4096:
+        if self._held > 2 * self.want + 1024:
             self._compact()
 
     def _compact(self):
@@ -634,9 +634,7 @@ class Job:
             counts.covered += self.size(task)
             return True
         else:
-            tail = candidates.iter_combinations(n - task - 1, m - 1, chunk=self.chunk)
-            blocks = (np.hstack([np.full((len(r), 1), task, np.int64), r + task + 1])
-                      for r in tail)  # fmt: skip
+            blocks = self._first_blocks(task)
         for blk in blocks:
             self._decide(blk, keeper, tally, counts, bound=self.prune)
             counts.covered += len(blk)
@@ -646,6 +644,31 @@ class Job:
             if deadline is not None and time.perf_counter() > deadline:
                 return False
         return True
+
+    def prepare(self) -> None:
+        """Build the tables the tasks read (a worker then inherits them)."""
+        if self.walks:
+            if self.bounds.bm is None:
+                self.bounds._block_tables()
+        elif self.sets is None:
+            next(self._first_blocks(0), None)
+        if self.prune and self.m >= 3:
+            closure._l1_tables(self.table, self.m)
+
+    def _first_blocks(self, i):
+        """Blocks of the sets whose first contact is ``i``, lexicographic."""
+        n, m = self.table.size, self.m
+        if math.comb(n, m - 1) > 2_000_000:  # too many tails to table: stream them
+            for r in candidates.iter_combinations(n - i - 1, m - 1, chunk=self.chunk):
+                yield np.hstack([np.full((len(r), 1), i, np.int64), r + i + 1])
+            return
+        tails = self.__dict__.get("_tails")
+        if tails is None:  # every (m - 1)-subset of the contacts; those after i are a suffix
+            tails = self._tails = candidates._all_combinations(n, m - 1).astype(np.int64)
+        rest = tails[len(tails) - math.comb(n - i - 1, m - 1) :]
+        for s in range(0, len(rest), self.chunk):
+            r = rest[s : s + self.chunk]
+            yield np.hstack([np.full((len(r), 1), i, np.int64), r])
 
     def _decide(self, idx, keeper, tally, counts, *, bound):
         idx, sep, grip = self.filters(idx)
@@ -752,6 +775,7 @@ def run(job: Job, *, workers: int = 1, bar=None, deadline=None) -> Outcome:
         return Outcome(idx, eps, keeper.dropped, keeper.threshold, tally, counts, stopped, 1)
     import multiprocessing as mp
 
+    job.prepare()  # tables every worker reads: built once, before the workers start
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     ctx = mp.get_context(method)
     shared = ctx.Value("d", job.floor, lock=False)
