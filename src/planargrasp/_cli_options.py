@@ -396,6 +396,8 @@ def checked(make, *args, **kwargs):
         name, sep, rest = str(exc).partition(": ")
         if sep and name in PlanParams.__dataclass_fields__:
             raise InputError(f"{_flag_of(name)}: {rest}") from None
+        if sep and name in ("workers", "time_limit"):  # execution options of the command line
+            raise InputError(f"--{name.replace('_', '-')}: {rest}") from None
         raise
 
 

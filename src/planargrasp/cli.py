@@ -162,13 +162,16 @@ def print_plan(result, file=None) -> None:
         file=out,
     )
     sampled = f" (uniform sample of {st.total_sets})" if st.sampled else ""
-    print(
-        f"{st.candidates} contact sets{sampled}, {st.force_closure} force-closure, "
-        f"{st.seconds:.3f} s",
-        file=out,
-    )
+    found = f"{st.force_closure} force-closure"
+    if not st.fc_counted:
+        found = (f"{st.tested} tested, {st.force_closure} of them force-closure, "
+                 f"{st.pruned} pruned by the bound")  # fmt: skip
+    workers = f" on {st.workers} processes" if st.workers > 1 else ""
+    print(f"{st.candidates} contact sets{sampled}, {found}, {st.seconds:.3f} s{workers}",
+          file=out)  # fmt: skip
     for note in st.notes:
-        print(f"note: {note}", file=out)
+        if not note.startswith("pruned: "):  # said on the line above
+            print(f"note: {note}", file=out)
     if not len(g):
         print("no force-closure grasp found", file=out)
         return
@@ -226,7 +229,8 @@ def _cmd_plan(args):
     plot = None if args.plot is None else options.figure_path(args.plot)
     if "-" in (args.json, args.csv) and args.json == args.csv:
         raise InputError("--json -, --csv -: only one of them can go to stdout")
-    results = _run_plan(args, time_limit=args.time_limit)
+    results = _run_plan(args, time_limit=args.time_limit, prune=not args.no_prune,
+                        workers=args.workers)  # fmt: skip
     to_stdout = "-" in (args.json, args.csv)
     out = sys.stderr if to_stdout else None
     for k, result in enumerate(results):
@@ -272,12 +276,22 @@ def _cmd_report(args):
     from planargrasp.report import DISTRIBUTION_SAMPLE, report_format, write_report
 
     fmt = report_format(args.out, args.format)
-    results = _run_plan(args, distribution=DISTRIBUTION_SAMPLE)
+    results = _run_plan(args, distribution=DISTRIBUTION_SAMPLE, workers=args.workers)
     for result in results:
         print_plan(result)
     for path in write_report(results, args.out, format=fmt):
         print(f"wrote {path}")
     return 0
+
+
+def _workers_option(p):
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="processes to search in (default: every core for searches of 2 million sets or "
+        "more); the result is the same for any N",
+    )
 
 
 def _shape_command(sub, name, *, sampling_only=False, **kw):
@@ -334,6 +348,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="stop testing contact sets after this long and give the best of those tested, "
         "marked partial (Ctrl-C does the same, then exits 130)",
     )
+    _workers_option(pp)
+    pp.add_argument(
+        "--no-prune",
+        action="store_true",
+        help="test and score every contact set (the same grasps; slower, and force_closure "
+        "then counts every force-closure set)",
+    )
     pp.set_defaults(func=_cmd_plan, on_interrupt=_plan_interrupted)
 
     rp = _shape_command(
@@ -355,6 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["pdf", "png"],
         help="pdf or png (default: from the suffix of --out)",
     )
+    _workers_option(rp)
     rp.set_defaults(func=_cmd_report)
 
     add_db_commands(sub)
