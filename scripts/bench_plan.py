@@ -41,7 +41,14 @@ def one(args):
         signs = closure.exact_sign_count()
         t = time.perf_counter()
         res = planargrasp.plan(
-            args.shape, fingers=args.m, count=args.n, mu=args.mu, top=10, rank_by=args.rank_by
+            args.shape,
+            fingers=args.m,
+            count=args.n,
+            mu=args.mu,
+            top=10,
+            rank_by=args.rank_by,
+            prune=not args.no_prune,
+            workers=args.workers,
         )
         dt = time.perf_counter() - t
         best = dt if best is None else min(best, dt)
@@ -54,6 +61,12 @@ def one(args):
         "force_closure": res.stats.force_closure,
         "top_epsilon": float(res.grasps.epsilon[0]) if len(res.grasps) else 0.0,
         "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "worker_peak_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0,
+        "tested": res.stats.tested,
+        "pruned": res.stats.pruned,
+        "workers": res.stats.workers,
+        "top_indices": res.grasps.indices.tolist(),
+        "top_eps": res.grasps.epsilon.tolist(),
     }
     if args.baseline:
         out.update(baseline(res, args))
@@ -112,9 +125,13 @@ def baseline(res, args):
     }
 
 
-def run(args, n, m, base, *, shape=None, tolerance_path=False):
+def run(args, n, m, base, *, shape=None, tolerance_path=False, prune=True, workers=None,
+        repeat=None):  # fmt: skip
     cmd = [sys.executable, __file__, "--one", "--n", str(n), "--m", str(m)]
-    cmd += ["--shape", shape or args.shape, "--mu", str(args.mu), "--repeat", str(args.repeat)]
+    cmd += [] if prune else ["--no-prune"]
+    cmd += [] if workers is None else ["--workers", str(workers)]
+    rep = args.repeat if repeat is None else repeat
+    cmd += ["--shape", shape or args.shape, "--mu", str(args.mu), "--repeat", str(rep)]
     cmd += ["--tolerance-path"] if tolerance_path else []
     cmd += ["--hull-samples", str(args.hull_samples)] + (["--baseline"] if base else [])
     cmd += ["--rank-by", args.rank_by]
@@ -139,6 +156,19 @@ def main():
     ap.add_argument("--m", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--baseline", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--tolerance-path", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--no-prune", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--workers", type=int, help=argparse.SUPPRESS)
+    ap.add_argument(
+        "--scale",
+        action="store_true",
+        help="only the table of the scale targets (N = 400/3, 200/4, 100/5 on the gear and the "
+        "ellipse): pruned search on every core and on one, against prune=False",
+    )
+    ap.add_argument(
+        "--skip-verify",
+        action="store_true",
+        help="with --scale: do not run prune=False (slow) to compare the top 10",
+    )
     ap.add_argument(
         "--exact-only",
         action="store_true",
@@ -163,6 +193,9 @@ def main():
         "each configuration in a fresh process"
     )
     print()
+    if args.scale:
+        scale_table(args)
+        return
     if args.exact_only or not args.configs:
         exact_table(args)
     if args.exact_only:
@@ -205,6 +238,42 @@ def main():
             f"{r['candidates'] / r['seconds'] / 1e6:.2f} M | {r['peak_mb']:.0f} |",
             flush=True,
         )
+
+
+def scale_table(args):
+    """The scale targets: pruned search (every core, one core) against prune=False."""
+    cfgs = [(400, 3, 2.0), (200, 4, 8.0), (100, 5, 15.0)]
+    if args.quick:
+        cfgs = [(60, 3, None), (30, 4, None)]
+    print("scale targets: top 10 by epsilon, pruned search (the default) against prune=False")
+    print()
+    print(
+        "| shape | N | m | candidates | tested | pruned | seconds (all cores) | target s | "
+        "seconds (1 core) | peak RSS MB (main + largest worker) | prune=False s (all cores) | "
+        "top 10 identical | hull s (extrapolated) | speed-up |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for shape in ("gear.svg", "ellipse.geojson"):
+        path = str(ROOT / "shapes" / shape)
+        for n, m, tgt in cfgs:
+            r = run(args, n, m, True, shape=path)
+            one = run(args, n, m, False, shape=path, workers=1)
+            if args.skip_verify:
+                full, same = None, "-"
+            else:
+                full = run(args, n, m, False, shape=path, prune=False, repeat=1)
+                same = "yes" if (full["top_indices"], full["top_eps"]) == (
+                    r["top_indices"], r["top_eps"]) else "NO"  # fmt: skip
+            print(
+                f"| {shape} | {n} | {m} | {r['candidates']:,} | {r['tested']:,} | "
+                f"{r['pruned']:,} | {r['seconds']:.2f} ({r['workers']}) | "
+                f"{'-' if tgt is None else tgt} | {one['seconds']:.2f} | "
+                f"{r['peak_mb']:.0f} + {r['worker_peak_mb']:.0f} | "
+                f"{'-' if full is None else format(full['seconds'], '.1f')} | {same} | "
+                f"{r['hull_seconds']:.0f} | {r['hull_seconds'] / r['seconds']:.0f}x |",
+                flush=True,
+            )
+    print()
 
 
 def exact_table(args):

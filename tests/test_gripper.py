@@ -388,11 +388,11 @@ def test_jaw_results_do_not_depend_on_where_the_outline_starts():
 def region_samples(res, k, count, rng):
     """Placements drawn uniformly inside grasp ``k``'s certified regions: ``(count, m, 2)``
     points and normals; a fingertip rolled onto a corner (an empty interval) keeps its own."""
-    from planargrasp.robust import _Outline, boundary_point
+    from planargrasp.robust import Outline, boundary_point
 
     lo, hi = res.grasps.regions[k].T
     ring = res.contacts.ring[res.grasps.indices[k]]
-    span = np.mod(hi - lo, _Outline(res.shape, 180.0, 0.0).length[ring])
+    span = np.mod(hi - lo, Outline(res.shape, 180.0, 0.0).length[ring])
     s = lo + rng.uniform(0, 1, (count, len(lo))) * span
     p, n = boundary_point(res.shape, np.broadcast_to(ring, s.shape), s)
     rolled = lo == hi

@@ -11,7 +11,7 @@ from helpers import bundled, run_cli
 import planargrasp as pg
 from planargrasp.closure import epsilon, force_closure
 from planargrasp.errors import InputError
-from planargrasp.robust import _Outline, boundary_point, boundary_position, contact_regions
+from planargrasp.robust import Outline, boundary_point, boundary_position, contact_regions
 
 SQUARE = pg.load([(-1, -1), (1, -1), (1, 1), (-1, 1)])
 
@@ -26,7 +26,7 @@ def test_square_mid_edges_radius_is_min_mu_one(mu):
 
 
 def _samples(shape, regions, k, rng):
-    out = _Outline(shape, 180.0, 0.0)
+    out = Outline(shape, 180.0, 0.0)
     span = np.mod(regions.hi - regions.lo, out.length[regions.ring])
     s = regions.lo + rng.uniform(0, 1, (k, len(span))) * span
     corners = regions.lo + np.array([[0.0] * len(span), list(span)])

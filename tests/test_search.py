@@ -45,8 +45,15 @@ def walk_all(table, m, thr):
     return np.concatenate(blocks) if blocks else np.zeros((0, m), np.int64), walk
 
 
-@pytest.mark.parametrize(("shape", "m", "n"), [("gear.svg", 4, 22), ("square.geojson", 4, 20),
-                                               ("star.wkt", 5, 15), ("ellipse.geojson", 4, 20)])
+@pytest.mark.parametrize(
+    ("shape", "m", "n"),
+    [
+        ("gear.svg", 4, 22),
+        ("square.geojson", 4, 20),
+        ("star.wkt", 5, 15),
+        ("ellipse.geojson", 4, 20),
+    ],
+)
 def test_the_walk_keeps_every_set_at_or_above_the_threshold(shape, m, n):
     # The group bounds (block maxima, suffix maxima, the per-set pair-plane bound) are upper
     # bounds of the kernel's epsilon bit for bit: at any threshold, every force-closure set

@@ -9,7 +9,13 @@ import numpy as np
 
 from planargrasp.errors import InputError
 
-__all__ = ["count_combinations", "iter_combinations", "sample_combinations", "separated"]
+__all__ = [
+    "count_combinations",
+    "iter_combinations",
+    "sample_combinations",
+    "separated",
+    "unrank_combinations",
+]
 
 # Largest table of (m - 1)-subsets kept in memory to build m-subsets from (rows).
 _MAX_TAIL_ROWS = 2_000_000
@@ -117,10 +123,14 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
 
     Notes
     -----
-    Draws m indices independently and uniformly, keeps the draws whose indices are distinct
-    (each m-subset is then equally likely) and keeps the first ``budget`` distinct subsets:
-    a uniform sample without replacement. When the budget is more than a third of C(n, m), it
-    enumerates every set and picks ``budget`` of them with ``rng.choice`` instead.
+    While C(n, m) < 2^62: draws ``budget`` distinct ranks uniformly in ``[0, C(n, m))``
+    (``rng.choice`` without replacement) and unranks them in the combinatorial number system
+    (rank ``r`` is the set ``c_1 < ... < c_m`` with ``r = sum_k C(c_k, k)``): a uniform sample
+    without replacement in O(budget m log n), without sorting rows. Beyond, it draws m indices
+    independently and uniformly, keeps the draws whose indices are distinct (each m-subset is
+    then equally likely) and the first ``budget`` distinct subsets (by an integer key per set).
+    When the budget is more than a third of C(n, m), it enumerates every set and picks
+    ``budget`` of them with ``rng.choice`` instead.
     """
     total = math.comb(n, m)
     if budget > total:
@@ -129,16 +139,48 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
         every = np.concatenate(list(iter_combinations(n, m))) if total else np.zeros((0, m))
         pick = np.sort(rng.choice(total, size=budget, replace=False))
         return every[pick].astype(np.int32)
+    if total < 2**62:
+        out = unrank_combinations(rng.choice(total, size=budget, replace=False), n, m)
+        return out[np.lexsort(out.T[::-1])]
     pool = np.zeros((0, m), dtype=np.int32)
     while len(pool) < budget:
         draw = rng.integers(0, n, size=(max(1024, 2 * (budget - len(pool))), m), dtype=np.int32)
         draw = np.sort(draw, axis=1)
         draw = draw[np.all(np.diff(draw, axis=1) > 0, axis=1)]
         pool = np.concatenate([pool, draw])
-        _, first = np.unique(pool, axis=0, return_index=True)
+        key = [str(r) for r in pool.tolist()] if n**m >= 2**63 else _keys(pool, n)
+        _, first = np.unique(key, return_index=True)
         pool = pool[np.sort(first)]  # distinct sets in order of first appearance
     out = pool[:budget]
     return out[np.lexsort(out.T[::-1])]
+
+
+def _keys(rows: np.ndarray, n: int) -> np.ndarray:
+    """One int64 per row of ``rows (K, m)`` in mixed radix n (distinct rows, distinct keys)."""
+    key = np.zeros(len(rows), dtype=np.int64)
+    for q in range(rows.shape[1]):
+        key = key * n + rows[:, q]
+    return key
+
+
+def unrank_combinations(ranks, n: int, m: int) -> np.ndarray:
+    """Return the m-subsets of ``range(n)`` with colexicographic ranks ``ranks (K,)``.
+
+    Rank ``r`` is the set ``c_1 < ... < c_m`` with ``r = C(c_1, 1) + ... + C(c_m, m)``.
+
+    Examples
+    --------
+    >>> unrank_combinations([0, 1, 2, 3], 4, 3).tolist()
+    [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]
+    """
+    r = np.asarray(ranks, dtype=np.int64).copy()
+    out = np.empty((len(r), m), dtype=np.int32)
+    for k in range(m, 0, -1):
+        table = np.array([math.comb(c, k) for c in range(n)], dtype=np.int64)  # nondecreasing
+        c = np.searchsorted(table, r, side="right") - 1  # the largest c with C(c, k) <= r
+        out[:, k - 1] = c
+        r -= table[c]
+    return out
 
 
 def separated(points: np.ndarray, indices: np.ndarray, min_separation: float) -> np.ndarray:

@@ -1171,6 +1171,27 @@ def epsilon(
     return out.reshape(batch)
 
 
+def _score_batch(p, n, mu, c, rho, method="exact", chunk=CHUNK):
+    """Verdicts ``(K,)`` by ``method`` and L1 epsilon of validated contacts ``(K, m, 2)``.
+
+    For a search with no shared table: the same numbers as :func:`force_closure` and
+    :func:`epsilon` (one exact verdict pass serves both when ``method`` is exact).
+    """
+    k, m = p.shape[:2]
+    c = np.asarray(c, dtype=float)
+    mu_f = np.full(k, float(mu))
+    verdict = np.zeros(k, dtype=bool)
+    eps = np.zeros(k)
+    for s in range(0, k, chunk):
+        e = min(k, s + chunk)
+        fc = _verdict_chunk(p[s:e], n[s:e], mu_f[s:e], "exact", c, rho)
+        verdict[s:e] = fc if method == "exact" else _decide_batch(
+            p[s:e], n[s:e], mu_f[s:e], c, rho, method, chunk)  # fmt: skip
+        w = _unit_chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho)
+        eps[s:e] = _epsilon_chunk(w, m, "l1", fc)
+    return verdict, eps
+
+
 # --------------------------------------------------------------------------------------------
 # the indexed kernel for a grasp search over one shared contact set
 # --------------------------------------------------------------------------------------------
@@ -1534,7 +1555,10 @@ def _l1_tables(table, m):
         we = tuple(np.stack([ue[x][ii], ue[x + 3][ii], ue[x][jj], ue[x + 3][jj]]) for x in range(3))
         _, a, b, c = pairs3[0]
         su, nu, live = _plane_set(we, a, b, c)
-        got["pair"] = _plane_rows(su, nu, _value(_support(su, we, range(4)), nu, live))
+        # C order: np.take along axis 0 of a non-contiguous table copies all of it first
+        got["pair"] = np.ascontiguousarray(
+            _plane_rows(su, nu, _value(_support(su, we, range(4)), nu, live))
+        )
         got["pair_own"] = np.ascontiguousarray(got["pair"][:, 16:])
         if m >= 4 and npair * nn * 32 <= EPS_TABLE_BYTES:
             got["pair_reach"] = _reach_table(got["pair"], 4, ue)

@@ -189,7 +189,8 @@ def plan(
         considered = total
     total_planned = considered
     need = closure.prepare_bytes(len(used))
-    if need > closure.PREPARE_MEMORY_LIMIT:
+    batch = sampled and need > SAMPLED_TABLE_BYTES  # no pair table: the batch functions
+    if need > closure.PREPARE_MEMORY_LIMIT and not batch:
         raise InputError(
             f"count: a search over {len(used):,} contacts needs {need / 1e9:.3g} GB for the "
             f"kernel's pair table (at most {closure.PREPARE_MEMORY_LIMIT / 1e9:.3g} GB); give "
@@ -201,7 +202,10 @@ def plan(
     work = contacts if len(used) == len(contacts) else _subset(contacts, used)
     points, normals = work.points, work.normals
     # The contacts and the parameters are validated carriers: the kernel trusts them.
-    table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho, validate=False)
+    table = None
+    if not batch:
+        table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho,
+                                validate=False)  # fmt: skip
     tips = None if p.gripper is None else tip_centers(points, normals, p.gripper.radius)
 
     images = []  # (transforms, tolerance): drop images of better grasps under them
@@ -226,10 +230,13 @@ def plan(
     while True:
         floor = 0.0
         if use_prune and sets is None and considered >= SEED_MIN_SETS:
-            floor = search.seed_threshold(table, p.fingers, want, filters.score(table, p.method))
+            light = {"samples": 4000, "rounds": 2} if p.fingers <= 3 else {}
+            floor = search.seed_threshold(table, p.fingers, want, filters.score(table, p.method),
+                                          **light)  # fmt: skip
         job = search.Job(table=table, m=p.fingers, method=p.method, filters=filters, want=want,
                          prune=use_prune, tally=not use_prune, sample=distribution,
-                         seed=p.seed, chunk=chunk, floor=floor, sets=sets)  # fmt: skip
+                         seed=p.seed, chunk=chunk, floor=floor, sets=sets,
+                         batch=(points, normals, p.mu, ref, rho) if batch else None)  # fmt: skip
         bar = _progress(progress, considered)
         try:
             out = search.run(job, workers=workers, bar=bar, deadline=deadline)
@@ -238,6 +245,14 @@ def plan(
                 bar.close()
         fc_idx = out.indices.astype(np.int32, copy=False).reshape(-1, p.fingers)
         fc_eps = out.epsilon
+        if batch:  # table the contacts of the sets kept, and go on with those alone
+            keep = np.unique(fc_idx).astype(np.int32)
+            fc_idx = np.searchsorted(keep, fc_idx).astype(np.int32)
+            work, used = _subset(work, keep), used[keep]
+            points, normals = work.points, work.normals
+            tips = None if tips is None else tips[keep]
+            table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho,
+                                    validate=False)  # fmt: skip
         exhaustive = (not out.dropped and out.counts.pruned == 0) or out.stopped is not None
         try:
             chosen, scored, complete = _choose(shape, p, table, work, fc_idx, fc_eps, images,
@@ -562,6 +577,10 @@ def _distinct(fn, points, normals, *args, **kwargs):
             out[sel] = got
     return np.zeros(k) if out is None else out
 
+
+#: A sampled search whose contacts' pair table would take more than this decides its sets
+#: with the batch functions instead (memory O(chunk), whatever the contact count).
+SAMPLED_TABLE_BYTES = 256 * 2**20
 
 #: Searches of at least this many contact sets run in every core by default.
 PARALLEL_MIN_SETS = 2_000_000

@@ -112,7 +112,7 @@ class Regions:
         return [[float(a), float(b)] for a, b in zip(self.lo, self.hi, strict=True)]
 
 
-class _Outline:
+class Outline:
     """The rings of a shape with arc lengths, edge directions and normals, and real corners."""
 
     def __init__(self, shape: Shape, corner_angle: float, clearance: float):
@@ -242,7 +242,7 @@ def boundary_point(shape: Shape, ring, s):
     -------
     points, normals : (..., 2) float
     """
-    out = _Outline(shape, 180.0, 0.0)
+    out = Outline(shape, 180.0, 0.0)
     ring = np.asarray(ring)
     s = np.asarray(s, dtype=float)
     pts = np.empty(s.shape + (2,))
@@ -363,7 +363,7 @@ def contact_regions(
     clearance = 0.005 * shape.size if corner_clearance is None else float(corner_clearance)
     if not (math.isfinite(clearance) and clearance >= 0):
         raise InputError(f"corner_clearance: expected a length >= 0, got {corner_clearance!r}")
-    outline = _Outline(shape, corner_angle, clearance)
+    outline = Outline(shape, corner_angle, clearance)
     rings, s0 = boundary_position(shape, p)
     kw = {
         "center": shape.centroid if center is None else center,
@@ -645,7 +645,7 @@ def closure_probability(
         return _friction_only(shape, p, mu, mu_sigma, mu_dist)
     ring, s0 = boundary_position(shape, p.reshape(-1, 2))
     ring, s0 = ring.reshape(g, m), s0.reshape(g, m)
-    outline = _Outline(shape, 180.0, 0.0)
+    outline = Outline(shape, 180.0, 0.0)
     hits = np.zeros(g, dtype=np.int64)
     drawn = np.zeros(g, dtype=np.int64)
     step = 1000 if width is not None else samples
@@ -688,7 +688,7 @@ def _friction_only(shape, points, mu, mu_sigma, mu_dist):
     """Return the exact probability of closure when only the friction is uncertain."""
     g, m = points.shape[:2]
     ring, s0 = boundary_position(shape, points.reshape(-1, 2))
-    outline = _Outline(shape, 180.0, 0.0)
+    outline = Outline(shape, 180.0, 0.0)
     nrm = np.empty((g * m, 2))
     pts = np.empty((g * m, 2))
     for r in np.unique(ring):

@@ -573,6 +573,7 @@ class Job:
     chunk: int
     floor: float = 0.0
     sets: np.ndarray | None = None  # explicit contact sets (a sampled search)
+    batch: tuple | None = None  # (points, normals, mu, center, rho) when there is no table
 
     def __post_init__(self):
         self._bounds = None
@@ -584,25 +585,43 @@ class Job:
         return self._bounds
 
     @property
+    def _bound_pays(self) -> bool:
+        """Whether the pair-plane tables are worth building.
+
+        A sampled search over many contacts touches few of their pairs: then only the
+        kernel's own planes are used.
+        """
+        if self.sets is None:
+            return True
+        n = self.contacts
+        return len(self.sets) * math.comb(self.m, 2) * 8 >= n * (n - 1) // 2
+
+    @property
+    def contacts(self) -> int:
+        return self.table.size if self.table is not None else len(self.batch[0])
+
+    @property
     def walks(self) -> bool:
         """Whether the sets come from the pruned walk (``m >= 4``: bounds before the test)."""
-        return self.prune and self.sets is None and self.m >= 4 and self.bounds.ok
+        return (self.prune and self.sets is None and self.table is not None and self.m >= 4
+                and self.bounds.ok)  # fmt: skip
 
     def tasks(self) -> list:
         """Return the units of work: first contacts, or slices of the sampled sets."""
         if self.sets is not None:
             return [slice(s, s + self.chunk) for s in range(0, len(self.sets), self.chunk)]
-        return list(range(self.table.size - self.m + 1))
+        return list(range(self.contacts - self.m + 1))
 
     def size(self, task) -> int:
         """Contact sets a task accounts for."""
         if isinstance(task, slice):
             return len(self.sets[task])
-        return math.comb(self.table.size - 1 - task, self.m - 1)
+        return math.comb(self.contacts - 1 - task, self.m - 1)
 
     def new_state(self):
         keeper = TopKeeper(self.want, self.floor)
-        tally = Tally(self.table.size, _eps_top(self.table), self.sample, self.seed)
+        top = _eps_top(self.table.unit_wrench if self.table is not None else self._unit())
+        tally = Tally(self.contacts, top, self.sample, self.seed)
         return keeper, (tally if self.tally else None), Counts()
 
     def run(self, task, keeper, tally, counts, shared=None, deadline=None) -> bool:
@@ -613,7 +632,7 @@ class Job:
         """
         import time
 
-        n, m = self.table.size, self.m
+        m = self.m
         if shared is not None:
             keeper.threshold = max(keeper.threshold, shared.value)
         if isinstance(task, slice):
@@ -647,6 +666,8 @@ class Job:
 
     def prepare(self) -> None:
         """Build the tables the tasks read (a worker then inherits them)."""
+        if self.table is None:
+            return
         if self.walks:
             if self.bounds.bm is None:
                 self.bounds._block_tables()
@@ -657,7 +678,7 @@ class Job:
 
     def _first_blocks(self, i):
         """Blocks of the sets whose first contact is ``i``, lexicographic."""
-        n, m = self.table.size, self.m
+        n, m = self.contacts, self.m
         if math.comb(n, m - 1) > 2_000_000:  # too many tails to table: stream them
             for r in candidates.iter_combinations(n - i - 1, m - 1, chunk=self.chunk):
                 yield np.hstack([np.full((len(r), 1), i, np.int64), r + i + 1])
@@ -670,15 +691,33 @@ class Job:
             r = rest[s : s + self.chunk]
             yield np.hstack([np.full((len(r), 1), i, np.int64), r])
 
+    def _unit(self):
+        """Unit primitive wrench rows ``(6, N)`` of the batch contacts (for the bins)."""
+        p, n, mu, c, rho = self.batch
+        u = n / np.hypot(n[:, 0], n[:, 1])[:, None]
+        w1, w2, _ = closure._contact_wrenches(p[:, 0], p[:, 1], u[:, 0], u[:, 1], mu, c[0],
+                                              c[1], rho)  # fmt: skip
+        return np.stack([*w1, *w2])
+
     def _decide(self, idx, keeper, tally, counts, *, bound):
         idx, sep, grip = self.filters(idx)
         counts.separated_out += sep
         counts.gripper_out += grip
         counts.tested += len(idx)
+        if self.table is None:  # no shared table: the batch functions, set by set
+            p, n, mu, c, rho = self.batch
+            fc, eps = closure._score_batch(p[idx], n[idx], mu, c, rho, self.method)
+            idx, eps = idx[fc], eps[fc]
+            counts.force_closure += len(idx)
+            counts.scored += len(idx)
+            keeper.add(idx, eps)
+            if tally is not None:
+                tally.add(idx, eps)
+            return
         fc = closure.force_closure_indices(self.table, idx, method=self.method)
         idx = idx[fc]
         counts.force_closure += len(idx)
-        if bound and self.m >= 3 and self.bounds.ok:
+        if bound and self.m >= 3 and keeper.threshold > 0 and self._bound_pays and self.bounds.ok:
             before = self.bounds.pruned
             idx = idx[self.bounds.reaches(idx, keeper.threshold)]
             counts.pruned += self.bounds.pruned - before
@@ -690,9 +729,8 @@ class Job:
             tally.add(idx, eps)
 
 
-def _eps_top(table) -> float:
+def _eps_top(u) -> float:
     """Return a bound on every epsilon: the largest unit primitive wrench norm (> 0)."""
-    u = table.unit_wrench
     w1 = np.sqrt(u[0] ** 2 + u[1] ** 2 + u[2] ** 2)
     w2 = np.sqrt(u[3] ** 2 + u[4] ** 2 + u[5] ** 2)
     top = float(np.max(np.maximum(w1, w2), initial=0.0))
