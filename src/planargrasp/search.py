@@ -632,7 +632,6 @@ class Job:
         """
         import time
 
-        m = self.m
         if shared is not None:
             keeper.threshold = max(keeper.threshold, shared.value)
         if isinstance(task, slice):
