@@ -691,7 +691,7 @@ class Job:
             yield np.hstack([np.full((len(r), 1), i, np.int64), r])
 
     def _unit(self):
-        """Unit primitive wrench rows ``(6, N)`` of the batch contacts (for the bins)."""
+        """Return the unit primitive wrench rows ``(6, N)`` of the batch contacts."""
         p, n, mu, c, rho = self.batch
         u = n / np.hypot(n[:, 0], n[:, 1])[:, None]
         w1, w2, _ = closure._contact_wrenches(p[:, 0], p[:, 1], u[:, 0], u[:, 1], mu, c[0],
