@@ -653,3 +653,25 @@ def test_friction_probability_matches_monte_carlo_with_the_exact_kernel():
         assert centre - half - 1e-9 <= p[k] <= centre + half + 1e-9, (k, p[k], phat)
     assert friction_probability(0.1, 0.2, 0.0) == 1.0 and friction_probability(0.3, 0.2, 0) == 0
     assert float(friction_probability(0.0, 0.2, 0.1)) == 1.0
+
+
+def test_epsilon_of_a_grasp_closed_by_a_hair_is_not_the_far_side():
+    # Three fingers on a square at arc positions 1.19, 4.21, 6.15 (two on parallel sides):
+    # exactly force-closure (rational reference), but two hull facets pass within rounding of
+    # the origin. A plane through the origin may be oriented either way; taken the wrong way
+    # its support value was the far side of the hull (0.344) instead of the margin (~0).
+    from reference import epsilon_hull, fc_fraction
+
+    import planargrasp as pg
+    from planargrasp.robust import boundary_point
+
+    sq = pg.load([(-1, -1), (1, -1), (1, 1), (-1, 1)])
+    side = np.arange(0.05, 2 - 0.05 + 1e-12, 0.02)
+    pos = np.concatenate([k * 2 + side for k in range(4)])[[57, 200, 293]]
+    p, n = boundary_point(sq, np.zeros(3, int), pos)
+    kw = {"center": sq.centroid, "torque_scale": sq.radius}
+    assert fc_fraction(p, n, 0.3, sq.centroid, sq.radius)
+    assert epsilon_hull(p, n, 0.3, sq.centroid, sq.radius) < 1e-12
+    assert 0 < pg.epsilon(p, n, 0.3, **kw) < 1e-12
+    table = pg.closure.prepare(p, n, 0.3, **kw)
+    assert 0 < pg.closure.epsilon_indices(table, [[0, 1, 2]])[0] < 1e-12

@@ -269,6 +269,7 @@ def plan_record(plan) -> dict:
         "contacts": contacts_record(plan.contacts),
         "usable": None if plan.usable is None else plan.usable.tolist(),
         "grasps": grasps,
+        **({} if plan.refined is None else {"refined": plan.refined.to_json()}),
     }
 
 
@@ -301,6 +302,7 @@ def plan_fields(data: Any) -> dict[str, Any]:
             "shape": shape_from_record(data["shape"]) if data.get("shape") else None,
             "usable": None if data.get("usable") is None else np.asarray(data["usable"], bool),
             "version": str(data.get("planargrasp", "unknown")),
+            "refined": data.get("refined"),
         }
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, InputError):

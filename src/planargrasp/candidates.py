@@ -123,10 +123,11 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
 
     Notes
     -----
-    While C(n, m) < 2^62: draws ``budget`` distinct ranks uniformly in ``[0, C(n, m))``
-    (``rng.choice`` without replacement) and unranks them in the combinatorial number system
-    (rank ``r`` is the set ``c_1 < ... < c_m`` with ``r = sum_k C(c_k, k)``): a uniform sample
-    without replacement in O(budget m log n), without sorting rows. Beyond, it draws m indices
+    While C(n, m) < 2^62: draws ``budget`` distinct lexicographic ranks uniformly in
+    ``[0, C(n, m))`` (independent draws, repeats dropped in order of first appearance), sorts
+    them and unranks them in the combinatorial number system (:func:`unrank_combinations`): a
+    uniform sample without replacement in O(budget (m log n + log budget)), already in
+    lexicographic order. Beyond, it draws m indices
     independently and uniformly, keeps the draws whose indices are distinct (each m-subset is
     then equally likely) and the first ``budget`` distinct subsets (by an integer key per set).
     When the budget is more than a third of C(n, m), it enumerates every set and picks
@@ -140,8 +141,11 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
         pick = np.sort(rng.choice(total, size=budget, replace=False))
         return every[pick].astype(np.int32)
     if total < 2**62:
-        out = unrank_combinations(rng.choice(total, size=budget, replace=False), n, m)
-        return out[np.lexsort(out.T[::-1])]
+        # lexicographic ranks, sorted: set r is the complement (c -> n - 1 - c) of the set of
+        # colexicographic rank total - 1 - r, so the rows come out in lexicographic order
+        lex = np.sort(_distinct_ranks(total, budget, rng))
+        out = n - 1 - unrank_combinations(total - 1 - lex, n, m)
+        return np.ascontiguousarray(out[:, ::-1])
     pool = np.zeros((0, m), dtype=np.int32)
     while len(pool) < budget:
         draw = rng.integers(0, n, size=(max(1024, 2 * (budget - len(pool))), m), dtype=np.int32)
@@ -153,6 +157,22 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
         pool = pool[np.sort(first)]  # distinct sets in order of first appearance
     out = pool[:budget]
     return out[np.lexsort(out.T[::-1])]
+
+
+def _distinct_ranks(total: int, k: int, rng) -> np.ndarray:
+    """Return ``k`` distinct integers drawn uniformly from ``[0, total)`` (``k <= total / 3``).
+
+    Independent uniform draws, the repeats dropped, in order of first appearance: the first
+    ``k`` distinct values are a uniform sample without replacement (O(k log k), where
+    ``rng.choice(total, k, replace=False)`` may shuffle all of ``range(total)``).
+    """
+    pool = np.zeros(0, dtype=np.int64)
+    while len(pool) < k:
+        draw = rng.integers(0, total, size=k - len(pool) + k // 8 + 64, dtype=np.int64)
+        pool = np.concatenate([pool, draw])
+        _, first = np.unique(pool, return_index=True)
+        pool = pool[np.sort(first)]
+    return pool[:k]
 
 
 def _keys(rows: np.ndarray, n: int) -> np.ndarray:

@@ -203,6 +203,28 @@ def print_plan(result, file=None) -> None:
             f"{_fmt(g.min_friction[k])}  {pts}{flag}",
             file=out,
         )
+    _print_refined(result, size, out)
+
+
+def _print_refined(result, size, out) -> None:
+    """Print the refined grasps, each with its start (discrete rank or cluster) and gain."""
+    r = result.refined
+    if r is None:
+        return
+    name = {"epsilon": "epsilon", "epsilon_linf": "eps_linf", "min_friction": "-min_mu"}
+    print(f"refined continuously along the outline ({name[r.measure]} maximised; each "
+          "finger stays on its edge, corner clearance kept):", file=out)  # fmt: skip
+    if not len(r):
+        print("  no grasp to refine", file=out)
+        return
+    print(f"{'rank':>4}  {'from':>5} {name[r.measure]:>9} {'start':>9} {'gain':>9}  points",
+          file=out)  # fmt: skip
+    for k in range(len(r)):
+        start = f"#{r.rank[k] + 1}" if r.rank[k] >= 0 else "other"
+        pts = " ".join(_point(x, y, size) for x, y in r.points[k])
+        flag = "" if r.force_closure[k] else "  (not force-closure)"
+        print(f"{k + 1:>4}  {start:>5} {_fmt(r.value[k])} {_fmt(r.start_value[k])} "
+              f"{_fmt(r.gain[k])}  {pts}{flag}", file=out)  # fmt: skip
 
 
 def csv_text(results) -> str:

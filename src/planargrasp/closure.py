@@ -957,13 +957,24 @@ def _edge_arrays(w):
     return tuple(np.stack([w[p][e][x] for p in range(len(w)) for e in range(2)]) for x in range(3))
 
 
+#: A plane through three wrenches whose computed ``u . w_a`` is within this factor of
+#: ``|e1|_1 |e2|_1 |w_a|_1`` (``e1, e2`` its two edge vectors) may be oriented either way:
+#: the rounding of ``u = e1 x e2`` and of the dot product (a few roundings, each at most
+#: ``eps`` relative to those magnitudes) can flip a sign that small. Such a plane passes
+#: within rounding of the origin: a grasp that is force-closure only by a hair, whose nearest
+#: facet is that plane; its value is then taken over both orientations (each is at least
+#: epsilon, and the facet's outward one equals it).
+ORIENT_RTOL = 64.0 * np.finfo(float).eps
+
+
 def _plane_set(we, a, b, c):
     """Oriented planes through the edge wrenches ``a[s], b[s], c[s]`` of ``we = (wx, wy, wt)``.
 
     ``we`` holds component arrays ``(E, K)``; ``a, b, c`` are index arrays ``(S,)``. Returns the
     normal ``su = +-(w_b - w_a) x (w_c - w_a)`` oriented so that ``su.w_a >= 0`` (away from
-    the origin; either way when it is 0), its length ``nu`` (1 where it is zero) and
-    ``live = |u| > 0``, all ``(S, K)``.
+    the origin; either way when it is 0), its length ``nu`` (1 where it is zero),
+    ``live = |u| > 0`` and ``amb``, the live planes whose orientation rounding could flip
+    (:data:`ORIENT_RTOL`), all ``(S, K)``.
     """
     wa = tuple(x[a] for x in we)
     wb = tuple(x[b] for x in we)
@@ -971,11 +982,18 @@ def _plane_set(we, a, b, c):
     e1 = (wb[0] - wa[0], wb[1] - wa[1], wb[2] - wa[2])
     e2 = (wc[0] - wa[0], wc[1] - wa[1], wc[2] - wa[2])
     u = _cross(e1, e2)
-    sg = np.copysign(1.0, _dot(u, wa))
+    side = _dot(u, wa)
+    sg = np.copysign(1.0, side)
     su = (u[0] * sg, u[1] * sg, u[2] * sg)
     nu = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
     live = nu > 0
-    return su, np.where(live, nu, 1.0), live
+    scale = _l1(e1) * _l1(e2) * _l1(wa)
+    amb = live & (np.abs(side) <= ORIENT_RTOL * scale)
+    return su, np.where(live, nu, 1.0), live, amb
+
+
+def _l1(v):
+    return np.abs(v[0]) + np.abs(v[1]) + np.abs(v[2])
 
 
 def _support(su, we, cols):
@@ -991,6 +1009,15 @@ def _support(su, we, cols):
 def _value(mx, nu, live):
     """Plane value ``mx / nu`` (a support value over the unit normal), ``inf`` if degenerate."""
     return np.where(live, mx / nu, np.inf)
+
+
+def _plane_value(su, nu, live, amb, we, cols):
+    """Plane values over the wrenches ``cols``; both orientations where ``amb`` (see above)."""
+    v = _value(_support(su, we, cols), nu, live)
+    if amb.any():
+        neg = (-su[0], -su[1], -su[2])
+        v = np.where(amb, np.minimum(v, _value(_support(neg, we, cols), nu, live)), v)
+    return v
 
 
 @cache
@@ -1032,8 +1059,8 @@ def _eps_l1_chunk(w, m):
     step = max(64, _WORK // a.size)
     for s in range(0, k, step):
         ws = tuple(x[:, s : s + step] for x in we)
-        su, nu, live = _plane_set(ws, a, b, c)
-        v = _value(_support(su, ws, range(2 * m)), nu, live)
+        su, nu, live, amb = _plane_set(ws, a, b, c)
+        v = _plane_value(su, nu, live, amb, ws, range(2 * m))
         best[s : s + step] = v.min(axis=0)
     return best
 
@@ -1554,17 +1581,21 @@ def _l1_tables(table, m):
     if npair * 160 <= EPS_TABLE_BYTES:
         we = tuple(np.stack([ue[x][ii], ue[x + 3][ii], ue[x][jj], ue[x + 3][jj]]) for x in range(3))
         _, a, b, c = pairs3[0]
-        su, nu, live = _plane_set(we, a, b, c)
+        su, nu, live, amb = _plane_set(we, a, b, c)
         # C order: np.take along axis 0 of a non-contiguous table copies all of it first
         got["pair"] = np.ascontiguousarray(
             _plane_rows(su, nu, _value(_support(su, we, range(4)), nu, live))
         )
+        # planes that may face either way: a candidate on one is computed plainly
+        got["pair_amb"] = np.ascontiguousarray(amb.T)
+        got["any_amb"] = bool(amb.any())
         got["pair_own"] = np.ascontiguousarray(got["pair"][:, 16:])
         if m >= 4 and npair * nn * 32 <= EPS_TABLE_BYTES:
             got["pair_reach"] = _reach_table(got["pair"], 4, ue)
     ntri = npair * (nn - 2) // 3 if nn >= 3 else 0
     if m >= 4 and ntri * 320 <= EPS_TABLE_BYTES:
         rows = np.empty((ntri, 40))
+        tri_amb = np.empty((ntri, 8), dtype=bool)
         _, a, b, c = triples3[0]
         start = 0
         for k in range(2, nn):
@@ -1577,13 +1608,16 @@ def _l1_tables(table, m):
                 )
                 for x in range(3)
             )
-            su, nu, live = _plane_set(we, a, b, c)
+            su, nu, live, amb = _plane_set(we, a, b, c)
             rows[start : start + cnt] = _plane_rows(
                 su, nu, _value(_support(su, we, range(6)), nu, live)
             )
+            tri_amb[start : start + cnt] = amb.T
             start += cnt
         got["triple"] = rows.reshape(-1)
         got["triple_own"] = np.ascontiguousarray(rows[:, 32:])
+        got["triple_amb"] = tri_amb
+        got["any_amb"] = got.get("any_amb", False) or bool(tri_amb.any())
         if ntri * nn * 64 <= EPS_TABLE_BYTES:
             reach = _reach_table(rows, 8, ue)  # (T * N, 8)
             got["triple_reach"] = reach.reshape(-1)
@@ -1599,7 +1633,8 @@ def _l1_tables(table, m):
                 bound[sl] = np.where(low > exact, np.nextafter(low, np.float32(-np.inf)), low)
             got["triple_bound"] = bound
     for v in got.values():
-        v.setflags(write=False)
+        if isinstance(v, np.ndarray):
+            v.setflags(write=False)
     got["contacts"] = nn
     ar = np.arange(nn, dtype=np.int64)
     got["c2"] = ar * (ar - 1) // 2
@@ -1689,8 +1724,8 @@ def _eps_l1_indexed(table, idx):
                 if we is None:
                     we = _gathered_edges(cols, m)
                 sub = _plane_indices(m)[0][n_]
-                su, nu, live = _plane_set(we, *sub[1:])
-                _min_cols(_value(_support(su, we, range(2 * m)), nu, live).T, best)
+                su, nu, live, amb = _plane_set(we, *sub[1:])
+                _min_cols(_plane_value(su, nu, live, amb, we, range(2 * m)).T, best)
                 continue
             g = np.take(pair_rows, pids[:, n_], axis=0)
             su = tuple(g[:, x * 4 : (x + 1) * 4] for x in range(3))
@@ -1699,17 +1734,26 @@ def _eps_l1_indexed(table, idx):
             for r in p_oth[n_].tolist():
                 v = np.maximum(v, _reach(su, nu, cols[r]))
             _min_cols(v, best)
-    if m < 3:
-        return best
-    if "triple" in tabs:
-        tids = pids[:, t_pair] + tabs["c3"][idx[:, tp[:, 2]]]  # (K, T)
-        _triple_planes_pruned(tabs, idx, tids, best)
-        return best
-    if we is None:
-        we = _gathered_edges(cols, m)
-    for sub in _plane_indices(m)[1]:
-        su, nu, live = _plane_set(we, *sub[1:])
-        _min_cols(_value(_support(su, we, range(2 * m)), nu, live).T, best)
+    flagged = None  # candidates with a table plane that may face either way
+    if tabs.get("any_amb") and pair_rows is not None:
+        flagged = tabs["pair_amb"][pids].reshape(k, -1).any(axis=1)
+    if m >= 3:
+        if "triple" in tabs:
+            tids = pids[:, t_pair] + tabs["c3"][idx[:, tp[:, 2]]]  # (K, T)
+            _triple_planes_pruned(tabs, idx, tids, best)
+            if tabs.get("any_amb"):
+                tri = tabs["triple_amb"][tids].reshape(k, -1).any(axis=1)
+                flagged = tri if flagged is None else flagged | tri
+        else:
+            if we is None:
+                we = _gathered_edges(cols, m)
+            for sub in _plane_indices(m)[1]:
+                su, nu, live, amb = _plane_set(we, *sub[1:])
+                _min_cols(_plane_value(su, nu, live, amb, we, range(2 * m)).T, best)
+    if flagged is not None and flagged.any():
+        rows = idx[flagged]
+        w = [_rows_to_w(np.take(ue, rows[:, q], axis=1)) for q in range(m)]
+        best[flagged] = _eps_l1_chunk(w, m)
     return best
 
 

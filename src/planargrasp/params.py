@@ -99,6 +99,12 @@ class PlanParams:
         Leave out grasps that are images of a better one under a rotation symmetry of the
         part (:func:`planargrasp.shape.symmetries`): an image lands within one mean contact
         spacing of the better grasp's contacts (:func:`planargrasp.ranking.drop_images`).
+    refine : bool, default False
+        Also slide the fingers of the top grasps (and of distinct clusters of good grasps)
+        continuously along the outline to raise the ranking margin, keeping the corner
+        clearance, ``min_separation`` and the gripper's constraints
+        (:func:`planargrasp.refine.refine_grasps`); the result is :attr:`Plan.refined`, each
+        refined grasp decided again by the exact test, with its discrete rank and its gain.
     pfc : int, optional
         Give every grasp returned its probability of force closure from this many samples
         (:func:`planargrasp.robust.closure_probability`: slip along the outline of standard
@@ -218,6 +224,11 @@ class PlanParams:
         False, "--drop-symmetric",
         "leave out grasps that are images of a better one under a rotation symmetry of the "
         "part (found from the outline; images within one contact spacing count)",
+    )  # fmt: skip
+    refine: bool = _opt(
+        False, "--refine",
+        "also refine the top grasps continuously along the outline (each finger slides on its "
+        "edge, corner clearance kept) and print them with their gain",
     )  # fmt: skip
     holes: Holes = _opt(
         "include", "--exterior-only",
@@ -540,6 +551,7 @@ _CHECKS = {
     "gripper": _gripper,
     "check_access": _flag,
     "drop_symmetric": _flag,
+    "refine": _flag,
     "plane_diversity": _length(),
     "approach_length": _length(positive=True, optional=True),
     "budget": _positive_int(optional=True),

@@ -223,6 +223,8 @@ def plan(
 
     use_prune = prune and not keep_every and distribution == 0
     want = sys.maxsize if keep_every else _want(p, bool(images) or p.diversity > 0)
+    if p.refine:
+        want = max(want, REFINE_POOL)
     if workers is None:
         workers = os.cpu_count() or 1 if considered >= PARALLEL_MIN_SETS else 1
     filters = _Filters(p, points, tips)
@@ -350,11 +352,85 @@ def plan(
         fc_min_friction=None if full_minf is None else readonly(full_minf, float),
         distribution=_distribution(work, used, out.tally, distribution, p.fingers),
         histogram=histogram,
+        refined=_refined(shape, p, work, used, fc_idx, fc_eps, best) if p.refine else None,
         usable=None if mask.all() else mask,
     )
     if interrupted:
         raise SearchInterrupted(result)
     return result
+
+
+def _refined(shape, p, work, used, fc_idx, fc_eps, best):
+    """Refine the top grasps and the best of other clusters (:mod:`planargrasp.refine`).
+
+    Starts: the plan's grasps, then the best set (by epsilon, among the best
+    :data:`REFINE_POOL` kept) of each other combination of outline runs between real corners
+    that the fingers lie on, up to ``max(2 top, 8)`` more.
+    The refined grasps are ordered by the measure (ties: the start order), near-duplicates
+    (every finger within 1e-4 of the size of a better refined grasp's) dropped, ``top`` kept.
+    """
+    from planargrasp.refine import Refined, refine_grasps
+
+    if shape is None:
+        raise InputError("refine: needs a shape (the fingers slide along its outline)")
+    from planargrasp.robust import Outline
+
+    m = p.fingers
+    starts = [tuple(r) for r in best.tolist()]
+    if len(fc_idx):
+        # one start per combination of the outline runs (between real corners) the fingers
+        # are on, best first: refinement slides a finger along its run, never across a corner
+        outline = Outline(shape, p.corner_angle, 0.0)
+        run = np.zeros(len(work), dtype=np.int64)
+        for r in np.unique(work.ring).tolist():
+            sel = work.ring == r
+            run[sel] = np.searchsorted(outline.corners[r], work.s[sel], side="right")
+        order = ranking.rank_order(fc_idx, {"epsilon": fc_eps}, "epsilon",
+                                   limit=min(len(fc_idx), REFINE_POOL))  # fmt: skip
+        def runs(row):
+            return tuple(sorted(zip(work.ring[row].tolist(), run[row].tolist(), strict=True)))
+
+        seen = {runs(r) for r in best}
+        for row in fc_idx[order].tolist():
+            if len(starts) >= len(best) + max(2 * p.top, 8):
+                break
+            key = runs(row)
+            if key not in seen and tuple(row) not in starts:
+                seen.add(key)
+                starts.append(tuple(row))
+    if not starts:
+        return Refined(points=np.zeros((0, m, 2)), normals=np.zeros((0, m, 2)),
+                       ring=np.zeros((0, m), int), s=np.zeros((0, m)), value=np.zeros(0),
+                       epsilon=np.zeros(0), start_value=np.zeros(0), gain=np.zeros(0),
+                       rank=np.zeros(0, int), force_closure=np.zeros(0, bool))  # fmt: skip
+    idx = np.array(starts, dtype=np.int64).reshape(-1, m)
+    rank = np.concatenate([np.arange(len(best)), np.full(len(idx) - len(best), -1)])
+    measure = p.rank_by if p.rank_by in ("epsilon_linf", "min_friction") else "epsilon"
+    res = refine_grasps(
+        shape, work.points[idx], p.mu, normals=work.normals[idx], measure=measure,
+        center=p.center, torque_scale=p.torque_scale, corner_angle=p.corner_angle,
+        corner_clearance=p.corner_clearance, min_separation=p.min_separation,
+        gripper=p.gripper, check_access=p.check_access, approach_length=p.approach_length,
+        rank=rank, start_indices=used[idx],
+    )  # fmt: skip
+    order = np.lexsort((np.arange(len(res)), -res.value))
+    keep, tol = [], 1e-4 * shape.size
+    for k in order.tolist():
+        if not res.force_closure[k]:
+            continue
+        near = any(np.abs(res.points[k][:, None] - res.points[j][None]).max(-1).min(1).max()
+                   <= tol for j in keep)  # fmt: skip
+        if not near:
+            keep.append(k)
+        if len(keep) == p.top:
+            break
+    sel = np.array(keep, dtype=np.int64)
+    return Refined(
+        points=res.points[sel], normals=res.normals[sel], ring=res.ring[sel], s=res.s[sel],
+        value=res.value[sel], epsilon=res.epsilon[sel], start_value=res.start_value[sel],
+        gain=res.gain[sel], rank=res.rank[sel], force_closure=res.force_closure[sel],
+        measure=res.measure, start_indices=res.start_indices[sel],
+    )  # fmt: skip
 
 
 def _regions(shape, p, points, normals, *, symmetric=False):
@@ -581,6 +657,10 @@ def _distinct(fn, points, normals, *args, **kwargs):
 #: A sampled search whose contacts' pair table would take more than this decides its sets
 #: with the batch functions instead (memory O(chunk), whatever the contact count).
 SAMPLED_TABLE_BYTES = 256 * 2**20
+
+#: With ``refine``, the search keeps at least this many of its best sets, to start the
+#: refinement from distinct clusters of good grasps too.
+REFINE_POOL = 2048
 
 #: Searches of at least this many contact sets run in every core by default.
 PARALLEL_MIN_SETS = 2_000_000

@@ -52,7 +52,10 @@ class Refined:
     gain : (G,) float
         ``value - start_value`` (never negative: a step is taken only if it improves).
     rank : (G,) int
-        The discrete rank (0 is the best) of the grasp each started from.
+        The rank (0 is the best) in the plan's grasps of the grasp each started from, or -1
+        for a start taken from another cluster of good grasps.
+    start_indices : (G, m) int
+        The contact indices of the discrete grasp each started from (-1 when unknown).
     force_closure : (G,) bool
         The exact test's verdict on the refined contacts.
     measure : str
@@ -70,12 +73,17 @@ class Refined:
     rank: np.ndarray
     force_closure: np.ndarray
     measure: str = "epsilon"
+    start_indices: np.ndarray | None = None
 
     def __post_init__(self):
         for name in ("points", "normals", "s", "value", "epsilon", "start_value", "gain"):
             object.__setattr__(self, name, readonly(getattr(self, name), float))
         object.__setattr__(self, "ring", readonly(self.ring, np.int64))
         object.__setattr__(self, "rank", readonly(self.rank, np.int64))
+        start = self.start_indices
+        if start is None:
+            start = np.full(self.ring.shape, -1)
+        object.__setattr__(self, "start_indices", readonly(start, np.int64))
         object.__setattr__(self, "force_closure", readonly(self.force_closure, bool))
 
     def __len__(self) -> int:
@@ -85,7 +93,8 @@ class Refined:
         """Return one dict per refined grasp (the plan record's ``refined`` list)."""
         return [
             {
-                "discrete_rank": int(self.rank[k]) + 1,
+                "discrete_rank": int(self.rank[k]) + 1 if self.rank[k] >= 0 else None,
+                "start_indices": self.start_indices[k].tolist(),
                 "points": self.points[k].tolist(),
                 "normals": self.normals[k].tolist(),
                 "ring": self.ring[k].tolist(),
@@ -114,7 +123,8 @@ class Refined:
             epsilon=col("epsilon"),
             start_value=col("start_value"),
             gain=col("gain"),
-            rank=col("discrete_rank").astype(np.int64) - 1,
+            rank=np.array([(r["discrete_rank"] or 0) - 1 for r in rows], dtype=np.int64),
+            start_indices=np.array([r["start_indices"] for r in rows], np.int64).reshape(-1, m),
             force_closure=np.array([r["force_closure"] for r in rows], dtype=bool),
             measure=rows[0]["measure"] if rows else "epsilon",
         )
@@ -139,6 +149,7 @@ def refine_grasps(
     tol: float | None = None,
     max_steps: int = 400,
     rank=None,
+    start_indices=None,
 ) -> Refined:
     """Refine grasps by sliding their fingers along the outline (see the module notes).
 
@@ -174,6 +185,8 @@ def refine_grasps(
         Most accepted or halved steps per grasp.
     rank : (G,) int, optional
         The discrete rank of each start (default ``0 .. G-1``).
+    start_indices : (G, m) int, optional
+        Their contact indices (kept in the result).
 
     Returns
     -------
@@ -291,10 +304,11 @@ def refine_grasps(
         value=v,
         epsilon=closure.epsilon(p, n, mu, center=ref, torque_scale=rho),
         start_value=v0,
-        gain=np.where(np.isfinite(v0), v - v0, 0.0),
+        gain=np.subtract(v, v0, out=np.zeros(g), where=np.isfinite(v0)),
         rank=np.arange(g) if rank is None else np.asarray(rank),
         force_closure=closure.force_closure(p, n, mu),
         measure=measure,
+        start_indices=start_indices,
     )
 
 

@@ -21,6 +21,7 @@ from planargrasp._version import __version__
 from planargrasp.contacts import Contacts
 from planargrasp.errors import InputError, PlanarGraspError
 from planargrasp.params import PlanParams
+from planargrasp.refine import Refined
 from planargrasp.shape import Shape
 
 __all__ = ["CONVENTIONS", "SCHEMA", "Distribution", "Grasps", "Histogram", "Plan", "SearchStats"]
@@ -299,6 +300,10 @@ class Plan:
     histogram : Histogram, optional
         Exact epsilon counts in fixed bins and per-contact usage over every force-closure
         set, when every one was scored (``prune=False``, or ``distribution=``).
+    refined : Refined, optional
+        With ``params.refine``: the top grasps refined continuously along the outline
+        (:class:`planargrasp.refine.Refined`), best first, each with its discrete rank and
+        its gain.
     fc_min_friction : (F,) float, optional
         Their least friction, when ``rank_by="min_friction"`` computed it for all of them.
     distribution : Distribution, optional
@@ -324,6 +329,7 @@ class Plan:
     fc_min_friction: np.ndarray | None = field(default=None, repr=False)
     distribution: Distribution | None = field(default=None, repr=False)
     histogram: Histogram | None = field(default=None, repr=False)
+    refined: Refined | None = field(default=None, repr=False)
     version: str = __version__
     usable: np.ndarray | None = field(default=None, repr=False)
 
@@ -433,5 +439,7 @@ class Plan:
                 raise InputError(f"data: not JSON ({exc})") from None
         fields = _records.plan_fields(data)
         fields["grasps"] = Grasps(**fields["grasps"])
+        if fields.get("refined") is not None:
+            fields["refined"] = Refined.from_json(fields["refined"])
         fields["stats"] = SearchStats.from_json(fields["stats"])
         return cls(**fields)
