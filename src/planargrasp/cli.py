@@ -301,7 +301,7 @@ def _cmd_report(args):
     results = _run_plan(args, distribution=DISTRIBUTION_SAMPLE, workers=args.workers)
     for result in results:
         print_plan(result)
-    for path in write_report(results, args.out, format=fmt):
+    for path in write_report(results, args.out, format=fmt, progress=None):
         print(f"wrote {path}")
     return 0
 

@@ -6,6 +6,7 @@ The carriers it returns live in :mod:`planargrasp.results`, the parameters it ru
 
 from __future__ import annotations
 
+import contextvars
 import math
 import os
 import sys
@@ -107,6 +108,35 @@ def plan(
     >>> pg.plan(square, result.params.replace(mu=0.0)).stats.force_closure  # no friction
     0
     """
+    token = _SHOW.set(progress)
+    try:
+        return _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
+                     keep_all, workers, options)  # fmt: skip
+    finally:
+        _SHOW.reset(token)
+
+
+#: Whether the running plan shows progress lines (its ``progress`` argument).
+_SHOW = contextvars.ContextVar("planargrasp_progress", default=False)
+
+
+def _phase(items, desc, total):
+    """Iterate ``items`` with a progress line named ``desc`` when the plan shows progress.
+
+    The line appears only when the phase lasts more than a second (tqdm's ``delay``).
+    """
+    show = _SHOW.get()
+    if show is False:
+        return items
+    from tqdm import tqdm
+
+    return tqdm(items, desc=desc, total=total, unit="grasps", delay=1.0, leave=False,
+                disable=None if show is None else not show)  # fmt: skip
+
+
+def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune, keep_all,
+          workers, options):  # fmt: skip
+    """Run the body of :func:`plan` (its arguments, in order)."""
     t0 = time.perf_counter()
     if rng is not None:
         if "seed" in options:
@@ -411,7 +441,7 @@ def _refined(shape, p, work, used, fc_idx, fc_eps, best):
         center=p.center, torque_scale=p.torque_scale, corner_angle=p.corner_angle,
         corner_clearance=p.corner_clearance, min_separation=p.min_separation,
         gripper=p.gripper, check_access=p.check_access, approach_length=p.approach_length,
-        rank=rank, start_indices=used[idx],
+        rank=rank, start_indices=used[idx], progress=_SHOW.get(),
     )  # fmt: skip
     order = np.lexsort((np.arange(len(res)), -res.value))
     keep, tol = [], 1e-4 * shape.size
@@ -460,7 +490,7 @@ def _regions(shape, p, points, normals, *, symmetric=False):
             free=free,
             normals=nrm,
         )  # fmt: skip
-        for g, nrm in zip(points, normals, strict=True)
+        for g, nrm in _phase(zip(points, normals, strict=True), "regions", len(points))
     ]
 
 
@@ -479,7 +509,7 @@ def _pfc(shape, p, points):
         closure_probability(shape, g, p.mu, slip=p.slip_sigma, normal=p.normal_sigma,
                             mu_sigma=p.mu_sigma or 0.0, samples=p.pfc, pose=p.pose_sigma,
                             rng=np.random.default_rng([p.seed, zlib.crc32(g.tobytes())]))
-        for g in np.ascontiguousarray(points, dtype=float)
+        for g in _phase(np.ascontiguousarray(points, dtype=float), "pfc", len(points))
     ]  # fmt: skip
     return Probability(
         value=np.array([float(q.value[0]) for q in parts]),

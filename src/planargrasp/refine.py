@@ -150,6 +150,7 @@ def refine_grasps(
     max_steps: int = 400,
     rank=None,
     start_indices=None,
+    progress: bool | None = False,
 ) -> Refined:
     """Refine grasps by sliding their fingers along the outline (see the module notes).
 
@@ -187,6 +188,9 @@ def refine_grasps(
         The discrete rank of each start (default ``0 .. G-1``).
     start_indices : (G, m) int, optional
         Their contact indices (kept in the result).
+    progress : bool or None, default False
+        A progress line (tqdm, on stderr) when the refinement takes more than a second;
+        None shows it only when stderr is a terminal.
 
     Returns
     -------
@@ -252,7 +256,13 @@ def refine_grasps(
     dirs = _directions(m)
     out = {k: [] for k in ("p", "n", "ring", "s", "v", "v0")}
     given = None if normals is None else np.asarray(normals, dtype=float)
-    for q in range(g):
+    grasps = range(g)
+    if progress is not False:
+        from tqdm import tqdm
+
+        grasps = tqdm(grasps, desc="refine", unit="grasps", delay=1.0, leave=False,
+                      disable=None if progress is None else not progress)  # fmt: skip
+    for q in grasps:
         ring, s = boundary_position(shape, pts[q])
         s = np.asarray(s, dtype=float)
         p0, n0 = _locate(outline, ring, s)

@@ -348,6 +348,7 @@ def write_report(
     fc_epsilon=None,
     fc_min_friction=None,
     fc_indices=None,
+    progress: bool | None = False,
 ) -> list[Path]:
     """Write a plan's report.
 
@@ -380,6 +381,9 @@ def write_report(
     fc_indices : (F, m) int, optional
         Contact indices of every force-closure grasp, for the contact-usage view (default as
         above, ``fc_indices``).
+    progress : bool or None, default False
+        A progress line over the pages when writing takes more than a second; None shows it
+        only when stderr is a terminal (the command line).
 
     Returns
     -------
@@ -428,8 +432,14 @@ def write_report(
         yield fig
 
     def pages():  # one plan after the other (a sheet of parts: one each)
-        for one in plans:
-            yield from pages_of(one)
+        every = (fig for one in plans for fig in pages_of(one))
+        if progress is False:
+            yield from every
+            return
+        from tqdm import tqdm
+
+        yield from tqdm(every, desc="report pages", unit="pages", delay=1.0, leave=False,
+                        disable=None if progress is None else not progress)  # fmt: skip
 
     # Every page is written under a temporary name, and renamed into place only once all of
     # them are: an error or an interruption never leaves a partial report.
