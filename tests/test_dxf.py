@@ -664,23 +664,48 @@ def shapely_area(ring):
     return shapely.Polygon(ring).area
 
 
-def test_open_lines_that_change_the_part_are_named_by_layer(tmp_path):
-    """Leader lines crossing a plate close a cell that even-odd makes a hole: say which layer."""
+def test_open_lines_that_close_nothing_do_not_split_or_flip_the_part(tmp_path):
+    """Leader lines crossing a plate close a cell that even-odd made a hole: they are ignored
+    (they close nothing: the area the linework encloses is the same without them), and named."""
     ezdxf = pytest.importorskip("ezdxf")
     doc = ezdxf.new()
     msp = doc.modelspace()
     msp.add_lwpolyline([(0, 0), (100, 0), (100, 60), (0, 60)], close=True,
                        dxfattribs={"layer": "CUT"})  # fmt: skip
+    msp.add_circle((75, 30), 10, dxfattribs={"layer": "CUT"})
     for a, b in (((-10, 10), (60, 10)), ((20, 5), (40, 40)), ((50, 5), (30, 40))):
         msp.add_line(a, b, dxfattribs={"layer": "NOTES"})
+    msp.add_line((110, 45), (75, 30), dxfattribs={"layer": "NOTES"})  # a leader into the hole
     msp.add_line((50, -10), (50, 70), dxfattribs={"layer": "CENTER"})  # changes nothing alone
     path = tmp_path / "leaders.dxf"
     doc.saveas(path)
-    with pytest.warns(PlanarGraspWarning, match=r"open line\(s\) that cross the part change it, "
-                      r"on layer\(s\) .*'NOTES'"):  # fmt: skip
-        flipped = pg.load(path)
-    assert flipped.area < 6000  # the triangle became a hole
-    assert pg.load(path, layer="CUT").area == 6000
+    with pytest.warns(PlanarGraspWarning, match=r"open line\(s\) that close nothing .* ignored "
+                      r".*'NOTES'"):  # fmt: skip
+        part = pg.load(path)
+    cut = pg.load(path, layer="CUT")
+    assert len(part.parts) == 1 and len(part.geometry.interiors) == 1
+    # the same part (the circle is flattened for a slightly larger drawing: 1e-5 of the area)
+    assert part.geometry.symmetric_difference(cut.geometry).area < 2e-5 * cut.area
+    assert part.area > 5600  # the triangle of leaders is material, not a hole
+
+
+def test_lines_that_enclose_area_are_kept(tmp_path):
+    """A rectangle drawn as four lines overshooting at the corners: every end is free, but the
+    lines enclose the rectangle, so they stay (and nothing is said)."""
+    import warnings
+
+    ezdxf = pytest.importorskip("ezdxf")
+    doc = ezdxf.new()
+    msp = doc.modelspace()
+    for a, b in (((-2, 0), (52, 0)), ((50, -2), (50, 32)), ((52, 30), (-2, 30)),
+                 ((0, 32), (0, -2))):  # fmt: skip
+        msp.add_line(a, b)
+    path = tmp_path / "overshoot.dxf"
+    doc.saveas(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PlanarGraspWarning)
+        part = pg.load(path)
+    assert part.area == pytest.approx(1500.0)
 
 
 def test_centre_and_hidden_lines_are_never_part_edges(tmp_path):

@@ -227,16 +227,34 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
     layers_of = [name for name, ok in zip(layers_of, finite, strict=True) if ok]
     hatches = [[r for r in rings if _finite_polyline(r)] for rings in hatches]
 
-    regions = []
-    if lines:
-        regions.append(region_from_lines(lines, size=size, join_tolerance=join_tolerance))
-    for rings in hatches:
-        if rings:
-            regions.append(region_from_lines(rings, size=size, join_tolerance=join_tolerance))
-    geometry = (
-        shapely.union_all(regions, grid_size=grid_spacing(size)) if regions else shapely.Polygon()
-    )
-    geometry = polygonal(geometry)
+    def fill(lines):
+        regions = []
+        if lines:
+            regions.append(region_from_lines(lines, size=size, join_tolerance=join_tolerance))
+        for rings in hatches:
+            if rings:
+                regions.append(region_from_lines(rings, size=size, join_tolerance=join_tolerance))
+        merged = shapely.union_all(regions, grid_size=grid_spacing(size)) if regions else None
+        return polygonal(merged if merged is not None else shapely.Polygon())
+
+    geometry = fill(lines)
+    if lines and not geometry.is_empty:
+        keep = _closing_lines(lines, _join(size, join_tolerance), geometry, size)
+        if len(keep) < len(lines):
+            dropped = sorted({layers_of[i] for i in range(len(lines)) if i not in set(keep)})
+            n_drop = len(lines) - len(keep)
+            lines = [lines[i] for i in keep]
+            layers_of = [layers_of[i] for i in keep]
+            without = fill(lines)
+            if shapely.symmetric_difference(without, geometry).area > 1e-9 * geometry.area:
+                warnings.warn(
+                    f"{source}: {n_drop} open line(s) that close nothing but cross the part "
+                    f"were ignored (they split or flipped it), on layer(s) "
+                    f"{', '.join(map(repr, dropped))}",
+                    PlanarGraspWarning,
+                    stacklevel=3,
+                )
+            geometry = without
     if geometry.is_empty or geometry.area <= 0.0:
         n_open = len(lines)
         raise NoRegionError(
@@ -251,6 +269,49 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
     return geometry, unit_name, mm_per_unit
 
 
+def _dangling_crossing(lines, tol, geometry):
+    """Return the open lines with a free end (meeting no other end) that cross the part."""
+    is_open = [len(p) >= 2 and np.any(p[0] != p[-1]) for p in lines]
+    ends = np.concatenate([np.stack([p[0], p[-1]]) for p in lines])
+    dist, _ = cKDTree(ends).query(ends, k=2)
+    lonely = (dist[:, 1] > tol).reshape(-1, 2).any(axis=1)
+    dangling = [i for i in range(len(lines)) if is_open[i] and lonely[i]]
+    if not dangling:
+        return []
+    boundary = geometry.boundary
+    shapely.prepare(boundary)
+    return [i for i in dangling if shapely.intersects(shapely.LineString(lines[i]), boundary)]
+
+
+def _closing_lines(lines, tol, geometry, size):
+    """Return the lines to build the part from: all but the crossing ones that close nothing.
+
+    An open line with a free end that crosses the part *closes nothing* when the area the
+    linework encloses (the union of the bounded faces of its arrangement) is the same without
+    it: it only cuts faces that other lines bound (a leader across a plate), and it must not
+    split or flip them. A line that does enclose area without which a face is lost (four lines
+    overshooting at the corners of a rectangle) is kept. All the crossing lines are tried
+    together first, then one by one.
+    """
+    crossing = _dangling_crossing(lines, tol, geometry)
+    if not crossing:
+        return list(range(len(lines)))
+
+    def enclosed(drop):
+        faces = _faces([p for i, p in enumerate(lines) if i not in drop], size, tol)
+        return float(shapely.area(shapely.union_all(faces))) if faces.size else 0.0
+
+    whole = enclosed(set())
+    same = lambda a: abs(a - whole) <= 1e-9 * max(whole, 1e-300)  # noqa: E731
+    drop = set(crossing)
+    if not same(enclosed(drop)):
+        drop = set()
+        for i in crossing:
+            if same(enclosed(drop | {i})):
+                drop.add(i)
+    return [i for i in range(len(lines)) if i not in drop]
+
+
 def _report_crossing_lines(source, lines, layers_of, tol, geometry, size) -> None:
     """Name the layers of open lines that change the part (annotation such as leaders).
 
@@ -258,20 +319,9 @@ def _report_crossing_lines(source, lines, layers_of, tol, geometry, size) -> Non
     and the part without it differs, it split or flipped faces, and its layers are named so
     that the user can leave them out with ``layer=``.
     """
-    dangling = []
-    if lines:
-        is_open = [len(p) >= 2 and np.any(p[0] != p[-1]) for p in lines]
-        ends = np.concatenate([np.stack([p[0], p[-1]]) for p in lines])
-        dist, _ = cKDTree(ends).query(ends, k=2)
-        lonely = (dist[:, 1] > tol).reshape(-1, 2).any(axis=1)
-        dangling = [i for i in range(len(lines)) if is_open[i] and lonely[i]]
-    if not dangling:
-        return
-    boundary = geometry.boundary
-    shapely.prepare(boundary)
-    crossing = [i for i in dangling if shapely.intersects(shapely.LineString(lines[i]), boundary)]
-    if not crossing:
-        return
+    crossing = _dangling_crossing(lines, tol, geometry) if lines else []
+    if not crossing or len(crossing) == len(lines):
+        return  # none, or the part is drawn only with such lines (overshooting corners)
     drop = set(crossing)
     without = region_from_lines(
         [p for i, p in enumerate(lines) if i not in drop], size=size, join_tolerance=tol
@@ -440,29 +490,10 @@ def region_from_lines(lines, *, size=None, join_tolerance=None):
     region (a centre line touching the outline at both ends) does not split it into
     material and hole.
     """
-    pieces = [np.asarray(p, dtype=float).reshape(-1, 2) for p in lines]
-    pieces = [p for p in pieces if len(p) >= 2]
-    if not pieces:
-        return shapely.Polygon()
-    if size is None:
-        allpts = np.concatenate(pieces)
-        size = float(np.hypot(*(allpts.max(axis=0) - allpts.min(axis=0))))
-    if not size > 0.0:
-        return shapely.Polygon()
-    grid = grid_spacing(size)
-    join = SNAP_TOLERANCE * size if join_tolerance is None else float(join_tolerance)
-    pieces = _snap_ends(pieces, join)
-    pieces = [p for p in pieces if np.any(p != p[0])]
-    if not pieces:
-        return shapely.Polygon()
-    geoms = shapely.linestrings(
-        np.concatenate(pieces), indices=np.repeat(np.arange(len(pieces)), [len(p) for p in pieces])
-    )
-    noded = shapely.union_all(geoms, grid_size=grid)
-    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))
-    faces = faces[shapely.area(faces) > 0.0]
+    faces = _faces(lines, size, join_tolerance)
     if faces.size == 0:
         return shapely.Polygon()
+    grid = grid_spacing(_size_of(lines) if size is None else size)
     material = _odd_faces(faces)
     if not material.any():
         return shapely.Polygon()
@@ -471,6 +502,36 @@ def region_from_lines(lines, *, size=None, join_tolerance=None):
     if not region.is_valid:
         region = shapely.union_all(faces[material], grid_size=grid)
     return polygonal(region)
+
+
+def _size_of(lines):
+    allpts = np.concatenate([np.asarray(p, dtype=float).reshape(-1, 2) for p in lines])
+    return float(np.hypot(*(allpts.max(axis=0) - allpts.min(axis=0))))
+
+
+def _faces(lines, size=None, join_tolerance=None):
+    """Return the bounded faces of the arrangement of lines (ends joined, noded on the grid)."""
+    pieces = [np.asarray(p, dtype=float).reshape(-1, 2) for p in lines]
+    pieces = [p for p in pieces if len(p) >= 2]
+    empty = np.zeros(0, dtype=object)
+    if not pieces:
+        return empty
+    if size is None:
+        size = _size_of(pieces)
+    if not size > 0.0:
+        return empty
+    grid = grid_spacing(size)
+    join = SNAP_TOLERANCE * size if join_tolerance is None else float(join_tolerance)
+    pieces = _snap_ends(pieces, join)
+    pieces = [p for p in pieces if np.any(p != p[0])]
+    if not pieces:
+        return empty
+    geoms = shapely.linestrings(
+        np.concatenate(pieces), indices=np.repeat(np.arange(len(pieces)), [len(p) for p in pieces])
+    )
+    noded = shapely.union_all(geoms, grid_size=grid)
+    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))
+    return faces[shapely.area(faces) > 0.0]
 
 
 def grid_spacing(size):

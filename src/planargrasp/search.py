@@ -326,10 +326,14 @@ class PrunedSearch:
                 rows = idx[sel]
                 pp = _pair_id(rows[:, a], rows[:, b])
                 val = self.own[pp]
+                # a plane whose own value reaches thr cannot prune: only the others get reach
+                low = np.flatnonzero(_min4(val) < thr)
+                val, pp, rows = val[low], pp[low], rows[low]
                 for o in range(m):
                     if o != a and o != b:
                         val = np.maximum(val, self._reach(pp, rows[:, o]))
-                sel = sel[~(_min4(val) < thr)]
+                out = low[_min4(val) < thr]
+                sel = np.delete(sel, out)
         keep[:] = False
         keep[sel] = True
         self.pruned += len(idx) - len(sel)
@@ -450,10 +454,13 @@ class PrunedSearch:
         for a in range(t):  # the new pairs (q_a, c) with the other members
             pp = _pair_id(cq[:, a], c)
             val = self.own[pp]
+            low = np.flatnonzero(_min4(val) < thr)  # only these planes can prune
+            val, pp, rows = val[low], pp[low], cq[low]
             for o in range(t):
                 if o != a:
-                    val = np.maximum(val, self._reach(pp, cq[:, o]))
-            keep = ~(_min4(val) < thr)
+                    val = np.maximum(val, self._reach(pp, rows[:, o]))
+            keep = np.ones(len(cq), dtype=bool)
+            keep[low[_min4(val) < thr]] = False
             cq, c = cq[keep], c[keep]
         self.pruned += k0 - len(cq)
         return cq
