@@ -124,12 +124,12 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
     Notes
     -----
     While C(n, m) < 2^62: draws ``budget`` distinct lexicographic ranks uniformly in
-    ``[0, C(n, m))`` (independent draws, repeats dropped in order of first appearance), sorts
-    them and unranks them in the combinatorial number system (:func:`unrank_combinations`): a
-    uniform sample without replacement in O(budget (m log n + log budget)), already in
-    lexicographic order. Beyond, it draws m indices
-    independently and uniformly, keeps the draws whose indices are distinct (each m-subset is
-    then equally likely) and the first ``budget`` distinct subsets (by an integer key per set).
+    ``[0, C(n, m))`` (:func:`_distinct_ranks`), in increasing order, and unranks them in the
+    combinatorial number system (:func:`unrank_combinations`): a uniform sample without
+    replacement in O(budget (m log n + log budget)), already in lexicographic order. Beyond,
+    it draws m indices independently and uniformly, keeps the draws whose indices are
+    distinct (each m-subset is then equally likely) and the first ``budget`` distinct subsets
+    (by an integer key per set).
     When the budget is more than a third of C(n, m), it enumerates every set and picks
     ``budget`` of them with ``rng.choice`` instead.
     """
@@ -143,7 +143,7 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
     if total < 2**62:
         # lexicographic ranks, sorted: set r is the complement (c -> n - 1 - c) of the set of
         # colexicographic rank total - 1 - r, so the rows come out in lexicographic order
-        lex = np.sort(_distinct_ranks(total, budget, rng))
+        lex = _distinct_ranks(total, budget, rng)
         out = n - 1 - unrank_combinations(total - 1 - lex, n, m)
         return np.ascontiguousarray(out[:, ::-1])
     pool = np.zeros((0, m), dtype=np.int32)
@@ -160,19 +160,27 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
 
 
 def _distinct_ranks(total: int, k: int, rng) -> np.ndarray:
-    """Return ``k`` distinct integers drawn uniformly from ``[0, total)`` (``k <= total / 3``).
+    """Return ``k`` distinct integers drawn uniformly from ``[0, total)``, in increasing order.
 
-    Independent uniform draws, the repeats dropped, in order of first appearance: the first
-    ``k`` distinct values are a uniform sample without replacement (O(k log k), where
-    ``rng.choice(total, k, replace=False)`` may shuffle all of ``range(total)``).
+    Independent uniform draws, their distinct values kept, drawn again until there are at
+    least ``k``, then ``k`` of those chosen uniformly: the distinct values of independent
+    draws are, given their number, a uniformly random subset of that size (the draws are
+    exchangeable), so the ``k`` chosen are a uniform sample without replacement. O(k log k)
+    (``rng.choice(total, k, replace=False)`` may shuffle all of ``range(total)``).
     """
     pool = np.zeros(0, dtype=np.int64)
     while len(pool) < k:
         draw = rng.integers(0, total, size=k - len(pool) + k // 8 + 64, dtype=np.int64)
-        pool = np.concatenate([pool, draw])
-        _, first = np.unique(pool, return_index=True)
-        pool = pool[np.sort(first)]
-    return pool[:k]
+        pool = _sorted_unique(np.concatenate([pool, draw]))
+    keep = np.zeros(len(pool), dtype=bool)
+    keep[rng.permutation(len(pool))[:k]] = True
+    return pool[keep]
+
+
+def _sorted_unique(a: np.ndarray) -> np.ndarray:
+    """Distinct values of ``a``, sorted (a sort and a mask: faster than ``np.unique`` here)."""
+    s = np.sort(a)
+    return s[np.concatenate([[True], s[1:] != s[:-1]])] if len(s) else s
 
 
 def _keys(rows: np.ndarray, n: int) -> np.ndarray:

@@ -211,8 +211,10 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
         sets = usable[candidates.sample_combinations(n_use, p.fingers, p.budget, generator)]
         # A sampled search touches only the contacts of its sets: the kernel's pair table is
         # built over those alone (sorted, so compact indices keep the lexicographic order).
-        used = np.unique(sets).astype(np.int32)
-        sets = np.searchsorted(used, sets).astype(np.int32)
+        used = np.flatnonzero(np.bincount(sets.ravel(), minlength=len(contacts))).astype(np.int32)
+        compact = np.zeros(len(contacts), dtype=np.int32)
+        compact[used] = np.arange(len(used), dtype=np.int32)
+        sets = compact[sets]
         considered = p.budget
     else:
         used = usable
