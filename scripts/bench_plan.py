@@ -4,7 +4,8 @@ Run on one core, e.g.:
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python scripts/bench_plan.py
 
 For each configuration (contacts sampled on a bundled part with ``count=N``, ``fingers=m``,
-every force-closure grasp scored with epsilon, the top 10 returned) the search runs in a fresh
+``prune=False``: every set tested and every force-closure grasp scored with epsilon, the top
+10 returned; ``--scale``: the pruned search, the default) the search runs in a fresh
 subprocess, so that the peak resident memory (``ru_maxrss``) and the kernel's caches belong to
 that configuration alone; the wall time is the best of ``--repeat`` runs. The baseline, measured
 in the same run, is the per-candidate scipy ConvexHull computation (primitive wrenches with the
@@ -125,7 +126,7 @@ def baseline(res, args):
     }
 
 
-def run(args, n, m, base, *, shape=None, tolerance_path=False, prune=True, workers=None,
+def run(args, n, m, base, *, shape=None, tolerance_path=False, prune=False, workers=1,
         repeat=None):  # fmt: skip
     cmd = [sys.executable, __file__, "--one", "--n", str(n), "--m", str(m)]
     cmd += [] if prune else ["--no-prune"]
@@ -256,12 +257,12 @@ def scale_table(args):
     for shape in ("gear.svg", "ellipse.geojson"):
         path = str(ROOT / "shapes" / shape)
         for n, m, tgt in cfgs:
-            r = run(args, n, m, True, shape=path)
-            one = run(args, n, m, False, shape=path, workers=1)
+            r = run(args, n, m, True, shape=path, prune=True, workers=None)
+            one = run(args, n, m, False, shape=path, workers=1, prune=True)
             if args.skip_verify:
                 full, same = None, "-"
             else:
-                full = run(args, n, m, False, shape=path, prune=False, repeat=1)
+                full = run(args, n, m, False, shape=path, prune=False, workers=None, repeat=1)
                 same = "yes" if (full["top_indices"], full["top_eps"]) == (
                     r["top_indices"], r["top_eps"]) else "NO"  # fmt: skip
             print(

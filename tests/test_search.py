@@ -186,3 +186,28 @@ def test_keep_all_says_what_it_would_need(monkeypatch):
     monkeypatch.setattr(os, "sysconf", lambda k: 1000 if k == "SC_AVPHYS_PAGES" else real(k))
     with pytest.raises(InputError, match=r"keep_all: .* could need .* GB"):
         pg.plan(bundled("gear.svg"), fingers=4, count=120, keep_all=True)
+
+
+@pytest.mark.parametrize(("shape", "m", "n"), [("gear.svg", 3, 48), ("star.wkt", 4, 26),
+                                               ("l-shape.wkt", 3, 50)])  # fmt: skip
+def test_least_friction_ranking_in_bounded_memory(shape, m, n):
+    kw = {"fingers": m, "mu": 0.5, "count": n, "top": 6, "rank_by": "min_friction"}
+    lean = pg.plan(bundled(shape), **kw)
+    full = pg.plan(bundled(shape), keep_all=True, **kw)
+    same_grasps(lean, full)
+    assert lean.fc_indices is None and full.stats.force_closure > 4 * 6 + 4096  # it halved
+    # the keeper itself: what it keeps holds the least-friction sets, at a level below mu
+    c, fc = full.contacts, full.fc_indices.astype(np.int64)
+    table = closure.prepare(c.points, c.normals, 0.5, center=full.center,
+                            torque_scale=full.torque_scale)  # fmt: skip
+    keeper = search.LeastFrictionKeeper(table, 6)
+    for part in np.array_split(fc, 7):
+        keeper.add(part)
+    kept, _ = keeper.result()
+    assert keeper.dropped and keeper.level < 0.5 and len(kept) < len(fc)
+    need = closure.min_friction(c.points[fc], c.normals[fc])
+    assert (need[np.isin(search.set_keys(fc, len(c)), search.set_keys(kept, len(c)))]
+            < keeper.level).all()  # fmt: skip
+    worst_kept_top = np.sort(need)[5]
+    assert {tuple(r) for r in fc[need <= worst_kept_top].tolist()} <= {
+        tuple(r) for r in kept.tolist()}  # fmt: skip

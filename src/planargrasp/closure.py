@@ -1588,7 +1588,8 @@ def _l1_tables(table, m):
         )
         # planes that may face either way: a candidate on one is computed plainly
         got["pair_amb"] = np.ascontiguousarray(amb.T)
-        got["any_amb"] = bool(amb.any())
+        if amb.any():
+            got["pair_amb_any"] = got["pair_amb"].any(axis=1)
         got["pair_own"] = np.ascontiguousarray(got["pair"][:, 16:])
         if m >= 4 and npair * nn * 32 <= EPS_TABLE_BYTES:
             got["pair_reach"] = _reach_table(got["pair"], 4, ue)
@@ -1617,7 +1618,8 @@ def _l1_tables(table, m):
         got["triple"] = rows.reshape(-1)
         got["triple_own"] = np.ascontiguousarray(rows[:, 32:])
         got["triple_amb"] = tri_amb
-        got["any_amb"] = got.get("any_amb", False) or bool(tri_amb.any())
+        if tri_amb.any():
+            got["triple_amb_any"] = tri_amb.any(axis=1)
         if ntri * nn * 64 <= EPS_TABLE_BYTES:
             reach = _reach_table(rows, 8, ue)  # (T * N, 8)
             got["triple_reach"] = reach.reshape(-1)
@@ -1734,27 +1736,52 @@ def _eps_l1_indexed(table, idx):
             for r in p_oth[n_].tolist():
                 v = np.maximum(v, _reach(su, nu, cols[r]))
             _min_cols(v, best)
-    flagged = None  # candidates with a table plane that may face either way
-    if tabs.get("any_amb") and pair_rows is not None:
-        flagged = tabs["pair_amb"][pids].reshape(k, -1).any(axis=1)
+    # table planes that may face either way (ORIENT_RTOL): their other orientation too
+    if tabs.get("pair_amb_any") is not None and pair_rows is not None:
+        kk, pq = np.nonzero(tabs["pair_amb_any"][pids])  # (candidate, pair) with such a plane
+        if kk.size:
+            pid = pids[kk, pq]
+            fk, sl = np.nonzero(tabs["pair_amb"][pid])
+            kk, g = kk[fk], pair_rows[pid[fk]]
+            at = np.arange(len(kk))
+            su = (g[at, sl], g[at, 4 + sl], g[at, 8 + sl])
+            _flipped(best, kk, su, g[at, 12 + sl], ue, idx)
     if m >= 3:
         if "triple" in tabs:
             tids = pids[:, t_pair] + tabs["c3"][idx[:, tp[:, 2]]]  # (K, T)
             _triple_planes_pruned(tabs, idx, tids, best)
-            if tabs.get("any_amb"):
-                tri = tabs["triple_amb"][tids].reshape(k, -1).any(axis=1)
-                flagged = tri if flagged is None else flagged | tri
+            if tabs.get("triple_amb_any") is not None:
+                kk, tq = np.nonzero(tabs["triple_amb_any"][tids])
+                if kk.size:
+                    tid = tids[kk, tq]
+                    fk, sl = np.nonzero(tabs["triple_amb"][tid])
+                    kk, base = kk[fk], tid[fk] * 40 + sl
+                    rows = tabs["triple"]
+                    su = (rows[base], rows[base + 8], rows[base + 16])
+                    _flipped(best, kk, su, rows[base + 24], ue, idx)
         else:
             if we is None:
                 we = _gathered_edges(cols, m)
             for sub in _plane_indices(m)[1]:
                 su, nu, live, amb = _plane_set(we, *sub[1:])
                 _min_cols(_plane_value(su, nu, live, amb, we, range(2 * m)).T, best)
-    if flagged is not None and flagged.any():
-        rows = idx[flagged]
-        w = [_rows_to_w(np.take(ue, rows[:, q], axis=1)) for q in range(m)]
-        best[flagged] = _eps_l1_chunk(w, m)
     return best
+
+
+def _flipped(best, kk, su, nu, ue, idx):
+    """Lower ``best`` by the other orientation of planes ``su (F,)`` of candidates ``kk (F,)``.
+
+    The value of the plane with normal ``-su`` over every wrench of the candidate, with the
+    plain path's operations (so the result is the same as :func:`_plane_value`'s).
+    """
+    rows = idx[kk]
+    v = None
+    for q in range(rows.shape[1]):
+        for e in (0, 3):
+            w0, w1, w2 = ue[e][rows[:, q]], ue[e + 1][rows[:, q]], ue[e + 2][rows[:, q]]
+            d = (-su[0]) * w0 + (-su[1]) * w1 + (-su[2]) * w2
+            v = d if v is None else np.maximum(v, d)
+    np.minimum.at(best, kk, v / nu)
 
 
 def _columns(ue, idx):

@@ -228,7 +228,7 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
             f"kernel's pair table (at most {closure.PREPARE_MEMORY_LIMIT / 1e9:.3g} GB); give "
             "fewer contacts, or a budget (a sampled search tables only the contacts it uses)"
         )
-    keep_every = keep_all or p.rank_by == "min_friction"
+    keep_every = keep_all
     if keep_all:
         _check_keep_all(considered, p.fingers)
     work = contacts if len(used) == len(contacts) else _subset(contacts, used)
@@ -253,8 +253,12 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
     if p.rank_by in ("tolerance", "pfc") and shape is None:
         raise InputError(f"rank_by: {p.rank_by!r} needs a shape (it runs along the outline)")
 
-    use_prune = prune and not keep_every and distribution == 0
-    want = sys.maxsize if keep_every else _want(p, bool(images) or p.diversity > 0)
+    # least friction: a keeper that halves mu (needs the table); a sampled search without
+    # one keeps its force-closure sets (at most the budget)
+    least = p.rank_by == "min_friction" and not keep_every and not batch
+    use_prune = prune and not keep_every and distribution == 0 and p.rank_by != "min_friction"
+    every = keep_every or (p.rank_by == "min_friction" and batch)
+    want = sys.maxsize if every else _want(p, bool(images) or p.diversity > 0)
     if p.refine:
         want = max(want, REFINE_POOL)
     if workers is None:
@@ -269,7 +273,7 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
                                           **light)  # fmt: skip
         job = search.Job(table=table, m=p.fingers, method=p.method, filters=filters, want=want,
                          prune=use_prune, tally=not use_prune, sample=distribution,
-                         seed=p.seed, chunk=chunk, floor=floor, sets=sets,
+                         seed=p.seed, chunk=chunk, floor=floor, sets=sets, least_friction=least,
                          batch=(points, normals, p.mu, ref, rho) if batch else None)  # fmt: skip
         bar = _progress(progress, considered)
         try:
@@ -287,6 +291,8 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
             tips = None if tips is None else tips[keep]
             table = closure.prepare(points, normals, p.mu, center=ref, torque_scale=rho,
                                     validate=False)  # fmt: skip
+        if fc_eps is None:  # the sets of least friction: their epsilon, now that they are few
+            fc_eps = closure.epsilon_indices(table, fc_idx, verdicts=_known(p.method, len(fc_idx)))
         exhaustive = (not out.dropped and out.counts.pruned == 0) or out.stopped is not None
         try:
             chosen, scored, complete = _choose(shape, p, table, work, fc_idx, fc_eps, images,

@@ -132,6 +132,83 @@ class TopKeeper:
         return self._idx[0], self._eps[0]
 
 
+class LeastFrictionKeeper:
+    """Keep every set that can still be among the ``want`` of least friction (bounded memory).
+
+    Parameters
+    ----------
+    table : ContactTable
+        The search's table (its ``mu`` is where every set shown is force-closure).
+    want : int
+
+    Notes
+    -----
+    Force closure only grows with mu, so a set force-closure at ``level < mu`` needs less
+    friction than ``level`` (strictly: closure is strict), and one that is not needs at least
+    ``level``. When more than ``4 want`` sets are held, the keeper tries half its level with
+    the exact kernel; if at least ``2 want`` of its sets pass, it keeps only those, and every
+    set shown later must pass there too. Every set it drops needs at least its final level,
+    every set below the level is kept, and at least ``want`` are (or it never dropped any):
+    the ``want`` of least friction, ties included, are among those kept. ``threshold`` is
+    unused (0); ``level`` is the current level.
+    """
+
+    threshold = 0.0
+
+    def __init__(self, table, want: int):
+        self.table = table
+        self.want = int(want)
+        self.level = float(table.mu)
+        self._at = table  # the table at the current level
+        self._idx: list[np.ndarray] = []
+        self._held = 0
+        self.dropped = False
+
+    def add(self, idx: np.ndarray, eps=None) -> None:
+        """Show force-closure sets ``idx (K, m)`` (``eps`` is not used)."""
+        if self._at is not self.table and len(idx):
+            keep = closure.force_closure_indices(self._at, idx)
+            if not keep.all():
+                self.dropped = True
+                idx = idx[keep]
+        if not len(idx):
+            return
+        self._idx.append(idx)
+        self._held += len(idx)
+        if self._held > 4 * self.want + 4096:
+            self._compact()
+
+    def _compact(self):
+        held = np.concatenate(self._idx)
+        for _ in range(30):
+            if len(held) <= 2 * self.want:
+                break
+            trial = self.level / 2.0
+            t = self.table
+            at = closure.prepare(t.points, t.normals, trial, center=t.center,
+                                 torque_scale=t.torque_scale, validate=False)  # fmt: skip
+            ok = closure.force_closure_indices(at, held)
+            if ok.sum() < 2 * self.want:
+                break
+            self.dropped |= not ok.all()
+            held, self.level, self._at = held[ok], trial, at
+        self._idx, self._held = [held], len(held)
+
+    def merge(self, other: LeastFrictionKeeper) -> None:
+        """Take in a worker's sets (each needs less friction than its level, or all kept)."""
+        self.dropped |= other.dropped
+        if other.dropped and other.level < self.level:
+            self.level, self._at = other.level, other._at
+        idx, _ = other.result()
+        self.add(idx)
+
+    def result(self) -> tuple[np.ndarray, None]:
+        """Return the sets kept ``(F, m)`` (no epsilon: the caller scores the few it needs)."""
+        if not self._idx:
+            return np.zeros((0, 0), np.int32), None
+        return np.concatenate(self._idx), None
+
+
 def _mix64(x: np.ndarray) -> np.ndarray:
     """SplitMix64's finaliser: a bijection of uint64 that scatters nearby keys."""
     x = x.copy()
@@ -579,6 +656,7 @@ class Job:
     seed: int
     chunk: int
     floor: float = 0.0
+    least_friction: bool = False  # keep the sets of least friction instead of best epsilon
     sets: np.ndarray | None = None  # explicit contact sets (a sampled search)
     batch: tuple | None = None  # (points, normals, mu, center, rho) when there is no table
 
@@ -626,7 +704,10 @@ class Job:
         return math.comb(self.contacts - 1 - task, self.m - 1)
 
     def new_state(self):
-        keeper = TopKeeper(self.want, self.floor)
+        if self.least_friction:
+            keeper = LeastFrictionKeeper(self.table, self.want)
+        else:
+            keeper = TopKeeper(self.want, self.floor)
         top = _eps_top(self.table.unit_wrench if self.table is not None else self._unit())
         tally = Tally(self.contacts, top, self.sample, self.seed)
         return keeper, (tally if self.tally else None), Counts()
@@ -727,9 +808,11 @@ class Job:
             before = self.bounds.pruned
             idx = idx[self.bounds.reaches(idx, keeper.threshold)]
             counts.pruned += self.bounds.pruned - before
-        known = np.ones(len(idx), dtype=bool) if self.method == "exact" else None
-        eps = closure.epsilon_indices(self.table, idx, norm="l1", verdicts=known)
-        counts.scored += len(idx)
+        eps = None
+        if not self.least_friction or tally is not None:
+            known = np.ones(len(idx), dtype=bool) if self.method == "exact" else None
+            eps = closure.epsilon_indices(self.table, idx, norm="l1", verdicts=known)
+            counts.scored += len(idx)
         keeper.add(idx, eps)
         if tally is not None:
             tally.add(idx, eps)
@@ -773,7 +856,8 @@ def _work(task):
     keeper, tally, counts = job.new_state()
     done = job.run(task, keeper, tally, counts, shared, _JOB["deadline"])
     idx, eps = keeper.result()
-    return task, idx, eps, keeper.dropped, keeper.threshold, tally, counts, done
+    thr = keeper.level if job.least_friction else keeper.threshold
+    return task, idx, eps, keeper.dropped, thr, tally, counts, done
 
 
 def run(job: Job, *, workers: int = 1, bar=None, deadline=None) -> Outcome:
@@ -835,7 +919,15 @@ def run(job: Job, *, workers: int = 1, bar=None, deadline=None) -> Outcome:
         ):
             done.add(task if not isinstance(task, slice) else task.start)
             keeper.dropped |= dropped
-            keeper.threshold = max(keeper.threshold, thr)
+            if job.least_friction:
+                if dropped and thr < keeper.level:  # thr is the worker's level here
+                    keeper.level = thr
+                    keeper._at = closure.prepare(
+                        job.table.points, job.table.normals, thr, center=job.table.center,
+                        torque_scale=job.table.torque_scale, validate=False,
+                    )  # fmt: skip
+            else:
+                keeper.threshold = max(keeper.threshold, thr)
             keeper.add(idx, eps)
             if tally is not None:
                 tally.merge(t_tally)
