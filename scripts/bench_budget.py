@@ -17,10 +17,10 @@ import argparse
 import json
 import os
 import resource
-import subprocess
-import sys
 import time
 from pathlib import Path
+
+from _bench import run_json
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,13 +48,12 @@ def one(args):
 
 
 def run(args, n, m, *, budget=None, prune=True, workers=None, repeat=None):
-    cmd = [sys.executable, __file__, "--one", "--n", str(n), "--m", str(m), "--shape", args.shape]
+    cmd = ["--one", "--n", str(n), "--m", str(m), "--shape", args.shape]
     cmd += ["--repeat", str(repeat or args.repeat)]
     cmd += [] if budget is None else ["--budget", str(budget)]
     cmd += [] if prune else ["--no-prune"]
     cmd += [] if workers is None else ["--workers", str(workers)]
-    out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=os.environ)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return run_json(__file__, cmd)
 
 
 def main():

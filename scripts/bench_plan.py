@@ -20,13 +20,12 @@ import argparse
 import json
 import os
 import resource
-import subprocess
-import sys
 import time
 from math import comb
 from pathlib import Path
 
 import numpy as np
+from _bench import run_json
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -128,7 +127,7 @@ def baseline(res, args):
 
 def run(args, n, m, base, *, shape=None, tolerance_path=False, prune=False, workers=1,
         repeat=None):  # fmt: skip
-    cmd = [sys.executable, __file__, "--one", "--n", str(n), "--m", str(m)]
+    cmd = ["--one", "--n", str(n), "--m", str(m)]
     cmd += [] if prune else ["--no-prune"]
     cmd += [] if workers is None else ["--workers", str(workers)]
     rep = args.repeat if repeat is None else repeat
@@ -136,8 +135,7 @@ def run(args, n, m, base, *, shape=None, tolerance_path=False, prune=False, work
     cmd += ["--tolerance-path"] if tolerance_path else []
     cmd += ["--hull-samples", str(args.hull_samples)] + (["--baseline"] if base else [])
     cmd += ["--rank-by", args.rank_by]
-    out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=os.environ)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return run_json(__file__, cmd)
 
 
 def main():

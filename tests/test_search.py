@@ -96,7 +96,20 @@ def test_degenerate_contacts_with_exact_ties():
 )  # fmt: skip
 def test_pruning_with_every_ranking_and_filter(options):
     kw = {"fingers": 4, "mu": 0.5, "count": 26, "top": 6, **options}
-    same_grasps(pg.plan(bundled("gear.svg"), **kw), pg.plan(bundled("gear.svg"), prune=False, **kw))
+    every = pg.plan(bundled("gear.svg"), prune=False, keep_all=True, **kw)  # keeps every set
+    same_grasps(pg.plan(bundled("gear.svg"), **kw), every)
+    same_grasps(pg.plan(bundled("gear.svg"), prune=False, **kw), every)
+
+
+@pytest.mark.parametrize(("shape", "m", "n"), [("ellipse.geojson", 3, 70), ("star.wkt", 4, 30),
+                                               ("hexagon.geojson", 5, 18)])  # fmt: skip
+def test_epsilon_linf_from_a_floor_is_exact(shape, m, n):
+    # epsilon_linf <= m epsilon: sets below (the seed's 10th epsilon_linf) / m cannot rank
+    kw = {"fingers": m, "mu": 0.4, "count": n, "top": 10, "rank_by": "epsilon_linf"}
+    lean = pg.plan(bundled(shape), **kw)
+    every = pg.plan(bundled(shape), prune=False, keep_all=True, **kw)
+    same_grasps(lean, every)
+    assert lean.stats.pruned > 0 or lean.stats.scored < every.stats.scored
 
 
 def test_a_filter_that_needs_more_than_was_kept_searches_again():

@@ -265,9 +265,14 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
         workers = os.cpu_count() or 1 if considered >= PARALLEL_MIN_SETS else 1
     filters = _Filters(p, points, tips)
     deadline = None if time_limit is None else t0 + time_limit
+    linf_floor = p.rank_by == "epsilon_linf" and not every and sets is None and not batch
+    if linf_floor:
+        want = sys.maxsize  # every set whose epsilon reaches the floor below is kept
     while True:
         floor = 0.0
-        if use_prune and sets is None and considered >= SEED_MIN_SETS:
+        if linf_floor:
+            floor = _linf_floor(table, p, filters, _limit(p, bool(images) or p.diversity > 0))
+        elif use_prune and sets is None and considered >= SEED_MIN_SETS:
             light = {"samples": 4000, "rounds": 2} if p.fingers <= 3 else {}
             floor = search.seed_threshold(table, p.fingers, want, filters.score(table, p.method),
                                           **light)  # fmt: skip
@@ -298,7 +303,10 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
             chosen, scored, complete = _choose(shape, p, table, work, fc_idx, fc_eps, images,
                                                None if exhaustive else out)  # fmt: skip
         except _NeedMore:
-            want *= 4
+            if linf_floor:  # the floor did not prove it: keep every set (nothing is dropped)
+                linf_floor = False
+            else:
+                want *= 4
             continue
         break
     counts = out.counts
@@ -740,13 +748,38 @@ class _Filters:
         return score
 
 
+def _limit(p, filtered):
+    """How many of the best the ranking orders before its filters (it may ask for more)."""
+    base = max(4 * p.top, 40) if p.rank_by in ("tolerance", "pfc") else p.top
+    return max(8 * base, 256) if filtered else base
+
+
 def _want(p, filtered):
     """How many of the best by epsilon the ranking needs exactly (it may ask for more)."""
-    base = max(4 * p.top, 40) if p.rank_by in ("tolerance", "pfc") else p.top
-    limit = max(8 * base, 256) if filtered else base
+    limit = _limit(p, filtered)
     if p.rank_by == "epsilon_linf":
         return max(4 * limit, 1024) + 1
     return limit
+
+
+def _linf_floor(table, p, filters, limit):
+    """Return an epsilon below which no set can be among the ``limit`` best by epsilon_linf.
+
+    ``epsilon_linf <= m epsilon``: a set with ``epsilon < L / m`` has ``epsilon_linf < L``, and
+    the ``limit``-th epsilon_linf ``L`` of the sets a seeded sample and a local search scored
+    (real candidates) is at most the final one. A little below ``L / m``, so that the pool's
+    proof (``m * rest < `` the ``limit``-th epsilon_linf) holds with its rounding margin.
+    """
+    _, idx, eps = search.seed_threshold(table, p.fingers, limit, filters.score(table, p.method),
+                                        return_sets=True)  # fmt: skip
+    if len(idx) < limit:
+        return 0.0
+    top = idx[np.argsort(-eps, kind="stable")[: max(4 * limit, 1024)]]
+    linf = closure.epsilon_indices(table, top, norm="linf", verdicts=_known(p.method, len(top)))
+    if len(linf) < limit:
+        return 0.0
+    kth = float(np.partition(linf, len(linf) - limit)[len(linf) - limit])
+    return kth / (p.fingers * (1 + 1e-6))
 
 
 class _NeedMore(Exception):

@@ -162,6 +162,7 @@ class LeastFrictionKeeper:
         self._at = table  # the table at the current level
         self._idx: list[np.ndarray] = []
         self._held = 0
+        self._limit = 4 * self.want + 4096  # held sets that start a compaction
         self.dropped = False
 
     def add(self, idx: np.ndarray, eps=None) -> None:
@@ -175,7 +176,7 @@ class LeastFrictionKeeper:
             return
         self._idx.append(idx)
         self._held += len(idx)
-        if self._held > 4 * self.want + 4096:
+        if self._held > self._limit:
             self._compact()
 
     def _compact(self):
@@ -188,11 +189,13 @@ class LeastFrictionKeeper:
             at = closure.prepare(t.points, t.normals, trial, center=t.center,
                                  torque_scale=t.torque_scale, validate=False)  # fmt: skip
             ok = closure.force_closure_indices(at, held)
-            if ok.sum() < 2 * self.want:
-                break
-            self.dropped |= not ok.all()
+            if ok.sum() < 2 * self.want or ok.all():
+                break  # too few would stay, or none would go (sets that need no friction)
+            self.dropped = True
             held, self.level, self._at = held[ok], trial, at
         self._idx, self._held = [held], len(held)
+        # sets that tie (many need no friction at all) cannot be dropped: wait for twice as many
+        self._limit = max(4 * self.want + 4096, 2 * len(held))
 
     def merge(self, other: LeastFrictionKeeper) -> None:
         """Take in a worker's sets (each needs less friction than its level, or all kept)."""
@@ -573,7 +576,8 @@ def _up32(x: np.ndarray) -> np.ndarray:
     return np.where(y < x, np.nextafter(y, np.float32(np.inf)), y)
 
 
-def seed_threshold(table, m, want, score, *, samples=20_000, rounds=3, rng=0):
+def seed_threshold(table, m, want, score, *, samples=20_000, rounds=3, rng=0,
+                   return_sets=False):  # fmt: skip
     """Return a lower bound on the ``want``-th largest epsilon over all ``m``-sets.
 
     Scores a seeded random sample of sets, then improves its best ``min(want, 16)`` by
@@ -583,6 +587,7 @@ def seed_threshold(table, m, want, score, *, samples=20_000, rounds=3, rng=0):
 
     ``score(idx (K, m) sorted distinct) -> (idx', eps)`` decides the sets the way the search
     does (its filters, its kernel) and returns the force-closure ones with their epsilon.
+    With ``return_sets=True`` returns ``(threshold, idx, eps)``: also the distinct sets scored.
     """
     n = table.size
     total = candidates.count_combinations(n, m)
@@ -605,12 +610,11 @@ def seed_threshold(table, m, want, score, *, samples=20_000, rounds=3, rng=0):
     idx = np.concatenate(seen_idx)
     eps = np.concatenate(seen_eps)
     if not len(idx):
-        return 0.0
+        return (0.0, idx, eps) if return_sets else 0.0
     _, first = np.unique(set_keys(idx, n), return_index=True)
-    eps = eps[first]
-    if len(eps) < want:
-        return 0.0
-    return float(np.partition(eps, len(eps) - want)[len(eps) - want])
+    idx, eps = idx[first], eps[first]
+    kth = 0.0 if len(eps) < want else float(np.partition(eps, len(eps) - want)[len(eps) - want])
+    return (kth, idx, eps) if return_sets else kth
 
 
 # --------------------------------------------------------------------------------------------
