@@ -108,3 +108,14 @@ def test_bad_input_and_cli(capsys):
         pg.plan(contacts, fingers=2, refine=True)
     assert run_cli(["plan", bundled("square.geojson"), "--fingers", "2", "--refine"]) == 0
     assert "refined continuously" in capsys.readouterr().out
+
+
+def test_the_picture_marks_the_refined_grasp():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    res = pg.plan(bundled("l-shape.wkt"), fingers=3, mu=0.5, count=30, top=2, refine=True)
+    ax = pg.plotting.plot_grasp(res, 0)[0].axes
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any(t.startswith("refined: ε = ") for t in labels)
+    assert any(t.startswith("ε (L1 margin)") for t in labels)  # the margins stay in it

@@ -224,3 +224,18 @@ def test_least_friction_ranking_in_bounded_memory(shape, m, n):
     worst_kept_top = np.sort(need)[5]
     assert {tuple(r) for r in fc[need <= worst_kept_top].tolist()} <= {
         tuple(r) for r in kept.tolist()}  # fmt: skip
+
+
+def test_a_search_stopped_at_once_still_gives_the_seed_grasps(monkeypatch):
+    # The threshold's seed scored real candidates: a search interrupted before its first block
+    # returns the best of those (workers=1, so the interruption is in this process).
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(search.Job, "_decide", interrupted)
+    with pytest.raises(pg.errors.SearchInterrupted) as info:
+        pg.plan(bundled("gear.svg"), fingers=4, mu=0.5, count=60, top=3, workers=1)
+    got = info.value.plan
+    assert got.stats.partial and len(got.grasps) == 3
+    assert got.grasps.force_closure.all() and (got.grasps.epsilon > 0).all()
+    assert len({tuple(r) for r in got.grasps.indices.tolist()}) == 3

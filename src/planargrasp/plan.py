@@ -269,13 +269,14 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
     if linf_floor:
         want = sys.maxsize  # every set whose epsilon reaches the floor below is kept
     while True:
-        floor = 0.0
+        floor, seeds = 0.0, None
         if linf_floor:
             floor = _linf_floor(table, p, filters, _limit(p, bool(images) or p.diversity > 0))
         elif use_prune and sets is None and considered >= SEED_MIN_SETS:
             light = {"samples": 4000, "rounds": 2} if p.fingers <= 3 else {}
-            floor = search.seed_threshold(table, p.fingers, want, filters.score(table, p.method),
-                                          **light)  # fmt: skip
+            floor, *seeds = search.seed_threshold(table, p.fingers, want,
+                                                  filters.score(table, p.method),
+                                                  return_sets=True, **light)  # fmt: skip
         job = search.Job(table=table, m=p.fingers, method=p.method, filters=filters, want=want,
                          prune=use_prune, tally=not use_prune, sample=distribution,
                          seed=p.seed, chunk=chunk, floor=floor, sets=sets, least_friction=least,
@@ -288,6 +289,8 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
                 bar.close()
         fc_idx = out.indices.astype(np.int32, copy=False).reshape(-1, p.fingers)
         fc_eps = out.epsilon
+        if out.stopped is not None and seeds:  # the seed's sets are candidates tested too
+            fc_idx, fc_eps = _with_seeds(fc_idx, fc_eps, *seeds, len(points))
         if batch:  # table the contacts of the sets kept, and go on with those alone
             keep = np.unique(fc_idx).astype(np.int32)
             fc_idx = np.searchsorted(keep, fc_idx).astype(np.int32)
@@ -760,6 +763,15 @@ def _want(p, filtered):
     if p.rank_by == "epsilon_linf":
         return max(4 * limit, 1024) + 1
     return limit
+
+
+def _with_seeds(idx, eps, seed_idx, seed_eps, n):
+    """Return the sets a stopped search kept and those its seed scored, each once."""
+    both = np.concatenate([idx.reshape(-1, seed_idx.shape[1]), seed_idx]).astype(np.int32)
+    eps = np.concatenate([eps, seed_eps])
+    _, first = np.unique(search.set_keys(both, n), return_index=True)
+    first = np.sort(first)
+    return both[first], eps[first]
 
 
 def _linf_floor(table, p, filters, limit):

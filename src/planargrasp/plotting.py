@@ -662,10 +662,33 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
         if plan.params.check_access and plan.shape is not None:
             length = plan.params.approach_length or 0.1 * plan.shape.size
             options.setdefault("approach", length)
-    return draw_grasp(
+    artists = draw_grasp(
         plan.shape, p, n, mu, ax, samples=None if jaw else plan.contacts, margins=margins,
         force_closure=fc, **options,
     )  # fmt: skip
+    r = getattr(plan, "refined", None)
+    if r is not None and len(r) and k in r.rank.tolist():
+        j = r.rank.tolist().index(k)  # the refined grasp that started from this one
+        axes = artists[0].axes
+        mark = axes.scatter(
+            r.points[j][:, 0], r.points[j][:, 1], s=90, marker="D", facecolors="none",
+            edgecolors="#059669", linewidths=1.8, zorder=6,
+            label=f"refined: ε = {r.value[j]:.4g} ({r.gain[j]:+.3g})",
+        )  # fmt: skip
+        artists.append(mark)
+        old = axes.get_legend()
+        if old is not None:  # the same legend with the refined grasp added at the end
+            handles = [*old.legend_handles, mark]
+            labels = [t.get_text() for t in old.get_texts()] + [mark.get_label()]
+            kw = {"loc": old._loc, "fontsize": old.get_texts()[0].get_fontsize()}
+            anchor = old.get_bbox_to_anchor()
+            if options.get("legend", True) is True and not options.get("compact"):
+                kw.update(bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, loc="upper left")
+            elif anchor is not None:
+                kw["bbox_to_anchor"] = anchor
+            old.remove()
+            artists.append(axes.legend(handles, labels, framealpha=0.95, **kw))
+    return artists
 
 
 # --------------------------------------------------------------------------------------------
