@@ -674,8 +674,6 @@ def _plan_jaw(shape: Shape, p: PlanParams, t0: float) -> Plan:
         center=ref,
         torque_scale=float(rho),
         shape=shape,
-        fc_indices=readonly(np.zeros((0, 4), np.int32), np.int32),
-        fc_epsilon=readonly(np.zeros(0), float),
     )
 
 
