@@ -170,10 +170,22 @@ def _distinct_ranks(total: int, k: int, rng) -> np.ndarray:
     """
     pool = np.zeros(0, dtype=np.int64)
     while len(pool) < k:
-        draw = rng.integers(0, total, size=k - len(pool) + k // 8 + 64, dtype=np.int64)
+        # about the draws that give the missing distinct values (-T log(1 - need / free))
+        need = k - len(pool)
+        free = total - len(pool)
+        size = int(-free * math.log1p(-need / free) * 1.02) + 64
+        draw = rng.integers(0, total, size=size, dtype=np.int64)
         pool = _sorted_unique(np.concatenate([pool, draw]))
-    keep = np.zeros(len(pool), dtype=bool)
-    keep[rng.permutation(len(pool))[:k]] = True
+    # drop the surplus: as many distinct positions, drawn uniformly, as there are too many
+    out = np.zeros(0, dtype=np.int64)
+    surplus = len(pool) - k
+    while len(out) < surplus:
+        more = rng.integers(0, len(pool), size=surplus - len(out) + 16, dtype=np.int64)
+        out = _sorted_unique(np.concatenate([out, more]))  # small: a few percent of k
+    if len(out) > surplus:
+        out = np.sort(rng.permutation(out)[:surplus])
+    keep = np.ones(len(pool), dtype=bool)
+    keep[out] = False
     return pool[keep]
 
 
