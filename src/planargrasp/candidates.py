@@ -144,6 +144,8 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
         # lexicographic ranks, sorted: set r is the complement (c -> n - 1 - c) of the set of
         # colexicographic rank total - 1 - r, so the rows come out in lexicographic order
         lex = _distinct_ranks(total, budget, rng)
+        if m >= 2 and math.comb(n, m - 1) <= _MAX_TAIL_ROWS:
+            return _unrank_lex(lex, n, m)
         out = n - 1 - unrank_combinations(total - 1 - lex, n, m)
         return np.ascontiguousarray(out[:, ::-1])
     pool = np.zeros((0, m), dtype=np.int32)
@@ -157,6 +159,23 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
         pool = pool[np.sort(first)]  # distinct sets in order of first appearance
     out = pool[:budget]
     return out[np.lexsort(out.T[::-1])]
+
+
+def _unrank_lex(ranks: np.ndarray, n: int, m: int) -> np.ndarray:
+    """The m-subsets of lexicographic ranks ``ranks (K,)`` (increasing), as ``(K, m)`` int32.
+
+    The (m - 1)-prefixes in lexicographic order and the rank of the first set of each
+    (an exclusive running sum of their ``n - 1 - last`` completions): one search on increasing
+    ranks finds each set's prefix, the rest of its rank its last contact.
+    """
+    prefixes = _all_combinations(n, m - 1)
+    completions = (n - 1 - prefixes[:, -1]).astype(np.int64)
+    first = np.concatenate([[0], np.cumsum(completions)[:-1]])
+    at = np.searchsorted(first, ranks, side="right") - 1
+    out = np.empty((len(ranks), m), dtype=np.int32)
+    out[:, : m - 1] = prefixes[at]
+    out[:, m - 1] = prefixes[at, -1] + 1 + (ranks - first[at])
+    return out
 
 
 def _distinct_ranks(total: int, k: int, rng) -> np.ndarray:
