@@ -162,7 +162,7 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
 
 
 def _unrank_lex(ranks: np.ndarray, n: int, m: int) -> np.ndarray:
-    """The m-subsets of lexicographic ranks ``ranks (K,)`` (increasing), as ``(K, m)`` int32.
+    """Return the m-subsets of lexicographic ranks ``ranks (K,)`` (increasing), ``(K, m)`` int32.
 
     The (m - 1)-prefixes in lexicographic order and the rank of the first set of each
     (an exclusive running sum of their ``n - 1 - last`` completions): one search on increasing
