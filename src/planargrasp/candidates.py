@@ -161,16 +161,52 @@ def sample_combinations(n: int, m: int, budget: int, rng) -> np.ndarray:
     return out[np.lexsort(out.T[::-1])]
 
 
-def _unrank_lex(ranks: np.ndarray, n: int, m: int) -> np.ndarray:
+def ranked_sample(n: int, m: int, budget: int, rng):
+    """Return the :func:`sample_combinations` sample as a lazy :class:`RankedSets`, or None.
+
+    None where that function does not draw by rank with a table of (m - 1)-prefixes (small
+    totals, huge ones); otherwise the same sets from the same ``rng`` draws, unranked only
+    when sliced (each worker of a search unranks its own share).
+    """
+    total = math.comb(n, m)
+    if budget > total or 3 * budget > total or total >= 2**62 or m < 2:
+        return None
+    if math.comb(n, m - 1) > _MAX_TAIL_ROWS:
+        return None
+    return RankedSets(_distinct_ranks(total, budget, rng), n, m)
+
+
+class RankedSets:
+    """Contact sets given by increasing lexicographic ranks; rows are unranked when sliced."""
+
+    def __init__(self, ranks: np.ndarray, n: int, m: int):
+        self.ranks, self.n, self.m = ranks, n, m
+        self._prefixes = None
+
+    def __len__(self) -> int:
+        return len(self.ranks)
+
+    def __getitem__(self, part: slice) -> np.ndarray:
+        if self._prefixes is None:  # built once (a forked worker inherits it)
+            self._prefixes = _prefix_table(self.n, self.m)
+        return _unrank_lex(self.ranks[part], self.n, self.m, self._prefixes)
+
+
+def _prefix_table(n: int, m: int):
+    """Return the (m - 1)-prefixes in lexicographic order and the rank of the first set of each."""
+    prefixes = _all_combinations(n, m - 1)
+    completions = (n - 1 - prefixes[:, -1]).astype(np.int64)
+    return prefixes, np.concatenate([[0], np.cumsum(completions)[:-1]])
+
+
+def _unrank_lex(ranks: np.ndarray, n: int, m: int, table=None) -> np.ndarray:
     """Return the m-subsets of lexicographic ranks ``ranks (K,)`` (increasing), ``(K, m)`` int32.
 
     The (m - 1)-prefixes in lexicographic order and the rank of the first set of each
     (an exclusive running sum of their ``n - 1 - last`` completions): one search on increasing
     ranks finds each set's prefix, the rest of its rank its last contact.
     """
-    prefixes = _all_combinations(n, m - 1)
-    completions = (n - 1 - prefixes[:, -1]).astype(np.int64)
-    first = np.concatenate([[0], np.cumsum(completions)[:-1]])
+    prefixes, first = _prefix_table(n, m) if table is None else table
     at = np.searchsorted(first, ranks, side="right") - 1
     out = np.empty((len(ranks), m), dtype=np.int32)
     out[:, : m - 1] = prefixes[at]

@@ -207,7 +207,14 @@ def _plan(source, params, rng, chunk, progress, distribution, time_limit, prune,
     generator = np.random.default_rng(p.seed)
 
     sets = None
-    if sampled:
+    lazy = None
+    if sampled and closure.prepare_bytes(n_use) <= SAMPLED_TABLE_BYTES:
+        # the pair tables of every usable contact are small: sets stay ranks until a task
+        # unranks its share (the same sets as sample_combinations, from the same draws)
+        lazy = candidates.ranked_sample(n_use, p.fingers, p.budget, generator)
+    if lazy is not None:
+        sets, used, considered = lazy, usable, p.budget
+    elif sampled:
         sets = usable[candidates.sample_combinations(n_use, p.fingers, p.budget, generator)]
         # A sampled search touches only the contacts of its sets: the kernel's pair table is
         # built over those alone (sorted, so compact indices keep the lexicographic order).

@@ -759,6 +759,8 @@ class Job:
         """Build the tables the tasks read (a worker then inherits them)."""
         if self.table is None:
             return
+        if self.sets is not None and len(self.sets):
+            self.sets[0:1]  # a lazy sample builds its unranking table here, once
         if self.walks:
             if self.bounds.bm is None:
                 self.bounds._block_tables()
