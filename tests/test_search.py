@@ -208,6 +208,7 @@ def test_least_friction_ranking_in_bounded_memory(shape, m, n):
     lean = pg.plan(bundled(shape), **kw)
     full = pg.plan(bundled(shape), keep_all=True, **kw)
     same_grasps(lean, full)
+    same_grasps(pg.plan(bundled(shape), workers=2, **kw), full)  # workers' levels merged
     assert lean.fc_indices is None and full.stats.force_closure > 4 * 6 + 4096  # it halved
     # the keeper itself: what it keeps holds the least-friction sets, at a level below mu
     c, fc = full.contacts, full.fc_indices.astype(np.int64)

@@ -117,11 +117,15 @@ class TopKeeper:
                 idx, eps = idx[keep], eps[keep]
         self._idx, self._eps, self._held = [idx], [eps], len(eps)
 
-    def merge(self, other: TopKeeper) -> None:
-        """Take in the sets another keeper holds (a worker's)."""
-        self.dropped |= other.dropped
-        self.threshold = max(self.threshold, other.threshold)
-        idx, eps = other.result()
+    @property
+    def bound(self) -> float:
+        """What a worker reports with its sets: its threshold."""
+        return self.threshold
+
+    def absorb(self, idx, eps, dropped: bool, bound: float) -> None:
+        """Take in a worker's kept sets, its ``dropped`` flag and its :attr:`bound`."""
+        self.dropped |= dropped
+        self.threshold = max(self.threshold, bound)
         self.add(idx, eps)
 
     def result(self) -> tuple[np.ndarray, np.ndarray]:
@@ -197,12 +201,23 @@ class LeastFrictionKeeper:
         # sets that tie (many need no friction at all) cannot be dropped: wait for twice as many
         self._limit = max(4 * self.want + 4096, 2 * len(held))
 
-    def merge(self, other: LeastFrictionKeeper) -> None:
-        """Take in a worker's sets (each needs less friction than its level, or all kept)."""
-        self.dropped |= other.dropped
-        if other.dropped and other.level < self.level:
-            self.level, self._at = other.level, other._at
-        idx, _ = other.result()
+    @property
+    def bound(self) -> float:
+        """What a worker reports with its sets: its level."""
+        return self.level
+
+    def absorb(self, idx, eps, dropped: bool, bound: float) -> None:
+        """Take in a worker's kept sets (each needs less friction than its level ``bound``).
+
+        A worker that dropped sets kept every set below its level, and at least ``2 want`` of
+        them: this keeper may go down to that level.
+        """
+        self.dropped |= dropped
+        if dropped and bound < self.level:
+            t = self.table
+            self.level = bound
+            self._at = closure.prepare(t.points, t.normals, bound, center=t.center,
+                                       torque_scale=t.torque_scale, validate=False)  # fmt: skip
         self.add(idx)
 
     def result(self) -> tuple[np.ndarray, None]:
@@ -325,11 +340,6 @@ class Tally:
         return self._idx[order], self._eps[order]
 
 
-def _pair_id(a, b):
-    """Colexicographic index of the contact pair ``a < b`` (the kernel's pair tables)."""
-    return a + b * (b - 1) // 2
-
-
 class PrunedSearch:
     """Contact sets of ``m`` of the table's contacts whose epsilon bound reaches a threshold.
 
@@ -366,7 +376,6 @@ class PrunedSearch:
         self.bm = self.suf = None
         self._comb = {}
         self.pruned = 0  # contact sets skipped by a bound
-        self.bounded = 0  # contact sets whose own bound was computed
 
     def _block_tables(self):
         """Block maxima of every contact's reach on every pair plane (float32, rounded up)."""
@@ -404,7 +413,7 @@ class PrunedSearch:
         for a in range(m):
             for b in range(a + 1, m):
                 rows = idx[sel]
-                pp = _pair_id(rows[:, a], rows[:, b])
+                pp = closure._pair_id(rows[:, a], rows[:, b])
                 val = self.own[pp]
                 # a plane whose own value reaches thr cannot prune: only the others get reach
                 low = np.flatnonzero(_min4(val) < thr)
@@ -508,7 +517,6 @@ class PrunedSearch:
             off = np.arange(len(par)) - np.repeat(np.cumsum(sc) - sc, sc)
             c = np.repeat(sl, sc) + off
             if final:
-                self.bounded += len(c)
                 cq = self._final(q, v, pid, par, c, keeper.threshold)
                 if len(cq):
                     yield cq
@@ -532,7 +540,7 @@ class PrunedSearch:
             par, c = par[keep], c[keep]
         cq = np.concatenate([q[par], c[:, None]], axis=1)
         for a in range(t):  # the new pairs (q_a, c) with the other members
-            pp = _pair_id(cq[:, a], c)
+            pp = closure._pair_id(cq[:, a], c)
             val = self.own[pp]
             low = np.flatnonzero(_min4(val) < thr)  # only these planes can prune
             val, pp, rows = val[low], pp[low], cq[low]
@@ -555,7 +563,7 @@ class PrunedSearch:
             cols_v.append(np.maximum(v[par, 4 * p : 4 * p + 4], self._reach(pp, c)))
             cols_p.append(pp)
         for a in range(t):  # the new pairs (q_a, c) with the other members of the parent
-            pp = _pair_id(cq[:, a], c)
+            pp = closure._pair_id(cq[:, a], c)
             val = self.own[pp]
             for o in range(t):
                 if o != a:
@@ -862,8 +870,7 @@ def _work(task):
     keeper, tally, counts = job.new_state()
     done = job.run(task, keeper, tally, counts, shared, _JOB["deadline"])
     idx, eps = keeper.result()
-    thr = keeper.level if job.least_friction else keeper.threshold
-    return task, idx, eps, keeper.dropped, thr, tally, counts, done
+    return task, idx, eps, keeper.dropped, keeper.bound, tally, counts, done
 
 
 def run(job: Job, *, workers: int = 1, bar=None, deadline=None) -> Outcome:
@@ -924,17 +931,7 @@ def run(job: Job, *, workers: int = 1, bar=None, deadline=None) -> Outcome:
             _work, tasks
         ):
             done.add(task if not isinstance(task, slice) else task.start)
-            keeper.dropped |= dropped
-            if job.least_friction:
-                if dropped and thr < keeper.level:  # thr is the worker's level here
-                    keeper.level = thr
-                    keeper._at = closure.prepare(
-                        job.table.points, job.table.normals, thr, center=job.table.center,
-                        torque_scale=job.table.torque_scale, validate=False,
-                    )  # fmt: skip
-            else:
-                keeper.threshold = max(keeper.threshold, thr)
-            keeper.add(idx, eps)
+            keeper.absorb(idx, eps, dropped, thr)
             if tally is not None:
                 tally.merge(t_tally)
             counts.add(t_counts)
