@@ -25,6 +25,10 @@ def choose(shape, p, table, work, fc_idx, fc_eps, images, out):
     raises :class:`NeedMore` when the sets kept cannot prove the ranking.
     """
     rest = None if out is None else out.threshold
+    if p.rank_by == "task" or p.holds:
+        from planargrasp import _task_plan
+
+        return _task_plan.choose(shape, p, table, work, fc_idx, fc_eps, images, rest)
     if p.rank_by in ("tolerance", "pfc"):
         # rank a pool of the best grasps by epsilon by their tolerance or probability
         pool = max(4 * p.top, 40)

@@ -26,6 +26,7 @@ from planargrasp.contacts import DEFAULT_COUNT
 from planargrasp.errors import InputError
 from planargrasp.grippers import Fingertips, ParallelJaw, gripper_from_json
 from planargrasp.ranking import RankBy
+from planargrasp.tasks import Task
 
 Holes = Literal["include", "exclude"]
 
@@ -307,6 +308,15 @@ class PlanParams:
         metavar="RHO", database=False,
     )  # fmt: skip
 
+    task: Task | None = _opt(
+        None, "--mass", "the task the grasps must hold (see the task flags)", group="task",
+        custom=True,
+    )  # fmt: skip
+    holds: bool = _opt(
+        False, "--holds", "return only grasps that hold the task within the gripper's "
+        "--max-force", group="task", custom=True,
+    )  # fmt: skip
+
     def __post_init__(self):
         mu_given = type(self.mu) is not _Default
         for f in dataclasses.fields(self):
@@ -331,6 +341,10 @@ class PlanParams:
                 f"fingers: a parallel jaw grasps with 2 fingers, got fingers={self.fingers}; "
                 "pass fingers=2"
             )
+        if self.rank_by == "task" and self.task is None:
+            raise InputError("rank_by: 'task' needs a task (task=Task(...); --mass ...)")
+        if self.holds and (self.task is None or getattr(self.gripper, "max_force", None) is None):
+            raise InputError("holds: needs a task and a gripper with max_force (--max-force)")
         if self.count is None and self.spacing is None:
             object.__setattr__(self, "count", DEFAULT_COUNT)
         if self.count is not None and self.count < self.fingers:
@@ -477,7 +491,7 @@ class PlanParams:
 def _json_value(value):
     if isinstance(value, tuple):
         return list(value)
-    if isinstance(value, Fingertips | ParallelJaw):
+    if isinstance(value, Fingertips | ParallelJaw | Task):
         return value.to_json()
     return value
 
@@ -686,6 +700,14 @@ def _gripper(name, value):
     )
 
 
+def _task(name, value):
+    if value is None or isinstance(value, Task):
+        return value
+    if isinstance(value, dict):
+        return Task.from_json(value)
+    raise InputError(f"{name}: expected a planargrasp.Task (or its JSON form), got {value!r}")
+
+
 _CHECKS = {
     "fingers": _positive_int(upper=MAX_FINGERS),
     "mu": friction,
@@ -717,6 +739,8 @@ _CHECKS = {
     "seed": _seed,
     "center": _point,
     "torque_scale": _length(positive=True, optional=True),
+    "task": _task,
+    "holds": _flag,
 }
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(PlanParams))

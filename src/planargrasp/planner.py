@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planargrasp import _extras, _notes, candidates, closure, ranking, search
+from planargrasp import _extras, _notes, _task_plan, candidates, closure, ranking, search
 from planargrasp._arrays import readonly
 from planargrasp._checks import torque_frame
 from planargrasp._progress import SHOW, search_bar
@@ -188,6 +188,8 @@ def _plan(source, p: PlanParams, run: RunOptions) -> Plan:
     p.refuse_inapplicable()
     shape, contacts = _source(source, p)
     ref, rho = torque_frame(shape, p.center, p.torque_scale, validate=False)
+    if p.task is not None:
+        _task_plan.task_set(shape, p)  # a part with no unit is refused before the search
     if isinstance(p.gripper, ParallelJaw):
         return _jaw_plan(shape, p, run, ref, rho, t0)
     space = _space(p, shape, contacts, run)
@@ -341,7 +343,9 @@ def _search(p, shape, space: _Space, ref, rho, run: RunOptions, t0: float) -> _F
     least = p.rank_by == "min_friction" and not run.keep_all and not space.batch
     use_prune = (run.prune and not run.keep_all and run.distribution == 0
                  and p.rank_by != "min_friction")  # fmt: skip
-    every = run.keep_all or (p.rank_by == "min_friction" and space.batch)
+    every = (run.keep_all or (p.rank_by == "min_friction" and space.batch)
+             or p.rank_by == "task" or p.holds)  # a task scores every force-closure set
+    use_prune = use_prune and not every
     filtered = bool(images) or p.diversity > 0
     want = sys.maxsize if every else ranking.want_for(p, filtered)
     if p.refine:
@@ -456,6 +460,7 @@ def _grasps(p, shape, f: _Found) -> Grasps:
         tip_centers=None if f.tips is None else f.tips[best],
         **_extras.region_fields(shape, p, points[best], normals[best]),
         **_extras.pfc_fields(shape, p, points[best]),
+        **_task_plan.task_fields(shape, p, points[best], normals[best]),
     )
 
 
@@ -528,6 +533,7 @@ def _jaw_plan(shape, p, run, ref, rho, t0) -> Plan:
         jaw_center=j.center,
         jaw_theta=j.theta,
         jaw_opening=j.opening,
+        **_task_plan.task_fields(shape, p, j.points, j.normals),
     )
     stats = SearchStats(
         candidates=j.placements,

@@ -24,17 +24,19 @@ __all__ = [
     "want_for",
 ]
 
-RankBy = Literal["epsilon", "epsilon_linf", "min_friction", "tolerance", "pfc"]
+RankBy = Literal["epsilon", "epsilon_linf", "min_friction", "tolerance", "pfc", "task"]
 
 #: For each ranking: the margins it sorts by, in priority order, and whether larger is better.
 #: ``tolerance`` (the certified contact-region half-width) and ``pfc`` (the Monte Carlo
-#: probability of closure) break their ties by epsilon.
+#: probability of closure) break their ties by epsilon, as ``task`` (the least per-finger
+#: force that holds the task, smaller first) does.
 RANK_KEYS: dict[str, tuple[tuple[str, bool], ...]] = {
     "epsilon": (("epsilon", True), ("epsilon_linf", True), ("min_friction", False)),
     "epsilon_linf": (("epsilon_linf", True), ("epsilon", True), ("min_friction", False)),
     "min_friction": (("min_friction", False), ("epsilon", True), ("epsilon_linf", True)),
     "tolerance": (("tolerance", True), ("epsilon", True), ("epsilon_linf", True)),
     "pfc": (("pfc", True), ("epsilon", True), ("epsilon_linf", True)),
+    "task": (("required_force", False), ("epsilon", True), ("epsilon_linf", True)),
 }
 
 

@@ -71,6 +71,21 @@ class Grasps:
         Probability of force closure under the plan's noise model (``plan(..., pfc=S)``).
     pfc_ci : (G, 2) float, optional
         Its Wilson 95 % interval.
+    required_force : (G,) float, optional
+        With a task (``plan(..., task=Task(...))``): the least per-finger force in N that
+        holds it (:func:`planargrasp.tasks.task_answers`; top-down, the upper end of its
+        bracket), inf where no force does.
+    required_low : (G,) float, optional
+        The lower end of the bracket (equal to ``required_force`` in the plane).
+    holds : (G,) bool, optional
+        ``required_force <= max_force`` of the gripper (only with a force limit).
+    task_margin : (G,) float, optional
+        ``max_force / required_force`` (NaN without a force limit).
+    max_payload : (G,) float, optional
+        The largest mass (kg) held at the force limit (NaN without one).
+    contact_forces : (G, m, 3) float, optional
+        The contact forces (normal, in-plane friction along ``t = (-n_y, n_x)``, vertical
+        friction) in N that hold the worst task load at the required force.
     """
 
     indices: np.ndarray
@@ -88,6 +103,12 @@ class Grasps:
     tolerance: np.ndarray | None = None
     pfc: np.ndarray | None = None
     pfc_ci: np.ndarray | None = None
+    required_force: np.ndarray | None = None
+    required_low: np.ndarray | None = None
+    holds: np.ndarray | None = None
+    task_margin: np.ndarray | None = None
+    max_payload: np.ndarray | None = None
+    contact_forces: np.ndarray | None = None
 
     def __post_init__(self):
         for name in ("points", "normals", "epsilon", "epsilon_linf", "min_friction"):
@@ -100,9 +121,12 @@ class Grasps:
                             float)  # fmt: skip
             object.__setattr__(self, "tip_centers", tips)
         for name in ("jaw_center", "jaw_theta", "jaw_opening", "regions", "tolerance", "pfc",
-                     "pfc_ci"):  # fmt: skip
+                     "pfc_ci", "required_force", "required_low", "task_margin", "max_payload",
+                     "contact_forces"):  # fmt: skip
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, readonly(getattr(self, name), float))
+        if self.holds is not None:
+            object.__setattr__(self, "holds", readonly(self.holds, bool))
         g = len(self.indices)
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)

@@ -224,6 +224,7 @@ def add_search_options(
         where.add_argument(cli["flag"], **kw)
         if f.name == "check_access" and not sampling_only:
             _add_gripper_options(p)
+            _add_task_options(p)
         if f.name == "mu":
             where.add_argument(
                 "--friction-angle",
@@ -284,10 +285,98 @@ def _add_gripper_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--max-span", type=float, metavar="D", help="largest distance between fingertip centres"
     )
+    g.add_argument(
+        "--max-force",
+        type=float,
+        metavar="N",
+        help="the force limit per finger in newtons (a jaw: each pad's squeeze force; "
+        "fingertips: each finger's normal force), for the task flags",
+    )
+
+
+def _add_task_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group(
+        "task", "what the grasp must hold: forces in N, masses in kg, accelerations in m/s^2 "
+        "and rad/s^2, points in the shape's units (a part with no unit needs --source-units)",
+    )  # fmt: skip
+    g.add_argument("--mass", type=float, metavar="KG", help="the part's mass")
+    g.add_argument("--density", type=float, metavar="KG_M3",
+                   help="the part's density (with --thickness): mass = density x area x thickness")
+    g.add_argument("--thickness", type=float, metavar="D", help="the part's thickness")
+    g.add_argument("--center-of-mass", type=float, nargs=2, metavar=("X", "Y"),
+                   help="the centre of mass (default the outline's centroid)")
+    g.add_argument("--gravity", metavar="down|GX,GY",
+                   help="'down': a top-down pick (the weight out of the plane, carried by "
+                   "friction); GX,GY: the part in a vertical plane, gravity along that direction")
+    g.add_argument("--accel", type=float, metavar="A",
+                   help="bound on the arm's in-plane acceleration (m/s^2, any direction)")
+    g.add_argument("--angular-accel", type=float, metavar="ALPHA",
+                   help="bound on the angular acceleration about the plane's normal (rad/s^2)")
+    g.add_argument("--load", type=float, nargs=4, action="append", metavar=("X", "Y", "FX", "FY"),
+                   help="an external force (N) at a point; repeat for more")
+    g.add_argument("--cone", type=float, metavar="DEG",
+                   help="every --load may take any direction within DEG of its own")
+    g.add_argument("--safety", type=float, metavar="S", help="safety factor on every load (>= 1)")
+    g.add_argument("--holds", dest="holds", action="store_const", const=True, default=None,
+                   help="return only grasps that hold the task within --max-force")
+
+
+#: The task flags: their dest and the Task field each sets.
+TASK_FLAGS = {"mass": "--mass", "density": "--density", "thickness": "--thickness",
+              "center_of_mass": "--center-of-mass", "gravity": "--gravity", "accel": "--accel",
+              "angular_accel": "--angular-accel", "loads": "--load", "safety": "--safety"}  # fmt: skip
+
+
+def _task_of(args):
+    """Return the Task the task flags describe, or None (errors name the flag)."""
+    from planargrasp.tasks import Load, Task
+
+    given = {k: getattr(args, k, None) for k in TASK_FLAGS}
+    given = {k: v for k, v in given.items() if v is not None}
+    cone = getattr(args, "cone", None)
+    if cone is not None and "loads" not in given:
+        raise InputError("--cone: applies to --load; give a --load X Y FX FY")
+    if not given:
+        return None
+    if "loads" in given:
+        try:
+            given["loads"] = tuple(Load((x, y), (fx, fy), cone or 0.0)
+                                   for x, y, fx, fy in given["loads"])  # fmt: skip
+        except InputError as exc:
+            raise InputError(f"--load: {str(exc).partition(': ')[2]}") from None
+    if "gravity" in given and given["gravity"] != "down":
+        try:
+            given["gravity"] = tuple(float(v) for v in given["gravity"].split(","))
+        except ValueError:
+            raise InputError(f"--gravity: expected 'down' or GX,GY, got {given['gravity']!r}") from None
+    if "center_of_mass" in given:
+        given["center_of_mass"] = tuple(given["center_of_mass"])
+    try:
+        return Task(**given)
+    except InputError as exc:
+        name, sep, rest = str(exc).partition(": ")
+        flag = TASK_FLAGS.get(name, "--load" if name.startswith("load") else None)
+        if name == "task":
+            flag = "--mass"
+        raise InputError(f"{flag}: {rest}" if flag and sep else str(exc)) from None
 
 
 def _gripper_of(args):
     """Return the gripper the gripper flags describe, or None (errors name the flag)."""
+    gripper = _gripper_only(args)
+    force = getattr(args, "max_force", None)
+    if force is None:
+        return gripper
+    if gripper is None:
+        raise InputError("--max-force: a force limit needs a gripper (--gripper jaw ..., "
+                         "--finger-radius R or --gripper FILE.json)")  # fmt: skip
+    try:
+        return dataclasses.replace(gripper, max_force=force)
+    except InputError as exc:
+        raise InputError(f"--max-force: {str(exc).partition(': ')[2]}") from None
+
+
+def _gripper_only(args):
     from planargrasp.grippers import Fingertips, ParallelJaw, load_gripper
 
     path = getattr(args, "gripper_file", None)
@@ -380,6 +469,9 @@ def search_options(args) -> dict[str, Any]:
     for name in ("center", "mu_range", "pose_sigma"):
         if isinstance(given.get(name), list):
             given[name] = tuple(given[name])
+    task = _task_of(args)
+    if task is not None:
+        given["task"] = task
     gripper = _gripper_of(args)
     if gripper is not None:
         given["gripper"] = gripper

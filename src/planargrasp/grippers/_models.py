@@ -26,6 +26,8 @@ class Fingertips:
         distance used is ``max(2 r, min_spacing)``.
     max_span : float, default inf
         Largest distance between two fingertip centres (the hand's reach).
+    max_force : float, optional
+        Each finger's largest normal force (N), for task loads (:mod:`planargrasp.tasks`).
 
     Examples
     --------
@@ -40,10 +42,12 @@ class Fingertips:
     radius: float
     min_spacing: float = 0.0
     max_span: float = math.inf
+    max_force: float | None = None
 
     kind: ClassVar[str] = "fingertips"
 
     def __post_init__(self):
+        object.__setattr__(self, "max_force", _force(self.max_force))
         object.__setattr__(self, "radius", length("gripper.radius", self.radius, positive=True))
         object.__setattr__(self, "min_spacing", length("gripper.min_spacing", self.min_spacing))
         span = length("gripper.max_span", self.max_span, positive=True, infinite=True)
@@ -66,7 +70,7 @@ class Fingertips:
             "radius": self.radius,
             "min_spacing": self.min_spacing,
             "max_span": None if math.isinf(self.max_span) else self.max_span,
-        }
+        } | _force_json(self.max_force)
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,8 @@ class ParallelJaw:
     finger_thickness : float, default 0
         Extent of each jaw behind its face, along the closing axis (drawn, and swept when the
         jaws close; see :mod:`planargrasp.jaw`).
+    max_force : float, optional
+        The squeeze force of each pad at most (N), for task loads (:mod:`planargrasp.tasks`).
 
     Examples
     --------
@@ -101,10 +107,12 @@ class ParallelJaw:
     min_opening: float = 0.0
     pad_width: float = 0.0
     finger_thickness: float = 0.0
+    max_force: float | None = None
 
     kind: ClassVar[str] = "parallel_jaw"
 
     def __post_init__(self):
+        object.__setattr__(self, "max_force", _force(self.max_force))
         top = length("gripper.max_opening", self.max_opening, positive=True)
         object.__setattr__(self, "max_opening", top)
         for name in ("min_opening", "pad_width", "finger_thickness"):
@@ -122,14 +130,29 @@ class ParallelJaw:
             "min_opening": self.min_opening,
             "pad_width": self.pad_width,
             "finger_thickness": self.finger_thickness,
-        }
+        } | _force_json(self.max_force)
+
+
+def _force(value):
+    """Check a force limit (N > 0, or None)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+            math.isfinite(value) and value > 0):  # fmt: skip
+        raise InputError(f"gripper.max_force: expected a force in N > 0, got {value!r}")
+    return float(value)
+
+
+def _force_json(value):
+    """``{"max_force": F}`` when a limit is set (older records, without one, keep their form)."""
+    return {} if value is None else {"max_force": value}
 
 
 Gripper = Fingertips | ParallelJaw
 
 _FIELDS = {
-    "fingertips": ("radius", "min_spacing", "max_span"),
-    "parallel_jaw": ("max_opening", "min_opening", "pad_width", "finger_thickness"),
+    "fingertips": ("radius", "min_spacing", "max_span", "max_force"),
+    "parallel_jaw": ("max_opening", "min_opening", "pad_width", "finger_thickness", "max_force"),
 }
 _CLASSES = {"fingertips": Fingertips, "parallel_jaw": ParallelJaw}
 

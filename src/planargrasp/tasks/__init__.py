@@ -12,7 +12,7 @@ worst load.
   equals a linear program to rounding.
 - **Top-down** (``gravity="down"``) the contact forces are 3-D in circular Coulomb cones: the
   answer is bracketed by two linear programs with polygonal cones inscribed in and
-  circumscribed about the circular one (:mod:`._topdown`), the bracket narrower than 0.4 %;
+  circumscribed about the circular one (:mod:`._topdown`), the bracket narrower than 0.5 %;
   ``required_force`` is its upper end (the force that certainly holds), ``required_low`` its
   lower end.
 

@@ -137,7 +137,7 @@ def payload_planar(gens, tset, max_force):
     return np.where(ok, up, 0.0)
 
 
-def lp_required(gens6, finger, wrenches, *, payload=None):
+def lp_required(gens6, finger, wrenches, *, payload=None, tight=True):
     """Least per-finger force holding every wrench of ``wrenches (V, D)``: one HiGHS LP.
 
     ``gens6 (K, D)`` are the generators, ``finger (K,)`` the finger of each. Returns
@@ -146,7 +146,7 @@ def lp_required(gens6, finger, wrenches, *, payload=None):
     ``wrenches[v] + s per_kg[v]`` is held at ``max_force`` (0 when none).
     """
     from scipy.optimize import linprog
-    from scipy.sparse import block_diag, csr_matrix, hstack
+    from scipy.sparse import csr_matrix, eye, hstack, kron
 
     gens6 = np.asarray(gens6, dtype=float)
     k, d = gens6.shape
@@ -154,10 +154,11 @@ def lp_required(gens6, finger, wrenches, *, payload=None):
     fingers = np.unique(finger)
     s_mat = csr_matrix((np.ones(k), (np.searchsorted(fingers, finger), np.arange(k))),
                        shape=(len(fingers), k))  # fmt: skip
-    a_eq = block_diag([csr_matrix(gens6.T)] * v, format="csr")
-    a_ub = block_diag([s_mat] * v, format="csr")
+    a_eq = kron(eye(v, format="csr"), csr_matrix(gens6.T), format="csr")
+    a_ub = kron(eye(v, format="csr"), s_mat, format="csr")
     col = csr_matrix(np.ones((a_ub.shape[0], 1)))
-    opts = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+    opts = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10} \
+        if tight else {}  # fmt: skip
     if payload is None:
         res = linprog(np.r_[np.zeros(k * v), 1.0], A_ub=hstack([a_ub, -col]),
                       b_ub=np.zeros(a_ub.shape[0]), A_eq=hstack([a_eq, csr_matrix((v * d, 1))]),

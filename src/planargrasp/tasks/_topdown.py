@@ -10,7 +10,7 @@ The circular cone is replaced by a k-gon inscribed in it (vertex radius mu: fewe
 the force it needs is an upper bound) and one circumscribed about it (vertex radius
 ``mu / cos(pi/k)``: a lower bound), and the discs and arcs of the task set by polygons around
 it (upper) and inside it (lower). Both are linear programs; ``k`` doubles until the bracket
-is narrower than :data:`BRACKET`.
+is narrower than :data:`BRACKET` (0.5 %).
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ import numpy as np
 
 from planargrasp.tasks._planar import lp_required
 
-#: The relative width ``(high - low) / high`` the bracket is refined to.
-BRACKET = 0.004
+#: The relative width ``(high - low) / high`` the bracket is refined below.
+BRACKET = 0.005
 
-#: Polygon sides tried, in order.
-SIDES = (16, 32, 64, 128)
+#: Polygon sides tried, in order (48 sides: each polygon within 0.22 % of its circle).
+SIDES = (24, 48, 96)
 
 
 def cone_wrenches(points, normals, mu, center, scale, k, radius):
@@ -67,10 +67,10 @@ def _one(points, normals, mu, groups, tset, k, upper, max_force):
     gens = w.reshape(-1, 6)
     fing = np.repeat(finger, k)
     loads, per_kg = _task_rows(tset, k, outer=upper)
-    force, a = lp_required(gens, fing, loads + tset.mass * per_kg)
+    force, a = lp_required(gens, fing, loads + tset.mass * per_kg, tight=False)
     payload = np.nan
     if max_force is not None:
-        payload = lp_required(gens, fing, loads, payload=(max_force, per_kg))[0]
+        payload = lp_required(gens, fing, loads, payload=(max_force, per_kg), tight=False)[0]
     return force, a, payload, w
 
 
@@ -85,7 +85,7 @@ def topdown(points, normals, mu, groups, tset, max_force=None, *, bracket=BRACKE
     for k in SIDES:
         hi, a, payload, w = _one(points, normals, mu, groups, tset, k, True, max_force)
         lo = _one(points, normals, mu, groups, tset, k, False, None)[0]
-        if not math.isfinite(hi) or hi == 0 or (hi - lo) <= bracket * hi:
+        if not math.isfinite(hi) or hi == 0 or (hi - lo) < bracket * hi:
             break
     forces = np.full((len(points), 3), np.nan)
     if a is not None:
