@@ -613,3 +613,111 @@ def test_export_of_a_database_built_with_a_gripper(hand, fmt, tmp_path):
         field = pq.read_table(out).schema.field(key)
         expect = pa.types.is_struct if hand == "jaw" else pa.types.is_list
         assert expect(field.type)
+
+
+# -- robot poses from the database (the pose flags of plan, shared by db top and db export) --
+
+_RECT = "POLYGON ((-50 -20, 50 -20, 50 20, -50 20, -50 -20))"
+_L = "POLYGON ((0 0, 60 0, 60 20, 20 20, 20 50, 0 50, 0 0))"
+_POSE = ["--part-pose", 0.5, 0.2, 30, "--surface-z", 0.75, "--grasp-height", 0.01,
+         "--tcp-offset", 0.05, "--joint-names", "finger_joint"]  # fmt: skip
+_HANDS = {"jaw": ["--gripper", "jaw", "--max-opening", 80, "--top", 4],
+          "points": ["--fingers", 3, "--count", 16, "--top", 4]}  # fmt: skip
+
+
+def _same_export(a, b, fmt):
+    if fmt == "graspnet":
+        assert np.array_equal(np.load(a), np.load(b))
+    else:
+        assert a.read_bytes() == b.read_bytes()
+
+
+@pytest.fixture(scope="module")
+def pose_db(tmp_path_factory):
+    """Two parts in mm, each planned with a jaw and with three point fingers."""
+    folder = tmp_path_factory.mktemp("posedb")
+    (folder / "rect.wkt").write_text(_RECT)
+    (folder / "ell.wkt").write_text(_L)
+    db = folder / "g.sqlite"
+    for hand in _HANDS.values():
+        argv = ["db", "build", db, folder / "rect.wkt", folder / "ell.wkt", "--source-units",
+                "mm", "--workers", 1, "--no-progress", *hand]  # fmt: skip
+        assert run_cli(argv) == 0
+    return folder, db
+
+
+@pytest.mark.parametrize(
+    ("hand", "fmt"),
+    [("jaw", "moveit"), ("jaw", "poses"), ("jaw", "poses-csv"), ("jaw", "graspnet"),
+     ("points", "moveit"), ("points", "poses-csv")],
+)  # fmt: skip
+def test_db_top_exports_the_file_plan_exports(pose_db, hand, fmt, tmp_path, capsys):
+    """The same flags, the same part and parameters: the same bytes as `plan --export`."""
+    folder, db = pose_db
+    suffix = {"graspnet": ".npy", "poses-csv": ".csv"}.get(fmt, ".json")
+    planned, stored = tmp_path / f"plan{suffix}", tmp_path / f"top{suffix}"
+    argv = ["plan", folder / "rect.wkt", "--source-units", "mm", *_HANDS[hand], *_POSE]
+    assert run_cli([*argv, "--export", fmt, planned]) == 0
+    top = ["db", "top", db, "--shape", "rect", *_HANDS[hand], *_POSE]
+    assert run_cli([*top, "--export", fmt, stored]) == 0
+    _same_export(planned, stored, fmt)
+    assert f"wrote {stored}" in capsys.readouterr().out
+
+
+def test_db_top_export_to_stdout_prints_the_table_on_stderr(pose_db, capsys):
+    folder, db = pose_db
+    top = ["db", "top", db, "--shape", "ell", *_HANDS["jaw"], *_POSE]
+    assert run_cli([*top, "--export", "poses-csv", "-"]) == 0
+    got = capsys.readouterr()
+    assert got.out.startswith("rank,x,y,z,") and len(got.out.splitlines()) == 5
+    assert got.err.startswith("ell: 4 grasp(s)")
+    assert run_cli([*top, "--export", "poses-csv", "-", "--json"]) == 1
+    assert "only one of them can go to stdout" in capsys.readouterr().err
+
+
+def test_db_export_writes_every_stored_plan_as_plan_would(pose_db, tmp_path, capsys):
+    folder, db = pose_db
+    out = tmp_path / "poses"
+    assert run_cli(["db", "export", db, "--export", "moveit", out, *_POSE]) == 0
+    assert capsys.readouterr().out == f"wrote 4 file(s) to {out}\n"
+    with GraspDatabase(db, readonly=True) as g:
+        results = g.results()
+    names = sorted(f"{part['name']}-{psid}.json" for part, psid, _ in results)
+    assert sorted(p.name for p in out.iterdir()) == names and len(names) == 4
+    for part, psid, params in results:
+        hand = "jaw" if params.gripper is not None else "points"
+        one = tmp_path / f"{part['name']}-{psid}.json"
+        argv = ["plan", folder / f"{part['name']}.wkt", "--source-units", "mm", *_HANDS[hand],
+                *_POSE, "--export", "moveit", one]  # fmt: skip
+        assert run_cli(argv) == 0
+        _same_export(one, out / one.name, "moveit")
+
+
+def test_db_pose_exports_refuse_before_writing(pose_db, tmp_path, capsys):
+    folder, db = pose_db
+    out = tmp_path / "none"
+    export = ["db", "export", db, "--grasp-height", 0.01]
+    # GraspNet is a jaw's format: the point-finger plans are refused, and nothing is written
+    assert run_cli([*export, "--export", "graspnet", out]) == 1
+    assert "parallel-jaw format" in capsys.readouterr().err and not out.exists()
+    assert run_cli([*export, "--yaw-reference", 10, "--export", "poses", out]) == 1
+    assert "--yaw-reference" in capsys.readouterr().err and not out.exists()
+    assert run_cli([*export, "--export", "poses", "-"]) == 1  # a folder, not stdout
+    assert run_cli([*export, "--export", "poses", out, "-o", tmp_path / "x.csv"]) == 1
+    assert "-o/--output" in capsys.readouterr().err and not out.exists()
+    assert run_cli(["db", "export", db, "--grasp-height", 0.01]) == 1  # no --export
+    assert "applies only with --export" in capsys.readouterr().err
+    assert run_cli(["db", "top", db, "--shape", "rect", "--face-down"]) == 1
+    assert "--face-down: applies only with --export" in capsys.readouterr().err
+    assert run_cli(["db", "export", db, "-o", tmp_path / "rows.csv"]) == 0  # the rows: csv
+    assert len(read_export(tmp_path / "rows.csv")) == 16
+
+    unitless = tmp_path / "u.sqlite"
+    assert run_cli(["db", "build", unitless, folder / "rect.wkt", "--workers", 1, "--count", 12,
+                    "--no-progress"]) == 0  # fmt: skip
+    capsys.readouterr()
+    for argv in (["db", "export", unitless, "--export", "poses", out],
+                 ["db", "top", unitless, "--shape", "rect", "--export", "poses", out]):  # fmt: skip
+        assert run_cli([*argv, "--grasp-height", 0.01]) == 1
+        err = capsys.readouterr().err
+        assert "states no unit" in err and "--source-units" in err and not out.exists()

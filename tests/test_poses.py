@@ -275,3 +275,31 @@ def test_the_yaw_reference_is_refused_for_other_hands():
     with pytest.raises(InputError, match="applies only to a parallel jaw"):
         plan.poses((0, 0, 0), grasp_height=0.0, yaw_reference_deg=45)
     assert len(plan.poses((0, 0, 0), grasp_height=0.0, face_down=True, tcp_offset=0.1)) == 1
+
+
+def test_plan_refuses_an_export_it_cannot_make_before_planning(tmp_path, monkeypatch, capsys):
+    """A unitless part, GraspNet for point fingers, a bad length: refused, the search never run."""
+    import planargrasp.planner
+
+    def never(*args, **kwargs):
+        raise AssertionError("planned before refusing")
+
+    monkeypatch.setattr(planargrasp.planner, "plan", never)
+    rect = tmp_path / "rect.wkt"
+    rect.write_text("POLYGON ((-50 -20, 50 -20, 50 20, -50 20, -50 -20))")
+    out = tmp_path / "x.npy"
+    cases = {
+        "states no unit": [rect, "--export", "poses", out],
+        "parallel-jaw format": [rect, "--source-units", "mm", "--export", "graspnet", out],
+        "--approach-distance: expected": [rect, "--source-units", "mm", "--export", "poses",
+                                          out, "--approach-distance", -1],
+        "--yaw-reference": [rect, "--source-units", "mm", "--export", "poses", out,
+                            "--yaw-reference", 5],
+        "expected a .npy file": [rect, "--source-units", "mm", "--gripper", "jaw",
+                                 "--max-opening", 60, "--export", "graspnet", tmp_path / "x.csv"],
+    }  # fmt: skip
+    for said, argv in cases.items():
+        assert run_cli(["plan", *argv, "--grasp-height", 0.01]) == 1
+        err = capsys.readouterr().err
+        assert said in err and err.count("\n") == 1, (said, err)
+    assert not out.exists()

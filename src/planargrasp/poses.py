@@ -39,7 +39,14 @@ from planargrasp._rotations import quaternions
 from planargrasp.errors import InputError
 from planargrasp.exports import moveit_grasps
 
-__all__ = ["POSE_CONVENTIONS", "GraspPoses", "PartPose", "grasp_poses", "quaternions"]
+__all__ = [
+    "POSE_CONVENTIONS",
+    "GraspPoses",
+    "PartPose",
+    "check_poses",
+    "grasp_poses",
+    "quaternions",
+]
 
 #: The conventions of every pose and export, written into each file.
 POSE_CONVENTIONS = {
@@ -217,22 +224,18 @@ def grasp_poses(
     """
     if not isinstance(part_pose, PartPose):
         raise InputError(f"part_pose: expected a PartPose, got {type(part_pose).__name__}")
-    for name, v, low in (
-        ("grasp_height", grasp_height, -math.inf),
-        ("tcp_offset", tcp_offset, 0),
-        ("approach_distance", approach_distance, 0),
-        ("retreat_distance", retreat_distance, 0),
-        ("yaw_reference_deg", yaw_reference_deg, -math.inf),
-    ):
-        if not (is_real(v) and math.isfinite(v) and v >= low):
-            what = "a finite number" if low == -math.inf else "a finite length >= 0"
-            raise InputError(f"{name}: expected {what} (metres or degrees), got {v!r}")
-    k = _metres_per_unit(plan, scale)
-    if plan.grasps.jaw_center is None and yaw_reference_deg != 0:
-        raise InputError(
-            "yaw_reference_deg (--yaw-reference): applies only to a parallel jaw (it chooses "
-            "theta or theta + 180 deg); leave it out"
-        )
+    if plan.shape is None:
+        raise InputError("plan: poses need a plan of a shape (its units give metres)")
+    k = check_poses(
+        plan.shape,
+        plan.params.gripper if plan.grasps.jaw_center is not None else None,
+        grasp_height=grasp_height,
+        tcp_offset=tcp_offset,
+        approach_distance=approach_distance,
+        retreat_distance=retreat_distance,
+        yaw_reference_deg=yaw_reference_deg,
+        scale=scale,
+    )
     g = plan.grasps
     mirror = np.array([1.0, -1.0 if part_pose.face_down else 1.0])
     t = part_pose.matrix
@@ -295,10 +298,62 @@ def grasp_poses(
     )
 
 
-def _metres_per_unit(plan, scale) -> float:
-    shape = plan.shape
-    if shape is None:
-        raise InputError("plan: poses need a plan of a shape (its units give metres)")
+def check_poses(
+    shape,
+    gripper=None,
+    *,
+    grasp_height: float,
+    tcp_offset: float = 0.0,
+    approach_distance: float = 0.1,
+    retreat_distance: float = 0.1,
+    yaw_reference_deg: float = 0.0,
+    scale: float | None = None,
+) -> float:
+    """Refuse pose options that cannot give poses, before any planning; return metres per unit.
+
+    :func:`grasp_poses` makes the same checks, so a caller that checks first (the command
+    line, before it plans) refuses exactly what ``grasp_poses`` would refuse afterwards.
+
+    Parameters
+    ----------
+    shape : Shape
+        The part (its units give the scale to metres).
+    gripper : Fingertips or ParallelJaw, optional
+        The hand of the plan; ``yaw_reference_deg`` needs a parallel jaw.
+    grasp_height, tcp_offset, approach_distance, retreat_distance, yaw_reference_deg, scale
+        As in :func:`grasp_poses`.
+
+    Returns
+    -------
+    float
+        Metres per drawing unit.
+
+    Raises
+    ------
+    InputError
+        A bad number, a unitless part without ``scale``, a contradicting ``scale``, or a yaw
+        reference for a hand that has no wrist flip.
+    """
+    for name, v, low in (
+        ("grasp_height", grasp_height, -math.inf),
+        ("tcp_offset", tcp_offset, 0),
+        ("approach_distance", approach_distance, 0),
+        ("retreat_distance", retreat_distance, 0),
+        ("yaw_reference_deg", yaw_reference_deg, -math.inf),
+    ):
+        if not (is_real(v) and math.isfinite(v) and v >= low):
+            what = "a finite number" if low == -math.inf else "a finite length >= 0"
+            raise InputError(f"{name}: expected {what} (metres or degrees), got {v!r}")
+    k = _metres_per_unit(shape, scale)
+    if getattr(gripper, "kind", None) != "parallel_jaw" and yaw_reference_deg != 0:
+        raise InputError(
+            "yaw_reference_deg (--yaw-reference): applies only to a parallel jaw (it chooses "
+            "theta or theta + 180 deg); leave it out"
+        )
+    return k
+
+
+def _metres_per_unit(shape, scale) -> float:
     if scale is not None:
         if not (is_real(scale) and math.isfinite(scale) and scale > 0):
             raise InputError(f"scale: expected metres per drawing unit > 0, got {scale!r}")

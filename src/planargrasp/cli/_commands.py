@@ -10,6 +10,7 @@ import sys
 
 from planargrasp._version import __version__
 from planargrasp.cli import _options as options
+from planargrasp.cli._poses import pose_request
 from planargrasp.cli._print import csv_text, json_text, print_contacts, print_plan
 from planargrasp.errors import InputError
 
@@ -76,14 +77,19 @@ def _cmd_sample(args):
     return 0
 
 
-def _run_plan(args, **execution):
-    """Plan the shape, or with ``--part all`` every part of it; return the list of plans."""
+def _run_plan(args, poses=None, **execution):
+    """Plan the shape, or with ``--part all`` every part of it; return the list of plans.
+
+    A pose request (``poses``) is checked against the part and the hand before planning.
+    """
     from planargrasp.planner import plan
     from planargrasp.shape import split_parts
 
     shape = _load_shape(args)
     params = options.params_from_args(args)
     shapes = split_parts(shape) if args.part == "all" else (shape,)
+    if poses is not None:
+        poses.check(shape, params.gripper)
     return [options.checked(plan, one, params, progress=None, **execution) for one in shapes]
 
 
@@ -92,8 +98,10 @@ def _cmd_plan(args):
     export = None if args.export is None else args.export[1]
     if [args.json, args.csv, export].count("-") > 1:
         raise InputError("--json -, --csv -, --export F -: only one of them can go to stdout")
-    poses = _pose_request(args)
-    results = _run_plan(args, time_limit=args.time_limit, prune=not args.no_prune,
+    poses = pose_request(args)
+    if poses is not None and args.part == "all":
+        raise InputError("--export: one part at a time (give --part N)")
+    results = _run_plan(args, poses, time_limit=args.time_limit, prune=not args.no_prune,
                         workers=args.workers)  # fmt: skip
     to_stdout = "-" in (args.json, args.csv, export)
     out = sys.stderr if to_stdout else None
@@ -113,7 +121,9 @@ def _cmd_plan(args):
     if args.csv:
         _say(options.write_text(args.csv, csv_text(results), "--csv"))
     if poses is not None:
-        _export(args, results, poses, out)
+        line = poses.write(results[0])
+        if line:
+            print(line, file=out)
     if plot is not None:
         from planargrasp.plotting import plot_contacts, plot_grasp, save_figure
 
@@ -148,75 +158,3 @@ def _cmd_report(args):
     for path in write_report(results, args.out, format=fmt, progress=None):
         print(f"wrote {path}")
     return 0
-
-
-#: The robot-pose flags, each with its option of :meth:`planargrasp.Plan.poses`.
-_POSE_FLAGS = {"part_pose": None, "surface_z": None, "grasp_height": "grasp_height",
-               "tcp_offset": "tcp_offset", "approach_distance": "approach_distance",
-               "retreat_distance": "retreat_distance", "yaw_reference": "yaw_reference_deg",
-               "face_down": "face_down", "frame_id": None, "joint_names": None}  # fmt: skip
-
-
-def _pose_request(args):
-    """Return the pose options of ``--export`` (None without it); refuse pose flags without it."""
-    given = [k for k in _POSE_FLAGS if getattr(args, k, None) not in (None, False)]
-    if args.export is None:
-        if given:
-            flag = "--" + given[0].replace("_", "-")
-            raise InputError(f"{flag}: applies only with --export FORMAT OUT (the robot's poses)")
-        return None
-    from planargrasp.exports import EXPORT_FORMATS
-
-    fmt, _ = args.export
-    if fmt not in EXPORT_FORMATS:
-        raise InputError(f"--export: expected a format of {', '.join(EXPORT_FORMATS)}, got {fmt!r}")
-    if args.grasp_height is None:
-        raise InputError("--grasp-height: needed with --export (the tool's height above the "
-                         "surface, metres)")  # fmt: skip
-    if args.part == "all":
-        raise InputError("--export: one part at a time (give --part N)")
-    x, y, yaw = args.part_pose or (0.0, 0.0, 0.0)
-    kw = {v: getattr(args, k) for k, v in _POSE_FLAGS.items()
-          if v is not None and getattr(args, k) not in (None, False)}  # fmt: skip
-    return {"part_pose": (x, y, yaw, args.surface_z or 0.0), **kw}
-
-
-def _export(args, results, request, out):
-    from planargrasp.exports import plan_export
-
-    fmt, path = args.export
-    result = results[0]
-    request = dict(request)
-    part_pose, grasp_height = request.pop("part_pose"), request.pop("grasp_height")
-    poses = options.checked(result.poses, part_pose, grasp_height=grasp_height, **request)
-    text = plan_export(result, poses, fmt, joint_names=args.joint_names or (),
-                       frame_id=args.frame_id or "world")  # fmt: skip
-    if not isinstance(text, str):  # GraspNet rows: an .npy file
-        line = _write_npy(path, text)
-    else:
-        line = options.write_text(path, text, "--export")
-    if line:
-        print(line, file=out)
-
-
-def _write_npy(path, rows):
-    """Write GraspNet rows as ``.npy`` (whole, through a temporary file); return the line."""
-    import os
-    import tempfile
-    from pathlib import Path
-
-    import numpy as np
-
-    if path == "-":
-        raise InputError("--export graspnet: an .npy file, not stdout")
-    out = Path(path)
-    if out.suffix != ".npy":
-        raise InputError(f"--export graspnet: {out}: expected a .npy file name")
-    try:
-        fd, tmp = tempfile.mkstemp(dir=out.parent if str(out.parent) else ".", suffix=".npy")
-        with os.fdopen(fd, "wb") as f:
-            np.save(f, rows)
-        os.replace(tmp, out)
-    except OSError as exc:
-        raise InputError(f"--export: cannot write {out} ({exc})") from None
-    return f"wrote {out}"

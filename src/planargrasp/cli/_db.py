@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 
 from planargrasp.cli import _options as options
+from planargrasp.cli._poses import SUFFIXES, add_pose_options, pose_request
 from planargrasp.cli._print import json_text, print_top
 from planargrasp.errors import InputError
 
@@ -84,7 +85,8 @@ def _add_top(dbsub):
         description="Print the stored top grasps of a part for one parameter set: the same "
         "grasps in the same order as `planargrasp plan` with the same parameters. Options "
         "not given match any stored value; if several stored sets match, the error says "
-        "which options tell them apart.",
+        "which options tell them apart. --export writes the robot's poses of those grasps, "
+        "the same file as `planargrasp plan --export` with the same parameters.",
     )
     options.add_database_argument(t)
     t.add_argument(
@@ -103,6 +105,7 @@ def _add_top(dbsub):
     )  # fmt: skip
     options.add_loading_options(t)
     options.add_search_options(t, database=True)
+    add_pose_options(t)
     t.set_defaults(func=_cmd_top)
 
 
@@ -138,15 +141,26 @@ def _add_export(dbsub):
     e = dbsub.add_parser(
         "export",
         allow_abbrev=False,
-        help="write every stored grasp as CSV, JSON or Parquet",
+        help="write every stored grasp as CSV, JSON or Parquet, or every stored plan's poses",
         description="Write every stored grasp, one row each (part, parameters, rank, contact "
-        "indices, points, normals, arc positions, verdict, margins). Parquet needs pyarrow.",
+        "indices, points, normals, arc positions, verdict, margins). Parquet needs pyarrow. "
+        "With --export FORMAT DIR: the robot's poses of every stored plan instead, one file "
+        "per (part, parameter set), each the file `planargrasp plan --export` writes for "
+        "that part; every part lies at the one --part-pose (a pick station where the parts "
+        "come one at a time, each in its drawing's frame).",
     )
     options.add_database_argument(e)
-    e.add_argument("--format", choices=["csv", "json", "parquet"], default="csv")
     e.add_argument(
-        "-o", "--output", default="-", metavar="PATH",
+        "--format", choices=["csv", "json", "parquet"], help="the rows' format (default csv)"
+    )
+    e.add_argument(
+        "-o", "--output", metavar="PATH",
         help="output file (default stdout; parquet needs a file)",
+    )  # fmt: skip
+    add_pose_options(
+        e, out="DIR",
+        out_help="; into the folder DIR (created if missing), one file per stored plan, "
+        "named PART-ID.json (.csv, .npy) with ID the parameter set of `db stats`",
     )  # fmt: skip
     e.set_defaults(func=_cmd_export)
 
@@ -190,6 +204,9 @@ def _cmd_top(args):
 
     if args.limit is not None and args.limit < 1:
         raise InputError(f"--limit: expected a positive integer, got {args.limit}")
+    poses = pose_request(args)
+    if poses is not None and args.json == "-" and poses.out == "-":
+        raise InputError("--json -, --export F -: only one of them can go to stdout")
     with GraspDatabase(args.database, readonly=True) as db:
         result = options.checked(
             db.top,
@@ -199,18 +216,31 @@ def _cmd_top(args):
             mu_at_most=args.mu_at_most,
             **options.search_options(args),
         )
+    if poses is not None:
+        poses.check(result.shape, result.params.gripper, where=_REBUILD)
+    out = sys.stderr if poses is not None and poses.out == "-" else None
     if args.json is not None:
         text = json_text(result.to_json())
         if args.json == "-":
             sys.stdout.write(text)
+            if poses is not None:
+                print(poses.write(result), file=sys.stderr)
             return 0
         from pathlib import Path
 
         Path(args.json).write_text(text, encoding="utf-8")
-    print_top(result)
+    print_top(result, file=out)
     if args.json is not None:
-        print(f"wrote {args.json}")
+        print(f"wrote {args.json}", file=out)
+    if poses is not None:
+        line = poses.write(result)
+        if line:
+            print(line, file=out)
     return 0
+
+
+#: How a stored part without a unit gets one (its unit is fixed when it is built).
+_REBUILD = "build the database again with --source-units UNIT"
 
 
 def _read(args, query):
@@ -268,8 +298,62 @@ def _cmd_stats(args):
 def _cmd_export(args):
     from planargrasp.database import GraspDatabase
 
+    poses = pose_request(args, stdout=False)
+    if poses is not None:
+        return _export_poses(args, poses)
+    output = "-" if args.output is None else args.output
     with GraspDatabase(args.database, readonly=True) as db:
-        n = db.export(args.output, format=args.format)
-    if args.output != "-":
-        print(f"wrote {n} grasp(s) to {args.output}")
+        n = db.export(output, format=args.format or "csv")
+    if output != "-":
+        print(f"wrote {n} grasp(s) to {output}")
     return 0
+
+
+def _export_poses(args, poses):
+    """``db export --export FORMAT DIR``: every stored plan's poses, one file each.
+
+    Every (part, parameter set) is checked before the first file is written.
+    """
+    import types
+    from pathlib import Path
+
+    from planargrasp.database import GraspDatabase
+
+    if args.format is not None or args.output is not None:
+        flag = "--format" if args.format is not None else "-o/--output"
+        raise InputError(f"{flag}: the grasp rows' option; --export writes poses into a folder")
+    folder = Path(poses.out)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"--export {poses.fmt} {folder}: not a folder")
+    with GraspDatabase(args.database, readonly=True) as db:
+        results = db.results()
+        for part, psid, params in results:
+            try:  # the stored part's name, units and scale, without loading its outline
+                poses.check(types.SimpleNamespace(**part), params.gripper, where=_REBUILD)
+            except InputError as exc:
+                raise InputError(f"{exc} (parameter set {psid})") from None
+        names = _file_names(results, SUFFIXES[poses.fmt])
+        if results:
+            folder.mkdir(parents=True, exist_ok=True)
+        for (part, psid, _), name in zip(results, names, strict=True):
+            poses.write(db.stored(part, psid), folder / name)
+    print(f"wrote {len(results)} file(s) to {folder}")
+    return 0
+
+
+def _file_names(results, suffix):
+    """``PART-ID.suffix`` per result, the part's key added where two parts share a name."""
+    import re
+
+    safe = {}
+    for part, _, _ in results:
+        safe.setdefault(re.sub(r"[^A-Za-z0-9._-]+", "_", part["name"]) or "part", set()).add(
+            part["key"]
+        )
+    out = []
+    for part, psid, _ in results:
+        stem = re.sub(r"[^A-Za-z0-9._-]+", "_", part["name"]) or "part"
+        if len(safe[stem]) > 1:
+            stem = f"{stem}-{part['key'][:12]}"
+        out.append(f"{stem}-{psid}{suffix}")
+    return out

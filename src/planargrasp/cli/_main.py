@@ -16,6 +16,7 @@ from planargrasp._version import __version__
 from planargrasp.cli import _options as options
 from planargrasp.cli._commands import _cmd_plan, _cmd_report, _cmd_sample, _plan_interrupted
 from planargrasp.cli._db import add_db_commands
+from planargrasp.cli._poses import add_pose_options
 from planargrasp.errors import PlanarGraspError, PlanarGraspWarning
 
 __all__ = ["build_parser", "main"]
@@ -104,42 +105,8 @@ def _add_plan(sub):
         help="test and score every contact set (the same grasps; slower, and force_closure "
         "then counts every force-closure set)",
     )
-    _pose_options(pp)
+    add_pose_options(pp)
     pp.set_defaults(func=_cmd_plan, on_interrupt=_plan_interrupted)
-
-
-def _pose_options(pp):
-    """Add the robot-pose flags: where the part lies, and the export of the gripper's poses."""
-    g = pp.add_argument_group(
-        "robot poses",
-        "the gripper's poses in the world, in metres (see planargrasp.poses for the frames: "
-        "tool z = approach, y = closing, x = y cross z; quaternions x y z w)",
-    )
-    g.add_argument("--export", nargs=2, metavar=("FORMAT", "OUT"),
-                   help="write the grasps' poses: FORMAT moveit (ROS 2 moveit_msgs/Grasp "
-                   "fields, JSON), poses (4 x 4s and quaternions, JSON), poses-csv, or "
-                   "graspnet (a jaw's GraspGroup rows, .npy)")  # fmt: skip
-    g.add_argument("--part-pose", nargs=3, type=float, metavar=("X", "Y", "YAW"),
-                   help="the part's drawing frame on the surface: x, y in metres, yaw in "
-                   "degrees (default 0 0 0)")  # fmt: skip
-    g.add_argument("--surface-z", type=float, metavar="Z", help="the surface height, metres")
-    g.add_argument("--grasp-height", type=float, metavar="H",
-                   help="the tool centre point's height above the surface, metres (needed "
-                   "with --export)")  # fmt: skip
-    g.add_argument("--tcp-offset", type=float, metavar="D",
-                   help="from the tool centre point back to the link the robot moves, metres")
-    g.add_argument("--approach-distance", type=float, metavar="D",
-                   help="pre-grasp distance along the approach, metres (default 0.1)")
-    g.add_argument("--retreat-distance", type=float, metavar="D",
-                   help="lift after the grasp, metres (default 0.1)")
-    g.add_argument("--yaw-reference", type=float, metavar="DEG",
-                   help="a jaw grasp takes theta or theta + 180 deg, whichever turns the tool's "
-                   "x axis nearest this world yaw (default 0: the world x axis)")  # fmt: skip
-    g.add_argument("--face-down", action="store_true",
-                   help="the part lies flipped (its drawing seen from below: mirrored)")
-    g.add_argument("--frame-id", metavar="FRAME", help="the world frame's name (default world)")
-    g.add_argument("--joint-names", nargs="+", metavar="JOINT",
-                   help="the hand's joints, for the MoveIt postures")
 
 
 def _add_report(sub):

@@ -183,17 +183,17 @@ def _print_refined(result, size, out) -> None:
               f"{_fmt(r.gain[k])}  {pts}{flag}", file=out)  # fmt: skip
 
 
-def print_top(result) -> None:
-    """Print the stored top grasps of a database query (``planargrasp db top``)."""
+def print_top(result, file=None) -> None:
+    """Print the stored top grasps of a database query (``planargrasp db top``) on ``file``."""
     g, p = result.grasps, result.params
     print(
         f"{result.shape.name}: {len(g)} grasp(s), fingers={p.fingers}, mu={p.mu:g}, "
-        f"rank by {p.rank_by}, lengths in {unit_text(result.shape)}"
+        f"rank by {p.rank_by}, lengths in {unit_text(result.shape)}",
+        file=file,
     )
     pose = "  ->  fingertip centres (x, y)" if g.tip_centers is not None else ""
-    print(
-        f"{'rank':>4}  {'epsilon':>10} {'eps_linf':>10} {'min_mu':>8}  contacts (index: x, y){pose}"
-    )
+    head = f"{'rank':>4}  {'epsilon':>10} {'eps_linf':>10} {'min_mu':>8}  contacts (index: x, y)"
+    print(head + pose, file=file)
     for k in range(len(g)):
         where = "  ".join(
             f"{i}: {q[0]:.4g}, {q[1]:.4g}" for i, q in zip(g.indices[k], g.points[k], strict=True)
@@ -201,7 +201,8 @@ def print_top(result) -> None:
         where += _grasp_extras(g, k, lambda x, y: f"{x:.4g}, {y:.4g}", "  ")
         print(
             f"{k + 1:>4}  {g.epsilon[k]:>10.4g} {g.epsilon_linf[k]:>10.4g} "
-            f"{_least(g, k):>8}  {where}"
+            f"{_least(g, k):>8}  {where}",
+            file=file,
         )
 
 

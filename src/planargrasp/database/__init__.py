@@ -320,6 +320,44 @@ class GraspDatabase:
         return _query.stored_plan(self._con, self.path, part, psid, stored, want_top, limit)
 
     @_guarded
+    def results(self) -> list[tuple[dict, int, PlanParams]]:
+        """Return every stored plan that succeeded, without its grasps.
+
+        Returns
+        -------
+        list of (dict, int, PlanParams)
+            ``(part, paramset_id, params)`` ordered by part name, key and parameter set:
+            the part as :meth:`part` gives it, the parameter set's id and its parameters.
+            :meth:`stored` gives each one's plan.
+        """
+        return _query.stored_results(self._con)
+
+    @_guarded
+    def stored(self, part: dict, paramset_id: int) -> Plan:
+        """Return one stored plan (every stored grasp) of a :meth:`results` entry.
+
+        Parameters
+        ----------
+        part : dict
+            The part, as :meth:`results` or :meth:`part` give it.
+        paramset_id : int
+            The parameter set's id.
+
+        Returns
+        -------
+        Plan
+            As :meth:`top` returns it for that part and parameter set.
+        """
+        row = self._con.execute(
+            "SELECT params FROM paramsets WHERE paramset_id = ?", (int(paramset_id),)
+        ).fetchone()
+        if row is None:
+            raise DatabaseError(f"{self.path}: no parameter set {paramset_id}")
+        params = PlanParams.from_json(row[0])
+        return _query.stored_plan(self._con, self.path, part, paramset_id, params, params.top,
+                                  None)  # fmt: skip
+
+    @_guarded
     def parts(self) -> list[dict]:
         """Return every stored part.
 

@@ -157,6 +157,19 @@ def stored_plan(con, path: Path, part: dict, psid: int, stored: PlanParams, top,
     return dataclasses.replace(Plan.from_json(record), shape=shape)
 
 
+def stored_results(con) -> list[tuple[dict, int, PlanParams]]:
+    """Every stored plan that succeeded: ``(part, paramset_id, params)``, by part, then set."""
+    cols = ", ".join("p." + c for c in _PART_COLUMNS)
+    return [
+        (dict(zip(_PART_COLUMNS, row[:-2], strict=True)), row[-2], PlanParams.from_json(row[-1]))
+        for row in con.execute(
+            f"SELECT {cols}, s.paramset_id, s.params FROM results r "
+            "JOIN parts p ON p.part_id = r.part_id JOIN paramsets s ON s.paramset_id = "
+            "r.paramset_id WHERE r.status = 'ok' ORDER BY p.name, p.key, s.paramset_id"
+        )
+    ]
+
+
 def summary(con, path: Path, schema_version: int) -> dict:
     """Return what :meth:`GraspDatabase.stats` returns."""
     one = lambda sql: con.execute(sql).fetchone()[0]  # noqa: E731
