@@ -163,3 +163,22 @@ def test_mu_is_validated_once_on_its_way_to_the_kernel(monkeypatch, rank_by, cap
     argv = ["plan", bundled("square.geojson"), "--mu", "0.4", "--count", 12, "--rank-by", rank_by]
     assert run_cli(argv) == 0
     assert calls == ["mu"]
+
+
+def test_distinct_flag_groups_point_fingers_and_is_refused_for_a_jaw(tmp_path, capsys):
+    part = tmp_path / "ell.wkt"
+    part.write_text("POLYGON ((0 0, 60 0, 60 20, 20 20, 20 50, 0 50, 0 0))")
+    base = ["plan", part, "--fingers", 3, "--count", 24, "--top", 5]
+    plain, grouped = tmp_path / "plain.json", tmp_path / "grouped.json"
+    assert run_cli([*base, "--json", plain]) == 0
+    assert run_cli([*base, "--distinct", "--json", grouped]) == 0
+    got = {p: json.loads(p.read_text()) for p in (plain, grouped)}
+    assert got[grouped]["params"]["distinct"] is True and got[plain]["params"]["distinct"] is False
+    edges = {p: [tuple(sorted(got[p]["contacts"]["edge"][i] for i in r["indices"]))
+                 for r in got[p]["grasps"]] for p in got}  # fmt: skip
+    assert len(set(edges[grouped])) == 5 and len(set(edges[plain])) < 5
+    capsys.readouterr()
+    assert run_cli([*base[:2], "--gripper", "jaw", "--max-opening", 80, "--distinct"]) == 1
+    assert "--distinct: does not apply to a parallel jaw" in capsys.readouterr().err
+    assert run_cli(["plan", "--help"]) == 0
+    assert "--distinct" in capsys.readouterr().out

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 import planargrasp as pg
+from planargrasp.errors import InputError
 from planargrasp.ranking import rank_order, select_diverse
 
 
@@ -57,3 +58,77 @@ def test_limited_order_is_the_start_of_the_full_order(limit, rank_by):
     full = rank_order(idx, {rank_by: value}, rank_by)
     part = rank_order(idx, {rank_by: value}, rank_by, limit=limit)
     np.testing.assert_array_equal(part, full[:limit])
+
+
+_L_SHAPE = [(0, 0), (60, 0), (60, 20), (20, 20), (20, 50), (0, 50)]
+
+
+def _edge_key(contacts, k):
+    """The brute-force label of contact k: on an edge (its normal), or rolling on a corner."""
+    at = (int(contacts.ring[k]), *map(float, contacts.points[k]))
+    shared = sum(
+        (int(contacts.ring[j]), *map(float, contacts.points[j])) == at for j in range(len(contacts))
+    )
+    where = at[1:] if shared > 1 else tuple(round(float(v), 9) + 0.0 for v in contacts.normals[k])
+    return (int(contacts.ring[k]), int(contacts.edge[k]), shared > 1, *where)
+
+
+def _grouped(ranked):
+    """Brute force: walk the whole ungrouped ranking, keep the first grasp of each edge set."""
+    seen, kept = set(), []
+    for row in ranked.grasps.indices.tolist():
+        key = tuple(sorted(_edge_key(ranked.contacts, k) for k in row))
+        if key not in seen:
+            seen.add(key)
+            kept.append(row)
+    return kept
+
+
+@pytest.mark.parametrize(
+    ("rank_by", "gripper"),
+    [("epsilon", None), ("epsilon_linf", None), ("min_friction", None),
+     ("epsilon", pg.Fingertips(radius=1.0))],
+)  # fmt: skip
+def test_distinct_keeps_the_best_of_each_edge_set_of_the_whole_ranking(rank_by, gripper):
+    """The pruned top-k with distinct = the full ungrouped ranking, same-edge copies removed."""
+    part = pg.load(_L_SHAPE)
+    kw = {"fingers": 3, "mu": 0.5, "count": 24, "rank_by": rank_by, "gripper": gripper}
+    every = pg.plan(part, top=10**6, prune=False, **kw)  # the whole ranking, ungrouped
+    assert len(every.grasps) == every.stats.force_closure > 100
+    want = _grouped(every)
+    assert 10 < len(want) < len(every.grasps) / 2  # the grouping does merge many
+    for top in (1, 5, 12):
+        got = pg.plan(part, top=top, distinct=True, **kw)
+        assert got.grasps.indices.tolist() == want[:top], top
+    plain = pg.plan(part, top=12, **kw)
+    assert plain.grasps.indices.tolist() == every.grasps.indices[:12].tolist()
+    assert plain.grasps.indices.tolist() != want[:12]  # without it, copies are in the top
+
+
+def test_distinct_composes_with_diversity():
+    """distinct first (the first of each edge set), then diversity on what is left."""
+    from planargrasp.ranking import select_diverse
+
+    part = pg.load(_L_SHAPE)
+    kw = {"fingers": 3, "mu": 0.5, "count": 24}
+    every = pg.plan(part, top=10**6, prune=False, **kw)
+    grouped = np.array(_grouped(every))
+    order = select_diverse(grouped, np.arange(len(grouped)), every.contacts, 6, 8.0)
+    got = pg.plan(part, top=6, distinct=True, diversity=8.0, **kw)
+    assert got.grasps.indices.tolist() == grouped[order].tolist()
+
+
+def test_distinct_is_refused_where_it_does_not_apply():
+    part = pg.load(_L_SHAPE)
+    jaw = pg.ParallelJaw(max_opening=80)
+    with pytest.raises(InputError, match="distinct: does not apply to a parallel jaw"):
+        pg.plan(part, fingers=2, gripper=jaw, distinct=True)
+    with pytest.raises(InputError, match="distinct: not with refine"):
+        pg.plan(part, fingers=3, count=12, distinct=True, refine=True)
+    with pytest.raises(InputError, match="distinct: not with rank_by=tolerance"):
+        pg.plan(part, fingers=3, count=12, distinct=True, rank_by="tolerance")
+    c = pg.sample_contacts(part, count=12)
+    bare = pg.Contacts(points=c.points, normals=c.normals)
+    with pytest.raises(InputError, match="distinct: needs the contacts' edges"):
+        pg.plan(bare, fingers=3, distinct=True)
+    assert len(pg.plan(c, fingers=3, distinct=True, top=3).grasps) == 3

@@ -107,6 +107,12 @@ class PlanParams:
         Leave out grasps that are images of a better one under a rotation symmetry of the
         part (:func:`planargrasp.shape.symmetries`): an image lands within one mean contact
         spacing of the better grasp's contacts (:func:`planargrasp.ranking.drop_images`).
+    distinct : bool, default False
+        Point fingers and fingertips: of the grasps whose contacts lie on the same edges of
+        the outline (each finger on the same edge, or rolling on the same corner), return
+        only the best; the others are the same grasp slid along its edges. Off by default:
+        the top stays the exact top of the sampled sets, as stored databases and earlier
+        versions give it. A parallel jaw groups its placements already (``all_placements``).
     all_placements : bool, default False
         A parallel jaw only. By default the placements whose pads touch the same edges along
         the same closing axis are one grasp, its best placement (the same pads slid along the
@@ -236,6 +242,12 @@ class PlanParams:
         False, "--drop-symmetric",
         "leave out grasps that are images of a better one under a rotation symmetry of the "
         "part (found from the outline; images within one contact spacing count)",
+    )  # fmt: skip
+    distinct: bool = _opt(
+        False, "--distinct",
+        "point fingers and fingertips: one grasp per set of edges, its best (grasps whose "
+        "contacts lie on the same edges are one grasp slid along them); off by default, so "
+        "the top is the exact top of the sampled sets (a jaw groups its placements already)",
     )  # fmt: skip
     all_placements: bool = _opt(
         False, "--all-placements",
@@ -372,7 +384,18 @@ class PlanParams:
                     "all_placements: applies only to a parallel jaw (its placements along "
                     "one pair of edges); leave it out"
                 )
+            if self.distinct and (self.refine or self.rank_by in ("tolerance", "pfc")):
+                raise InputError(
+                    f"distinct: not with {'refine' if self.refine else 'rank_by=' + self.rank_by}"
+                    " (it keeps the best of each set of edges by the sampled ranking); leave one "
+                    "out"
+                )
             return
+        if self.distinct:
+            raise InputError(
+                "distinct: does not apply to a parallel jaw (its placements on the same edges "
+                "are one grasp already; all_placements returns every one); leave it out"
+            )
         for name, unused in _JAW_UNUSED.items():
             if unused(self):
                 raise InputError(
@@ -480,7 +503,6 @@ def _json_value(value):
     if isinstance(value, Fingertips | ParallelJaw):
         return value.to_json()
     return value
-
 
 
 #: The options a parallel-jaw plan does not use, each with the test of "was it set".
@@ -709,6 +731,7 @@ _CHECKS = {
     "gripper": _gripper,
     "check_access": _flag,
     "drop_symmetric": _flag,
+    "distinct": _flag,
     "all_placements": _flag,
     "refine": _flag,
     "plane_diversity": _length(),

@@ -230,6 +230,9 @@ def _source(source, p: PlanParams):
             (p.gripper is not None,
              "gripper: needs a shape (its fingertips are tested against it)"),
             (p.holes != "include", "holes: needs a shape, but source is a Contacts"),
+            (p.distinct and (source.edge is None or source.ring is None),
+             "distinct: needs the contacts' edges (Contacts with ring and edge, as "
+             "sample_contacts gives them)"),
         ):  # fmt: skip
             if needs:
                 raise InputError(what)
@@ -342,7 +345,7 @@ def _search(p, shape, space: _Space, ref, rho, run: RunOptions, t0: float) -> _F
     use_prune = (run.prune and not run.keep_all and run.distribution == 0
                  and p.rank_by != "min_friction")  # fmt: skip
     every = run.keep_all or (p.rank_by == "min_friction" and space.batch)
-    filtered = bool(images) or p.diversity > 0
+    filtered = bool(images) or p.diversity > 0 or p.distinct
     want = sys.maxsize if every else ranking.want_for(p, filtered)
     if p.refine:
         want = max(want, REFINE_POOL)

@@ -8,6 +8,7 @@ import numpy as np
 
 from planargrasp import closure
 from planargrasp.contacts import Contacts, boundary_distance
+from planargrasp.errors import InputError
 
 __all__ = [
     "RANK_KEYS",
@@ -128,6 +129,57 @@ def select_diverse(
     return np.array(picked, dtype=np.int64)
 
 
+def edge_labels(contacts: Contacts) -> np.ndarray:
+    """Label each contact by where it pushes: its ring and edge, and its normal or corner.
+
+    Contacts sampled on one straight edge (one ring, one edge, one normal) share a label; a
+    convex corner's rolling contacts (one vertex, one contact per normal of its cone, all at
+    the same point) share one too: a fingertip rolled around the corner is the same grasp.
+
+    Returns
+    -------
+    (N,) int
+    """
+    if contacts.edge is None or contacts.ring is None:
+        raise InputError("distinct: needs the contacts' edges (Contacts with ring and edge)")
+    ring, points = contacts.ring, contacts.points
+    at = np.column_stack([ring, points])
+    _, where, count = np.unique(at, axis=0, return_inverse=True, return_counts=True)
+    corner = count[where.reshape(-1)] > 1  # several contacts at one point: a corner's cone
+    rest = np.where(corner[:, None], points, np.round(contacts.normals, 9) + 0.0)  # -0.0 is 0.0
+    key = np.column_stack([ring, contacts.edge, corner, rest])
+    return np.unique(key, axis=0, return_inverse=True)[1].reshape(-1)
+
+
+def drop_same_edges(indices: np.ndarray, order: np.ndarray, contacts: Contacts) -> np.ndarray:
+    """Leave out, in ``order``, every grasp whose contacts lie on the edges of a better one.
+
+    Two grasps are on the same edges when their contacts, as multisets, have the same
+    :func:`edge_labels`: the same fingers slid along the same edges. Only the first of each
+    group in ``order`` stays, so on any prefix of a ranking this keeps exactly the grasps the
+    whole ranking keeps in that prefix.
+
+    Parameters
+    ----------
+    indices : (F, m) int
+        Contact sets.
+    order : (P,) int
+        Positions into ``indices``, best first.
+    contacts : Contacts
+        With ``ring`` and ``edge``.
+
+    Returns
+    -------
+    (Q,) int
+        The positions of ``order`` kept, in its order.
+    """
+    if len(order) == 0:
+        return order
+    keys = np.sort(edge_labels(contacts)[indices[order]], axis=1)
+    first = np.unique(keys, axis=0, return_index=True)[1]
+    return order[np.sort(first)]
+
+
 def drop_images(
     indices: np.ndarray, order: np.ndarray, points: np.ndarray, transforms, tolerance: float
 ) -> np.ndarray:
@@ -225,7 +277,7 @@ def rank(p, table, contacts, fc_idx, fc_eps, images=(), rest=None):
     """
     points, normals = contacts.points, contacts.normals
     # Rank only as deep as needed: the top k, or more while the filters need them.
-    filtered = p.diversity > 0 or bool(images)
+    filtered = p.diversity > 0 or bool(images) or p.distinct
     limit = max(8 * p.top, 256) if filtered else p.top
     while True:
         if p.rank_by == "min_friction":
@@ -243,6 +295,8 @@ def rank(p, table, contacts, fc_idx, fc_eps, images=(), rest=None):
             sub = rank_order(fc_idx[pool], {p.rank_by: values}, p.rank_by, limit=limit)
             order = pool[sub]
             complete = len(pool) == len(fc_idx)
+        if p.distinct:  # one grasp per set of edges: the first of each in the ranking
+            order = drop_same_edges(fc_idx, order, contacts)
         for transforms, tolerance in images:  # near copies in the plane, symmetric images
             order = drop_images(fc_idx, order, points, transforms, tolerance)
         chosen = select_diverse(fc_idx, order, contacts, p.top, p.diversity)
