@@ -28,6 +28,7 @@ from planargrasp.grippers._jaw import (
     JawCandidates,
     boundary_edges,
     jaw_candidates,
+    jaw_contacts,
     jaw_polygons,
     jaw_sweep_clear,
 )
@@ -52,6 +53,7 @@ __all__ = [
     "free_arcs",
     "gripper_from_json",
     "jaw_candidates",
+    "jaw_contacts",
     "jaw_polygons",
     "jaw_sweep_clear",
     "load_gripper",

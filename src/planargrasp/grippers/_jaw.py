@@ -107,27 +107,32 @@ def _directions(p, q, size, step_deg):
     return th[keep]
 
 
-def _pad_contacts(uP, uQ, vP, vQ, a, b, tol, side):
+def _pad_contacts(uP, uQ, vP, vQ, a, b, tol, side, mask=None):
     """First touch of a pad sweeping the bands ``[a, b] (T,)`` along ``side * u``.
 
-    Returns per band: the face position ``u*`` (T,), the contact ends ``v_lo, v_hi`` (T,), the
-    edge of each end (T,), and whether the contact is a pad corner on an edge interior (T,).
-    ``side = +1``: least ``u`` (jaw A); ``-1``: greatest ``u`` (jaw B).
+    The edges' coordinates are ``(E,)`` (one frame for every band) or ``(E, T)`` (a frame per
+    band); ``mask (E, T)`` leaves edges out band by band. Returns per band: the face position
+    ``u*`` (T,), the contact ends ``v_lo, v_hi`` (T,), the edge of each end (T,), and whether
+    the contact is a pad corner on an edge interior (T,). ``side = +1``: least ``u`` (jaw A);
+    ``-1``: greatest ``u`` (jaw B).
     """
-    dv = (vQ - vP)[:, None]
+    uP, uQ, vP, vQ = (x[:, None] if x.ndim == 1 else x for x in (uP, uQ, vP, vQ))
+    dv = vQ - vP
     flat = np.abs(dv) <= 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        sa = (a[None, :] - vP[:, None]) / dv
-        sb = (b[None, :] - vP[:, None]) / dv
+        sa = (a[None, :] - vP) / dv
+        sb = (b[None, :] - vP) / dv
     s0 = np.where(flat, 0.0, np.maximum(0.0, np.minimum(sa, sb)))
     s1 = np.where(flat, 1.0, np.minimum(1.0, np.maximum(sa, sb)))
-    inside = (vP[:, None] >= a[None, :]) & (vP[:, None] <= b[None, :])
+    inside = (vP >= a[None, :]) & (vP <= b[None, :])
     valid = np.where(flat, inside, s0 <= s1)
-    du = (uQ - uP)[:, None]
-    u0 = side * (uP[:, None] + s0 * du)
-    u1 = side * (uP[:, None] + s1 * du)
-    v0 = vP[:, None] + s0 * dv
-    v1 = vP[:, None] + s1 * dv
+    if mask is not None:
+        valid &= mask
+    du = uQ - uP
+    u0 = side * (uP + s0 * du)
+    u1 = side * (uP + s1 * du)
+    v0 = vP + s0 * dv
+    v1 = vP + s1 * dv
     big = np.inf
     u0 = np.where(valid, u0, big)
     u1 = np.where(valid, u1, big)
@@ -253,6 +258,69 @@ def jaw_candidates(
         opening=opening,
         fits=fits,
     )
+
+
+def jaw_contacts(shape: Shape, jaw: ParallelJaw, theta, offset, *, chunk: int = 1024):
+    """Where the pads of jaws closing at ``theta (K,)``, lateral ``offset (K,)``, touch the part.
+
+    The batch form of the contacts of :func:`jaw_candidates` (the same first-touch rule, one
+    closing axis per placement): jaw A's two contact ends then jaw B's, each a point, its
+    inward normal and its edge.
+
+    Parameters
+    ----------
+    shape : Shape
+    jaw : ParallelJaw
+    theta, offset : (K,) float
+        Closing angle (radians) and lateral offset ``t`` (along ``(-sin theta, cos theta)``).
+    chunk : int, default 1024
+        Placements per vectorised step (the work is ``(E, chunk)`` arrays).
+
+    Returns
+    -------
+    points, normals : (K, 4, 2) float
+    edges : (K, 4) int
+    opening : (K,) float
+    touched : (K,) bool
+        Both pads meet the part (else the other fields of that row are undefined).
+    """
+    theta = np.atleast_1d(np.asarray(theta, dtype=float))
+    offset = np.broadcast_to(np.asarray(offset, dtype=float), theta.shape)
+    p, q, n, ring, _, _ = boundary_edges(shape)
+    outer = np.flatnonzero(ring == 0)
+    p_o, q_o, n_o = p[outer], q[outer], n[outer]
+    tol = GEOM_RTOL * shape.size
+    half = jaw.pad_width / 2
+    k_all = len(theta)
+    points, normals = np.zeros((k_all, 4, 2)), np.zeros((k_all, 4, 2))
+    edges, opening = np.zeros((k_all, 4), dtype=np.int64), np.zeros(k_all)
+    touched = np.zeros(k_all, dtype=bool)
+    for lo in range(0, k_all, chunk):
+        th, t = theta[lo : lo + chunk], offset[lo : lo + chunk]
+        c, s = np.cos(th)[None], np.sin(th)[None]
+        uP, vP = p_o[:, :1] * c + p_o[:, 1:] * s, -p_o[:, :1] * s + p_o[:, 1:] * c
+        uQ, vQ = q_o[:, :1] * c + q_o[:, 1:] * s, -q_o[:, :1] * s + q_o[:, 1:] * c
+        nu = n_o[:, :1] * c + n_o[:, 1:] * s
+        a, b = t - half, t + half
+        ua, alo, ahi, ea_lo, ea_hi, acorner = _pad_contacts(uP, uQ, vP, vQ, a, b, tol, 1.0,
+                                                            nu >= 0)  # fmt: skip
+        ub, blo, bhi, eb_lo, eb_hi, bcorner = _pad_contacts(uP, uQ, vP, vQ, a, b, tol, -1.0,
+                                                            nu <= 0)  # fmt: skip
+        uv = np.stack([np.stack([ua, alo], -1), np.stack([ua, ahi], -1),
+                       np.stack([ub, blo], -1), np.stack([ub, bhi], -1)], 1)  # fmt: skip
+        c, s = c[0], s[0]
+        pts = np.stack([uv[..., 0] * c[:, None] - uv[..., 1] * s[:, None],
+                        uv[..., 0] * s[:, None] + uv[..., 1] * c[:, None]], -1)  # fmt: skip
+        face = np.stack([c, s], -1)
+        nrm = np.concatenate([np.repeat(face[:, None], 2, 1), np.repeat(-face[:, None], 2, 1)], 1)
+        ends = outer[np.stack([ea_lo, ea_hi, eb_lo, eb_hi], 1)]
+        corner = np.stack([acorner, acorner, bcorner, bcorner], 1)
+        nrm = np.where(corner[..., None], n[ends], nrm)
+        sl = slice(lo, lo + len(th))
+        points[sl], normals[sl], edges[sl] = pts, nrm, ends
+        opening[sl] = ub - ua
+        touched[sl] = np.isfinite(ua) & np.isfinite(ub)
+    return points, normals, edges, opening, touched
 
 
 def jaw_polygons(
