@@ -199,3 +199,73 @@ def region_fields(shape, p, points, normals):
         "regions": np.array([np.stack([r.lo, r.hi], -1) for r in regs]).reshape(-1, m, 2),
         "tolerance": np.array([r.radius for r in regs], dtype=float),
     }
+
+
+class JawExtras:
+    """Certified regions and probability of closure of parallel-jaw grasps, each worked once.
+
+    ``tolerance`` and ``pfc`` score placements for the ranking (``rank_by``); ``fields`` gives
+    the Grasps fields of the chosen ones (``regions (G, 2, 2)``: the offset interval, then the
+    angle interval in radians, both relative to the placement; ``tolerance``; ``pfc``,
+    ``pfc_ci``), reusing what the ranking worked out. Each grasp's samples are seeded by the
+    plan's ``seed`` and its placement, as for point contacts.
+    """
+
+    def __init__(self, shape, p):
+        self.shape, self.p = shape, p
+        self._regions, self._pfc = {}, {}
+
+    @staticmethod
+    def _keys(center, theta):
+        return [np.concatenate([c, [t]]).tobytes() for c, t in
+                zip(np.asarray(center, dtype=float), np.asarray(theta, dtype=float), strict=True)]  # fmt: skip
+
+    def regions(self, center, theta):
+        """Return the :class:`~planargrasp.grippers.JawRegion` of each placement."""
+        from planargrasp.grippers import jaw_regions
+
+        keys = self._keys(center, theta)
+        todo = [k for k, key in enumerate(keys) if key not in self._regions]
+        for k in phase(todo, "regions", len(todo)):
+            self._regions[keys[k]] = jaw_regions(self.shape, self.p.gripper, center[k : k + 1],
+                                                 theta[k : k + 1], self.p.mu)[0]  # fmt: skip
+        return [self._regions[key] for key in keys]
+
+    def tolerance(self, center, theta):
+        """Return each placement's certified offset half-width."""
+        return np.array([r.tolerance for r in self.regions(center, theta)], dtype=float)
+
+    def probability(self, center, theta):
+        """Return ``(value, low, high)`` per placement (the plan's pose and friction noise)."""
+        import zlib
+
+        from planargrasp.grippers import jaw_probability
+
+        p = self.p
+        keys = self._keys(center, theta)
+        for k in phase(range(len(keys)), "pfc", len(keys)):
+            if keys[k] in self._pfc:
+                continue
+            rng = np.random.default_rng([p.seed, zlib.crc32(keys[k])])
+            q = jaw_probability(self.shape, p.gripper, center[k : k + 1], theta[k : k + 1], p.mu,
+                                pose_sigma=p.pose_sigma, mu_sigma=p.mu_sigma or 0.0,
+                                samples=p.pfc, rng=rng)  # fmt: skip
+            self._pfc[keys[k]] = (float(q.value[0]), float(q.low[0]), float(q.high[0]))
+        return np.array([self._pfc[key] for key in keys], dtype=float).reshape(-1, 3)
+
+    def pfc(self, center, theta):
+        """Return each placement's probability of closure."""
+        return self.probability(center, theta)[:, 0]
+
+    def fields(self, center, theta):
+        """The Grasps fields of the chosen placements (none unless asked for)."""
+        out = {}
+        if self.p.regions or self.p.rank_by == "tolerance":
+            regs = self.regions(center, theta) if len(theta) else []
+            out["regions"] = np.array([[[r.offset_lo, r.offset_hi], [r.angle_lo, r.angle_hi]]
+                                       for r in regs], dtype=float).reshape(-1, 2, 2)  # fmt: skip
+            out["tolerance"] = np.array([r.tolerance for r in regs], dtype=float)
+        if self.p.pfc is not None:
+            q = self.probability(center, theta) if len(theta) else np.zeros((0, 3))
+            out["pfc"], out["pfc_ci"] = q[:, 0], q[:, 1:]
+        return out

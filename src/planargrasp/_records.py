@@ -168,9 +168,12 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
                 if g.pfc is None
                 else {"pfc": {"value": float(g.pfc[k]), "ci": g.pfc_ci[k].tolist()}}
             ),  # fmt: skip
+            **({} if g.regions is None or g.jaw_center is None else {
+                "jaw_region": jaw_region_record(g.regions[k]),
+                "tolerance": float(g.tolerance[k])}),  # fmt: skip
             **(
                 {}
-                if g.regions is None
+                if g.regions is None or g.jaw_center is not None
                 else {
                     "regions": [
                         None if np.isnan(a) else [float(a), float(b)] for a, b in g.regions[k]
@@ -181,6 +184,18 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
         }
         for k in range(len(g))
     ]
+
+
+def jaw_region_record(region) -> dict:
+    """Return a jaw grasp's certified region ``(2, 2)`` as ``{"offset", "angle_deg"}``.
+
+    The lateral-offset interval (shape units) and the closing-angle interval (degrees), both
+    relative to the placement; None when the grasp is not force-closure.
+    """
+    (o_lo, o_hi), (a_lo, a_hi) = (float(v) for v in region[0]), (float(v) for v in region[1])
+    if math.isnan(o_lo):
+        return {"offset": None, "angle_deg": None}
+    return {"offset": [o_lo, o_hi], "angle_deg": [math.degrees(a_lo), math.degrees(a_hi)]}
 
 
 def jaw_record(g, k: int) -> dict:
@@ -218,6 +233,12 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
             [[[math.nan, math.nan] if v is None else v for v in r["regions"]] for r in records],
             dtype=float,
         )
+        out["tolerance"] = np.asarray([r["tolerance"] for r in records], dtype=float)
+    if records and all(r.get("jaw_region") is not None for r in records):
+        nan2 = [math.nan, math.nan]
+        out["regions"] = np.asarray(
+            [[r["jaw_region"]["offset"] or nan2, np.radians(r["jaw_region"]["angle_deg"] or nan2)]
+             for r in records], dtype=float)  # fmt: skip
         out["tolerance"] = np.asarray([r["tolerance"] for r in records], dtype=float)
     if records and all(r.get("jaw") is not None for r in records):
         out["jaw_center"] = np.asarray([r["jaw"]["center"] for r in records], dtype=float)
@@ -617,6 +638,7 @@ __all__ = [
     "shape_record",
     "jaw_cells",
     "jaw_record",
+    "jaw_region_record",
     "tip_cells",
     "tip_columns",
 ]

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from planargrasp import _records
 from planargrasp._rotations import quaternions
 from planargrasp._version import __version__
 from planargrasp.errors import InputError
@@ -257,6 +258,7 @@ def plan_export(plan, poses, fmt: str, *, joint_names=(), frame_id="world"):
             "epsilon": float(g.epsilon[k]),
             "epsilon_linf": float(g.epsilon_linf[k]),
             "min_friction": float(g.min_friction[k]),
+            **_robust_extras(g, k),
         }
         for k in range(len(g))
     ]
@@ -269,3 +271,16 @@ def plan_export(plan, poses, fmt: str, *, joint_names=(), frame_id="world"):
     )
     data["conventions"].update(key)
     return json.dumps(data, indent=1) + "\n"
+
+
+def _robust_extras(g, k: int) -> dict:
+    """Grasp ``k``'s tolerance, certified region and probability of closure, when planned."""
+    out = {}
+    if g.tolerance is not None:
+        out["tolerance"] = float(g.tolerance[k])
+        if g.jaw_center is not None:
+            out["jaw_region"] = _records.jaw_region_record(g.regions[k])
+    if g.pfc is not None:
+        out["pfc"] = float(g.pfc[k])
+        out["pfc_ci"] = [float(v) for v in g.pfc_ci[k]]
+    return out

@@ -343,9 +343,11 @@ class PlanParams:
         """Refuse the options this plan would not use, naming the first (never ignore one).
 
         A parallel jaw plans placements, not sampled contacts: the contact sampling, the
-        per-set filters, certified regions, probability of closure, refinement and the
-        rankings by them do not apply to it (yet). The noise of the probability of closure
-        (``slip_sigma``, ``normal_sigma``, ``pose_sigma``) applies only with ``pfc``.
+        per-set filters and refinement do not apply to it; its certified regions and
+        probability of closure are the jaw's own (offsets and angles; the part's pose error),
+        and the contact noise of point fingers (``slip_sigma``, ``normal_sigma``: a pad's
+        contact cannot slip along its face) does not apply. The noise of the probability of
+        closure (``slip_sigma``, ``normal_sigma``, ``pose_sigma``) applies only with ``pfc``.
 
         Raises
         ------
@@ -373,6 +375,13 @@ class PlanParams:
                     "one pair of edges); leave it out"
                 )
             return
+        for name in ("slip_sigma", "normal_sigma"):
+            if getattr(self, name) not in (0.0, None):
+                raise InputError(
+                    f"{name}: does not apply to a parallel jaw (a pad touches where its face "
+                    "meets the part: the contact cannot slip along the face or tilt its normal "
+                    "by itself); model the jaw's uncertainty with pose_sigma"
+                )
         for name, unused in _JAW_UNUSED.items():
             if unused(self):
                 raise InputError(
@@ -495,9 +504,6 @@ _JAW_UNUSED = {
     "drop_symmetric": lambda p: p.drop_symmetric,
     "refine": lambda p: p.refine,
     "holes": lambda p: p.holes != "include",
-    "regions": lambda p: p.regions,
-    "pfc": lambda p: p.pfc is not None,
-    "rank_by": lambda p: p.rank_by in ("tolerance", "pfc"),
     "check_access": lambda p: p.check_access,
     "approach_length": lambda p: p.approach_length is not None,
     "budget": lambda p: p.budget is not None,

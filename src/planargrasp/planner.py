@@ -516,7 +516,9 @@ def _make_plan(p, run, shape, contacts, grasps, stats, ref, rho, **extra) -> Pla
 
 def _jaw_plan(shape, p, run, ref, rho, t0) -> Plan:
     """Plan a parallel jaw's placements (:func:`planargrasp.grippers.plan_jaw`)."""
-    j = plan_jaw(shape, p, ref, rho)
+    memo = _extras.JawExtras(shape, p)
+    score = {"tolerance": memo.tolerance, "pfc": memo.pfc}.get(p.rank_by)
+    j = plan_jaw(shape, p, ref, rho, score=score)
     grasps = Grasps(
         indices=np.arange(4 * len(j.points)).reshape(-1, 4),
         points=j.points,
@@ -528,6 +530,7 @@ def _jaw_plan(shape, p, run, ref, rho, t0) -> Plan:
         jaw_center=j.center,
         jaw_theta=j.theta,
         jaw_opening=j.opening,
+        **memo.fields(j.center, j.theta),
     )
     stats = SearchStats(
         candidates=j.placements,

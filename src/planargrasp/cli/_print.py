@@ -83,6 +83,10 @@ def _grasp_extras(g, k, point, sep) -> str:
         axis = math.degrees(g.jaw_theta[k])
         text += (f"  jaw at {point(c[0], c[1])}, axis {axis:.4g} deg, "
                  f"opening {g.jaw_opening[k]:.4g}")  # fmt: skip
+        if g.regions is not None and g.regions.shape[1:] == (2, 2):
+            (o_lo, o_hi), (a_lo, a_hi) = g.regions[k]
+            text += (f", region offset [{o_lo:.4g}, {o_hi:.4g}], angle "
+                     f"[{math.degrees(a_lo):.3g}, {math.degrees(a_hi):.3g}] deg")  # fmt: skip
     return text
 
 

@@ -10,7 +10,11 @@ body is a capsule of radius ``r`` from the centre outwards along ``-n``, which m
 part either.
 
 A :class:`ParallelJaw` closes two flat pads along an axis; the contacts are what they touch
-(:func:`jaw_candidates`), and :func:`plan_jaw` decides every placement with the exact kernel.
+(:func:`jaw_candidates`, :func:`jaw_contacts`), and :func:`plan_jaw` decides every placement
+with the exact kernel. :func:`jaw_regions` certifies the lateral offsets and closing angles
+around a jaw grasp that still hold it (:class:`JawRegion`), and :func:`jaw_probability` is its
+probability of closure under the part's pose error. They live here, not in
+:mod:`planargrasp.robust`, because they are built on the jaw's contact geometry.
 
 Lengths are in the shape's units. The geometric tests use shapely's exact distances with a
 tolerance of :data:`TOUCH_RTOL` of the shape's size (the loaders' chord tolerance for curves).
@@ -32,7 +36,9 @@ from planargrasp.grippers._jaw import (
     jaw_polygons,
     jaw_sweep_clear,
 )
+from planargrasp.grippers._jaw_pfc import displaced_jaws, jaw_probability
 from planargrasp.grippers._jaw_plan import JawPlan, plan_jaw
+from planargrasp.grippers._jaw_regions import MAX_ANGLE, JawRegion, jaw_regions
 from planargrasp.grippers._models import (
     Fingertips,
     Gripper,
@@ -47,14 +53,19 @@ __all__ = [
     "Gripper",
     "JawCandidates",
     "JawPlan",
+    "JawRegion",
+    "MAX_ANGLE",
     "ParallelJaw",
     "body_clear",
     "boundary_edges",
+    "displaced_jaws",
     "free_arcs",
     "gripper_from_json",
     "jaw_candidates",
     "jaw_contacts",
     "jaw_polygons",
+    "jaw_probability",
+    "jaw_regions",
     "jaw_sweep_clear",
     "load_gripper",
     "plan_jaw",
@@ -64,6 +75,6 @@ __all__ = [
 ]
 
 # The public home of the models (pickles, reprs and the API reference name this path).
-for _cls in (Fingertips, ParallelJaw, JawCandidates, JawPlan):
+for _cls in (Fingertips, ParallelJaw, JawCandidates, JawPlan, JawRegion):
     _cls.__module__ = __name__
 del _cls

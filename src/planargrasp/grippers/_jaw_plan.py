@@ -45,7 +45,7 @@ class JawPlan:
     notes: tuple
 
 
-def plan_jaw(shape, p, ref, rho) -> JawPlan:
+def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
     """Plan for a parallel jaw: close the jaws over every placement (see :func:`jaw_candidates`).
 
     The placements whose opening fits are decided by the exact kernel at ``mu``; the top ones
@@ -61,6 +61,10 @@ def plan_jaw(shape, p, ref, rho) -> JawPlan:
         Torque reference point.
     rho : float
         Torque scale.
+    score : callable, optional
+        ``score(center (K, 2), theta (K,)) -> (K,)``, higher first: with it the best
+        ``max(4 top, 40)`` placements by epsilon are ranked by their score (ties: epsilon)
+        and the top kept (``rank_by`` ``"tolerance"`` or ``"pfc"``).
     """
     jaw = p.gripper
     cand = jaw_candidates(shape, jaw)
@@ -70,7 +74,13 @@ def plan_jaw(shape, p, ref, rho) -> JawPlan:
     fc = _distinct(closure.force_closure, pts, nrm, p.mu, method=p.method)
     ok = fit[fc]
     eps = _distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu, **kw)
-    chosen, blocked = _choose(shape, p, cand, ok, eps, kw)
+    if score is None:
+        chosen, blocked = _choose(shape, p, cand, ok, eps, kw)
+    else:
+        pool = p.replace(rank_by="epsilon", top=max(4 * p.top, 40))
+        chosen, blocked = _choose(shape, pool, cand, ok, eps, kw)
+        key = np.asarray(score(cand.center[ok[chosen]], cand.theta[ok[chosen]]), dtype=float)
+        chosen = chosen[np.lexsort((-eps[chosen], -key))[: p.top]]
     best = ok[chosen]
     g_pts, g_nrm = cand.points[best], cand.normals[best]
     return JawPlan(
