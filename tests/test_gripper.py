@@ -440,7 +440,7 @@ def test_regions_with_check_access_keep_the_finger_body_clear():
 JAW_UNUSED = {
     "count": 20, "spacing": 3.0, "corner_angle": 30.0, "corner_clearance": 0.5,
     "min_separation": 1.0, "diversity": 1.0, "plane_diversity": 0.1, "drop_symmetric": True,
-    "refine": True, "holes": "exclude", "regions": True, "pfc": 100, "rank_by": "tolerance",
+    "refine": True, "holes": "exclude",
     "check_access": True, "approach_length": 5.0, "budget": 100,
 }  # fmt: skip
 

@@ -309,8 +309,11 @@ def jaw_contacts(shape: Shape, jaw: ParallelJaw, theta, offset, *, chunk: int = 
         uv = np.stack([np.stack([ua, alo], -1), np.stack([ua, ahi], -1),
                        np.stack([ub, blo], -1), np.stack([ub, bhi], -1)], 1)  # fmt: skip
         c, s = c[0], s[0]
-        pts = np.stack([uv[..., 0] * c[:, None] - uv[..., 1] * s[:, None],
-                        uv[..., 0] * s[:, None] + uv[..., 1] * c[:, None]], -1)  # fmt: skip
+        with np.errstate(invalid="ignore"):  # a pad that meets nothing: inf (undefined row)
+            pts = np.stack([uv[..., 0] * c[:, None] - uv[..., 1] * s[:, None],
+                            uv[..., 0] * s[:, None] + uv[..., 1] * c[:, None]], -1)  # fmt: skip
+        with np.errstate(invalid="ignore"):
+            width = ub - ua
         face = np.stack([c, s], -1)
         nrm = np.concatenate([np.repeat(face[:, None], 2, 1), np.repeat(-face[:, None], 2, 1)], 1)
         ends = outer[np.stack([ea_lo, ea_hi, eb_lo, eb_hi], 1)]
@@ -318,7 +321,7 @@ def jaw_contacts(shape: Shape, jaw: ParallelJaw, theta, offset, *, chunk: int = 
         nrm = np.where(corner[..., None], n[ends], nrm)
         sl = slice(lo, lo + len(th))
         points[sl], normals[sl], edges[sl] = pts, nrm, ends
-        opening[sl] = ub - ua
+        opening[sl] = width
         touched[sl] = np.isfinite(ua) & np.isfinite(ub)
     return points, normals, edges, opening, touched
 

@@ -301,12 +301,23 @@ def _walk(ctx, a, b):
                 return good
             if f % 2:  # a placement between two roots: that whole stretch fails
                 return float(test[f - 1])
-            # a root: the stretch before it holds (its placement did), up to the root
-            return float(test[f] - 1e-9 * (test[f] - test[f - 2]))
+            # a root: the stretch before it holds (its placement did), up to the root; the
+            # end is decided too (the pads' touch tolerance can move a jump a hair early)
+            return _last_holding(ctx, w, test[f - 1], test[f])
         if crit[-1] < hi:
             return float(crit[-1])
         good = float(hi)
     return good
+
+
+def _last_holding(ctx, w, inside, root):
+    """The end of a stretch that holds from ``inside`` to just before ``root``, decided."""
+    x = root - max(1e-9 * (root - inside), 1e-7)
+    for _ in range(40):
+        if x > inside and ctx.holds(*w.placements(np.array([x])))[0]:
+            return float(x)
+        x = root - 8 * (root - x)
+    return float(inside)
 
 
 class _Context:
