@@ -32,8 +32,12 @@ def decide(points, normals, mu):
     """Exact force closure, each contact end once (a point contact's copy left out)."""
     out = []
     for p, n in zip(points, normals, strict=True):
-        keep = [0] + ([] if np.array_equal(p[0], p[1]) else [1]) + [2] + (
-            [] if np.array_equal(p[2], p[3]) else [3])
+        keep = (
+            [0]
+            + ([] if np.array_equal(p[0], p[1]) else [1])
+            + [2]
+            + ([] if np.array_equal(p[2], p[3]) else [3])
+        )
         out.append(bool(pg.closure.force_closure(p[keep], n[keep], mu)))
     return np.array(out, dtype=bool)
 
@@ -49,7 +53,9 @@ def on_edges(shape, planned, pts):
     for cols in ([0, 1], [2, 3]):
         mine = [s for s in segs if min(s.distance(shapely.Point(q)) for q in planned[cols]) <= tol]
         for k in range(len(pts)):
-            ok[k] &= all(min(s.distance(shapely.Point(q)) for s in mine) <= tol for q in pts[k, cols])
+            ok[k] &= all(
+                min(s.distance(shapely.Point(q)) for s in mine) <= tol for q in pts[k, cols]
+            )
     return ok
 
 
@@ -94,12 +100,26 @@ def test_no_friction_to_spare_gives_no_angle():
     # from the normal, exactly the friction angle at mu = 0.5, so any turn loses closure
     box = pg.load(BOX)
     r = jaw_regions(box, ParallelJaw(30.0, pad_width=10.0), [[0, 0]], [math.pi / 2], 0.5)[0]
-    assert r.angle_lo == pytest.approx(0.0, abs=1e-12) and r.angle_hi == pytest.approx(0.0, abs=1e-12)
-    assert not holds(box, ParallelJaw(30.0, pad_width=10.0), 0.5, None or np.array(
-        [[-5, -10], [5, -10], [-5, 10], [5, 10]], float), [0, 0], math.pi / 2, [0.0], [1e-3])[0]
+    assert r.angle_lo == pytest.approx(0.0, abs=1e-12) and r.angle_hi == pytest.approx(
+        0.0, abs=1e-12
+    )
+    assert not holds(
+        box,
+        ParallelJaw(30.0, pad_width=10.0),
+        0.5,
+        None or np.array([[-5, -10], [5, -10], [-5, 10], [5, 10]], float),
+        [0, 0],
+        math.pi / 2,
+        [0.0],
+        [1e-3],
+    )[0]
 
 
-CASES = [("flange.dxf", 150.0, 10.0, 4), ("l-shape.wkt", 80.0, 10.0, 3), ("gear.svg", 150.0, 0.0, 2)]
+CASES = [
+    ("flange.dxf", 150.0, 10.0, 4),
+    ("l-shape.wkt", 80.0, 10.0, 3),
+    ("gear.svg", 150.0, 0.0, 2),
+]
 
 
 @pytest.mark.parametrize(("name", "opening", "width", "top"), CASES)
@@ -146,8 +166,14 @@ def shapely_probability(shape, jaw, center, theta, mu, pose_sigma, samples, rng)
     for k in range(samples):
         part = affinity.rotate(shape.parts[0], dyaw[k], origin=tuple(shape.centroid))
         part = affinity.translate(part, dx[k], dy[k])
-        band = shapely.Polygon([c - 4 * reach * u - half * v, c + 4 * reach * u - half * v,
-                                c + 4 * reach * u + half * v, c - 4 * reach * u + half * v])
+        band = shapely.Polygon(
+            [
+                c - 4 * reach * u - half * v,
+                c + 4 * reach * u - half * v,
+                c + 4 * reach * u + half * v,
+                c - 4 * reach * u + half * v,
+            ]
+        )
         if jaw.pad_width == 0:
             band = shapely.LineString([c - 4 * reach * u, c + 4 * reach * u])
         clip = part.intersection(band)
@@ -169,8 +195,10 @@ def shapely_probability(shape, jaw, center, theta, mu, pose_sigma, samples, rng)
                 if at_vertex or len(q) > 1 and np.ptp(vv) > tol:
                     n = side * u
                 else:  # a pad corner on an edge: the edge's inward normal
-                    d = [shapely.LineString(ring[i : i + 2]).distance(shapely.Point(p))
-                         for i in range(len(ring) - 1)]
+                    d = [
+                        shapely.LineString(ring[i : i + 2]).distance(shapely.Point(p))
+                        for i in range(len(ring) - 1)
+                    ]
                     i = int(np.argmin(d))
                     e = ring[i + 1] - ring[i]
                     n = np.array([-e[1], e[0]]) / np.hypot(*e)
@@ -181,8 +209,9 @@ def shapely_probability(shape, jaw, center, theta, mu, pose_sigma, samples, rng)
     return np.array(hits)
 
 
-@pytest.mark.parametrize(("name", "opening", "width"), [("flange.dxf", 150.0, 10.0),
-                                                        ("l-shape.wkt", 80.0, 10.0)])
+@pytest.mark.parametrize(
+    ("name", "opening", "width"), [("flange.dxf", 150.0, 10.0), ("l-shape.wkt", 80.0, 10.0)]
+)
 def test_the_jaw_pfc_agrees_with_an_independent_shapely_simulation(name, opening, width):
     shape = pg.load(shapes_dir() / name, part="largest")
     jaw = ParallelJaw(opening, pad_width=width)
@@ -190,10 +219,19 @@ def test_the_jaw_pfc_agrees_with_an_independent_shapely_simulation(name, opening
     g = plan.grasps
     sigma, n = (1.5, 1.5, 3.0), 400
     for k in range(len(g)):
-        prob = jaw_probability(shape, jaw, g.jaw_center[k : k + 1], g.jaw_theta[k : k + 1],
-                               0.5, pose_sigma=sigma, samples=n, rng=np.random.default_rng(k))
-        ref = shapely_probability(shape, jaw, g.jaw_center[k], g.jaw_theta[k], 0.5, sigma, n,
-                                  np.random.default_rng(k))
+        prob = jaw_probability(
+            shape,
+            jaw,
+            g.jaw_center[k : k + 1],
+            g.jaw_theta[k : k + 1],
+            0.5,
+            pose_sigma=sigma,
+            samples=n,
+            rng=np.random.default_rng(k),
+        )
+        ref = shapely_probability(
+            shape, jaw, g.jaw_center[k], g.jaw_theta[k], 0.5, sigma, n, np.random.default_rng(k)
+        )
         assert prob.low[0] <= ref.mean() <= prob.high[0]
         assert abs(ref.mean() - prob.value[0]) <= 2 / n  # the same draws: the same verdicts
 
@@ -207,15 +245,25 @@ def test_jaw_pfc_without_pose_noise_is_the_exact_friction_probability():
 
 def test_a_jaw_plan_gives_regions_and_pfc_everywhere():
     jaw = ParallelJaw(30.0, pad_width=10.0)
-    plan = pg.plan(BOX, fingers=2, gripper=jaw, mu=0.6, regions=True, pfc=300,
-                   pose_sigma=(0.5, 0.5, 1.0), top=2)
+    plan = pg.plan(
+        BOX,
+        fingers=2,
+        gripper=jaw,
+        mu=0.6,
+        regions=True,
+        pfc=300,
+        pose_sigma=(0.5, 0.5, 1.0),
+        top=2,
+    )
     g = plan.grasps
     assert g.regions.shape == (len(g), 2, 2) and g.tolerance[0] == pytest.approx(25.0)
     assert ((g.pfc_ci[:, 0] <= g.pfc) & (g.pfc <= g.pfc_ci[:, 1])).all()
     back = type(plan).from_json(plan.to_json())
     np.testing.assert_allclose(back.grasps.regions, g.regions)
     np.testing.assert_allclose(back.grasps.pfc, g.pfc)
-    text = pg.exports.plan_export(plan, plan.poses((0.0, 0.0, 0.0), grasp_height=0.01, scale=0.001), "moveit")
+    text = pg.exports.plan_export(
+        plan, plan.poses((0.0, 0.0, 0.0), grasp_height=0.01, scale=0.001), "moveit"
+    )
     extra = json.loads(text)["grasps"][0]["planargrasp"]
     assert extra["tolerance"] == pytest.approx(25.0)
     assert extra["jaw_region"]["offset"] == pytest.approx([-25.0, 25.0])
@@ -224,8 +272,7 @@ def test_a_jaw_plan_gives_regions_and_pfc_everywhere():
 
 def test_rank_by_tolerance_orders_jaw_grasps_by_their_certified_offset():
     jaw = ParallelJaw(80.0, pad_width=10.0)
-    plan = pg.plan(shapes_dir() / "l-shape.wkt", fingers=2, gripper=jaw, top=3,
-                   rank_by="tolerance")
+    plan = pg.plan(shapes_dir() / "l-shape.wkt", fingers=2, gripper=jaw, top=3, rank_by="tolerance")
     tol = plan.grasps.tolerance
     assert (np.diff(tol) <= 1e-12).all()
 

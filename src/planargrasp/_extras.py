@@ -217,8 +217,8 @@ class JawExtras:
 
     @staticmethod
     def _keys(center, theta):
-        return [np.concatenate([c, [t]]).tobytes() for c, t in
-                zip(np.asarray(center, dtype=float), np.asarray(theta, dtype=float), strict=True)]  # fmt: skip
+        pairs = zip(np.asarray(center, dtype=float), np.asarray(theta, dtype=float), strict=True)
+        return [np.concatenate([c, [t]]).tobytes() for c, t in pairs]
 
     def regions(self, center, theta):
         """Return the :class:`~planargrasp.grippers.JawRegion` of each placement."""
@@ -258,7 +258,7 @@ class JawExtras:
         return self.probability(center, theta)[:, 0]
 
     def fields(self, center, theta):
-        """The Grasps fields of the chosen placements (none unless asked for)."""
+        """Return the Grasps fields of the chosen placements (none unless asked for)."""
         out = {}
         if self.p.regions or self.p.rank_by == "tolerance":
             regs = self.regions(center, theta) if len(theta) else []

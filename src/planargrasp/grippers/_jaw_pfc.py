@@ -49,11 +49,12 @@ def _sample_mu(rng, mu, sd, dist, n):
 
 
 def displaced_jaws(shape, center, theta, dx, dy, dyaw):
-    """The planned jaw seen from the displaced part: closing angle and lateral offset.
+    """Return the planned jaw seen from the displaced part: closing angle and lateral offset.
 
     The part moved by ``x -> R(dyaw) (x - c) + c + (dx, dy)`` (``c`` its centroid, ``dyaw`` in
-    radians); in the part's own frame the jaw at ``center (2,)`` or ``(K, 2)``, ``theta`` is at the angle
-    ``theta - dyaw`` with its centre at ``R(-dyaw) (center - c - d) + c``. Returns the angles
+    radians); in the part's own frame the jaw at ``center (2,)`` or ``(K, 2)``, ``theta`` is at
+    the angle ``theta - dyaw`` with its centre at ``R(-dyaw) (center - c - d) + c``. Returns the
+    angles
     ``(K,)``, the lateral offsets ``(K,)`` and the centres' positions along the closing axis
     ``(K,)`` (``u . centre``, where the open jaws are centred).
     """
@@ -147,7 +148,7 @@ def jaw_probability(shape, jaw, center, theta, mu, *, pose_sigma, mu_sigma=0.0,
 
 
 def _friction_only(shape, jaw, center, theta, mu, mu_sigma, mu_dist):
-    """The exact probability of closure of the planned jaw grasps over the friction alone."""
+    """Return the exact probability of closure of the planned jaw grasps over the friction alone."""
     th, t, _ = displaced_jaws(shape, center, theta, 0.0, 0.0, 0.0)
     pts, nrm, _, _, _ = jaw_contacts(shape, jaw, th, t)
     if mu_sigma == 0:

@@ -88,8 +88,10 @@ class JawRegion:
         """Return ``{"offset": [lo, hi], "angle_deg": [lo, hi]}`` (None if not force-closure)."""
         if not self.force_closure:
             return {"offset": None, "angle_deg": None}
-        return {"offset": [float(self.offset_lo), float(self.offset_hi)],
-                "angle_deg": [math.degrees(self.angle_lo), math.degrees(self.angle_hi)]}
+        return {
+            "offset": [float(self.offset_lo), float(self.offset_hi)],
+            "angle_deg": [math.degrees(self.angle_lo), math.degrees(self.angle_hi)],
+        }
 
 
 # -- polynomials: coefficient arrays (..., n), lowest degree first ------------------------------
@@ -119,7 +121,7 @@ def _value(p, lam):
 
 
 def _roots(polys, lo, hi):
-    """The real roots in ``(lo, hi)`` of every polynomial row (identically zero rows skipped).
+    """Return the real roots in ``(lo, hi)`` of every polynomial row (zero rows skipped).
 
     Batched by degree: the eigenvalues of the rows' companion matrices.
     """
@@ -172,8 +174,11 @@ class _Walk:
         return np.concatenate([_roots(lines, 0, 1), _roots(self.NX, 0, 1), _roots(self.D, 0, 1)])
 
     def candidates(self, lam):
-        """Per jaw side, the valid candidates at ``lam``: vertex mask ``(V,)``, band-point mask
-        ``(E, 2)``, and their ``u`` and ``v``."""
+        """Return per jaw side the valid candidates at ``lam``.
+
+        Each side: the vertex mask ``(V,)``, the band-point mask ``(E, 2)``, and their ``u``
+        and ``v``.
+        """
         ctx = self.ctx
         H = _value(self.H, lam)
         X, Y = _value(self.X, lam) / H, _value(self.Y, lam) / H
@@ -193,7 +198,7 @@ class _Walk:
         return out
 
     def num_den(self, cand):
-        """The numerator and denominator polynomials of a candidate's ``u``."""
+        """Return the numerator and denominator polynomials of a candidate's ``u``."""
         kind, k, i = cand
         if kind == "v":
             return self.X[k], self.H
@@ -227,7 +232,7 @@ class _Walk:
         return np.concatenate(found)
 
     def wrench_rows(self, touch):
-        """The cone-edge wrenches of the contact ends, each scaled by a positive polynomial."""
+        """Return the contact ends' cone-edge wrenches, each scaled by a positive polynomial."""
         mu, rows = self.ctx.mu, []
         for side, (_, _, ends) in zip((1.0, -1.0), touch, strict=True):
             for cand in dict.fromkeys(ends):  # a point contact once
@@ -311,7 +316,7 @@ def _walk(ctx, a, b):
 
 
 def _last_holding(ctx, w, inside, root):
-    """The end of a stretch that holds from ``inside`` to just before ``root``, decided."""
+    """Return the end of a stretch that holds from ``inside`` to just before ``root``, decided."""
     x = root - max(1e-9 * (root - inside), 1e-7)
     for _ in range(40):
         if x > inside and ctx.holds(*w.placements(np.array([x])))[0]:
@@ -340,7 +345,7 @@ class _Context:
         self.planned = [self._edges_at(planned[j]) for j in (0, 1)]
 
     def _edges_at(self, points):
-        """The outer edges (closed segments) through any of ``points (k, 2)``."""
+        """Return the outer edges (closed segments) through any of ``points (k, 2)``."""
         d = self.q - self.p
         rel = points[:, None] - self.p[None]
         s = np.clip((rel * d).sum(-1) / (d * d).sum(-1), 0.0, 1.0)
