@@ -110,8 +110,8 @@ def test_in_plane_required_force_equals_the_lp_on_random_grasps():
 
 def test_a_grasp_that_is_not_force_closure_can_hold_a_task():
     # One finger under the centre of mass in a vertical plane: it holds the weight alone.
-    ans = task_answers([[[0.0, -0.01]]], [[[0.0, 1.0]]], 0.3,
-                       Task(mass=1.0, gravity=(0, -1), center_of_mass=(0, 0)), scale=1.0)  # fmt: skip
+    hang = Task(mass=1.0, gravity=(0, -1), center_of_mass=(0, 0))
+    ans = task_answers([[[0.0, -0.01]]], [[[0.0, 1.0]]], 0.3, hang, scale=1.0)
     assert not closure.force_closure([[0.0, -0.01]], [[0.0, 1.0]], 0.3)
     assert ans.required_force[0] == pytest.approx(G)
     # ... but not a push sideways beyond its friction

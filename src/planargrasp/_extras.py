@@ -235,7 +235,7 @@ class JawExtras:
                                                  theta[k : k + 1], self.p.mu)[0]  # fmt: skip
         return [self._regions[key] for key in keys]
 
-    def tolerance(self, center, theta):
+    def tolerance(self, center, theta, **_):
         """Return each placement's certified offset half-width."""
         return np.array([r.tolerance for r in self.regions(center, theta)], dtype=float)
 
@@ -257,7 +257,7 @@ class JawExtras:
             self._pfc[keys[k]] = (float(q.value[0]), float(q.low[0]), float(q.high[0]))
         return np.array([self._pfc[key] for key in keys], dtype=float).reshape(-1, 3)
 
-    def pfc(self, center, theta):
+    def pfc(self, center, theta, **_):
         """Return each placement's probability of closure."""
         return self.probability(center, theta)[:, 0]
 

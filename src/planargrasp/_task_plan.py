@@ -29,7 +29,7 @@ TOP_DOWN_MIN = 20
 
 
 def max_force(p):
-    """The gripper's force limit (N), or None."""
+    """Return the gripper's force limit (N), or None."""
     return getattr(p.gripper, "max_force", None)
 
 
@@ -128,3 +128,22 @@ def choose(shape, p, table, work, fc_idx, fc_eps, images, rest):
                                      fc_idx, fc_eps, images, rest)  # fmt: skip
     found, _ = certified(points, normals, p, ts, chosen, lows, p.top, keep=keep)
     return found, {}, False
+
+
+def jaw_score(shape, p):
+    """A jaw placement score for :func:`~planargrasp.grippers.plan_jaw`: the task, larger first.
+
+    ``rank_by="task"``: minus the required force (a pool of the best placements by epsilon
+    is ranked by it); ``holds``: NaN (left out) where the force exceeds ``max_force``,
+    else the plan's own order (epsilon).
+    """
+    ts = task_set(shape, p)
+    limit = max_force(p)
+
+    def score(center, theta, *, points, normals):
+        force = tasks.task_answers(points, normals, p.mu, ts, groups=JAW_PADS,
+                                   forces=False).required_force  # fmt: skip
+        key = -force if p.rank_by == "task" else np.zeros(len(force))
+        return np.where(p.holds & (force > (limit or np.inf)), np.nan, key)
+
+    return score

@@ -526,6 +526,8 @@ def _jaw_plan(shape, p, run, ref, rho, t0) -> Plan:
     """Plan a parallel jaw's placements (:func:`planargrasp.grippers.plan_jaw`)."""
     memo = _extras.JawExtras(shape, p)
     score = {"tolerance": memo.tolerance, "pfc": memo.pfc}.get(p.rank_by)
+    if p.rank_by == "task" or p.holds:
+        score = _task_plan.jaw_score(shape, p)
     j = plan_jaw(shape, p, ref, rho, score=score)
     grasps = Grasps(
         indices=np.arange(4 * len(j.points)).reshape(-1, 4),

@@ -322,9 +322,11 @@ def _add_task_options(p: argparse.ArgumentParser) -> None:
 
 
 #: The task flags: their dest and the Task field each sets.
-TASK_FLAGS = {"mass": "--mass", "density": "--density", "thickness": "--thickness",
-              "center_of_mass": "--center-of-mass", "gravity": "--gravity", "accel": "--accel",
-              "angular_accel": "--angular-accel", "loads": "--load", "safety": "--safety"}  # fmt: skip
+TASK_FLAGS = {
+    "mass": "--mass", "density": "--density", "thickness": "--thickness",
+    "center_of_mass": "--center-of-mass", "gravity": "--gravity", "accel": "--accel",
+    "angular_accel": "--angular-accel", "loads": "--load", "safety": "--safety",
+}  # fmt: skip
 
 
 def _task_of(args):
@@ -348,7 +350,9 @@ def _task_of(args):
         try:
             given["gravity"] = tuple(float(v) for v in given["gravity"].split(","))
         except ValueError:
-            raise InputError(f"--gravity: expected 'down' or GX,GY, got {given['gravity']!r}") from None
+            raise InputError(
+                f"--gravity: expected 'down' or GX,GY, got {given['gravity']!r}"
+            ) from None
     if "center_of_mass" in given:
         given["center_of_mass"] = tuple(given["center_of_mass"])
     try:

@@ -147,10 +147,12 @@ def print_plan(result, file=None) -> None:
         print("no force-closure grasp found", file=out)
         return
     m = g.indices.shape[1]
+    task = g.required_force is not None
     print(
         f"{'rank':>4}  {'contacts':<{4 * m + 2}} {'epsilon':>9} {'eps_linf':>9} "
-        f"{'min_mu':>9}  points" + ("  ->  fingertip centres (the pose)"
-                                   if g.tip_centers is not None else ""),
+        f"{'min_mu':>9}" + (f" {'req N':>9} {'margin':>7} {'holds':>5}" if task else "")
+        + "  points" + ("  ->  fingertip centres (the pose)"
+                        if g.tip_centers is not None else ""),
         file=out,
     )  # fmt: skip
     for k in range(len(g)):
@@ -160,10 +162,54 @@ def print_plan(result, file=None) -> None:
         flag = "" if g.force_closure[k] else "  (not force-closure)"
         print(
             f"{k + 1:>4}  [{idx}] {_fmt(g.epsilon[k])} {_fmt(g.epsilon_linf[k])} "
-            f"{_least(g, k):>9}  {pts}{flag}",
+            f"{_least(g, k):>9}{_task_cells(g, k) if task else ''}  {pts}{flag}",
             file=out,
         )
+    if task:
+        _print_task(result, out)
     _print_refined(result, size, out)
+
+
+def _task_cells(g, k) -> str:
+    """The ``req N``, ``margin`` and ``holds`` cells of grasp ``k`` (``never``: no force holds)."""
+    f = g.required_force[k]
+    req = "never" if not math.isfinite(f) else f"{f:.4g}"
+    margin = "-" if not math.isfinite(g.task_margin[k]) else f"{g.task_margin[k]:.3g}"
+    holds = "-" if g.holds is None else ("yes" if g.holds[k] else "no")
+    return f" {req:>9} {margin:>7} {holds:>5}"
+
+
+def _print_task(result, out) -> None:
+    """Say what the task is, the force model, and what it takes when no grasp holds it."""
+    p, g = result.params, result.grasps
+    t = p.task
+    limit = getattr(p.gripper, "max_force", None)
+    what = []
+    if t.mass is not None:
+        what.append(f"mass {t.mass:g} kg")
+    elif t.density is not None:
+        what.append(f"density {t.density:g} kg/m^3 x thickness {t.thickness:g}")
+    if t.gravity == "down":
+        what.append("top-down (weight out of the plane, carried by friction)")
+    elif t.gravity is not None:
+        what.append(f"gravity along ({t.gravity[0]:.3g}, {t.gravity[1]:.3g})")
+    if t.accel:
+        what.append(f"accel {t.accel:g} m/s^2")
+    if t.angular_accel:
+        what.append(f"angular accel {t.angular_accel:g} rad/s^2")
+    if t.loads:
+        what.append(f"{len(t.loads)} load(s)")
+    if t.safety != 1:
+        what.append(f"safety x{t.safety:g}")
+    model = ("req N: the least per-finger force, certified to 0.5 % (3-D friction cones)"
+             if t.gravity == "down" else "req N: the least per-finger force (exact)")  # fmt: skip
+    lim = f"; max force {limit:g} N per finger" if limit is not None else ""
+    print(f"task: {', '.join(what)}; {model}{lim}", file=out)
+    if limit is not None and len(g) and not g.holds.any():
+        best = float(np.min(g.required_force))
+        need = ("no force holds it (the part turns or slips at every grasp shown)"
+                if not math.isfinite(best) else f"the best of them needs {best:.4g} N")  # fmt: skip
+        print(f"none of these grasps holds the task at {limit:g} N per finger: {need}", file=out)
 
 
 def _print_refined(result, size, out) -> None:

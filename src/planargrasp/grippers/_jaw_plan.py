@@ -62,7 +62,8 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
     rho : float
         Torque scale.
     score : callable, optional
-        ``score(center (K, 2), theta (K,)) -> (K,)``, higher first: with it the best
+        ``score(center (K, 2), theta (K,), points=, normals=) -> (K,)``, higher first
+        (NaN: leave the placement out): with it the best
         ``max(4 top, 40)`` placements by epsilon are ranked by their score (ties: epsilon)
         and the top kept (``rank_by`` ``"tolerance"`` or ``"pfc"``).
     """
@@ -79,8 +80,11 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
     else:
         pool = p.replace(rank_by="epsilon", top=max(4 * p.top, 40))
         chosen, blocked = _choose(shape, pool, cand, ok, eps, kw)
-        key = np.asarray(score(cand.center[ok[chosen]], cand.theta[ok[chosen]]), dtype=float)
-        chosen = chosen[np.lexsort((-eps[chosen], -key))[: p.top]]
+        sel = ok[chosen]
+        key = np.asarray(score(cand.center[sel], cand.theta[sel], points=cand.points[sel],
+                               normals=cand.normals[sel]), dtype=float)  # fmt: skip
+        order = np.lexsort((-eps[chosen], -key))
+        chosen = chosen[order[~np.isnan(key[order])]][: p.top]  # NaN: a placement left out
     best = ok[chosen]
     g_pts, g_nrm = cand.points[best], cand.normals[best]
     return JawPlan(

@@ -59,7 +59,7 @@ def finger_generators(wrenches, groups):
 
 
 def candidate_normals(gens):
-    """Unit candidate facet normals ``(G, N, 3)`` (both signs) and where they are live."""
+    """Return unit candidate facet normals ``(G, N, 3)`` (both signs) and where they are live."""
     edges = []
     for g in gens:
         pts = np.concatenate([np.zeros((len(g), 1, 3)), g], axis=1)

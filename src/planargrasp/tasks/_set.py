@@ -93,7 +93,7 @@ class TaskSet:
         return loads + (self.mass if mass is None else mass) * per_kg
 
     def worst(self, n):
-        """A wrench ``w (3,)`` of T with ``n . w = h_T(n)`` for one direction ``n (3,)``."""
+        """Return a wrench ``w (3,)`` of T with ``n . w = h_T(n)`` for one direction ``n (3,)``."""
         n = np.asarray(n, dtype=float)
         m = self.mass
         w = self.fixed_load + m * self.fixed_per_kg

@@ -47,7 +47,7 @@ def cone_wrenches(points, normals, mu, center, scale, k, radius):
 
 
 def _task_rows(tset, k, outer):
-    """``(loads (V, 6), per_kg (V, 6))`` vertex pairs of the task polytope, out-of-plane rows."""
+    """Return ``(loads (V, 6), per_kg (V, 6))``: vertex pairs of the task polytope, 6 rows."""
     vl, vm = tset.vertices(k, outer=outer)
     i, j = np.meshgrid(np.arange(len(vl)), np.arange(len(vm)), indexing="ij")
     loads = np.zeros((i.size, 6))
