@@ -168,6 +168,7 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
                 if g.pfc is None
                 else {"pfc": {"value": float(g.pfc[k]), "ci": g.pfc_ci[k].tolist()}}
             ),  # fmt: skip
+            **({} if g.required_force is None else {"task": task_record(g, k)}),
             **({} if g.regions is None or g.jaw_center is None else {
                 "jaw_region": jaw_region_record(g.regions[k]),
                 "tolerance": float(g.tolerance[k])}),  # fmt: skip
@@ -198,6 +199,40 @@ def jaw_region_record(region) -> dict:
     return {"offset": [o_lo, o_hi], "angle_deg": [math.degrees(a_lo), math.degrees(a_hi)]}
 
 
+def task_record(g, k: int) -> dict:
+    """Return grasp ``k``'s task answers: forces in N, the payload in kg (inf as ``"inf"``).
+
+    ``contact_forces_n`` are ``(normal, in-plane friction along t = (-n_y, n_x), vertical
+    friction)`` per contact, holding the worst task load at the required force.
+    """
+    return {
+        "required_force_n": num(g.required_force[k]),
+        "required_low_n": num(g.required_low[k]),
+        "holds": None if g.holds is None else bool(g.holds[k]),
+        "task_margin": num(g.task_margin[k]),
+        "max_payload_kg": num(g.max_payload[k]),
+        "contact_forces_n": [[num(v) for v in row] for row in g.contact_forces[k]],
+    }
+
+
+def _task_fields(records) -> dict:
+    """The Grasps task fields of records that all carry ``task``."""
+    if not records or not all(r.get("task") is not None for r in records):
+        return {}
+    t = [r["task"] for r in records]
+    out = {
+        "required_force": [real(x["required_force_n"]) for x in t],
+        "required_low": [real(x["required_low_n"]) for x in t],
+        "task_margin": [real(x["task_margin"]) for x in t],
+        "max_payload": [real(x["max_payload_kg"]) for x in t],
+        "contact_forces": [[[real(v) for v in row] for row in x["contact_forces_n"]] for x in t],
+    }
+    out = {k: np.asarray(v, dtype=float) for k, v in out.items()}
+    if all(x["holds"] is not None for x in t):
+        out["holds"] = np.asarray([x["holds"] for x in t], dtype=bool)
+    return out
+
+
 def jaw_record(g, k: int) -> dict:
     """Return the pose of parallel-jaw grasp ``k``: centre, axis angle (degrees), opening."""
     return {
@@ -223,6 +258,7 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
     }
     if records and all("force_closure" in r for r in records):
         out["force_closure"] = np.asarray([bool(r["force_closure"]) for r in records])
+    out.update(_task_fields(records))
     if records and all(r.get("fingertips") is not None for r in records):
         out["tip_centers"] = np.asarray([r["fingertips"] for r in records], dtype=float)
     if records and all(r.get("pfc") is not None for r in records):

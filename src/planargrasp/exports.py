@@ -96,6 +96,7 @@ def moveit_grasps(
     closed_positions=None,
     quality=None,
     extras=None,
+    max_contact_force=None,
 ) -> dict:
     """Return ``{"conventions", "grasps"}``: ROS 2 ``moveit_msgs/msg/Grasp`` fields per grasp.
 
@@ -114,6 +115,9 @@ def moveit_grasps(
         ``grasp_quality`` (default 0.0).
     extras : list of dict, optional
         Per grasp, what goes under ``"planargrasp"`` besides the poses' own facts.
+    max_contact_force : (G,) float, optional
+        MoveIt's ``max_contact_force`` in N (default 0.0, which disables it; a plan with a
+        task gives the force each grasp needs, else the gripper's ``max_force``).
     """
     if not isinstance(frame_id, str) or not frame_id:
         raise InputError(f"frame_id: expected a frame name, got {frame_id!r}")
@@ -161,7 +165,8 @@ def moveit_grasps(
                 "post_place_retreat": _translation(
                     "tool", [0.0, 0.0, -1.0], poses.conventions["retreat_distance"]
                 ),
-                "max_contact_force": 0.0,
+                "max_contact_force": 0.0 if max_contact_force is None
+                else float(max_contact_force[k]),
                 "allowed_touch_objects": [],
                 "planargrasp": extra,
             }
@@ -268,6 +273,7 @@ def plan_export(plan, poses, fmt: str, *, joint_names=(), frame_id="world"):
         joint_names=joint_names,
         quality=np.asarray(g.epsilon, dtype=float),
         extras=extras,
+        max_contact_force=_contact_force(plan),
     )
     data["conventions"].update(key)
     return json.dumps(data, indent=1) + "\n"
@@ -283,4 +289,21 @@ def _robust_extras(g, k: int) -> dict:
     if g.pfc is not None:
         out["pfc"] = float(g.pfc[k])
         out["pfc_ci"] = [float(v) for v in g.pfc_ci[k]]
+    if g.required_force is not None:
+        out["task"] = _records.task_record(g, k)
+    return out
+
+
+def _contact_force(plan) -> np.ndarray:
+    """MoveIt's ``max_contact_force`` per grasp (N; 0 disables it).
+
+    With a task: the force the grasp needs to hold it (finite), capped by nothing; else the
+    gripper's ``max_force`` when it has one; else 0.
+    """
+    g = plan.grasps
+    limit = getattr(plan.params.gripper, "max_force", None)
+    out = np.full(len(g), 0.0 if limit is None else float(limit))
+    if g.required_force is not None:
+        req = np.asarray(g.required_force, dtype=float)
+        out = np.where(np.isfinite(req), req, out)
     return out
