@@ -216,7 +216,7 @@ def task_record(g, k: int) -> dict:
 
 
 def _task_fields(records) -> dict:
-    """The Grasps task fields of records that all carry ``task``."""
+    """Return the Grasps task fields of records that all carry ``task``."""
     if not records or not all(r.get("task") is not None for r in records):
         return {}
     t = [r["task"] for r in records]

@@ -131,7 +131,7 @@ def choose(shape, p, table, work, fc_idx, fc_eps, images, rest):
 
 
 def jaw_score(shape, p):
-    """A jaw placement score for :func:`~planargrasp.grippers.plan_jaw`: the task, larger first.
+    """Return a jaw placement score for :func:`~planargrasp.grippers.plan_jaw` (larger first).
 
     ``rank_by="task"``: minus the required force (a pool of the best placements by epsilon
     is ranked by it); ``holds``: NaN (left out) where the force exceeds ``max_force``,

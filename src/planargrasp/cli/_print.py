@@ -171,7 +171,7 @@ def print_plan(result, file=None) -> None:
 
 
 def _task_cells(g, k) -> str:
-    """The ``req N``, ``margin`` and ``holds`` cells of grasp ``k`` (``never``: no force holds)."""
+    """Return the ``req N``, ``margin`` and ``holds`` cells of grasp ``k`` (``never``: none)."""
     f = g.required_force[k]
     req = "never" if not math.isfinite(f) else f"{f:.4g}"
     margin = "-" if not math.isfinite(g.task_margin[k]) else f"{g.task_margin[k]:.3g}"
