@@ -64,7 +64,11 @@ class JawCandidates:
     opening : (K,) float
         Distance between the jaw faces at contact.
     fits : (K,) bool
-        ``min_opening <= opening <= max_opening``.
+        ``min_opening <= opening <= max_opening`` (internal grasps: at least the closed jaws'
+        width, :attr:`ParallelJaw.descent_opening`).
+    internal : (K,) bool
+        An internal grasp: the jaws opened outwards onto the walls of a gap of the part (their
+        contacts' normals still point into the material, away from the gap).
     """
 
     points: np.ndarray
@@ -75,6 +79,7 @@ class JawCandidates:
     center: np.ndarray
     opening: np.ndarray
     fits: np.ndarray
+    internal: np.ndarray
 
 
 def boundary_edges(shape: Shape):
@@ -107,12 +112,11 @@ def _directions(p, q, size, step_deg):
     return th[keep]
 
 
-def _pad_contacts(uP, uQ, vP, vQ, a, b, tol, side):
-    """First touch of a pad sweeping the bands ``[a, b] (T,)`` along ``side * u``.
+def _clip(uP, uQ, vP, vQ, a, b):
+    """Clip every edge ``(E,)`` to every closed band ``a <= v <= b`` ``(T,)``.
 
-    Returns per band: the face position ``u*`` (T,), the contact ends ``v_lo, v_hi`` (T,), the
-    edge of each end (T,), and whether the contact is a pad corner on an edge interior (T,).
-    ``side = +1``: least ``u`` (jaw A); ``-1``: greatest ``u`` (jaw B).
+    Returns ``(E, T)`` arrays: whether the edge meets the band, the edge parameters ``s0 <= s1``
+    of the piece inside it, and the piece's ends ``(u0, v0)``, ``(u1, v1)`` in the jaw frame.
     """
     dv = (vQ - vP)[:, None]
     flat = np.abs(dv) <= 0.0
@@ -124,26 +128,162 @@ def _pad_contacts(uP, uQ, vP, vQ, a, b, tol, side):
     inside = (vP[:, None] >= a[None, :]) & (vP[:, None] <= b[None, :])
     valid = np.where(flat, inside, s0 <= s1)
     du = (uQ - uP)[:, None]
-    u0 = side * (uP[:, None] + s0 * du)
-    u1 = side * (uP[:, None] + s1 * du)
-    v0 = vP[:, None] + s0 * dv
-    v1 = vP[:, None] + s1 * dv
+    u0, u1 = uP[:, None] + s0 * du, uP[:, None] + s1 * du
+    v0, v1 = vP[:, None] + s0 * dv, vP[:, None] + s1 * dv
+    return valid, s0, s1, u0, u1, v0, v1
+
+
+def _occupied(clip, t, rot, geometry, tol):
+    """Where along ``u`` each band meets the part: its occupied intervals, exactly.
+
+    A position ``u`` is occupied when the band's cross-section there (the segment across the
+    band, a point for a knife edge) meets the part. That happens where a clipped edge lies
+    (the union of their ``u`` ranges), or between two such ranges where the cross-section
+    lies wholly inside the part (one point test per gap: no edge crosses the gap, so the whole
+    gap is in or out). Gaps of at most ``tol`` are closed.
+
+    Returns the intervals ``lo, hi`` (I,) and their band (I,), band by band in increasing
+    ``u``.
+    """
+    valid, _, _, u0, u1, _, _ = clip
+    lo = np.where(valid, np.minimum(u0, u1), np.inf).T  # (T, E)
+    hi = np.where(valid, np.maximum(u0, u1), np.inf).T
+    order = np.argsort(lo, axis=1, kind="stable")
+    lo, hi = np.take_along_axis(lo, order, 1), np.take_along_axis(hi, order, 1)
+    ok = np.isfinite(lo)
+    reach = np.maximum.accumulate(hi, axis=1)
+    prev = np.concatenate([np.full((len(lo), 1), -np.inf), reach[:, :-1]], 1)
+    start = ok & (lo > prev + tol)
+    nxt = np.concatenate([start[:, 1:] | ~ok[:, 1:], np.ones((len(lo), 1), bool)], 1)
+    band = np.nonzero(start)[0]
+    ilo, ihi = lo[start], reach[ok & nxt]
+    # a gap between two ranges of a band lies wholly inside the part or wholly outside it
+    g = np.flatnonzero(band[1:] == band[:-1])
+    mid = np.stack([(ihi[g] + ilo[g + 1]) / 2, t[band[g]]], -1) @ rot.T
+    cont = np.zeros(len(band), dtype=bool)
+    cont[g[shapely.contains_xy(geometry, mid[:, 0], mid[:, 1])] + 1] = True
+    first = np.flatnonzero(~cont)
+    last = np.append(first[1:] - 1, len(band) - 1)
+    return ilo[first], ihi[last], band[first]
+
+
+def _placements(lo, hi, band, jaw: ParallelJaw, tol):
+    """Pick the intervals each jaw touches: ``(i, j)`` (P,) per placement, and its opening.
+
+    External (jaw A touches interval ``i`` from below, jaw B interval ``j >= i`` from above):
+    the outermost pair of every band (the part's extent, kept whether it fits or not), and any
+    other pair whose opening fits and whose jaws, ``max_opening`` apart about the grasp's
+    centre with ``finger_thickness`` behind their faces, lie in the free gaps on either side
+    (the descent and the closing path clear). Internal (the jaws open in the gap between
+    intervals ``i`` and ``j = i + 1``): every gap bounded on both sides.
+    """
+    n = len(lo)
+    if jaw.internal:
+        i = np.flatnonzero(band[1:] == band[:-1]) if n else np.zeros(0, np.int64)
+        return i, i + 1, lo[i + 1] - hi[i]
+    first = np.flatnonzero(np.r_[True, band[1:] != band[:-1]]) if n else np.zeros(0, np.int64)
+    count = np.diff(np.append(first, n))
+    head = np.repeat(first, count)  # first interval of each interval's band
+    tail = np.repeat(first + count - 1, count)
+    span = int(count.max(initial=1))
+    i = np.repeat(np.arange(n), span)
+    j = i + np.tile(np.arange(span), n)
+    keep = j <= np.repeat(tail, span)
+    i, j = i[keep], j[keep]
+    opening = hi[j] - lo[i]
+    outer = (i == head[i]) & (j == tail[i])
+    fit = (opening >= jaw.min_opening - tol) & (opening <= jaw.max_opening + tol)
+    c = (lo[i] + hi[j]) / 2
+    reach = jaw.max_opening / 2 + jaw.finger_thickness
+    clear_a = (i == head[i]) | (hi[np.maximum(i - 1, 0)] <= c - reach + tol)
+    clear_b = (j == tail[i]) | (lo[np.minimum(j + 1, n - 1)] >= c + reach - tol)
+    keep = outer | (fit & clear_a & clear_b)
+    return i[keep], j[keep], opening[keep]
+
+
+def _touch(clip, sub, cols, target, side, tol):
+    """Where a pad over bands ``cols`` (C,) touches the edges ``sub`` at face position ``target``.
+
+    ``side = +1``: the pad comes from below (the edges' pieces least ``u`` there); ``-1`` from
+    above. Returns per placement the contact ends ``v_lo, v_hi`` (C,), the edge of each end,
+    whether the contact is a pad corner on an edge interior (a single point strictly inside
+    its edge: a clipped end), and whether any edge is touched there.
+    """
+    valid, s0, s1, u0, u1, v0, v1 = (x[sub][:, cols] for x in clip)
     big = np.inf
-    u0 = np.where(valid, u0, big)
-    u1 = np.where(valid, u1, big)
-    best = np.minimum(u0, u1).min(axis=0)  # (T,)
-    at0 = u0 <= best[None, :] + tol
-    at1 = u1 <= best[None, :] + tol
+    at0 = valid & (np.abs(side * (u0 - target[None, :])) <= tol)
+    at1 = valid & (np.abs(side * (u1 - target[None, :])) <= tol)
     vlo = np.minimum(np.where(at0, v0, big), np.where(at1, v1, big))
     vhi = np.maximum(np.where(at0, v0, -big), np.where(at1, v1, -big))
-    e_lo = vlo.argmin(axis=0)
-    e_hi = vhi.argmax(axis=0)
-    cols = np.arange(len(a))
-    lo, hi = vlo[e_lo, cols], vhi[e_hi, cols]
-    # a single point strictly inside its edge (a clipped end): a pad corner, or a knife edge
-    s_at = np.where(at0[e_lo, cols], s0[e_lo, cols], s1[e_lo, cols])
+    k = np.arange(len(cols))
+    if not len(sub):
+        z = np.zeros(len(cols), np.int64)
+        return np.full(len(cols), big), np.full(len(cols), -big), z, z, z.astype(bool), z > 0
+    e_lo, e_hi = vlo.argmin(axis=0), vhi.argmax(axis=0)
+    lo, hi = vlo[e_lo, k], vhi[e_hi, k]
+    s_at = np.where(at0[e_lo, k], s0[e_lo, k], s1[e_lo, k])
     corner = (hi - lo <= tol) & (s_at > 1e-12) & (s_at < 1 - 1e-12)
-    return side * best, lo, hi, e_lo, e_hi, corner
+    return lo, hi, sub[e_lo], sub[e_hi], corner, np.isfinite(lo)
+
+
+def _offsets(uP, uQ, vP, vQ, w, offsets, tol):
+    """Return the lateral offsets of the pads for one closing angle (see the module notes)."""
+    lo_v, hi_v = min(vP.min(), vQ.min()), max(vP.max(), vQ.max())
+    k = np.arange(1, offsets + 1) / (offsets + 1)
+    t = [(lo_v - w / 2) + k * (hi_v - lo_v + w)]
+    flat = np.abs(uQ - uP) <= tol
+    if flat.any():
+        vlo, vhi = np.minimum(vP[flat], vQ[flat]), np.maximum(vP[flat], vQ[flat])
+        t.append(0.5 * (vlo + vhi))
+        if w > 0:
+            t += [vlo + w / 2, vhi - w / 2]
+    return np.concatenate(t)
+
+
+def _angle_candidates(th, p, q, n, shape, jaw, offsets, tol):
+    """Every placement at closing angle ``th``: a dict of the :class:`JawCandidates` fields."""
+    c, s = math.cos(th), math.sin(th)
+    rot = np.array([[c, -s], [s, c]])
+    uP, vP = p[:, 0] * c + p[:, 1] * s, -p[:, 0] * s + p[:, 1] * c
+    uQ, vQ = q[:, 0] * c + q[:, 1] * s, -q[:, 0] * s + q[:, 1] * c
+    w = jaw.pad_width
+    t = _offsets(uP, uQ, vP, vQ, w, offsets, tol)
+    clip = _clip(uP, uQ, vP, vQ, t - w / 2, t + w / 2)
+    lo, hi, band = _occupied(clip, t, rot, shape.geometry, tol)
+    i, j, opening = _placements(lo, hi, band, jaw, tol)
+    cols = band[i]
+    # a jaw face moving towards +u meets edges facing -u (inward normal towards +u)
+    nu = n[:, 0] * c + n[:, 1] * s
+    up, down = np.flatnonzero(nu >= 0), np.flatnonzero(nu <= 0)
+    if jaw.internal:  # jaw A opens towards -u onto interval i's top, jaw B onto j's bottom
+        ua, ub = hi[i], lo[j]
+        ta = _touch(clip, down, cols, ua, -1.0, tol)
+        tb = _touch(clip, up, cols, ub, 1.0, tol)
+    else:
+        ua, ub = lo[i], hi[j]
+        ta = _touch(clip, up, cols, ua, 1.0, tol)
+        tb = _touch(clip, down, cols, ub, -1.0, tol)
+    sel = np.flatnonzero(ta[5] & tb[5])
+    alo, ahi, ea_lo, ea_hi, acorner = (x[sel] for x in ta[:5])
+    blo, bhi, eb_lo, eb_hi, bcorner = (x[sel] for x in tb[:5])
+    ua, ub, tt = ua[sel], ub[sel], t[cols[sel]]
+    uv = np.stack([np.stack([ua, alo], -1), np.stack([ua, ahi], -1),
+                   np.stack([ub, blo], -1), np.stack([ub, bhi], -1)], 1)  # fmt: skip
+    face = np.array([c, s]) * (-1.0 if jaw.internal else 1.0)
+    nrm = np.empty((len(sel), 4, 2))
+    nrm[:, :2], nrm[:, 2:] = face, -face
+    ends = np.stack([ea_lo, ea_hi, eb_lo, eb_hi], 1)
+    for col, corner in ((0, acorner), (1, acorner), (2, bcorner), (3, bcorner)):
+        nrm[corner, col] = n[ends[corner, col]]
+    return {
+        "points": uv @ rot.T,
+        "normals": nrm,
+        "edges": ends,
+        "theta": np.full(len(sel), th),
+        "offset": tt,
+        "center": np.stack([(ua + ub) / 2, tt], -1) @ rot.T,
+        "opening": ub - ua,
+    }
 
 
 def jaw_candidates(
@@ -156,6 +296,7 @@ def jaw_candidates(
     shape : Shape
         One connected part.
     jaw : ParallelJaw
+        Its ``internal`` field chooses internal grasps (the jaws open inside the part's gaps).
     theta_step : float, default 1
         Grid step of the closing angle in degrees (the flats' normals are always tried).
     offsets : int, default 64
@@ -173,86 +314,35 @@ def jaw_candidates(
     >>> bool(c.fits.any()), float(c.opening[c.fits].min())
     (True, 20.0)
     """
-    p, q, n, ring, _, _ = boundary_edges(shape)
-    size = shape.size
-    # only the exterior can be touched first (holes lie inside it, band by band)
-    outer = ring == 0
-    p_o, q_o, n_o, e_o = p[outer], q[outer], n[outer], np.flatnonzero(outer)
-    tol = GEOM_RTOL * size
-    w = jaw.pad_width
-    out = {k: [] for k in ("points", "normals", "edges", "theta", "offset", "center", "open")}
-    for th in _directions(p_o, q_o, size, theta_step):
-        c, s = math.cos(th), math.sin(th)
-        uP, vP = p_o[:, 0] * c + p_o[:, 1] * s, -p_o[:, 0] * s + p_o[:, 1] * c
-        uQ, vQ = q_o[:, 0] * c + q_o[:, 1] * s, -q_o[:, 0] * s + q_o[:, 1] * c
-        lo_v, hi_v = min(vP.min(), vQ.min()), max(vP.max(), vQ.max())
-        k = np.arange(1, offsets + 1) / (offsets + 1)
-        t = (lo_v - w / 2) + k * (hi_v - lo_v + w)
-        flat = np.abs(uQ - uP) <= tol
-        if flat.any():
-            vlo, vhi = np.minimum(vP[flat], vQ[flat]), np.maximum(vP[flat], vQ[flat])
-            extra = [0.5 * (vlo + vhi)]
-            if w > 0:
-                extra += [vlo + w / 2, vhi - w / 2]
-            t = np.concatenate([t, *extra])
-        a, b = t - w / 2, t + w / 2
-        # jaw A meets edges facing -u (inward normal towards +u), jaw B those facing +u
-        nu = n_o[:, 0] * c + n_o[:, 1] * s
-        fa, fb = np.flatnonzero(nu >= 0), np.flatnonzero(nu <= 0)
-        ua, alo, ahi, ea_lo, ea_hi, acorner = _pad_contacts(
-            uP[fa], uQ[fa], vP[fa], vQ[fa], a, b, tol, 1.0
-        )
-        ub, blo, bhi, eb_lo, eb_hi, bcorner = _pad_contacts(
-            uP[fb], uQ[fb], vP[fb], vQ[fb], a, b, tol, -1.0
-        )
-        ea_lo, ea_hi, eb_lo, eb_hi = e_o[fa[ea_lo]], e_o[fa[ea_hi]], e_o[fb[eb_lo]], e_o[fb[eb_hi]]
-        ok = np.isfinite(ua) & np.isfinite(ub)
-        if not ok.any():
-            continue
-        sel = np.flatnonzero(ok)
-        uv = np.stack(
-            [
-                np.stack([ua[sel], alo[sel]], -1),
-                np.stack([ua[sel], ahi[sel]], -1),
-                np.stack([ub[sel], blo[sel]], -1),
-                np.stack([ub[sel], bhi[sel]], -1),
-            ],
-            1,
-        )  # (K, 4, 2) in the jaw frame
-        rot = np.array([[c, -s], [s, c]])
-        pts = uv @ rot.T
-        face = np.array([c, s])
-        nrm = np.empty_like(pts)
-        nrm[:, :2] = face
-        nrm[:, 2:] = -face
-        ends = np.stack([ea_lo[sel], ea_hi[sel], eb_lo[sel], eb_hi[sel]], 1)
-        for j, corner in ((0, acorner), (1, acorner), (2, bcorner), (3, bcorner)):
-            cs = corner[sel]
-            nrm[cs, j] = n[ends[cs, j]]
-        mid = np.stack([(ua[sel] + ub[sel]) / 2, t[sel]], -1) @ rot.T
-        out["points"].append(pts)
-        out["normals"].append(nrm)
-        out["edges"].append(ends)
-        out["theta"].append(np.full(len(sel), th))
-        out["offset"].append(t[sel])
-        out["center"].append(mid)
-        out["open"].append(ub[sel] - ua[sel])
-    if not out["points"]:
-        z = np.zeros((0, 4, 2))
-        return JawCandidates(z, z, np.zeros((0, 4), int), *(np.zeros(0),) * 2,
-                             np.zeros((0, 2)), np.zeros(0), np.zeros(0, bool))  # fmt: skip
-    opening = np.concatenate(out["open"])
-    fits = (opening >= jaw.min_opening - tol) & (opening <= jaw.max_opening + tol)
-    return JawCandidates(
-        points=np.concatenate(out["points"]),
-        normals=np.concatenate(out["normals"]),
-        edges=np.concatenate(out["edges"]),
-        theta=np.concatenate(out["theta"]),
-        offset=np.concatenate(out["offset"]),
-        center=np.concatenate(out["center"]),
-        opening=opening,
-        fits=fits,
-    )
+    p, q, n, _, _, _ = boundary_edges(shape)
+    tol = GEOM_RTOL * shape.size
+    shapely.prepare(shape.geometry)
+    got = [_angle_candidates(th, p, q, n, shape, jaw, offsets, tol)
+           for th in _directions(p, q, shape.size, theta_step)]  # fmt: skip
+    keys = ("points", "normals", "edges", "theta", "offset", "center", "opening")
+    empty = {"points": np.zeros((0, 4, 2)), "normals": np.zeros((0, 4, 2)),
+             "edges": np.zeros((0, 4), np.int64), "theta": np.zeros(0), "offset": np.zeros(0),
+             "center": np.zeros((0, 2)), "opening": np.zeros(0)}  # fmt: skip
+    out = {k: np.concatenate([empty[k]] + [g[k] for g in got]) for k in keys}
+    opening = out["opening"]
+    least = jaw.descent_opening if jaw.internal else jaw.min_opening
+    fits = (opening >= least - tol) & (opening <= jaw.max_opening + tol)
+    return JawCandidates(**out, fits=fits, internal=np.full(len(opening), jaw.internal))
+
+
+def _pad_spans(jaw: ParallelJaw, opening, swept: bool, back: float):
+    """Return each jaw's extent ``(lo, hi)`` along ``u`` from the centre: jaw A's, then B's.
+
+    External: the face at ``opening / 2`` and the back ``back`` behind it, or with ``swept``
+    from the open position ``max_opening`` apart. Internal: the back towards the centre, or
+    with ``swept`` from the closed jaws' width (:attr:`ParallelJaw.descent_opening`).
+    """
+    h = opening / 2
+    if jaw.internal:
+        start = min(jaw.descent_opening, opening) / 2 if swept else h
+        return (-h, -start + back), (start - back, h)
+    far = max(jaw.max_opening, opening) / 2 if swept else h
+    return (-far - back, -h), (h, far + back)
 
 
 def jaw_polygons(
@@ -260,10 +350,11 @@ def jaw_polygons(
 ):
     """Return the two jaws' footprints (or their sweeps) as a ``(2,)`` array of polygons.
 
-    Jaw A (on the ``-u`` side), then jaw B. ``swept``: from the open position
-    (``max_opening`` apart) to the faces ``opening`` apart; else the jaws ``opening`` apart.
-    A knife edge (``pad_width = 0``) or a jaw without thickness is ``1e-3 * size`` wide or
-    thick (``draw``: at least 2 % and 4 % of the size, to be seen).
+    Jaw A (on the ``-u`` side), then jaw B. ``swept``: from the descent position (external
+    grasps: ``max_opening`` apart; internal ones: closed, see
+    :attr:`ParallelJaw.descent_opening`) to the faces ``opening`` apart; else the jaws
+    ``opening`` apart. A knife edge (``pad_width = 0``) or a jaw without thickness is
+    ``1e-3 * size`` wide or thick (``draw``: at least 2 % and 4 % of the size, to be seen).
     """
     c, s = math.cos(theta), math.sin(theta)
     u = np.array([c, s])
@@ -271,37 +362,34 @@ def jaw_polygons(
     half_w = max(jaw.pad_width, (0.02 if draw else 1e-3) * size) / 2
     back = max(jaw.finger_thickness, (0.04 if draw else 1e-3) * size)
     polys = []
-    for side in (-1.0, 1.0):
-        face = np.asarray(center) + side * (opening / 2) * u
-        far = np.asarray(center) + side * (max(jaw.max_opening, opening) / 2) * u if swept else face
-        rear = far + side * back * u
-        ring = [face + half_w * v, rear + half_w * v, rear - half_w * v, face - half_w * v]
-        polys.append(shapely.Polygon(ring))
+    for lo, hi in _pad_spans(jaw, opening, swept, back):
+        a, b = np.asarray(center) + lo * u, np.asarray(center) + hi * u
+        polys.append(shapely.Polygon([a + half_w * v, b + half_w * v, b - half_w * v,
+                                      a - half_w * v]))  # fmt: skip
     return np.array(polys, dtype=object)
 
 
 def jaw_sweep_clear(shape: Shape, jaw: ParallelJaw, center, theta, opening) -> bool:
-    """Check with shapely that both jaws, swept from the open width to contact, spare the part.
+    """Check with shapely that both jaws, from their descent position to contact, spare the part.
 
-    The swept region of a jaw is its face (``pad_width`` wide; a knife edge is a line) from
-    the open position back by ``finger_thickness``, moved to the contact. It may only touch
-    the part: an intersection of area below ``1e-9 size^2`` (of length below ``1e-9 size``
-    for a knife edge).
+    The region of a jaw is its face (``pad_width`` wide; a knife edge is a line) and
+    ``finger_thickness`` behind it, swept from where the jaw comes down (external grasps:
+    ``max_opening`` apart, about the grasp's centre; internal ones: the closed jaws, see
+    :attr:`ParallelJaw.descent_opening`) to the contact, so the descent footprint is checked
+    too. It may only touch the part: an intersection of area below ``1e-9 size^2`` (of length
+    below ``1e-9 size`` for a knife edge).
     """
     size = shape.size
     c, s = math.cos(theta), math.sin(theta)
     u, v = np.array([c, s]), np.array([-s, c])
     half = jaw.pad_width / 2
     ok = True
-    for side in (-1.0, 1.0):
-        face = np.asarray(center) + side * (opening / 2) * u
-        rear = np.asarray(center) + side * (max(jaw.max_opening, opening) / 2
-                                            + jaw.finger_thickness) * u  # fmt: skip
+    for lo, hi in _pad_spans(jaw, opening, True, jaw.finger_thickness):
+        a, b = np.asarray(center) + lo * u, np.asarray(center) + hi * u
         if half > 0:
-            geom = shapely.Polygon([face + half * v, rear + half * v, rear - half * v,
-                                    face - half * v])  # fmt: skip
+            geom = shapely.Polygon([a + half * v, b + half * v, b - half * v, a - half * v])
             ok &= shapely.area(shapely.intersection(geom, shape.geometry)) <= 1e-9 * size**2
         else:
-            geom = shapely.LineString([face, rear])
+            geom = shapely.LineString([a, b])
             ok &= shapely.length(shapely.intersection(geom, shape.geometry)) <= 1e-9 * size
     return bool(ok)

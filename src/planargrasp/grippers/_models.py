@@ -86,6 +86,12 @@ class ParallelJaw:
     finger_thickness : float, default 0
         Extent of each jaw behind its face, along the closing axis (drawn, and swept when the
         jaws close; see :mod:`planargrasp.jaw`).
+    internal : bool, default False
+        Internal grasps: the jaws come down into a hole, slot or notch at
+        :attr:`descent_opening` and open outwards until their faces touch its walls (the faces
+        then face away from each other). Otherwise (external grasps) the jaws come down
+        ``max_opening`` apart wherever both open jaws are clear of the part (outside it, or in
+        a notch, slot or hole) and close until they touch.
 
     Examples
     --------
@@ -101,6 +107,7 @@ class ParallelJaw:
     min_opening: float = 0.0
     pad_width: float = 0.0
     finger_thickness: float = 0.0
+    internal: bool = False
 
     kind: ClassVar[str] = "parallel_jaw"
 
@@ -113,6 +120,22 @@ class ParallelJaw:
             raise InputError(
                 f"gripper.min_opening: {self.min_opening:g} is more than max_opening {top:g}"
             )
+        if not isinstance(self.internal, bool):
+            raise InputError(f"gripper.internal: expected true or false, got {self.internal!r}")
+        if self.internal and self.descent_opening > top:
+            raise InputError(
+                f"gripper.internal: the closed jaws are {self.descent_opening:g} wide "
+                f"(max(min_opening, 2 finger_thickness)), more than max_opening {top:g}"
+            )
+
+    @property
+    def descent_opening(self) -> float:
+        """float : The opening the jaws come down at: ``max_opening`` (external grasps), or
+        for internal ones the closed jaws' width ``max(min_opening, 2 finger_thickness)``
+        (the two fingers back to back)."""
+        if self.internal:
+            return max(self.min_opening, 2.0 * self.finger_thickness)
+        return self.max_opening
 
     def to_json(self) -> dict[str, Any]:
         """Return the JSON form."""
@@ -122,6 +145,7 @@ class ParallelJaw:
             "min_opening": self.min_opening,
             "pad_width": self.pad_width,
             "finger_thickness": self.finger_thickness,
+            "internal": self.internal,
         }
 
 
@@ -129,7 +153,7 @@ Gripper = Fingertips | ParallelJaw
 
 _FIELDS = {
     "fingertips": ("radius", "min_spacing", "max_span"),
-    "parallel_jaw": ("max_opening", "min_opening", "pad_width", "finger_thickness"),
+    "parallel_jaw": ("max_opening", "min_opening", "pad_width", "finger_thickness", "internal"),
 }
 _CLASSES = {"fingertips": Fingertips, "parallel_jaw": ParallelJaw}
 
@@ -142,7 +166,7 @@ def gripper_from_json(data, *, where: str = "gripper") -> Gripper:
     data : dict or str
         ``{"type": "fingertips", "radius": ..., "min_spacing": ..., "max_span": ...}`` or
         ``{"type": "parallel_jaw", "max_opening": ..., "min_opening": ..., "pad_width": ...,
-        "finger_thickness": ...}``; ``type`` may be left out.
+        "finger_thickness": ..., "internal": false}``; ``type`` may be left out.
     where : str
         What to name in error messages (a file name, say).
 
