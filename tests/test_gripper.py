@@ -499,3 +499,140 @@ def test_the_top_jaw_grasps_are_different_ways_to_hold_the_part():
     assert (np.diff(top.grasps.epsilon) <= 0).all()  # still ranked by the margin
     with pytest.raises(InputError, match="all_placements: applies only to a parallel jaw"):
         pg.plan(plate, fingers=2, count=12, all_placements=True)
+
+
+# ------------------------------------------- jaws coming down into notches, slots and holes
+
+#: A U: a 60 x 30 base and two 12 wide legs 40 long, 36 apart (wider than the jaw opens).
+U_SHAPE = [(0, 0), (60, 0), (60, 70), (48, 70), (48, 30), (12, 30), (12, 70), (0, 70)]
+#: The same with the legs 6 apart: a jaw 25 open with 4 thick fingers cannot come down there.
+U_NARROW = [(0, 0), (30, 0), (30, 70), (18, 70), (18, 30), (12, 30), (12, 70), (0, 70)]
+SLOT_PLATE = "POLYGON ((0 0, 80 0, 80 50, 0 50, 0 0), (20 21, 60 21, 60 29, 20 29, 20 21))"
+
+
+def descent_footprints(jaw, center, theta, opening):
+    """The region each jaw covers from where it comes down to the contact, built here
+    independently: external jaws come down ``max_opening`` apart about the centre (fingers
+    ``finger_thickness`` behind the faces), internal ones closed, backs together."""
+    u = np.stack([np.cos(theta), np.sin(theta)], -1)
+    v = np.stack([-u[:, 1], u[:, 0]], -1)
+    half = np.maximum(jaw.pad_width, 1e-6) / 2
+    h, f = opening / 2, jaw.finger_thickness
+    if jaw.internal:
+        d = max(jaw.min_opening, 2 * f) / 2
+        spans = [(-h, -d + f), (d - f, h)]
+    else:
+        spans = [(-jaw.max_opening / 2 - f, -h), (h, jaw.max_opening / 2 + f)]
+    out = []
+    for lo, hi in spans:
+        a = center + lo[..., None] * u if np.ndim(lo) else center + lo * u
+        b = center + hi[..., None] * u if np.ndim(hi) else center + hi * u
+        ring = np.stack([a + half * v, b + half * v, b - half * v, a - half * v, a + half * v], 1)
+        out.append(shapely.polygons(ring))
+    return out
+
+
+def assert_descents_clear(shape, jaw, center, theta, opening):
+    for polys in descent_footprints(jaw, np.asarray(center), np.asarray(theta),
+                                    np.asarray(opening)):  # fmt: skip
+        cut = shapely.area(shapely.intersection(polys, shape.geometry))
+        assert (cut <= 1e-7 * shape.size**2).all(), cut.max()
+
+
+def test_a_u_shape_is_held_by_straddling_a_leg():
+    """The legs are 36 apart, the jaw opens 25: closing on the outer extent, only corner
+    pinches fit (the jaws' centre outside the part); coming down into the gap, a jaw holds a
+    leg across its two long sides."""
+    shape = pg.load(U_SHAPE)
+    jaw = ParallelJaw(25, pad_width=8, finger_thickness=4)
+    res = pg.plan(shape, fingers=2, top=5, gripper=jaw)
+    g = res.grasps
+    assert len(g) and any(n.startswith("external grasps") for n in res.stats.notes)
+    legs = [shapely.box(0, 30, 12, 70), shapely.box(48, 30, 60, 70)]
+    c = shapely.Point(g.jaw_center[0])
+    leg = next((b for b in legs if b.contains(c)), None)
+    assert leg is not None, g.jaw_center[0]  # the best grasp's centre inside a leg
+    x0, _, x1, _ = leg.bounds
+    assert np.isclose(np.degrees(g.jaw_theta[0]) % 180, 0) and np.isclose(g.jaw_opening[0], 12)
+    np.testing.assert_allclose(np.sort(g.points[0, [0, 2], 0]), [x0, x1])  # on both sides
+    assert g.epsilon[0] > 0 and force_closure(g.points, g.normals, res.params.mu).all()
+    # the outer extent alone: the same placements as the part's convex hull gives them
+    hull = pg.load(list(shape.geometry.convex_hull.exterior.coords)[:-1])
+    outer = pg.plan(hull, fingers=2, top=1, gripper=jaw).grasps
+    assert not len(outer) or outer.epsilon[0] < g.epsilon[0]
+
+
+def test_internal_jaws_grip_a_slot_from_inside():
+    plate = pg.load(shapely.from_wkt(SLOT_PLATE))
+    jaw = ParallelJaw(20, pad_width=10, finger_thickness=2, internal=True)
+    res = pg.plan(plate, fingers=2, top=5, gripper=jaw)
+    g = res.grasps
+    assert len(g) and any(n.startswith("internal grasps") for n in res.stats.notes)
+    slot = shapely.box(20, 21, 60, 29)
+    assert slot.contains(shapely.Point(g.jaw_center[0]))
+    assert (res.contacts.ring[g.indices[0]] == 1).all()  # all four on the slot's walls
+    assert np.isclose(g.jaw_opening[0], 8) and np.isclose(np.degrees(g.jaw_theta[0]) % 180, 90)
+    # the normals still point into the material: away from the slot's centre line
+    away = np.einsum("ki,ki->k", g.normals[0], g.points[0] - np.array([40.0, 25.0]))
+    assert (away > 0).all()
+    assert force_closure(g.points, g.normals, res.params.mu).all()
+    assert_descents_clear(plate, jaw, g.jaw_center, g.jaw_theta, g.jaw_opening)
+    c = jaw_candidates(plate, jaw)
+    assert c.internal.all() and c.fits.any()
+    # the same jaw outside: the rim (21) is wider than it opens, nothing fits
+    assert not len(pg.plan(plate, fingers=2, gripper=ParallelJaw(20, pad_width=10)).grasps)
+    # opening wider, one jaw comes down in the slot and the two hold the rim
+    ext = pg.plan(plate, fingers=2, top=1, gripper=ParallelJaw(30, pad_width=10,
+                                                               finger_thickness=2))  # fmt: skip
+    assert set(ext.contacts.ring[ext.grasps.indices[0]].tolist()) == {0, 1}
+    assert np.isclose(ext.grasps.jaw_opening[0], 21)
+
+
+@pytest.mark.parametrize(
+    "name, jaw",
+    [
+        ("u", ParallelJaw(25, pad_width=8, finger_thickness=4)),
+        ("u-narrow", ParallelJaw(25, pad_width=8, finger_thickness=4)),
+        ("slot", ParallelJaw(30, pad_width=10, finger_thickness=3)),
+        ("slot", ParallelJaw(20, min_opening=3, pad_width=4, finger_thickness=1, internal=True)),
+        ("gear", ParallelJaw(80, pad_width=6, finger_thickness=3)),
+        ("gear", ParallelJaw(20, pad_width=3, finger_thickness=1, internal=True)),
+    ],
+)
+def test_no_jaw_comes_down_where_it_is_not_clear(name, jaw):
+    """Every placement that fits (not only the returned grasps) comes down and moves to its
+    contact clear of the part, checked here with shapely; the returned grasps are
+    force-closure by the exact kernel."""
+    shape = {"u": lambda: pg.load(U_SHAPE), "u-narrow": lambda: pg.load(U_NARROW),
+             "slot": lambda: pg.load(shapely.from_wkt(SLOT_PLATE)),
+             "gear": lambda: pg.load(bundled("gear.svg"))}[name]()  # fmt: skip
+    c = jaw_candidates(shape, jaw, theta_step=3.0, offsets=24)
+    f = np.flatnonzero(c.fits)
+    assert f.size
+    assert_descents_clear(shape, jaw, c.center[f], c.theta[f], c.opening[f])
+    res = pg.plan(shape, fingers=2, top=10, gripper=jaw, all_placements=True)
+    g = res.grasps
+    assert len(g) and force_closure(g.points, g.normals, res.params.mu).all()
+    assert_descents_clear(shape, jaw, g.jaw_center, g.jaw_theta, g.jaw_opening)
+    if name == "u-narrow":  # the gap (6) is too narrow for a finger 25 / 2 + 4 from the centre
+        across = np.isclose(np.degrees(c.theta[f]) % 180, 0) & (c.center[f, 1] > 30 + 4)
+        assert not across.any()
+
+
+def test_internal_jaw_json_cli_and_bad_input(tmp_path, capsys):
+    j = ParallelJaw(20, pad_width=4, finger_thickness=2, internal=True)
+    assert gripper_from_json(j.to_json()) == j and j.descent_opening == 4
+    assert ParallelJaw(20).to_json()["internal"] is False and ParallelJaw(20).descent_opening == 20
+    with pytest.raises(InputError, match="gripper.internal: expected true or false"):
+        gripper_from_json({"max_opening": 20, "internal": "yes"})
+    with pytest.raises(InputError, match="gripper.internal: the closed jaws are 30 wide"):
+        ParallelJaw(20, finger_thickness=15, internal=True)
+    plate = tmp_path / "slot.wkt"
+    plate.write_text(SLOT_PLATE)
+    assert run_cli(["plan", plate, "--gripper", "jaw", "--max-opening", "20", "--pad-width", "4",
+                    "--internal", "--json", "-"]) == 0  # fmt: skip
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["params"]["gripper"]["internal"] is True
+    assert pg.Plan.from_json(rec).params.gripper.internal is True
+    assert run_cli(["plan", plate, "--internal"]) == 1
+    assert "--internal: parallel-jaw options need --gripper jaw" in capsys.readouterr().err

@@ -239,7 +239,8 @@ def add_search_options(
 GRIPPER_FLAGS = {"radius": "--finger-radius", "min_spacing": "--min-spacing",
                  "max_span": "--max-span"}  # fmt: skip
 JAW_FLAGS = {"max_opening": "--max-opening", "min_opening": "--min-opening",
-             "pad_width": "--pad-width", "finger_thickness": "--finger-thickness"}  # fmt: skip
+             "pad_width": "--pad-width", "finger_thickness": "--finger-thickness",
+             "internal": "--internal"}  # fmt: skip
 
 
 def _add_gripper_options(p: argparse.ArgumentParser) -> None:
@@ -267,6 +268,13 @@ def _add_gripper_options(p: argparse.ArgumentParser) -> None:
         type=float,
         metavar="D",
         help="parallel jaw: extent of each jaw behind its face (swept as the jaws close)",
+    )
+    g.add_argument(
+        "--internal",
+        action="store_true",
+        default=None,
+        help="parallel jaw: internal grasps, the jaws come down closed into a hole, slot or "
+        "notch and open onto its walls (default: external, closing on the part)",
     )
     g.add_argument(
         "--finger-radius",

@@ -170,7 +170,10 @@ def _notes(p, cand, fit, ok, pts, nrm, blocked):
     notes = [
         f"parallel jaw (max opening {jaw.max_opening:g}, pad width {jaw.pad_width:g}): "
         f"{len(cand.theta):,} placements over {len(np.unique(cand.theta))} closing angles; "
-        "the contacts are where the jaws touch (the contact sampling options do not apply)"
+        "the contacts are where the jaws touch (the contact sampling options do not apply)",
+        "internal grasps: the jaws come down closed into a hole, slot or notch and open onto "
+        "its walls" if jaw.internal else "external grasps: the jaws come down open wherever "
+        "both are clear of the part (outside it, or in a notch, slot or hole) and close",
     ]
     if not len(fit) and len(cand.opening):
         i = int(np.argmin(cand.opening))

@@ -473,7 +473,8 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
         options.setdefault(
             "jaws",
             (jaw_polygons(grip, c, th, w, swept=False, size=size, draw=True),
-             jaw_polygons(grip, c, th, grip.max_opening, swept=False, size=size, draw=True)),
+             jaw_polygons(grip, c, th, grip.descent_opening, swept=False, size=size,
+                          draw=True)),
         )  # fmt: skip
     if g.tip_centers is not None and grip is not None:
         options.setdefault("tips", g.tip_centers[k])
