@@ -113,24 +113,37 @@ def _directions(p, q, size, step_deg):
 
 
 def _clip(uP, uQ, vP, vQ, a, b):
-    """Clip every edge ``(E,)`` to every closed band ``a <= v <= b`` ``(T,)``.
+    """Clip the edges ``(E,)`` to the closed bands ``a <= v <= b`` ``(T,)`` that they meet.
 
-    Returns ``(E, T)`` arrays: whether the edge meets the band, the edge parameters ``s0 <= s1``
-    of the piece inside it, and the piece's ends ``(u0, v0)``, ``(u1, v1)`` in the jaw frame.
+    Returns a dict of ``(P,)`` arrays, one entry per piece (an edge inside a band), ordered by
+    band: ``band``, ``edge``, the edge parameters ``s0 <= s1`` of the piece, and its ends
+    ``(u0, v0)``, ``(u1, v1)`` in the jaw frame; ``first`` ``(T + 1,)``: where each band's
+    pieces start. Only the bands that overlap an edge's ``v`` range are looked at.
     """
-    dv = (vQ - vP)[:, None]
+    order = np.argsort(a, kind="stable")  # b = a + w: the same order
+    vmin, vmax = np.minimum(vP, vQ), np.maximum(vP, vQ)
+    k0 = np.searchsorted(b[order], vmin, "left")
+    count = np.maximum(np.searchsorted(a[order], vmax, "right") - k0, 0)
+    edge = np.repeat(np.arange(len(vP)), count)
+    at = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+    band = order[np.repeat(k0, count) + at]
+    a, b = a[band], b[band]
+    vp, dv = vP[edge], vQ[edge] - vP[edge]
     flat = np.abs(dv) <= 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        sa = (a[None, :] - vP[:, None]) / dv
-        sb = (b[None, :] - vP[:, None]) / dv
+        sa, sb = (a - vp) / dv, (b - vp) / dv
     s0 = np.where(flat, 0.0, np.maximum(0.0, np.minimum(sa, sb)))
     s1 = np.where(flat, 1.0, np.minimum(1.0, np.maximum(sa, sb)))
-    inside = (vP[:, None] >= a[None, :]) & (vP[:, None] <= b[None, :])
-    valid = np.where(flat, inside, s0 <= s1)
-    du = (uQ - uP)[:, None]
-    u0, u1 = uP[:, None] + s0 * du, uP[:, None] + s1 * du
-    v0, v1 = vP[:, None] + s0 * dv, vP[:, None] + s1 * dv
-    return valid, s0, s1, u0, u1, v0, v1
+    valid = np.where(flat, (vp >= a) & (vp <= b), s0 <= s1)
+    keep = np.flatnonzero(valid)
+    keep = keep[np.argsort(band[keep], kind="stable")]
+    edge, band, s0, s1, vp, dv = (x[keep] for x in (edge, band, s0, s1, vp, dv))
+    up, du = uP[edge], uQ[edge] - uP[edge]
+    return {
+        "band": band, "edge": edge, "s0": s0, "s1": s1,
+        "u0": up + s0 * du, "u1": up + s1 * du, "v0": vp + s0 * dv, "v1": vp + s1 * dv,
+        "first": np.searchsorted(band, np.arange(len(order) + 1), "left"),
+    }  # fmt: skip
 
 
 def _occupied(clip, t, rot, geometry, tol):
@@ -145,18 +158,21 @@ def _occupied(clip, t, rot, geometry, tol):
     Returns the intervals ``lo, hi`` (I,) and their band (I,), band by band in increasing
     ``u``.
     """
-    valid, _, _, u0, u1, _, _ = clip
-    lo = np.where(valid, np.minimum(u0, u1), np.inf).T  # (T, E)
-    hi = np.where(valid, np.maximum(u0, u1), np.inf).T
-    order = np.argsort(lo, axis=1, kind="stable")
-    lo, hi = np.take_along_axis(lo, order, 1), np.take_along_axis(hi, order, 1)
-    ok = np.isfinite(lo)
-    reach = np.maximum.accumulate(hi, axis=1)
-    prev = np.concatenate([np.full((len(lo), 1), -np.inf), reach[:, :-1]], 1)
-    start = ok & (lo > prev + tol)
-    nxt = np.concatenate([start[:, 1:] | ~ok[:, 1:], np.ones((len(lo), 1), bool)], 1)
-    band = np.nonzero(start)[0]
-    ilo, ihi = lo[start], reach[ok & nxt]
+    band = clip["band"]
+    lo = np.minimum(clip["u0"], clip["u1"])
+    hi = np.maximum(clip["u0"], clip["u1"])
+    order = np.lexsort((lo, band))
+    band, lo, hi = band[order], lo[order], hi[order]
+    # the running greatest hi within each band: bands shifted apart (only compared with tol)
+    m = float(lo.min()) if len(lo) else 0.0
+    span = float(hi.max()) - m + 1.0 if len(lo) else 1.0
+    reach = np.maximum.accumulate(hi - m + band * span) - band * span + m
+    new = np.ones(len(lo), dtype=bool)
+    new[1:] = (band[1:] != band[:-1]) | (lo[1:] > reach[:-1] + tol)
+    starts = np.flatnonzero(new)
+    ilo = lo[starts]
+    ihi = np.maximum.reduceat(hi, starts) if len(starts) else hi[:0]
+    band = band[starts]
     # a gap between two ranges of a band lies wholly inside the part or wholly outside it
     g = np.flatnonzero(band[1:] == band[:-1])
     mid = np.stack([(ihi[g] + ilo[g + 1]) / 2, t[band[g]]], -1) @ rot.T
@@ -201,29 +217,44 @@ def _placements(lo, hi, band, jaw: ParallelJaw, tol):
     return i[keep], j[keep], opening[keep]
 
 
-def _touch(clip, sub, cols, target, side, tol):
-    """Where a pad over bands ``cols`` (C,) touches the edges ``sub`` at face position ``target``.
+def _touch(clip, facing, cols, target, side, tol):
+    """Where a pad over bands ``cols`` (C,) touches the ``facing`` (E,) edges at ``target`` (C,).
 
-    ``side = +1``: the pad comes from below (the edges' pieces least ``u`` there); ``-1`` from
-    above. Returns per placement the contact ends ``v_lo, v_hi`` (C,), the edge of each end,
-    whether the contact is a pad corner on an edge interior (a single point strictly inside
-    its edge: a clipped end), and whether any edge is touched there.
+    ``side = +1``: the pad comes from below (the pieces' least ``u`` there); ``-1`` from
+    above. Returns per placement the contact ends ``v_lo, v_hi`` (C,), the edge of each end
+    (the lowest-numbered edge on a tie), whether the contact is a pad corner on an edge
+    interior (a single point strictly inside its edge: a clipped end), and whether any edge
+    is touched there.
     """
-    valid, s0, s1, u0, u1, v0, v1 = (x[sub][:, cols] for x in clip)
+    first = clip["first"]
+    count = first[cols + 1] - first[cols]
+    cand = np.repeat(np.arange(len(cols)), count)
+    row = np.repeat(first[cols], count) + np.arange(len(cand)) - np.repeat(
+        np.cumsum(count) - count, count)  # fmt: skip
+    edge = clip["edge"][row]
+    near = facing[edge]
+    at0 = near & (np.abs(side * (clip["u0"][row] - target[cand])) <= tol)
+    at1 = near & (np.abs(side * (clip["u1"][row] - target[cand])) <= tol)
+    hit = np.flatnonzero(at0 | at1)
+    cand, row, edge, at0, at1 = cand[hit], row[hit], edge[hit], at0[hit], at1[hit]
+    v0, v1 = clip["v0"][row], clip["v1"][row]
     big = np.inf
-    at0 = valid & (np.abs(side * (u0 - target[None, :])) <= tol)
-    at1 = valid & (np.abs(side * (u1 - target[None, :])) <= tol)
     vlo = np.minimum(np.where(at0, v0, big), np.where(at1, v1, big))
     vhi = np.maximum(np.where(at0, v0, -big), np.where(at1, v1, -big))
-    k = np.arange(len(cols))
-    if not len(sub):
-        z = np.zeros(len(cols), np.int64)
-        return np.full(len(cols), big), np.full(len(cols), -big), z, z, z.astype(bool), z > 0
-    e_lo, e_hi = vlo.argmin(axis=0), vhi.argmax(axis=0)
-    lo, hi = vlo[e_lo, k], vhi[e_hi, k]
-    s_at = np.where(at0[e_lo, k], s0[e_lo, k], s1[e_lo, k])
+    k = len(cols)
+    lo, hi = np.full(k, big), np.full(k, -big)
+    e_lo, e_hi = np.zeros(k, np.int64), np.zeros(k, np.int64)
+    s_at = np.zeros(k)
+    for key, out_v, out_e, vals in ((vlo, lo, e_lo, vlo), (-vhi, hi, e_hi, vhi)):
+        o = np.lexsort((edge, key, cand))  # per placement: least key, then lowest edge
+        head = o[np.r_[True, cand[o][1:] != cand[o][:-1]]] if len(o) else o
+        out_v[cand[head]] = vals[head]
+        out_e[cand[head]] = edge[head]
+        if out_v is lo:
+            s_at[cand[head]] = np.where(at0[head], clip["s0"][row[head]],
+                                        clip["s1"][row[head]])  # fmt: skip
     corner = (hi - lo <= tol) & (s_at > 1e-12) & (s_at < 1 - 1e-12)
-    return lo, hi, sub[e_lo], sub[e_hi], corner, np.isfinite(lo)
+    return lo, hi, e_lo, e_hi, corner, np.isfinite(lo)
 
 
 def _offsets(uP, uQ, vP, vQ, w, offsets, tol):
@@ -254,7 +285,7 @@ def _angle_candidates(th, p, q, n, shape, jaw, offsets, tol):
     cols = band[i]
     # a jaw face moving towards +u meets edges facing -u (inward normal towards +u)
     nu = n[:, 0] * c + n[:, 1] * s
-    up, down = np.flatnonzero(nu >= 0), np.flatnonzero(nu <= 0)
+    up, down = nu >= 0, nu <= 0
     if jaw.internal:  # jaw A opens towards -u onto interval i's top, jaw B onto j's bottom
         ua, ub = hi[i], lo[j]
         ta = _touch(clip, down, cols, ua, -1.0, tol)
