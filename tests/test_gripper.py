@@ -636,3 +636,18 @@ def test_internal_jaw_json_cli_and_bad_input(tmp_path, capsys):
     assert pg.Plan.from_json(rec).params.gripper.internal is True
     assert run_cli(["plan", plate, "--internal"]) == 1
     assert "--internal: parallel-jaw options need --gripper jaw" in capsys.readouterr().err
+
+
+def test_an_internal_grasp_is_sent_closed_before_it_opens_onto_the_walls():
+    """The MoveIt pre-grasp posture of an internal grasp is the closed jaws (4 mm here), not
+    max_opening: opened that wide, the jaws would come down on the part."""
+    plate = pg.load(shapely.from_wkt(SLOT_PLATE), source_units="mm")
+    for internal, before in ((True, 0.004), (False, 0.030)):
+        jaw = ParallelJaw(30 if not internal else 20, pad_width=4, finger_thickness=2,
+                          internal=internal)  # fmt: skip
+        poses = pg.plan(plate, fingers=2, top=1, gripper=jaw).poses((0, 0, 0), grasp_height=0.0)
+        assert poses.to_json()["conventions"]["descent_opening"] == pytest.approx(before)
+        g = poses.to_moveit(joint_names=["finger"])["grasps"][0]
+        assert g["pre_grasp_posture"]["points"][0]["positions"] == pytest.approx([before / 2])
+        assert g["grasp_posture"]["points"][0]["positions"] == pytest.approx(
+            [poses.opening[0] / 2])  # fmt: skip

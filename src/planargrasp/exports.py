@@ -108,7 +108,8 @@ def moveit_grasps(
         The hand's joints (the postures' ``joint_names``).
     open_positions, closed_positions : (G, J) float or (J,) float, optional
         Joint positions of the pre-grasp and grasp postures (default: for one prismatic
-        joint, half the opening of a jaw open and at the grasp).
+        joint, half the opening of a jaw before the grasp, ``max_opening`` or for internal
+        grasps the closed jaws, and at the grasp).
     quality : (G,) float, optional
         ``grasp_quality`` (default 0.0).
     extras : list of dict, optional
@@ -119,8 +120,10 @@ def moveit_grasps(
     joints = [str(j) for j in joint_names]
     g = len(poses)
     if poses.opening is not None and len(joints) <= 1:
-        # one prismatic finger joint: half the opening, open (the jaw's max) and at the grasp
-        wide = float(poses.conventions.get("max_opening", 0.0) or 0.0)
+        # one prismatic finger joint: half the opening, before the grasp (the jaw's max; for
+        # internal grasps, the closed jaws) and at the grasp
+        conv = poses.conventions
+        wide = float(conv.get("descent_opening", conv.get("max_opening", 0.0)) or 0.0)
         open_default = np.full((g, len(joints)), wide / 2)
         closed_default = (poses.opening / 2)[:, None][:, : len(joints)]
     else:

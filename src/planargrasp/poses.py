@@ -291,6 +291,7 @@ def grasp_poses(
             "metres_per_unit": k,
             "drawing_units": plan.shape.units,
             "max_opening": _max_opening(plan, k),
+            "descent_opening": _max_opening(plan, k, "descent_opening"),
         },
     )
 
@@ -316,10 +317,12 @@ def _metres_per_unit(plan, scale) -> float:
     return shape.mm_per_unit / 1000.0
 
 
-def _max_opening(plan, k):
-    """Return a parallel jaw's largest opening in metres (None for other hands)."""
-    jaw = plan.params.gripper
-    return None if getattr(jaw, "max_opening", None) is None else float(jaw.max_opening) * k
+def _max_opening(plan, k, name="max_opening"):
+    """Return a parallel jaw's largest opening (or another of its widths) in metres (None for
+    other hands). ``descent_opening``: its opening before the grasp (``max_opening``, or the
+    closed jaws for internal grasps)."""
+    width = getattr(plan.params.gripper, name, None)
+    return None if width is None else float(width) * k
 
 
 def _wrap(a):

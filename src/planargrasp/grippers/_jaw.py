@@ -1,28 +1,41 @@
 """Parallel-jaw planning: close two flat jaws along an axis; the contacts are what they touch.
 
 Seen from above, a :class:`~planargrasp.grippers.ParallelJaw` is two pads of width ``w`` facing
-each other across the part, closing along the axis ``u = (cos theta, sin theta)``, both at the
-lateral offset ``t`` along ``v = (-sin theta, cos theta)``. Each pad sweeps the band
-``t - w/2 <= v <= t + w/2``; jaw A, coming from ``-u``, first touches the part where ``u`` is
-least over the band, jaw B where it is greatest, and the opening is the difference. A pad
-that meets a vertex, or lies on a straight edge perpendicular to ``u`` (a line contact), pushes
-along its own normal; a line contact's wrench cone is exactly that of two point contacts at the
-ends of the contact segment, whatever the pressure distribution, so the exact kernel decides
-closure and margins with no discretisation. A pad's corner (or a knife edge, ``w = 0``) that
-meets a sloped edge pushes along that edge's normal. Every grasp is therefore four point
-contacts: the two ends of each jaw's contact (the same point twice for a point contact).
+each other, closing along the axis ``u = (cos theta, sin theta)``, both at the lateral offset
+``t`` along ``v = (-sin theta, cos theta)``. Each pad covers the band
+``t - w/2 <= v <= t + w/2``. Along the band the part occupies a few intervals of ``u``
+(computed exactly: the clipped edges' ranges, and the gaps between them that lie inside the
+part), separated by free gaps (a notch, the space between two legs, a slot, a hole).
 
-Everything the pad sweeps on its way in lies behind the first touch, so the band is free of the
-part between the open jaws and the contacts by construction; each returned grasp is checked
-again with shapely (the swept rectangles, with ``finger_thickness``, meet the part only on
-their faces).
+External grasps (the default): the jaws come down ``max_opening`` apart, centred on the grasp,
+wherever both jaws (face and ``finger_thickness`` behind it) lie in free gaps, and close until
+they touch: jaw A, coming from ``-u``, touches the lowest end of an interval, jaw B the highest
+end of the same or a later one, and the opening is the difference. The outermost pair of
+every band (the part's outer extent) is always a placement; a pair inside it is one when its
+opening fits and the descent is clear, so a jaw can straddle a leg of a U or hold the rim
+between an outer edge and a hole. Internal grasps (``ParallelJaw.internal``): the jaws come
+down closed (:attr:`~planargrasp.grippers.ParallelJaw.descent_opening`) into a gap bounded on
+both sides and open until they touch its walls; the contacts' normals are still the part's
+inward normals there (pointing away from the gap, into the material). Either way the closing
+or opening path lies in the free gap, so the band is clear between the descent position and
+the contacts by construction; each returned grasp is checked again with shapely
+(:func:`jaw_sweep_clear`: the swept rectangles meet the part only on their faces).
+
+A pad that meets a vertex, or lies on a straight edge perpendicular to ``u`` (a line contact),
+pushes along its own normal; a line contact's wrench cone is exactly that of two point
+contacts at the ends of the contact segment, whatever the pressure distribution, so the exact
+kernel decides closure and margins with no discretisation. A pad's corner (or a knife edge,
+``w = 0``) that meets a sloped edge pushes along that edge's normal. Every grasp is therefore
+four point contacts: the two ends of each jaw's contact (the same point twice for a point
+contact).
 
 The search: ``theta`` over a grid of step ``theta_step`` degrees on ``[0, 180)`` (a jaw pair is
-the same at ``theta + 180``) and over the normals of the part's straight edges (where a pad lies
-flat: with two parallel edges, the antipodal directions), so the result does not depend on the
-grid's phase there; ``t`` over ``offsets`` positions across the part and, for every edge flat to
-the jaws, the pad centred on it and aligned with either end (the best placement of a pad on an
-edge is rarely a sampled one).
+the same at ``theta + 180``) and over the normals of the part's straight edges, holes'
+included (where a pad lies flat: with two parallel edges, the antipodal directions), so the
+result does not depend on the grid's phase there; ``t`` over ``offsets`` positions across the
+part and, for every edge flat to the jaws, the pad centred on it and aligned with either end
+(the best placement of a pad on an edge is rarely a sampled one). Bands are closed: an edge
+lying exactly along a band's side counts as occupying it, which can only drop a placement.
 """
 
 from __future__ import annotations
