@@ -318,9 +318,11 @@ def _metres_per_unit(plan, scale) -> float:
 
 
 def _max_opening(plan, k, name="max_opening"):
-    """Return a parallel jaw's largest opening (or another of its widths) in metres (None for
-    other hands). ``descent_opening``: its opening before the grasp (``max_opening``, or the
-    closed jaws for internal grasps)."""
+    """Return a parallel jaw's largest opening (or another of its widths) in metres.
+
+    None for other hands. ``descent_opening``: its opening before the grasp (``max_opening``,
+    or the closed jaws for internal grasps).
+    """
     width = getattr(plan.params.gripper, name, None)
     return None if width is None else float(width) * k
 

@@ -130,9 +130,11 @@ class ParallelJaw:
 
     @property
     def descent_opening(self) -> float:
-        """float : The opening the jaws come down at: ``max_opening`` (external grasps), or
-        for internal ones the closed jaws' width ``max(min_opening, 2 finger_thickness)``
-        (the two fingers back to back)."""
+        """float : The opening the jaws come down at.
+
+        ``max_opening`` for external grasps; for internal ones the closed jaws' width
+        ``max(min_opening, 2 finger_thickness)`` (the two fingers back to back).
+        """
         if self.internal:
             return max(self.min_opening, 2.0 * self.finger_thickness)
         return self.max_opening
