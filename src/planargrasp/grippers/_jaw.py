@@ -57,6 +57,9 @@ FLAT_FRACTION = 0.02
 #: Positions of the pads' ties and flats are compared to this fraction of the part's size.
 GEOM_RTOL = 1e-9
 
+#: Closing angles are searched together, as many as make this many (angle, edge) pairs.
+CHUNK_EDGES = 40_000
+
 
 @dataclass(frozen=True, eq=False)
 class JawCandidates:
@@ -125,23 +128,57 @@ def _directions(p, q, size, step_deg):
     return th[keep]
 
 
-def _clip(uP, uQ, vP, vQ, a, b):
-    """Clip the edges ``(E,)`` to the closed bands ``a <= v <= b`` ``(T,)`` that they meet.
+def _bands(uP, uQ, vP, vQ, w, offsets, tol):
+    """Return the bands of angles ``(A,)`` (rows of the ``(A, E)`` edge coordinates).
 
-    Returns a dict of ``(P,)`` arrays, one entry per piece (an edge inside a band), ordered by
-    band: ``band``, ``edge``, the edge parameters ``s0 <= s1`` of the piece, and its ends
-    ``(u0, v0)``, ``(u1, v1)`` in the jaw frame; ``first`` ``(T + 1,)``: where each band's
-    pieces start. Only the bands that overlap an edge's ``v`` range are looked at.
+    Per angle (see the module notes): ``offsets`` positions across the part, then for every
+    edge flat to the jaws the pad centred on it, then aligned with its low, then its high end.
+    Returns each band's angle (B,) and offset ``t`` (B,), angle by angle.
     """
-    order = np.argsort(a, kind="stable")  # b = a + w: the same order
-    vmin, vmax = np.minimum(vP, vQ), np.maximum(vP, vQ)
-    k0 = np.searchsorted(b[order], vmin, "left")
-    count = np.maximum(np.searchsorted(a[order], vmax, "right") - k0, 0)
-    edge = np.repeat(np.arange(len(vP)), count)
-    at = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+    na = len(uP)
+    lo_v = np.minimum(vP.min(axis=1), vQ.min(axis=1))
+    hi_v = np.maximum(vP.max(axis=1), vQ.max(axis=1))
+    k = np.arange(1, offsets + 1) / (offsets + 1)
+    grid = (lo_v[:, None] - w / 2) + k[None, :] * (hi_v - lo_v + w)[:, None]
+    ang, t, group = [np.repeat(np.arange(na), offsets)], [grid.ravel()], [np.zeros(grid.size)]
+    fa, fe = np.nonzero(np.abs(uQ - uP) <= tol)  # angle-major, edges in order
+    vlo, vhi = np.minimum(vP[fa, fe], vQ[fa, fe]), np.maximum(vP[fa, fe], vQ[fa, fe])
+    extra = [0.5 * (vlo + vhi)] + ([vlo + w / 2, vhi - w / 2] if w > 0 else [])
+    for g, x in enumerate(extra, 1):
+        ang.append(fa)
+        t.append(x)
+        group.append(np.full(len(x), g))
+    ang, t, group = np.concatenate(ang), np.concatenate(t), np.concatenate(group)
+    order = np.lexsort((group, ang))  # stable: within a group, the order above
+    return ang[order], t[order]
+
+
+def _clip(uP, uQ, vP, vQ, nu, ang, a, b, size):
+    """Clip the edges to the closed bands ``a <= v <= b`` (B,) of their angle that they meet.
+
+    ``uP`` ... ``nu`` are ``(A, E)``: the edges' ends in each angle's jaw frame and their
+    inward normals' ``u`` component. Returns a dict of ``(P,)`` arrays, one entry per piece
+    (an edge inside a band), ordered by band: ``band``, ``edge``, ``nu``, the edge parameters
+    ``s0 <= s1`` of the piece, and its ends ``(u0, v0)``, ``(u1, v1)``; and ``first``
+    ``(B + 1,)``, where each band's pieces start. Only the bands near an edge's ``v`` range are
+    looked at (found by one sorted search with a margin, then tested exactly).
+    """
+    na, ne = uP.shape
+    order = np.lexsort((a, ang))
+    base = min(a.min(), (vP.min() if ne else 0.0) - (b - a).max()) - 1.0
+    span = max(a.max(), vP.max() if ne else 0.0, vQ.max() if ne else 0.0) - base + 1.0
+    margin = 1e-6 * size + 1e-9 * span
+    key = ang[order] * span + (a[order] - base)
+    vmin, vmax = np.minimum(vP, vQ).ravel(), np.maximum(vP, vQ).ravel()
+    row = np.repeat(np.arange(na), ne) * span - base
+    k0 = np.searchsorted(key, row + vmin - (b - a).max() - margin, "left")
+    count = np.maximum(np.searchsorted(key, row + vmax + margin, "right") - k0, 0)
+    flat_edge = np.repeat(np.arange(na * ne), count)  # index into the (A, E) arrays
+    at = np.arange(len(flat_edge)) - np.repeat(np.cumsum(count) - count, count)
     band = order[np.repeat(k0, count) + at]
     a, b = a[band], b[band]
-    vp, dv = vP[edge], vQ[edge] - vP[edge]
+    vp, vq = vP.ravel()[flat_edge], vQ.ravel()[flat_edge]
+    dv = vq - vp
     flat = np.abs(dv) <= 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         sa, sb = (a - vp) / dv, (b - vp) / dv
@@ -150,23 +187,26 @@ def _clip(uP, uQ, vP, vQ, a, b):
     valid = np.where(flat, (vp >= a) & (vp <= b), s0 <= s1)
     keep = np.flatnonzero(valid)
     keep = keep[np.argsort(band[keep], kind="stable")]
-    edge, band, s0, s1, vp, dv = (x[keep] for x in (edge, band, s0, s1, vp, dv))
-    up, du = uP[edge], uQ[edge] - uP[edge]
+    flat_edge, band, s0, s1, vp, dv = (x[keep] for x in (flat_edge, band, s0, s1, vp, dv))
+    up = uP.ravel()[flat_edge]
+    du = uQ.ravel()[flat_edge] - up
     return {
-        "band": band, "edge": edge, "s0": s0, "s1": s1,
-        "u0": up + s0 * du, "u1": up + s1 * du, "v0": vp + s0 * dv, "v1": vp + s1 * dv,
-        "first": np.searchsorted(band, np.arange(len(order) + 1), "left"),
+        "band": band, "edge": flat_edge % max(ne, 1), "nu": nu.ravel()[flat_edge],
+        "s0": s0, "s1": s1, "u0": up + s0 * du, "u1": up + s1 * du,
+        "v0": vp + s0 * dv, "v1": vp + s1 * dv,
+        "first": np.searchsorted(band, np.arange(len(ang) + 1), "left"),
     }  # fmt: skip
 
 
-def _occupied(clip, t, rot, geometry, tol):
+def _occupied(clip, t, cs, geometry, tol):
     """Where along ``u`` each band meets the part: its occupied intervals, exactly.
 
     A position ``u`` is occupied when the band's cross-section there (the segment across the
     band, a point for a knife edge) meets the part. That happens where a clipped edge lies
     (the union of their ``u`` ranges), or between two such ranges where the cross-section
     lies wholly inside the part (one point test per gap: no edge crosses the gap, so the whole
-    gap is in or out). Gaps of at most ``tol`` are closed.
+    gap is in or out). Gaps of at most ``tol`` are closed. ``cs`` (B, 2): each band's
+    ``cos theta, sin theta``.
 
     Returns the intervals ``lo, hi`` (I,) and their band (I,), band by band in increasing
     ``u``.
@@ -174,11 +214,12 @@ def _occupied(clip, t, rot, geometry, tol):
     band = clip["band"]
     lo = np.minimum(clip["u0"], clip["u1"])
     hi = np.maximum(clip["u0"], clip["u1"])
-    order = np.lexsort((lo, band))
-    band, lo, hi = band[order], lo[order], hi[order]
-    # the running greatest hi within each band: bands shifted apart (only compared with tol)
+    # by band, then lo: the bands shifted apart along one key (a tie within rounding changes
+    # no union); then the running greatest hi within each band the same way
     m = float(lo.min()) if len(lo) else 0.0
     span = float(hi.max()) - m + 1.0 if len(lo) else 1.0
+    order = np.argsort(band * span + (lo - m))
+    band, lo, hi = band[order], lo[order], hi[order]
     reach = np.maximum.accumulate(hi - m + band * span) - band * span + m
     new = np.ones(len(lo), dtype=bool)
     new[1:] = (band[1:] != band[:-1]) | (lo[1:] > reach[:-1] + tol)
@@ -188,9 +229,10 @@ def _occupied(clip, t, rot, geometry, tol):
     band = band[starts]
     # a gap between two ranges of a band lies wholly inside the part or wholly outside it
     g = np.flatnonzero(band[1:] == band[:-1])
-    mid = np.stack([(ihi[g] + ilo[g + 1]) / 2, t[band[g]]], -1) @ rot.T
+    um, vm, (c, s) = (ihi[g] + ilo[g + 1]) / 2, t[band[g]], cs[band[g]].T
+    inside = shapely.contains_xy(geometry, um * c - vm * s, um * s + vm * c)
     cont = np.zeros(len(band), dtype=bool)
-    cont[g[shapely.contains_xy(geometry, mid[:, 0], mid[:, 1])] + 1] = True
+    cont[g[inside] + 1] = True
     first = np.flatnonzero(~cont)
     last = np.append(first[1:] - 1, len(band) - 1)
     return ilo[first], ihi[last], band[first]
@@ -231,7 +273,7 @@ def _placements(lo, hi, band, jaw: ParallelJaw, tol):
 
 
 def _touch(clip, facing, cols, target, side, tol):
-    """Where a pad over bands ``cols`` (C,) touches the ``facing`` (E,) edges at ``target`` (C,).
+    """Where a pad over bands ``cols`` (C,) touches the ``facing`` pieces (P,) at ``target`` (C,).
 
     ``side = +1``: the pad comes from below (the pieces' least ``u`` there); ``-1`` from
     above. Returns per placement the contact ends ``v_lo, v_hi`` (C,), the edge of each end
@@ -245,7 +287,7 @@ def _touch(clip, facing, cols, target, side, tol):
     row = np.repeat(first[cols], count) + np.arange(len(cand)) - np.repeat(
         np.cumsum(count) - count, count)  # fmt: skip
     edge = clip["edge"][row]
-    near = facing[edge]
+    near = facing[row]
     at0 = near & (np.abs(side * (clip["u0"][row] - target[cand])) <= tol)
     at1 = near & (np.abs(side * (clip["u1"][row] - target[cand])) <= tol)
     hit = np.flatnonzero(at0 | at1)
@@ -270,35 +312,22 @@ def _touch(clip, facing, cols, target, side, tol):
     return lo, hi, e_lo, e_hi, corner, np.isfinite(lo)
 
 
-def _offsets(uP, uQ, vP, vQ, w, offsets, tol):
-    """Return the lateral offsets of the pads for one closing angle (see the module notes)."""
-    lo_v, hi_v = min(vP.min(), vQ.min()), max(vP.max(), vQ.max())
-    k = np.arange(1, offsets + 1) / (offsets + 1)
-    t = [(lo_v - w / 2) + k * (hi_v - lo_v + w)]
-    flat = np.abs(uQ - uP) <= tol
-    if flat.any():
-        vlo, vhi = np.minimum(vP[flat], vQ[flat]), np.maximum(vP[flat], vQ[flat])
-        t.append(0.5 * (vlo + vhi))
-        if w > 0:
-            t += [vlo + w / 2, vhi - w / 2]
-    return np.concatenate(t)
-
-
-def _angle_candidates(th, p, q, n, shape, jaw, offsets, tol):
-    """Every placement at closing angle ``th``: a dict of the :class:`JawCandidates` fields."""
-    c, s = math.cos(th), math.sin(th)
-    rot = np.array([[c, -s], [s, c]])
-    uP, vP = p[:, 0] * c + p[:, 1] * s, -p[:, 0] * s + p[:, 1] * c
-    uQ, vQ = q[:, 0] * c + q[:, 1] * s, -q[:, 0] * s + q[:, 1] * c
+def _chunk_candidates(th, p, q, n, shape, jaw, offsets, tol):
+    """Every placement at the closing angles ``th`` (A,): the :class:`JawCandidates` fields."""
+    cos = np.array([math.cos(x) for x in th])[:, None]
+    sin = np.array([math.sin(x) for x in th])[:, None]
+    uP, vP = p[:, 0] * cos + p[:, 1] * sin, -p[:, 0] * sin + p[:, 1] * cos  # (A, E)
+    uQ, vQ = q[:, 0] * cos + q[:, 1] * sin, -q[:, 0] * sin + q[:, 1] * cos
+    nu = n[:, 0] * cos + n[:, 1] * sin
     w = jaw.pad_width
-    t = _offsets(uP, uQ, vP, vQ, w, offsets, tol)
-    clip = _clip(uP, uQ, vP, vQ, t - w / 2, t + w / 2)
-    lo, hi, band = _occupied(clip, t, rot, shape.geometry, tol)
-    i, j, opening = _placements(lo, hi, band, jaw, tol)
+    ang, t = _bands(uP, uQ, vP, vQ, w, offsets, tol)
+    clip = _clip(uP, uQ, vP, vQ, nu, ang, t - w / 2, t + w / 2, shape.size)
+    cs = np.stack([cos[ang, 0], sin[ang, 0]], -1)
+    lo, hi, band = _occupied(clip, t, cs, shape.geometry, tol)
+    i, j, _ = _placements(lo, hi, band, jaw, tol)
     cols = band[i]
     # a jaw face moving towards +u meets edges facing -u (inward normal towards +u)
-    nu = n[:, 0] * c + n[:, 1] * s
-    up, down = nu >= 0, nu <= 0
+    up, down = clip["nu"] >= 0, clip["nu"] <= 0
     if jaw.internal:  # jaw A opens towards -u onto interval i's top, jaw B onto j's bottom
         ua, ub = hi[i], lo[j]
         ta = _touch(clip, down, cols, ua, -1.0, tol)
@@ -310,22 +339,24 @@ def _angle_candidates(th, p, q, n, shape, jaw, offsets, tol):
     sel = np.flatnonzero(ta[5] & tb[5])
     alo, ahi, ea_lo, ea_hi, acorner = (x[sel] for x in ta[:5])
     blo, bhi, eb_lo, eb_hi, bcorner = (x[sel] for x in tb[:5])
-    ua, ub, tt = ua[sel], ub[sel], t[cols[sel]]
-    uv = np.stack([np.stack([ua, alo], -1), np.stack([ua, ahi], -1),
-                   np.stack([ub, blo], -1), np.stack([ub, bhi], -1)], 1)  # fmt: skip
-    face = np.array([c, s]) * (-1.0 if jaw.internal else 1.0)
-    nrm = np.empty((len(sel), 4, 2))
-    nrm[:, :2], nrm[:, 2:] = face, -face
+    ua, ub, cols = ua[sel], ub[sel], cols[sel]
+    tt, (c, s) = t[cols], cs[cols].T
+    u = np.stack([ua, ua, ub, ub], 1)
+    v = np.stack([alo, ahi, blo, bhi], 1)
+    pts = np.stack([u * c[:, None] - v * s[:, None], u * s[:, None] + v * c[:, None]], -1)
+    face = np.stack([c, s], -1) * (-1.0 if jaw.internal else 1.0)
+    nrm = np.stack([face, face, -face, -face], 1)
     ends = np.stack([ea_lo, ea_hi, eb_lo, eb_hi], 1)
     for col, corner in ((0, acorner), (1, acorner), (2, bcorner), (3, bcorner)):
         nrm[corner, col] = n[ends[corner, col]]
+    mid = (ua + ub) / 2
     return {
-        "points": uv @ rot.T,
+        "points": pts,
         "normals": nrm,
         "edges": ends,
-        "theta": np.full(len(sel), th),
+        "theta": np.asarray(th)[ang[cols]],
         "offset": tt,
-        "center": np.stack([(ua + ub) / 2, tt], -1) @ rot.T,
+        "center": np.stack([mid * c - tt * s, mid * s + tt * c], -1),
         "opening": ub - ua,
     }
 
@@ -361,8 +392,10 @@ def jaw_candidates(
     p, q, n, _, _, _ = boundary_edges(shape)
     tol = GEOM_RTOL * shape.size
     shapely.prepare(shape.geometry)
-    got = [_angle_candidates(th, p, q, n, shape, jaw, offsets, tol)
-           for th in _directions(p, q, shape.size, theta_step)]  # fmt: skip
+    th = _directions(p, q, shape.size, theta_step)
+    step = max(1, CHUNK_EDGES // max(len(p), 1))  # angles at a time: bounded memory
+    got = [_chunk_candidates(th[k : k + step], p, q, n, shape, jaw, offsets, tol)
+           for k in range(0, len(th), step)]  # fmt: skip
     keys = ("points", "normals", "edges", "theta", "offset", "center", "opening")
     empty = {"points": np.zeros((0, 4, 2)), "normals": np.zeros((0, 4, 2)),
              "edges": np.zeros((0, 4), np.int64), "theta": np.zeros(0), "offset": np.zeros(0),
