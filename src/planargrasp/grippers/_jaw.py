@@ -224,7 +224,7 @@ def _occupied(clip, t, cs, geometry, tol):
     new = np.ones(len(lo), dtype=bool)
     new[1:] = (band[1:] != band[:-1]) | (lo[1:] > reach[:-1] + tol)
     starts = np.flatnonzero(new)
-    ilo = lo[starts]
+    ilo = np.minimum.reduceat(lo, starts) if len(starts) else lo[:0]  # exact, whatever order
     ihi = np.maximum.reduceat(hi, starts) if len(starts) else hi[:0]
     band = band[starts]
     # a gap between two ranges of a band lies wholly inside the part or wholly outside it
