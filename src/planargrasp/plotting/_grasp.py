@@ -208,8 +208,9 @@ def draw_grasp(
         Length of each finger's body (a capsule of ``tip_radius`` from the fingertip outwards
         along the approach), drawn when given.
     jaws : tuple, optional
-        ``(at_contact, open)``: a parallel jaw's two jaws at the grasp and at their open
-        width, shapely polygons (:func:`planargrasp.jaw.jaw_polygons`).
+        ``(at_contact, open)``: a parallel jaw's two jaws at the grasp and as they come down
+        (open, or closed for internal grasps), shapely polygons
+        (:func:`planargrasp.grippers.jaw_polygons`).
     regions : list of (k, 2) float, optional
         Certified contact regions, one polyline along the outline per finger, drawn as thick
         segments.
@@ -408,7 +409,7 @@ def _draw_jaws(ax, at_contact, opened):
     for j, poly in enumerate(opened):
         patch = Polygon(np.asarray(poly.exterior.coords), closed=True, fill=False,
                         edgecolor=TIP_EDGE, lw=0.8, ls="--", zorder=3,
-                        label="jaws open (max opening)" if j == 0 else None)  # fmt: skip
+                        label="jaws coming down" if j == 0 else None)  # fmt: skip
         out.append(ax.add_patch(patch))
     return out
 
