@@ -1,28 +1,41 @@
 """Parallel-jaw planning: close two flat jaws along an axis; the contacts are what they touch.
 
 Seen from above, a :class:`~planargrasp.grippers.ParallelJaw` is two pads of width ``w`` facing
-each other across the part, closing along the axis ``u = (cos theta, sin theta)``, both at the
-lateral offset ``t`` along ``v = (-sin theta, cos theta)``. Each pad sweeps the band
-``t - w/2 <= v <= t + w/2``; jaw A, coming from ``-u``, first touches the part where ``u`` is
-least over the band, jaw B where it is greatest, and the opening is the difference. A pad
-that meets a vertex, or lies on a straight edge perpendicular to ``u`` (a line contact), pushes
-along its own normal; a line contact's wrench cone is exactly that of two point contacts at the
-ends of the contact segment, whatever the pressure distribution, so the exact kernel decides
-closure and margins with no discretisation. A pad's corner (or a knife edge, ``w = 0``) that
-meets a sloped edge pushes along that edge's normal. Every grasp is therefore four point
-contacts: the two ends of each jaw's contact (the same point twice for a point contact).
+each other, closing along the axis ``u = (cos theta, sin theta)``, both at the lateral offset
+``t`` along ``v = (-sin theta, cos theta)``. Each pad covers the band
+``t - w/2 <= v <= t + w/2``. Along the band the part occupies a few intervals of ``u``
+(computed exactly: the clipped edges' ranges, and the gaps between them that lie inside the
+part), separated by free gaps (a notch, the space between two legs, a slot, a hole).
 
-Everything the pad sweeps on its way in lies behind the first touch, so the band is free of the
-part between the open jaws and the contacts by construction; each returned grasp is checked
-again with shapely (the swept rectangles, with ``finger_thickness``, meet the part only on
-their faces).
+External grasps (the default): the jaws come down ``max_opening`` apart, centred on the grasp,
+wherever both jaws (face and ``finger_thickness`` behind it) lie in free gaps, and close until
+they touch: jaw A, coming from ``-u``, touches the lowest end of an interval, jaw B the highest
+end of the same or a later one, and the opening is the difference. The outermost pair of
+every band (the part's outer extent) is always a placement; a pair inside it is one when its
+opening fits and the descent is clear, so a jaw can straddle a leg of a U or hold the rim
+between an outer edge and a hole. Internal grasps (``ParallelJaw.internal``): the jaws come
+down closed (:attr:`~planargrasp.grippers.ParallelJaw.descent_opening`) into a gap bounded on
+both sides and open until they touch its walls; the contacts' normals are still the part's
+inward normals there (pointing away from the gap, into the material). Either way the closing
+or opening path lies in the free gap, so the band is clear between the descent position and
+the contacts by construction; each returned grasp is checked again with shapely
+(:func:`jaw_sweep_clear`: the swept rectangles meet the part only on their faces).
+
+A pad that meets a vertex, or lies on a straight edge perpendicular to ``u`` (a line contact),
+pushes along its own normal; a line contact's wrench cone is exactly that of two point
+contacts at the ends of the contact segment, whatever the pressure distribution, so the exact
+kernel decides closure and margins with no discretisation. A pad's corner (or a knife edge,
+``w = 0``) that meets a sloped edge pushes along that edge's normal. Every grasp is therefore
+four point contacts: the two ends of each jaw's contact (the same point twice for a point
+contact).
 
 The search: ``theta`` over a grid of step ``theta_step`` degrees on ``[0, 180)`` (a jaw pair is
-the same at ``theta + 180``) and over the normals of the part's straight edges (where a pad lies
-flat: with two parallel edges, the antipodal directions), so the result does not depend on the
-grid's phase there; ``t`` over ``offsets`` positions across the part and, for every edge flat to
-the jaws, the pad centred on it and aligned with either end (the best placement of a pad on an
-edge is rarely a sampled one).
+the same at ``theta + 180``) and over the normals of the part's straight edges, holes'
+included (where a pad lies flat: with two parallel edges, the antipodal directions), so the
+result does not depend on the grid's phase there; ``t`` over ``offsets`` positions across the
+part and, for every edge flat to the jaws, the pad centred on it and aligned with either end
+(the best placement of a pad on an edge is rarely a sampled one). Bands are closed: an edge
+lying exactly along a band's side counts as occupying it, which can only drop a placement.
 """
 
 from __future__ import annotations
@@ -44,6 +57,9 @@ FLAT_FRACTION = 0.02
 #: Positions of the pads' ties and flats are compared to this fraction of the part's size.
 GEOM_RTOL = 1e-9
 
+#: Closing angles are searched together, as many as make this many (angle, edge) pairs.
+CHUNK_EDGES = 40_000
+
 
 @dataclass(frozen=True, eq=False)
 class JawCandidates:
@@ -64,7 +80,11 @@ class JawCandidates:
     opening : (K,) float
         Distance between the jaw faces at contact.
     fits : (K,) bool
-        ``min_opening <= opening <= max_opening``.
+        ``min_opening <= opening <= max_opening`` (internal grasps: at least the closed jaws'
+        width, :attr:`ParallelJaw.descent_opening`).
+    internal : (K,) bool
+        An internal grasp: the jaws opened outwards onto the walls of a gap of the part (their
+        contacts' normals still point into the material, away from the gap).
     """
 
     points: np.ndarray
@@ -75,6 +95,7 @@ class JawCandidates:
     center: np.ndarray
     opening: np.ndarray
     fits: np.ndarray
+    internal: np.ndarray
 
 
 def boundary_edges(shape: Shape):
@@ -105,6 +126,285 @@ def _directions(p, q, size, step_deg):
     keep = np.ones(len(th), dtype=bool)
     keep[1:] = np.diff(th) > 1e-12
     return th[keep]
+
+
+def _bands(uP, uQ, vP, vQ, w, offsets, tol):
+    """Return the bands of angles ``(A,)`` (rows of the ``(A, E)`` edge coordinates).
+
+    Per angle (see the module notes): ``offsets`` positions across the part, then for every
+    edge flat to the jaws the pad centred on it, then aligned with its low, then its high end.
+    Returns each band's angle (B,) and offset ``t`` (B,), angle by angle.
+    """
+    na = len(uP)
+    lo_v = np.minimum(vP.min(axis=1), vQ.min(axis=1))
+    hi_v = np.maximum(vP.max(axis=1), vQ.max(axis=1))
+    k = np.arange(1, offsets + 1) / (offsets + 1)
+    grid = (lo_v[:, None] - w / 2) + k[None, :] * (hi_v - lo_v + w)[:, None]
+    ang, t, group = [np.repeat(np.arange(na), offsets)], [grid.ravel()], [np.zeros(grid.size)]
+    fa, fe = np.nonzero(np.abs(uQ - uP) <= tol)  # angle-major, edges in order
+    vlo, vhi = np.minimum(vP[fa, fe], vQ[fa, fe]), np.maximum(vP[fa, fe], vQ[fa, fe])
+    extra = [0.5 * (vlo + vhi)] + ([vlo + w / 2, vhi - w / 2] if w > 0 else [])
+    for g, x in enumerate(extra, 1):
+        ang.append(fa)
+        t.append(x)
+        group.append(np.full(len(x), g))
+    ang, t, group = np.concatenate(ang), np.concatenate(t), np.concatenate(group)
+    order = np.lexsort((group, ang))  # stable: within a group, the order above
+    return ang[order], t[order]
+
+
+def _clip(uP, uQ, vP, vQ, nu, ang, a, b, size):
+    """Clip the edges to the closed bands ``a <= v <= b`` (B,) of their angle that they meet.
+
+    ``uP`` ... ``nu`` are ``(A, E)``: the edges' ends in each angle's jaw frame and their
+    inward normals' ``u`` component. Returns a dict of ``(P,)`` arrays, one entry per piece
+    (an edge inside a band), ordered by band: ``band``, ``edge``, ``nu``, the edge parameters
+    ``s0 <= s1`` of the piece, and its ends ``(u0, v0)``, ``(u1, v1)``; and ``first``
+    ``(B + 1,)``, where each band's pieces start. Only the bands near an edge's ``v`` range are
+    looked at (found by one sorted search with a margin, then tested exactly).
+    """
+    na, ne = uP.shape
+    order = np.lexsort((a, ang))
+    base = min(a.min(), (vP.min() if ne else 0.0) - (b - a).max()) - 1.0
+    span = max(a.max(), vP.max() if ne else 0.0, vQ.max() if ne else 0.0) - base + 1.0
+    margin = 1e-6 * size + 1e-9 * span
+    key = ang[order] * span + (a[order] - base)
+    vmin, vmax = np.minimum(vP, vQ).ravel(), np.maximum(vP, vQ).ravel()
+    row = np.repeat(np.arange(na), ne) * span - base
+    k0 = np.searchsorted(key, row + vmin - (b - a).max() - margin, "left")
+    count = np.maximum(np.searchsorted(key, row + vmax + margin, "right") - k0, 0)
+    flat_edge = np.repeat(np.arange(na * ne), count)  # index into the (A, E) arrays
+    at = np.arange(len(flat_edge)) - np.repeat(np.cumsum(count) - count, count)
+    band = order[np.repeat(k0, count) + at]
+    a, b = a[band], b[band]
+    vp, vq = vP.ravel()[flat_edge], vQ.ravel()[flat_edge]
+    dv = vq - vp
+    flat = np.abs(dv) <= 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sa, sb = (a - vp) / dv, (b - vp) / dv
+    s0 = np.where(flat, 0.0, np.maximum(0.0, np.minimum(sa, sb)))
+    s1 = np.where(flat, 1.0, np.minimum(1.0, np.maximum(sa, sb)))
+    valid = np.where(flat, (vp >= a) & (vp <= b), s0 <= s1)
+    keep = np.flatnonzero(valid)
+    keep = keep[np.argsort(band[keep], kind="stable")]
+    flat_edge, band, s0, s1, vp, dv = (x[keep] for x in (flat_edge, band, s0, s1, vp, dv))
+    up = uP.ravel()[flat_edge]
+    du = uQ.ravel()[flat_edge] - up
+    return {
+        "band": band, "edge": flat_edge % max(ne, 1), "nu": nu.ravel()[flat_edge],
+        "s0": s0, "s1": s1, "u0": up + s0 * du, "u1": up + s1 * du,
+        "v0": vp + s0 * dv, "v1": vp + s1 * dv,
+        "first": np.searchsorted(band, np.arange(len(ang) + 1), "left"),
+    }  # fmt: skip
+
+
+def _occupied(clip, t, cs, geometry, tol):
+    """Where along ``u`` each band meets the part: its occupied intervals, exactly.
+
+    A position ``u`` is occupied when the band's cross-section there (the segment across the
+    band, a point for a knife edge) meets the part. That happens where a clipped edge lies
+    (the union of their ``u`` ranges), or between two such ranges where the cross-section
+    lies wholly inside the part (one point test per gap: no edge crosses the gap, so the whole
+    gap is in or out). Gaps of at most ``tol`` are closed. ``cs`` (B, 2): each band's
+    ``cos theta, sin theta``.
+
+    Returns the intervals ``lo, hi`` (I,) and their band (I,), band by band in increasing
+    ``u``.
+    """
+    band = clip["band"]
+    lo = np.minimum(clip["u0"], clip["u1"])
+    hi = np.maximum(clip["u0"], clip["u1"])
+    # by band, then lo: the bands shifted apart along one key (a tie within rounding changes
+    # no union); then the running greatest hi within each band the same way
+    m = float(lo.min()) if len(lo) else 0.0
+    span = float(hi.max()) - m + 1.0 if len(lo) else 1.0
+    order = np.argsort(band * span + (lo - m))
+    band, lo, hi = band[order], lo[order], hi[order]
+    reach = np.maximum.accumulate(hi - m + band * span) - band * span + m
+    new = np.ones(len(lo), dtype=bool)
+    new[1:] = (band[1:] != band[:-1]) | (lo[1:] > reach[:-1] + tol)
+    starts = np.flatnonzero(new)
+    ilo = np.minimum.reduceat(lo, starts) if len(starts) else lo[:0]  # exact, whatever order
+    ihi = np.maximum.reduceat(hi, starts) if len(starts) else hi[:0]
+    band = band[starts]
+    # a gap between two ranges of a band lies wholly inside the part or wholly outside it
+    g = np.flatnonzero(band[1:] == band[:-1])
+    um, vm, (c, s) = (ihi[g] + ilo[g + 1]) / 2, t[band[g]], cs[band[g]].T
+    inside = shapely.contains_xy(geometry, um * c - vm * s, um * s + vm * c)
+    cont = np.zeros(len(band), dtype=bool)
+    cont[g[inside] + 1] = True
+    first = np.flatnonzero(~cont)
+    last = np.append(first[1:] - 1, len(band) - 1)
+    return ilo[first], ihi[last], band[first]
+
+
+def _placements(lo, hi, band, jaw: ParallelJaw, tol):
+    """Pick the intervals each jaw touches: ``(i, j)`` (P,) per placement, and its opening.
+
+    External (jaw A touches interval ``i`` from below, jaw B interval ``j >= i`` from above):
+    the outermost pair of every band (the part's extent, kept whether it fits or not), and any
+    other pair whose opening fits and whose jaws, ``max_opening`` apart about the grasp's
+    centre with ``finger_thickness`` behind their faces, lie in the free gaps on either side
+    (the descent and the closing path clear). Internal (the jaws open in the gap between
+    intervals ``i`` and ``j = i + 1``): every gap bounded on both sides.
+    """
+    n = len(lo)
+    if jaw.internal:
+        i = np.flatnonzero(band[1:] == band[:-1]) if n else np.zeros(0, np.int64)
+        return i, i + 1, lo[i + 1] - hi[i]
+    first = np.flatnonzero(np.r_[True, band[1:] != band[:-1]]) if n else np.zeros(0, np.int64)
+    count = np.diff(np.append(first, n))
+    head = np.repeat(first, count)  # first interval of each interval's band
+    tail = np.repeat(first + count - 1, count)
+    span = int(count.max(initial=1))
+    i = np.repeat(np.arange(n), span)
+    j = i + np.tile(np.arange(span), n)
+    keep = j <= np.repeat(tail, span)
+    i, j = i[keep], j[keep]
+    opening = hi[j] - lo[i]
+    outer = (i == head[i]) & (j == tail[i])
+    fit = (opening >= jaw.min_opening - tol) & (opening <= jaw.max_opening + tol)
+    c = (lo[i] + hi[j]) / 2
+    reach = jaw.max_opening / 2 + jaw.finger_thickness
+    clear_a = (i == head[i]) | (hi[np.maximum(i - 1, 0)] <= c - reach + tol)
+    clear_b = (j == tail[i]) | (lo[np.minimum(j + 1, n - 1)] >= c + reach - tol)
+    keep = outer | (fit & clear_a & clear_b)
+    return i[keep], j[keep], opening[keep]
+
+
+def _touch(clip, facing, cols, target, side, tol):
+    """Where a pad over bands ``cols`` (C,) touches the ``facing`` pieces (P,) at ``target`` (C,).
+
+    ``side = +1``: the pad comes from below (the pieces' least ``u`` there); ``-1`` from
+    above. Returns per placement the contact ends ``v_lo, v_hi`` (C,), the edge of each end
+    (the lowest-numbered edge on a tie), whether the contact is a pad corner on an edge
+    interior (a single point strictly inside its edge: a clipped end), and whether any edge
+    is touched there.
+    """
+    first = clip["first"]
+    count = first[cols + 1] - first[cols]
+    cand = np.repeat(np.arange(len(cols)), count)
+    row = np.repeat(first[cols], count) + np.arange(len(cand)) - np.repeat(
+        np.cumsum(count) - count, count)  # fmt: skip
+    edge = clip["edge"][row]
+    near = facing[row]
+    at0 = near & (np.abs(side * (clip["u0"][row] - target[cand])) <= tol)
+    at1 = near & (np.abs(side * (clip["u1"][row] - target[cand])) <= tol)
+    hit = np.flatnonzero(at0 | at1)
+    cand, row, edge, at0, at1 = cand[hit], row[hit], edge[hit], at0[hit], at1[hit]
+    v0, v1 = clip["v0"][row], clip["v1"][row]
+    big = np.inf
+    vlo = np.minimum(np.where(at0, v0, big), np.where(at1, v1, big))
+    vhi = np.maximum(np.where(at0, v0, -big), np.where(at1, v1, -big))
+    k = len(cols)
+    lo, hi = np.full(k, big), np.full(k, -big)
+    e_lo, e_hi = np.zeros(k, np.int64), np.zeros(k, np.int64)
+    s_at = np.zeros(k)
+    for key, out_v, out_e, vals in ((vlo, lo, e_lo, vlo), (-vhi, hi, e_hi, vhi)):
+        o = np.lexsort((edge, key, cand))  # per placement: least key, then lowest edge
+        head = o[np.r_[True, cand[o][1:] != cand[o][:-1]]] if len(o) else o
+        out_v[cand[head]] = vals[head]
+        out_e[cand[head]] = edge[head]
+        if out_v is lo:
+            s_at[cand[head]] = np.where(at0[head], clip["s0"][row[head]],
+                                        clip["s1"][row[head]])  # fmt: skip
+    corner = (hi - lo <= tol) & (s_at > 1e-12) & (s_at < 1 - 1e-12)
+    return lo, hi, e_lo, e_hi, corner, np.isfinite(lo)
+
+
+def _chunk_candidates(th, p, q, n, shape, jaw, offsets, tol):
+    """Every placement at the closing angles ``th`` (A,): the :class:`JawCandidates` fields."""
+    cos = np.array([math.cos(x) for x in th])[:, None]
+    sin = np.array([math.sin(x) for x in th])[:, None]
+    uP, vP = p[:, 0] * cos + p[:, 1] * sin, -p[:, 0] * sin + p[:, 1] * cos  # (A, E)
+    uQ, vQ = q[:, 0] * cos + q[:, 1] * sin, -q[:, 0] * sin + q[:, 1] * cos
+    nu = n[:, 0] * cos + n[:, 1] * sin
+    w = jaw.pad_width
+    ang, t = _bands(uP, uQ, vP, vQ, w, offsets, tol)
+    clip = _clip(uP, uQ, vP, vQ, nu, ang, t - w / 2, t + w / 2, shape.size)
+    cs = np.stack([cos[ang, 0], sin[ang, 0]], -1)
+    lo, hi, band = _occupied(clip, t, cs, shape.geometry, tol)
+    i, j, _ = _placements(lo, hi, band, jaw, tol)
+    cols = band[i]
+    # a jaw face moving towards +u meets edges facing -u (inward normal towards +u)
+    up, down = clip["nu"] >= 0, clip["nu"] <= 0
+    if jaw.internal:  # jaw A opens towards -u onto interval i's top, jaw B onto j's bottom
+        ua, ub = hi[i], lo[j]
+        ta = _touch(clip, down, cols, ua, -1.0, tol)
+        tb = _touch(clip, up, cols, ub, 1.0, tol)
+    else:
+        ua, ub = lo[i], hi[j]
+        ta = _touch(clip, up, cols, ua, 1.0, tol)
+        tb = _touch(clip, down, cols, ub, -1.0, tol)
+    sel = np.flatnonzero(ta[5] & tb[5])
+    alo, ahi, ea_lo, ea_hi, acorner = (x[sel] for x in ta[:5])
+    blo, bhi, eb_lo, eb_hi, bcorner = (x[sel] for x in tb[:5])
+    ua, ub, cols = ua[sel], ub[sel], cols[sel]
+    tt, (c, s) = t[cols], cs[cols].T
+    u = np.stack([ua, ua, ub, ub], 1)
+    v = np.stack([alo, ahi, blo, bhi], 1)
+    pts = np.stack([u * c[:, None] - v * s[:, None], u * s[:, None] + v * c[:, None]], -1)
+    face = np.stack([c, s], -1) * (-1.0 if jaw.internal else 1.0)
+    nrm = np.stack([face, face, -face, -face], 1)
+    ends = np.stack([ea_lo, ea_hi, eb_lo, eb_hi], 1)
+    for col, corner in ((0, acorner), (1, acorner), (2, bcorner), (3, bcorner)):
+        nrm[corner, col] = n[ends[corner, col]]
+    mid = (ua + ub) / 2
+    return {
+        "points": pts,
+        "normals": nrm,
+        "edges": ends,
+        "theta": np.asarray(th)[ang[cols]],
+        "offset": tt,
+        "center": np.stack([mid * c - tt * s, mid * s + tt * c], -1),
+        "opening": ub - ua,
+    }
+
+
+def jaw_candidates(
+    shape: Shape, jaw: ParallelJaw, *, theta_step: float = 1.0, offsets: int = 64
+) -> JawCandidates:
+    """Every jaw placement of the search (see the module notes), with its four contacts.
+
+    Parameters
+    ----------
+    shape : Shape
+        One connected part.
+    jaw : ParallelJaw
+        Its ``internal`` field chooses internal grasps (the jaws open inside the part's gaps).
+    theta_step : float, default 1
+        Grid step of the closing angle in degrees (the flats' normals are always tried).
+    offsets : int, default 64
+        Lateral positions of the pads per angle (plus the positions that fit a pad to a flat).
+
+    Returns
+    -------
+    JawCandidates
+
+    Examples
+    --------
+    >>> import planargrasp as pg
+    >>> box = pg.load([(0, 0), (40, 0), (40, 20), (0, 20)])
+    >>> c = jaw_candidates(box, ParallelJaw(30, pad_width=10), offsets=4)
+    >>> bool(c.fits.any()), float(c.opening[c.fits].min())
+    (True, 20.0)
+    """
+    p, q, n, _, _, _ = boundary_edges(shape)
+    tol = GEOM_RTOL * shape.size
+    shapely.prepare(shape.geometry)
+    th = _directions(p, q, shape.size, theta_step)
+    step = max(1, CHUNK_EDGES // max(len(p), 1))  # angles at a time: bounded memory
+    got = [_chunk_candidates(th[k : k + step], p, q, n, shape, jaw, offsets, tol)
+           for k in range(0, len(th), step)]  # fmt: skip
+    keys = ("points", "normals", "edges", "theta", "offset", "center", "opening")
+    empty = {"points": np.zeros((0, 4, 2)), "normals": np.zeros((0, 4, 2)),
+             "edges": np.zeros((0, 4), np.int64), "theta": np.zeros(0), "offset": np.zeros(0),
+             "center": np.zeros((0, 2)), "opening": np.zeros(0)}  # fmt: skip
+    out = {k: np.concatenate([empty[k]] + [g[k] for g in got]) for k in keys}
+    opening = out["opening"]
+    least = jaw.descent_opening if jaw.internal else jaw.min_opening
+    fits = (opening >= least - tol) & (opening <= jaw.max_opening + tol)
+    return JawCandidates(**out, fits=fits, internal=np.full(len(opening), jaw.internal))
 
 
 def _pad_contacts(uP, uQ, vP, vQ, a, b, tol, side, mask=None):
@@ -150,114 +450,6 @@ def _pad_contacts(uP, uQ, vP, vQ, a, b, tol, side, mask=None):
     corner = (hi - lo <= tol) & (s_at > 1e-12) & (s_at < 1 - 1e-12)
     return side * best, lo, hi, e_lo, e_hi, corner
 
-
-def jaw_candidates(
-    shape: Shape, jaw: ParallelJaw, *, theta_step: float = 1.0, offsets: int = 64
-) -> JawCandidates:
-    """Every jaw placement of the search (see the module notes), with its four contacts.
-
-    Parameters
-    ----------
-    shape : Shape
-        One connected part.
-    jaw : ParallelJaw
-    theta_step : float, default 1
-        Grid step of the closing angle in degrees (the flats' normals are always tried).
-    offsets : int, default 64
-        Lateral positions of the pads per angle (plus the positions that fit a pad to a flat).
-
-    Returns
-    -------
-    JawCandidates
-
-    Examples
-    --------
-    >>> import planargrasp as pg
-    >>> box = pg.load([(0, 0), (40, 0), (40, 20), (0, 20)])
-    >>> c = jaw_candidates(box, ParallelJaw(30, pad_width=10), offsets=4)
-    >>> bool(c.fits.any()), float(c.opening[c.fits].min())
-    (True, 20.0)
-    """
-    p, q, n, ring, _, _ = boundary_edges(shape)
-    size = shape.size
-    # only the exterior can be touched first (holes lie inside it, band by band)
-    outer = ring == 0
-    p_o, q_o, n_o, e_o = p[outer], q[outer], n[outer], np.flatnonzero(outer)
-    tol = GEOM_RTOL * size
-    w = jaw.pad_width
-    out = {k: [] for k in ("points", "normals", "edges", "theta", "offset", "center", "open")}
-    for th in _directions(p_o, q_o, size, theta_step):
-        c, s = math.cos(th), math.sin(th)
-        uP, vP = p_o[:, 0] * c + p_o[:, 1] * s, -p_o[:, 0] * s + p_o[:, 1] * c
-        uQ, vQ = q_o[:, 0] * c + q_o[:, 1] * s, -q_o[:, 0] * s + q_o[:, 1] * c
-        lo_v, hi_v = min(vP.min(), vQ.min()), max(vP.max(), vQ.max())
-        k = np.arange(1, offsets + 1) / (offsets + 1)
-        t = (lo_v - w / 2) + k * (hi_v - lo_v + w)
-        flat = np.abs(uQ - uP) <= tol
-        if flat.any():
-            vlo, vhi = np.minimum(vP[flat], vQ[flat]), np.maximum(vP[flat], vQ[flat])
-            extra = [0.5 * (vlo + vhi)]
-            if w > 0:
-                extra += [vlo + w / 2, vhi - w / 2]
-            t = np.concatenate([t, *extra])
-        a, b = t - w / 2, t + w / 2
-        # jaw A meets edges facing -u (inward normal towards +u), jaw B those facing +u
-        nu = n_o[:, 0] * c + n_o[:, 1] * s
-        fa, fb = np.flatnonzero(nu >= 0), np.flatnonzero(nu <= 0)
-        ua, alo, ahi, ea_lo, ea_hi, acorner = _pad_contacts(
-            uP[fa], uQ[fa], vP[fa], vQ[fa], a, b, tol, 1.0
-        )
-        ub, blo, bhi, eb_lo, eb_hi, bcorner = _pad_contacts(
-            uP[fb], uQ[fb], vP[fb], vQ[fb], a, b, tol, -1.0
-        )
-        ea_lo, ea_hi, eb_lo, eb_hi = e_o[fa[ea_lo]], e_o[fa[ea_hi]], e_o[fb[eb_lo]], e_o[fb[eb_hi]]
-        ok = np.isfinite(ua) & np.isfinite(ub)
-        if not ok.any():
-            continue
-        sel = np.flatnonzero(ok)
-        uv = np.stack(
-            [
-                np.stack([ua[sel], alo[sel]], -1),
-                np.stack([ua[sel], ahi[sel]], -1),
-                np.stack([ub[sel], blo[sel]], -1),
-                np.stack([ub[sel], bhi[sel]], -1),
-            ],
-            1,
-        )  # (K, 4, 2) in the jaw frame
-        rot = np.array([[c, -s], [s, c]])
-        pts = uv @ rot.T
-        face = np.array([c, s])
-        nrm = np.empty_like(pts)
-        nrm[:, :2] = face
-        nrm[:, 2:] = -face
-        ends = np.stack([ea_lo[sel], ea_hi[sel], eb_lo[sel], eb_hi[sel]], 1)
-        for j, corner in ((0, acorner), (1, acorner), (2, bcorner), (3, bcorner)):
-            cs = corner[sel]
-            nrm[cs, j] = n[ends[cs, j]]
-        mid = np.stack([(ua[sel] + ub[sel]) / 2, t[sel]], -1) @ rot.T
-        out["points"].append(pts)
-        out["normals"].append(nrm)
-        out["edges"].append(ends)
-        out["theta"].append(np.full(len(sel), th))
-        out["offset"].append(t[sel])
-        out["center"].append(mid)
-        out["open"].append(ub[sel] - ua[sel])
-    if not out["points"]:
-        z = np.zeros((0, 4, 2))
-        return JawCandidates(z, z, np.zeros((0, 4), int), *(np.zeros(0),) * 2,
-                             np.zeros((0, 2)), np.zeros(0), np.zeros(0, bool))  # fmt: skip
-    opening = np.concatenate(out["open"])
-    fits = (opening >= jaw.min_opening - tol) & (opening <= jaw.max_opening + tol)
-    return JawCandidates(
-        points=np.concatenate(out["points"]),
-        normals=np.concatenate(out["normals"]),
-        edges=np.concatenate(out["edges"]),
-        theta=np.concatenate(out["theta"]),
-        offset=np.concatenate(out["offset"]),
-        center=np.concatenate(out["center"]),
-        opening=opening,
-        fits=fits,
-    )
 
 
 def jaw_contacts(shape: Shape, jaw: ParallelJaw, theta, offset, *, chunk: int = 1024):
@@ -326,15 +518,32 @@ def jaw_contacts(shape: Shape, jaw: ParallelJaw, theta, offset, *, chunk: int = 
     return points, normals, edges, opening, touched
 
 
+
+def _pad_spans(jaw: ParallelJaw, opening, swept: bool, back: float):
+    """Return each jaw's extent ``(lo, hi)`` along ``u`` from the centre: jaw A's, then B's.
+
+    External: the face at ``opening / 2`` and the back ``back`` behind it, or with ``swept``
+    from the open position ``max_opening`` apart. Internal: the back towards the centre, or
+    with ``swept`` from the closed jaws' width (:attr:`ParallelJaw.descent_opening`).
+    """
+    h = opening / 2
+    if jaw.internal:
+        start = min(jaw.descent_opening, opening) / 2 if swept else h
+        return (-h, -start + back), (start - back, h)
+    far = max(jaw.max_opening, opening) / 2 if swept else h
+    return (-far - back, -h), (h, far + back)
+
+
 def jaw_polygons(
     jaw: ParallelJaw, center, theta, opening, *, swept: bool, size: float, draw: bool = False
 ):
     """Return the two jaws' footprints (or their sweeps) as a ``(2,)`` array of polygons.
 
-    Jaw A (on the ``-u`` side), then jaw B. ``swept``: from the open position
-    (``max_opening`` apart) to the faces ``opening`` apart; else the jaws ``opening`` apart.
-    A knife edge (``pad_width = 0``) or a jaw without thickness is ``1e-3 * size`` wide or
-    thick (``draw``: at least 2 % and 4 % of the size, to be seen).
+    Jaw A (on the ``-u`` side), then jaw B. ``swept``: from the descent position (external
+    grasps: ``max_opening`` apart; internal ones: closed, see
+    :attr:`ParallelJaw.descent_opening`) to the faces ``opening`` apart; else the jaws
+    ``opening`` apart. A knife edge (``pad_width = 0``) or a jaw without thickness is
+    ``1e-3 * size`` wide or thick (``draw``: at least 2 % and 4 % of the size, to be seen).
     """
     c, s = math.cos(theta), math.sin(theta)
     u = np.array([c, s])
@@ -342,37 +551,34 @@ def jaw_polygons(
     half_w = max(jaw.pad_width, (0.02 if draw else 1e-3) * size) / 2
     back = max(jaw.finger_thickness, (0.04 if draw else 1e-3) * size)
     polys = []
-    for side in (-1.0, 1.0):
-        face = np.asarray(center) + side * (opening / 2) * u
-        far = np.asarray(center) + side * (max(jaw.max_opening, opening) / 2) * u if swept else face
-        rear = far + side * back * u
-        ring = [face + half_w * v, rear + half_w * v, rear - half_w * v, face - half_w * v]
-        polys.append(shapely.Polygon(ring))
+    for lo, hi in _pad_spans(jaw, opening, swept, back):
+        a, b = np.asarray(center) + lo * u, np.asarray(center) + hi * u
+        polys.append(shapely.Polygon([a + half_w * v, b + half_w * v, b - half_w * v,
+                                      a - half_w * v]))  # fmt: skip
     return np.array(polys, dtype=object)
 
 
 def jaw_sweep_clear(shape: Shape, jaw: ParallelJaw, center, theta, opening) -> bool:
-    """Check with shapely that both jaws, swept from the open width to contact, spare the part.
+    """Check with shapely that both jaws, from their descent position to contact, spare the part.
 
-    The swept region of a jaw is its face (``pad_width`` wide; a knife edge is a line) from
-    the open position back by ``finger_thickness``, moved to the contact. It may only touch
-    the part: an intersection of area below ``1e-9 size^2`` (of length below ``1e-9 size``
-    for a knife edge).
+    The region of a jaw is its face (``pad_width`` wide; a knife edge is a line) and
+    ``finger_thickness`` behind it, swept from where the jaw comes down (external grasps:
+    ``max_opening`` apart, about the grasp's centre; internal ones: the closed jaws, see
+    :attr:`ParallelJaw.descent_opening`) to the contact, so the descent footprint is checked
+    too. It may only touch the part: an intersection of area below ``1e-9 size^2`` (of length
+    below ``1e-9 size`` for a knife edge).
     """
     size = shape.size
     c, s = math.cos(theta), math.sin(theta)
     u, v = np.array([c, s]), np.array([-s, c])
     half = jaw.pad_width / 2
     ok = True
-    for side in (-1.0, 1.0):
-        face = np.asarray(center) + side * (opening / 2) * u
-        rear = np.asarray(center) + side * (max(jaw.max_opening, opening) / 2
-                                            + jaw.finger_thickness) * u  # fmt: skip
+    for lo, hi in _pad_spans(jaw, opening, True, jaw.finger_thickness):
+        a, b = np.asarray(center) + lo * u, np.asarray(center) + hi * u
         if half > 0:
-            geom = shapely.Polygon([face + half * v, rear + half * v, rear - half * v,
-                                    face - half * v])  # fmt: skip
+            geom = shapely.Polygon([a + half * v, b + half * v, b - half * v, a - half * v])
             ok &= shapely.area(shapely.intersection(geom, shape.geometry)) <= 1e-9 * size**2
         else:
-            geom = shapely.LineString([face, rear])
+            geom = shapely.LineString([a, b])
             ok &= shapely.length(shapely.intersection(geom, shape.geometry)) <= 1e-9 * size
     return bool(ok)
