@@ -491,7 +491,18 @@ def plan_csv(record: Mapping, fingers: int | None = None) -> tuple[list[str], li
         head += list(JAW_COLUMNS)
         for row, g in zip(rows, record["grasps"], strict=True):
             row += jaw_cells(g)
+    if any(g.get("task") is not None for g in record["grasps"]):
+        head += list(TASK_COLUMNS)
+        for row, g in zip(rows, record["grasps"], strict=True):
+            t = g.get("task") or {}
+            row += [repr(real(t[c])) if c in t and c != "holds" else
+                    ("" if t.get("holds") is None else int(t["holds"])) if c == "holds" else ""
+                    for c in TASK_COLUMNS]  # fmt: skip
     return head, rows
+
+
+#: The task columns of ``plan --csv`` (forces in N, the payload in kg).
+TASK_COLUMNS = ("required_force_n", "required_low_n", "holds", "task_margin", "max_payload_kg")
 
 
 #: The pose columns of a parallel-jaw grasp in ``plan --csv``.

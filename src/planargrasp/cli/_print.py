@@ -242,7 +242,10 @@ def print_top(result, file=None) -> None:
         file=file,
     )
     pose = "  ->  fingertip centres (x, y)" if g.tip_centers is not None else ""
-    head = f"{'rank':>4}  {'epsilon':>10} {'eps_linf':>10} {'min_mu':>8}  contacts (index: x, y)"
+    task = g.required_force is not None
+    head = (f"{'rank':>4}  {'epsilon':>10} {'eps_linf':>10} {'min_mu':>8}"
+            + (f" {'req N':>9} {'margin':>7} {'holds':>5}" if task else "")
+            + "  contacts (index: x, y)")  # fmt: skip
     print(head + pose, file=file)
     for k in range(len(g)):
         where = "  ".join(
@@ -251,9 +254,11 @@ def print_top(result, file=None) -> None:
         where += _grasp_extras(g, k, lambda x, y: f"{x:.4g}, {y:.4g}", "  ")
         print(
             f"{k + 1:>4}  {g.epsilon[k]:>10.4g} {g.epsilon_linf[k]:>10.4g} "
-            f"{_least(g, k):>8}  {where}",
+            f"{_least(g, k):>8}{_task_cells(g, k) if task else ''}  {where}",
             file=file,
         )
+    if task:
+        _print_task(result, file)
 
 
 def csv_text(results) -> str:
