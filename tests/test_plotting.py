@@ -214,3 +214,20 @@ def test_report_first_page_lists_what_matters(small_plan):
     assert "center" not in lines and "chunk" not in lines
     table = report._top_table(small_plan)
     assert table[0] == "Top grasps (3 of 3)" and len(table) == 2 + 3
+
+
+def test_plot_grasp_draws_the_task_loads_and_contact_forces():
+    from planargrasp.tasks import Load, Task
+
+    shape = load(str(SHAPES / "flange.dxf"))
+    task = Task(mass=0.2, gravity=(0, -1), accel=1.0, loads=[Load((30, 20), (0, -3), cone=15)])
+    result = plan(shape, fingers=3, mu=0.5, count=24, top=1, task=task)
+    artists = plotting.plot_grasp(result, 0)
+    labels = artists[0].axes.get_legend_handles_labels()[1]
+    assert any(t.startswith("contact forces (largest") for t in labels)
+    assert "weight 1.96 N" in labels and "1 external load(s)" in labels
+    texts = [t.get_text() for t in artists[0].axes.get_legend().get_texts()]
+    assert any(t.startswith("required force:") and "N per finger" in t for t in texts)
+    import matplotlib.pyplot as plt
+
+    plt.close("all")

@@ -341,7 +341,7 @@ def _task_of(args):
     """Return the Task the task flags describe, or None (errors name the flag)."""
     from planargrasp.tasks import Load, Task
 
-    given = {k: getattr(args, k, None) for k in TASK_FLAGS}
+    given = {k: getattr(args, "load" if k == "loads" else k, None) for k in TASK_FLAGS}
     given = {k: v for k, v in given.items() if v is not None}
     cone = getattr(args, "cone", None)
     if cone is not None and "loads" not in given:

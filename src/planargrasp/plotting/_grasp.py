@@ -483,10 +483,26 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
         if plan.params.check_access and plan.shape is not None:
             length = plan.params.approach_length or 0.1 * plan.shape.size
             options.setdefault("approach", length)
+    if g.required_force is not None:
+        f = float(g.required_force[k])
+        margins["required"] = f"{f:.4g} N per finger" if math.isfinite(f) else "never"
+        if g.holds is not None:
+            margins["holds"] = "yes" if g.holds[k] else "no"
     artists = draw_grasp(
         plan.shape, p, n, mu, ax, samples=None if jaw else plan.contacts, margins=margins,
         force_closure=fc, **options,
     )  # fmt: skip
+    if g.required_force is not None and plan.shape is not None:
+        from planargrasp.plotting._task import draw_task
+
+        axes = artists[0].axes
+        length = options.get("cone_length") or 0.12 * _scale(plan.shape, p)
+        artists += draw_task(axes, plan, k, length)
+        legend = options.get("legend", True)
+        if legend:  # again, with the task's entries
+            if axes.get_legend() is not None:
+                axes.get_legend().remove()
+            artists.append(_grasp_legend(axes, margins, legend, options.get("compact", False)))
     _mark_refined(plan, k, artists, options)
     return artists
 

@@ -91,6 +91,8 @@ _MARGIN_NAMES = {
     "epsilon": "ε (L1 margin) = {:.4g}",
     "epsilon_linf": "ε∞ (L∞ margin) = {:.4g}",
     "min_friction": "least μ for closure = {:.4g}",
+    "required": "required force: {:.4g}",
+    "holds": "holds at max force: {:.4g}",
 }
 
 
