@@ -228,6 +228,3 @@ def test_plot_grasp_draws_the_task_loads_and_contact_forces():
     assert "weight 1.96 N" in labels and "1 external load(s)" in labels
     texts = [t.get_text() for t in artists[0].axes.get_legend().get_texts()]
     assert any(t.startswith("required force:") and "N per finger" in t for t in texts)
-    import matplotlib.pyplot as plt
-
-    plt.close("all")
