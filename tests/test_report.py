@@ -65,3 +65,24 @@ def test_page_count_grows_by_gallery_pages():
 def test_report_refuses_bad_options(small_plan, tmp_path, kwargs, match):
     with pytest.raises(InputError, match=match):
         write_report(small_plan, tmp_path / "x.pdf", **kwargs)
+
+
+def test_a_report_with_a_task_says_the_forces(tmp_path):
+    # the PDF's text streams are compressed; the page text is checked through matplotlib's
+    # figure of the grasp page instead (what the PDF draws)
+    from matplotlib.figure import Figure
+
+    import planargrasp as pg
+    from planargrasp import report
+    from planargrasp.tasks import Task
+
+    shape = pg.load("shapes/flange.dxf")
+    jaw = pg.ParallelJaw(150, pad_width=10, max_force=20)
+    task = Task(mass=0.2, gravity="down")
+    plan = pg.plan(shape, fingers=2, mu=0.5, top=1, gripper=jaw, task=task)
+    fig = Figure(figsize=(8.27, 11.69))
+    report._grasp_page(plan, fig, 0, count=20, rng=np.random.default_rng(0))  # noqa: SLF001
+    text = "\n".join(t.get_text() for sub in fig.subfigs for t in sub.texts)
+    assert "task: required force" in text and "N per finger (certified" in text
+    assert "max force 20 N: holds" in text and "contact forces at the worst load" in text
+    assert len(write_report(plan, tmp_path / "r.pdf")) == 1

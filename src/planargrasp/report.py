@@ -279,6 +279,8 @@ def _grasp_page(plan, fig, k, *, count, rng):
             f"{g.pfc_ci[k, 1]:.3f}, {q.pfc} samples; slip sigma {q.slip_sigma:g}, normal sigma "
             f"{q.normal_sigma:g} deg, mu sigma {q.mu_sigma or 0:g})"
         )
+    if g.required_force is not None:
+        rows += _task_rows(plan, k)
     tol = float(robust.normal_tolerance(g.min_friction[k], plan.params.mu))
     rows.append(
         f"tolerances: closure holds for every mu > {_fmt(float(g.min_friction[k]))} and for any "
@@ -286,6 +288,30 @@ def _grasp_page(plan, fig, k, *, count, rng):
     )
     rows.append(f"coordinates in [{unit}]; normals point into the part; s = arc length")
     low.text(0.03, 0.95, "\n".join(rows), va="top", ha="left", fontdict=_MONO)
+
+
+def _task_rows(plan, k) -> list[str]:
+    """Return the task lines of a grasp page: the required force, the verdict, the forces."""
+    g = plan.grasps
+    f, low = float(g.required_force[k]), float(g.required_low[k])
+    limit = getattr(plan.params.gripper, "max_force", None)
+    if not math.isfinite(f):
+        rows = ["task: no force holds it (the part turns or slips whatever the grip)"]
+    elif plan.params.task.top_down:
+        rows = [f"task: required force {f:.4g} N per finger (certified: the exact force is in "
+                f"[{low:.4g}, {f:.4g}])"]  # fmt: skip
+    else:
+        rows = [f"task: required force {f:.4g} N per finger (exact)"]
+    if limit is not None and math.isfinite(f):
+        verdict = "holds" if g.holds[k] else "does not hold"
+        rows.append(f"max force {limit:g} N: {verdict}, margin {g.task_margin[k]:.3g}, "
+                    f"max payload {g.max_payload[k]:.3g} kg")  # fmt: skip
+    forces = g.contact_forces[k]
+    if np.isfinite(forces).all():
+        rows.append("contact forces at the worst load, N (normal, in-plane friction, vertical):")
+        cells = [f"{i + 1}: ({a:.3g}, {b:.3g}, {c:.3g})" for i, (a, b, c) in enumerate(forces)]
+        rows += ["  " + "  ".join(cells[j : j + 3]) for j in range(0, len(cells), 3)]
+    return rows
 
 
 #: Most force-closure grasps whose least friction ``planargrasp report`` asks the plan for
