@@ -615,6 +615,39 @@ def test_export_of_a_database_built_with_a_gripper(hand, fmt, tmp_path):
         assert expect(field.type)
 
 
+@pytest.mark.parametrize("fmt", ["csv", "json", "parquet"])
+def test_export_of_a_database_built_with_a_task(fmt, tmp_path):
+    """The task answers are typed columns of every export format, read back as stored."""
+    if fmt == "parquet":
+        pytest.importorskip("pyarrow", reason="parquet export needs pyarrow")
+    from planargrasp.tasks import Task
+
+    part = tmp_path / "rect.wkt"
+    part.write_text("POLYGON ((-50 -20, 50 -20, 50 20, -50 20, -50 -20))")
+    jaw = pg.ParallelJaw(max_opening=80, pad_width=10, max_force=20)
+    params = pg.PlanParams(fingers=2, gripper=jaw, top=3, task=Task(mass=0.2, gravity="down"))
+    out = tmp_path / f"g.{fmt}"
+    with GraspDatabase(tmp_path / "g.sqlite") as db:
+        db.build([pg.load(part, source_units="mm")], params, workers=1)
+        assert db.export(out) == 3
+        rows = db.rows()
+    plan = pg.plan(pg.load(part, source_units="mm"), params)
+    back = read_export(out)
+    for r, b in zip(rows, back, strict=True):
+        assert b["required_force_n"] == r["required_force_n"] and b["holds"] == r["holds"]
+        assert b["max_payload_kg"] == r["max_payload_kg"]
+    want = plan.grasps.required_force
+    assert [r["required_force_n"] for r in rows] == pytest.approx(want, rel=1e-12)
+    assert [r["holds"] for r in rows] == plan.grasps.holds.tolist() and rows[0]["holds"]
+
+
+def test_db_export_takes_the_format_from_the_suffix(tmp_path, capsys):
+    with GraspDatabase(tmp_path / "g.sqlite") as db:
+        db.build([bundled("square.geojson")], pg.PlanParams(fingers=2, count=8, top=2), workers=1)
+    assert run_cli(["db", "export", tmp_path / "g.sqlite", "-o", tmp_path / "x.json"]) == 0
+    assert len(read_export(tmp_path / "x.json")) == 2  # JSON, not CSV in a .json file
+
+
 # -- robot poses from the database (the pose flags of plan, shared by db top and db export) --
 
 _RECT = "POLYGON ((-50 -20, 50 -20, 50 20, -50 20, -50 -20))"

@@ -535,6 +535,9 @@ def tip_cells(grasp: Mapping, fingers: int) -> list:
 
 
 #: Keys of a database export row, in order: the part, the parameter set, the grasp record.
+#: The task answers of an export row (None without a task): N, bool, ratio, kg.
+TASK_EXPORT = ("required_force_n", "holds", "task_margin", "max_payload_kg")
+
 EXPORT_KEYS = (
     "part",
     "part_key",
@@ -554,6 +557,7 @@ EXPORT_KEYS = (
     "normal_tolerance_deg",
     "fingertips",
     "jaw",
+    *TASK_EXPORT,
 )
 EXPORT_INT = frozenset({"paramset_id", "rank"})
 EXPORT_FLOAT = frozenset(MARGINS)
@@ -574,7 +578,15 @@ def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
         "normal_tolerance_deg": grasp.get("normal_tolerance_deg"),
         "fingertips": grasp.get("fingertips"),
         "jaw": grasp.get("jaw"),
+        **_task_export(grasp.get("task")),
     }
+
+
+def _task_export(task) -> dict:
+    """Return the :data:`TASK_EXPORT` cells of a grasp record's ``task`` (None without one)."""
+    if task is None:
+        return dict.fromkeys(TASK_EXPORT)
+    return {"holds": task["holds"], **{k: real(task[k]) for k in TASK_EXPORT if k != "holds"}}
 
 
 #: The CSV export's columns before the per-finger ones (the params as JSON text, and its
@@ -603,10 +615,15 @@ def export_csv(rows: Sequence[Mapping]) -> tuple[list[str], list[list]]:
         out.append([*head, *finger_cells(r, m)])
     tips = any(r.get("fingertips") is not None for r in rows)
     jaws = any(r.get("jaw") is not None for r in rows)
+    tasks = any(r.get("required_force_n") is not None for r in rows)
     for row, r in zip(out, rows, strict=True):
         row += (tip_cells(r, m) if tips else []) + (jaw_cells(r) if jaws else [])
+        if tasks:
+            row += ["" if r.get(k) is None else int(r[k]) if k == "holds" else repr(float(r[k]))
+                    for k in TASK_EXPORT]  # fmt: skip
     head = [*EXPORT_CSV_HEAD, *finger_columns(m)]
-    return [*head, *(tip_columns(m) if tips else []), *(JAW_COLUMNS if jaws else ())], out
+    return [*head, *(tip_columns(m) if tips else []), *(JAW_COLUMNS if jaws else ()),
+            *(TASK_EXPORT if tasks else ())], out  # fmt: skip
 
 
 def export_from_csv(row: Mapping[str, str]) -> dict:
@@ -640,17 +657,25 @@ def export_from_csv(row: Mapping[str, str]) -> dict:
         out["fingertips"] = [
             [float(row[f"tipx{j}"]), float(row[f"tipy{j}"])] for j in range(len(out["indices"]))
         ]
+    for k in TASK_EXPORT:
+        cell = row.get(k, "")
+        out[k] = None if cell == "" else bool(int(cell)) if k == "holds" else float(cell)
     return {k: out[k] for k in EXPORT_KEYS}
 
 
+_TASK_FLOATS = tuple(k for k in TASK_EXPORT if k != "holds")
+
+
 def export_json(row: Mapping) -> dict:
-    """One export row for a JSON file (margins as :func:`num` writes them)."""
-    return {**row, **{k: num(row[k]) for k in MARGINS}}
+    """One export row for a JSON file (margins and task numbers as :func:`num` writes them)."""
+    floats = {k: num(row[k]) for k in _TASK_FLOATS if row.get(k) is not None}
+    return {**row, **{k: num(row[k]) for k in MARGINS}, **floats}
 
 
 def export_from_json(row: Mapping) -> dict:
-    """Read back :func:`export_json`."""
-    return {**row, **{k: real(row[k]) for k in MARGINS}}
+    """Read back :func:`export_json` (rows of older exports get no task: None)."""
+    floats = {k: real(row[k]) if row.get(k) is not None else None for k in _TASK_FLOATS}
+    return {**dict.fromkeys(TASK_EXPORT), **row, **{k: real(row[k]) for k in MARGINS}, **floats}
 
 
 __all__ = [

@@ -8,6 +8,7 @@ parser; every handler returns the exit code (0) or raises a
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from planargrasp.cli import _options as options
 from planargrasp.cli._poses import SUFFIXES, add_pose_options, pose_request
@@ -151,7 +152,8 @@ def _add_export(dbsub):
     )
     options.add_database_argument(e)
     e.add_argument(
-        "--format", choices=["csv", "json", "parquet"], help="the rows' format (default csv)"
+        "--format", choices=["csv", "json", "parquet"],
+        help="the rows' format (default: from the -o file's suffix, else csv)"
     )
     e.add_argument(
         "-o", "--output", metavar="PATH",
@@ -302,8 +304,12 @@ def _cmd_export(args):
     if poses is not None:
         return _export_poses(args, poses)
     output = "-" if args.output is None else args.output
+    fmt = args.format
+    if fmt is None:  # from the file's suffix (a .json file gets JSON), else CSV
+        suffix = Path(output).suffix.lower().lstrip(".") if output != "-" else ""
+        fmt = suffix if suffix in ("csv", "json", "parquet") else "csv"
     with GraspDatabase(args.database, readonly=True) as db:
-        n = db.export(output, format=args.format or "csv")
+        n = db.export(output, format=fmt)
     if output != "-":
         print(f"wrote {n} grasp(s) to {output}")
     return 0

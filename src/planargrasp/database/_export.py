@@ -122,6 +122,9 @@ def _arrow_schema(pa):
             ("contacts", pa.list_(pa.list_(pa.list_(pa.float64())))),
         ]),
     }  # fmt: skip
+    types["holds"] = pa.bool_()
+    for k in ("required_force_n", "task_margin", "max_payload_kg"):
+        types[k] = pa.float64()
     for k in _records.EXPORT_INT:
         types[k] = pa.int64()
     for k in _records.EXPORT_FLOAT:
