@@ -25,7 +25,7 @@ from planargrasp.tasks._planar import lp_required
 BRACKET = 0.005
 
 #: Polygon sides tried, in order (48 sides: each polygon within 0.22 % of its circle).
-SIDES = (24, 48, 96)
+SIDES = (48, 96)
 
 
 def cone_wrenches(points, normals, mu, center, scale, k, radius):
