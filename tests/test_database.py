@@ -2,6 +2,7 @@ import csv
 import json
 import math
 import os
+import re
 import signal
 import sqlite3
 import subprocess
@@ -243,7 +244,7 @@ def test_cli_build_top_stats_export(parts, tmp_path, capsys):
     assert "--fingers M [M ...]" in help_text and "--scheduler ADDRESS" in help_text
     for flag in ("--layer", "--stroke", "--axis", "--height", "--input-format", "--part"):
         assert flag in help_text
-    assert "--center" not in help_text  # not a database parameter
+    assert not re.search(r"--center(?![-\w])", help_text)  # not a database parameter
 
 
 def test_cli_build_takes_the_loading_flags(tmp_path, capsys):

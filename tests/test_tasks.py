@@ -286,3 +286,28 @@ def test_safety_scales_the_required_force():
     base = _answers(Task(mass=0.2, gravity=(0, -1), center_of_mass=(0, 0)))
     safe = _answers(Task(mass=0.2, gravity=(0, -1), center_of_mass=(0, 0), safety=2.0))
     assert safe.required_force[0] == pytest.approx(2 * base.required_force[0], rel=1e-12)
+
+
+def test_lower_bounds_never_exceed_the_answer_top_down():
+    # the cheap bounds order the search: each is at most the exact force, so at most the
+    # bracket's upper end; two point pads on a line that misses the centre of mass: no
+    # force holds the part (it turns about that line) and the bound says so without an LP
+    from planargrasp.tasks import lower_bounds
+
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(-0.05, 0.05, (12, 4, 2))
+    pts[:, 1] = pts[:, 0]  # point pads: each pad's two ends at one point
+    pts[:, 3] = pts[:, 2]
+    nrm = np.concatenate([-pts[:, :2] / np.linalg.norm(pts[:, :2], axis=-1, keepdims=True),
+                          -pts[:, 2:] / np.linalg.norm(pts[:, 2:], axis=-1, keepdims=True)], 1)
+    ts = resolve(Task(mass=0.3, gravity="down", center_of_mass=(0.001, 0.002)), None, scale=1.0)
+    lows = lower_bounds(pts, nrm, 0.6, ts, PADS)
+    ans = task_answers(pts, nrm, 0.6, ts, groups=PADS, forces=False)
+    assert np.isinf(lows).all() and np.isinf(ans.required_force).all()  # lines miss the com
+    pts2 = np.concatenate([pts[:, :2], -pts[:, :2]], 1)  # opposite points: the line hits it
+    nrm2 = np.concatenate([nrm[:, :2], -nrm[:, :2]], 1)
+    ts0 = resolve(Task(mass=0.3, gravity="down", center_of_mass=(0, 0)), None, scale=1.0)
+    lows = lower_bounds(pts2, nrm2, 0.6, ts0, PADS)
+    ans = task_answers(pts2, nrm2, 0.6, ts0, groups=PADS, forces=False)
+    fin = np.isfinite(ans.required_force)
+    assert fin.any() and (lows <= ans.required_force * (1 + 1e-9)).all()

@@ -90,7 +90,8 @@ def test_every_length_option_says_its_unit(capsys):
     text = " ".join(capsys.readouterr().out.split())
     for flag in ("--spacing", "--corner-clearance", "--min-separation", "--diversity",
                  "--approach-length", "--center", "--torque-scale", "--height"):  # fmt: skip
-        part = text.split(flag, 2)[-1][:160]  # the help entry (after the usage line)
+        # the help entry (after the usage line); "--center" is not "--center-of-mass"
+        part = re.split(re.escape(flag) + r"(?![-\w])", text, maxsplit=2)[-1][:160]
         assert "shape units" in part, flag
 
 

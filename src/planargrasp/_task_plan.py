@@ -89,6 +89,10 @@ def certified(points, normals, p, ts, order, lows, top, keep=None):
             break
         if keep is not None and not keep(lows[q]):
             continue
+        if np.isinf(lows[q]):  # no force holds it (the bound is the answer): no LP
+            found.append(q)
+            force.append(np.inf)
+            continue
         f = tasks.task_answers(points[q][None], normals[q][None], p.mu, ts, groups=groups,
                                forces=False).required_force[0]  # fmt: skip
         if keep is None or keep(f):
@@ -133,17 +137,30 @@ def choose(shape, p, table, work, fc_idx, fc_eps, images, rest):
 def jaw_score(shape, p):
     """Return a jaw placement score for :func:`~planargrasp.grippers.plan_jaw` (larger first).
 
-    ``rank_by="task"``: minus the required force (a pool of the best placements by epsilon
-    is ranked by it); ``holds``: NaN (left out) where the force exceeds ``max_force``,
-    else the plan's own order (epsilon).
+    ``rank_by="task"``: minus the required force, over a pool of the best force-closure
+    placements by epsilon and the others with the least lower bounds of the force;
+    ``holds``: NaN (left out) where the force exceeds ``max_force``, else the plan's own
+    order (epsilon).
     """
     ts = task_set(shape, p)
     limit = max_force(p)
 
     def score(center, theta, *, points, normals):
-        force = tasks.task_answers(points, normals, p.mu, ts, groups=JAW_PADS,
-                                   forces=False).required_force  # fmt: skip
-        key = -force if p.rank_by == "task" else np.zeros(len(force))
-        return np.where(p.holds & (force > (limit or np.inf)), np.nan, key)
+        if p.rank_by == "task":
+            lows = tasks.lower_bounds(points, normals, p.mu, ts, JAW_PADS)
+            order = np.lexsort((np.arange(len(lows)), lows))
+            found, force = certified(points, normals, p, ts, order, lows, p.top)
+            # the others are no better than the top found (their bound says so): rank them
+            # after, by that bound
+            key = -np.nextafter(np.maximum(lows, force.max(initial=0.0)), np.inf)
+            key[found] = -force
+        else:
+            force = tasks.task_answers(points, normals, p.mu, ts, groups=JAW_PADS,
+                                       forces=False).required_force  # fmt: skip
+            key = np.zeros(len(force))
+        return np.where(p.holds & (-key > (limit or np.inf)), np.nan, key)
 
+    if p.rank_by == "task":  # pool every fitting placement by minus a lower bound of the force
+        score.bound = lambda points, normals: -tasks.lower_bounds(points, normals, p.mu, ts,
+                                                                  JAW_PADS)  # fmt: skip
     return score

@@ -310,9 +310,10 @@ def _add_task_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--mass", type=float, metavar="KG", help="the part's mass")
     g.add_argument("--density", type=float, metavar="KG_M3",
                    help="the part's density (with --thickness): mass = density x area x thickness")
-    g.add_argument("--thickness", type=float, metavar="D", help="the part's thickness")
+    g.add_argument("--thickness", type=float, metavar="D",
+                   help="the part's thickness (shape units)")
     g.add_argument("--center-of-mass", type=float, nargs=2, metavar=("X", "Y"),
-                   help="the centre of mass (default the outline's centroid)")
+                   help="the centre of mass (shape units; default the outline's centroid)")
     g.add_argument("--gravity", metavar="down|GX,GY",
                    help="'down': a top-down pick (the weight out of the plane, carried by "
                    "friction); GX,GY: the part in a vertical plane, gravity along that direction")

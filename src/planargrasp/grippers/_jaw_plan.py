@@ -65,7 +65,10 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
         ``score(center (K, 2), theta (K,), points=, normals=) -> (K,)``, higher first
         (NaN: leave the placement out): with it the best
         ``max(4 top, 40)`` placements by epsilon are ranked by their score (ties: epsilon)
-        and the top kept (``rank_by`` ``"tolerance"`` or ``"pfc"``).
+        and the top kept (``rank_by`` ``"tolerance"`` or ``"pfc"``). A score with a
+        ``bound(points, normals) -> (K,)`` attribute (an upper bound of the score, higher
+        first) also pools the fitting placements that are not force-closure, by that bound
+        (``rank_by="task"``: a grasp that is not force-closure may hold a task).
     """
     jaw = p.gripper
     cand = jaw_candidates(shape, jaw)
@@ -75,11 +78,22 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
     fc = _distinct(closure.force_closure, pts, nrm, p.mu, method=p.method)
     ok = fit[fc]
     eps = _distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu, **kw)
+    bound = getattr(score, "bound", None)
     if score is None:
         chosen, blocked = _choose(shape, p, cand, ok, eps, kw)
+    elif bound is not None:  # the force-closure pool, and the others pooled by the bound
+        pool = p.replace(rank_by="epsilon", top=max(4 * p.top, 40))
+        c_fc, b_fc = _choose(shape, pool, cand, ok, eps, kw)
+        rest = fit[~fc]
+        c_rest, b_rest = _choose(shape, pool, cand, rest, bound(cand.points[rest],
+                                 cand.normals[rest]), kw)  # fmt: skip
+        ok = np.concatenate([ok[c_fc], rest[c_rest]])
+        eps = np.concatenate([eps[c_fc], np.zeros(len(c_rest))])  # not force-closure: 0
+        chosen, blocked = np.arange(len(ok)), b_fc + b_rest
     else:
         pool = p.replace(rank_by="epsilon", top=max(4 * p.top, 40))
         chosen, blocked = _choose(shape, pool, cand, ok, eps, kw)
+    if score is not None:
         sel = ok[chosen]
         key = np.asarray(score(cand.center[sel], cand.theta[sel], points=cand.points[sel],
                                normals=cand.normals[sel]), dtype=float)  # fmt: skip

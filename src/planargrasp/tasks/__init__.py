@@ -146,7 +146,25 @@ def lower_bounds(points, normals, mu, tset: TaskSet, groups=None) -> np.ndarray:
     if tset.top_down:
         w = tset.weight
         out = np.maximum(out, np.inf if mu == 0 and w > 0 else w / max(mu * len(g), 1e-300))
+        out[~_weight_balances(p, tset)] = np.inf
     return out
+
+
+def _weight_balances(points, tset) -> np.ndarray:
+    """``(G,) bool``: vertical contact forces can carry the weight with no moment.
+
+    ``sum f_z = W`` and ``sum f_z r = 0`` (r from the centre of mass) have a solution iff the
+    weight's row ``(W, 0, 0)`` is in the span of the contacts' rows ``(1, r_x, r_y)``: not
+    when the contacts lie on one line that misses the centre of mass (the part turns about
+    it, whatever the grip). Least squares, with a tolerance relative to the part's size.
+    """
+    r = (points - tset.center) * tset.scale
+    a = np.stack([np.ones(r.shape[:2]), r[..., 0], r[..., 1]], 1)  # (G, 3, C)
+    size = max(float(np.abs(r).max(initial=0.0)), 1e-300)
+    b = np.array([1.0, 0.0, 0.0])
+    x = np.linalg.pinv(a, rcond=1e-12) @ b  # (G, C): the least-norm forces per unit weight
+    resid = np.linalg.norm(np.einsum("gkc,gc->gk", a, x) - b, axis=-1)
+    return (tset.weight == 0) | (resid <= 1e-9 * max(1.0, size))
 
 
 def task_answers(points, normals, mu, task, *, shape=None, scale=None, groups=None,
