@@ -4,7 +4,8 @@ The pipeline, one module per stage: :mod:`~planargrasp.shape` (load, validate) -
 :mod:`~planargrasp.contacts` (sample points and inward normals) ->
 :mod:`~planargrasp.candidates` (m-finger contact sets, in chunks) ->
 :mod:`~planargrasp.closure` (exact test, margins) -> :mod:`~planargrasp.ranking` (top grasps),
-with the hand's limits from :mod:`~planargrasp.gripper`,
+with the hand's limits from :mod:`~planargrasp.grippers` and what it must hold from
+:mod:`~planargrasp.tasks`,
 composed by :mod:`~planargrasp.planner` with the options of :mod:`~planargrasp.params`, giving
 the carriers of :mod:`~planargrasp.results`; then plots, reports and databases.
 """
@@ -21,12 +22,14 @@ from planargrasp.poses import GraspPoses, PartPose, grasp_poses
 from planargrasp.results import Grasps, Plan, SearchStats
 from planargrasp.robust import closure_probability, contact_regions
 from planargrasp.shape import Shape, load
+from planargrasp.tasks import Load, Task, task_answers
 
 __all__ = [
     "Contacts",
     "Fingertips",
     "GraspPoses",
     "Grasps",
+    "Load",
     "ParallelJaw",
     "PartPose",
     "Plan",
@@ -35,6 +38,7 @@ __all__ = [
     "RunOptions",
     "SearchStats",
     "Shape",
+    "Task",
     "__version__",
     "boundary_distance",
     "closure_probability",
@@ -49,4 +53,5 @@ __all__ = [
     "plan",
     "resists",
     "sample_contacts",
+    "task_answers",
 ]
