@@ -107,6 +107,23 @@ def certified(points, normals, p, ts, order, lows, top, keep=None):
     return found, force
 
 
+def _walk_note(points, normals, p, ts, order, lows, top):
+    """Return the certified walk of a top-down ranking, and a note if its budget stopped it."""
+    found, force = certified(points, normals, p, ts, order, lows, top)
+    if not ts.top_down or not len(order):
+        return found, force, None
+    budget = max(TOP_DOWN_POOL * top, TOP_DOWN_MIN)
+    walked = min(budget, len(order))
+    proven = walked == len(order) or (len(force) >= top and force[top - 1] <= lows[order[walked]]
+                                      if walked < len(order) else True)  # fmt: skip
+    if proven:
+        return found, force, None
+    note = (f"task: the top-down ranking solved the {walked} sets of least lower bound "
+            f"(of {len(order):,}); sets past them were not solved, so a better grasp may be "
+            "among them (its bound is below the last force found)")
+    return found, force, note
+
+
 def choose(shape, p, table, work, fc_idx, fc_eps, images, rest):
     """Positions of the top grasps among the force-closure sets kept, by the task.
 
@@ -125,9 +142,10 @@ def choose(shape, p, table, work, fc_idx, fc_eps, images, rest):
     keep = None if not p.holds else (lambda f: f <= limit)
     if p.rank_by == "task":
         order = ranking.rank_order(fc_idx, {"required_force": lows, "epsilon": fc_eps}, "task")
-        found, force = certified(points, normals, p, ts, order, lows, p.top)
+        found, force, note = _walk_note(points, normals, p, ts, order, lows, p.top)
         # the least forces first: the grasps that hold are the first ones
-        return (found if keep is None else found[force <= limit]), {}, False
+        scored = {} if note is None else {"task_note": note}
+        return (found if keep is None else found[force <= limit]), scored, False
     chosen, scored, _ = ranking.rank(p.replace(top=len(fc_idx), holds=False), table, work,
                                      fc_idx, fc_eps, images, rest)  # fmt: skip
     found, _ = certified(points, normals, p, ts, chosen, lows, p.top, keep=keep)
@@ -164,3 +182,13 @@ def jaw_score(shape, p):
         score.bound = lambda points, normals: -tasks.lower_bounds(points, normals, p.mu, ts,
                                                                   JAW_PADS)  # fmt: skip
     return score
+
+
+def jaw_note(p) -> tuple:
+    """Return the note of a jaw plan ranked by its task: the pool it ranked."""
+    if p.task is None or p.rank_by != "task":
+        return ()
+    pool = max(4 * p.top, 40)
+    return (f"task: ranked the best {pool} distinct force-closure placements by epsilon and "
+            f"the {pool} others of least lower bound by their required force (the rest were "
+            "not solved)",)

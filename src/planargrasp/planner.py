@@ -484,6 +484,8 @@ def _stats(p, shape, space: _Space, f: _Found, grasps: Grasps, run: RunOptions, 
                  f"skipped untested (their epsilon bound is below the top {p.top}); "
                  f"force_closure counts the {counts.tested:,} tested (prune=False, --no-prune "
                  "tests and scores every set)")  # fmt: skip
+    if "task_note" in f.scored:  # the task ranking says how far it proved the order
+        notes = (*notes, f.scored["task_note"])
     if stopped is not None:
         notes = (f"partial: stopped by {stopped} after {counts.covered:,} of "
                  f"{space.considered:,} contact sets; the grasps are the best of those",
@@ -553,7 +555,7 @@ def _jaw_plan(shape, p, run, ref, rho, t0) -> Plan:
         contacts=int(len(j.contacts)),
         returned=int(len(grasps)),
         seconds=time.perf_counter() - t0,
-        notes=j.notes,
+        notes=j.notes + _task_plan.jaw_note(p),
     )
     return _make_plan(p, run, shape, j.contacts, grasps, stats, ref, rho)
 
