@@ -334,3 +334,30 @@ def test_mesh_silhouette_and_section_through_load():
     assert side.area < top.area
     with pytest.raises(InputError, match="unknown option"):
         pg.load(bundled("bracket.stl"), layer="0")
+
+
+def test_default_units_apply_only_to_files_that_declare_none():
+    import warnings
+
+    declared = pg.load(bundled("flange.dxf"), default_units="in")
+    assert declared.units == "mm"  # the file's $INSUNITS wins
+    bare = pg.load(bundled("plate-with-hole.wkt"), default_units="in")
+    assert bare.units == "in" and bare.mm_per_unit == 25.4
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # default_units never warns
+        pg.load(bundled("gear.svg"), default_units="in")
+    with pytest.warns(UserWarning, match="the file says its unit is mm, read as in"):
+        forced = pg.load(bundled("flange.dxf"), source_units="in")
+    assert forced.units == "in"
+    with pytest.raises(InputError, match="default_units: give source_units .* not both"):
+        pg.load(bundled("flange.dxf"), source_units="mm", default_units="mm")
+
+
+def test_cli_mixed_batch_units_and_the_gripper_warning(capsys):
+    from helpers import run_cli
+
+    args = ["plan", bundled("plate-with-hole.wkt"), "--fingers", "3", "--count", "12", "--top", "1"]
+    assert run_cli([*args, "--default-units", "mm"]) == 0
+    assert "lengths in mm" in capsys.readouterr().out
+    assert run_cli([*args, "--finger-radius", "1"]) == 0
+    assert "has no unit, so the gripper's sizes" in capsys.readouterr().err

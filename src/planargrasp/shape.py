@@ -253,6 +253,7 @@ def load(
     part: Literal["largest"] | int | str | None = None,
     units: str | None = None,
     source_units: str | None = None,
+    default_units: str | None = None,
     fill: Literal["as drawn", "outer"] = "as drawn",
     **options: Any,
 ) -> Shape:
@@ -281,7 +282,12 @@ def load(
         ``"inch"``, any case); the source's unit must be known, or given as ``source_units``.
     source_units : str, optional
         The unit of the source's coordinates, for sources that do not declare one (WKT,
-        GeoJSON, meshes, a DXF without ``$INSUNITS``); it overrides a unit the file declares.
+        GeoJSON, meshes, a DXF without ``$INSUNITS``); it overrides a unit the file declares,
+        with a warning when they differ.
+    default_units : str, optional
+        The unit of a source that declares none; a unit the file declares wins (a batch of
+        mixed files: the SVGs in px and the DXFs with ``$INSUNITS`` keep theirs). Not with
+        ``source_units``.
     fill : {"as drawn", "outer"}, default "as drawn"
         ``"outer"``: every part filled to its outer boundary, holes dropped (a silhouette,
         e.g. a drafting side view whose thread lines close an inner rectangle).
@@ -326,6 +332,11 @@ def load(
         units = unit_name(units, "units")
     if source_units is not None:
         source_units = unit_name(source_units, "source_units")
+    if default_units is not None:
+        default_units = unit_name(default_units, "default_units")
+        if source_units is not None:
+            raise InputError("default_units: give source_units (every file) or default_units "
+                             "(the files that declare no unit), not both")  # fmt: skip
     if fill not in ("as drawn", "outer"):
         raise InputError(f"fill: expected 'as drawn' or 'outer', got {fill!r}")
     if isinstance(part, bool) or (part is not None and not isinstance(part, (int, str))):
@@ -341,6 +352,14 @@ def load(
         geometry = _select_part(geometry, part, feature_ids, label, repair)
     except shapely.errors.ShapelyError as exc:  # GEOS on degenerate input: say so, by name
         raise GeometryError(label, f"the outline cannot be processed ({exc})") from None
+    if source_units is None and mm_per_unit is None and default_units is not None:
+        source_units = default_units
+    elif source_units is not None and mm_per_unit is not None and source_unit != source_units:
+        warnings.warn(
+            f"{label}: the file says its unit is {source_unit}, read as {source_units} "
+            "(source_units overrides it; default_units applies only to files with no unit)",
+            stacklevel=2,
+        )
     geometry, source_unit, mm_per_unit = _convert(
         geometry, label, source_unit, mm_per_unit, units, source_units
     )

@@ -88,6 +88,11 @@ def _run_plan(args, poses=None, **execution):
     shape = _load_shape(args)
     params = options.params_from_args(args)
     shapes = split_parts(shape) if args.part == "all" else (shape,)
+    if params.gripper is not None and shape.units is None:
+        options.warn(
+            f"{shape.name} has no unit, so the gripper's sizes are read in its drawing units; "
+            "give --source-units or --default-units if they are millimetres (or another unit)"
+        )
     if poses is not None:
         poses.check(shape, params.gripper)
     return [options.checked(plan, one, params, progress=None, **execution) for one in shapes]

@@ -73,8 +73,14 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--source-units",
         metavar="UNIT",
-        help="the unit the file is drawn in, for files that do not say (WKT, GeoJSON, meshes, "
-        "DXF without $INSUNITS); overrides what the file says",
+        help="the unit every file is drawn in, for files that do not say (WKT, GeoJSON, meshes, "
+        "DXF without $INSUNITS); it overrides what a file says, with a warning",
+    )
+    g.add_argument(
+        "--default-units",
+        metavar="UNIT",
+        help="the unit of the files that do not say theirs; a unit a file declares wins (a "
+        "batch of mixed files); not with --source-units",
     )
     g.add_argument(
         "--stroke",
@@ -134,6 +140,8 @@ def load_options(args) -> dict[str, Any]:
         options["units"] = args.units
     if args.source_units is not None:
         options["source_units"] = args.source_units
+    if getattr(args, "default_units", None) is not None:
+        options["default_units"] = args.default_units
     if getattr(args, "fill", None) is not None:
         options["fill"] = args.fill.replace("-", " ")
     if args.part is not None and args.part != "all":  # "all": split by the command
