@@ -272,3 +272,8 @@ def _planar_forces(w, groups, wrench, mu):
         return np.full((c, 3), np.nan)
     a = a.reshape(c, 2)
     return np.column_stack([a.sum(1), mu * (a[:, 0] - a[:, 1]), np.zeros(c)])
+
+# The public home of the carriers (pickles, reprs and the API reference name this path).
+for _cls in (Load, Task, TaskAnswers, TaskSet):
+    _cls.__module__ = __name__
+del _cls
