@@ -68,23 +68,27 @@ def report_format(path, format=None) -> str:
     Raises
     ------
     InputError
-        An unknown format, or a suffix that says neither PDF nor PNG.
+        An unknown format, or a suffix that says neither PDF, PNG nor HTML.
 
     Examples
     --------
     >>> report_format("r.png"), report_format("r.pdf"), report_format("r.out", "pdf")
     ('png', 'pdf', 'pdf')
+    >>> report_format("r.html"), report_format("r.HTM")
+    ('html', 'html')
     """
     if format is not None:
-        if format not in ("pdf", "png"):
-            raise InputError(f"format: expected 'pdf' or 'png', got {format!r}")
+        if format not in ("pdf", "png", "html"):
+            raise InputError(f"format: expected 'pdf', 'png' or 'html', got {format!r}")
         return format
     suffix = Path(path).suffix.lower()
     if suffix in (".pdf", ".png"):
         return suffix[1:]
+    if suffix in (".html", ".htm"):
+        return "html"
     raise InputError(
         f"--out {path}: cannot tell the report format from {suffix or 'no suffix'!r}; "
-        "name it .pdf or .png (or give --format)"
+        "name it .pdf, .png or .html (or give --format)"
     )
 
 
@@ -369,7 +373,7 @@ def write_report(
     plan,
     path,
     *,
-    format: Literal["pdf", "png"] | None = None,
+    format: Literal["pdf", "png", "html"] | None = None,
     top: int | None = None,
     axes: int = 300,
     rng=0,
@@ -388,9 +392,12 @@ def write_report(
         pages one plan after the other.
     path : str or os.PathLike
         The PDF to write; for ``format="png"`` the pages go to ``<stem>-01.png``,
-        ``<stem>-02.png``, ... next to it.
-    format : {"pdf", "png"}, optional
-        Default: from the suffix of ``path`` (``.pdf`` or ``.png``).
+        ``<stem>-02.png``, ... next to it; for ``format="html"`` one self-contained page
+        (:func:`planargrasp.report_html.write_html_report`: the picture and the table of the
+        top grasps; ``axes``, ``rng``, ``dpi``, the ``fc_*`` arrays and ``progress`` do not
+        apply).
+    format : {"pdf", "png", "html"}, optional
+        Default: from the suffix of ``path`` (``.pdf``, ``.png``, ``.html`` or ``.htm``).
     top : int, optional
         Grasps in the gallery and with a page each (default all of the plan's).
     axes : int, default 300
@@ -433,6 +440,10 @@ def write_report(
     format = report_format(path, format)
     if top is not None:
         top = integer("top", top, low=0)
+    if format == "html":
+        from planargrasp.report_html import write_html_report
+
+        return write_html_report(plan, path, top=top)
     path = Path(path)
     plans = list(plan) if isinstance(plan, list | tuple) else [plan]
     if len(plans) > 1 and any(a is not None for a in (fc_epsilon, fc_min_friction, fc_indices)):

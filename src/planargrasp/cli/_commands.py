@@ -152,7 +152,9 @@ def _cmd_report(args):
     from planargrasp.report import DISTRIBUTION_SAMPLE, report_format, write_report
 
     fmt = report_format(args.out, args.format)
-    results = _run_plan(args, distribution=DISTRIBUTION_SAMPLE, workers=args.workers)
+    # the HTML page has no distribution page: it does not need the sample
+    sample = {} if fmt == "html" else {"distribution": DISTRIBUTION_SAMPLE}
+    results = _run_plan(args, workers=args.workers, **sample)
     for result in results:
         print_plan(result)
     for path in write_report(results, args.out, format=fmt, progress=None):

@@ -116,19 +116,21 @@ def _add_report(sub):
         "report",
         help="plan a part and write a multi-page report",
         description="Plan a part like 'planargrasp plan' and write an A4 report: the part, "
-        "a gallery of the top grasps, a page per grasp with its central axes, distributions.",
+        "a gallery of the top grasps, a page per grasp with its central axes, distributions; "
+        "or, with --out REPORT.html, one self-contained interactive page.",
     )
     rp.add_argument(
         "--out",
         required=True,
         metavar="REPORT.pdf",
-        help="output file: .pdf (one file) or .png (one file per page, REPORT-01.png, ...)",
+        help="output file: .pdf (one file), .png (one file per page, REPORT-01.png, ...) or "
+        ".html (one self-contained page: the picture and a sortable table of the top grasps)",
     )
     rp.add_argument(
         "--format",
         dest="format",
-        choices=["pdf", "png"],
-        help="pdf or png (default: from the suffix of --out)",
+        choices=["pdf", "png", "html"],
+        help="pdf, png or html (default: from the suffix of --out)",
     )
     _workers_option(rp)
     rp.set_defaults(func=_cmd_report)

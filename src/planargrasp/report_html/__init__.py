@@ -1,0 +1,80 @@
+"""HTML reports: one self-contained page of a plan, its picture and its table of grasps.
+
+``planargrasp report SHAPE ... --out report.html`` (or ``write_report(plan, "r.html")``) writes
+one file that opens offline and makes no request of any kind: the part and its top grasps as
+inline SVG in the part's units (y up), a sortable table with named, unit-bearing columns,
+filters by friction and by margins, highlights, tooltips and a copy of a grasp's record. The
+picture and the table are written here, server side; the small inline script only enhances
+them. The same plan gives the same bytes (no dates, stable number formatting, sorted keys).
+
+Modules: ``_svg`` (the picture), ``_table`` (the columns, rows and records), ``_script`` (the
+style and the script), ``_page`` (the document).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from planargrasp._checks import integer
+from planargrasp.report_html._page import page_html
+
+__all__ = ["html_report", "write_html_report"]
+
+
+def html_report(plan, *, top: int | None = None) -> str:
+    """Return the HTML report of a plan (or of a list of plans, one section each).
+
+    Parameters
+    ----------
+    plan : Plan or list of Plan
+    top : int, optional
+        Grasps drawn and listed per plan (default all of the plan's).
+
+    Returns
+    -------
+    str
+        The whole document.
+
+    Examples
+    --------
+    >>> import planargrasp as pg
+    >>> sq = pg.load([(0, 0), (4, 0), (4, 4), (0, 4)], name="square")
+    >>> page = html_report(pg.plan(sq, count=12, mu=0.5, top=2))
+    >>> page.startswith("<!DOCTYPE html>"), page.count('<g class="grasp')
+    (True, 2)
+    """
+    if top is not None:
+        top = integer("top", top, low=0)
+    plans = list(plan) if isinstance(plan, list | tuple) else [plan]
+    return page_html(plans, top)
+
+
+def write_html_report(plan, path, *, top: int | None = None) -> list[Path]:
+    """Write the HTML report of a plan (or plans) to ``path``, atomically.
+
+    The page is written under a temporary name next to ``path`` and renamed into place: an
+    error never leaves a partial file.
+
+    Parameters
+    ----------
+    plan : Plan or list of Plan
+    path : str or os.PathLike
+        The ``.html`` file to write.
+    top : int, optional
+        Grasps per plan (default all).
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``[path]``.
+    """
+    data = html_report(plan, top=top).encode("utf-8")
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return [path]
