@@ -41,7 +41,7 @@ def html_report(plan, *, top: int | None = None) -> str:
     >>> import planargrasp as pg
     >>> sq = pg.load([(0, 0), (4, 0), (4, 4), (0, 4)], name="square")
     >>> page = html_report(pg.plan(sq, count=12, mu=0.5, top=2))
-    >>> page.startswith("<!DOCTYPE html>"), page.count('<g class="grasp')
+    >>> page.startswith("<!DOCTYPE html>"), page.count('id="p1-g')
     (True, 2)
     """
     if top is not None:

@@ -28,7 +28,7 @@ def _g(x) -> str:
 
 
 def _facts(plan, unit: str) -> str:
-    """The part, the torque reference, the parameters and the search, as a definition list."""
+    """Return the part, the torque reference, the parameters and the search as a list."""
     from planargrasp.report import _parameter_lines
 
     shape, st = plan.shape, plan.stats
@@ -61,7 +61,7 @@ def _facts(plan, unit: str) -> str:
 
 
 def _filters(plan, cols, prefix: str) -> str:
-    """The filter form (hidden until the script shows it: it needs the script to work)."""
+    """Return the filter form (hidden until the script shows it: it needs the script)."""
     g = plan.grasps
     finite = g.min_friction[np.isfinite(g.min_friction)]
     top = max(1.0, 2 * plan.params.mu, float(finite.max()) if len(finite) else 0.0)

@@ -12,7 +12,8 @@ from __future__ import annotations
 __all__ = ["SCRIPT", "STYLE"]
 
 STYLE = """
-body{font:14px/1.4 system-ui,sans-serif;margin:1.5em auto;max-width:72em;padding:0 1em;color:#111827}
+body{font:14px/1.4 system-ui,sans-serif;margin:1.5em auto;max-width:72em;padding:0 1em;
+color:#111827}
 h1{font-size:1.5em}h2{font-size:1.2em;margin-top:1.5em}
 dl.facts{display:grid;grid-template-columns:max-content auto;gap:.1em 1em}
 dl.facts dt{color:#4b5563}dl.facts dd{margin:0}
@@ -81,7 +82,8 @@ SCRIPT = r"""
         out.push("finger " + (i + 1) + ": " + pair(p) + " " + u + m +
                  "  normal " + pair(r.normals[i]));
       });
-      if (r.fingertips) out.push("fingertip centres: " + r.fingertips.map(pair).join(" ") + " " + u);
+      if (r.fingertips)
+        out.push("fingertip centres: " + r.fingertips.map(pair).join(" ") + " " + u);
       if (r.jaw) out.push("jaw: centre " + pair(r.jaw.center) + " " + u + ", axis " +
                           fmt(r.jaw.theta_deg) + " deg, opening " + fmt(r.jaw.opening) + " " + u);
       out.push("epsilon " + fmt(r.epsilon) + "  epsilon_linf " + fmt(r.epsilon_linf) +
@@ -89,7 +91,8 @@ SCRIPT = r"""
       if (r.normal_tolerance_deg !== undefined)
         out.push("normal tolerance " + fmt(r.normal_tolerance_deg) + " deg");
       if (r.tolerance !== undefined) out.push("region tolerance " + fmt(r.tolerance) + " " + u);
-      if (r.pfc) out.push("P(closure) " + fmt(r.pfc.value) + " [" + r.pfc.ci.map(fmt).join(", ") + "]");
+      if (r.pfc)
+        out.push("P(closure) " + fmt(r.pfc.value) + " [" + r.pfc.ci.map(fmt).join(", ") + "]");
       if (r.task) out.push("required force " + fmt(r.task.required_force_n) + " N, margin " +
                            fmt(r.task.task_margin) + ", holds " + r.task.holds);
       return out.join("\n");

@@ -79,7 +79,7 @@ def _part_path(shape, f: Numbers) -> str:
 
 
 def _cone(p, n, mu, length, f: Numbers) -> str:
-    """A friction cone as a wedge: two edges and the arc between them (counter-clockwise)."""
+    """Return a friction cone as a wedge: two edges and the arc between them (ccw)."""
     alpha, beta = math.atan(mu), math.atan2(n[1], n[0])
     a = p + length * np.array([math.cos(beta - alpha), math.sin(beta - alpha)])
     b = p + length * np.array([math.cos(beta + alpha), math.sin(beta + alpha)])
@@ -88,7 +88,7 @@ def _cone(p, n, mu, length, f: Numbers) -> str:
 
 
 def _arrow(p, n, length, f: Numbers) -> tuple[str, str]:
-    """The inward normal: a shaft and a small triangular head (``(shaft, head)`` paths)."""
+    """Return the inward normal's shaft and small triangular head, as two paths."""
     tip = p + length * n
     t = np.array([-n[1], n[0]])
     back = tip - 0.3 * length * n
@@ -105,7 +105,7 @@ def _label(p, text, size, f: Numbers, cls="num") -> str:
 
 
 def _jaw_paths(plan, k, f: Numbers) -> list[str]:
-    """The two jaws at contact, as paths (pad width from the gripper)."""
+    """Return the two jaws at contact as paths (pad width from the gripper)."""
     return [_ring_path(poly.exterior.coords, f) for poly in _jaw_polygons(plan, k)]
 
 
@@ -180,7 +180,7 @@ def _view(plan, n, size):
 
 
 def _jaw_polygons(plan, k):
-    """The two jaws of grasp ``k`` at contact (:func:`planargrasp.grippers.jaw_polygons`)."""
+    """Return the two jaws of grasp ``k`` at contact (``grippers.jaw_polygons``)."""
     from planargrasp.grippers import jaw_polygons
 
     g = plan.grasps

@@ -89,12 +89,20 @@ def columns(plan, unit: str) -> list[Column]:
     tol = normal_tolerance(g.min_friction, p.mu) if len(g) else np.zeros(0)
     cols = [
         Column("rank", "rank", "", lambda k: (str(k + 1), k + 1)),
-        Column("contacts", "contacts", "index", lambda k: (" ".join(map(str, g.indices[k])),
-                                                           int(g.indices[k, 0]))),  # fmt: skip
+        Column(
+            "contacts",
+            "contacts",
+            "index",
+            lambda k: (
+                " ".join(map(str, g.indices[k])),
+                " ".join(f"{i:06d}" for i in g.indices[k]),
+            ),
+        ),
         Column("epsilon", "epsilon (L1)", "-", _number(g.epsilon), "min"),
         Column("epsilon_linf", "epsilon (Linf)", "-", _number(g.epsilon_linf), "min"),
-        Column("min_friction", "least friction", "mu",
-               lambda k: (_least(g, k), g.min_friction[k])),  # fmt: skip
+        Column(
+            "min_friction", "least friction", "mu", lambda k: (_least(g, k), g.min_friction[k])
+        ),  # fmt: skip
         Column("normal_tolerance", "normal tolerance", "deg", _number(tol, ".3g"), "min"),
     ]
     if g.tolerance is not None:
@@ -114,7 +122,7 @@ def columns(plan, unit: str) -> list[Column]:
 
 
 def _task_columns(g) -> list[Column]:
-    """The task's columns: required force, margin and verdict (absent without a task)."""
+    """Return the task's columns: required force, margin, verdict (none without a task)."""
     force = getattr(g, "required_force", None)
     if force is None:
         return []
@@ -141,7 +149,8 @@ def title_of(plan, k: int, unit: str) -> str:
     g = plan.grasps
     pts = " ".join(f"({x:.4g}, {y:.4g})" for x, y in g.points[k])
     text = (f"grasp #{k + 1}: epsilon {_g4(g.epsilon[k])}, epsilon_linf "
-            f"{_g4(g.epsilon_linf[k])}, least friction {_least(g, k)}; contacts {pts} {unit}")  # fmt: skip
+            f"{_g4(g.epsilon_linf[k])}, least friction {_least(g, k)}; "
+            f"contacts {pts} {unit}")  # fmt: skip
     force = getattr(g, "required_force", None)
     if force is not None:
         text += f"; required force {_g4(force[k])} N"
@@ -165,7 +174,7 @@ def table_html(plan, cols: list[Column], n: int, prefix: str = "") -> str:
         cells = []
         for c in cols:
             text, value = c.cells(k)
-            v = escape(text) if c.key == "contacts" else value_text(value)
+            v = escape(value) if isinstance(value, str) else value_text(value)
             shown = escape(text)
             if c.key == "rank":
                 shown = f'<a href="#{prefix}g{k + 1}">{shown}</a>'
@@ -189,9 +198,9 @@ def _finite(value):
 
 
 def records_json(plan, n: int, unit: str) -> str:
-    """Return the page's data: the first ``n`` grasp records of ``Plan.to_json()``, the units.
+    r"""Return the page's data: the first ``n`` grasp records of ``Plan.to_json()``, the units.
 
-    Keys sorted, no spaces, and ``<``, ``>``, ``&`` written as ``\\u003c`` ... so the text is
+    Keys sorted, no spaces, and ``<``, ``>``, ``&`` written as ``\u003c`` ... so the text is
     safe inside ``<script type="application/json">``.
     """
     mm = None if plan.shape is None else plan.shape.mm_per_unit
