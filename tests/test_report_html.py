@@ -210,3 +210,10 @@ def test_cli_writes_the_html_report(tmp_path, capsys):
     assert run_cli(["report", SHAPES / "gear.svg", "--count", "12", "--top", "1", "--out",
                     tmp_path / "r.page", "--format", "html"]) == 0  # fmt: skip
     assert (tmp_path / "r.page").read_bytes().startswith(b"<!DOCTYPE html>")
+
+
+def test_the_script_is_small_and_asks_for_nothing():
+    from planargrasp.report_html._script import SCRIPT, STYLE
+
+    assert len(SCRIPT.encode()) < 8 * 1024  # docs/figures.md: "under 8 KB"
+    assert [r for r in REQUESTS if r in SCRIPT + STYLE] == []
