@@ -217,3 +217,14 @@ def test_the_script_is_small_and_asks_for_nothing():
 
     assert len(SCRIPT.encode()) < 8 * 1024  # docs/figures.md: "under 8 KB"
     assert [r for r in REQUESTS if r in SCRIPT + STYLE] == []
+
+
+def test_every_element_the_script_looks_up_is_on_the_page(tips_plan):
+    from planargrasp.report_html._script import SCRIPT
+
+    text = html_report(tips_plan)
+    wanted = set(re.findall(r'byId\("([a-z-]+)"\)', SCRIPT))
+    assert {"data", "table", "tip", "detail", "copy", "filters", "status", "mu"} <= wanted
+    assert [w for w in sorted(wanted) if f'id="p1-{w}"' not in text] == []
+    keys = set(re.findall(r'data-key="([a-z_]+)" data-op=', text))
+    assert keys and keys <= set(_parse(text).keys)  # every threshold names a column

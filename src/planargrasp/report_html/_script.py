@@ -93,8 +93,12 @@ SCRIPT = r"""
       if (r.tolerance !== undefined) out.push("region tolerance " + fmt(r.tolerance) + " " + u);
       if (r.pfc)
         out.push("P(closure) " + fmt(r.pfc.value) + " [" + r.pfc.ci.map(fmt).join(", ") + "]");
-      if (r.task) out.push("required force " + fmt(r.task.required_force_n) + " N, margin " +
-                           fmt(r.task.task_margin) + ", holds " + r.task.holds);
+      if (r.task) {
+        var t = "required force " + fmt(r.task.required_force_n) + " N";
+        if (r.task.holds !== null) t += ", margin " + fmt(r.task.task_margin) +
+                                        (r.task.holds ? ", holds" : ", does not hold");
+        out.push(t);
+      }
       return out.join("\n");
     }
     function mark(rank, cls, on) {
