@@ -7,12 +7,13 @@ Each plan is one ``<section class="plan">`` whose element ids start with its pre
 
 from __future__ import annotations
 
+import json
 import math
 from html import escape
 
 import numpy as np
 
-from planargrasp import __version__
+from planargrasp._version import __version__
 from planargrasp.report_html._script import SCRIPT, STYLE
 from planargrasp.report_html._svg import grasp_svg
 from planargrasp.report_html._table import columns, records_json, table_html, title_of
@@ -27,10 +28,26 @@ def _g(x) -> str:
     return f"{x:.6g}" if isinstance(x, float) else str(x)
 
 
+def _parameter_lines(p) -> list[tuple[str, object]]:
+    """Return the parameters a reader needs: the main ones, then any that are not defaults."""
+    sampling = f"{p.count} contacts" if p.count is not None else f"spacing {p.spacing:g}"
+    lines = [
+        ("fingers", p.fingers),
+        ("mu", f"{p.mu:.6g} (friction angle {p.friction_angle:.4g} deg)"),
+        ("sampling", sampling),
+        ("method", p.method),
+        ("rank by", p.rank_by),
+        ("top", p.top),
+    ]
+    shown = {"fingers", "mu", "count", "spacing", "method", "rank_by", "top"}
+    for name, value in json.loads(p.identity()).items():
+        if name not in shown:
+            lines.append((name.replace("_", " "), value))
+    return lines
+
+
 def _facts(plan, unit: str) -> str:
     """Return the part, the torque reference, the parameters and the search as a list."""
-    from planargrasp.report import _parameter_lines
-
     shape, st = plan.shape, plan.stats
     items = []
     if shape is not None:
