@@ -203,7 +203,7 @@ def test_report_and_plot_formats_follow_the_suffix(tmp_path, capsys):
     assert len(pngs) == page_count(1) and all(p.read_bytes()[:4] == b"\x89PNG" for p in pngs)
     assert not (tmp_path / "r.png").exists()
     assert run_cli([*argv, "--out", tmp_path / "r.txt"]) == 1
-    assert "name it .pdf or .png" in capsys.readouterr().err
+    assert "name it .pdf, .png or .html" in capsys.readouterr().err
     assert run_cli(["plan", bundled("square.geojson"), "--plot", tmp_path / "x.xyz"]) == 1
     err = capsys.readouterr().err
     assert "unknown figure format '.xyz'" in err and "contact sets" not in err  # before work
