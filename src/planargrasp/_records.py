@@ -283,6 +283,27 @@ def grasps_fields(records: Sequence[Mapping], fingers: int) -> dict[str, np.ndar
     return out
 
 
+def parameter_lines(p) -> list[tuple[str, object]]:
+    """Return the parameters a reader needs: the main ones, then any that are not defaults.
+
+    Shared by the reports (PDF and HTML): ``[(name, value), ...]`` of a :class:`PlanParams`.
+    """
+    sampling = f"{p.count} contacts" if p.count is not None else f"spacing {p.spacing:g}"
+    lines = [
+        ("fingers", p.fingers),
+        ("mu", f"{p.mu:.6g} (friction angle {p.friction_angle:.4g} deg)"),
+        ("sampling", sampling),
+        ("method", p.method),
+        ("rank by", p.rank_by),
+        ("top", p.top),
+    ]
+    shown = {"fingers", "mu", "count", "spacing", "method", "rank_by", "top"}
+    for name, value in json.loads(p.identity()).items():
+        if name not in shown:
+            lines.append((name.replace("_", " "), value))
+    return lines
+
+
 def least_friction_text(value, points, normals, spec: str = ".4g") -> str:
     """Return a grasp's least friction as printed: ``0+`` when it needs some friction.
 

@@ -9,7 +9,6 @@ dates, no timings, seeded random central axes.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import textwrap
@@ -20,7 +19,7 @@ import numpy as np
 
 from planargrasp import closure, plotting, robust
 from planargrasp._checks import integer
-from planargrasp._records import least_friction_text
+from planargrasp._records import least_friction_text, parameter_lines
 from planargrasp.errors import InputError
 
 __all__ = [
@@ -154,7 +153,7 @@ def _part_page(plan, fig):
             ("torque scale rho", plan.torque_scale),
         ],
     )
-    text += _lines("Parameters", _parameter_lines(p))
+    text += _lines("Parameters", parameter_lines(p))
     search = [
         ("contact sets", f"{st.candidates:,}" + (f" (sample of {st.total_sets:,})" if st.sampled
                                                  else "")),
@@ -168,24 +167,6 @@ def _part_page(plan, fig):
     text += _top_table(plan)
     text += _lines("Conventions", list(plan.conventions.items()))
     bottom.text(0.02, 0.98, "\n".join(text), va="top", ha="left", fontdict=_MONO)
-
-
-def _parameter_lines(p) -> list[tuple[str, object]]:
-    """Return the parameters a reader needs: the main ones, then any that are not defaults."""
-    sampling = f"{p.count} contacts" if p.count is not None else f"spacing {p.spacing:g}"
-    lines = [
-        ("fingers", p.fingers),
-        ("mu", f"{p.mu:.6g} (friction angle {p.friction_angle:.4g} deg)"),
-        ("sampling", sampling),
-        ("method", p.method),
-        ("rank by", p.rank_by),
-        ("top", p.top),
-    ]
-    shown = {"fingers", "mu", "count", "spacing", "method", "rank_by", "top"}
-    for name, value in json.loads(p.identity()).items():
-        if name not in shown:
-            lines.append((name.replace("_", " "), value))
-    return lines
 
 
 def _top_table(plan, rows: int = 10) -> list[str]:

@@ -7,12 +7,12 @@ Each plan is one ``<section class="plan">`` whose element ids start with its pre
 
 from __future__ import annotations
 
-import json
 import math
 from html import escape
 
 import numpy as np
 
+from planargrasp._records import parameter_lines
 from planargrasp._version import __version__
 from planargrasp.report_html._script import SCRIPT, STYLE
 from planargrasp.report_html._svg import grasp_svg
@@ -26,24 +26,6 @@ CSP = "default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-inline'
 
 def _g(x) -> str:
     return f"{x:.6g}" if isinstance(x, float) else str(x)
-
-
-def _parameter_lines(p) -> list[tuple[str, object]]:
-    """Return the parameters a reader needs: the main ones, then any that are not defaults."""
-    sampling = f"{p.count} contacts" if p.count is not None else f"spacing {p.spacing:g}"
-    lines = [
-        ("fingers", p.fingers),
-        ("mu", f"{p.mu:.6g} (friction angle {p.friction_angle:.4g} deg)"),
-        ("sampling", sampling),
-        ("method", p.method),
-        ("rank by", p.rank_by),
-        ("top", p.top),
-    ]
-    shown = {"fingers", "mu", "count", "spacing", "method", "rank_by", "top"}
-    for name, value in json.loads(p.identity()).items():
-        if name not in shown:
-            lines.append((name.replace("_", " "), value))
-    return lines
 
 
 def _facts(plan, unit: str) -> str:
@@ -65,7 +47,7 @@ def _facts(plan, unit: str) -> str:
         ("torque reference", "({:.6g}, {:.6g}) {}".format(*plan.center, unit)),
         ("torque scale rho", f"{plan.torque_scale:.6g} {unit}"),
     ]
-    items += [(name, _g(value)) for name, value in _parameter_lines(plan.params)]
+    items += [(name, _g(value)) for name, value in parameter_lines(plan.params)]
     items += [
         ("contact sets", f"{st.candidates:,}" + (f" (sample of {st.total_sets:,})"
                                                  if st.sampled else "")),
