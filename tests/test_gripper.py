@@ -622,7 +622,7 @@ def test_no_jaw_comes_down_where_it_is_not_clear(name, jaw):
 def test_internal_jaw_json_cli_and_bad_input(tmp_path, capsys):
     j = ParallelJaw(20, pad_width=4, finger_thickness=2, internal=True)
     assert gripper_from_json(j.to_json()) == j and j.descent_opening == 4
-    assert ParallelJaw(20).to_json()["internal"] is False and ParallelJaw(20).descent_opening == 20
+    assert "internal" not in ParallelJaw(20).to_json() and ParallelJaw(20).descent_opening == 20
     with pytest.raises(InputError, match="gripper.internal: expected true or false"):
         gripper_from_json({"max_opening": 20, "internal": "yes"})
     with pytest.raises(InputError, match="gripper.internal: the closed jaws are 30 wide"):

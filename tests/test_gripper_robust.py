@@ -20,6 +20,12 @@ from planargrasp.grippers import (
 )
 
 BOX = [(-20, -10), (20, -10), (20, 10), (-20, 10)]
+#: A U: two 12 wide legs 36 apart on a 60 x 30 base (a jaw opening 25 straddles a leg).
+U_SHAPE = [(0, 0), (60, 0), (60, 70), (48, 70), (48, 30), (12, 30), (12, 70), (0, 70)]
+#: A plate with an 8 wide slot (internal jaws open on its long walls).
+SLOT_PLATE = "POLYGON ((0 0, 80 0, 80 50, 0 50, 0 0), (20 21, 60 21, 60 29, 20 29, 20 21))"
+U_JAW = ParallelJaw(25.0, pad_width=4.0, finger_thickness=2.0)
+SLOT_JAW = ParallelJaw(20.0, pad_width=10.0, finger_thickness=2.0, internal=True)
 
 
 def shapes_dir():
@@ -42,10 +48,24 @@ def decide(points, normals, mu):
     return np.array(out, dtype=bool)
 
 
+def load(name):
+    if name == "u-shape":
+        return pg.load(U_SHAPE)
+    if name == "slot-plate":
+        return pg.load(shapely.from_wkt(SLOT_PLATE))
+    return pg.load(shapes_dir() / name, part="largest")
+
+
+def rings_of(part):
+    """The part's rings, oriented so that the left normal of every edge points into it."""
+    part = shapely.geometry.polygon.orient(part, 1.0)
+    return [np.asarray(part.exterior.coords)] + [np.asarray(r.coords) for r in part.interiors]
+
+
 def on_edges(shape, planned, pts):
     """Whether every contact end of each jaw lies on an edge its planned contact lay on."""
-    ring = np.asarray(shape.parts[0].exterior.coords)
-    segs = [shapely.LineString(ring[i : i + 2]) for i in range(len(ring) - 1)]
+    segs = [shapely.LineString(ring[i : i + 2]) for ring in rings_of(shape.parts[0])
+            for i in range(len(ring) - 1)]  # fmt: skip
     tol = 1e-8 * shape.size
     ok = np.ones(len(pts), dtype=bool)
     if not len(pts):
@@ -60,15 +80,21 @@ def on_edges(shape, planned, pts):
 
 
 def placements(center, theta, s, delta):
+    """The planned jaw slid by ``s`` along its pads or turned by ``delta`` about its centre:
+    closing angles, lateral offsets, and where along the axis the jaws come down."""
     th = theta + np.asarray(delta, dtype=float)
     v = np.stack([-np.sin(th), np.cos(th)], -1)
-    return th, v @ np.asarray(center) + np.asarray(s, dtype=float)
+    u = np.stack([np.cos(th), np.sin(th)], -1)
+    return th, v @ np.asarray(center) + np.asarray(s, dtype=float), u @ np.asarray(center)
 
 
 def holds(shape, jaw, mu, planned, center, theta, s, delta):
-    th, t = placements(center, theta, s, delta)
-    pts, nrm, _, opening, touched = jaw_contacts(shape, jaw, th, t)
-    ok = touched & (opening <= jaw.max_opening + 1e-9 * shape.size)
+    th, t, along = placements(center, theta, s, delta)
+    pts, nrm, _, opening, touched = jaw_contacts(shape, jaw, th, t, along)
+    least = jaw.descent_opening if jaw.internal else jaw.min_opening
+    tol = 1e-9 * shape.size
+    with np.errstate(invalid="ignore"):
+        ok = touched & (opening <= jaw.max_opening + tol) & (opening >= least - tol)
     idx = np.flatnonzero(ok)
     ok[idx] = decide(pts[idx], nrm[idx], mu) & on_edges(shape, planned, pts[idx])
     return ok
@@ -78,7 +104,8 @@ def test_jaw_contacts_are_the_candidates_contacts():
     shape = pg.load(shapes_dir() / "gear.svg", part="largest")
     jaw = ParallelJaw(150.0, pad_width=10.0)
     c = jaw_candidates(shape, jaw, theta_step=5.0, offsets=16)
-    pts, nrm, edges, opening, touched = jaw_contacts(shape, jaw, c.theta, c.offset)
+    along = np.cos(c.theta) * c.center[:, 0] + np.sin(c.theta) * c.center[:, 1]
+    pts, nrm, edges, opening, touched = jaw_contacts(shape, jaw, c.theta, c.offset, along)
     assert touched.all()
     np.testing.assert_allclose(pts, c.points, atol=1e-9 * shape.size)
     np.testing.assert_array_equal(nrm, c.normals)
@@ -115,18 +142,69 @@ def test_no_friction_to_spare_gives_no_angle():
     )[0]
 
 
-CASES = [
-    ("flange.dxf", 150.0, 10.0, 4),
-    ("l-shape.wkt", 80.0, 10.0, 3),
-    ("gear.svg", 150.0, 0.0, 2),
+PLANNED = [
+    ("u-shape", U_JAW, 0.5),
+    ("slot-plate", SLOT_JAW, 0.5),
+    ("slot-plate", SLOT_JAW, 1.5),
+    ("flange.dxf", ParallelJaw(150.0, pad_width=10.0), 0.5),
+    ("gear.svg", ParallelJaw(150.0, pad_width=10.0), 0.5),
+    ("gear.svg", ParallelJaw(20.0, pad_width=3.0, finger_thickness=1.0, internal=True), 0.5),
 ]
 
 
-@pytest.mark.parametrize(("name", "opening", "width", "top"), CASES)
-def test_dense_sampling_inside_the_regions_finds_no_failure(name, opening, width, top):
-    shape = pg.load(shapes_dir() / name, part="largest")
-    jaw = ParallelJaw(opening, pad_width=width)
-    plan = pg.plan(shape, fingers=2, gripper=jaw, top=top, regions=True)
+@pytest.mark.parametrize(("name", "jaw", "mu"), PLANNED)
+def test_jaw_contacts_at_the_planned_placement_are_the_planned_contacts(name, jaw, mu):
+    """The one placement rule: the jaws coming down at a returned grasp's centre touch what
+    the search found, whether they came down outside the part, in a gap or inside a slot."""
+    shape = load(name)
+    plan = pg.plan(shape, fingers=2, gripper=jaw, mu=mu, top=8, all_placements=True)
+    g = plan.grasps
+    assert len(g)
+    u = np.stack([np.cos(g.jaw_theta), np.sin(g.jaw_theta)], -1)
+    v = np.stack([-u[:, 1], u[:, 0]], -1)
+    pts, nrm, edges, opening, touched = jaw_contacts(
+        shape, jaw, g.jaw_theta, (v * g.jaw_center).sum(-1), (u * g.jaw_center).sum(-1)
+    )
+    assert touched.all()
+    np.testing.assert_array_equal(edges, plan.contacts.edge[g.indices])
+    np.testing.assert_allclose(pts, g.points, rtol=0, atol=1e-12 * shape.size)
+    np.testing.assert_allclose(nrm, g.normals, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(opening, g.jaw_opening, rtol=0, atol=1e-12 * shape.size)
+
+
+def test_the_u_leg_and_slot_grasps_have_regions_and_the_descent_bounds_them():
+    """The bug this guards: regions and PFC of grasps placed in a gap were computed as if
+    the jaws closed on the part's outer extent (NaN regions, tolerance 0, PFC 0)."""
+    plan = pg.plan(U_SHAPE, fingers=2, gripper=U_JAW, top=3, regions=True, pfc=200,
+                   pose_sigma=(0.5, 0.5, 1.0))  # fmt: skip
+    g = plan.grasps
+    leg = np.flatnonzero(np.isclose(g.jaw_opening, 12.0))
+    assert leg.size and np.isfinite(g.regions[leg]).all() and (g.tolerance[leg] > 0).all()
+    assert (g.pfc[leg] > 0).all()
+    # the pads slide down the leg until jaw B, in the gap, would come down on the base
+    k = leg[0]
+    low = g.jaw_center[k, 1] - U_JAW.pad_width / 2 - 30.0
+    # (certified: never past that, short of it by at most the walk's last step back)
+    assert -low <= g.regions[k, 0, 0] <= -low + 1e-4
+    slot = pg.plan(pg.load(shapely.from_wkt(SLOT_PLATE)), fingers=2, gripper=SLOT_JAW, top=1,
+                   regions=True)  # fmt: skip
+    (lo, hi), _ = slot.grasps.regions[0]  # the pads (10) slide along the slot (40) to its ends
+    assert -15.0 <= lo <= -15.0 + 1e-4 and 15.0 - 1e-4 <= hi <= 15.0
+
+
+CASES = [
+    ("flange.dxf", ParallelJaw(150.0, pad_width=10.0), 0.5, 4),
+    ("l-shape.wkt", ParallelJaw(80.0, pad_width=10.0), 0.5, 3),
+    ("gear.svg", ParallelJaw(150.0, pad_width=0.0), 0.5, 2),
+    ("u-shape", U_JAW, 0.5, 3),
+    ("slot-plate", SLOT_JAW, 1.5, 2),
+]
+
+
+@pytest.mark.parametrize(("name", "jaw", "mu", "top"), CASES)
+def test_dense_sampling_inside_the_regions_finds_no_failure(name, jaw, mu, top):
+    shape = load(name)
+    plan = pg.plan(shape, fingers=2, gripper=jaw, mu=mu, top=top, regions=True)
     g = plan.grasps
     rng = np.random.default_rng(3)
     limited = 0

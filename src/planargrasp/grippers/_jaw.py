@@ -212,6 +212,8 @@ def _occupied(clip, t, cs, geometry, tol):
     ``u``.
     """
     band = clip["band"]
+    if not len(band):
+        return np.zeros(0), np.zeros(0), np.zeros(0, np.int64)
     lo = np.minimum(clip["u0"], clip["u1"])
     hi = np.maximum(clip["u0"], clip["u1"])
     # by band, then lo: the bands shifted apart along one key (a tie within rounding changes
@@ -239,37 +241,73 @@ def _occupied(clip, t, cs, geometry, tol):
 
 
 def _placements(lo, hi, band, jaw: ParallelJaw, tol):
-    """Pick the intervals each jaw touches: ``(i, j)`` (P,) per placement, and its opening.
+    """Propose the placements of each band: ``(i, j)`` (P,) the intervals the jaws would touch.
 
     External (jaw A touches interval ``i`` from below, jaw B interval ``j >= i`` from above):
-    the outermost pair of every band (the part's extent, kept whether it fits or not), and any
-    other pair whose opening fits and whose jaws, ``max_opening`` apart about the grasp's
-    centre with ``finger_thickness`` behind their faces, lie in the free gaps on either side
-    (the descent and the closing path clear). Internal (the jaws open in the gap between
-    intervals ``i`` and ``j = i + 1``): every gap bounded on both sides.
+    every pair in a band; internal (the jaws open in the gap between intervals ``i`` and
+    ``j = i + 1``): every gap bounded on both sides. Each proposal comes down centred on its
+    pair (:func:`_descents`), which decides what it touches.
     """
     n = len(lo)
     if jaw.internal:
         i = np.flatnonzero(band[1:] == band[:-1]) if n else np.zeros(0, np.int64)
-        return i, i + 1, lo[i + 1] - hi[i]
+        return i, i + 1
     first = np.flatnonzero(np.r_[True, band[1:] != band[:-1]]) if n else np.zeros(0, np.int64)
     count = np.diff(np.append(first, n))
-    head = np.repeat(first, count)  # first interval of each interval's band
     tail = np.repeat(first + count - 1, count)
     span = int(count.max(initial=1))
     i = np.repeat(np.arange(n), span)
     j = i + np.tile(np.arange(span), n)
     keep = j <= np.repeat(tail, span)
-    i, j = i[keep], j[keep]
-    opening = hi[j] - lo[i]
-    outer = (i == head[i]) & (j == tail[i])
-    fit = (opening >= jaw.min_opening - tol) & (opening <= jaw.max_opening + tol)
-    c = (lo[i] + hi[j]) / 2
-    reach = jaw.max_opening / 2 + jaw.finger_thickness
-    clear_a = (i == head[i]) | (hi[np.maximum(i - 1, 0)] <= c - reach + tol)
-    clear_b = (j == tail[i]) | (lo[np.minimum(j + 1, n - 1)] >= c + reach - tol)
-    keep = outer | (fit & clear_a & clear_b)
-    return i[keep], j[keep], opening[keep]
+    return i[keep], j[keep]
+
+
+def _descents(lo, hi, band, qband, mid, jaw: ParallelJaw, tol):
+    """Apply the placement rule: what jaws coming down at ``mid`` (Q,) in bands ``qband`` touch.
+
+    ``mid`` is the jaws' centre along the closing axis (``u``). External jaws come down with
+    their faces at ``mid -/+ max_opening / 2`` and ``finger_thickness`` behind them, and close:
+    jaw A touches the first interval ``i`` at or above its face, jaw B the last ``j`` at or
+    below its own. Internal ones come down closed, faces at ``mid -/+ descent_opening / 2``,
+    and open: jaw A touches the last interval ``i`` at or below its face, jaw B the first ``j``
+    above its own, each at most ``max_opening / 2`` from ``mid``. A placement fails (``ok``
+    False) when a descent footprint overlaps the part (by more than ``tol``: a collision on
+    the way down) or a jaw meets nothing. Returns ``i, j`` (Q,) (indices into the intervals,
+    meaningful where ok) and ``ok`` (Q,).
+    """
+    n, q = len(lo), len(mid)
+    if not n or not q:
+        return np.zeros(q, np.int64), np.zeros(q, np.int64), np.zeros(q, dtype=bool)
+    first = np.searchsorted(band, np.arange(int(max(band.max(), qband.max(initial=0))) + 2))
+    start, count = first[qband], first[qband + 1] - first[qband]
+    span = int(count.max(initial=1))
+    at = start[:, None] + np.arange(span)[None, :]  # (Q, span): the band's intervals
+    real = np.arange(span)[None, :] < count[:, None]
+    at = np.where(real, at, 0)
+    L = np.where(real, lo[at], np.inf)
+    H = np.where(real, hi[at], np.inf)
+    m = np.asarray(mid, dtype=float)[:, None]
+    big = np.iinfo(np.int64).max
+    if jaw.internal:
+        d, reach = jaw.descent_opening / 2, jaw.max_opening / 2
+        hit = real & (L < m + d - tol) & (H > m - d + tol)
+        below = real & (H <= m - d + tol)
+        above = real & (L >= m + d - tol)
+        ia = np.where(below, np.arange(span)[None, :], -1).max(1)
+        jb = np.where(above, np.arange(span)[None, :], big).min(1)
+        ok = ~hit.any(1) & (ia >= 0) & (jb < span)
+        ia, jb = np.clip(ia, 0, span - 1), np.clip(jb, 0, span - 1)
+        rows = np.arange(q)
+        ok &= (H[rows, ia] >= m[:, 0] - reach - tol) & (L[rows, jb] <= m[:, 0] + reach + tol)
+    else:
+        h, f = jaw.max_opening / 2, jaw.finger_thickness
+        a0, b0 = m - h, m + h
+        hit = real & (((L < a0 - tol) & (H > a0 - f + tol)) | ((H > b0 + tol) & (L < b0 + f - tol)))
+        ia = np.where(real & (L >= a0 - tol), np.arange(span)[None, :], big).min(1)
+        jb = np.where(real & (H <= b0 + tol), np.arange(span)[None, :], -1).max(1)
+        ok = ~hit.any(1) & (ia < span) & (jb >= 0) & (ia <= jb)
+        ia, jb = np.clip(ia, 0, span - 1), np.clip(jb, 0, span - 1)
+    return start + ia, start + jb, ok
 
 
 def _touch(clip, facing, cols, target, side, tol):
@@ -312,38 +350,38 @@ def _touch(clip, facing, cols, target, side, tol):
     return lo, hi, e_lo, e_hi, corner, np.isfinite(lo)
 
 
-def _chunk_candidates(th, p, q, n, shape, jaw, offsets, tol):
-    """Every placement at the closing angles ``th`` (A,): the :class:`JawCandidates` fields."""
+def _frames(th, p, q, n):
+    """Return the edges in the jaw frame of each angle ``th (A,)``: ``uP, uQ, vP, vQ, nu``."""
     cos = np.array([math.cos(x) for x in th])[:, None]
     sin = np.array([math.sin(x) for x in th])[:, None]
     uP, vP = p[:, 0] * cos + p[:, 1] * sin, -p[:, 0] * sin + p[:, 1] * cos  # (A, E)
     uQ, vQ = q[:, 0] * cos + q[:, 1] * sin, -q[:, 0] * sin + q[:, 1] * cos
     nu = n[:, 0] * cos + n[:, 1] * sin
-    w = jaw.pad_width
-    ang, t = _bands(uP, uQ, vP, vQ, w, offsets, tol)
-    clip = _clip(uP, uQ, vP, vQ, nu, ang, t - w / 2, t + w / 2, shape.size)
-    cs = np.stack([cos[ang, 0], sin[ang, 0]], -1)
-    lo, hi, band = _occupied(clip, t, cs, shape.geometry, tol)
-    i, j, _ = _placements(lo, hi, band, jaw, tol)
-    cols = band[i]
-    # a jaw face moving towards +u meets edges facing -u (inward normal towards +u)
+    return (uP, uQ, vP, vQ, nu), np.concatenate([cos, sin], 1)
+
+
+def _contacts(clip, lo, hi, i, j, cols, t, cs, n, jaw, tol):
+    """Return the four contacts of placements touching intervals ``i, j`` (C,) of bands ``cols``.
+
+    Returns the :class:`JawCandidates` geometry fields of each (``points``, ``normals``,
+    ``edges``, ``center``, ``opening``) and ``touched`` (C,): both pads meet an edge there.
+    """
     up, down = clip["nu"] >= 0, clip["nu"] <= 0
     if jaw.internal:  # jaw A opens towards -u onto interval i's top, jaw B onto j's bottom
         ua, ub = hi[i], lo[j]
         ta = _touch(clip, down, cols, ua, -1.0, tol)
         tb = _touch(clip, up, cols, ub, 1.0, tol)
-    else:
+    else:  # a jaw face moving towards +u meets edges facing -u (inward normal towards +u)
         ua, ub = lo[i], hi[j]
         ta = _touch(clip, up, cols, ua, 1.0, tol)
         tb = _touch(clip, down, cols, ub, -1.0, tol)
-    sel = np.flatnonzero(ta[5] & tb[5])
-    alo, ahi, ea_lo, ea_hi, acorner = (x[sel] for x in ta[:5])
-    blo, bhi, eb_lo, eb_hi, bcorner = (x[sel] for x in tb[:5])
-    ua, ub, cols = ua[sel], ub[sel], cols[sel]
+    alo, ahi, ea_lo, ea_hi, acorner = ta[:5]
+    blo, bhi, eb_lo, eb_hi, bcorner = tb[:5]
     tt, (c, s) = t[cols], cs[cols].T
     u = np.stack([ua, ua, ub, ub], 1)
     v = np.stack([alo, ahi, blo, bhi], 1)
-    pts = np.stack([u * c[:, None] - v * s[:, None], u * s[:, None] + v * c[:, None]], -1)
+    with np.errstate(invalid="ignore"):  # a pad that touches nothing: an undefined row
+        pts = np.stack([u * c[:, None] - v * s[:, None], u * s[:, None] + v * c[:, None]], -1)
     face = np.stack([c, s], -1) * (-1.0 if jaw.internal else 1.0)
     nrm = np.stack([face, face, -face, -face], 1)
     ends = np.stack([ea_lo, ea_hi, eb_lo, eb_hi], 1)
@@ -354,11 +392,41 @@ def _chunk_candidates(th, p, q, n, shape, jaw, offsets, tol):
         "points": pts,
         "normals": nrm,
         "edges": ends,
-        "theta": np.asarray(th)[ang[cols]],
-        "offset": tt,
         "center": np.stack([mid * c - tt * s, mid * s + tt * c], -1),
         "opening": ub - ua,
-    }
+    }, ta[5] & tb[5]
+
+
+def _chunk_candidates(th, p, q, n, shape, jaw, offsets, tol):
+    """Every placement at the closing angles ``th`` (A,): the :class:`JawCandidates` fields.
+
+    The proposals of :func:`_placements`, each decided by :func:`_descents` from its centre;
+    an external band's outermost pair (the part's extent) is kept even when the jaws cannot
+    come down there (too wide: it reports the part's width), never as fitting.
+    """
+    (uP, uQ, vP, vQ, nu), cs_a = _frames(th, p, q, n)
+    w = jaw.pad_width
+    ang, t = _bands(uP, uQ, vP, vQ, w, offsets, tol)
+    clip = _clip(uP, uQ, vP, vQ, nu, ang, t - w / 2, t + w / 2, shape.size)
+    cs = cs_a[ang]
+    lo, hi, band = _occupied(clip, t, cs, shape.geometry, tol)
+    i, j = _placements(lo, hi, band, jaw, tol)
+    mid = (hi[i] + lo[j]) / 2 if jaw.internal else (lo[i] + hi[j]) / 2
+    di, dj, down = _descents(lo, hi, band, band[i], mid, jaw, tol)
+    down &= (di == i) & (dj == j)  # what the jaws coming down there touch is the pair itself
+    if jaw.internal:
+        keep = np.ones(len(i), dtype=bool)
+    else:
+        first = np.r_[True, band[1:] != band[:-1]] if len(band) else np.zeros(0, bool)
+        last = np.r_[band[1:] != band[:-1], True] if len(band) else np.zeros(0, bool)
+        keep = down | (first[i] & last[j])
+    i, j, down = i[keep], j[keep], down[keep]
+    out, touched = _contacts(clip, lo, hi, i, j, band[i], t, cs, n, jaw, tol)
+    out = {k: x[touched] for k, x in out.items()}
+    cols = band[i][touched]
+    out["theta"], out["offset"] = np.asarray(th)[ang[cols]], t[cols]
+    out["descends"] = down[touched]
+    return out
 
 
 def jaw_candidates(
@@ -396,127 +464,75 @@ def jaw_candidates(
     step = max(1, CHUNK_EDGES // max(len(p), 1))  # angles at a time: bounded memory
     got = [_chunk_candidates(th[k : k + step], p, q, n, shape, jaw, offsets, tol)
            for k in range(0, len(th), step)]  # fmt: skip
-    keys = ("points", "normals", "edges", "theta", "offset", "center", "opening")
+    keys = ("points", "normals", "edges", "theta", "offset", "center", "opening", "descends")
     empty = {"points": np.zeros((0, 4, 2)), "normals": np.zeros((0, 4, 2)),
              "edges": np.zeros((0, 4), np.int64), "theta": np.zeros(0), "offset": np.zeros(0),
-             "center": np.zeros((0, 2)), "opening": np.zeros(0)}  # fmt: skip
+             "center": np.zeros((0, 2)), "opening": np.zeros(0),
+             "descends": np.zeros(0, bool)}  # fmt: skip
     out = {k: np.concatenate([empty[k]] + [g[k] for g in got]) for k in keys}
-    opening = out["opening"]
+    opening, down = out["opening"], out.pop("descends")
     least = jaw.descent_opening if jaw.internal else jaw.min_opening
-    fits = (opening >= least - tol) & (opening <= jaw.max_opening + tol)
+    fits = down & (opening >= least - tol) & (opening <= jaw.max_opening + tol)
     return JawCandidates(**out, fits=fits, internal=np.full(len(opening), jaw.internal))
 
 
-def _pad_contacts(uP, uQ, vP, vQ, a, b, tol, side, mask=None):
-    """First touch of a pad sweeping the bands ``[a, b] (T,)`` along ``side * u``.
+def jaw_contacts(shape: Shape, jaw: ParallelJaw, theta, offset, along, *, chunk=None):
+    """Return what the jaws of the placements ``(theta, offset, along)`` (K,) touch, as planned.
 
-    The edges' coordinates are ``(E,)`` (one frame for every band) or ``(E, T)`` (a frame per
-    band); ``mask (E, T)`` leaves edges out band by band. Returns per band: the face position
-    ``u*`` (T,), the contact ends ``v_lo, v_hi`` (T,), the edge of each end (T,), and whether
-    the contact is a pad corner on an edge interior (T,). ``side = +1``: least ``u`` (jaw A);
-    ``-1``: greatest ``u`` (jaw B).
-    """
-    uP, uQ, vP, vQ = (x[:, None] if x.ndim == 1 else x for x in (uP, uQ, vP, vQ))
-    dv = vQ - vP
-    flat = np.abs(dv) <= 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sa = (a[None, :] - vP) / dv
-        sb = (b[None, :] - vP) / dv
-    s0 = np.where(flat, 0.0, np.maximum(0.0, np.minimum(sa, sb)))
-    s1 = np.where(flat, 1.0, np.minimum(1.0, np.maximum(sa, sb)))
-    inside = (vP >= a[None, :]) & (vP <= b[None, :])
-    valid = np.where(flat, inside, s0 <= s1)
-    if mask is not None:
-        valid &= mask
-    du = uQ - uP
-    u0 = side * (uP + s0 * du)
-    u1 = side * (uP + s1 * du)
-    v0 = vP + s0 * dv
-    v1 = vP + s1 * dv
-    big = np.inf
-    u0 = np.where(valid, u0, big)
-    u1 = np.where(valid, u1, big)
-    best = np.minimum(u0, u1).min(axis=0)  # (T,)
-    at0 = u0 <= best[None, :] + tol
-    at1 = u1 <= best[None, :] + tol
-    vlo = np.minimum(np.where(at0, v0, big), np.where(at1, v1, big))
-    vhi = np.maximum(np.where(at0, v0, -big), np.where(at1, v1, -big))
-    e_lo = vlo.argmin(axis=0)
-    e_hi = vhi.argmax(axis=0)
-    cols = np.arange(len(a))
-    lo, hi = vlo[e_lo, cols], vhi[e_hi, cols]
-    # a single point strictly inside its edge (a clipped end): a pad corner, or a knife edge
-    s_at = np.where(at0[e_lo, cols], s0[e_lo, cols], s1[e_lo, cols])
-    corner = (hi - lo <= tol) & (s_at > 1e-12) & (s_at < 1 - 1e-12)
-    return side * best, lo, hi, e_lo, e_hi, corner
-
-
-
-def jaw_contacts(shape: Shape, jaw: ParallelJaw, theta, offset, *, chunk: int = 1024):
-    """Where the pads of jaws closing at ``theta (K,)``, lateral ``offset (K,)``, touch the part.
-
-    The batch form of the contacts of :func:`jaw_candidates` (the same first-touch rule, one
-    closing axis per placement): jaw A's two contact ends then jaw B's, each a point, its
-    inward normal and its edge.
+    A placement is a closing angle ``theta`` (radians), the pads' lateral offset ``offset``
+    (along ``(-sin theta, cos theta)``) and where the jaws come down along the closing axis:
+    ``along = u . centre``, the jaws' centre there. The jaws come down at that centre
+    (external: ``max_opening`` apart; internal: closed) and close (open) until they touch,
+    by the one rule the search uses (:func:`_descents`), so at a planned grasp's
+    ``jaw_theta``, offset and centre this gives back its contacts exactly. A placement
+    fails (``touched`` False) when a jaw meets nothing within its reach, or when a jaw's
+    descent footprint overlaps the part (a collision on the way down).
 
     Parameters
     ----------
     shape : Shape
     jaw : ParallelJaw
-    theta, offset : (K,) float
-        Closing angle (radians) and lateral offset ``t`` (along ``(-sin theta, cos theta)``).
-    chunk : int, default 1024
-        Placements per vectorised step (the work is ``(E, chunk)`` arrays).
+    theta, offset, along : (K,) float
+    chunk : int, optional
+        Placements per vectorised step (the work is ``(chunk, E)`` arrays); by default as
+        many as make about :data:`CHUNK_EDGES` times 5 (placement, edge) pairs.
 
     Returns
     -------
     points, normals : (K, 4, 2) float
+        Jaw A's two contact ends, then jaw B's (unit inward normals).
     edges : (K, 4) int
     opening : (K,) float
     touched : (K,) bool
-        Both pads meet the part (else the other fields of that row are undefined).
+        The jaws come down clear and both pads meet the part (else the other fields of that
+        row are undefined).
     """
     theta = np.atleast_1d(np.asarray(theta, dtype=float))
     offset = np.broadcast_to(np.asarray(offset, dtype=float), theta.shape)
-    p, q, n, ring, _, _ = boundary_edges(shape)
-    outer = np.flatnonzero(ring == 0)
-    p_o, q_o, n_o = p[outer], q[outer], n[outer]
+    along = np.broadcast_to(np.asarray(along, dtype=float), theta.shape)
+    p, q, n, _, _, _ = boundary_edges(shape)
     tol = GEOM_RTOL * shape.size
-    half = jaw.pad_width / 2
+    shapely.prepare(shape.geometry)
+    w = jaw.pad_width
     k_all = len(theta)
-    points, normals = np.zeros((k_all, 4, 2)), np.zeros((k_all, 4, 2))
-    edges, opening = np.zeros((k_all, 4), dtype=np.int64), np.zeros(k_all)
+    points, normals = np.full((k_all, 4, 2), np.nan), np.zeros((k_all, 4, 2))
+    edges, opening = np.zeros((k_all, 4), dtype=np.int64), np.full(k_all, np.nan)
     touched = np.zeros(k_all, dtype=bool)
-    for lo in range(0, k_all, chunk):
-        th, t = theta[lo : lo + chunk], offset[lo : lo + chunk]
-        c, s = np.cos(th)[None], np.sin(th)[None]
-        uP, vP = p_o[:, :1] * c + p_o[:, 1:] * s, -p_o[:, :1] * s + p_o[:, 1:] * c
-        uQ, vQ = q_o[:, :1] * c + q_o[:, 1:] * s, -q_o[:, :1] * s + q_o[:, 1:] * c
-        nu = n_o[:, :1] * c + n_o[:, 1:] * s
-        a, b = t - half, t + half
-        ua, alo, ahi, ea_lo, ea_hi, acorner = _pad_contacts(uP, uQ, vP, vQ, a, b, tol, 1.0,
-                                                            nu >= 0)  # fmt: skip
-        ub, blo, bhi, eb_lo, eb_hi, bcorner = _pad_contacts(uP, uQ, vP, vQ, a, b, tol, -1.0,
-                                                            nu <= 0)  # fmt: skip
-        uv = np.stack([np.stack([ua, alo], -1), np.stack([ua, ahi], -1),
-                       np.stack([ub, blo], -1), np.stack([ub, bhi], -1)], 1)  # fmt: skip
-        c, s = c[0], s[0]
-        with np.errstate(invalid="ignore"):  # a pad that meets nothing: inf (undefined row)
-            pts = np.stack([uv[..., 0] * c[:, None] - uv[..., 1] * s[:, None],
-                            uv[..., 0] * s[:, None] + uv[..., 1] * c[:, None]], -1)  # fmt: skip
-        with np.errstate(invalid="ignore"):
-            width = ub - ua
-        face = np.stack([c, s], -1)
-        nrm = np.concatenate([np.repeat(face[:, None], 2, 1), np.repeat(-face[:, None], 2, 1)], 1)
-        ends = outer[np.stack([ea_lo, ea_hi, eb_lo, eb_hi], 1)]
-        corner = np.stack([acorner, acorner, bcorner, bcorner], 1)
-        nrm = np.where(corner[..., None], n[ends], nrm)
-        sl = slice(lo, lo + len(th))
-        points[sl], normals[sl], edges[sl] = pts, nrm, ends
-        opening[sl] = width
-        touched[sl] = np.isfinite(ua) & np.isfinite(ub)
+    step = chunk or max(1, 5 * CHUNK_EDGES // max(len(p), 1))
+    for k0 in range(0, k_all, step):
+        th, t = theta[k0 : k0 + step], offset[k0 : k0 + step]
+        frame, cs = _frames(th, p, q, n)
+        ang = np.arange(len(th))  # a band per placement, each in its own frame
+        clip = _clip(*frame[:4], frame[4], ang, t - w / 2, t + w / 2, shape.size)
+        lo, hi, band = _occupied(clip, t, cs, shape.geometry, tol)
+        i, j, ok = _descents(lo, hi, band, ang, along[k0 : k0 + step], jaw, tol)
+        sel = np.flatnonzero(ok)
+        got, hit = _contacts(clip, lo, hi, i[sel], j[sel], sel, t, cs, n, jaw, tol)
+        rows = k0 + sel[hit]
+        points[rows], normals[rows] = got["points"][hit], got["normals"][hit]
+        edges[rows], opening[rows] = got["edges"][hit], got["opening"][hit]
+        touched[rows] = True
     return points, normals, edges, opening, touched
-
 
 
 def _pad_spans(jaw: ParallelJaw, opening, swept: bool, back: float):

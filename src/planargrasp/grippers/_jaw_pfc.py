@@ -2,13 +2,16 @@
 
 The model: the part lies displaced by a small rigid motion (normal ``x, y`` shifts and a rotation
 about its centroid, standard deviations ``pose_sigma``, as
-:func:`planargrasp.robust.closure_probability` draws them), the jaws stay where they were
-planned (same centre, closing axis and lateral offset in the world) and close along their axis
-until both pads touch. Seen from the part, the jaws are moved by the inverse motion; the pads'
-first touch is recomputed for every sample at once (:func:`~planargrasp.grippers.jaw_contacts`,
-the planner's own contact rule), and every sample is decided by the exact kernel. A sample
-misses (is not force-closure) when a pad meets nothing, or the part's width in the pads' band is
-beyond ``max_opening``, or the part sticks out of the open jaws (a jaw would land on it).
+:func:`planargrasp.robust.closure_probability` draws them); the jaws do not move: they come down
+where they were planned (same centre, closing axis and lateral offset in the world; external
+jaws ``max_opening`` apart, internal ones closed) and close (open) until both pads touch. Seen
+from the part, the jaws are moved by the inverse motion; what they touch is decided for every
+sample at once by the planner's own placement rule (:func:`~planargrasp.grippers.jaw_contacts`
+from the planned descent position), and every sample is decided by the exact kernel. A sample
+misses (is not force-closure) when the descent footprint of a jaw now overlaps the displaced
+part (a collision on the way down: the part has moved under a finger), when a pad meets
+nothing within the jaw's reach, when the opening does not fit, or when the contacts are not
+force-closure.
 
 A pad's contact is where its face touches: it cannot slip along the face independently of the
 part, and its normal is the face's (or the edge's, for a pad corner), so the contact noise of
@@ -125,19 +128,16 @@ def jaw_probability(shape, jaw, center, theta, mu, *, pose_sigma, mu_sigma=0.0,
     sx, sy, sth = (float(v) for v in pose_sigma)
     hits = np.zeros(g, dtype=np.int64)
     tol = GEOM_RTOL * shape.size
+    least = jaw.descent_opening if jaw.internal else jaw.min_opening
     for k in range(g):
         dx = rng.normal(0.0, sx, samples) if sx else np.zeros(samples)
         dy = rng.normal(0.0, sy, samples) if sy else np.zeros(samples)
         dyaw = np.radians(rng.normal(0.0, sth, samples)) if sth else np.zeros(samples)
         mus = _sample_mu(rng, mu, mu_sigma, mu_dist, samples)
         th, t, mid = displaced_jaws(shape, center[k], theta[k], dx, dy, dyaw)
-        pts, nrm, _, opening, touched = jaw_contacts(shape, jaw, th, t)
-        # the open jaws, max_opening apart about the centre, must clear the part
-        face_a = np.einsum("ki,ki->k", pts[:, 0], np.stack([np.cos(th), np.sin(th)], -1))
-        half = jaw.max_opening / 2
+        pts, nrm, _, opening, touched = jaw_contacts(shape, jaw, th, t, mid)
         with np.errstate(invalid="ignore"):
-            ok = touched & (opening <= jaw.max_opening + tol) & (opening >= jaw.min_opening - tol)
-            ok &= (face_a >= mid - half - tol) & (face_a + opening <= mid + half + tol)
+            ok = touched & (opening <= jaw.max_opening + tol) & (opening >= least - tol)
         sel = np.flatnonzero(ok)
         if sel.size:
             hits[k] = int(_decide(pts[sel], nrm[sel], mus[sel]).sum())
@@ -149,8 +149,8 @@ def jaw_probability(shape, jaw, center, theta, mu, *, pose_sigma, mu_sigma=0.0,
 
 def _friction_only(shape, jaw, center, theta, mu, mu_sigma, mu_dist):
     """Return the exact probability of closure of the planned jaw grasps over the friction alone."""
-    th, t, _ = displaced_jaws(shape, center, theta, 0.0, 0.0, 0.0)
-    pts, nrm, _, _, _ = jaw_contacts(shape, jaw, th, t)
+    th, t, mid = displaced_jaws(shape, center, theta, 0.0, 0.0, 0.0)
+    pts, nrm, _, _, _ = jaw_contacts(shape, jaw, th, t, mid)
     if mu_sigma == 0:
         value = _distinct(closure.force_closure, pts, nrm, mu, validate=False).astype(float)
     else:

@@ -2,10 +2,13 @@
 
 A jaw grasp is a closing axis (angle ``theta``) and a lateral offset of the pads. Its region is
 two intervals about the planned placement, each with the other held: of the pads' lateral
-offset ``s`` (the pads slid sideways, the axis fixed) and of the closing angle ``delta`` (the
-jaws turned about their centre, the offset fixed), such that at **every** placement inside,
-both pads touch the part on the edges they touched as planned (a contact end may run up to,
-and stop on, a vertex of its edge), the opening fits the jaw, and the grasp is force-closure.
+offset ``s`` (the pads slid sideways, the axis fixed, the jaws coming down at the same place
+along it) and of the closing angle ``delta`` (the jaws turned about their centre, the offset
+fixed), such that at **every** placement inside, the jaws come down clear of the part where
+they were planned to (outside it, in a notch or slot, or closed inside a hole: the placement
+rule of :func:`~planargrasp.grippers.jaw_contacts`), both pads touch the part on the edges they
+touched as planned (a contact end may run up to, and stop on, a vertex of its edge), the
+opening fits the jaw, and the grasp is force-closure.
 
 Why finitely many placements decide an interval
 -----------------------------------------------
@@ -18,8 +21,12 @@ a vertex's ``u = X / H``; where a band line crosses an edge ``PQ``,
 ``u = (X_P (Y_Q - c H) + X_Q (c H - Y_P)) / (H (Y_Q - Y_P))``; an edge's normal
 ``(C n_x + S n_y, -S n_x + C n_y) / H``. The touch of each pad is decided by the signs of
 finitely many polynomials: a vertex against a band line (``Y - c H``), an edge facing the pad
-or not, an edge parallel to the closing axis (``Y_Q - Y_P``), and which candidate lies first
-(the numerator of ``u_k - u_first``). Between their real roots the pads touch the same points
+or not, an edge parallel to the closing axis (``Y_Q - Y_P``), a vertex or band point against
+the fixed lines ``u = k`` of the jaw frame where a jaw's descent face, finger back or reach
+lie (``X - k H``, ``N - k M``: which candidates a jaw can reach, and whether a descent
+footprint overlaps the part), which candidate lies first (the numerator of
+``u_k - u_first``), and the opening against the jaw's limits. Every ring counts (a jaw may
+come down in a hole); edges beyond the jaws' reach along the whole interval are left out. Between their real roots the pads touch the same points
 of the same kind, each moving along its polynomial path; and then the grasp's cone-edge
 wrenches, each scaled by a positive polynomial (``H``, or ``H^2 |Y_Q - Y_P|``), are polynomial
 rows ``(f_x, f_y, tau_z)``. Force closure (the origin interior to their hull) is decided by the
@@ -115,9 +122,14 @@ def _add(a, b, sign=1.0):
     return out
 
 
-def _value(p, lam):
-    """Evaluate polynomials ``p (..., n)`` at ``lam`` (scalar)."""
-    return np.polynomial.polynomial.polyval(lam, np.moveaxis(p, -1, 0))
+def _at(p, lam):
+    """Evaluate polynomials ``p (..., n)`` at every ``lam (L,)``: ``(L, ...)`` (Horner)."""
+    p = np.asarray(p, dtype=float)
+    lam = np.asarray(lam, dtype=float).reshape((-1,) + (1,) * (p.ndim - 1))
+    out = np.zeros(lam.shape[:1] + p.shape[:-1])
+    for k in range(p.shape[-1] - 1, -1, -1):
+        out = out * lam + p[..., k]
+    return out
 
 
 def _roots(polys, lo, hi):
@@ -150,17 +162,20 @@ class _Walk:
 
     def __init__(self, ctx, a, b):
         self.ctx, self.a, self.b = ctx, a, b
+        self.ep, self.eq = self._near(ctx, a, b)
+        self.live = np.unique(np.concatenate([self.ep, self.eq]))  # the vertices of those edges
+        self._order, self._first, self._det = {}, {}, {}
         tau = np.array([0.0, b])
         self.H = _add([1.0], _mul(tau, tau))
         C, S = _add([1.0], _mul(tau, tau), -1.0), 2 * tau
         wx, wy = ctx.w[:, :1], ctx.w[:, 1:]
         self.X, self.Y = _add(C * wx, S * wy), _add(-S * wx, C * wy)  # (V, 3)
-        nx, ny = ctx.nf[:, :1], ctx.nf[:, 1:]
+        nx, ny = ctx.nf[self.ep, :1], ctx.nf[self.ep, 1:]
         self.NX, self.NY = _add(C * nx, S * ny), _add(-S * nx, C * ny)  # (E, 3)
         half = ctx.half
         self.c = np.array([[-half, a], [half, a]])  # band lines lo, hi
         self.cH = _mul(self.c, self.H)  # (2, n)
-        P, Q = ctx.ep, ctx.eq
+        P, Q = self.ep, self.eq
         self.D = _add(self.Y[Q], self.Y[P], -1.0)  # (E, 3)
         # band-point candidates (E, 2): u = N / M
         self.N = np.stack([_add(_mul(self.X[P], _add(self.Y[Q], self.cH[i], -1.0)),
@@ -168,33 +183,74 @@ class _Walk:
                            for i in (0, 1)], 1)  # fmt: skip
         self.M = np.broadcast_to(_mul(self.H, self.D)[:, None], self.N.shape[:-1] + (5,))
 
+    @staticmethod
+    def _near(ctx, a, b):
+        """Return the edges (start, end vertices) that can matter anywhere along the interval.
+
+        Nothing farther than ``R = max_opening / 2 + finger_thickness`` from the centre along
+        the closing axis is touched or met on the way down: sliding the pads (``b = 0``) keeps
+        the frame, so an edge whose ``u`` range misses ``[-R, R]`` never matters; turning them
+        (``a = 0``) keeps the band about the centre, so one farther from the centre than
+        ``hypot(R, w / 2)`` never does. Leaving them out changes no verdict (those are
+        decided on the whole part, :meth:`_Context.holds`) and no root that could.
+        """
+        P, Q, w = ctx.ep, ctx.eq, ctx.w
+        reach = ctx.jaw.max_opening / 2 + ctx.jaw.finger_thickness + 1e-6 * ctx.size
+        if b == 0:
+            u0, u1 = w[P, 0], w[Q, 0]
+            keep = (np.minimum(u0, u1) <= reach) & (np.maximum(u0, u1) >= -reach)
+        else:
+            d = w[Q] - w[P]
+            s = np.clip(-(w[P] * d).sum(-1) / np.maximum((d * d).sum(-1), 1e-300), 0.0, 1.0)
+            keep = np.hypot(*(w[P] + s[:, None] * d).T) <= math.hypot(reach, ctx.half)
+        return P[keep], Q[keep]
+
     def structure_events(self):
-        """Roots of the polynomials whose signs fix which candidates exist."""
-        lines = _add(self.Y[:, None], self.cH[None], -1.0)  # vertex against band line
-        return np.concatenate([_roots(lines, 0, 1), _roots(self.NX, 0, 1), _roots(self.D, 0, 1)])
+        """Roots of the polynomials whose signs fix which candidates exist.
+
+        Besides the band lines, a vertex or band point crossing a fixed line ``u = k`` of the
+        jaw frame: a jaw's descent face, the back of its finger, its reach
+        (:attr:`_Context.marks`), where the candidates a jaw can touch and the descent
+        footprints' overlap with the part change.
+        """
+        live = self.live
+        lines = _add(self.Y[live, None], self.cH[None], -1.0)  # vertex against band line
+        k = np.asarray(self.ctx.marks)[:, None, None]
+        at_v = _add(self.X[live][None], k * self.H[None, None], -1.0)
+        at_b = _add(self.N[None], k[..., None] * self.M[None], -1.0)
+        return np.concatenate([_roots(lines, 0, 1), _roots(self.NX, 0, 1), _roots(self.D, 0, 1),
+                               _roots(at_v, 0, 1), _roots(at_b, 0, 1)])  # fmt: skip
 
     def candidates(self, lam):
-        """Return per jaw side the valid candidates at ``lam``.
+        """Return per jaw side the valid candidates at every ``lam (L,)``.
 
-        Each side: the vertex mask ``(V,)``, the band-point mask ``(E, 2)``, and their ``u``
-        and ``v``.
+        Each side: the vertex mask ``(L, V)``, the band-point mask ``(L, E, 2)``, and their
+        ``u`` and ``v``.
         """
         ctx = self.ctx
-        H = _value(self.H, lam)
-        X, Y = _value(self.X, lam) / H, _value(self.Y, lam) / H
-        c = _value(self.c, lam)
-        nx = _value(self.NX, lam)
-        inside = (Y >= c[0]) & (Y <= c[1])
-        P, Q = ctx.ep, ctx.eq
+        lam = np.asarray(lam, dtype=float)
+        H = _at(self.H, lam)[:, None]
+        X, Y = _at(self.X, lam) / H, _at(self.Y, lam) / H  # (L, V)
+        c = _at(self.c, lam)  # (L, 2)
+        nx = _at(self.NX, lam)  # (L, E)
+        inside = (Y >= c[:, :1]) & (Y <= c[:, 1:])
+        P, Q = self.ep, self.eq
         with np.errstate(divide="ignore", invalid="ignore"):
-            uband = _value(self.N, lam) / _value(self.M, lam)  # (E, 2)
-        cross = ((Y[P][:, None] - c[None]) * (Y[Q][:, None] - c[None]) <= 0) & np.isfinite(uband)
-        out = []
-        for side in (1.0, -1.0):
+            uband = _at(self.N, lam) / _at(self.M, lam)  # (L, E, 2)
+        cross = ((Y[:, P, None] - c[:, None]) * (Y[:, Q, None] - c[:, None]) <= 0)
+        cross &= np.isfinite(uband)
+        out, tol = [], GEOM_RTOL * ctx.size
+        reach = ctx.jaw.max_opening / 2 + tol
+        for side, start in zip(ctx.sides, ctx.starts, strict=True):
             face = side * nx >= 0
-            vert = inside & (np.bincount(P, face, len(X)) + np.bincount(Q, face, len(X)) > 0)
-            band = cross & face[:, None]
-            out.append((vert, band, X, Y, uband, np.broadcast_to(c, band.shape)))
+            vface = np.zeros(X.shape, dtype=bool)
+            vface[:, P] = face  # the starts (and the ends) of the edges are distinct
+            vface[:, Q] |= face
+            vert = inside & vface & (side * (X - start) >= -tol) & (np.abs(X) <= reach)
+            with np.errstate(invalid="ignore"):
+                band = cross & face[..., None] & (side * (uband - start) >= -tol)
+                band &= np.abs(uband) <= reach
+            out.append((vert, band, X, Y, uband, np.broadcast_to(c[:, None], band.shape)))
         return out
 
     def num_den(self, cand):
@@ -205,36 +261,79 @@ class _Walk:
         return self.N[k, i], self.M[k, i]
 
     def touch(self, lam):
-        """Per side: the first candidate, the valid ones, and the contact ends (lo, hi)."""
+        """Return per ``lam (L,)`` the first touches: None if a jaw meets no candidate.
+
+        Else per side the first candidate and the contact ends (lo, hi), each
+        ``(kind, index, band line)``.
+        """
         tol = GEOM_RTOL * self.ctx.size
-        out = []
-        for side, (vert, band, X, Y, ub, cb) in zip((1.0, -1.0), self.candidates(lam),
+        sides, self.valid = [], []
+        for side, (vert, band, X, Y, ub, cb) in zip(self.ctx.sides, self.candidates(lam),
                                                     strict=True):  # fmt: skip
-            if not (vert.any() or band.any()):
-                return None
-            ids = [("v", int(k), 0) for k in np.flatnonzero(vert)]
-            ids += [("e", int(e), int(i)) for e, i in zip(*np.nonzero(band), strict=True)]
-            u = side * np.concatenate([X[vert], ub[band]])
-            v = np.concatenate([Y[vert], cb[band]])
-            tied = np.flatnonzero(u <= u.min() + tol)
-            ends = (ids[tied[np.argmin(v[tied])]], ids[tied[np.argmax(v[tied])]])
-            out.append((ids[int(np.argmin(u))], (vert, band), ends))
+            ok = np.concatenate([vert, band.reshape(len(band), -1)], 1)
+            self.valid.append(ok)  # (L, V + 2 E): the candidates valid at each lam
+            u = np.where(ok, side * np.concatenate([X, ub.reshape(len(ub), -1)], 1), np.inf)
+            v = np.concatenate([Y, cb.reshape(len(cb), -1)], 1)
+            best = u.min(1, initial=np.inf)
+            tied = ok & (u <= best[:, None] + tol)
+            lo = np.where(tied, v, np.inf).argmin(1)
+            hi = np.where(tied, v, -np.inf).argmax(1)
+            sides.append((np.isfinite(best), u.argmin(1), lo, hi))
+        nv = len(self.X)
+
+        def ident(k):
+            k = int(k)
+            return ("v", k, 0) if k < nv else ("e", (k - nv) // 2, (k - nv) % 2)
+
+        out = []
+        for r in range(len(lam)):
+            if not all(s[0][r] for s in sides):
+                out.append(None)
+                continue
+            out.append([(ident(s[1][r]), (ident(s[2][r]), ident(s[3][r]))) for s in sides])
         return out
 
-    def order_events(self, touch, lo, hi):
-        """Roots in ``(lo, hi)`` of ``u_k - u_first`` for every valid candidate, both sides."""
-        found = []
-        for first, (vert, band), _ in touch:
+    def order_events(self, touches, stop):
+        """Return the roots in ``(0, 1)`` of ``u_k - u_first`` and the opening's, per piece.
+
+        The pieces ``k < stop`` of the last :meth:`touch`; the opening is against the jaw's
+        limits.
+
+        For each side's first candidate, ``k`` runs over every candidate valid in any piece
+        where it is first (a superset of those valid in each piece, which is what changes the
+        first touch there); cached by the firsts.
+        """
+        nv = len(self.X)
+        union = {}
+        for r in range(stop):
+            for j, (first, _) in enumerate(touches[r]):
+                m = union.get((j, first))
+                union[j, first] = self.valid[j][r] if m is None else m | self.valid[j][r]
+        for (j, first), m in union.items():
             nf, mf = self.num_den(first)
-            dv = _add(_mul(self.X[vert], mf), _mul(nf, self.H), -1.0)
-            db = _add(_mul(self.N[band], mf), _mul(nf, self.M[band]), -1.0)
-            found += [_roots(dv, lo, hi), _roots(db, lo, hi)]
-        return np.concatenate(found)
+            vk, bk = np.flatnonzero(m[:nv]), np.flatnonzero(m[nv:])
+            dv = _add(_mul(self.X[vk], mf), _mul(nf, self.H), -1.0)
+            db = _add(_mul(self.N.reshape(-1, self.N.shape[-1])[bk], mf),
+                      _mul(nf, self.M.reshape(-1, self.M.shape[-1])[bk]), -1.0)  # fmt: skip
+            self._first[j, first] = np.concatenate([_roots(dv, 0, 1), _roots(db, 0, 1)])
+        return [self._pair([t[0] for t in touches[r]]) for r in range(stop)]
+
+    def _pair(self, firsts):
+        """Return the order roots of both sides' firsts and the opening's, on ``(0, 1)``."""
+        key = tuple(firsts)
+        if key not in self._order:
+            found = [self._first[j, f] for j, f in enumerate(firsts)]
+            (na, ma), (nb, mb) = (self.num_den(f) for f in firsts)
+            gap = _add(_mul(nb, ma), _mul(na, mb), -1.0)
+            for k in (self.ctx.least, self.ctx.jaw.max_opening):
+                found.append(_roots(_add(gap, k * _mul(ma, mb), -1.0), 0, 1))
+            self._order[key] = np.unique(np.concatenate(found))
+        return self._order[key]
 
     def wrench_rows(self, touch):
         """Return the contact ends' cone-edge wrenches, each scaled by a positive polynomial."""
         mu, rows = self.ctx.mu, []
-        for side, (_, _, ends) in zip((1.0, -1.0), touch, strict=True):
+        for side, (_, ends) in zip(self.ctx.sides, touch, strict=True):
             for cand in dict.fromkeys(ends):  # a point contact once
                 kind, k, i = cand[:3]
                 for sg in (1.0, -1.0):
@@ -251,8 +350,17 @@ class _Walk:
                                       -1.0)])  # fmt: skip
         return rows
 
-    def determinant_events(self, touch, lo, hi):
-        """Roots in ``(lo, hi)`` of the determinants of every three wrench rows."""
+    def determinant_events(self, touch):
+        """Return the roots in ``(0, 1)`` of the determinants of every three wrench rows.
+
+        Cached by the contact ends.
+        """
+        key = tuple(t[1] for t in touch)
+        if key not in self._det:
+            self._det[key] = self._determinant_roots(touch)
+        return self._det[key]
+
+    def _determinant_roots(self, touch):
         rows = self.wrench_rows(touch)
         if len(rows) < 3:
             return np.zeros(0)
@@ -269,50 +377,77 @@ class _Walk:
 
         det = _add(_mul(r1[:, 0], minor(1, 2)), _mul(r1[:, 1], minor(0, 2)), -1.0)
         det = _add(det, _mul(r1[:, 2], minor(0, 1)))
-        return _roots(det, lo, hi)
+        return _roots(det, 0, 1)
 
     def placements(self, lam):
-        """World closing angles and lateral offsets at ``lam (K,)``."""
+        """World placements at ``lam (K,)``: closing angles, lateral offsets, descent centres.
+
+        The jaws come down at the planned centre slid by the offset along the pads: along the
+        closing axis, at ``u . centre``.
+        """
         delta = 2 * np.arctan(self.b * lam)
         th = self.ctx.theta + delta
         v = np.stack([-np.sin(th), np.cos(th)], -1)
-        return th, v @ self.ctx.center + self.a * lam
+        u = np.stack([np.cos(th), np.sin(th)], -1)
+        return th, v @ self.ctx.center + self.a * lam, u @ self.ctx.center
 
 
 def _walk(ctx, a, b):
-    """Return the certified extent ``lam*`` in ``[0, 1]`` of one interval (see the notes)."""
+    """Return the certified extent ``lam*`` in ``[0, 1]`` of one interval (see the notes).
+
+    The roots of the polynomials that fix the candidates cut ``[0, 1]``; in each piece the
+    first touches fix the roots of the order polynomials, and in each of those pieces the
+    contacts fix the determinants' roots. Every root and one placement between each two are
+    decided by the exact kernel, in order, in batches; the walk stops where a jaw meets
+    nothing or at the first failure.
+    """
     w = _Walk(ctx, a, b)
     cuts = np.unique(np.concatenate([[0.0, 1.0], w.structure_events()]))
-    good = 0.0
-    for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
-        t = w.touch(0.5 * (lo + hi))
-        if t is None:
-            return good
-        sub = np.unique(np.concatenate([[lo, hi], w.order_events(t, lo, hi)]))
-        crit = [np.zeros(0)]
-        for slo, shi in zip(sub[:-1], sub[1:], strict=True):
-            ts = w.touch(0.5 * (slo + shi))
-            if ts is None:
-                crit.append([slo])
-                break
-            crit.append([slo, shi])
-            crit.append(w.determinant_events(ts, slo, shi))
-        crit = np.unique(np.concatenate(crit))
-        test = np.sort(np.concatenate([crit, 0.5 * (crit[:-1] + crit[1:])]))
-        ok = ctx.holds(*w.placements(test))  # one batch: every root and one between each two
-        if not ok.all():
-            f = int(np.argmin(ok))
-            if f == 0:
-                return good
-            if f % 2:  # a placement between two roots: that whole stretch fails
-                return float(test[f - 1])
-            # a root: the stretch before it holds (its placement did), up to the root; the
-            # end is decided too (the pads' touch tolerance can move a jump a hair early)
-            return _last_holding(ctx, w, test[f - 1], test[f])
-        if crit[-1] < hi:
-            return float(crit[-1])
-        good = float(hi)
-    return good
+    for b0 in range(0, len(cuts) - 1, _BLOCK):  # a block of pieces at a time, in order
+        part = cuts[b0 : b0 + _BLOCK + 1]
+        got, end = _decide_pieces(ctx, w, part)
+        if got is not None:
+            return got
+        if end < part[-1]:
+            return end
+    return 1.0
+
+
+#: Pieces of an interval decided together (bounded memory; the walk stops at a failure).
+_BLOCK = 256
+
+
+def _decide_pieces(ctx, w, cuts):
+    """Decide the pieces between ``cuts`` in order.
+
+    Returns ``(extent, None)`` at a failure, else ``(None, end)``, where ``end`` is where a
+    jaw stops meeting the part (or the last cut).
+    """
+    touches = w.touch(0.5 * (cuts[:-1] + cuts[1:]))
+    stop = next((k for k, t in enumerate(touches) if t is None), len(cuts) - 1)
+    crit = [cuts[: stop + 1]]
+    for k, r in enumerate(w.order_events(touches, stop)):
+        crit.append(r[(r > cuts[k]) & (r < cuts[k + 1])])
+    crit = np.unique(np.concatenate(crit))
+    touches = w.touch(0.5 * (crit[:-1] + crit[1:]))
+    cut = next((k for k, t in enumerate(touches) if t is None), len(crit) - 1)
+    more = [crit[: cut + 1]]
+    for k in range(cut):
+        r = w.determinant_events(touches[k])
+        more.append(r[(r > crit[k]) & (r < crit[k + 1])])
+    crit = np.unique(np.concatenate(more))
+    test = np.sort(np.concatenate([crit, 0.5 * (crit[:-1] + crit[1:])]))
+    ok = ctx.holds(*w.placements(test))  # every root and one placement between each two
+    if not ok.all():
+        f = int(np.argmin(ok))
+        if f == 0:
+            return float(test[0]), None
+        if f % 2:  # a placement between two roots: that whole stretch fails
+            return float(test[f - 1]), None
+        # a root: the stretch before it holds (its placement did), up to the root; the end is
+        # decided too (the pads' touch tolerance can move a jump a hair early)
+        return _last_holding(ctx, w, test[f - 1], test[f]), None
+    return None, float(crit[-1])
 
 
 def _last_holding(ctx, w, inside, root):
@@ -330,8 +465,14 @@ class _Context:
 
     def __init__(self, shape, jaw, center, theta, mu, planned):
         p, q, n, ring, _, _ = boundary_edges(shape)
-        outer = np.flatnonzero(ring == 0)
+        outer = np.arange(len(p))  # every ring: a jaw may come down in a hole or a slot
         self.shape, self.jaw, self.mu, self.size = shape, jaw, mu, shape.size
+        # jaw A first: the direction each jaw moves in (+1: towards +u), where it starts
+        self.sides = (-1.0, 1.0) if jaw.internal else (1.0, -1.0)
+        h0, reach, f = jaw.descent_opening / 2, jaw.max_opening / 2, jaw.finger_thickness
+        self.starts = (-h0, h0)
+        self.least = jaw.descent_opening if jaw.internal else jaw.min_opening
+        self.marks = sorted({x for k in (h0, reach, reach + f, max(h0 - f, 0.0)) for x in (k, -k)})
         self.center, self.theta = np.asarray(center, dtype=float), float(theta)
         self.half = jaw.pad_width / 2
         u0 = np.array([math.cos(theta), math.sin(theta)])
@@ -341,11 +482,14 @@ class _Context:
         self.w = np.stack([rel @ u0, rel @ v0], -1)  # vertices (V = E on a closed ring)
         self.nf = np.stack([n[outer] @ u0, n[outer] @ v0], -1)
         e = len(outer)
-        self.ep, self.eq = np.arange(e), (np.arange(e) + 1) % e
+        last = np.r_[ring[1:] != ring[:-1], True]  # the last edge of each ring closes it
+        head = np.flatnonzero(np.r_[True, ring[1:] != ring[:-1]])
+        self.ep = np.arange(e)
+        self.eq = np.where(last, head[np.searchsorted(head, self.ep, "right") - 1], self.ep + 1)
         self.planned = [self._edges_at(planned[j]) for j in (0, 1)]
 
     def _edges_at(self, points):
-        """Return the outer edges (closed segments) through any of ``points (k, 2)``."""
+        """Return the edges (closed segments) through any of ``points (k, 2)``."""
         d = self.q - self.p
         rel = points[:, None] - self.p[None]
         s = np.clip((rel * d).sum(-1) / (d * d).sum(-1), 0.0, 1.0)
@@ -364,11 +508,16 @@ class _Context:
             ok &= (dist <= 1e-8 * self.size).any(-1).all(-1)
         return ok
 
-    def holds(self, theta, offset):
-        """Exact verdicts ``(K,)``: both pads touch the planned edges, fit, force closure."""
+    def holds(self, theta, offset, along):
+        """Return the exact verdicts ``(K,)`` of the placements.
+
+        The jaws come down clear, both pads touch the planned edges, the opening fits, and
+        the grasp is force-closure.
+        """
         jaw, tol = self.jaw, GEOM_RTOL * self.size
-        pts, nrm, _, opening, touched = jaw_contacts(self.shape, jaw, theta, offset)
-        ok = touched & (opening <= jaw.max_opening + tol) & (opening >= jaw.min_opening - tol)
+        pts, nrm, _, opening, touched = jaw_contacts(self.shape, jaw, theta, offset, along)
+        with np.errstate(invalid="ignore"):
+            ok = touched & (opening <= jaw.max_opening + tol) & (opening >= self.least - tol)
         if ok.any():
             ok[ok] &= self._on_planned(pts[ok])
         if ok.any():
@@ -410,12 +559,15 @@ def jaw_regions(shape, jaw, center, theta, mu, *, max_angle: float = MAX_ANGLE) 
     center = np.asarray(center, dtype=float).reshape(-1, 2)
     theta = np.asarray(theta, dtype=float).reshape(-1)
     v = np.stack([-np.sin(theta), np.cos(theta)], -1)
-    pts, nrm, _, _, touched = jaw_contacts(shape, jaw, theta, (v * center).sum(-1))
+    u = np.stack([np.cos(theta), np.sin(theta)], -1)
+    along = (u * center).sum(-1)
+    pts, nrm, _, _, touched = jaw_contacts(shape, jaw, theta, (v * center).sum(-1), along)
     b = math.tan(math.radians(max_angle) / 2)
     out = []
     for k in range(len(theta)):
         ctx = _Context(shape, jaw, center[k], theta[k], mu, (pts[k, :2], pts[k, 2:]))
-        if not (touched[k] and ctx.holds(theta[k : k + 1], v[k : k + 1] @ center[k])[0]):
+        if not (touched[k] and ctx.holds(theta[k : k + 1], v[k : k + 1] @ center[k],
+                                         along[k : k + 1])[0]):
             nan = math.nan
             out.append(JawRegion(nan, nan, nan, nan, False))
             continue
