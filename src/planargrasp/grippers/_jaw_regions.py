@@ -27,7 +27,8 @@ lie (``X - k H``, ``N - k M``: which candidates a jaw can reach, and whether a d
 footprint overlaps the part), which candidate lies first (the numerator of
 ``u_k - u_first``), and the opening against the jaw's limits. Every ring counts (a jaw may
 come down in a hole); edges beyond the jaws' reach along the whole interval are left out.
-Between their real roots the pads touch the same points of the same kind, each moving along its polynomial path; and then the grasp's cone-edge
+Between their real roots the pads touch the same points of the same kind, each moving along its
+polynomial path; and then the grasp's cone-edge
 wrenches, each scaled by a positive polynomial (``H``, or ``H^2 |Y_Q - Y_P|``), are polynomial
 rows ``(f_x, f_y, tau_z)``. Force closure (the origin interior to their hull) is decided by the
 signs of the determinants of every three of them (the chirotope of the wrench configuration:
