@@ -231,71 +231,95 @@ def test_dense_sampling_inside_the_regions_finds_no_failure(name, jaw, mu, top):
 
 
 def shapely_probability(shape, jaw, center, theta, mu, pose_sigma, samples, rng):
-    """An independent simulation: displace the part with shapely, clip it by the pads' band."""
+    """An independent simulation: displace the part with shapely; the jaws come down where
+    planned (a sample fails if a descent footprint cuts the displaced part) and close (open)
+    onto what lies in their band between the descent faces and their reach."""
     sx, sy, sth = pose_sigma
     dx, dy = rng.normal(0, sx, samples), rng.normal(0, sy, samples)
     dyaw = rng.normal(0, sth, samples)
     u = np.array([math.cos(theta), math.sin(theta)])
     v = np.array([-u[1], u[0]])
     c = np.asarray(center, dtype=float)
-    half, reach = max(jaw.pad_width / 2, 0.0), jaw.max_opening / 2
+    half, reach, f = jaw.pad_width / 2, jaw.max_opening / 2, jaw.finger_thickness
+    d0 = jaw.descent_opening / 2
     tol = 1e-7 * shape.size
+
+    def box(u0, u1):  # the band between u0 and u1 (a segment for a knife edge)
+        if half == 0:
+            return shapely.LineString([c + u0 * u, c + u1 * u])
+        return shapely.Polygon([c + u0 * u - half * v, c + u1 * u - half * v,
+                                c + u1 * u + half * v, c + u0 * u + half * v])  # fmt: skip
+
+    def foot(u0, u1):  # a finger: its face, and its thickness behind it (if any)
+        if u1 > u0 and half > 0:
+            return box(u0, u1)
+        at = c + (u0 if u0 > -reach - f else u1) * u
+        return shapely.LineString([at - half * v, at + half * v]) if half > 0 else box(u0, u1)
+
+    def cut(geom, part):
+        x = part.intersection(geom)
+        return x.area / shape.size if geom.area > 0 else x.length
+
+    if jaw.internal:  # closed jaws, backs together; each opens out to its reach
+        feet = [foot(-d0, d0)]
+        windows = [(box(-reach, -d0), -1), (box(d0, reach), 1)]  # (where it can touch, moving)
+    else:
+        feet = [foot(-reach - f, -reach), foot(reach, reach + f)]
+        windows = [(box(-reach, reach), 1), (box(-reach, reach), -1)]
     hits = []
     for k in range(samples):
         part = affinity.rotate(shape.parts[0], dyaw[k], origin=tuple(shape.centroid))
         part = affinity.translate(part, dx[k], dy[k])
-        band = shapely.Polygon(
-            [
-                c - 4 * reach * u - half * v,
-                c + 4 * reach * u - half * v,
-                c + 4 * reach * u + half * v,
-                c - 4 * reach * u + half * v,
-            ]
-        )
-        if jaw.pad_width == 0:
-            band = shapely.LineString([c - 4 * reach * u, c + 4 * reach * u])
-        clip = part.intersection(band)
-        if clip.is_empty:
-            hits.append(False)
+        if any(cut(ft, part) > tol for ft in feet):
+            hits.append(False)  # a jaw comes down on the part
             continue
-        xy = shapely.get_coordinates(clip)
-        uu = (xy - c) @ u
-        if uu.min() < -reach - tol or uu.max() > reach + tol:
-            hits.append(False)
-            continue
-        ring = np.asarray(part.exterior.coords)
+        rings = rings_of(part)
+        corners = np.concatenate(rings)
+        segs = np.concatenate([np.stack([r[:-1], r[1:]], 1) for r in rings])
+        lines = shapely.linestrings(segs)
         pts, nrm = [], []
-        for side, sel in ((1, uu <= uu.min() + tol), (-1, uu >= uu.max() - tol)):
+        for geom, move in windows:
+            xy = shapely.get_coordinates(part.intersection(geom))
+            if not len(xy):
+                break
+            uu = (xy - c) @ u
+            # jaw A moving +u (or B moving -u) touches the least (greatest) u
+            sel = uu <= uu.min() + tol if move > 0 else uu >= uu.max() - tol
             q = xy[sel]
             vv = (q - c) @ v
+            side = move  # the face pushes the part along the jaw's motion
             for p in (q[np.argmin(vv)], q[np.argmax(vv)]):
-                at_vertex = np.hypot(*(ring - p).T).min() <= tol
+                at_vertex = np.hypot(*(corners - p).T).min() <= tol
                 if at_vertex or len(q) > 1 and np.ptp(vv) > tol:
                     n = side * u
                 else:  # a pad corner on an edge: the edge's inward normal
-                    d = [
-                        shapely.LineString(ring[i : i + 2]).distance(shapely.Point(p))
-                        for i in range(len(ring) - 1)
-                    ]
-                    i = int(np.argmin(d))
-                    e = ring[i + 1] - ring[i]
+                    a, b = segs[int(np.argmin(shapely.distance(lines, shapely.Point(p))))]
+                    e = b - a
                     n = np.array([-e[1], e[0]]) / np.hypot(*e)
-                    n = n if part.exterior.is_ccw else -n
                 pts.append(p)
                 nrm.append(n)
+        if len(pts) < 4:
+            hits.append(False)  # a jaw met nothing
+            continue
         hits.append(bool(decide(np.array([pts]), np.array([nrm]), mu)[0]))
     return np.array(hits)
 
 
 @pytest.mark.parametrize(
-    ("name", "opening", "width"), [("flange.dxf", 150.0, 10.0), ("l-shape.wkt", 80.0, 10.0)]
+    ("name", "jaw", "sigma"),
+    [
+        ("flange.dxf", ParallelJaw(150.0, pad_width=10.0), (1.5, 1.5, 3.0)),
+        ("l-shape.wkt", ParallelJaw(80.0, pad_width=10.0), (1.5, 1.5, 3.0)),
+        ("u-shape", U_JAW, (0.5, 0.5, 1.0)),
+        ("slot-plate", SLOT_JAW, (1.0, 1.0, 0.0)),
+    ],
 )
-def test_the_jaw_pfc_agrees_with_an_independent_shapely_simulation(name, opening, width):
-    shape = pg.load(shapes_dir() / name, part="largest")
-    jaw = ParallelJaw(opening, pad_width=width)
+def test_the_jaw_pfc_agrees_with_an_independent_shapely_simulation(name, jaw, sigma):
+    shape = load(name)
     plan = pg.plan(shape, fingers=2, gripper=jaw, top=3)
     g = plan.grasps
-    sigma, n = (1.5, 1.5, 3.0), 400
+    n = 400
+    values = []
     for k in range(len(g)):
         prob = jaw_probability(
             shape,
@@ -311,7 +335,11 @@ def test_the_jaw_pfc_agrees_with_an_independent_shapely_simulation(name, opening
             shape, jaw, g.jaw_center[k], g.jaw_theta[k], 0.5, sigma, n, np.random.default_rng(k)
         )
         assert prob.low[0] <= ref.mean() <= prob.high[0]
-        assert abs(ref.mean() - prob.value[0]) <= 2 / n  # the same draws: the same verdicts
+        # the same draws, the same verdicts (up to two on a tolerance boundary)
+        assert abs(ref.mean() - prob.value[0]) <= 2.5 / n
+        values.append(ref.mean())
+    if name in ("u-shape", "slot-plate"):  # grasps in a gap: neither certain nor hopeless
+        assert 0 < max(values) and min(values) < 1
 
 
 def test_jaw_pfc_without_pose_noise_is_the_exact_friction_probability():
