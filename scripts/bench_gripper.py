@@ -13,6 +13,12 @@ Part 2: ``plan`` on the bundled parts with and without a fingertip gripper (best
 
 Part 3: ``plan`` with a parallel jaw (1 degree closing-angle grid plus the flats' normals, 64
 lateral offsets per angle), next to the point-finger plan of the same part in the same run.
+
+Part 4: the extras of a jaw plan (top 3), each next to the plain jaw plan of the same part in
+the same run: ``Plan.poses`` (the robot poses of the grasps), ``regions=True`` (certified
+offset and angle intervals) and ``pfc=2000`` with ``pose_sigma=(1, 1, 2)`` (the probability of
+closure under the part's pose error); on the bundled parts and on a U (a jaw straddling a leg)
+and a slotted plate (internal jaws), where the jaws come down in a gap.
 """
 
 from __future__ import annotations
@@ -141,15 +147,57 @@ def part3(args):
     print()
 
 
+#: Part 4's cases: a jaw plan placed outside the part, in a gap, and internally.
+U_SHAPE = [(0, 0), (60, 0), (60, 70), (48, 70), (48, 30), (12, 30), (12, 70), (0, 70)]
+SLOT_PLATE = "POLYGON ((0 0, 80 0, 80 50, 0 50, 0 0), (20 21, 60 21, 60 29, 20 29, 20 21))"
+
+
+def part4(args):
+    print("## the extras of a jaw plan (top 3), next to the plain jaw plan of the same run")
+    print()
+    print(
+        "| shape | jaw | plain plan s | + poses s | + regions s | + pfc 2000 s | "
+        "tolerance (best) | pfc (best) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    cases = (
+        ("flange.dxf", pg.load(ROOT / "shapes" / "flange.dxf"), ParallelJaw(80.0, pad_width=10)),
+        ("l-shape.wkt", pg.load(ROOT / "shapes" / "l-shape.wkt"), ParallelJaw(80.0, pad_width=10)),
+        ("U (in the gap)", pg.load(U_SHAPE), ParallelJaw(25.0, pad_width=4, finger_thickness=2)),
+        ("slotted plate (internal)", pg.load(shapely.from_wkt(SLOT_PLATE)),
+         ParallelJaw(20.0, pad_width=10.0, finger_thickness=2.0, internal=True)),
+    )  # fmt: skip
+    for name, shape, jaw in cases:
+        plan = partial(pg.plan, shape, fingers=2, gripper=jaw, top=3)
+        t_plain, res = best(plan, args.repeat)
+        poses = partial(res.poses, (0.0, 0.0, 0.0), grasp_height=0.0, scale=0.001)
+        t_poses, _ = best(poses, args.repeat)
+        t_reg, reg = best(partial(plan, regions=True), 1)
+        t_pfc, pfc = best(partial(plan, pfc=2000, pose_sigma=(1.0, 1.0, 2.0)), 1)
+        kind = "internal, " if jaw.internal else ""
+        label = f"{kind}opening {jaw.max_opening:g}, pad {jaw.pad_width:g}"
+        tol = f"{reg.grasps.tolerance[0]:.4g}" if len(reg.grasps) else "-"
+        value = f"{pfc.grasps.pfc[0]:.3f}" if len(pfc.grasps) else "-"
+        print(
+            f"| {name} | {label} | {t_plain:.3f} | {t_poses:.4f} | {t_reg - t_plain:.3f} | "
+            f"{t_pfc - t_plain:.3f} | {tol} | {value} |",
+            flush=True,
+        )
+    print()
+    print("(+ regions and + pfc: the plan with the extra, less the plain plan of the same run.)")
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=200, help="baseline contacts timed")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--only", type=int, choices=(1, 2, 3, 4), help="run one part only")
     add_docs_table_option(ap)
     args = ap.parse_args()
-    part1(args)
-    part2(args)
-    part3(args)
+    for k, part in enumerate((part1, part2, part3, part4), 1):
+        if args.only in (None, k):
+            part(args)
 
 
 if __name__ == "__main__":
