@@ -98,3 +98,30 @@ def test_plan_defaults_are_the_params_defaults():
     assert PlanParams.database_fields() == tuple(
         n for n in FIELDS if n not in ("center", "torque_scale")
     )
+
+
+#: A non-default value of every search option a parallel jaw does not use (issue 22, item 5).
+_SEARCH_OPTIONS = {
+    "spacing": 1.0, "count": 50, "corner_angle": 10.0, "corner_clearance": 0.5,
+    "min_separation": 1.0, "diversity": 0.5, "plane_diversity": 0.5, "drop_symmetric": True,
+    "refine": True, "holes": "exclude", "check_access": True, "approach_length": 5.0,
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(_SEARCH_OPTIONS))
+@pytest.mark.parametrize("hand", ["points", "fingertips", "jaw"])
+def test_every_search_option_is_used_or_refused_by_name(name, hand):
+    """The matrix of the search options against the hands: a parallel jaw refuses each by
+    name; point fingers and fingertips accept each (they sample contacts and use it)."""
+    from planargrasp.grippers import Fingertips, ParallelJaw
+    from planargrasp.params import _JAW_UNUSED
+
+    assert name in _JAW_UNUSED  # the table names every option the matrix covers
+    gripper = {"points": None, "fingertips": Fingertips(1.0), "jaw": ParallelJaw(30.0)}[hand]
+    p = PlanParams(fingers=2, gripper=gripper, **{name: _SEARCH_OPTIONS[name]})
+    if hand == "jaw":
+        with pytest.raises(InputError, match=rf"^{name}: does not apply to a parallel jaw"):
+            p.refuse_inapplicable()
+    else:
+        p.refuse_inapplicable()
+        assert getattr(p, name) == _SEARCH_OPTIONS[name]

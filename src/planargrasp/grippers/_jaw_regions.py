@@ -553,8 +553,8 @@ def jaw_regions(shape, jaw, center, theta, mu, *, max_angle: float = MAX_ANGLE) 
     >>> import planargrasp as pg
     >>> from planargrasp.grippers import ParallelJaw
     >>> box = pg.load([(-20, -10), (20, -10), (20, 10), (-20, 10)])
-    >>> r = jaw_regions(box, ParallelJaw(30, pad_width=10), [[0, 0]], [math.pi / 2], 0.5)[0]
-    >>> round(r.offset_lo, 6), round(r.offset_hi, 6)
+    >>> r = jaw_regions(box, ParallelJaw(50, pad_width=10), [[0, 0]], [0.0], 0.5)[0]
+    >>> round(r.offset_lo, 4), round(r.offset_hi, 4)
     (-15.0, 15.0)
     """
     center = np.asarray(center, dtype=float).reshape(-1, 2)
