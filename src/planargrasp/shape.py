@@ -334,9 +334,6 @@ def load(
         source_units = unit_name(source_units, "source_units")
     if default_units is not None:
         default_units = unit_name(default_units, "default_units")
-        if source_units is not None:
-            raise InputError("default_units: give source_units (every file) or default_units "
-                             "(the files that declare no unit), not both")  # fmt: skip
     if fill not in ("as drawn", "outer"):
         raise InputError(f"fill: expected 'as drawn' or 'outer', got {fill!r}")
     if isinstance(part, bool) or (part is not None and not isinstance(part, (int, str))):
@@ -352,14 +349,7 @@ def load(
         geometry = _select_part(geometry, part, feature_ids, label, repair)
     except shapely.errors.ShapelyError as exc:  # GEOS on degenerate input: say so, by name
         raise GeometryError(label, f"the outline cannot be processed ({exc})") from None
-    if source_units is None and mm_per_unit is None and default_units is not None:
-        source_units = default_units
-    elif source_units is not None and mm_per_unit is not None and source_unit != source_units:
-        warnings.warn(
-            f"{label}: the file says its unit is {source_unit}, read as {source_units} "
-            "(source_units overrides it; default_units applies only to files with no unit)",
-            stacklevel=2,
-        )
+    source_units = _source_unit(label, source_unit, mm_per_unit, source_units, default_units)
     geometry, source_unit, mm_per_unit = _convert(
         geometry, label, source_unit, mm_per_unit, units, source_units
     )
@@ -396,6 +386,26 @@ def _source(source, name, format, options):
         geometry = io.from_coordinates(source, name or "shape")
         label, src = name or "shape", None
     return geometry, label, src, name, source_unit, mm_per_unit, feature_ids
+
+
+def _source_unit(label, declared, mm_per_unit, source_units, default_units):
+    """Return the unit to read the source in (None: the file's own, or none).
+
+    ``source_units`` (a warning when the file says another), else the file's unit, else
+    ``default_units``.
+    """
+    if default_units is not None and source_units is not None:
+        raise InputError("default_units: give source_units (every file) or default_units "
+                         "(the files that declare no unit), not both")  # fmt: skip
+    if source_units is None:
+        return default_units if mm_per_unit is None else None
+    if mm_per_unit is not None and declared != source_units:
+        warnings.warn(
+            f"{label}: the file says its unit is {declared}, read as {source_units} "
+            "(source_units overrides it; default_units applies only to files with no unit)",
+            stacklevel=3,
+        )
+    return source_units
 
 
 def _convert(geometry, label, source_unit, mm_per_unit, units, source_units):
