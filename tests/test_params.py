@@ -125,3 +125,57 @@ def test_every_search_option_is_used_or_refused_by_name(name, hand):
     else:
         p.refuse_inapplicable()
         assert getattr(p, name) == _SEARCH_OPTIONS[name]
+
+
+# a comb with a slot 6 wide and 40 deep (a finger cannot reach its walls along their normals),
+# and one with a slot 36 wide (it can, with the default approach length, not with 40)
+_SLOT = [(0, 0), (60, 0), (60, 70), (33, 70), (33, 30), (27, 30), (27, 70), (0, 70)]
+_WIDE_SLOT = [(0, 0), (60, 0), (60, 70), (48, 70), (48, 30), (12, 30), (12, 70), (0, 70)]
+
+#: Per option: the part it is tried on, the base options and its value (each must change the
+#: answer of point fingers and fingertips; a jaw refuses it, above).
+_CHANGES = {
+    "spacing": ("l-shape.wkt", {}, 4.0),
+    "count": ("l-shape.wkt", {}, 18),
+    "corner_angle": ("l-shape.wkt", {}, 120.0),
+    "corner_clearance": ("l-shape.wkt", {}, 3.0),
+    "min_separation": ("l-shape.wkt", {}, lambda shape: 0.5 * shape.size),
+    "diversity": ("l-shape.wkt", {}, 8.0),
+    "plane_diversity": ("l-shape.wkt", {}, lambda shape: 0.15 * shape.size),
+    "drop_symmetric": ("square.geojson", {}, True),
+    "refine": ("l-shape.wkt", {}, True),
+    "holes": ("plate-with-hole.wkt", {}, "exclude"),
+    "check_access": (_SLOT, {}, True),
+    "approach_length": (_WIDE_SLOT, {"check_access": True}, 40.0),
+    "budget": ("l-shape.wkt", {}, 200),
+}
+
+
+def _answer(plan):
+    """What a user sees of a plan: the contacts, the grasps, the refined ones, the sampling."""
+    g = plan.grasps
+    refined = None if plan.refined is None else plan.refined.points.round(9).tobytes()
+    usable = None if plan.usable is None else np.asarray(plan.usable).tobytes()
+    return (plan.contacts.points.round(9).tobytes(), usable, g.points.round(9).tobytes(),
+            refined, plan.stats.sampled)  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(_CHANGES))
+@pytest.mark.parametrize("hand", ["points", "fingertips"])
+def test_every_search_option_changes_the_answer_of_the_hands_that_use_it(name, hand):
+    from helpers import SHAPES
+
+    from planargrasp.grippers import Fingertips
+
+    part, base, value = _CHANGES[name]
+    shape = pg.load(SHAPES / part if isinstance(part, str) else part)
+    value = value(shape) if callable(value) else value
+    base = {"fingers": 3, "top": 5, "count": 30, **base}
+    if name in ("count", "spacing"):
+        base.pop("count")
+    if hand == "fingertips":
+        # fingertips that fit the narrow slot (2 across), elsewhere 5 % of the part's size
+        base["gripper"] = Fingertips(1.0 if part is _SLOT else 0.05 * shape.size)
+    plain = pg.plan(shape, **({"count": 30} if name == "spacing" else {}), **base)
+    changed = pg.plan(shape, **base, **{name: value})
+    assert _answer(plain) != _answer(changed), name
