@@ -207,9 +207,9 @@ def test_the_gallery_uses_the_page_for_few_grasps(small_plan):
 
 
 def test_report_first_page_lists_what_matters(small_plan):
-    from planargrasp import report
+    from planargrasp import _records, report
 
-    lines = dict(report._parameter_lines(small_plan.params))
+    lines = dict(_records.parameter_lines(small_plan.params))
     assert lines["sampling"] == "16 contacts" and "spacing" not in lines
     assert "center" not in lines and "chunk" not in lines
     table = report._top_table(small_plan)
