@@ -17,24 +17,46 @@ HANG = Task(mass=0.1, gravity=(0, -1), accel=1.0, loads=[Load((10, 0), (0.5, 0),
 
 
 def _brute(shape, contacts, mu, task, m=3):
-    """Every force-closure m-set, its exact epsilon and required force (the reference)."""
+    """Every m-set, its exact epsilon (0 where not force-closure) and required force."""
     idx = np.array(list(combinations(range(len(contacts.points)), m)))
     pts, nrm = contacts.points[idx], contacts.normals[idx]
     fc = closure.force_closure(pts, nrm, mu)
-    idx, pts, nrm = idx[fc], pts[fc], nrm[fc]
-    eps = closure.epsilon(pts, nrm, mu, center=shape.centroid, torque_scale=shape.radius)
+    eps = np.zeros(len(idx))
+    eps[fc] = closure.epsilon(pts[fc], nrm[fc], mu, center=shape.centroid,
+                              torque_scale=shape.radius)  # fmt: skip
     req = task_answers(pts, nrm, mu, resolve(task, shape), forces=False).required_force
-    return idx, eps, req
+    return idx, eps, req, fc
 
 
-def test_rank_by_task_is_the_exact_best_of_every_force_closure_set():
+def test_rank_by_task_is_the_exact_best_of_every_contact_set():
     shape = pg.load(FLANGE)
     plan = pg.plan(shape, fingers=3, mu=0.5, count=20, top=6, task=HANG, rank_by="task")
-    idx, eps, req = _brute(shape, plan.contacts, 0.5, HANG)
+    idx, eps, req, fc = _brute(shape, plan.contacts, 0.5, HANG)
     order = np.lexsort((-eps, req))[:6]
     assert plan.grasps.required_force == pytest.approx(req[order], rel=1e-12)
     assert (plan.grasps.indices == idx[order]).all()
+    assert (plan.grasps.force_closure == fc[order]).all()
     assert plan.grasps.required_force[0] < req[np.argmax(eps)]  # not the epsilon ranking
+
+
+def test_a_grasp_that_is_not_force_closure_is_ranked_when_it_holds_best(capsys):
+    # a plate held in a vertical plane: three fingers under it carry its weight with no
+    # friction at all (at least m g / 3 each, more where they are not placed evenly about the
+    # centre of mass), which no force-closure grasp matches
+    shape = pg.load([(-50, -20), (50, -20), (50, 20), (-50, 20)], source_units="mm")
+    task = Task(mass=0.3, gravity=(0, -1))
+    plan = pg.plan(shape, fingers=3, mu=0.4, count=24, top=3, task=task, rank_by="task")
+    g = plan.grasps
+    assert not g.force_closure[0]
+    assert (g.normals[0] == [0.0, 1.0]).all()  # all three on the bottom edge, pushing up
+    assert g.required_force[0] >= 0.3 * 9.80665 / 3 * (1 - 1e-12)
+    _, _, req, fc = _brute(shape, plan.contacts, 0.4, task)
+    assert g.required_force[0] == pytest.approx(req.min(), rel=1e-12)
+    assert req.min() < req[fc].min()
+    from planargrasp.cli._print import print_plan
+
+    print_plan(plan)
+    assert "(not force-closure)" in capsys.readouterr().out
 
 
 def test_holds_keeps_the_epsilon_ranking_of_the_grasps_that_hold():

@@ -67,6 +67,27 @@ def task_fields(shape, p, points, normals) -> dict:
     return out
 
 
+def other_sets(work, fc_idx, filters) -> np.ndarray:
+    """Return every contact set through the plan's filters that is not in ``fc_idx``.
+
+    The sets that are not force-closure, for a ranking by a task (a grasp that is not
+    force-closure may hold it). Refused above :data:`MAX_SETS` sets (give ``budget``).
+    """
+    from planargrasp import candidates
+
+    n, m = len(work.points), fc_idx.shape[1]
+    total = candidates.count_combinations(n, m)
+    if total > MAX_SETS:
+        raise InputError(
+            f"rank_by: ranking by a task scores every contact set, and there are {total:,} "
+            f"(more than {MAX_SETS:,}); give budget= (--budget) or fewer contacts"
+        )
+    every = filters(candidates.all_combinations(n, m))[0]
+    weights = n ** np.arange(m, dtype=np.int64)
+    known = np.isin(every.astype(np.int64) @ weights, fc_idx.astype(np.int64) @ weights)
+    return every[~known]
+
+
 def certified(points, normals, p, ts, order, lows, top, keep=None):
     """Walk ``order`` best first; return ``(positions, required)`` of the best ``top``.
 

@@ -401,6 +401,11 @@ def _search(p, shape, space: _Space, ref, rho, run: RunOptions, t0: float) -> _F
                 table, fc_idx, verdicts=ranking.known_verdicts(p.method, len(fc_idx))
             )
         exhaustive = (not out.dropped and out.counts.pruned == 0) or out.stopped is not None
+        if p.rank_by == "task" and not space.batch and space.sets is None and not run.keep_all:
+            # a set that is not force-closure may hold the task: rank those too
+            extra = _task_plan.other_sets(work, fc_idx.reshape(-1, p.fingers), filters)
+            fc_idx = np.concatenate([fc_idx.reshape(-1, p.fingers), extra]).astype(np.int32)
+            fc_eps = np.concatenate([fc_eps, np.zeros(len(extra))])
         try:
             chosen, scored, complete = _extras.choose(
                 shape, p, table, work, fc_idx, fc_eps, images, None if exhaustive else out
@@ -437,7 +442,8 @@ def _grasps(p, shape, f: _Found) -> Grasps:
     """Return the top grasps with their final margins (the search's, and the rest for G)."""
     best = f.best
     points, normals = f.work.points, f.work.normals
-    known = ranking.known_verdicts(p.method, len(best))
+    # ranked by a task, the grasps may include sets that are not force-closure
+    known = None if p.rank_by == "task" else ranking.known_verdicts(p.method, len(best))
     linf = f.scored.get("epsilon_linf")
     minf = f.scored.get("min_friction")
     if linf is None:
@@ -448,7 +454,7 @@ def _grasps(p, shape, f: _Found) -> Grasps:
         best_minf = closure.min_friction(points[best], normals[best])
     else:
         best_minf = minf[f.chosen]
-    if p.method == "exact":
+    if p.method == "exact" and p.rank_by != "task":
         verdict = np.ones(len(best), dtype=bool)
     else:
         verdict = closure.force_closure_indices(f.table, best)
