@@ -28,27 +28,13 @@ import numpy as np
 from planargrasp import closure
 from planargrasp.grippers._jaw import GEOM_RTOL, jaw_contacts
 from planargrasp.grippers._jaw_plan import _distinct
-from planargrasp.robust import Probability, friction_probability, noise_model, wilson
-
-
-def _sample_mu(rng, mu, sd, dist, n):
-    """Friction coefficients about ``mu`` (normal or uniform), negative draws redrawn."""
-    if sd == 0:
-        return np.full(n, mu)
-
-    def draw(size):
-        if dist == "normal":
-            return rng.normal(mu, sd, size)
-        half = sd * math.sqrt(3.0)
-        return rng.uniform(mu - half, mu + half, size)
-
-    out = draw(n)
-    for _ in range(64):
-        bad = out < 0
-        if not bad.any():
-            break
-        out[bad] = draw(int(bad.sum()))
-    return np.maximum(out, 0.0)
+from planargrasp.robust import (
+    Probability,
+    friction_probability,
+    noise_model,
+    sample_friction,
+    wilson,
+)
 
 
 def displaced_jaws(shape, center, theta, dx, dy, dyaw):
@@ -133,7 +119,7 @@ def jaw_probability(shape, jaw, center, theta, mu, *, pose_sigma, mu_sigma=0.0,
         dx = rng.normal(0.0, sx, samples) if sx else np.zeros(samples)
         dy = rng.normal(0.0, sy, samples) if sy else np.zeros(samples)
         dyaw = np.radians(rng.normal(0.0, sth, samples)) if sth else np.zeros(samples)
-        mus = _sample_mu(rng, mu, mu_sigma, mu_dist, samples)
+        mus = sample_friction(rng, mu, mu_sigma, mu_dist, samples)
         th, t, mid = displaced_jaws(shape, center[k], theta[k], dx, dy, dyaw)
         pts, nrm, _, opening, touched = jaw_contacts(shape, jaw, th, t, mid)
         with np.errstate(invalid="ignore"):

@@ -53,6 +53,7 @@ from planargrasp.robust._probability import (
     Probability,
     closure_probability,
     noise_model,
+    sample_friction,
     wilson,
 )
 from planargrasp.robust._regions import (
@@ -80,6 +81,7 @@ __all__ = [
     "friction_probability",
     "noise_model",
     "normal_tolerance",
+    "sample_friction",
     "slip_lower_bound",
     "wilson",
 ]

@@ -78,10 +78,24 @@ class Probability:
                 "samples": int(self.samples[k]), "model": dict(self.model)}  # fmt: skip
 
 
-def _sample_mu(rng, mu, sigma, dist, shape):
+def sample_friction(rng, mu, sigma, dist, shape):
     """Draw friction coefficients about ``mu``, truncated at 0 (negative draws are redrawn).
 
-    Normal or uniform, with standard deviation ``sigma``.
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    mu : float
+        The centre.
+    sigma : float
+        Standard deviation (0: every draw is ``mu``).
+    dist : {"normal", "uniform"}
+    shape : int or tuple of int
+        The shape of the draws.
+
+    Returns
+    -------
+    ndarray
+        Non-negative friction coefficients (the probability of closure's and the jaw's).
     """
     if sigma == 0:
         return np.full(shape, mu)
@@ -257,7 +271,7 @@ def _monte_carlo(shape, p, mu, slip, normal, mu_sigma, mu_dist, pose, samples, w
         if slip:
             s = s + gen.normal(0.0, slip, s.shape)
         pts, nrm = _noisy_contacts(outline, rr, s, normal, gen)
-        mus = _sample_mu(gen, mu, mu_sigma, mu_dist, (live.size, k))
+        mus = sample_friction(gen, mu, mu_sigma, mu_dist, (live.size, k))
         fc = closure.force_closure(
             pts.reshape(-1, m, 2), nrm.reshape(-1, m, 2), mus.ravel(), validate=False
         )
