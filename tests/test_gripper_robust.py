@@ -193,7 +193,8 @@ def test_the_u_leg_and_slot_grasps_have_regions_and_the_descent_bounds_them():
 
 
 CASES = [
-    ("flange.dxf", ParallelJaw(150.0, pad_width=10.0), 0.5, 4),
+    # the flange's regions take half a minute (every ring counts): a slow test, run in CI
+    pytest.param("flange.dxf", ParallelJaw(150.0, pad_width=10.0), 0.5, 4, marks=pytest.mark.slow),
     ("l-shape.wkt", ParallelJaw(80.0, pad_width=10.0), 0.5, 3),
     ("gear.svg", ParallelJaw(150.0, pad_width=0.0), 0.5, 2),
     ("u-shape", U_JAW, 0.5, 3),
@@ -308,7 +309,8 @@ def shapely_probability(shape, jaw, center, theta, mu, pose_sigma, samples, rng)
 @pytest.mark.parametrize(
     ("name", "jaw", "sigma"),
     [
-        ("flange.dxf", ParallelJaw(150.0, pad_width=10.0), (1.5, 1.5, 3.0)),
+        pytest.param("flange.dxf", ParallelJaw(150.0, pad_width=10.0), (1.5, 1.5, 3.0),
+                     marks=pytest.mark.slow),
         ("l-shape.wkt", ParallelJaw(80.0, pad_width=10.0), (1.5, 1.5, 3.0)),
         ("u-shape", U_JAW, (0.5, 0.5, 1.0)),
         ("slot-plate", SLOT_JAW, (1.0, 1.0, 0.0)),
