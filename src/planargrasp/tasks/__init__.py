@@ -35,6 +35,7 @@ from planargrasp.tasks._planar import (
     finger_generators,
     lp_required,
     payload_planar,
+    planar_bounds,
     primitive_wrenches,
     required_planar,
     spans_space,
@@ -218,13 +219,14 @@ def task_answers(points, normals, mu, task, *, shape=None, scale=None, groups=No
             sl = slice(s, s + CHUNK)
             w = primitive_wrenches(p[sl], n[sl], mu, tset.center, tset.scale)
             gens = finger_generators(w, g)
-            req[sl], worst, normals_c = required_planar(gens, tset)
+            bounds = planar_bounds(gens, tset)  # the candidate planes, once per chunk
+            req[sl], worst, normals_c = required_planar(gens, tset, bounds=bounds)
             flat = ~spans_space(gens)
             for q in np.flatnonzero(flat):  # the wrenches span a plane: Z is flat, use the LP
-                r = topdown_free(w[q], g, tset, max_force)
+                r = _flat_lp(w[q], g, tset, max_force)
                 req[s + q], payload[s + q] = r
             if max_force is not None:
-                pl = payload_planar(gens, tset, max_force)
+                pl = payload_planar(gens, tset, max_force, bounds=bounds)
                 payload[sl] = np.where(flat, payload[sl], pl)
             if forces:
                 for q in range(len(w)):
@@ -247,15 +249,15 @@ def _finger_of(groups, c):
     return finger
 
 
-def topdown_free(w, groups, tset, max_force):
+def _flat_lp(w, groups, tset, max_force):
     """In-plane LP for a grasp whose wrenches ``w (C, 2, 3)`` span only a plane.
 
     The task's discs and arcs become polygons around them (256 sides): an upper bound.
     """
     fing = np.repeat(_finger_of(groups, len(w)), 2)
     vl, vm = tset.vertices(256, outer=True)
-    loads = (vl[:, None] + 0 * vm[None]).reshape(-1, 3)
-    per_kg = (0 * vl[:, None] + vm[None]).reshape(-1, 3)
+    loads = np.repeat(vl, len(vm), axis=0)  # every pair (load vertex, per-kg vertex)
+    per_kg = np.tile(vm, (len(vl), 1))
     force = lp_required(w.reshape(-1, 3), fing, loads + tset.mass * per_kg)[0]
     payload = np.nan
     if max_force is not None:

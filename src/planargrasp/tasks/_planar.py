@@ -101,12 +101,13 @@ def planar_bounds(gens, tset):
     return hz, hl, hm, live, ZERO_RTOL * size, n
 
 
-def required_planar(gens, tset, mass=None):
+def required_planar(gens, tset, mass=None, bounds=None):
     """Least per-finger force ``(G,)`` holding the in-plane task set (inf: it cannot).
 
-    Returns ``(force, worst_normal_index, normals)``; ``mass`` overrides the task's.
+    Returns ``(force, worst_normal_index, normals)``; ``mass`` overrides the task's;
+    ``bounds`` are :func:`planar_bounds` of the same grasps, when already computed.
     """
-    hz, hl, hm, live, tol_z, n = planar_bounds(gens, tset)
+    hz, hl, hm, live, tol_z, n = planar_bounds(gens, tset) if bounds is None else bounds
     m = tset.mass if mass is None else mass
     ht = hl + m * hm
     tol_t = ZERO_RTOL * np.maximum(np.abs(ht).max(-1, keepdims=True), 1e-300)
@@ -118,13 +119,13 @@ def required_planar(gens, tset, mass=None):
     return np.where(blocked, np.inf, force), worst, n
 
 
-def payload_planar(gens, tset, max_force):
+def payload_planar(gens, tset, max_force, bounds=None):
     """Largest mass (kg) whose mass-scaled loads, with the fixed loads, hold at ``max_force``.
 
     Each candidate n gives ``h_loads(-n) + s h_per_kg(-n) <= F h_Z(n)``: a bound on ``s``
     from above or below; 0 where no mass holds, inf where the mass does not matter.
     """
-    hz, hl, hm, live, tol_z, _ = planar_bounds(gens, tset)
+    hz, hl, hm, live, tol_z, _ = planar_bounds(gens, tset) if bounds is None else bounds
     flat = hz <= tol_z
     c = np.where(flat, 0.0, max_force * hz) - hl
     tol = ZERO_RTOL * np.maximum(np.abs(hl).max(-1, keepdims=True) + np.abs(hm).max(
