@@ -36,16 +36,16 @@ def shapes_dir():
 
 def decide(points, normals, mu):
     """Exact force closure, each contact end once (a point contact's copy left out)."""
-    out = []
-    for p, n in zip(points, normals, strict=True):
-        keep = (
-            [0]
-            + ([] if np.array_equal(p[0], p[1]) else [1])
-            + [2]
-            + ([] if np.array_equal(p[2], p[3]) else [3])
-        )
-        out.append(bool(pg.closure.force_closure(p[keep], n[keep], mu)))
-    return np.array(out, dtype=bool)
+    out = np.zeros(len(points), dtype=bool)
+    a_pt = (points[:, 0] == points[:, 1]).all(-1)
+    b_pt = (points[:, 2] == points[:, 3]).all(-1)
+    for a in (False, True):  # grouped by which jaw touches at a point
+        for b in (False, True):
+            k = np.flatnonzero((a_pt == a) & (b_pt == b))
+            keep = [0] + ([] if a else [1]) + [2] + ([] if b else [3])
+            if k.size:
+                out[k] = pg.closure.force_closure(points[k][:, keep], normals[k][:, keep], mu)
+    return out
 
 
 def load(name):
@@ -141,6 +141,101 @@ def test_no_friction_to_spare_gives_no_angle():
         [1e-3],
     )[0]
 
+
+
+HEXAGON = [(20 * math.cos(a), 20 * math.sin(a)) for a in np.arange(6) * math.pi / 3]
+
+
+def epsilon_at(shape, jaw, mu, center, theta, s, delta):
+    """Epsilon (the planner's torque frame) of each placement; 0 where the jaws touch nothing."""
+    th, t, along = placements(center, theta, s, delta)
+    pts, nrm, _, _, touched = jaw_contacts(shape, jaw, th, t, along)
+    out = np.zeros(len(th))
+    a_pt = (pts[:, 0] == pts[:, 1]).all(-1)
+    b_pt = (pts[:, 2] == pts[:, 3]).all(-1)
+    for a in (False, True):  # each contact end once: by which jaw touches at a point
+        for b in (False, True):
+            k = np.flatnonzero(touched & (a_pt == a) & (b_pt == b))
+            keep = [0] + ([] if a else [1]) + [2] + ([] if b else [3])
+            if k.size:
+                frame = {"center": shape.centroid, "torque_scale": shape.radius}
+                out[k] = pg.closure.epsilon(pts[k][:, keep], nrm[k][:, keep], mu, **frame)
+    return out
+
+
+def crossing(f, a, b, level):
+    """Where ``f`` falls below ``level`` between ``a`` (above) and ``b`` (below): bisection."""
+    for _ in range(48):
+        m = 0.5 * (a + b)
+        a, b = (m, b) if f(m) >= level else (a, m)
+    return a
+
+
+MIN_EPS = [
+    # vertex contacts: the pads turn about two opposite corners, epsilon falls smoothly
+    ("hexagon", ParallelJaw(60.0, pad_width=8.0), [0.0, 0.0], 0.0, 0.5, 0.2),
+    ("hexagon", ParallelJaw(60.0, pad_width=8.0), [0.0, 0.0], 0.0, 0.5, 0.3),
+    ("hexagon", ParallelJaw(60.0, pad_width=8.0), [0.0, 3.0], 0.0, 0.8, 0.25),
+    # line contacts: the pads slide, epsilon falls as they run off the faces' ends
+    ("box", ParallelJaw(50.0, pad_width=10.0), [0.0, 0.0], math.pi / 2, 0.6, 0.3),
+    ("box", ParallelJaw(50.0, pad_width=10.0), [3.0, 1.0], 0.0, 0.4, 0.3),
+]
+
+
+@pytest.mark.parametrize(("name", "jaw", "center", "theta", "mu", "e"), MIN_EPS)
+def test_min_epsilon_regions_keep_the_margin_and_end_where_it_is_lost(
+    name, jaw, center, theta, mu, e
+):
+    shape = pg.load(HEXAGON if name == "hexagon" else BOX)
+    plain = jaw_regions(shape, jaw, [center], [theta], mu)[0]
+    r = jaw_regions(shape, jaw, [center], [theta], mu, min_epsilon=e)[0]
+    assert r.force_closure
+    assert plain.offset_lo <= r.offset_lo <= 0 <= r.offset_hi <= plain.offset_hi
+    assert plain.angle_lo <= r.angle_lo <= 0 <= r.angle_hi <= plain.angle_hi
+    args = (shape, jaw, mu, center, theta)
+    s = np.r_[r.offset_lo, r.offset_hi, np.linspace(r.offset_lo, r.offset_hi, 301)]
+    d = np.r_[r.angle_lo, r.angle_hi, np.linspace(r.angle_lo, r.angle_hi, 301)]
+    planned = jaw_contacts(shape, jaw, *placements(center, theta, [0.0], [0.0]))[0][0]
+    assert holds(shape, jaw, mu, planned, center, theta, s, np.zeros_like(s)).all()
+    assert holds(shape, jaw, mu, planned, center, theta, np.zeros_like(d), d).all()
+    assert (epsilon_at(*args, s, np.zeros_like(s)) >= e).all()
+    assert (epsilon_at(*args, np.zeros_like(d), d) >= e).all()
+    # each end the margin bounds is where epsilon crosses e, found here by bisection
+    bounded = 0
+    for end, limit in ((r.offset_hi, plain.offset_hi), (r.offset_lo, plain.offset_lo)):
+        if abs(end - limit) > 1e-6:
+            f = lambda x: epsilon_at(*args, [x], [0.0])[0]  # noqa: E731
+            root = crossing(f, 0.0, end + 1.0 * np.sign(end), e)
+            assert end == pytest.approx(root, abs=1e-6)
+            bounded += 1
+    for end, limit in ((r.angle_hi, plain.angle_hi), (r.angle_lo, plain.angle_lo)):
+        if abs(end - limit) > 1e-9 and end != 0:
+            f = lambda x: epsilon_at(*args, [0.0], [x])[0]  # noqa: E731
+            root = crossing(f, 0.0, end + 0.05 * np.sign(end), e)
+            assert end == pytest.approx(root, abs=1e-7)
+            bounded += 1
+    assert bounded > 0
+
+
+def test_a_line_contact_turned_is_a_point_contact_so_its_margin_drops_at_once():
+    # the pads flat on the faces touch along 10 each; turned by any angle they touch at one
+    # corner each, and epsilon falls at once below what the flat pads had
+    box, jaw = pg.load(BOX), ParallelJaw(50.0, pad_width=10.0)
+    flat = epsilon_at(box, jaw, 0.6, [0, 0], math.pi / 2, [0.0], [0.0])[0]
+    turned = epsilon_at(box, jaw, 0.6, [0, 0], math.pi / 2, [0.0], [1e-6])[0]
+    assert turned < 0.2 < flat
+    r = jaw_regions(box, jaw, [[0, 0]], [math.pi / 2], 0.6, min_epsilon=0.2)[0]
+    assert r.force_closure and r.tolerance > 0
+    assert r.angle_lo == pytest.approx(0, abs=1e-12) and r.angle_hi == pytest.approx(0, abs=1e-12)
+    too_much = jaw_regions(box, jaw, [[0, 0]], [math.pi / 2], 0.6, min_epsilon=flat * 1.01)[0]
+    assert not too_much.force_closure and math.isnan(too_much.offset_lo)
+
+
+@pytest.mark.parametrize("bad", [-0.1, math.nan, math.inf, "0.2"])
+def test_min_epsilon_of_jaw_regions_is_checked_by_name(bad):
+    with pytest.raises(InputError, match="min_epsilon"):
+        jaw_regions(pg.load(BOX), ParallelJaw(50.0, pad_width=10.0), [[0, 0]], [0.0], 0.5,
+                    min_epsilon=bad)  # fmt: skip
 
 PLANNED = [
     ("u-shape", U_JAW, 0.5),

@@ -41,6 +41,11 @@ decided before the first failure. The polynomials are built exactly (numpy coeff
 arithmetic) and their roots are found in floating point: a change of verdict confined to a
 stretch narrower than the roots' rounding (about ``1e-12`` of the interval) could be missed.
 
+With ``min_epsilon`` every placement must also keep ``epsilon >= min_epsilon``: between the
+roots of the polynomials that fix which triples of wrenches are facets of their hull and how
+far each facet's plane passes from the origin against ``min_epsilon`` (``_Walk._epsilon_roots``)
+the comparison cannot change either, so the same walk certifies it.
+
 The walk runs up to the part's size in offset and :data:`MAX_ANGLE` degrees each way in angle.
 On a flattened curve the pads change vertices at every edge, so the region there is the run of
 the one edge or vertex they touched (certified, smaller than the true curve would allow).
@@ -55,6 +60,8 @@ from itertools import combinations
 import numpy as np
 
 from planargrasp import closure
+from planargrasp._checks import is_real, torque_frame
+from planargrasp.errors import InputError
 from planargrasp.grippers._jaw import GEOM_RTOL, boundary_edges, jaw_contacts
 from planargrasp.grippers._jaw_plan import _distinct
 
@@ -155,6 +162,31 @@ def _roots(polys, lo, hi):
     return np.unique(np.concatenate(out))
 
 
+def _cheb_roots(values, size, x):
+    """Return the real roots in ``(0, 1)`` of functions given at Chebyshev nodes.
+
+    ``values (L, T)`` of ``T`` polynomials of degree below ``L`` at the nodes ``x (L,)`` of
+    ``(-1, 1)`` (``lam = (x + 1) / 2``); ``size (L, T)`` bounds the magnitude of the terms each
+    value was summed from: a function within rounding of zero at every node is identically
+    zero (it has no sign to change) and is left out.
+    """
+    cheb = np.polynomial.chebyshev
+    live = (np.abs(values) > 1e-10 * size).any(0)
+    if not live.any():
+        return np.zeros(0)
+    coef = np.linalg.solve(cheb.chebvander(x, len(x) - 1), values[:, live])  # (L, T')
+    out = [np.zeros(0)]
+    for c in coef.T:
+        big = np.abs(c) > 1e-14 * np.abs(c).max()
+        c = c[: int(np.flatnonzero(big)[-1]) + 1]
+        if len(c) < 2:
+            continue
+        r = cheb.chebroots(c)
+        r = r[np.abs(r.imag) <= 1e-6 * (1 + np.abs(r.real))].real  # near-real: a cut
+        out.append(0.5 * (r[(r > -1) & (r < 1)] + 1))
+    return np.unique(np.concatenate(out))
+
+
 # -- one interval -------------------------------------------------------------------------
 
 
@@ -171,6 +203,8 @@ class _Walk:
         C, S = _add([1.0], _mul(tau, tau), -1.0), 2 * tau
         wx, wy = ctx.w[:, :1], ctx.w[:, 1:]
         self.X, self.Y = _add(C * wx, S * wy), _add(-S * wx, C * wy)  # (V, 3)
+        gx, gy = ctx.g
+        self.XG, self.YG = _add(C * gx, S * gy), _add(-S * gx, C * gy)  # the torque reference
         nx, ny = ctx.nf[self.ep, :1], ctx.nf[self.ep, 1:]
         self.NX, self.NY = _add(C * nx, S * ny), _add(-S * nx, C * ny)  # (E, 3)
         half = ctx.half
@@ -358,8 +392,85 @@ class _Walk:
         """
         key = tuple(t[1] for t in touch)
         if key not in self._det:
-            self._det[key] = self._determinant_roots(touch)
+            roots = self._determinant_roots(touch)
+            if self.ctx.min_eps > 0:
+                roots = np.concatenate([roots, self._epsilon_roots(touch)])
+            self._det[key] = roots
         return self._det[key]
+
+    def epsilon_rows(self, touch):
+        """Return the contact ends' cone-edge wrenches as :func:`planargrasp.epsilon` takes them.
+
+        About the torque reference, torques divided by its scale: ``rows (n, 3)`` and
+        ``scales (n,)`` of polynomials with every wrench ``w = row / scale`` (a scale's sign is
+        constant on a piece: it is one of ``H``, ``H^2 D``, times ``H``).
+        """
+        mu, rho, rows, scales = self.ctx.mu, self.ctx.rho, [], []
+        for side, (_, ends) in zip(self.ctx.sides, touch, strict=True):
+            for cand in dict.fromkeys(ends):  # a point contact once
+                kind, k, i = cand[:3]
+                for sg in (1.0, -1.0):
+                    if kind == "v":
+                        fx, fy = side * self.H, (sg * mu * side) * self.H
+                        tq = _add(self.X[k] * (sg * mu * side), self.Y[k] * side, -1.0)
+                        h = self.H
+                    else:
+                        nx, ny = self.NX[k], self.NY[k]
+                        HD = _mul(self.H, self.D[k])
+                        Fx, Fy = _add(nx, ny * (-sg * mu)), _add(ny, nx * (sg * mu))
+                        fx, fy = _mul(Fx, HD), _mul(Fy, HD)
+                        tq = _add(_mul(self.N[k, i], Fy), _mul(_mul(self.c[i], Fx), HD), -1.0)
+                        h = _mul(self.H, HD)
+                    # about the reference g = (XG, YG) / H: tau - g x f, over H h
+                    shift = _add(_mul(self.XG, fy), _mul(self.YG, fx), -1.0)
+                    tq = _add(_mul(self.H, tq), shift, -1.0) / rho
+                    rows.append([_mul(self.H, fx), _mul(self.H, fy), tq])
+                    scales.append(_mul(self.H, h))
+        return rows, scales
+
+    def _epsilon_roots(self, touch):
+        """Return the roots in ``(0, 1)`` that fix whether ``epsilon >= min_epsilon``.
+
+        Epsilon is the distance from the origin to the nearest facet of the wrenches' hull.
+        Which triples are facets changes only where four wrenches become coplanar (the
+        determinant of ``[w_a, 1], ..., [w_d, 1]``), and a facet's distance
+        ``|det(w_i, w_j, w_k)| / |(w_j - w_i) x (w_k - w_i)|`` crosses ``min_epsilon`` only
+        where ``det(W_i, W_j, W_k)^2 h_i^2 - e^2 |(h_i W_j - h_j W_i) x (h_i W_k - h_k W_i)|^2``
+        (``w = W / h``) is zero; between the roots of all of them the comparison is that of
+        any one placement. They are of high degree on the angle interval (up to 64): each is
+        evaluated at Chebyshev nodes from its low-degree factors and its roots are those of
+        its Chebyshev interpolant (the colleague matrix), better conditioned than expanded
+        monomial coefficients.
+        """
+        rows, scales = self.epsilon_rows(touch)
+        n = len(rows)
+        if n < 3:
+            return np.zeros(0)
+        dr = max(len(x) for r in rows for x in r) - 1
+        dh = max(len(h) for h in scales) - 1
+        deg = max(6 * dr + 2 * dh, 4 * (dr + dh), 3 * dr + dh, 1)
+        x = np.cos(np.pi * (np.arange(deg + 1) + 0.5) / (deg + 1))  # Chebyshev nodes in (-1, 1)
+        lam = 0.5 * (x + 1)
+        W = np.stack([np.stack([_at(c, lam) for c in r], -1) for r in rows], 1)  # (L, n, 3)
+        h = np.stack([_at(c, lam) for c in scales], 1)  # (L, n)
+        tri = np.array(list(combinations(range(n), 3)))
+        i, j, k = tri.T
+        det = np.einsum("lti,lti->lt", W[:, i], np.cross(W[:, j], W[:, k]))
+        A = h[:, i, None] * W[:, j] - h[:, j, None] * W[:, i]
+        B = h[:, i, None] * W[:, k] - h[:, k, None] * W[:, i]
+        e2 = self.ctx.min_eps**2
+        cr = (np.cross(A, B) ** 2).sum(-1)
+        f = det**2 * h[:, i] ** 2 - e2 * cr
+        norm = np.linalg.norm(W, axis=-1)
+        size = (norm[:, i] * norm[:, j] * norm[:, k] * np.abs(h[:, i])) ** 2
+        size = size + e2 * (np.linalg.norm(A, axis=-1) * np.linalg.norm(B, axis=-1)) ** 2
+        funcs, sizes = [f], [size]
+        if n >= 4:
+            quad = np.array(list(combinations(range(n), 4)))
+            Wh = np.concatenate([W, h[..., None]], -1)  # (L, n, 4)
+            funcs.append(np.linalg.det(Wh[:, quad]))
+            sizes.append(np.prod(np.linalg.norm(Wh, axis=-1)[:, quad], -1))
+        return _cheb_roots(np.concatenate(funcs, 1), np.concatenate(sizes, 1), x)
 
     def _determinant_roots(self, touch):
         rows = self.wrench_rows(touch)
@@ -464,8 +575,10 @@ def _last_holding(ctx, w, inside, root):
 class _Context:
     """One grasp's data for its walks: the part in the planned jaw frame, the planned edges."""
 
-    def __init__(self, shape, jaw, center, theta, mu, planned):
+    def __init__(self, shape, jaw, center, theta, mu, planned, min_eps=0.0, ref=None, rho=1.0):
         p, q, n, ring, _, _ = boundary_edges(shape)
+        self.min_eps, self.rho = float(min_eps), float(rho)
+        self.ref = np.zeros(2) if ref is None else np.asarray(ref, dtype=float)
         outer = np.arange(len(p))  # every ring: a jaw may come down in a hole or a slot
         self.shape, self.jaw, self.mu, self.size = shape, jaw, mu, shape.size
         # jaw A first: the direction each jaw moves in (+1: towards +u), where it starts
@@ -481,6 +594,7 @@ class _Context:
         self.p, self.q = p[outer], q[outer]
         rel = self.p - self.center
         self.w = np.stack([rel @ u0, rel @ v0], -1)  # vertices (V = E on a closed ring)
+        self.g = ((self.ref - self.center) @ u0, (self.ref - self.center) @ v0)
         self.nf = np.stack([n[outer] @ u0, n[outer] @ v0], -1)
         e = len(outer)
         last = np.r_[ring[1:] != ring[:-1], True]  # the last edge of each ring closes it
@@ -513,7 +627,7 @@ class _Context:
         """Return the exact verdicts ``(K,)`` of the placements.
 
         The jaws come down clear, both pads touch the planned edges, the opening fits, and
-        the grasp is force-closure.
+        the grasp is force-closure (with ``epsilon >= min_epsilon``).
         """
         jaw, tol = self.jaw, GEOM_RTOL * self.size
         pts, nrm, _, opening, touched = jaw_contacts(self.shape, jaw, theta, offset, along)
@@ -523,10 +637,25 @@ class _Context:
             ok[ok] &= self._on_planned(pts[ok])
         if ok.any():
             ok[ok] &= _distinct(closure.force_closure, pts[ok], nrm[ok], self.mu, validate=False)
+        if self.min_eps > 0 and ok.any():
+            eps = _distinct(closure.epsilon, pts[ok], nrm[ok], self.mu, center=self.ref,
+                            torque_scale=self.rho, validate=False)  # fmt: skip
+            ok[ok] &= eps >= self.min_eps
         return ok
 
 
-def jaw_regions(shape, jaw, center, theta, mu, *, max_angle: float = MAX_ANGLE) -> list:
+def jaw_regions(
+    shape,
+    jaw,
+    center,
+    theta,
+    mu,
+    *,
+    max_angle: float = MAX_ANGLE,
+    min_epsilon: float = 0.0,
+    torque_center=None,
+    torque_scale=None,
+) -> list:
     """Certified regions of parallel-jaw grasps (see the module notes).
 
     Parameters
@@ -540,6 +669,13 @@ def jaw_regions(shape, jaw, center, theta, mu, *, max_angle: float = MAX_ANGLE) 
     mu : float
     max_angle : float, default 30
         How far, in degrees, the angle interval is searched each way.
+    min_epsilon : float, default 0
+        Every placement in the region also keeps ``epsilon >= min_epsilon``
+        (:func:`planargrasp.epsilon` with the torque reference below); a grasp whose own
+        epsilon is smaller has no region.
+    torque_center, torque_scale : optional
+        The torque reference of epsilon (defaults: the part's centroid and radius, as the
+        planner's margins).
 
     Returns
     -------
@@ -557,6 +693,9 @@ def jaw_regions(shape, jaw, center, theta, mu, *, max_angle: float = MAX_ANGLE) 
     >>> round(r.offset_lo, 4), round(r.offset_hi, 4)
     (-15.0, 15.0)
     """
+    if not (is_real(min_epsilon) and math.isfinite(min_epsilon) and min_epsilon >= 0):
+        raise InputError(f"min_epsilon: expected a finite margin >= 0, got {min_epsilon!r}")
+    ref, rho = torque_frame(shape, torque_center, torque_scale)
     center = np.asarray(center, dtype=float).reshape(-1, 2)
     theta = np.asarray(theta, dtype=float).reshape(-1)
     v = np.stack([-np.sin(theta), np.cos(theta)], -1)
@@ -566,7 +705,8 @@ def jaw_regions(shape, jaw, center, theta, mu, *, max_angle: float = MAX_ANGLE) 
     b = math.tan(math.radians(max_angle) / 2)
     out = []
     for k in range(len(theta)):
-        ctx = _Context(shape, jaw, center[k], theta[k], mu, (pts[k, :2], pts[k, 2:]))
+        ctx = _Context(shape, jaw, center[k], theta[k], mu, (pts[k, :2], pts[k, 2:]),
+                       min_epsilon, ref, rho)  # fmt: skip
         if not (touched[k] and ctx.holds(theta[k : k + 1], v[k : k + 1] @ center[k],
                                          along[k : k + 1])[0]):
             nan = math.nan
