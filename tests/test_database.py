@@ -755,3 +755,68 @@ def test_db_pose_exports_refuse_before_writing(pose_db, tmp_path, capsys):
         assert run_cli([*argv, "--grasp-height", 0.01]) == 1
         err = capsys.readouterr().err
         assert "states no unit" in err and "--source-units" in err and not out.exists()
+
+
+def test_db_export_selects_parts_and_parameter_sets(pose_db, tmp_path, capsys):
+    """--shape, --fingers, --mu, --params keep only those rows (and refuse what is not there)."""
+    folder, db = pose_db
+    with GraspDatabase(db, readonly=True) as g:
+        every = g.rows()
+        jaw_set = next(psid for _, psid, p in g.results() if p.gripper is not None)
+        assert len(g.results(shapes=["rect"])) == 2 and len(g.results(fingers=3)) == 2
+        with pytest.raises(InputError, match="fingers 5"):
+            g.results(fingers=5)
+        with pytest.raises(InputError, match="mu 0.45"):
+            g.export(tmp_path / "x.csv", mu=0.45)
+        with pytest.raises(InputError, match="shapes"):
+            g.results(shapes="rect")  # a list of parts, not one name
+    out = tmp_path / "sel.csv"
+    argv = ["db", "export", db, "-o", out]
+    assert run_cli([*argv, "--shape", "ell", "--fingers", 3]) == 0
+    rows = read_export(out)
+    want = [r for r in every if r["part"] == "ell" and r["params"]["fingers"] == 3]
+    assert len(rows) == len(want) == 4 and {r["part"] for r in rows} == {"ell"}
+    assert [r["rank"] for r in rows] == [r["rank"] for r in want]
+    assert run_cli([*argv, "--params", jaw_set]) == 0
+    assert {r["paramset_id"] for r in read_export(out)} == {jaw_set}
+    assert run_cli([*argv, "--shape", "nope"]) == 1
+    assert "nope" in capsys.readouterr().err
+    assert run_cli([*argv, "--params", 99]) == 1
+    assert "99" in capsys.readouterr().err
+
+
+def test_db_export_puts_each_part_at_its_own_pose(pose_db, tmp_path, capsys):
+    """--part-poses FILE: each part's file is what `plan --export` writes at that part's pose."""
+    folder, db = pose_db
+    table = tmp_path / "poses.csv"
+    table.write_text("part,x,y,yaw,surface_z\nrect,0.5,0.2,30,0.75\nell,-0.3,0.4,-45,0.8\n")
+    out = tmp_path / "each"
+    flags = ["--grasp-height", 0.01, "--tcp-offset", 0.05, "--joint-names", "finger_joint"]
+    assert run_cli(["db", "export", db, "--export", "moveit", out, "--part-poses", table,
+                    "--fingers", 2, *flags]) == 0  # fmt: skip
+    capsys.readouterr()
+    for name, pose in (("rect", [0.5, 0.2, 30, "--surface-z", 0.75]),
+                       ("ell", [-0.3, 0.4, -45, "--surface-z", 0.8])):  # fmt: skip
+        (got,) = out.glob(f"{name}-*.json")
+        one = tmp_path / f"{name}.json"
+        argv = ["plan", folder / f"{name}.wkt", "--source-units", "mm", *_HANDS["jaw"],
+                "--part-pose", *pose, *flags, "--export", "moveit", one]  # fmt: skip
+        assert run_cli(argv) == 0
+        _same_export(one, got, "moveit")
+    # a part the table leaves out needs --part-pose; a table naming an unknown part is refused
+    short = tmp_path / "short.json"
+    short.write_text('{"rect": [0.5, 0.2, 30]}')
+    again = ["db", "export", db, "--export", "poses", tmp_path / "x", *flags]
+    assert run_cli([*again, "--part-poses", short]) == 1
+    assert "no pose for" in capsys.readouterr().err and not (tmp_path / "x").exists()
+    assert run_cli([*again, "--part-poses", short, "--part-pose", 0, 0, 0]) == 0
+    capsys.readouterr()
+    bad = tmp_path / "bad.json"
+    for text, said in (('{"nope": [0, 0, 0]}', "no stored part 'nope'"),
+                       ('{"rect": [0, "a", 0]}', "expected x, y, yaw"),
+                       ("[1, 2]", "expected an object")):  # fmt: skip
+        bad.write_text(text)
+        assert run_cli([*again, "--part-poses", bad]) == 1
+        assert said in capsys.readouterr().err
+    assert run_cli(["db", "export", db, "--part-poses", short, "-o", tmp_path / "r.csv"]) == 1
+    assert "applies only with --export" in capsys.readouterr().err

@@ -13,7 +13,7 @@ from pathlib import Path
 from planargrasp.cli import _options as options
 from planargrasp.cli._poses import SUFFIXES, add_pose_options, pose_request
 from planargrasp.cli._print import json_text, print_top
-from planargrasp.errors import InputError
+from planargrasp.errors import DatabaseError, InputError
 
 __all__ = ["add_db_commands"]
 
@@ -159,10 +159,18 @@ def _add_export(dbsub):
         "-o", "--output", metavar="PATH",
         help="output file (default stdout; parquet needs a file)",
     )  # fmt: skip
+    sel = e.add_argument_group("selection", "export only these (default: everything stored)")
+    sel.add_argument("--shape", nargs="+", metavar="NAME",
+                     help="parts, each a name, a key or a file (as `db top --shape`)")
+    sel.add_argument("--fingers", type=int, metavar="M", help="parameter sets of M fingers")
+    sel.add_argument("--mu", type=float, metavar="MU", help="parameter sets of friction MU")
+    sel.add_argument("--params", type=int, metavar="ID",
+                     help="one parameter set, by its id in `db stats`")  # fmt: skip
     add_pose_options(
         e, out="DIR",
         out_help="; into the folder DIR (created if missing), one file per stored plan, "
         "named PART-ID.json (.csv, .npy) with ID the parameter set of `db stats`",
+        per_part=True,
     )  # fmt: skip
     e.set_defaults(func=_cmd_export)
 
@@ -309,7 +317,7 @@ def _cmd_export(args):
         suffix = Path(output).suffix.lower().lstrip(".") if output != "-" else ""
         fmt = suffix if suffix in ("csv", "json", "parquet") else "csv"
     with GraspDatabase(args.database, readonly=True) as db:
-        n = db.export(output, format=fmt)
+        n = db.export(output, format=fmt, **_selected(args))
     if output != "-":
         print(f"wrote {n} grasp(s) to {output}")
     return 0
@@ -332,19 +340,57 @@ def _export_poses(args, poses):
     if folder.exists() and not folder.is_dir():
         raise InputError(f"--export {poses.fmt} {folder}: not a folder")
     with GraspDatabase(args.database, readonly=True) as db:
-        results = db.results()
-        for part, psid, params in results:
+        results = db.results(**_selected(args))
+        placed = _placements(args, db, results, poses)
+        for (part, psid, params), request in zip(results, placed, strict=True):
             try:  # the stored part's name, units and scale, without loading its outline
-                poses.check(types.SimpleNamespace(**part), params.gripper, where=_REBUILD)
+                request.check(types.SimpleNamespace(**part), params.gripper, where=_REBUILD)
             except InputError as exc:
                 raise InputError(f"{exc} (parameter set {psid})") from None
         names = _file_names(results, SUFFIXES[poses.fmt])
         if results:
             folder.mkdir(parents=True, exist_ok=True)
-        for (part, psid, _), name in zip(results, names, strict=True):
-            poses.write(db.stored(part, psid), folder / name)
+        for (part, psid, _), name, request in zip(results, names, placed, strict=True):
+            request.write(db.stored(part, psid), folder / name)
     print(f"wrote {len(results)} file(s) to {folder}")
     return 0
+
+
+def _selected(args) -> dict:
+    """Return the ``db export`` selection flags as :meth:`GraspDatabase.results` options."""
+    return {"shapes": args.shape, "fingers": args.fingers, "mu": args.mu,
+            "paramset_id": args.params}  # fmt: skip
+
+
+def _placements(args, db, results, poses):
+    """Return each result's pose request.
+
+    The part lies at its ``--part-poses`` entry, or at the one ``--part-pose``: a part the file
+    does not list needs ``--part-pose`` given.
+    """
+    import dataclasses
+
+    from planargrasp.cli._poses import read_part_poses
+
+    if args.part_poses is None:
+        return [poses] * len(results)
+    table = read_part_poses(args.part_poses, args.surface_z or 0.0)
+    by_key = {}
+    for name, pose in table.items():
+        try:
+            key = db.part(name)["key"]
+        except (InputError, DatabaseError):
+            raise InputError(f"--part-poses {args.part_poses}: no stored part {name!r} "
+                             "(see `planargrasp db parts`)") from None  # fmt: skip
+        by_key[key] = pose
+    missing = sorted({p["name"] for p, _, _ in results if p["key"] not in by_key})
+    if missing and args.part_pose is None:
+        shown = ", ".join(missing[:5]) + (", ..." if len(missing) > 5 else "")
+        raise InputError(f"--part-poses {args.part_poses}: no pose for {len(missing)} part(s) "
+                         f"({shown}); list them, select parts with --shape, or give "
+                         "--part-pose for the others")  # fmt: skip
+    return [dataclasses.replace(poses, part_pose=by_key[p["key"]]) if p["key"] in by_key
+            else poses for p, _, _ in results]  # fmt: skip
 
 
 def _file_names(results, suffix):

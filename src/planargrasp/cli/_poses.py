@@ -22,13 +22,14 @@ from planargrasp.errors import InputError
 POSE_FLAGS = {"part_pose": None, "surface_z": None, "grasp_height": "grasp_height",
               "tcp_offset": "tcp_offset", "approach_distance": "approach_distance",
               "retreat_distance": "retreat_distance", "yaw_reference": "yaw_reference_deg",
-              "face_down": "face_down", "frame_id": None, "joint_names": None}  # fmt: skip
+              "face_down": "face_down", "frame_id": None, "joint_names": None,
+              "part_poses": None}  # fmt: skip
 
 #: The file suffix of each export format (one file per plan in ``db export``).
 SUFFIXES = {"moveit": ".json", "poses": ".json", "poses-csv": ".csv", "graspnet": ".npy"}
 
 
-def add_pose_options(p, *, out: str = "OUT", out_help: str = "") -> None:
+def add_pose_options(p, *, out: str = "OUT", out_help: str = "", per_part: bool = False) -> None:
     """Add the ``robot poses`` group: where the part lies, and the export of the gripper's poses.
 
     Parameters
@@ -38,6 +39,8 @@ def add_pose_options(p, *, out: str = "OUT", out_help: str = "") -> None:
         The metavar of the export's destination.
     out_help : str
         What the destination is, appended to the help of ``--export``.
+    per_part : bool
+        Also ``--part-poses FILE``: each part's own pose (``db export``, many parts).
     """
     g = p.add_argument_group(
         "robot poses",
@@ -51,6 +54,12 @@ def add_pose_options(p, *, out: str = "OUT", out_help: str = "") -> None:
     g.add_argument("--part-pose", nargs=3, type=float, metavar=("X", "Y", "YAW"),
                    help="the part's drawing frame on the surface: x, y in metres, yaw in "
                    "degrees (default 0 0 0)")  # fmt: skip
+    if per_part:
+        g.add_argument("--part-poses", metavar="FILE",
+                       help="each part's pose: a CSV with columns part,x,y,yaw[,surface_z] or a "
+                       "JSON object {part: [x, y, yaw] or [x, y, yaw, surface_z]} (metres, "
+                       "degrees; part = a name or key as `db parts` lists them); a part it does "
+                       "not list lies at --part-pose, which must then be given")  # fmt: skip
     g.add_argument("--surface-z", type=float, metavar="Z", help="the surface height, metres")
     g.add_argument("--grasp-height", type=float, metavar="H",
                    help="the tool centre point's height above the surface, metres (needed "
@@ -174,6 +183,61 @@ def pose_request(args, *, stdout: bool = True) -> PoseRequest | None:
           if v is not None and v != "grasp_height" and getattr(args, k) not in (None, False)}
     return PoseRequest(fmt, out, (x, y, yaw, args.surface_z or 0.0), args.grasp_height, kw,
                        args.frame_id or "world", tuple(args.joint_names or ()))  # fmt: skip
+
+
+def read_part_poses(path, surface_z: float) -> dict:
+    """Read ``--part-poses FILE``: ``{part name or key: (x, y, yaw, surface_z)}``.
+
+    Parameters
+    ----------
+    path : str
+        A ``.csv`` (header ``part,x,y,yaw`` and optionally ``surface_z``) or ``.json`` file.
+    surface_z : float
+        The surface height of the entries that give none (``--surface-z``, default 0).
+
+    Returns
+    -------
+    dict
+    """
+    import csv
+    import json
+    import math
+
+    flag = f"--part-poses {path}"
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{flag}: cannot read it ({exc})") from None
+    entries = []
+    if Path(path).suffix.lower() == ".json":
+        try:
+            data = json.loads(text)
+        except ValueError as exc:
+            raise InputError(f"{flag}: not JSON ({exc})") from None
+        if not isinstance(data, dict):
+            raise InputError(f"{flag}: expected an object {{part: [x, y, yaw]}}")
+        entries = [(str(k), v, k) for k, v in data.items()]
+    else:
+        rows = list(csv.DictReader(text.splitlines()))
+        cols = set(rows[0]) if rows else set()
+        if not {"part", "x", "y", "yaw"} <= cols:
+            raise InputError(f"{flag}: expected the columns part,x,y,yaw[,surface_z]")
+        for k, r in enumerate(rows, 2):
+            vals = [r["x"], r["y"], r["yaw"]] + ([r["surface_z"]] if r.get("surface_z") else [])
+            entries.append((r["part"], vals, f"line {k}"))
+    out = {}
+    for name, vals, where in entries:
+        try:
+            nums = [float(v) for v in vals]
+        except (TypeError, ValueError):
+            nums = []
+        if len(nums) not in (3, 4) or not all(math.isfinite(v) for v in nums):
+            raise InputError(f"{flag}: {where}: expected x, y, yaw[, surface_z] as numbers, "
+                             f"got {vals!r}")  # fmt: skip
+        if name in out:
+            raise InputError(f"{flag}: part {name!r} is listed twice")
+        out[name] = (*nums[:3], nums[3] if len(nums) == 4 else surface_z)
+    return out
 
 
 def _write_npy(path, rows):

@@ -320,8 +320,26 @@ class GraspDatabase:
         return _query.stored_plan(self._con, self.path, part, psid, stored, want_top, limit)
 
     @_guarded
-    def results(self) -> list[tuple[dict, int, PlanParams]]:
-        """Return every stored plan that succeeded, without its grasps.
+    def results(
+        self,
+        *,
+        shapes: Sequence | None = None,
+        fingers: int | None = None,
+        mu: float | None = None,
+        paramset_id: int | None = None,
+    ) -> list[tuple[dict, int, PlanParams]]:
+        """Return every stored plan that succeeded (or those selected), without its grasps.
+
+        Parameters
+        ----------
+        shapes : sequence, optional
+            Only these parts (each as :meth:`part` finds it: a name, a key, a file).
+        fingers : int, optional
+            Only the parameter sets of this finger count.
+        mu : float, optional
+            Only the parameter sets of this friction coefficient.
+        paramset_id : int, optional
+            Only this parameter set (its id in :meth:`stats`).
 
         Returns
         -------
@@ -330,7 +348,35 @@ class GraspDatabase:
             the part as :meth:`part` gives it, the parameter set's id and its parameters.
             :meth:`stored` gives each one's plan.
         """
-        return _query.stored_results(self._con)
+        keep = self._selection(shapes, fingers, mu, paramset_id)
+        return [r for r in _query.stored_results(self._con) if keep(r[0]["key"], r[1], r[2])]
+
+    def _selection(self, shapes, fingers, mu, paramset_id):
+        """Return ``keep(part_key, paramset_id, params) -> bool``, every selector checked."""
+        keys = None
+        if shapes is not None:
+            if isinstance(shapes, str) or not isinstance(shapes, Sequence):
+                raise InputError(f"shapes: expected a list of parts, got {shapes!r}")
+            keys = {self.part(s)["key"] for s in shapes}
+        if fingers is not None:
+            fingers = checks.integer("fingers", fingers, low=1)
+        if mu is not None:
+            mu = checks.friction("mu", mu)
+        if paramset_id is not None:
+            paramset_id = checks.integer("paramset_id", paramset_id, low=0)
+        sets = _query.summary(self._con, self.path, self.schema_version)["paramsets"]
+        for name, value in (("paramset_id", paramset_id), ("fingers", fingers), ("mu", mu)):
+            if value is not None and not any(p[name] == value for p in sets):
+                stored = ", ".join(sorted({f"{p[name]:g}" for p in sets})) or "none"
+                raise InputError(f"{name}: {self.path} has no parameter set with {name} "
+                                 f"{value:g} (stored: {stored}; see `planargrasp db stats`)")
+
+        def keep(key, psid, params):
+            return ((keys is None or key in keys) and (fingers is None or params.fingers == fingers)
+                    and (mu is None or params.mu == mu)
+                    and (paramset_id is None or psid == paramset_id))  # fmt: skip
+
+        return keep
 
     @_guarded
     def stored(self, part: dict, paramset_id: int) -> Plan:
@@ -402,8 +448,17 @@ class GraspDatabase:
         return _query.grasp_rows(self._con)
 
     @_guarded
-    def export(self, path, *, format: _export.Format | None = None) -> int:
-        """Write every stored grasp to a file (one row per grasp, see :meth:`rows`).
+    def export(
+        self,
+        path,
+        *,
+        format: _export.Format | None = None,
+        shapes: Sequence | None = None,
+        fingers: int | None = None,
+        mu: float | None = None,
+        paramset_id: int | None = None,
+    ) -> int:
+        """Write every stored grasp (or those selected) to a file, one row per grasp.
 
         Parameters
         ----------
@@ -413,6 +468,8 @@ class GraspDatabase:
             Default from the suffix. CSV cells hold arrays and the params as JSON; JSON writes
             ``{"schema", "planargrasp", "conventions", "parts", "grasps"}``; Parquet (needs
             pyarrow) has list columns and the params as JSON text.
+        shapes, fingers, mu, paramset_id : optional
+            Only the grasps of these parts and parameter sets (see :meth:`results`).
 
         Returns
         -------
@@ -420,5 +477,10 @@ class GraspDatabase:
             Rows written.
         """
         fmt = format or _export.export_format(path)
-        parts = _query.part_records(self._con) if fmt == "json" else []
-        return _export.write(self.rows(), parts, path, fmt)
+        keep = self._selection(shapes, fingers, mu, paramset_id)
+        rows = [r for r in self.rows()
+                if keep(r["part_key"], r["paramset_id"], PlanParams.from_json(r["params"]))]
+        kept = {r["part_key"] for r in rows}
+        parts = [p for p in _query.part_records(self._con) if p["key"] in kept]
+        parts = parts if fmt == "json" else []
+        return _export.write(rows, parts, path, fmt)
