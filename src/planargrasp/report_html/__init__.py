@@ -13,16 +13,16 @@ style and the script), ``_page`` (the document).
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from planargrasp._checks import integer
+from planargrasp.report_html._files import write_atomic
 from planargrasp.report_html._page import page_html
 
 __all__ = ["html_report", "write_html_report"]
 
 
-def html_report(plan, *, top: int | None = None) -> str:
+def html_report(plan, *, top: int | None = None, compare: bool = False) -> str:
     """Return the HTML report of a plan (or of a list of plans, one section each).
 
     Parameters
@@ -30,6 +30,10 @@ def html_report(plan, *, top: int | None = None) -> str:
     plan : Plan or list of Plan
     top : int, optional
         Grasps drawn and listed per plan (default all of the plan's).
+    compare : bool, default False
+        ``plan`` is two to four plans of one part (other grippers, friction, finger counts):
+        the page opens with them side by side, and every picture on it has the same view
+        box, so the same scale. Plans of other parts (or in other units) are refused.
 
     Returns
     -------
@@ -47,10 +51,12 @@ def html_report(plan, *, top: int | None = None) -> str:
     if top is not None:
         top = integer("top", top, low=0)
     plans = list(plan) if isinstance(plan, list | tuple) else [plan]
-    return page_html(plans, top)
+    return page_html(plans, top, compare=bool(compare))
 
 
-def write_html_report(plan, path, *, top: int | None = None) -> list[Path]:
+def write_html_report(
+    plan, path, *, top: int | None = None, compare: bool = False
+) -> list[Path]:
     """Write the HTML report of a plan (or plans) to ``path``, atomically.
 
     The page is written under a temporary name next to ``path`` and renamed into place: an
@@ -63,18 +69,13 @@ def write_html_report(plan, path, *, top: int | None = None) -> list[Path]:
         The ``.html`` file to write.
     top : int, optional
         Grasps per plan (default all).
+    compare : bool, default False
+        Side by side at one scale (see :func:`html_report`).
 
     Returns
     -------
     list of pathlib.Path
         ``[path]``.
     """
-    data = html_report(plan, top=top).encode("utf-8")
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return [path]
+    data = html_report(plan, top=top, compare=compare).encode("utf-8")
+    return [write_atomic(path, data)]

@@ -14,6 +14,7 @@ import numpy as np
 
 from planargrasp._records import parameter_lines
 from planargrasp._version import __version__
+from planargrasp.report_html._compare import check_comparable, compare_html
 from planargrasp.report_html._script import SCRIPT, STYLE
 from planargrasp.report_html._svg import grasp_svg
 from planargrasp.report_html._table import columns, records_json, table_html, title_of
@@ -100,7 +101,7 @@ def _legend(plan) -> str:
             "the others faintly; a rank in the table links to its grasp.</p>")  # fmt: skip
 
 
-def _section(plan, top, index: int) -> str:
+def _section(plan, top, index: int, view=None) -> str:
     """Return one plan's section."""
     prefix = f"p{index + 1}-"
     shape = plan.shape
@@ -116,7 +117,7 @@ def _section(plan, top, index: int) -> str:
         f"<h1>planargrasp report: {escape(name)}</h1>",
         _facts(plan, unit),
         f"<h2>The part and its top {n} grasps (in {escape(unit)}, y up)</h2>",
-        grasp_svg(plan, n, titles, prefix=prefix, unit=unit),
+        grasp_svg(plan, n, titles, prefix=prefix, unit=unit, view=view),
         _legend(plan),
         f"<h2>Grasps ({n} of {len(plan.grasps)}, best first)</h2>",
         _filters(plan, cols, prefix),
@@ -133,7 +134,7 @@ def _section(plan, top, index: int) -> str:
     ])  # fmt: skip
 
 
-def page_html(plans, top=None) -> str:
+def page_html(plans, top=None, compare: bool = False) -> str:
     """Return the whole page for ``plans`` (a list of Plan), their best ``top`` grasps each.
 
     Parameters
@@ -141,6 +142,9 @@ def page_html(plans, top=None) -> str:
     plans : list of Plan
     top : int, optional
         Grasps drawn and listed per plan (default all).
+    compare : bool, default False
+        Two to four plans of one part: a compare section first (the plans side by side), and
+        every picture of the page in the same view box (the same scale).
 
     Returns
     -------
@@ -148,7 +152,15 @@ def page_html(plans, top=None) -> str:
         One HTML document: inline style, inline SVG, inline script, no external reference.
     """
     names = ", ".join(p.shape.name if p.shape is not None else "contacts" for p in plans)
-    sections = [_section(plan, top, i) for i, plan in enumerate(plans)]
+    if compare and plans:
+        names = f"{plans[0].shape.name if plans[0].shape is not None else 'contacts'} compared"
+    view, head = None, []
+    if compare:
+        check_comparable(plans)
+        shape = plans[0].shape
+        section, view = compare_html(plans, top, shape.units or "units")
+        head = [section]
+    sections = head + [_section(plan, top, i, view) for i, plan in enumerate(plans)]
     return "\n".join([
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',

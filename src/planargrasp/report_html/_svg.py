@@ -14,7 +14,7 @@ from html import escape
 
 import numpy as np
 
-__all__ = ["Numbers", "grasp_svg", "nice_length"]
+__all__ = ["Numbers", "grasp_svg", "nice_length", "union_view", "view_box"]
 
 
 class Numbers:
@@ -153,6 +153,45 @@ def _grasp_group(plan, k, length, f: Numbers, title: str, prefix: str) -> str:
             + "".join(parts) + "</g>")  # fmt: skip
 
 
+def view_box(plan, n: int):
+    """Return the view box ``(x0, y0, x1, y1)`` of a plan's picture with its best ``n`` grasps.
+
+    Parameters
+    ----------
+    plan : Plan
+    n : int
+        Grasps drawn.
+
+    Returns
+    -------
+    tuple of float
+        The part, its contacts, the grasps' fingertips and jaws, a margin and room for the
+        scale bar, in part units (y up).
+    """
+    return _view(plan, n, _size(plan) or 1.0)
+
+
+def union_view(views):
+    """Return the smallest view box holding every one of ``views`` (``(x0, y0, x1, y1)`` each).
+
+    Parameters
+    ----------
+    views : iterable of tuple of float
+
+    Returns
+    -------
+    tuple of float
+
+    Examples
+    --------
+    >>> union_view([(0, 0, 2, 1), (-1, 0.5, 1, 3)])
+    (-1, 0, 2, 3)
+    """
+    views = list(views)
+    return (min(v[0] for v in views), min(v[1] for v in views),
+            max(v[2] for v in views), max(v[3] for v in views))  # fmt: skip
+
+
 def _view(plan, n, size):
     """Return the view box ``(x0, y0, x1, y1)``: the part, the contacts, the tips, a margin."""
     g, grip = plan.grasps, plan.params.gripper
@@ -196,7 +235,9 @@ def _size(plan) -> float:
     return float(np.hypot(*np.ptp(p, axis=0))) if len(p) else 1.0
 
 
-def grasp_svg(plan, n: int, titles, *, prefix: str = "", unit: str = "units") -> str:
+def grasp_svg(
+    plan, n: int, titles, *, prefix: str = "", unit: str = "units", view=None, cls="picture"
+) -> str:
     """Return the inline SVG of a plan: the part, its contacts and its first ``n`` grasps.
 
     Parameters
@@ -210,6 +251,11 @@ def grasp_svg(plan, n: int, titles, *, prefix: str = "", unit: str = "units") ->
         Prefix of the element ids (one per plan on a page).
     unit : str, default "units"
         The unit of the scale bar's label.
+    view : tuple of float, optional
+        The view box ``(x0, y0, x1, y1)`` (default :func:`view_box`): pictures given the same
+        one are drawn at the same scale.
+    cls : str, default "picture"
+        The ``<svg>``'s class.
 
     Returns
     -------
@@ -218,7 +264,7 @@ def grasp_svg(plan, n: int, titles, *, prefix: str = "", unit: str = "units") ->
     """
     size = _size(plan) or 1.0
     f = Numbers(size)
-    x0, y0, x1, y1 = _view(plan, n, size)
+    x0, y0, x1, y1 = _view(plan, n, size) if view is None else view
     w, h = x1 - x0, y1 - y0
     body = []
     if plan.shape is not None:
@@ -242,7 +288,7 @@ def grasp_svg(plan, n: int, titles, *, prefix: str = "", unit: str = "units") ->
     body.append(_label((bx + bar + 0.015 * w, by - 0.012 * h), f"{bar:g} {unit}", 0.035 * h, f,
                        "scale-label"))  # fmt: skip
     return (
-        f'<svg xmlns="http://www.w3.org/2000/svg" class="picture" id="{prefix}svg" '
+        f'<svg xmlns="http://www.w3.org/2000/svg" class="{cls}" id="{prefix}svg" '
         f'viewBox="{f(x0)} {f(-y1)} {f(w)} {f(h)}" role="img" '
         f'aria-label="the part and its top grasps, in {escape(unit)}">'
         f'<g transform="matrix(1 0 0 -1 0 0)">{"".join(body)}</g></svg>'
