@@ -157,11 +157,33 @@ def _cmd_report(args):
     from planargrasp.report import DISTRIBUTION_SAMPLE, report_format, write_report
 
     fmt = report_format(args.out, args.format)
+    compare = getattr(args, "compare", None)
+    if compare and fmt != "html":
+        raise InputError(f"--compare: only for an HTML report (--out REPORT.html), not {fmt}")
+    if compare and args.part == "all":
+        raise InputError("--compare: one part at a time (give --part N)")
     # the HTML page has no distribution page: it does not need the sample
     sample = {} if fmt == "html" else {"distribution": DISTRIBUTION_SAMPLE}
     results = _run_plan(args, workers=args.workers, **sample)
+    if compare:
+        return _report_compare(args, results[0])
     for result in results:
         print_plan(result)
     for path in write_report(results, args.out, format=fmt, progress=None):
+        print(f"wrote {path}")
+    return 0
+
+
+def _report_compare(args, first):
+    """``report --compare``: this plan and the others, side by side at one scale."""
+    from planargrasp.cli._compare import compared_plans
+    from planargrasp.report_html import check_comparable, plan_labels, write_html_report
+
+    plans = [first, *compared_plans(args, lambda a: _run_plan(a, workers=a.workers)[0])]
+    check_comparable(plans, [str(args.shape)] + [f"--compare {s}" for s in args.compare])
+    for k, (plan, label) in enumerate(zip(plans, plan_labels(plans), strict=True)):
+        print(f"== plan {k + 1} of {len(plans)}: {label}")
+        print_plan(plan)
+    for path in write_html_report(plans, args.out, compare=True):
         print(f"wrote {path}")
     return 0

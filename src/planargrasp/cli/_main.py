@@ -132,6 +132,16 @@ def _add_report(sub):
         choices=["pdf", "png", "html"],
         help="pdf, png or html (default: from the suffix of --out)",
     )
+    rp.add_argument(
+        "--compare",
+        action="append",
+        metavar="SPEC",
+        help="HTML only, up to 3 times: another plan of the same part beside this one, at the "
+        "same scale: a `plan --json` record (FILE.json), or the options that change, as "
+        "'mu=0.3', 'fingers=2 mu=0.8', 'gripper=jaw.json' or 'gripper=jaw max-opening=60' "
+        "(each NAME=VALUE is --NAME VALUE added to this command's options, a bare NAME a "
+        "switch, commas separate several values)",
+    )
     _workers_option(rp)
     rp.set_defaults(func=_cmd_report)
 
@@ -140,6 +150,9 @@ def main(argv=None) -> int:
     """Run the command line; return the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # what `report --compare 'mu=0.3'` parses again, with its options changed
+    args.argv = [str(a) for a in (sys.argv[1:] if argv is None else argv)]
+    args.parser = parser
     # ezdxf's recover mode logs every repair it makes; the loader's own errors say what matters.
     logging.getLogger("ezdxf").setLevel(logging.ERROR)
     with warnings.catch_warnings():

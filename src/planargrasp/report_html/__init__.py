@@ -16,10 +16,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from planargrasp._checks import integer
+from planargrasp.report_html._compare import check_comparable, plan_labels
 from planargrasp.report_html._files import write_atomic
 from planargrasp.report_html._page import page_html
 
-__all__ = ["html_report", "write_html_report"]
+__all__ = ["check_comparable", "html_report", "plan_labels", "write_html_report"]
 
 
 def html_report(plan, *, top: int | None = None, compare: bool = False) -> str:

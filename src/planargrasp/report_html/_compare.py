@@ -143,9 +143,9 @@ def compare_html(plans, top, unit: str) -> tuple[str, tuple]:
         svg = grasp_svg(plan, m, titles, prefix=f"c{k + 1}-", unit=unit, view=view,
                         cls="picture panel")  # fmt: skip
         panels.append(
-            f'<figure class="panel" id="c{k + 1}-panel" data-plan="p{k + 1}-">'
+            f'<figure class="panel" id="c{k + 1}-panel" data-plan="p{k + 1}-">{svg}'
             f'<figcaption><a href="#p{k + 1}-plan">plan {k + 1}</a>: {escape(label)} '
-            f"({len(plan.grasps)} grasps, best {m} drawn)</figcaption>{svg}</figure>"
+            f"({len(plan.grasps)} grasps, best {m} drawn)</figcaption></figure>"
         )
     heads = "".join(
         f'<th scope="col" data-key="{key}">{escape(text)}'
