@@ -378,10 +378,11 @@ class GraspDatabase:
         dict
             ``path``, ``schema_version``, ``bytes``, ``parts``, ``results``, ``grasps``,
             ``load_failures`` (list of ``{source, error, message}``), ``plan_failures`` (list of
-            ``{part, key, params, fingers, mu, error, message}``) and ``paramsets`` (one dict
-            per parameter set: ``fingers``, ``mu``, ``method``, ``rank_by``, ``top``,
-            ``params`` (every option), ``options`` (the non-default ones, as text), and
-            ``ok``, ``failed``, ``grasps``, ``seconds``, ``force_closure_share``).
+            ``{part, key, params, fingers, mu, error, message, paramset_id}``) and
+            ``paramsets`` (one dict per parameter set: ``fingers``, ``mu``, ``method``,
+            ``rank_by``, ``top``, ``params`` (every option), ``options`` (the non-default
+            ones, as text), and ``ok``, ``failed``, ``grasps``, ``seconds``,
+            ``force_closure_share``).
         """
         return _query.summary(self._con, self.path, self.schema_version)
 

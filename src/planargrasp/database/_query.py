@@ -217,9 +217,10 @@ def summary(con, path: Path, schema_version: int) -> dict:
         ],
         "plan_failures": [
             {"part": r[0], "key": r[1], "params": describe(PlanParams.from_json(r[2])),
-             "fingers": r[3], "mu": r[4], "error": r[5], "message": r[6]}
+             "fingers": r[3], "mu": r[4], "error": r[5], "message": r[6], "paramset_id": r[7]}
             for r in con.execute(
-                "SELECT p.name, p.key, s.params, s.fingers, s.mu, r.error, r.message "
+                "SELECT p.name, p.key, s.params, s.fingers, s.mu, r.error, r.message, "
+                "s.paramset_id "
                 "FROM results r JOIN parts p ON p.part_id = r.part_id "
                 "JOIN paramsets s ON s.paramset_id = r.paramset_id "
                 "WHERE r.status = 'failed' ORDER BY p.name, s.paramset_id"

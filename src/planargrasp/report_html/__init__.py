@@ -16,11 +16,24 @@ from __future__ import annotations
 from pathlib import Path
 
 from planargrasp._checks import integer
+from planargrasp.errors import InputError
 from planargrasp.report_html._compare import check_comparable, plan_labels
 from planargrasp.report_html._files import write_atomic
 from planargrasp.report_html._page import page_html
+from planargrasp.report_html._site import PartEntry, index_html, write_site
 
-__all__ = ["check_comparable", "html_report", "plan_labels", "write_html_report"]
+PartEntry.__module__ = __name__
+
+__all__ = [
+    "PartEntry",
+    "check_comparable",
+    "html_report",
+    "index_html",
+    "plan_labels",
+    "site_server",
+    "write_html_report",
+    "write_site",
+]
 
 
 def html_report(plan, *, top: int | None = None, compare: bool = False) -> str:
@@ -80,3 +93,31 @@ def write_html_report(
     """
     data = html_report(plan, top=top, compare=compare).encode("utf-8")
     return [write_atomic(path, data)]
+
+
+def site_server(folder, port: int = 8000):
+    """Return an HTTP server of ``folder`` on 127.0.0.1 (Python's own ``http.server``).
+
+    Nothing is served until ``serve_forever()`` is called; ``shutdown()`` (from another
+    thread) stops it and ``server_close()`` frees the port.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The site's folder.
+    port : int, default 8000
+        The port (0: any free one; ``server.server_port`` says which).
+
+    Returns
+    -------
+    http.server.ThreadingHTTPServer
+    """
+    import functools
+    import http.server
+
+    port = integer("port", port, low=0)
+    if port > 65535:
+        raise InputError(f"port: expected 0 to 65535, got {port}")
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(folder))
+    return http.server.ThreadingHTTPServer(("127.0.0.1", port), handler)
+

@@ -101,8 +101,8 @@ def _legend(plan) -> str:
             "the others faintly; a rank in the table links to its grasp.</p>")  # fmt: skip
 
 
-def _section(plan, top, index: int, view=None) -> str:
-    """Return one plan's section."""
+def _section(plan, top, index: int, view=None, title=None) -> str:
+    """Return one plan's section (its heading ``title``, default the part's name)."""
     prefix = f"p{index + 1}-"
     shape = plan.shape
     name = shape.name if shape is not None else "contacts"
@@ -114,7 +114,7 @@ def _section(plan, top, index: int, view=None) -> str:
                           for k, v in plan.conventions.items())  # fmt: skip
     return "\n".join([
         f'<section class="plan" id="{prefix}plan" data-prefix="{prefix}">',
-        f"<h1>planargrasp report: {escape(name)}</h1>",
+        f"<h1>{escape(title or 'planargrasp report: ' + name)}</h1>",
         _facts(plan, unit),
         f"<h2>The part and its top {n} grasps (in {escape(unit)}, y up)</h2>",
         grasp_svg(plan, n, titles, prefix=prefix, unit=unit, view=view),
@@ -134,7 +134,9 @@ def _section(plan, top, index: int, view=None) -> str:
     ])  # fmt: skip
 
 
-def page_html(plans, top=None, compare: bool = False) -> str:
+def page_html(
+    plans, top=None, compare: bool = False, header: str = "", titles=None, title=None
+) -> str:
     """Return the whole page for ``plans`` (a list of Plan), their best ``top`` grasps each.
 
     Parameters
@@ -145,6 +147,12 @@ def page_html(plans, top=None, compare: bool = False) -> str:
     compare : bool, default False
         Two to four plans of one part: a compare section first (the plans side by side), and
         every picture of the page in the same view box (the same scale).
+    header : str, default ""
+        HTML put first in the body (a site's navigation).
+    titles : list of str, optional
+        Each section's heading (default ``planargrasp report: NAME``).
+    title : str, optional
+        The document's title (default from the parts' names).
 
     Returns
     -------
@@ -160,14 +168,18 @@ def page_html(plans, top=None, compare: bool = False) -> str:
         shape = plans[0].shape
         section, view = compare_html(plans, top, shape.units or "units")
         head = [section]
-    sections = head + [_section(plan, top, i, view) for i, plan in enumerate(plans)]
+    titles = titles or [None] * len(plans)
+    pairs = enumerate(zip(plans, titles, strict=True))
+    sections = [header] * bool(header) + head + [
+        _section(plan, top, i, view, title) for i, (plan, title) in pairs
+    ]
     return "\n".join([
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
         f'<meta http-equiv="Content-Security-Policy" content="{CSP}">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
         f'<meta name="generator" content="planargrasp {escape(__version__)}">',
-        f"<title>planargrasp report: {escape(names)}</title>",
+        f"<title>{escape(title or 'planargrasp report: ' + names)}</title>",
         f"<style>{STYLE}</style></head><body>",
         *sections,
         f"<script>{SCRIPT}</script>",

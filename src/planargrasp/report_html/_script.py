@@ -9,7 +9,7 @@ selected grasp's record to the clipboard.
 
 from __future__ import annotations
 
-__all__ = ["SCRIPT", "STYLE"]
+__all__ = ["INDEX_SCRIPT", "INDEX_STYLE", "SCRIPT", "STYLE"]
 
 STYLE = """
 body{font:14px/1.4 system-ui,sans-serif;margin:1.5em auto;max-width:72em;padding:0 1em;
@@ -213,5 +213,74 @@ SCRIPT = r"""
     apply();
   }
   Array.prototype.forEach.call(document.querySelectorAll("section.plan"), setup);
+})();
+"""
+
+INDEX_STYLE = """
+svg.thumb{width:56px;height:56px;display:block;background:#f9fafb}
+.thumb-part{fill:#dbeafe;stroke:#1e3a8a;stroke-width:1.5;fill-rule:evenodd}
+.thumb-finger{fill:#dc2626}
+td.failed{color:#b91c1c;font-weight:bold}table.index td.name{text-align:left}
+tr[data-failed="1"]{background:#fef2f2}ul.failures{color:#b91c1c}
+"""
+
+#: The index's script: sort by a clicked header, filter by name, failures and a margin.
+INDEX_SCRIPT = r"""
+(function () {
+  "use strict";
+  document.documentElement.className += " js";
+  var byId = function (s) { return document.getElementById(s); };
+  var table = byId("index-table"), tbody = table.tBodies[0], heads = table.tHead.rows[0].cells;
+  var rows = Array.prototype.slice.call(tbody.rows), form = byId("index-filters");
+  var text = byId("index-filter"), show = byId("index-show"), min = byId("index-min");
+  var sets = [];
+  Array.prototype.forEach.call(heads, function (th, i) {
+    if (/^set-/.test(th.getAttribute("data-key"))) sets.push(i);
+    if (th.getAttribute("data-type") === "none") return;
+    th.tabIndex = 0;
+    function go() { sortBy(i, th); }
+    th.addEventListener("click", go);
+    th.addEventListener("keydown", function (ev) { if (ev.key === "Enter") go(); });
+  });
+  form.hidden = false;
+  function num(s) {
+    return s === "Infinity" ? Infinity : s === "-Infinity" ? -Infinity : parseFloat(s);
+  }
+  function sortBy(i, th) {
+    var dir = th.getAttribute("aria-sort") === "ascending" ? -1 : 1;
+    var isText = th.getAttribute("data-type") === "text";
+    Array.prototype.forEach.call(heads, function (h) { h.removeAttribute("aria-sort"); });
+    th.setAttribute("aria-sort", dir > 0 ? "ascending" : "descending");
+    rows.map(function (r, k) { return [r, k]; }).sort(function (a, b) {
+      var x = a[0].cells[i].getAttribute("data-v"), y = b[0].cells[i].getAttribute("data-v");
+      var c;
+      if (isText) c = x < y ? -1 : x > y ? 1 : 0;
+      else {
+        x = num(x); y = num(y);
+        c = x < y ? -1 : x > y ? 1 : x === y ? 0 : isNaN(x) ? (isNaN(y) ? 0 : 1) : -1;
+        if (isNaN(x) || isNaN(y)) return c || a[1] - b[1];  // no number: last either way
+      }
+      return c * dir || a[1] - b[1];
+    }).forEach(function (p) { tbody.appendChild(p[0]); });
+  }
+  function apply() {
+    var want = text.value.toLowerCase(), which = show.value, m = parseFloat(min.value), n = 0;
+    rows.forEach(function (tr) {
+      var ok = tr.cells[1].getAttribute("data-v").toLowerCase().indexOf(want) >= 0;
+      var failed = tr.getAttribute("data-failed") === "1";
+      if (which === "ok") ok = ok && !failed;
+      if (which === "failed") ok = ok && failed;
+      if (!isNaN(m)) ok = ok && sets.some(function (i) {
+        return num(tr.cells[i].getAttribute("data-v")) >= m;
+      });
+      tr.hidden = !ok; if (ok) n++;
+    });
+    byId("index-count").textContent = n + " of " + rows.length + " parts shown";
+  }
+  [text, show, min].forEach(function (el) { el.addEventListener("input", apply); });
+  show.addEventListener("change", apply);
+  form.addEventListener("reset", function () { setTimeout(apply, 0); });
+  form.addEventListener("submit", function (ev) { ev.preventDefault(); });
+  apply();
 })();
 """
