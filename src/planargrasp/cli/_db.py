@@ -1,4 +1,4 @@
-"""The ``planargrasp db`` subcommands (build, top, parts, stats, export) over the database.
+"""The ``planargrasp db`` subcommands (build, top, parts, stats, export, report).
 
 The database is :mod:`planargrasp.database`. :func:`add_db_commands` adds them to the main
 parser; every handler returns the exit code (0) or raises a
@@ -19,7 +19,7 @@ __all__ = ["add_db_commands"]
 
 
 def add_db_commands(subparsers) -> None:
-    """Add the ``db`` subcommand and its ``build``, ``top``, ``parts``, ``stats``, ``export``.
+    """Add the ``db`` subcommand: ``build``, ``top``, ``parts``, ``stats``, ``export``, ``report``.
 
     Every one takes the database file as its first argument; ``build`` and ``top`` take the
     loading and search options of ``planargrasp plan`` (``build`` a grid of ``--fingers`` and
@@ -44,6 +44,58 @@ def add_db_commands(subparsers) -> None:
     _add_parts(dbsub)
     _add_stats(dbsub)
     _add_export(dbsub)
+    _add_report(dbsub)
+
+
+def _add_report(dbsub):
+    """Add ``db report``: the database as a site of HTML pages."""
+    r = dbsub.add_parser(
+        "report",
+        allow_abbrev=False,
+        help="write the database as HTML pages: an index of every part, a page per part",
+        description="Write a site into the folder --out: index.html (every part with a "
+        "thumbnail of its best grasp, its units, area, the best margin of each stored "
+        "parameter set and its failures, sortable and filterable) and parts/NAME.html per "
+        "part (the HTML report of every stored parameter set). The pages open from the file "
+        "system (no server, no network); the database is only read.",
+    )
+    options.add_database_argument(r)
+    r.add_argument("--out", required=True, metavar="DIR",
+                   help="the site's folder (created if missing; its pages are replaced)")
+    r.add_argument("--serve", action="store_true",
+                   help="then serve the folder on http://127.0.0.1:PORT/ (Python's http.server) "
+                   "until Ctrl-C")
+    r.add_argument("--port", type=int, metavar="PORT",
+                   help="the port of --serve (default 8000; 0: any free port)")  # fmt: skip
+    r.set_defaults(func=_cmd_report)
+
+
+def _cmd_report(args):
+    from planargrasp.database import GraspDatabase
+    from planargrasp.report_html import site_server, write_site
+
+    if args.port is not None and not args.serve:
+        raise InputError("--port: the port of --serve; give --serve too")
+    port = 8000 if args.port is None else args.port
+    if args.serve and not 0 <= port <= 65535:
+        raise InputError(f"--port: expected 0 to 65535, got {port}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: a file, not a folder (give a folder for the site)")
+    with GraspDatabase(args.database, readonly=True) as db:
+        pages = write_site(db, out)
+    print(f"wrote {len(pages)} page(s) to {out} (open {out / 'index.html'})")
+    if args.serve:
+        server = site_server(out, port)
+        print(f"serving {out} on http://127.0.0.1:{server.server_port}/ (Ctrl-C stops)",
+              flush=True)  # fmt: skip
+        try:
+            server.serve_forever()
+        except KeyboardInterrupt:
+            print("stopped")
+        finally:
+            server.server_close()
+    return 0
 
 
 def _add_build(dbsub):

@@ -152,6 +152,9 @@ def _margin_cell(entry: PartEntry, psid: int) -> str:
         return '<td data-v="NaN">-</td>'
     m = float(entry.margins[psid])
     text = "none" if math.isnan(m) else _g4(m)
+    if entry.page:  # the set's section on the part's page
+        j = sorted(entry.margins).index(psid)
+        text = f'<a href="{escape(entry.page)}#p{j + 1}-plan">{text}</a>'
     return f'<td data-v="{value_text(m)}">{text}</td>'
 
 
@@ -220,12 +223,14 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
                      f'set {k} <span class="unit">[epsilon]</span></th>')  # fmt: skip
         legend.append(f"<dt>set {k}</dt><dd>{options}</dd>")
     heads.append('<th scope="col" data-key="status" data-type="num">status</th>')
-    failed = sum(1 for e in entries if e.failed)
+    failed = sum(1 for e in entries if e.failed and e.page)
+    unread = sum(1 for e in entries if not e.page)
     rows = "".join(_row(e, paramsets) for e in entries)
     body = [
         f"<h1>planargrasp database: {escape(title)}</h1>",
-        f"<p>{len(entries)} part(s), {len(paramsets)} parameter set(s), {failed} part(s) with "
-        "a failure. Each margin is the best grasp's epsilon (L1) of that set (none: no "
+        f'<p id="index-summary">{len(entries) - unread} part(s), {len(paramsets)} parameter '
+        f"set(s), {failed} part(s) with a failed plan, {unread} file(s) that failed to load. "
+        "Each margin is the best grasp's epsilon (L1) of that set (none: no "
         "force-closure grasp found); a name links to the part's page. The dots on a "
         "thumbnail are the best of its grasps.</p>",
         f'<details open><summary>Parameter sets</summary><dl class="facts">{"".join(legend)}'
@@ -246,11 +251,17 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
 
 def _part_page(entry: PartEntry, plans, psids, labels) -> str:
     """Return a part's page: its stored plans, one section each, and its failures."""
-    nav = ['<nav><a href="../index.html">&larr; every part</a></nav>']
+    units = entry.units or "no unit"
+    sets = ", ".join(f'<a href="#p{j + 1}-plan">set {k}</a>' for j, k in enumerate(psids))
+    nav = ['<nav><a href="../index.html">&larr; every part</a></nav>',
+           f'<header class="part" id="part" data-key="{escape(entry.key)}">'
+           f"<h1>{escape(entry.name)}</h1><p>units {escape(units)}, area "
+           f"{entry.area:.6g}, key {escape(entry.key[:12])}; {len(psids)} stored plan(s)"
+           + (f": {sets}" if sets else "") + f", {len(entry.failed)} failure(s)</p></header>"]
     if entry.failed:
         items = "".join(f"<li>set {k}: {escape(v)}</li>" if k else f"<li>{escape(v)}</li>"
                         for k, v in sorted(entry.failed.items()))  # fmt: skip
-        nav.append(f'<ul class="failures" id="failures">{items}</ul>')
+        nav.append(f'<h2>Failures</h2><ul class="failures" id="failures">{items}</ul>')
     titles = [f"{entry.name}: parameter set {k} ({labels[k]})" for k in psids]
     return page_html(plans, None, header="\n".join(nav), titles=titles,
                      title=f"planargrasp database: {entry.name}")  # fmt: skip
