@@ -3,6 +3,7 @@
 import json
 import math
 import re
+import warnings
 from html.parser import HTMLParser
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from helpers import SHAPES, bundled, run_cli
 
 import planargrasp as pg
+from planargrasp.errors import InputError
 from planargrasp.report import report_format, write_report
 from planargrasp.report_html import html_report, write_html_report
 from planargrasp.report_html._svg import Numbers, nice_length
@@ -228,3 +230,229 @@ def test_every_element_the_script_looks_up_is_on_the_page(tips_plan):
     assert [w for w in sorted(wanted) if f'id="p1-{w}"' not in text] == []
     keys = set(re.findall(r'data-key="([a-z_]+)" data-op=', text))
     assert keys and keys <= set(_parse(text).keys)  # every threshold names a column
+
+
+# -- parity: every number the page shows is the plan's record at the shown precision ----------
+
+
+class _Numbers(HTMLParser):
+    """The facts (``dt``/``dd`` pairs of the first list) and the table of the first section."""
+
+    def __init__(self):
+        super().__init__()
+        self.facts, self.keys, self.rows, self._at, self._dt = {}, [], [], None, None
+        self._lists = 0
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "dl":
+            self._lists += 1
+        if tag in ("dt", "dd") and self._lists == 1:
+            self._at = [tag, ""]
+        elif tag == "th" and "data-key" in a and not self.rows:
+            self.keys.append(a["data-key"])
+        elif tag == "tr" and a.get("data-rank"):
+            self.rows.append({})
+        elif tag == "td" and self.rows and "data-v" in a:
+            self._at = ["td", "", a["data-v"]]
+
+    def handle_endtag(self, tag):
+        if self._at is None or tag != self._at[0]:
+            return
+        if tag == "dt":
+            self._dt = self._at[1]
+        elif tag == "dd":
+            self.facts[self._dt] = self._at[1]
+        else:
+            self.rows[-1][self.keys[len(self.rows[-1])]] = (self._at[1], self._at[2])
+        self._at = None
+
+    def handle_data(self, data):
+        if self._at is not None:
+            self._at[1] += data
+
+
+def _shown(x, spec=".4g"):
+    """A record value as the page prints it (``nan`` and ``inf`` by name)."""
+    x = float(x)
+    return "nan" if math.isnan(x) else "inf" if math.isinf(x) else format(x, spec)
+
+
+def _expected(record, k, key):
+    """Grasp ``k``'s cell ``key`` from the record: ``(shown text, exact value)``."""
+    g = record["grasps"][k]
+    task = g.get("task") or {}
+    jaw = g.get("jaw") or {}
+    exact = {
+        "rank": k + 1, "epsilon": g["epsilon"], "epsilon_linf": g["epsilon_linf"],
+        "min_friction": g["min_friction"], "normal_tolerance": g.get("normal_tolerance_deg"),
+        "tolerance": g.get("tolerance"), "pfc": (g.get("pfc") or {}).get("value"),
+        "jaw_x": (jaw.get("center") or [None])[0], "jaw_y": (jaw.get("center") or [0, None])[1],
+        "jaw_theta": jaw.get("theta_deg"), "jaw_opening": jaw.get("opening"),
+        "required_force": task.get("required_force_n"), "task_margin": task.get("task_margin"),
+    }  # fmt: skip
+    spec = {"normal_tolerance": ".3g", "pfc": ".3f", "task_margin": ".3g"}.get(key, ".4g")
+    if key == "rank":
+        return str(k + 1), float(k + 1)
+    if key == "contacts":
+        return " ".join(map(str, g["indices"])), None
+    if key == "holds":
+        return ("yes" if task["holds"] else "no"), float(bool(task["holds"]))
+    value = exact[key]
+    return _shown(value, spec), float(value)
+
+
+def _parity(page_text, record):
+    """Compare every number of the page's facts and table with the ``plan --json`` record."""
+    page = _Numbers()
+    page.feed(page_text)
+    st, unit = record["stats"], record["shape"]["units"] or "units"
+    assert page.facts["contact sets"] == f"{st['candidates']:,}"
+    assert page.facts["force-closure sets"] == f"{st['force_closure']:,}"
+    assert page.facts["contacts"] == f"{st['contacts']} ({st['usable_contacts']} usable)"
+    assert page.facts["torque reference"] == "({:.6g}, {:.6g}) {}".format(*record["center"], unit)
+    assert page.facts["torque scale rho"] == f"{record['torque_scale']:.6g} {unit}"
+    assert page.facts["fingers"] == str(record["params"]["fingers"])
+    assert page.facts["top"] == str(record["params"]["top"])
+    assert len(page.rows) == len(record["grasps"]) > 0
+    known = {"rank", "contacts", "epsilon", "epsilon_linf", "min_friction", "normal_tolerance",
+             "tolerance", "pfc", "jaw_x", "jaw_y", "jaw_theta", "jaw_opening", "required_force",
+             "task_margin", "holds"}  # fmt: skip
+    assert set(page.keys) <= known, "a new column: compare it with the record here"
+    for k, row in enumerate(page.rows):
+        assert set(row) == set(page.keys)
+        for key, (text, value) in row.items():
+            want_text, want_value = _expected(record, k, key)
+            if key == "min_friction" and text == "0+":
+                want_text = "0+" if want_value == 0 else want_text
+            assert text == want_text, (k, key)
+            if want_value is not None:  # the exact value too (repr round-trips)
+                got = float(value.replace("Infinity", "inf"))
+                assert got == want_value or (math.isnan(got) and math.isnan(want_value)), (k, key)
+    return page
+
+
+@pytest.mark.parametrize("options", [
+    ["flange.dxf", "--fingers", "3", "--count", "16", "--top", "4", "--finger-radius", "2",
+     "--regions", "--pfc", "20", "--mass", "0.1", "--gravity", "0,-1", "--max-force", "50"],
+    ["l-shape.wkt", "--gripper", "jaw", "--max-opening", "80", "--top", "5"],
+])  # fmt: skip
+def test_every_number_shown_is_the_plan_json_record(options, tmp_path, capsys):
+    shape, rest = bundled(options[0]), options[1:]
+    assert run_cli(["plan", shape, *rest, "--json", tmp_path / "r.json"]) == 0
+    assert run_cli(["report", shape, *rest, "--out", tmp_path / "r.html"]) == 0
+    capsys.readouterr()
+    record = json.loads((tmp_path / "r.json").read_text(encoding="utf-8"))
+    page = _parity((tmp_path / "r.html").read_text(encoding="utf-8"), record)
+    wanted = {"tolerance", "pfc", "required_force", "task_margin", "holds"} if "--pfc" in rest \
+        else {"jaw_x", "jaw_y", "jaw_theta", "jaw_opening"}  # fmt: skip
+    assert wanted <= set(page.keys)
+
+
+def test_the_parity_check_fails_on_a_wrong_number(small_plan):
+    record = json.loads(json.dumps(small_plan.to_json()))
+    _parity(html_report(small_plan), record)
+    record["grasps"][1]["epsilon"] *= 1.001
+    with pytest.raises(AssertionError):
+        _parity(html_report(small_plan), record)
+
+
+# -- compare: two to four plans of one part, side by side at one scale ------------------------
+
+
+def _view_boxes(text):
+    return re.findall(r'<svg [^>]*class="([^"]*)" id="([^"]*)" viewBox="([^"]*)"', text)
+
+
+def test_compare_draws_every_plan_in_the_same_view_box(jaw_plan):
+    bar = jaw_plan.shape
+    others = [pg.plan(bar, fingers=3, mu=0.5, count=16, top=4),
+              pg.plan(bar, fingers=2, mu=0.2, count=16, top=4)]  # fmt: skip
+    alone = {tuple(_view_boxes(html_report(p))[0][2].split()) for p in [jaw_plan, *others]}
+    assert len(alone) > 1, "the plans' own pictures differ: the test would not show anything"
+    text = html_report([jaw_plan, *others], compare=True)
+    boxes = _view_boxes(text)
+    assert [(c, i) for c, i, _ in boxes] == [
+        ("picture panel", "c1-svg"), ("picture panel", "c2-svg"), ("picture panel", "c3-svg"),
+        ("picture", "p1-svg"), ("picture", "p2-svg"), ("picture", "p3-svg")]  # fmt: skip
+    assert len({v for _, _, v in boxes}) == 1  # one view box: one scale on screen
+    x0, y0, w, h = map(float, boxes[0][2].split())
+    for box in alone:  # the shared window holds every plan's own picture
+        a, b, c, d = map(float, box)
+        assert x0 <= a and y0 <= b and a + c <= x0 + w + 1e-9 and b + d <= y0 + h + 1e-9
+    assert 'class="panels n3"' in text and text.count('<figure class="panel"') == 3
+    assert len(re.findall(r'<tr id="c\d-row"', text)) == 3
+    assert [r for r in REQUESTS if r in text.replace(SVG_NS, "")] == []
+    assert text == html_report([jaw_plan, *others], compare=True)  # the same bytes
+
+
+def test_compare_labels_say_what_differs(jaw_plan, small_plan):
+    from planargrasp.report_html import plan_labels
+
+    a = pg.plan(small_plan.shape, fingers=3, mu=0.3, count=16, top=3)
+    b = pg.plan(small_plan.shape, fingers=2, mu=0.8, count=16, top=3)
+    assert plan_labels([a, b]) == ["fingers=3 mu=0.3", "fingers=2 mu=0.8"]
+    assert plan_labels([a, a]) == ["the same parameters"] * 2
+
+
+def test_compare_refuses_other_parts_units_and_counts(jaw_plan, small_plan):
+    inches = pg.plan(pg.load([(-50, -20), (50, -20), (50, 20), (-50, 20)], source_units="in",
+                             name="bar"), fingers=2, count=12, top=2)  # fmt: skip
+    with pytest.raises(InputError, match=r"plans\[1\]: a plan of part 'square'"):
+        html_report([jaw_plan, small_plan], compare=True)
+    with pytest.raises(InputError, match=r"plans\[1\]: part 'bar' in in .* not in mm"):
+        html_report([jaw_plan, inches], compare=True)
+    with pytest.raises(InputError, match="two to four plans"):
+        html_report([jaw_plan], compare=True)
+    with pytest.raises(InputError, match="side by side, got 5"):
+        html_report([jaw_plan] * 5, compare=True)
+
+
+def test_cli_compare_from_options_and_from_a_record(tmp_path, capsys):
+    gear, out = bundled("gear.svg"), tmp_path / "c.html"
+    base = ["--count", "16", "--top", "3", "--mu", "0.5"]
+    assert run_cli(["plan", gear, *base, "--fingers", "2", "--json", tmp_path / "two.json"]) == 0
+    assert run_cli(["report", gear, *base, "--compare", "mu=0.3", "--compare",
+                    tmp_path / "two.json", "--compare", "~count gripper=jaw max-opening=60",
+                    "--out", out]) == 0  # fmt: skip
+    said = capsys.readouterr().out
+    assert "== plan 1 of 4: fingers=3 mu=0.5 sampling=16 contacts gripper=points" in said
+    assert f"wrote {out}" in said
+    text = out.read_text(encoding="utf-8")
+    assert len({v for _, _, v in _view_boxes(text)}) == 1 and text.count("c4-svg") == 1
+    rows = re.findall(r'<tr id="c(\d)-row" data-plan="p\d-"><td data-v="\d">.*?</td>'
+                      r'<td data-v="([^"]*)">', text)  # fmt: skip
+    assert [r[0] for r in rows] == ["1", "2", "3", "4"]
+    assert "mu=0.3" in rows[1][1] and "fingers=2" in rows[2][1] and "parallel_jaw" in rows[3][1]
+    record = json.loads((tmp_path / "two.json").read_text(encoding="utf-8"))
+    data = json.loads(re.search(r'id="p3-data">(.*?)</script>', text).group(1))
+    assert data["grasps"] == record["grasps"]  # the record's plan, as it was written
+
+
+def test_cli_compare_refusals_name_the_option_or_the_file(tmp_path, capsys):
+    gear, star = bundled("gear.svg"), bundled("star.wkt")
+    assert run_cli(["plan", star, "--count", "12", "--json", tmp_path / "star.json"]) == 0
+    (tmp_path / "sheet.json").write_text('{"schema": "x", "plans": [{}, {}]}')
+    base = ["report", gear, "--count", "12", "--top", "2"]
+    cases = [
+        (["--compare", tmp_path / "star.json", "--out", tmp_path / "c.html"],
+         f"--compare {tmp_path / 'star.json'}: a plan of part 'star'"),
+        (["--compare", "mu=0.3", "--out", tmp_path / "c.pdf"],
+         "--compare: only for an HTML report (--out REPORT.html), not pdf"),
+        (["--compare", "mu=0.3", "--out", tmp_path / "c.png"], "not png"),
+        (["--compare", "source-units=in", "--out", tmp_path / "c.html"],
+         "--compare source-units=in: part 'gear' in in (mm per unit 25.4), not in mm"),
+        (["--compare", "out=x.html", "--out", tmp_path / "c.html"], "--out is not a plan option"),
+        (["--compare", "mu=-1", "--out", tmp_path / "c.html"], "--compare 'mu=-1': --mu:"),
+        (["--compare", tmp_path / "sheet.json", "--out", tmp_path / "c.html"], "2 plans"),
+        (["--compare", tmp_path / "none.json", "--out", tmp_path / "c.html"], "cannot read"),
+        (["--compare", "mu=0.1", "--compare", "mu=0.2", "--compare", "mu=0.3", "--compare",
+          "mu=0.4", "--out", tmp_path / "c.html"], "at most 3"),
+    ]  # fmt: skip
+    capsys.readouterr()
+    for extra, message in cases:
+        with warnings.catch_warnings():  # --source-units in: "the file says mm"
+            warnings.simplefilter("ignore")
+            assert run_cli([*base, *extra]) == 1, extra
+        assert message in capsys.readouterr().err, extra
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sheet.json", "star.json"]
