@@ -7,8 +7,36 @@ filters by friction and by margins, highlights, tooltips and a copy of a grasp's
 picture and the table are written here, server side; the small inline script only enhances
 them. The same plan gives the same bytes (no dates, stable number formatting, sorted keys).
 
+With ``compare=True`` (``report ... --compare SPEC``) two to four plans of one part come side
+by side at one scale; :func:`write_site` (``planargrasp db report DB --out DIR``) writes a
+database as an index page and a page per part.
+
+What the pages promise to scripts and browser tests (kept stable):
+
+- a plan's section: ``section.plan#{p}plan[data-prefix="{p}"]`` with ``p`` = ``p1-``,
+  ``p2-``, ...; its picture ``svg.picture#{p}svg``, each grasp ``g.grasp#{p}g{rank}
+  [data-rank]`` (``.best`` the first, ``.hl`` hovered, ``.sel`` selected, ``.off`` filtered
+  out); its table ``table.grasps#{p}table``, headers ``th[data-key][data-type]``, rows
+  ``tr#{p}r{rank}[data-rank]``, cells ``td[data-v]`` (the exact value); the filters
+  ``form#{p}filters`` (``#{p}mu-slider``, ``#{p}mu``, ``input[data-key][data-op]``,
+  ``#{p}status``), ``#{p}copy``, ``#{p}copied``, ``#{p}detail``, ``#{p}tip`` and the records
+  ``script#{p}data``;
+- the compare view: ``section.compare#compare[data-plans]``, its panels
+  ``figure.panel#c{k}-panel[data-plan="p{k}-"]`` each holding ``svg.picture.panel#c{k}-svg``
+  (grasps ``g.grasp#c{k}-g{rank}``), every ``svg`` of the page with the same ``viewBox``, and
+  ``table#compare-table`` with rows ``tr#c{k}-row[data-plan]`` and ``td[data-v]``;
+- a database's index: ``table#index-table`` with headers ``th[data-key]`` (``thumb``,
+  ``name``, ``units``, ``area``, ``set-{id}`` per parameter set, ``status``;
+  ``data-type`` ``text``, ``num`` or ``none``: not sortable), rows ``tr[data-key]
+  [data-failed="0"|"1"]`` (``td[data-v]``; ``td.failed`` a failure), thumbnails
+  ``svg.thumb`` (``path.thumb-part``, ``circle.thumb-finger``), the filters
+  ``form#index-filters`` (``#index-filter`` name text, ``#index-show`` ``all|ok|failed``,
+  ``#index-min`` a best margin at least) and the count ``output#index-count``; a part's page
+  ``header#part[data-key]``, ``ul#failures`` and one plan section per stored parameter set.
+
 Modules: ``_svg`` (the picture), ``_table`` (the columns, rows and records), ``_script`` (the
-style and the script), ``_page`` (the document).
+style and the scripts), ``_page`` (the document), ``_compare`` (the compare view), ``_site``
+(a database's pages), ``_files`` (atomic writes).
 """
 
 from __future__ import annotations
