@@ -50,7 +50,7 @@ pre.detail{background:#f3f4f6;padding:.6em;overflow:auto;min-height:2em}
 .panels{display:grid;gap:.6em}.panels.n2{grid-template-columns:repeat(2,1fr)}
 .panels.n3{grid-template-columns:repeat(3,1fr)}.panels.n4{grid-template-columns:repeat(4,1fr)}
 figure.panel{margin:0;min-width:0}figure.panel figcaption{font-size:.9em;color:#374151}
-svg.panel{display:block;max-height:none}
+svg.panel{display:block;max-height:none}table.compare td:nth-child(2){text-align:left}
 """
 
 SCRIPT = r"""
