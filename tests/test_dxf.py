@@ -745,3 +745,37 @@ def test_extension_lines_near_the_part_are_not_a_lost_outline(tmp_path):
     doc.saveas(path)
     with pytest.warns(PlanarGraspWarning, match="nearly meet"):
         assert pg.load(path).area == 6000  # joined, the gaps would close no larger outline
+
+
+def test_a_drawing_of_many_parts_lists_its_layers(tmp_path):
+    """The fix for a drawing of a part, its guides and its texts is --layer: say the layers."""
+    import ezdxf
+
+    import planargrasp as pg
+    from planargrasp.errors import MultiplePartsError
+
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 4
+    msp = doc.modelspace()
+    for k in range(3):
+        msp.add_lwpolyline([(50 * k, 0), (50 * k + 40, 0), (50 * k + 40, 20), (50 * k, 20)],
+                           close=True, dxfattribs={"layer": "gear"})  # fmt: skip
+    for k in range(4):
+        msp.add_circle((30 * k + 5, 60), 3, dxfattribs={"layer": "gear_guides"})
+    path = tmp_path / "sheet.dxf"
+    doc.saveas(path)
+    with pytest.raises(MultiplePartsError) as err:
+        pg.plan(pg.load(path), fingers=3, mu=0.5, count=16)
+    said = str(err.value)
+    assert "7 disjoint parts" in said and "--part all" in said
+    assert "'gear_guides' (4 curves), 'gear' (3 curves)" in said and "--layer NAME" in said
+    one = pg.load(path, layer="gear", part=0)  # what the message says to do
+    assert one.area == 800
+    single = tmp_path / "one.dxf"
+    doc2 = ezdxf.new()
+    for k in range(2):
+        doc2.modelspace().add_circle((30 * k, 0), 3)
+    doc2.saveas(single)
+    with pytest.raises(MultiplePartsError) as err:
+        pg.plan(pg.load(single), fingers=3, mu=0.5, count=16)
+    assert "layers" not in str(err.value)  # one layer: nothing to choose

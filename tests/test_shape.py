@@ -361,3 +361,29 @@ def test_cli_mixed_batch_units_and_the_gripper_warning(capsys):
     assert "lengths in mm" in capsys.readouterr().out
     assert run_cli([*args, "--finger-radius", "1"]) == 0
     assert "has no unit, so the gripper's sizes" in capsys.readouterr().err
+
+
+def test_tiny_holes_are_filled_with_one_warning_and_kept_on_request():
+    """Burn-correction loops (holes of a few thousandths of a mm^2) and slivers are not
+    features: filled by default, saying how many; a small real hole stays."""
+    import warnings
+
+    import shapely
+
+    outer = [(0, 0), (100, 0), (100, 100), (0, 100)]
+    loop = [(10, 10), (10.02, 10), (10.02, 10.02)]  # 2e-4 mm^2
+    m2 = [(50, 50), (51.5, 50), (51.5, 51.5), (50, 51.5)]  # 2.25 mm^2: a real hole
+    sliver = [(20, 20), (60, 20), (60, 20.001), (20, 20.001)]  # 1 um wide
+    part = shapely.Polygon(outer, [loop, m2, sliver])
+    with pytest.warns(pg.errors.PlanarGraspWarning, match="2 tiny hole") as said:
+        shape = pg.load(part)
+    assert len(said) == 1
+    assert len(shape.geometry.interiors) == 1 and shape.area == pytest.approx(1e4 - 2.25)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        kept = pg.load(part, keep_tiny_holes=True)
+        assert len(kept.geometry.interiors) == 3
+        assert len(pg.load(shapely.Polygon(outer, [m2])).geometry.interiors) == 1  # nothing said
+    with pytest.raises(InputError, match="keep_tiny_holes"):
+        pg.load(part, keep_tiny_holes="yes")
+

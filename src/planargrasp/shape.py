@@ -45,6 +45,8 @@ from planargrasp.io import (
 )
 
 __all__ = [
+    "TINY_HOLE_AREA",
+    "TINY_HOLE_WIDTH",
     "Shape",
     "load",
     "split_parts",
@@ -255,6 +257,7 @@ def load(
     source_units: str | None = None,
     default_units: str | None = None,
     fill: Literal["as drawn", "outer"] = "as drawn",
+    keep_tiny_holes: bool = False,
     **options: Any,
 ) -> Shape:
     """Load a part outline and validate it.
@@ -300,6 +303,13 @@ def load(
         joined; default 1e-4 of the drawing's size). Mesh: ``axis`` (``"x"``, ``"y"``,
         ``"z"`` or a 3-vector; default ``"z"``) and ``height`` (cross-section at that height
         along the axis instead of the silhouette).
+
+    keep_tiny_holes : bool, default False
+        Keep holes too small to be features: by default a hole of less than
+        :data:`TINY_HOLE_AREA` of its part's area, or narrower (twice its area over its
+        perimeter) than :data:`TINY_HOLE_WIDTH` of the drawing's size, is filled, with one
+        warning saying how many (the burn-correction loops a laser-cut drawing leaves at slot
+        corners are such holes, invisible on the part and each a spurious set of contacts).
 
     Returns
     -------
@@ -347,6 +357,10 @@ def load(
             outers = [Polygon(p.exterior) for p in getattr(geometry, "geoms", [geometry])]
             geometry = _validate(shapely.union_all(outers), label, repair)
         geometry = _select_part(geometry, part, feature_ids, label, repair)
+        if not isinstance(keep_tiny_holes, bool):
+            raise InputError(f"keep_tiny_holes: expected True or False, got {keep_tiny_holes!r}")
+        if not keep_tiny_holes:
+            geometry = _fill_tiny_holes(geometry, label)
     except shapely.errors.ShapelyError as exc:  # GEOS on degenerate input: say so, by name
         raise GeometryError(label, f"the outline cannot be processed ({exc})") from None
     source_units = _source_unit(label, source_unit, mm_per_unit, source_units, default_units)
@@ -424,6 +438,41 @@ def _convert(geometry, label, source_unit, mm_per_unit, units, source_units):
     return geometry, source_unit, mm_per_unit
 
 
+#: A hole of less than this share of its part's area is not a feature (``keep_tiny_holes``).
+TINY_HOLE_AREA = 1e-5
+#: Nor is a hole narrower (2 area / perimeter) than this share of the drawing's size.
+TINY_HOLE_WIDTH = 1e-4
+
+
+def _fill_tiny_holes(geometry, label):
+    """Return ``geometry`` with its tiny holes filled, saying how many (see ``load``)."""
+    polys = list(getattr(geometry, "geoms", [geometry]))
+    x0, y0, x1, y1 = geometry.bounds
+    size = math.hypot(x1 - x0, y1 - y0)
+    out, dropped = [], 0
+    for p in polys:
+        area = Polygon(p.exterior).area
+        keep = []
+        for ring in p.interiors:
+            hole = Polygon(ring)
+            tiny = hole.area < TINY_HOLE_AREA * area
+            tiny = tiny or 2 * hole.area / max(ring.length, 1e-300) < TINY_HOLE_WIDTH * size
+            dropped += tiny
+            if not tiny:
+                keep.append(ring)
+        out.append(Polygon(p.exterior, keep) if len(keep) < len(p.interiors) else p)
+    if not dropped:
+        return geometry
+    warnings.warn(
+        f"{label}: {dropped} tiny hole(s) filled (each under {TINY_HOLE_AREA:g} of its part's "
+        f"area or narrower than {TINY_HOLE_WIDTH:g} of the drawing's size: burn-correction "
+        "loops and slivers, not features); keep_tiny_holes=True (--keep-tiny-holes) keeps them",
+        PlanarGraspWarning,
+        stacklevel=4,
+    )
+    return out[0] if len(out) == 1 else MultiPolygon(out)
+
+
 def _validate(geometry, label, repair):
     """Check a geometry and return it oriented: exteriors CCW, holes CW."""
     xyz = shapely.get_coordinates(geometry, include_z=True)
@@ -493,10 +542,19 @@ def require_single_part(shape: Shape) -> Polygon:
     parts = shape.parts
     if len(parts) > 1:
         areas = ", ".join(f"{p.area:.4g}" for p in parts[:5])
+        layers = ""
+        if shape.source and Path(shape.source).suffix.lower() == ".dxf":
+            found = io.dxf_layers(shape.source)
+            if len(found) > 1:  # the parts may be a part and its guides and texts
+                shown = ", ".join(f"{k!r} ({n} curve{'s' * (n != 1)})"
+                                  for k, n in list(found.items())[:8])  # fmt: skip
+                more = f", and {len(found) - 8} more" if len(found) > 8 else ""
+                layers = (f"; its layers: {shown}{more}: layer='NAME' (--layer NAME) reads "
+                          "only those")  # fmt: skip
         raise MultiplePartsError(
             shape.source or shape.name,
             f"{len(parts)} disjoint parts (areas {areas}{', ...' if len(parts) > 5 else ''}); "
             "a grasp holds one rigid part: select one with part='largest' (--part largest), "
-            "an index or an id",
+            f"an index or an id, or plan every part with --part all{layers}",
         )
     return parts[0]

@@ -71,6 +71,13 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
         help="outer: fill every part to its outer boundary, holes dropped (a silhouette)",
     )
     g.add_argument(
+        "--keep-tiny-holes",
+        action="store_const",
+        const=True,
+        help="keep holes too small to be features (under 1e-5 of the part's area or narrower "
+        "than 1e-4 of its size: by default they are filled, with a warning saying how many)",
+    )
+    g.add_argument(
         "--source-units",
         metavar="UNIT",
         help="the unit every file is drawn in, for files that do not say (WKT, GeoJSON, meshes, "
@@ -144,6 +151,8 @@ def load_options(args) -> dict[str, Any]:
         options["default_units"] = args.default_units
     if getattr(args, "fill", None) is not None:
         options["fill"] = args.fill.replace("-", " ")
+    if getattr(args, "keep_tiny_holes", None):
+        options["keep_tiny_holes"] = True
     if args.part is not None and args.part != "all":  # "all": split by the command
         options["part"] = int(args.part) if args.part.lstrip("-").isdigit() else args.part
     if args.stroke is not None:

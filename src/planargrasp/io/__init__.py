@@ -32,6 +32,7 @@ __all__ = [
     "Reader",
     "Reading",
     "check_options",
+    "dxf_layers",
     "from_coordinates",
     "leaves",
     "mm_per",
@@ -231,6 +232,23 @@ def read(source, fmt: str | None = None, **options: Any) -> Reading:
         raise InputError(f"format: expected one of geojson, wkt, svg, dxf, mesh; got {fmt!r}")
     check_options(fmt, options, str(path))
     return _run(_BY_FORMAT[fmt], path, options)
+
+
+def dxf_layers(path) -> dict[str, int]:
+    """Return the curves on each layer of a DXF file (see :func:`planargrasp.io._dxf.dxf_layers`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    dict of str to int
+        Layer name -> curve entities on it, most first (empty if unreadable).
+    """
+    from planargrasp.io._dxf import dxf_layers as layers
+
+    return layers(path)
 
 
 def _check_file(path: Path) -> None:

@@ -459,6 +459,34 @@ def dxf_units(doc):
     return INSUNITS.get(code, (None, None))
 
 
+def dxf_layers(path) -> dict[str, int]:
+    """Return the curves on each layer of a DXF file's modelspace, most first.
+
+    For messages: a drawing that splits into many parts often holds them on layers of their
+    own (a part, its construction lines, its texts), and ``layer=`` reads only some.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    dict of str to int
+        Layer name -> number of curve entities and block references on it (empty if the
+        file cannot be read).
+    """
+    try:
+        doc = _open(os.fspath(path))
+    except (ShapeLoadError, InputError):
+        return {}
+    counts: dict[str, int] = {}
+    for e in doc.modelspace():
+        if e.dxftype() in _CURVES or e.dxftype() == "INSERT":
+            name = str(e.dxf.get("layer", "0"))
+            counts[name] = counts.get(name, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
 # --- opening -------------------------------------------------------------------------------
 
 
