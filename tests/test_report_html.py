@@ -423,7 +423,7 @@ def test_cli_compare_from_options_and_from_a_record(tmp_path, capsys):
     rows = re.findall(r'<tr id="c(\d)-row" data-plan="p\d-"><td data-v="\d">.*?</td>'
                       r'<td data-v="([^"]*)">', text)  # fmt: skip
     assert [r[0] for r in rows] == ["1", "2", "3", "4"]
-    assert "mu=0.3" in rows[1][1] and "fingers=2" in rows[2][1] and "parallel_jaw" in rows[3][1]
+    assert "mu=0.3" in rows[1][1] and "fingers=2" in rows[2][1] and "parallel jaw" in rows[3][1]
     record = json.loads((tmp_path / "two.json").read_text(encoding="utf-8"))
     data = json.loads(re.search(r'id="p3-data">(.*?)</script>', text).group(1))
     assert data["grasps"] == record["grasps"]  # the record's plan, as it was written

@@ -298,6 +298,11 @@ def parameter_lines(p) -> list[tuple[str, object]]:
         ("top", p.top),
     ]
     shown = {"fingers", "mu", "count", "spacing", "method", "rank_by", "top"}
+    if p.gripper is not None:
+        if p.gripper.kind == "parallel_jaw":
+            lines[2] = ("contacts", "where the jaws touch (no sampling)")
+        shown.add("gripper")
+        lines.append(("gripper", p.gripper.describe()))
     for name, value in json.loads(p.identity()).items():
         if name not in shown:
             lines.append((name.replace("_", " "), value))

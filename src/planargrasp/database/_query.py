@@ -65,7 +65,19 @@ def describe(params: PlanParams, names=None) -> str:
         shown = {"fingers": params.fingers, "mu": params.mu, **json.loads(params.identity())}
     else:
         shown = {n: getattr(params, n) for n in PlanParams.database_fields() if n in names}
-    return " ".join(f"{k}={v}" for k, v in shown.items()) or "(any options)"
+    return " ".join(f"{k}={_word(k, v)}" for k, v in shown.items()) or "(any options)"
+
+
+def _word(name, value) -> str:
+    """One option's value as a reader wants it: a hand in words, numbers without noise."""
+    if name == "gripper" and value is not None:
+        from planargrasp.grippers import Fingertips, ParallelJaw, gripper_from_json
+
+        hand = value if isinstance(value, Fingertips | ParallelJaw) else gripper_from_json(value)
+        return f"({hand.describe()})"
+    if isinstance(value, float):
+        return f"{value:.12g}"
+    return str(value)
 
 
 #: Relative tolerance of ``mu`` in queries: a stored 0.3 answers 0.30000000000000004, and

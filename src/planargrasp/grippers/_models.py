@@ -63,6 +63,29 @@ class Fingertips:
         """float : The least distance between two fingertip centres, ``max(2 r, min_spacing)``."""
         return max(2.0 * self.radius, self.min_spacing)
 
+    def describe(self, units: str | None = None) -> str:
+        """Return the hand in words, for tables and reports.
+
+        Parameters
+        ----------
+        units : str, optional
+            The part's length unit, written after every length.
+
+        Examples
+        --------
+        >>> Fingertips(5.0, max_span=80.0).describe("mm")
+        'fingertips of radius 5 mm, span at most 80 mm'
+        """
+        u = f" {units}" if units else ""
+        out = [f"fingertips of radius {self.radius:g}{u}"]
+        if self.min_spacing > 2 * self.radius:
+            out.append(f"centres at least {self.min_spacing:g}{u} apart")
+        if math.isfinite(self.max_span):
+            out.append(f"span at most {self.max_span:g}{u}")
+        if self.max_force is not None:
+            out.append(f"at most {self.max_force:g} N per finger")
+        return ", ".join(out)
+
     def to_json(self) -> dict[str, Any]:
         """Return the JSON form (``max_span`` ``inf`` is written as ``None``)."""
         return {
@@ -146,6 +169,33 @@ class ParallelJaw:
         if self.internal:
             return max(self.min_opening, 2.0 * self.finger_thickness)
         return self.max_opening
+
+    def describe(self, units: str | None = None) -> str:
+        """Return the hand in words, for tables and reports.
+
+        Parameters
+        ----------
+        units : str, optional
+            The part's length unit, written after every length.
+
+        Examples
+        --------
+        >>> ParallelJaw(80.0, pad_width=10.0, finger_thickness=2.0).describe("mm")
+        'parallel jaw opening up to 80 mm, pads 10 mm wide, fingers 2 mm thick'
+        >>> ParallelJaw(20.0, min_opening=4.0, internal=True).describe()
+        'parallel jaw opening 4 to 20 (internal: opens inside a gap), knife-edge pads'
+        """
+        u = f" {units}" if units else ""
+        span = (f"{self.min_opening:g} to {self.max_opening:g}{u}" if self.min_opening > 0
+                else f"up to {self.max_opening:g}{u}")  # fmt: skip
+        out = [f"parallel jaw opening {span}" + (" (internal: opens inside a gap)"
+                                                  if self.internal else "")]  # fmt: skip
+        out.append(f"pads {self.pad_width:g}{u} wide" if self.pad_width > 0 else "knife-edge pads")
+        if self.finger_thickness > 0:
+            out.append(f"fingers {self.finger_thickness:g}{u} thick")
+        if self.max_force is not None:
+            out.append(f"at most {self.max_force:g} N per jaw")
+        return ", ".join(out)
 
     def to_json(self) -> dict[str, Any]:
         """Return the JSON form."""

@@ -58,10 +58,10 @@ def check_comparable(plans, names=None) -> None:
 
 
 def _short(value) -> str:
-    if isinstance(value, dict):  # a gripper: its type, then its sizes that are given
-        rest = [f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
-                for k, v in sorted(value.items()) if k != "type" and v not in (None, 0, 0.0)]
-        return " ".join([str(value.get("type", "?")), *rest])  # fmt: skip
+    if isinstance(value, dict):  # a gripper, in words
+        from planargrasp.grippers import gripper_from_json
+
+        return gripper_from_json(value).describe()
     return str(value)
 
 
