@@ -47,6 +47,7 @@ form.filters input[type=number]{width:6em}
 border-radius:4px;font:12px/1.35 ui-monospace,monospace;white-space:pre;pointer-events:none}
 pre.detail{background:#f3f4f6;padding:.6em;overflow:auto;min-height:2em}
 .legend{color:#4b5563}
+[hidden]{display:none!important}
 """
 
 SCRIPT = r"""
