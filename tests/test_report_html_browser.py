@@ -327,7 +327,15 @@ def _png_size(path: Path):
     return struct.unpack(">II", data[16:24])
 
 
+def _share(image, rgb):
+    """Return the share of the image's pixels within 3 levels of colour ``rgb`` (0-255)."""
+    pixels = np.round(image[..., :3] * 255)
+    return float(np.mean(np.all(np.abs(pixels - rgb) <= 3, axis=-1)))
+
+
 def test_a_screenshot_of_the_page_and_of_its_picture(watch, tmp_path):
+    import matplotlib.image as mpimg
+
     page = watch.page
     page.hover("#p1-r2 td:nth-child(3)")
     full, svg = tmp_path / "report.png", tmp_path / "picture.png"
@@ -338,3 +346,7 @@ def test_a_screenshot_of_the_page_and_of_its_picture(watch, tmp_path):
     page.locator("#p1-svg").screenshot(path=svg)
     w, h = _png_size(svg)  # the box is fractional: the image is a pixel either way
     assert abs(w - box["width"]) <= 1 and abs(h - box["height"]) <= 1
+    picture, whole = mpimg.imread(svg), mpimg.imread(full)
+    assert _share(picture, (0xDB, 0xEA, 0xFE)) > 0.05  # the part's fill
+    assert _share(picture, (0xDC, 0x26, 0x26)) > 0  # fingers drawn strongly: red
+    assert _share(whole, (0xFE, 0xF3, 0xC7)) > 0  # the hovered row's background
