@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import SHAPES
+from helpers import SHAPES, run_cli
 
 import planargrasp as pg
 from planargrasp.report_html import write_html_report
@@ -78,8 +78,18 @@ def gear_plan():
 
 @pytest.fixture(scope="module")
 def gear_page(gear_plan, tmp_path_factory):
-    """The gear's report written to a file; its ``file://`` URL."""
-    (path,) = write_html_report(gear_plan, tmp_path_factory.mktemp("html") / "gear.html")
+    """``planargrasp report shapes/gear.svg ... --out gear.html``; its ``file://`` URL.
+
+    The page is the command line's, and it is the page of ``gear_plan`` (the same bytes), so
+    the tests compare what the browser shows with that plan's arrays and records.
+    """
+    folder = tmp_path_factory.mktemp("html")
+    path = folder / "gear.html"
+    argv = ["report", SHAPES / "gear.svg", "--fingers", "3", "--mu", MU, "--count", COUNT,
+            "--top", TOP, "--out", path]  # fmt: skip
+    assert run_cli(argv) == 0
+    (same,) = write_html_report(gear_plan, folder / "same.html")
+    assert path.read_bytes() == same.read_bytes()
     return path.resolve().as_uri()
 
 
@@ -350,3 +360,25 @@ def test_a_screenshot_of_the_page_and_of_its_picture(watch, tmp_path):
     assert _share(picture, (0xDB, 0xEA, 0xFE)) > 0.05  # the part's fill
     assert _share(picture, (0xDC, 0x26, 0x26)) > 0  # fingers drawn strongly: red
     assert _share(whole, (0xFE, 0xF3, 0xC7)) > 0  # the hovered row's background
+
+
+def test_two_plans_on_one_page_work_apart(browser, gear_plan, tmp_path):
+    bar = pg.load([(-50, -20), (50, -20), (50, 20), (-50, 20)], source_units="mm", name="bar")
+    jaw = pg.plan(bar, gripper=pg.ParallelJaw(max_opening=60, pad_width=8), fingers=2, top=4)
+    (path,) = write_html_report([gear_plan, jaw], tmp_path / "two.html")
+    w = Watch(browser, path.resolve().as_uri())
+    try:
+        page = w.page
+        assert page.locator("section.plan").count() == 2 and w.messages == []
+        for _ in range(2):  # descending
+            page.click('#p2-table th[data-key="jaw_opening"]')
+        opening = [float(v) for v in jaw.grasps.jaw_opening]
+        down = sorted(range(len(opening)), key=lambda k: (-opening[k], k))
+        ranks = "rs => rs.map(r => +r.dataset.rank)"
+        assert down != sorted(down)  # the clicks change the order
+        assert page.eval_on_selector_all("#p2-table tbody tr", ranks) == [k + 1 for k in down]
+        assert [r for r, _ in _column(page, "rank")] == list(range(1, TOP + 1))  # p1 unsorted
+        page.hover("#p2-r2 td:nth-child(3)")
+        assert page.eval_on_selector_all(".hl", "es => es.map(e => e.id)") == ["p2-g2", "p2-r2"]
+    finally:
+        w.close()
