@@ -51,6 +51,7 @@ pre.detail{background:#f3f4f6;padding:.6em;overflow:auto;min-height:2em}
 .panels.n3{grid-template-columns:repeat(3,1fr)}.panels.n4{grid-template-columns:repeat(4,1fr)}
 figure.panel{margin:0;min-width:0}figure.panel figcaption{font-size:.9em;color:#374151}
 svg.panel{display:block;max-height:none}table.compare td:nth-child(2){text-align:left}
+[hidden]{display:none!important}
 """
 
 SCRIPT = r"""
