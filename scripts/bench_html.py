@@ -26,7 +26,7 @@ from _bench import add_docs_table_option, run_main
 from _browser import chromium
 
 import planargrasp as pg
-from planargrasp.report_html import write_html_report
+from planargrasp.report_html import PartEntry, index_html, write_html_report
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -43,6 +43,28 @@ def wavy_400():
     t = np.linspace(0.0, 2 * np.pi, 400, endpoint=False)
     r = 50 + 6 * np.sin(7 * t) + 2 * np.cos(13 * t)
     return pg.load(np.c_[r * np.cos(t), r * np.sin(t)], name="wavy-400", source_units="mm")
+
+
+def index_500(path: Path) -> Path:
+    """Write the index page of 500 parts (400-vertex outlines, 4 parameter sets) to ``path``.
+
+    The entries are made up (planning 500 parts is the database benchmark's job): what the
+    page costs depends on its rows, thumbnails and margins, not on where they came from.
+    """
+    rng = np.random.default_rng(0)
+    shape = wavy_400()
+    paramsets = [{"paramset_id": k, "options": f"fingers={2 + k % 2} mu=0.{k + 2}"}
+                 for k in range(1, 5)]  # fmt: skip
+    entries = []
+    for k in range(500):
+        failed = {3: "InputError: a plan that failed"} if k % 50 == 0 else {}
+        margins = {j: float(rng.uniform(0, 0.6)) for j in (1, 2, 4)} | ({} if failed
+                                                                        else {3: float("nan")})
+        entries.append(PartEntry(f"part-{k:03d}", f"{k:032x}", "mm", shape.area,
+                                 f"parts/part-{k:03d}.html", shape,
+                                 rng.uniform(-50, 50, (3, 2)), margins, failed))  # fmt: skip
+    path.write_text(index_html(entries, paramsets, title="500 parts"), encoding="utf-8")
+    return path
 
 
 def opened(browser, path: Path, js: bool = True):
@@ -83,6 +105,7 @@ def main():
             ("50 grasps, 400 vertices, no JavaScript (baseline)", big_html, False),
             ("50 grasps, 400 vertices", big_html, True),
             ("gear, 10 grasps", gear_html, True),
+            ("database index, 500 parts (db report)", index_500(tmp / "index.html"), True),
         ]
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
         print(f"## HTML report in headless Chromium {browser.version}, {args.runs} runs each "
@@ -100,7 +123,6 @@ def main():
             fcp, load = ([r[i] for r in runs[name]] for i in (0, 1))
             ms = [f"{statistics.median(x):.0f} ({min(x):.0f})" for x in (fcp, load)]
             print(f"| {name} | {path.stat().st_size:,} | {ms[0]} | {ms[1]} |")
-    print("The database index (planargrasp db report) is not measured here yet.")
 
 
 if __name__ == "__main__":
