@@ -382,3 +382,76 @@ def test_two_plans_on_one_page_work_apart(browser, gear_plan, tmp_path):
         assert page.eval_on_selector_all(".hl", "es => es.map(e => e.id)") == ["p2-g2", "p2-r2"]
     finally:
         w.close()
+
+
+def test_the_compare_view_draws_every_plan_at_one_scale(browser, gear_plan, tmp_path):
+    """Side by side, a millimetre is as long in every panel: the same rendered px per unit."""
+    jaw = pg.plan(gear_plan.shape, fingers=2, gripper=pg.ParallelJaw(150.0, pad_width=10.0),
+                  mu=MU, top=3)  # fmt: skip
+    two = pg.plan(gear_plan.shape, fingers=2, mu=0.8, count=COUNT, top=3)
+    (path,) = write_html_report([gear_plan, jaw, two], tmp_path / "c.html", compare=True)
+    w = Watch(browser, path.resolve().as_uri())
+    try:
+        panels = w.page.evaluate("""() => [...document.querySelectorAll("svg.panel")].map(s => {
+            const b = s.getBoundingClientRect(), v = s.viewBox.baseVal;
+            return [b.width / v.width, b.height / v.height, v.x, v.y, v.width, v.height];
+        })""")
+        assert w.messages == [] and w.others() == []
+    finally:
+        w.close()
+    assert len(panels) == 3
+    scales = [min(p[0], p[1]) for p in panels]  # px per part unit (the viewBox is fitted)
+    assert max(scales) - min(scales) <= 1e-9 * max(scales)
+    assert len({tuple(p[2:]) for p in panels}) == 1  # and the same stretch of the plane
+
+
+def _site(tmp_path):
+    folder = tmp_path / "parts"
+    folder.mkdir()
+    for name in ("gear.svg", "l-shape.wkt", "plate-with-hole.wkt"):
+        shutil.copy(SHAPES / name, folder / name)
+    db, site = tmp_path / "g.sqlite", tmp_path / "site"
+    assert run_cli(["db", "build", db, *sorted(folder.iterdir()), "--source-units", "mm",
+                    "--fingers", 3, "--mu", 0.3, 0.8, "--count", 16, "--top", 3,
+                    "--workers", 1, "--no-progress"]) == 0  # fmt: skip
+    assert run_cli(["db", "report", db, "--out", site]) == 0
+    return site
+
+
+def test_the_database_index_sorts_filters_and_links(browser, tmp_path):
+    site = _site(tmp_path)
+    w = Watch(browser, (site / "index.html").resolve().as_uri())
+    try:
+        page = w.page
+        names = lambda: page.eval_on_selector_all(  # noqa: E731
+            "#index-table tbody tr:not([hidden])", "rs => rs.map(r => r.cells[1].dataset.v)")
+        assert w.messages == [] and w.others() == []
+        assert sorted(names()) == ["gear", "l-shape", "plate-with-hole"]
+        head = page.locator('#index-table th[data-key="area"]')
+        head.click()
+        areas = page.eval_on_selector_all("#index-table tbody tr",
+                                          "rs => rs.map(r => +r.cells[3].dataset.v)")  # fmt: skip
+        assert areas == sorted(areas)
+        page.fill("#index-filter", "pl")
+        assert names() == ["plate-with-hole"]
+        page.fill("#index-filter", "")
+        best = page.eval_on_selector_all("#index-table tbody tr",
+                                         "rs => rs.map(r => +r.cells[4].dataset.v)")  # fmt: skip
+        cut = sorted(best)[1]
+        page.fill("#index-min", repr(cut))  # a best margin at least this, in any set
+        assert len(names()) >= 2
+        page.fill("#index-min", "")
+        href = page.locator("#index-table a", has_text="l-shape").first.get_attribute("href")
+        assert w.messages == []
+    finally:
+        w.close()
+    # the link is relative and opens the part's own page from the file system
+    assert href.startswith("parts/") and (site / href).is_file()
+    w = Watch(browser, (site / href).resolve().as_uri())
+    try:
+        assert w.messages == [] and w.others() == []
+        assert w.page.locator("table.grasps").count() == 2  # one section per parameter set
+        back = w.page.locator("a", has_text="every part").first.get_attribute("href")
+        assert (site / href).parent.joinpath(back).resolve() == (site / "index.html").resolve()
+    finally:
+        w.close()
