@@ -7,6 +7,7 @@ import numpy as np
 from planargrasp._checks import as_center, as_contacts, as_mu, as_scale, integer
 from planargrasp.closure._codes import _decide_chunk
 from planargrasp.closure._exact import IntWrenches
+from planargrasp.closure._kernel import batch_states
 from planargrasp.closure._lp import _lp_one
 from planargrasp.closure._paper import _paper_chunk
 from planargrasp.closure._wrenches import (
@@ -185,10 +186,26 @@ def _local_frame(p):
 
 
 def _verdict_chunk(p, n, mu, method, c, rho):
-    """Exact (or paper) verdicts of one chunk ``(K, m, 2)``, ``mu (K,)``."""
+    """Exact (or paper) verdicts of one chunk ``(K, m, 2)``, ``mu (K,)``.
+
+    On the compiled kernel the float filter runs compiled and only the grasps it leaves
+    undecided take the numpy path (whose exact fallback decides them): the same verdicts.
+    """
+    if method == "exact" and p.shape[1] >= 2:
+        state = batch_states(p, n, mu)
+        if state is not None:
+            out = state == 1
+            todo = np.flatnonzero(state == 2)
+            if todo.size:
+                out[todo] = _numpy_chunk(p[todo], n[todo], mu[todo], method)
+            return out
+    return _numpy_chunk(p, n, mu, method)
+
+
+def _numpy_chunk(p, n, mu, method):
+    """:func:`_verdict_chunk` on the numpy kernel."""
     m = p.shape[1]
-    c = rho = None  # a frame near each grasp
-    w = _chunk_wrenches(p, n, mu, c, rho)
+    w = _chunk_wrenches(p, n, mu, None, None)  # a frame near each grasp
     ints = IntWrenches(p, n, mu, group=m)
     if method == "exact":
         out = _decide_chunk(w, m, ints, mu == 0)

@@ -19,6 +19,7 @@ from planargrasp.closure._codes import (
     _triple_part,
 )
 from planargrasp.closure._exact import IntWrenches
+from planargrasp.closure._kernel import indexed_states
 from planargrasp.closure._wrenches import (
     _U8,
     CHUNK,
@@ -347,5 +348,17 @@ def force_closure_indices(
     use_triples = m >= 4 and table.size <= TRIPLE_TABLE_MAX_N
     out = np.zeros(k, dtype=bool)
     for s in range(0, k, chunk):
-        out[s : s + chunk] = _indexed_verdicts(table, idx[s : s + chunk], use_triples)
+        out[s : s + chunk] = _indexed_chunk(table, idx[s : s + chunk], use_triples)
+    return out
+
+
+def _indexed_chunk(table, idx, use_triples):
+    """Verdicts of one chunk: the compiled filter first, when in use, then the numpy path."""
+    state = indexed_states(table, idx) if idx.shape[1] >= 2 else None
+    if state is None:
+        return _indexed_verdicts(table, idx, use_triples)
+    out = state == 1
+    todo = np.flatnonzero(state == 2)
+    if todo.size:  # few: the triple table would not pay for itself
+        out[todo] = _indexed_verdicts(table, idx[todo], False)
     return out

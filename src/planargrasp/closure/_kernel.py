@@ -1,0 +1,235 @@
+"""Which kernel runs the float filter: compiled with numba when it is installed, else numpy.
+
+``PLANARGRASP_KERNEL=numpy`` forces the numpy path; ``PLANARGRASP_KERNEL=numba`` requires numba
+(an error when it is missing); unset or empty: numba when importable. The compiled kernels only
+replace the float filter (see :mod:`planargrasp.closure._numba`): the grasps it leaves
+undecided go to the numpy path and its exact fallback, so the verdicts never depend on the
+kernel. numba is imported on the first verdict, not with the package.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+import os
+import sys
+import threading
+import time
+from itertools import combinations
+
+import numpy as np
+
+from planargrasp.errors import PlanarGraspError
+
+#: The environment variable that picks the kernel.
+KERNEL_ENV = "PLANARGRASP_KERNEL"
+
+#: Calls of the compiled kernels since import (``compiled_calls``), and the grasps they decided.
+_CALLS = [0, 0]
+
+#: Seconds a first call may take before a progress line says that numba is compiling.
+_COMPILE_NOTE_AFTER = 1.0
+
+
+class KernelError(PlanarGraspError):
+    """``PLANARGRASP_KERNEL`` names a kernel that is unknown or not installed."""
+
+
+@functools.cache
+def _numba_version():
+    if importlib.util.find_spec("numba") is None:
+        return None
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("numba")
+    except PackageNotFoundError:  # pragma: no cover - an unpackaged numba
+        return "unknown"
+
+
+def kernel_name() -> str:
+    """Return the kernel in use, ``"numba"`` or ``"numpy"`` (read from the environment).
+
+    Returns
+    -------
+    str
+        ``"numba"`` when numba is installed and ``PLANARGRASP_KERNEL`` is not ``numpy``.
+
+    Raises
+    ------
+    KernelError
+        When ``PLANARGRASP_KERNEL`` is not ``numba``, ``numpy`` or empty, or is ``numba`` and
+        numba is not installed.
+    """
+    want = os.environ.get(KERNEL_ENV, "").strip().lower()
+    if want not in ("", "numba", "numpy"):
+        raise KernelError(f"{KERNEL_ENV}: expected 'numba' or 'numpy', got {want!r}")
+    if want == "numpy":
+        return "numpy"
+    if _numba_version() is None:
+        if want == "numba":
+            raise KernelError(
+                f"{KERNEL_ENV}=numba but numba is not installed: pip install 'planargrasp[fast]'"
+            )
+        return "numpy"
+    return "numba"
+
+
+def kernel_info() -> str:
+    """Return the kernel in use with its version, e.g. ``"numba 0.61.0"`` or ``"numpy"``.
+
+    Returns
+    -------
+    str
+        What ``planargrasp --version`` prints in brackets.
+    """
+    name = kernel_name()
+    return f"numba {_numba_version()}" if name == "numba" else "numpy"
+
+
+def compiled_calls() -> int:
+    """Return how many times a compiled kernel has run since import (a diagnostic).
+
+    Returns
+    -------
+    int
+        Zero on the numpy kernel; tests use it to check the compiled path is taken.
+    """
+    return _CALLS[0]
+
+
+@functools.cache
+def _module():
+    from planargrasp.closure import _numba
+
+    return _numba
+
+
+@functools.cache
+def _unrolled():
+    from planargrasp.closure import _unroll
+
+    return _unroll.unrolled()
+
+
+_WARM = set()
+
+
+def _first_call(fn, args):
+    """Run a compiled kernel, saying so on stderr when its first call compiles for long."""
+    def say():
+        sys.stderr.write(
+            "planargrasp: loading the numba kernel (compiled on first use, then cached)...\n"
+        )
+        sys.stderr.flush()
+
+    note = threading.Timer(_COMPILE_NOTE_AFTER, say)
+    note.daemon = True
+    note.start()
+    start = time.perf_counter()
+    try:
+        fn(*args)
+    finally:
+        note.cancel()
+    _WARM.add(fn)
+    return time.perf_counter() - start
+
+
+def _run(fn, args):
+    if fn not in _WARM:
+        _first_call(fn, args)
+    else:
+        fn(*args)
+    _CALLS[0] += 1
+
+
+@functools.cache
+def _tables(m):
+    """Index tables of the compiled kernels for ``m`` positions (see ``_numba``)."""
+    nw = 2 * m
+    dets = list(combinations(range(nw), 3))
+    number = {d: t for t, d in enumerate(dets)}
+    tol_c, same = [], []
+    for a, b, c in dets:
+        ca, cb, cc = a // 2, b // 2, c // 2
+        # the products of the numpy path: (DET_RTOL M_i M_j) M_x with (i, j) a contact pair
+        tol_c.append((ca, cc, ca) if ca == cb else (ca, cb, cb) if cb == cc else (ca, cb, cc))
+        same.append(int(ca == cb or cb == cc))
+    slots = list(combinations(range(nw), 2))
+    slot_no = {s: n for n, s in enumerate(slots)}
+    slot_t = [[number[tuple(sorted((a, b, x)))] for x in range(nw) if x not in (a, b)]
+              for a, b in slots]  # fmt: skip
+    slot_f = [[int(a < x < b) for x in range(nw) if x not in (a, b)] for a, b in slots]
+    pair_slot = [
+        [slot_no[(2 * p + a, 2 * q + b)] for a in range(2) for b in range(2)]
+        + [slot_no[(2 * p, 2 * p + 1)], slot_no[(2 * q, 2 * q + 1)]]
+        for p, q in combinations(range(m), 2)
+    ]
+    tri_at = [
+        number[(2 * p + a, 2 * q + b, 2 * r + c)]
+        for p, q, r in combinations(range(m), 3)
+        for a in range(2)
+        for b in range(2)
+        for c in range(2)
+    ]
+    i64 = functools.partial(np.array, dtype=np.int64)
+
+    def shaped(a):
+        return a.reshape(len(slots), max(nw - 2, 0))
+
+    return {
+        "tol_c": i64(tol_c).reshape(-1, 3),
+        "same": i64(same),
+        "slot_t": shaped(i64(slot_t)),
+        "slot_f": shaped(i64(slot_f)),
+        "pair_slot": i64(pair_slot).reshape(-1, 6),
+        "tri_at": i64(tri_at),
+    }
+
+
+def batch_states(p, n, mu):
+    """Filter states of grasps ``p, n (K, m, 2)``, ``mu (K,)``, or None on the numpy kernel.
+
+    0: not force-closure, 1: force-closure, 2: undecided (the exact path decides).
+    """
+    if kernel_name() != "numba" or p.shape[1] > 32:
+        return None
+    m = p.shape[1]
+    out = np.empty(p.shape[0], dtype=np.int8)
+    arrays = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (p, n, mu))
+    unrolled = _unrolled()
+    if m in unrolled:
+        _run(unrolled[m][0], (*arrays, out))
+        return out
+    tab = _tables(m)
+    tabs = tuple(tab[x] for x in ("tol_c", "same", "slot_t", "slot_f"))
+    _run(_module().batch_states, (*arrays, *tabs, out))
+    return out
+
+
+def indexed_states(table, idx):
+    """Filter states of the sorted candidates ``idx (K, m)`` of a ``ContactTable``, or None."""
+    if kernel_name() != "numba" or idx.shape[1] > 32:
+        return None
+    out = np.empty(idx.shape[0], dtype=np.int8)
+    m = idx.shape[1]
+    unrolled = _unrolled()
+    if m in unrolled:
+        common = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(table.size))
+        tables = (table.pair_code, table.pair_u, table.pair_tol, table.wrench)
+        _run(unrolled[m][1], (*common, *tables, out))
+        return out
+    tab = _tables(m)
+    tabs = (len(tab["same"]), *(tab[x] for x in ("slot_t", "slot_f", "pair_slot", "tri_at")))
+    args = (
+        np.ascontiguousarray(idx, dtype=np.int64),
+        np.int64(table.size),
+        table.pair_code,
+        table.pair_u,
+        table.pair_tol,
+        table.wrench,
+        tabs,
+        out,
+    )
+    _run(_module().indexed_states, args)
+    return out

@@ -1,0 +1,176 @@
+"""The compiled float filter of the exact test (numba; imported only when the kernel is used).
+
+Each kernel evaluates the same determinants as the numpy path, with the same floating-point
+operations in the same order and the same rigorous error bound (:data:`DET_RTOL`), compiled
+**without** ``fastmath`` (the bound assumes IEEE rounding of every operation, no reassociation).
+It returns one state per grasp: 0 (the known signs settle "not force-closure"), 1 (they settle
+"force-closure") or 2 (undecided: some sign the bound cannot separate from zero matters). The
+caller sends the undecided grasps to the numpy path, whose exact integer fallback decides them,
+so the verdicts are those of the numpy path bit for bit.
+
+Sign bookkeeping: wrench ``2 q + e`` is edge ``e`` of position ``q``. A slot (a pair of wrenches
+``a < b``) collects the signs of ``det(w_a, w_b, w_x)`` over the other wrenches ``x``; slot
+``(a, b)`` is bit ``b`` of ``pos[a]``, ``neg[a]`` and ``unk[a]`` (``2 m <= 64``). A determinant
+``d = det(w_a, w_b, w_c)``, ``a < b < c``, is seen as ``+d`` by slot ``(a, b)``, ``-d`` by
+``(a, c)`` and ``+d`` by ``(b, c)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planargrasp.closure._wrenches import _SAFE_HI, _SAFE_LO, DET_RTOL
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _code(d, tol, exempt):
+    """Sign code of a determinant: 1 positive, 2 negative, 4 unknown, 0 known zero."""
+    hi = d > tol
+    lo = d < -tol
+    return np.int64(hi) | (np.int64(lo) << 1) | (np.int64(not (hi or lo or exempt)) << 2)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _slots_state(dc, init, slot_t, slot_f):
+    """Return 0 / 1 / 2 (settled false, settled true, undecided) from the determinant codes.
+
+    Slot ``s`` collects ``init[s]`` and the codes ``dc[slot_t[s, x]]``, swapped (positive and
+    negative exchanged) where ``slot_f[s, x]`` is 1. A slot with one known sign and no unknown
+    fails the grasp; one with an unknown and not both signs leaves it undecided.
+    """
+    bad = 0
+    opn = 0
+    anyb = 0
+    for s in range(slot_t.shape[0]):
+        acc = init[s]
+        for x in range(slot_t.shape[1]):
+            c = dc[slot_t[s, x]]
+            f = slot_f[s, x]
+            sw = ((c & 1) << 1) | ((c >> 1) & 1) | (c & 4)
+            acc |= c + (sw - c) * f
+        one = (acc ^ (acc >> 1)) & 1
+        both = acc & (acc >> 1) & 1
+        unk = (acc >> 2) & 1
+        bad |= one & (1 - unk)
+        opn |= unk & (1 - both)
+        anyb |= acc & 3
+    if bad != 0:
+        return 0
+    if opn != 0:
+        return 2
+    return 1 if anyb != 0 else 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _grasp_wrenches(p, n, muv, g, m, w, mag):
+    """Fill ``w (2 m, 3)`` and ``mag (m,)`` for grasp ``g``, in the frame of its first contact.
+
+    The operations of :func:`~planargrasp.closure._batch._chunk_wrenches` (``c = None``).
+    """
+    x0, y0 = p[g, 0, 0], p[g, 0, 1]
+    rho = 0.0
+    for q in range(m):
+        ax = abs(p[g, q, 0] - x0)
+        ay = abs(p[g, q, 1] - y0)
+        if ax > rho or ax != ax:
+            rho = ax
+        if ay > rho or ay != ay:
+            rho = ay
+    if not (rho >= _SAFE_LO and rho <= _SAFE_HI):
+        rho = 1.0
+    for q in range(m):
+        nx, ny = n[g, q, 0], n[g, q, 1]
+        rx, ry = p[g, q, 0] - x0, p[g, q, 1] - y0
+        tx, ty = -ny, nx
+        f1x, f1y = nx + muv * tx, ny + muv * ty
+        f2x, f2y = nx - muv * tx, ny - muv * ty
+        w[2 * q, 0], w[2 * q, 1] = f1x, f1y
+        w[2 * q, 2] = (rx * f1y - ry * f1x) / rho
+        w[2 * q + 1, 0], w[2 * q + 1, 1] = f2x, f2y
+        w[2 * q + 1, 2] = (rx * f2y - ry * f2x) / rho
+        anx, any_ = abs(nx), abs(ny)
+        fxa, fya = anx + muv * any_, any_ + muv * anx
+        tm = (abs(rx) * fya + abs(ry) * fxa) / rho
+        mg = fxa if fxa >= fya else fya
+        if fxa != fxa or fya != fya:
+            mg = np.nan
+        if tm > mg or tm != tm:
+            mg = tm
+        mag[q] = mg if (mg >= _SAFE_LO and mg <= _SAFE_HI) else np.inf
+
+
+@njit(cache=True, nogil=True)
+def batch_states(p, n, mu, tol_c, same, slot_t, slot_f, out):
+    """Filter states (see the module) of grasps ``p, n (K, m, 2)``, ``mu (K,)`` into ``out``.
+
+    ``tol_c (T, 3)``: the contacts whose magnitudes make the bound of determinant ``t``, in
+    the order of the numpy path's products; ``same (T,)``: 1 where two of its wrenches are
+    edges of one contact (exactly zero when ``mu = 0``); ``slot_t, slot_f``: see
+    :func:`_slots_state`. Determinants are numbered in the order of the loops below.
+    """
+    k, m = p.shape[0], p.shape[1]
+    nw = 2 * m
+    w = np.empty((nw, 3))
+    mag = np.empty(m)
+    dc = np.empty(tol_c.shape[0], np.int64)
+    init = np.zeros(slot_t.shape[0], np.int64)
+    for g in range(k):
+        muv = mu[g]
+        frictionless = muv == 0.0
+        _grasp_wrenches(p, n, muv, g, m, w, mag)
+        t = 0
+        for a in range(nw):
+            for b in range(a + 1, nw):
+                u0 = w[a, 1] * w[b, 2] - w[a, 2] * w[b, 1]
+                u1 = w[a, 2] * w[b, 0] - w[a, 0] * w[b, 2]
+                u2 = w[a, 0] * w[b, 1] - w[a, 1] * w[b, 0]
+                for c in range(b + 1, nw):
+                    tol = DET_RTOL * mag[tol_c[t, 0]] * mag[tol_c[t, 1]] * mag[tol_c[t, 2]]
+                    d = u0 * w[c, 0] + u1 * w[c, 1] + u2 * w[c, 2]
+                    dc[t] = _code(d, tol, frictionless and same[t] != 0)
+                    t += 1
+        out[g] = _slots_state(dc, init, slot_t, slot_f)
+
+
+@njit(cache=True, nogil=True)
+def indexed_states(idx, nn, pair_code, pair_u, pair_tol, wrench, tabs, out):
+    """Filter states of the candidates ``idx (K, m)`` (sorted rows) of a contact table.
+
+    The pair codes of the table are exact and go into the slots as they are; the triple
+    determinants are evaluated from the table's cross products ``pair_u`` and wrenches as in
+    ``_indexed_triples``. ``tabs = (ndet, slot_t, slot_f, pair_slot, tri_at)``: the number of
+    determinants, ``pair_slot (P, 6)`` the slots of the bits of each position pair's code (four
+    cross pairs, two self pairs), ``tri_at`` the number of each triple determinant in the
+    order of the loops below.
+    """
+    ndet, slot_t, slot_f, pair_slot, tri_at = tabs
+    k, m = idx.shape[0], idx.shape[1]
+    dc = np.zeros(ndet, np.int64)
+    init = np.empty(slot_t.shape[0], np.int64)
+    for g in range(k):
+        init[:] = 0
+        pn = 0
+        tt = 0
+        for p in range(m):
+            for q in range(p + 1, m):
+                ij = idx[g, p] * nn + idx[g, q]
+                code = np.int64(pair_code[ij])
+                for z in range(6):
+                    init[pair_slot[pn, z]] |= (code >> (2 * z)) & 3
+                pn += 1
+                for r in range(q + 1, m):
+                    kk = idx[g, r]
+                    t = pair_tol[ij] * wrench[6, kk]
+                    for a in range(2):
+                        for b in range(2):
+                            o = 3 * (2 * a + b)
+                            u0, u1, u2 = pair_u[o, ij], pair_u[o + 1, ij], pair_u[o + 2, ij]
+                            for c in range(2):
+                                e = 3 * c
+                                d = u0 * wrench[e, kk] + u1 * wrench[e + 1, kk]
+                                d = d + u2 * wrench[e + 2, kk]
+                                dc[tri_at[tt]] = _code(d, t, False)
+                                tt += 1
+        out[g] = _slots_state(dc, init, slot_t, slot_f)
+

@@ -1,0 +1,177 @@
+"""The unrolled compiled filters for m = 2, 3, 4, generated as source and compiled by numba.
+
+The source is compiled under this file's name, so that numba's cache (``cache=True``) keys it
+to this file and a change here recompiles. Each kernel ``batch_states_<m>`` is
+:func:`planargrasp.closure._numba.batch_states` for one ``m`` with every loop unrolled (and
+``indexed_states_<m>`` likewise for :func:`~planargrasp.closure._numba.indexed_states`): the wrenches, cross products and determinants are scalars, and
+slot ``s`` (a pair of wrenches) is bit ``s`` of three integers (a positive sign seen, a
+negative one, an unknown one), each determinant setting the bits of its three slots through
+constant masks. Branch-free; the operations of every value are those of the numpy
+path, in the same order.
+"""
+
+from __future__ import annotations
+
+import functools
+from itertools import combinations
+
+#: The finger counts with an unrolled kernel (``C(2 m, 2) <= 63`` slots fit one int64).
+UNROLLED = (2, 3, 4)
+
+_HEAD = """import numpy as np
+from numba import njit
+
+from planargrasp.closure._wrenches import _SAFE_HI, _SAFE_LO, DET_RTOL
+"""
+
+
+def _wrench_lines(m):
+    """Source lines of the wrenches and magnitudes of grasp ``g`` (``_grasp_wrenches``)."""
+    out = ["x0 = p[g, 0, 0]", "y0 = p[g, 0, 1]", "rho = 0.0"]
+    for q in range(m):
+        out += [f"rx{q} = p[g, {q}, 0] - x0", f"ry{q} = p[g, {q}, 1] - y0"]
+        out += [f"rho = max(rho, abs(rx{q}), abs(ry{q}))"]
+    out += ["if not (rho >= _SAFE_LO and rho <= _SAFE_HI):", "    rho = 1.0"]
+    for q in range(m):
+        a, b = 2 * q, 2 * q + 1
+        out += [
+            f"nx = n[g, {q}, 0]",
+            f"ny = n[g, {q}, 1]",
+            "tx = -ny",
+            "ty = nx",
+            f"w{a}x = nx + muv * tx",
+            f"w{a}y = ny + muv * ty",
+            f"w{b}x = nx - muv * tx",
+            f"w{b}y = ny - muv * ty",
+            f"w{a}t = (rx{q} * w{a}y - ry{q} * w{a}x) / rho",
+            f"w{b}t = (rx{q} * w{b}y - ry{q} * w{b}x) / rho",
+            "anx = abs(nx)",
+            "any_ = abs(ny)",
+            "fxa = anx + muv * any_",
+            "fya = any_ + muv * anx",
+            f"tm = (abs(rx{q}) * fya + abs(ry{q}) * fxa) / rho",
+            "mg = fxa if fxa >= fya else fya",
+            "if tm > mg or tm != tm:",
+            "    mg = tm",
+            f"m{q} = mg if (mg >= _SAFE_LO and mg <= _SAFE_HI) else inf",
+        ]
+    return out
+
+
+def _det_lines(m):
+    """Source lines of the determinant signs, recorded in the slot masks ``sp, sn, su``."""
+    nw = 2 * m
+    slot = {ab: n for n, ab in enumerate(combinations(range(nw), 2))}
+    out = ["sp = 0", "sn = 0", "su = 0", "free = -sliding"]
+    for i, j in combinations(range(m), 2):
+        out.append(f"r{i}{j} = DET_RTOL * m{i} * m{j}")
+    for a, b in combinations(range(nw), 2):
+        out += [
+            f"u0 = w{a}y * w{b}t - w{a}t * w{b}y",
+            f"u1 = w{a}t * w{b}x - w{a}x * w{b}t",
+            f"u2 = w{a}x * w{b}y - w{a}y * w{b}x",
+        ]
+        for c in range(b + 1, nw):
+            ca, cb, cc = a // 2, b // 2, c // 2
+            if ca == cb:
+                tol = f"r{ca}{cc} * m{ca}"
+            elif cb == cc:
+                tol = f"r{ca}{cb} * m{cb}"
+            else:
+                tol = f"r{ca}{cb} * m{cc}"
+            # seen as +d by slots (a, b) and (b, c), as -d by (a, c)
+            same = (1 << slot[(a, b)]) | (1 << slot[(b, c)])
+            swap = 1 << slot[(a, c)]
+            unknown = "~(hi | lo)" if ca != cb and cb != cc else "~(hi | lo) & free"
+            out += _sign_lines(f"u0 * w{c}x + u1 * w{c}y + u2 * w{c}t", tol, same, swap, unknown)
+    return out
+
+
+def _slot_lines():
+    """Source lines of the slot tests and the state (see ``_slots_state``)."""
+    return [
+        "bad = (sp ^ sn) & ~su",
+        "opn = su & ~(sp & sn)",
+        "out[g] = 0 if bad else (2 if opn else (1 if (sp | sn) else 0))",
+    ]
+
+
+def _kernel_source(m):
+    body = ["muv = mu[g]", "sliding = int(muv != 0.0)"]
+    body += _wrench_lines(m) + _det_lines(m) + _slot_lines()
+    lines = [
+        "",
+        "",
+        "@njit(cache=True, nogil=True)",
+        f"def batch_states_{m}(p, n, mu, out):",
+        f'    """Filter states of grasps ``p, n (K, {m}, 2)``, ``mu (K,)`` into ``out``."""',
+        "    inf = float('inf')",
+        "    for g in range(p.shape[0]):",
+    ]
+    return "\n".join(lines + ["        " + s for s in body]) + "\n"
+
+
+def _sign_lines(d, tol, same, swap, unknown="~(hi | lo)"):
+    """Source lines recording the sign of ``d`` against ``tol`` in the slot masks."""
+    return [
+        f"d = {d}",
+        f"tol = {tol}",
+        "hi = -int(d > tol)",
+        "lo = -int(d < -tol)",
+        f"sp |= (hi & {same:#x}) | (lo & {swap:#x})",
+        f"sn |= (lo & {same:#x}) | (hi & {swap:#x})",
+        f"su |= {unknown} & {same | swap:#x}",
+    ]
+
+
+def _indexed_source(m):
+    """Source of ``indexed_states_<m>`` (:func:`planargrasp.closure._numba.indexed_states`)."""
+    nw = 2 * m
+    slot = {ab: n for n, ab in enumerate(combinations(range(nw), 2))}
+    body = ["sp = 0", "sn = 0", "su = 0"]
+    body += [f"i{q} = idx[g, {q}]" for q in range(m)]
+    for p, q in combinations(range(m), 2):
+        body += [f"ij{p}{q} = i{p} * nn + i{q}", f"c = np.int64(pair_code[ij{p}{q}])"]
+        slots = [slot[(2 * p + a, 2 * q + b)] for a in range(2) for b in range(2)]
+        slots += [slot[(2 * p, 2 * p + 1)], slot[(2 * q, 2 * q + 1)]]
+        for z, sl in enumerate(slots):
+            body += [
+                f"sp |= ((c >> {2 * z}) & 1) << {sl}",
+                f"sn |= ((c >> {2 * z + 1}) & 1) << {sl}",
+            ]
+    for p, q, r in combinations(range(m), 3):
+        for a in range(2):
+            for b in range(2):
+                o = 3 * (2 * a + b)
+                body += [f"u{k} = pair_u[{o + k}, ij{p}{q}]" for k in range(3)]
+                for c in range(2):
+                    wa, wb, wc = 2 * p + a, 2 * q + b, 2 * r + c
+                    same = (1 << slot[(wa, wb)]) | (1 << slot[(wb, wc)])
+                    swap = 1 << slot[(wa, wc)]
+                    e = 3 * c
+                    d = (f"u0 * wrench[{e}, i{r}] + u1 * wrench[{e + 1}, i{r}]"
+                         f" + u2 * wrench[{e + 2}, i{r}]")  # fmt: skip
+                    body += _sign_lines(d, f"pair_tol[ij{p}{q}] * wrench[6, i{r}]", same, swap)
+    body += _slot_lines()
+    lines = [
+        "",
+        "",
+        "@njit(cache=True, nogil=True)",
+        f"def indexed_states_{m}(idx, nn, pair_code, pair_u, pair_tol, wrench, out):",
+        f'    """Filter states of the candidates ``idx (K, {m})`` of a contact table."""',
+        "    for g in range(idx.shape[0]):",
+    ]
+    return "\n".join(lines + ["        " + x for x in body]) + "\n"
+
+
+def source() -> str:
+    """Return the source text of the unrolled kernels ``batch_states_<m>``."""
+    return _HEAD + "".join(_kernel_source(m) + _indexed_source(m) for m in UNROLLED)
+
+
+@functools.cache
+def unrolled() -> dict:
+    """Return ``{m: (batch kernel, indexed kernel)}`` (imports numba; compiled on first call)."""
+    space = {"__name__": __name__}
+    exec(compile(source(), __file__, "exec"), space)  # noqa: S102 - our own generated source
+    return {m: (space[f"batch_states_{m}"], space[f"indexed_states_{m}"]) for m in UNROLLED}
