@@ -3,11 +3,11 @@
 The source is compiled under this file's name, so that numba's cache (``cache=True``) keys it
 to this file and a change here recompiles. Each kernel ``batch_states_<m>`` is
 :func:`planargrasp.closure._numba.batch_states` for one ``m`` with every loop unrolled (and
-``indexed_states_<m>`` likewise for :func:`~planargrasp.closure._numba.indexed_states`): the wrenches, cross products and determinants are scalars, and
-slot ``s`` (a pair of wrenches) is bit ``s`` of three integers (a positive sign seen, a
-negative one, an unknown one), each determinant setting the bits of its three slots through
-constant masks. Branch-free; the operations of every value are those of the numpy
-path, in the same order.
+``indexed_states_<m>`` likewise for :func:`~planargrasp.closure._numba.indexed_states`): the
+wrenches, cross products and determinants are scalars, and slot ``s`` (a pair of wrenches)
+is bit ``s`` of three integers (a positive sign seen, a negative one, an unknown one), each
+determinant setting the bits of its three slots through constant masks. Branch-free; the
+operations of every value are those of the numpy path, in the same order.
 """
 
 from __future__ import annotations
