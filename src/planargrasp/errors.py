@@ -15,6 +15,7 @@ __all__ = [
     "DatabaseError",
     "SchemaVersionError",
     "BuildError",
+    "KernelError",
     "PlanarGraspWarning",
 ]
 
@@ -90,3 +91,7 @@ class SearchInterrupted(KeyboardInterrupt):
 
 class PlanarGraspWarning(UserWarning):
     """Something was changed or dropped on the way in, and the user should know (Z dropped)."""
+
+
+class KernelError(PlanarGraspError):
+    """``PLANARGRASP_KERNEL`` names a kernel that is unknown or not installed."""

@@ -12,12 +12,13 @@ import os
 import sys
 import warnings
 
+from planargrasp import closure
 from planargrasp._version import __version__
 from planargrasp.cli import _options as options
 from planargrasp.cli._commands import _cmd_plan, _cmd_report, _cmd_sample, _plan_interrupted
 from planargrasp.cli._db import add_db_commands
 from planargrasp.cli._poses import add_pose_options
-from planargrasp.errors import PlanarGraspError, PlanarGraspWarning
+from planargrasp.errors import KernelError, PlanarGraspError, PlanarGraspWarning
 
 __all__ = ["build_parser", "main"]
 
@@ -41,6 +42,15 @@ def _shape_command(sub, name, *, sampling_only=False, **kw):
     return p
 
 
+def _version():
+    """``planargrasp X.Y.Z (kernel: numba A.B.C)`` or ``(kernel: numpy)``."""
+    try:
+        kernel = closure.kernel_info()
+    except KernelError as exc:
+        kernel = f"none: {exc}"
+    return f"planargrasp {__version__} (kernel: {kernel})"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``planargrasp`` argument parser."""
     parser = options.parser(
@@ -48,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Exact force-closure grasp synthesis for 2D part outlines. Lengths are in "
         "the shape's units (see --units).",
     )
-    parser.add_argument("--version", action="version", version=f"planargrasp {__version__}")
+    parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     _add_sample(sub)
     _add_plan(sub)

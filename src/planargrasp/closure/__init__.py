@@ -33,11 +33,17 @@ triple of contacts, so that a grasp search over one shared contact set (:func:`p
 :func:`force_closure_indices`, :func:`epsilon_indices`) computes each part once; the batch
 functions evaluate the same parts per candidate. The verdicts are the same because they are
 exact; the margins are bit-identical because they use the same arithmetic.
+
+With numba installed (``pip install "planargrasp[fast]"``) the float filter of the batch and
+indexed tests runs compiled (:func:`kernel_info`; ``PLANARGRASP_KERNEL=numpy`` forces the numpy
+path); the grasps it leaves undecided take the numpy path and its exact fallback, so the
+verdicts, and the count of exact signs, are the same with either kernel.
 """
 
 from planargrasp.closure._batch import force_closure
 from planargrasp.closure._epsilon import MIN_MARGIN, ORIENT_RTOL, epsilon, score_batch
 from planargrasp.closure._friction import min_friction
+from planargrasp.closure._kernel import KERNEL_ENV, compiled_calls, kernel_info, kernel_name
 from planargrasp.closure._planes import (
     EPS_TABLE_BYTES,
     EPS_TABLE_MIN_PAIRS,
@@ -68,6 +74,7 @@ __all__ = [
     "CHUNK",
     "DET_RTOL",
     "EPS_TABLE_BYTES",
+    "KERNEL_ENV",
     "EPS_TABLE_MIN_PAIRS",
     "MIN_MARGIN",
     "ORIENT_RTOL",
@@ -75,6 +82,7 @@ __all__ = [
     "PREPARE_MEMORY_LIMIT",
     "TRIPLE_TABLE_MAX_N",
     "ContactTable",
+    "compiled_calls",
     "Method",
     "Norm",
     "PlaneTables",
@@ -83,6 +91,8 @@ __all__ = [
     "exact_sign_count",
     "force_closure",
     "force_closure_indices",
+    "kernel_info",
+    "kernel_name",
     "min_friction",
     "plane_tables",
     "prepare",

@@ -19,7 +19,7 @@ from itertools import combinations
 
 import numpy as np
 
-from planargrasp.errors import PlanarGraspError
+from planargrasp.errors import KernelError
 
 #: The environment variable that picks the kernel.
 KERNEL_ENV = "PLANARGRASP_KERNEL"
@@ -29,10 +29,6 @@ _CALLS = [0, 0]
 
 #: Seconds a first call may take before a progress line says that numba is compiling.
 _COMPILE_NOTE_AFTER = 1.0
-
-
-class KernelError(PlanarGraspError):
-    """``PLANARGRASP_KERNEL`` names a kernel that is unknown or not installed."""
 
 
 @functools.cache
@@ -117,6 +113,7 @@ _WARM = set()
 
 def _first_call(fn, args):
     """Run a compiled kernel, saying so on stderr when its first call compiles for long."""
+
     def say():
         sys.stderr.write(
             "planargrasp: loading the numba kernel (compiled on first use, then cached)...\n"

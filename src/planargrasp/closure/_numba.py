@@ -173,4 +173,3 @@ def indexed_states(idx, nn, pair_code, pair_u, pair_tol, wrench, tabs, out):
                                 dc[tri_at[tt]] = _code(d, t, False)
                                 tt += 1
         out[g] = _slots_state(dc, init, slot_t, slot_f)
-

@@ -1,0 +1,228 @@
+"""The kernel selector and the compiled float filter (planargrasp.closure._kernel, _numba, _unroll).
+
+The compiled kernels must give the numpy path's verdicts on every input, and the count of
+exact signs must agree too (the same filter, the same undecided grasps). Tests that need numba
+skip with a reason when it is absent; the selector's tests run either way.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from itertools import combinations
+
+import numpy as np
+import pytest
+from reference import fc_fraction
+from test_exact import adversarial, stacked
+
+from planargrasp.closure import (
+    KERNEL_ENV,
+    _kernel,
+    compiled_calls,
+    epsilon,
+    exact_sign_count,
+    force_closure,
+    force_closure_indices,
+    kernel_info,
+    kernel_name,
+    prepare,
+)
+from planargrasp.errors import KernelError
+
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+needs_numba = pytest.mark.skipif(
+    not HAVE_NUMBA, reason="numba is not installed (pip install '.[fast]')"
+)
+
+
+def both(monkeypatch, fn, *args, **kw):
+    """``fn(*args)`` on the numba and the numpy kernel, with the exact signs each computed."""
+    out = []
+    for name in ("numba", "numpy"):
+        monkeypatch.setenv(KERNEL_ENV, name)
+        before = exact_sign_count()
+        out.append((fn(*args, **kw), exact_sign_count() - before))
+    monkeypatch.delenv(KERNEL_ENV)
+    return out
+
+
+# ------------------------------------------------------------------------------ the selector
+
+
+def test_the_environment_picks_the_kernel(monkeypatch):
+    monkeypatch.setenv(KERNEL_ENV, "numpy")
+    assert kernel_name() == "numpy" and kernel_info() == "numpy"
+    monkeypatch.setenv(KERNEL_ENV, "cuda")
+    with pytest.raises(KernelError, match="PLANARGRASP_KERNEL"):
+        kernel_name()
+    monkeypatch.setattr(_kernel, "_numba_version", lambda: None)  # as without numba
+    monkeypatch.setenv(KERNEL_ENV, "numba")
+    with pytest.raises(KernelError, match=r"pip install 'planargrasp\[fast\]'"):
+        kernel_name()
+    monkeypatch.delenv(KERNEL_ENV)
+    assert kernel_name() == "numpy"
+
+
+def test_a_bad_kernel_is_a_clear_error_of_the_verdict(monkeypatch):
+    monkeypatch.setenv(KERNEL_ENV, "fortran")
+    with pytest.raises(KernelError, match="'fortran'"):
+        force_closure([[1, 0], [-1, 0]], [[-1, 0], [1, 0]], 0.5)
+
+
+@pytest.mark.parametrize("env", ["numpy", ""])
+def test_version_names_the_kernel(env):
+    proc = subprocess.run(
+        [sys.executable, "-m", "planargrasp.cli", "--version"],
+        capture_output=True, text=True, check=True,
+        env={**__import__("os").environ, KERNEL_ENV: env},
+    )  # fmt: skip
+    want = "(kernel: numba " if env == "" and HAVE_NUMBA else "(kernel: numpy)"
+    assert proc.stdout.startswith("planargrasp ") and want in proc.stdout, proc.stdout
+
+
+def test_numpy_kernel_never_calls_the_compiled_one(monkeypatch):
+    monkeypatch.setenv(KERNEL_ENV, "numpy")
+    before = compiled_calls()
+    force_closure(np.zeros((5, 3, 2)) + np.arange(3)[:, None], np.ones((5, 3, 2)), 0.5)
+    assert compiled_calls() == before
+
+
+@needs_numba
+def test_the_compiled_path_is_used_when_numba_is_present(monkeypatch):
+    monkeypatch.delenv(KERNEL_ENV, raising=False)
+    assert kernel_name() == "numba" and kernel_info().startswith("numba ")
+    rng = np.random.default_rng(0)
+    for m in (2, 3, 5):
+        before = compiled_calls()
+        force_closure(rng.normal(size=(50, m, 2)), rng.normal(size=(50, m, 2)), 0.5)
+        assert compiled_calls() == before + 1, m
+    t = prepare(rng.normal(size=(9, 2)), rng.normal(size=(9, 2)), 0.5)
+    for m in (3, 5):
+        before = compiled_calls()
+        force_closure_indices(t, np.array(list(combinations(range(9), m))))
+        assert compiled_calls() == before + 1, m
+
+
+# ----------------------------------------------------------- the same verdicts, bit for bit
+
+
+def degenerate(rng, k, m):
+    """Grasps on an integer grid (exact zeros), collinear, coincident, parallel, mu = 0."""
+    p = rng.integers(-2, 3, (k, m, 2)).astype(float)
+    n = rng.integers(-1, 2, (k, m, 2)).astype(float)
+    n[(n == 0).all(-1)] = [1.0, 0.0]
+    mu = rng.choice([0.0, 0.5, 1.0, 2.0], k)
+    third = k // 3
+    p[:third, :, 1] = 0.0  # collinear contacts
+    n[third : 2 * third] = n[third : 2 * third, :1]  # parallel (or opposite) normals
+    p[2 * third :: 2, 1] = p[2 * third :: 2, 0]  # coincident contacts
+    return p, n, mu
+
+
+def scaled(rng, p):
+    """The same grasps moved far away, shrunk below and blown above the filter's safe range."""
+    s = rng.choice([1.0, 1e6, 2.0**-120, 2.0**110, 1e-300], (len(p), 1, 1))
+    return p * s + rng.choice([0.0, 1e7, -2.0**45], (len(p), 1, 1))
+
+
+SIZES = {2: 60000, 3: 60000, 4: 12000, 5: 2000, 6: 800}
+
+
+@needs_numba
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 6])
+def test_batch_verdicts_and_exact_counts_equal_the_numpy_path(monkeypatch, m):
+    rng = np.random.default_rng(40 + m)
+    k = SIZES[m]
+    sets = {
+        "random": (rng.normal(size=(k, m, 2)), rng.normal(size=(k, m, 2)), rng.uniform(0, 2, k)),
+        "degenerate": degenerate(rng, k // 8, m),
+    }
+    p, n, mu = degenerate(rng, k // 16, m)
+    sets["scaled"] = (scaled(rng, p), n * rng.choice([1.0, 1e-200, 1e200]), mu)
+    for name, (p, n, mu) in sets.items():
+        (got, c_numba), (want, c_numpy) = both(monkeypatch, force_closure, p, n, mu)
+        assert np.array_equal(got, want), (name, np.flatnonzero(got != want)[:5])
+        assert c_numba == c_numpy, name
+        assert 0 < want.sum() < len(want) or name == "scaled", name
+
+
+@needs_numba
+def test_the_counts_of_both_kernels_add_up_to_the_settled_states():
+    """The filter's settled states agree with the exact verdicts; only state 2 is left over."""
+    rng = np.random.default_rng(3)
+    p, n, mu = degenerate(rng, 3000, 3)
+    state = _kernel.batch_states(p, n, mu)
+    exact = force_closure(p, n, mu)
+    assert set(np.unique(state)) <= {0, 1, 2}
+    assert (exact[state == 1]).all() and not exact[state == 0].any()
+    assert (state == 2).any()  # integer grids have exact zeros the filter cannot settle
+
+
+@needs_numba
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_compiled_verdicts_match_the_rational_reference(monkeypatch, m):
+    rng = np.random.default_rng(900 + m)
+    cases = [adversarial(rng, m) for _ in range({2: 150, 3: 100, 4: 40}[m])]
+    p, n, mu = stacked(cases)
+    monkeypatch.setenv(KERNEL_ENV, "numba")
+    got = force_closure(p, n, mu)
+    want = [fc_fraction(c[0].tolist(), c[1].tolist(), float(c[2])) for c in cases]
+    assert got.tolist() == want
+
+
+def _outlines(kind, count):
+    if kind == "ellipse":
+        a = np.linspace(0, 2 * np.pi, count, endpoint=False)
+        return np.c_[2 * np.cos(a), np.sin(a)], -np.c_[np.cos(a) / 2, np.sin(a)]
+    s = np.linspace(-1.0, 1.0, count // 4, endpoint=False)
+    one = np.ones_like(s)
+    p = np.r_[np.c_[s, -one], np.c_[one, s], np.c_[-s, one], np.c_[-one, -s]]
+    n = np.repeat([[0.0, 1.0], [-1.0, 0.0], [0.0, -1.0], [1.0, 0.0]], count // 4, axis=0)
+    return p, n
+
+
+@needs_numba
+@pytest.mark.parametrize("kind", ["ellipse", "square"])
+@pytest.mark.parametrize("mu", [0.0, 0.3, 1.0])
+def test_indexed_verdicts_equal_the_numpy_path(monkeypatch, kind, mu):
+    p, n = _outlines(kind, 24)
+    rng = np.random.default_rng(5)
+    for m in (2, 3, 4, 5):
+        idx = np.array(list(combinations(range(24), m)))
+        idx = np.r_[idx[rng.permutation(len(idx))[:2000]], rng.integers(0, 24, (300, m))]
+        t = prepare(p, n, mu)
+        (got, c_numba), (want, c_numpy) = both(monkeypatch, force_closure_indices, t, idx)
+        assert np.array_equal(got, want), (m, np.flatnonzero(got != want)[:5])
+        assert c_numba == c_numpy, m
+        s = np.sort(idx, axis=1)
+        assert np.array_equal(got, force_closure(p[s], n[s], mu)), m
+
+
+@needs_numba
+def test_epsilon_is_the_same_on_both_kernels(monkeypatch):
+    rng = np.random.default_rng(8)
+    p, n, mu = degenerate(rng, 2000, 3)
+    (got, _), (want, _) = both(monkeypatch, epsilon, p, n, mu)
+    assert np.array_equal(got, want)
+
+
+@needs_numba
+def test_the_unrolled_kernels_equal_the_looped_one():
+    """The generated kernels (m = 2..4) against the looped kernel on the same grasps."""
+    from planargrasp.closure import _numba, _unroll
+
+    rng = np.random.default_rng(11)
+    for m in _unroll.UNROLLED:
+        p, n, mu = degenerate(rng, 4000, m)
+        p = np.r_[p, rng.normal(size=(4000, m, 2))]
+        n = np.r_[n, rng.normal(size=(4000, m, 2))]
+        mu = np.r_[mu, rng.uniform(0, 1, 4000)]
+        got = np.empty(len(p), np.int8)
+        _unroll.unrolled()[m][0](p, n, mu, got)
+        tab = _kernel._tables(m)
+        want = np.empty(len(p), np.int8)
+        _numba.batch_states(p, n, mu, tab["tol_c"], tab["same"], tab["slot_t"], tab["slot_f"],
+                            want)  # fmt: skip
+        assert np.array_equal(got, want), m
