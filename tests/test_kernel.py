@@ -20,6 +20,7 @@ from test_exact import adversarial, stacked
 from planargrasp.closure import (
     KERNEL_ENV,
     _kernel,
+    _table,
     compiled_calls,
     epsilon,
     exact_sign_count,
@@ -99,7 +100,7 @@ def test_the_compiled_path_is_used_when_numba_is_present(monkeypatch):
         force_closure(rng.normal(size=(50, m, 2)), rng.normal(size=(50, m, 2)), 0.5)
         assert compiled_calls() == before + 1, m
     t = prepare(rng.normal(size=(9, 2)), rng.normal(size=(9, 2)), 0.5)
-    for m in (3, 5):
+    for m in (2, 3):  # m >= 4 on small tables reads the numpy path's triple table
         before = compiled_calls()
         force_closure_indices(t, np.array(list(combinations(range(9), m))))
         assert compiled_calls() == before + 1, m
@@ -187,6 +188,8 @@ def _outlines(kind, count):
 @pytest.mark.parametrize("kind", ["ellipse", "square"])
 @pytest.mark.parametrize("mu", [0.0, 0.3, 1.0])
 def test_indexed_verdicts_equal_the_numpy_path(monkeypatch, kind, mu):
+    # no triple table: the compiled kernel evaluates the triples at every m
+    monkeypatch.setattr(_table, "TRIPLE_TABLE_MAX_N", 0)
     p, n = _outlines(kind, 24)
     rng = np.random.default_rng(5)
     for m in (2, 3, 4, 5):
@@ -220,7 +223,7 @@ def test_the_unrolled_kernels_equal_the_looped_one():
         n = np.r_[n, rng.normal(size=(4000, m, 2))]
         mu = np.r_[mu, rng.uniform(0, 1, 4000)]
         got = np.empty(len(p), np.int8)
-        _unroll.unrolled()[m][0](p, n, mu, got)
+        _unroll.unrolled("batch", m)(p, n, mu, got)
         tab = _kernel._tables(m)
         want = np.empty(len(p), np.int8)
         _numba.batch_states(p, n, mu, tab["tol_c"], tab["same"], tab["slot_t"], tab["slot_f"],

@@ -101,11 +101,11 @@ def _module():
     return _numba
 
 
-@functools.cache
-def _unrolled():
+def _unrolled(kind, m):
+    """Return the unrolled kernel for ``m`` (see ``_unroll``), or None when it has none."""
     from planargrasp.closure import _unroll
 
-    return _unroll.unrolled()
+    return _unroll.unrolled(kind, m) if m in _unroll.UNROLLED else None
 
 
 _WARM = set()
@@ -194,9 +194,9 @@ def batch_states(p, n, mu):
     m = p.shape[1]
     out = np.empty(p.shape[0], dtype=np.int8)
     arrays = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (p, n, mu))
-    unrolled = _unrolled()
-    if m in unrolled:
-        _run(unrolled[m][0], (*arrays, out))
+    unrolled = _unrolled("batch", m)
+    if unrolled is not None:
+        _run(unrolled, (*arrays, out))
         return out
     tab = _tables(m)
     tabs = tuple(tab[x] for x in ("tol_c", "same", "slot_t", "slot_f"))
@@ -210,11 +210,11 @@ def indexed_states(table, idx):
         return None
     out = np.empty(idx.shape[0], dtype=np.int8)
     m = idx.shape[1]
-    unrolled = _unrolled()
-    if m in unrolled:
+    unrolled = _unrolled("indexed", m)
+    if unrolled is not None:
         common = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(table.size))
         tables = (table.pair_code, table.pair_u, table.pair_tol, table.wrench)
-        _run(unrolled[m][1], (*common, *tables, out))
+        _run(unrolled, (*common, *tables, out))
         return out
     tab = _tables(m)
     tabs = (len(tab["same"]), *(tab[x] for x in ("slot_t", "slot_f", "pair_slot", "tri_at")))

@@ -353,8 +353,12 @@ def force_closure_indices(
 
 
 def _indexed_chunk(table, idx, use_triples):
-    """Verdicts of one chunk: the compiled filter first, when in use, then the numpy path."""
-    state = indexed_states(table, idx) if idx.shape[1] >= 2 else None
+    """Verdicts of one chunk: the compiled filter first, when in use, then the numpy path.
+
+    With the triple table (m >= 4, small N) the numpy path reads four codes a candidate and
+    is faster than evaluating the triple determinants again, compiled or not.
+    """
+    state = indexed_states(table, idx) if idx.shape[1] >= 2 and not use_triples else None
     if state is None:
         return _indexed_verdicts(table, idx, use_triples)
     out = state == 1

@@ -1,4 +1,4 @@
-"""The unrolled compiled filters for m = 2, 3, 4, generated as source and compiled by numba.
+"""The unrolled compiled filters for m = 2 and 3, generated as source and compiled by numba.
 
 The source is compiled under this file's name, so that numba's cache (``cache=True``) keys it
 to this file and a change here recompiles. Each kernel ``batch_states_<m>`` is
@@ -15,8 +15,10 @@ from __future__ import annotations
 import functools
 from itertools import combinations
 
-#: The finger counts with an unrolled kernel (``C(2 m, 2) <= 63`` slots fit one int64).
-UNROLLED = (2, 3, 4)
+#: The finger counts with an unrolled kernel. Any ``m <= 5`` would do (``C(2 m, 2) <= 63``
+#: slots fit one int64), but LLVM takes over a minute to compile the straight-line code of
+#: m = 4 (56 determinants): larger m use the looped kernels of ``_numba``.
+UNROLLED = (2, 3)
 
 _HEAD = """import numpy as np
 from numba import njit
@@ -164,14 +166,17 @@ def _indexed_source(m):
     return "\n".join(lines + ["        " + x for x in body]) + "\n"
 
 
-def source() -> str:
-    """Return the source text of the unrolled kernels ``batch_states_<m>``."""
-    return _HEAD + "".join(_kernel_source(m) + _indexed_source(m) for m in UNROLLED)
+def source(kind: str, m: int) -> str:
+    """Return the source text of the unrolled kernel ``<kind>_states_<m>``."""
+    return _HEAD + (_kernel_source(m) if kind == "batch" else _indexed_source(m))
 
 
 @functools.cache
-def unrolled() -> dict:
-    """Return ``{m: (batch kernel, indexed kernel)}`` (imports numba; compiled on first call)."""
+def unrolled(kind: str, m: int):
+    """Return the compiled kernel ``<kind>_states_<m>`` (``kind``: batch or indexed).
+
+    Imports numba; numba compiles it on its first call, or loads it from its cache.
+    """
     space = {"__name__": __name__}
-    exec(compile(source(), __file__, "exec"), space)  # noqa: S102 - our own generated source
-    return {m: (space[f"batch_states_{m}"], space[f"indexed_states_{m}"]) for m in UNROLLED}
+    exec(compile(source(kind, m), __file__, "exec"), space)  # noqa: S102 - generated here
+    return space[f"{kind}_states_{m}"]
