@@ -27,6 +27,10 @@ KERNEL_ENV = "PLANARGRASP_KERNEL"
 #: Calls of the compiled kernels since import (``compiled_calls``), and the grasps they decided.
 _CALLS = [0, 0]
 
+#: Largest contact count whose pair table the unrolled indexed kernels copy row-wise (96 bytes
+#: a pair: 96 MB at N = 1000); above it the numpy path decides.
+_ROWS_MAX_N = 1000
+
 #: Seconds a first call may take before a progress line says that numba is compiling.
 _COMPILE_NOTE_AFTER = 1.0
 
@@ -213,7 +217,12 @@ def indexed_states(table, idx):
     unrolled = _unrolled("indexed", m)
     if unrolled is not None:
         common = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(table.size))
-        tables = (table.pair_code, table.pair_u, table.pair_tol, table.wrench)
+        if table.size > _ROWS_MAX_N:
+            return None
+        rows = table._cache.get("pair_rows")
+        if rows is None:  # each pair's 12 cross products in one place (two cache lines)
+            rows = table._cache["pair_rows"] = np.ascontiguousarray(table.pair_u.T)
+        tables = (table.pair_code, rows, table.pair_tol, table.wrench)
         _run(unrolled, (*common, *tables, out))
         return out
     tab = _tables(m)

@@ -145,7 +145,7 @@ def _indexed_source(m):
         for a in range(2):
             for b in range(2):
                 o = 3 * (2 * a + b)
-                body += [f"u{k} = pair_u[{o + k}, ij{p}{q}]" for k in range(3)]
+                body += [f"u{k} = pair_rows[ij{p}{q}, {o + k}]" for k in range(3)]
                 for c in range(2):
                     wa, wb, wc = 2 * p + a, 2 * q + b, 2 * r + c
                     same = (1 << slot[(wa, wb)]) | (1 << slot[(wb, wc)])
@@ -159,8 +159,8 @@ def _indexed_source(m):
         "",
         "",
         "@njit(cache=True, nogil=True)",
-        f"def indexed_states_{m}(idx, nn, pair_code, pair_u, pair_tol, wrench, out):",
-        f'    """Filter states of the candidates ``idx (K, {m})`` of a contact table."""',
+        f"def indexed_states_{m}(idx, nn, pair_code, pair_rows, pair_tol, wrench, out):",
+        f'    """Filter states of the candidates ``idx (K, {m})`` (``pair_rows = pair_u.T``)."""',
         "    for g in range(idx.shape[0]):",
     ]
     return "\n".join(lines + ["        " + x for x in body]) + "\n"
