@@ -37,7 +37,10 @@ _COMPILE_NOTE_AFTER = 1.0
 
 @functools.cache
 def _numba_version():
-    if importlib.util.find_spec("numba") is None:
+    try:
+        if importlib.util.find_spec("numba") is None:
+            return None
+    except (ImportError, ValueError):  # a numba module that is blocked or half-installed
         return None
     from importlib.metadata import PackageNotFoundError, version
 
