@@ -105,7 +105,7 @@ class GraspDatabase:
     ...     print(db.build([part], fingers=(2, 3), mu=0.5, count=8, workers=1, progress=False))
     ...     best = db.top("square", fingers=2, mu=0.5)
     ... # doctest: +ELLIPSIS
-    parts 1, parameter sets 2, results 2 new + 0 already stored, grasps stored 18, ...
+    parts 1, parameter sets 2, planned 1 of 1 (0 aliases), results 2 new + 0 already stored, ...
     >>> best.grasps.indices[0].tolist(), best.params.count
     ([0, 5], 8)
     """
@@ -163,6 +163,8 @@ class GraspDatabase:
         retry_failed: bool = False,
         load_options: dict | None = None,
         chunk: int = 65536,
+        aliases: bool = True,
+        mirror_equal: bool = False,
         **options: Any,
     ) -> BuildSummary:
         """Plan every (part, fingers, mu) combination and store the top grasps.
@@ -192,6 +194,13 @@ class GraspDatabase:
             Keywords for :func:`planargrasp.load` (``repair``, ``part``, ``units``, ...).
         chunk : int, default 65536
             Contact sets per block in each search (memory, not results).
+        aliases : bool, default True
+            Plan each distinct part once: a new part equal in canonical form to a stored
+            planned part (moved, turned) is stored as its alias, and its grasps are that
+            part's mapped by the transform (see :mod:`planargrasp.database._canonical`).
+            ``False`` plans every part.
+        mirror_equal : bool, default False
+            Mirror images are equal too (aliases with a reflection).
         **options
             Fields of :class:`PlanParams` (``count``, ``spacing``, ``top``, ``rank_by``,
             ``method``, ...), except ``center`` and ``torque_scale``, which are each part's.
@@ -223,6 +232,11 @@ class GraspDatabase:
             base.mu if mu is None else mu,
         )
         chunk = checks.integer("chunk", chunk)
+        for name, value in (("aliases", aliases), ("mirror_equal", mirror_equal)):
+            if not isinstance(value, bool):
+                raise InputError(f"{name}: expected True or False, got {value!r}")
+        if mirror_equal and not aliases:
+            raise InputError("mirror_equal: applies to aliases, and aliases is False")
         return _build.build(
             self._con,
             sources,
@@ -233,6 +247,8 @@ class GraspDatabase:
             retry_failed=retry_failed,
             load_options=checks.load_options(load_options),
             chunk=chunk,
+            aliases=aliases,
+            mirror_equal=mirror_equal,
         )
 
     def _writable(self) -> None:
@@ -255,7 +271,10 @@ class GraspDatabase:
         Returns
         -------
         dict
-            ``part_id``, ``key``, ``name``, ``source``, ``units``, ``mm_per_unit``.
+            ``part_id``, ``key``, ``name``, ``source``, ``units``, ``mm_per_unit``, and
+            ``alias_of`` (the planned part's id, None for a planned part) and ``transform``
+            (an alias's, as a dict: ``matrix``, ``translation``, ``rotation_deg``,
+            ``mirror``; None for a planned part).
         """
         return _query.find_part(self._con, self.path, shape, checks.load_options(load_options))
 

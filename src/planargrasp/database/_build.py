@@ -19,7 +19,7 @@ import shapely
 
 from planargrasp import planner
 from planargrasp._checks import integer
-from planargrasp.database import _store
+from planargrasp.database import _alias, _store
 from planargrasp.errors import DatabaseError, InputError, PlanarGraspWarning
 from planargrasp.params import PlanParams
 from planargrasp.shape import Shape
@@ -52,6 +52,11 @@ class BuildSummary:
         Wall-clock time of the build.
     write_seconds : float
         Time the driver spent writing the database.
+    distinct : int, default 0
+        Distinct parts among the sources (by content).
+    aliases : int, default 0
+        Of those, the aliases: copies of another part moved, turned (or, with
+        ``mirror_equal``, mirrored), whose grasps are that part's mapped, not planned.
     """
 
     parts: int
@@ -64,6 +69,13 @@ class BuildSummary:
     lost: int
     seconds: float
     write_seconds: float
+    distinct: int = 0
+    aliases: int = 0
+
+    @property
+    def planned_parts(self) -> int:
+        """int : distinct parts planned (not aliases)."""
+        return self.distinct - self.aliases
 
     @property
     def failures(self) -> int:
@@ -74,6 +86,7 @@ class BuildSummary:
         lost = f", {self.lost} lost (run again)" if self.lost else ""
         return (
             f"parts {self.parts}, parameter sets {self.parameter_sets}, "
+            f"planned {self.planned_parts} of {self.distinct} ({self.aliases} aliases), "
             f"results {self.computed} new + {self.skipped} already stored, "
             f"grasps stored {self.grasps_stored}, failures {self.failures} "
             f"({self.load_failures} load, {self.plan_failures} plan{lost}), "
@@ -298,6 +311,8 @@ def build(
     retry_failed: bool,
     load_options: dict,
     chunk: int,
+    aliases: bool = True,
+    mirror_equal: bool = False,
 ) -> BuildSummary:
     """Plan every (part, parameter set) not stored yet and store it (``GraspDatabase.build``)."""
     t0 = time.perf_counter()
@@ -306,24 +321,33 @@ def build(
     tw = time.perf_counter()
     paramset_ids = _store.register_paramsets(con, paramsets)
     write_seconds = time.perf_counter() - tw
-    parts, load_failed, seconds = _load_sources(con, sources, load_options, runner)
+    parts, load_failed, seconds = _load_sources(con, sources, load_options, runner,
+                                                aliases, mirror_equal)  # fmt: skip
     write_seconds += seconds
-    # What is still missing (a part may appear under several sources: plan it once).
+    # What is still missing (a part may appear under several sources, an alias's plans are
+    # its planned part's: plan each once).
     part_ids = sorted({pid for pid in parts if pid is not None})
-    tasks, failed_before, skipped = _missing(con, part_ids, paramsets, paramset_ids,
+    planner = _planners(con, part_ids, paramsets)
+    tasks, failed_before, skipped = _missing(con, planner, paramsets, paramset_ids,
                                              retry_failed, chunk)  # fmt: skip
+    n_alias = con.execute(
+        f"SELECT count(*) FROM parts WHERE alias_of IS NOT NULL AND part_id IN "
+        f"({','.join(map(str, part_ids)) or 'NULL'})"
+    ).fetchone()[0]
 
-    remaining = {pid: 0 for pid in part_ids}
+    remaining = {q: 0 for m in planner.values() for q in m.values()}
     for task in tasks:
         remaining[task["part_id"]] += 1
     bar = _bar(progress, len(parts))
     # Sources with nothing to do (failed to load, or complete) count as done at once.
-    waiting: dict[int, int] = {}  # part id -> sources waiting for it
-    for pid in parts:
-        if pid is None or remaining[pid] == 0:
+    need: list[set] = []  # per source: the planned parts it still waits for
+    waiting: dict[int, list[int]] = {}  # planned part id -> sources waiting for it
+    for k, pid in enumerate(parts):
+        need.append(set() if pid is None else {q for q in planner[pid].values() if remaining[q]})
+        for q in need[-1]:
+            waiting.setdefault(q, []).append(k)
+        if not need[-1]:
             bar.update(1)
-        else:
-            waiting[pid] = waiting.get(pid, 0) + 1
 
     running = runner(tasks, plan_task)
     computed = grasps_stored = plan_failures = lost = 0
@@ -348,7 +372,9 @@ def build(
                     skipped += 1
             remaining[pid] -= 1
             if remaining[pid] == 0:
-                bar.update(waiting.pop(pid, 0))
+                for k in waiting.pop(pid, ()):
+                    need[k].discard(pid)
+                    bar.update(not need[k])
                 bar.set_postfix(failures=len(load_failed) + plan_failures + lost)
     finally:
         close = getattr(running, "close", None)
@@ -366,6 +392,8 @@ def build(
         lost=lost,
         seconds=time.perf_counter() - t0,
         write_seconds=write_seconds,
+        distinct=len(part_ids),
+        aliases=n_alias,
     )
 
 
@@ -391,7 +419,7 @@ def _runner(workers, scheduler, progress):
     return runner
 
 
-def _load_sources(con, sources, load_options, runner):
+def _load_sources(con, sources, load_options, runner, aliases=True, mirror=False):
     """Load every source (files in the workers) and register its parts.
 
     Returns ``(parts, load_failed, write_seconds)``: one part id per part (a sheet gives
@@ -415,26 +443,46 @@ def _load_sources(con, sources, load_options, runner):
         for text in each[0].get("warnings", ()):
             warnings.warn(text, PlanarGraspWarning, stacklevel=4)
     tw = time.perf_counter()
-    parts, load_failed = _store.register_parts(con, [d for each in loaded for d in each])
+    parts, load_failed = _store.register_parts(
+        con, [d for each in loaded for d in each], aliases=aliases, mirror=mirror
+    )
     return parts, load_failed, time.perf_counter() - tw
 
 
-def _missing(con, part_ids, paramsets, paramset_ids, retry_failed, chunk):
-    """Return ``(tasks, failed_before, skipped)``: the (part, parameter set) pairs to plan."""
-    done = _store.statuses(con, part_ids, paramset_ids)
-    tasks, failed_before = [], 0
-    outlines = _store.outlines(con, part_ids)
+def _planners(con, part_ids, paramsets) -> dict[int, dict[int, int]]:
+    """Return ``{part: {paramset index: the part whose plan it is}}``.
+
+    An alias's plans are its planned part's for the parameter sets that map
+    (:func:`._alias.mappable`), its own for the others.
+    """
+    out = {}
     for pid in part_ids:
-        for ps, psid in zip(paramsets, paramset_ids, strict=True):
-            status = done.get((pid, psid))
-            if status == "ok" or (status == "failed" and not retry_failed):
-                failed_before += status == "failed"
-                continue
-            tasks.append(
-                {"part_id": pid, "paramset_id": psid, "params": ps.to_json(), "chunk": chunk,
-                 **outlines[pid]}
-            )  # fmt: skip
-    skipped = len(part_ids) * len(paramsets) - len(tasks) - failed_before
+        alias_of = con.execute("SELECT alias_of FROM parts WHERE part_id = ?", (pid,))
+        alias_of = alias_of.fetchone()[0]
+        out[pid] = {
+            k: alias_of if alias_of is not None and _alias.mappable(ps) else pid
+            for k, ps in enumerate(paramsets)
+        }
+    return out
+
+
+def _missing(con, planner, paramsets, paramset_ids, retry_failed, chunk):
+    """Return ``(tasks, failed_before, skipped)``: the (part, parameter set) pairs to plan."""
+    pairs = sorted({(q, k) for m in planner.values() for k, q in m.items()})
+    done = _store.statuses(con, [q for q, _ in pairs], paramset_ids)
+    tasks, failed_before = [], 0
+    outlines = _store.outlines(con, sorted({q for q, _ in pairs}))
+    for pid, k in pairs:
+        ps, psid = paramsets[k], paramset_ids[k]
+        status = done.get((pid, psid))
+        if status == "ok" or (status == "failed" and not retry_failed):
+            failed_before += status == "failed"
+            continue
+        tasks.append(
+            {"part_id": pid, "paramset_id": psid, "params": ps.to_json(), "chunk": chunk,
+             **outlines[pid]}
+        )  # fmt: skip
+    skipped = len(pairs) - len(tasks) - failed_before
     return tasks, failed_before, skipped
 
 

@@ -12,12 +12,20 @@ import shapely
 
 from planargrasp import _records
 from planargrasp._version import __version__
+from planargrasp.database import _alias, _packed
 from planargrasp.errors import DatabaseError, InputError
 from planargrasp.params import PlanParams
 from planargrasp.results import Plan
 from planargrasp.shape import Shape, load
 
-_PART_COLUMNS = ("part_id", "key", "name", "source", "units", "mm_per_unit")
+_PART_COLUMNS = ("part_id", "key", "name", "source", "units", "mm_per_unit", "alias_of",
+                 "transform")  # fmt: skip
+
+
+def _part(row) -> dict:
+    out = dict(zip(_PART_COLUMNS, row, strict=True))
+    out["transform"] = None if out["transform"] is None else json.loads(out["transform"])
+    return out
 
 
 def find_part(con, path: Path, shape, load_options: dict | None = None) -> dict:
@@ -53,7 +61,7 @@ def find_part(con, path: Path, shape, load_options: dict | None = None) -> dict:
     if len(rows) > 1:
         keys = ", ".join(f"{r[2]} ({r[3] or 'in memory'}, key {r[1][:12]})" for r in rows)
         raise DatabaseError(f"{path}: {len(rows)} parts are called {label!r}: {keys}; give a key")
-    return dict(zip(_PART_COLUMNS, rows[0], strict=True))
+    return _part(rows[0])
 
 
 def describe(params: PlanParams, names=None) -> str:
@@ -129,45 +137,90 @@ def find_paramset(
     return psid, stored
 
 
-def stored_plan(con, path: Path, part: dict, psid: int, stored: PlanParams, top, limit) -> Plan:
-    """Return the stored plan of (part, parameter set), cut to ``top`` (and ``limit``) grasps."""
-    row = con.execute(
-        "SELECT status, error, message, record FROM results WHERE part_id = ? AND paramset_id = ?",
-        (part["part_id"], psid),
+def _result_row(con, pid: int, psid: int):
+    return con.execute(
+        "SELECT status, error, message, contacts_id, data FROM results "
+        "WHERE part_id = ? AND paramset_id = ?",
+        (pid, psid),
     ).fetchone()
+
+
+def stored_plan(con, path: Path, part: dict, psid: int, stored: PlanParams, top, limit) -> Plan:
+    """Return the stored plan of (part, parameter set), cut to ``top`` (and ``limit``) grasps.
+
+    An alias without a plan of its own gets its planned part's, mapped (:mod:`._alias`).
+    """
+    record, shape = stored_record(con, path, part, psid, stored, top, limit)
+    return dataclasses.replace(Plan.from_json(record), shape=shape)
+
+
+def stored_record(con, path: Path, part, psid, stored: PlanParams, top, limit):
+    """Return ``(plan record, shape)`` of :func:`stored_plan`."""
+    row = _result_row(con, part["part_id"], psid)
+    mapped = row is None and part.get("alias_of") is not None and _alias.mappable(stored)
+    if mapped:
+        row = _result_row(con, part["alias_of"], psid)
     what = f"{part['name']} with {describe(stored)}"
     if row is None:
         raise DatabaseError(f"{path}: {what} has no result yet (run `planargrasp db build` again)")
     if row[0] != "ok":
         raise DatabaseError(f"{path}: planning {what} failed: {row[1]}: {row[2]}")
-    record = json.loads(row[3])
-    n = top if limit is None else min(top, limit)
-    grasps = con.execute(
-        "SELECT record FROM grasps WHERE part_id = ? AND paramset_id = ? ORDER BY rank LIMIT ?",
-        (part["part_id"], psid, n),
-    ).fetchall()
-    record["grasps"] = [json.loads(g[0]) for g in grasps]
-    record["params"] = stored.replace(top=top).to_json()
-    record["stats"]["returned"] = len(grasps)
+    conventions = con.execute("SELECT conventions FROM paramsets WHERE paramset_id = ?", (psid,))
+    record = _packed.load_plan(con, row[3], row[4], stored, json.loads(conventions.fetchone()[0]))
     outline = con.execute("SELECT outline FROM parts WHERE part_id = ?", (part["part_id"],))
     shape = Shape(
         geometry=shapely.from_wkb(outline.fetchone()[0]),
         **{k: part[k] for k in ("name", "source", "units", "mm_per_unit")},
     )
-    return dataclasses.replace(Plan.from_json(record), shape=shape)
+    n = top if limit is None else min(top, limit)
+    record["grasps"] = record["grasps"][:n]
+    if mapped:
+        record = _alias.map_record(record, part["transform"], shape, stored)
+    record["params"] = stored.replace(top=top).to_json()
+    record["stats"]["returned"] = len(record["grasps"])
+    return record, shape
+
+
+#: The results a part answers with: its own, or for an alias without one its planned part's
+#: (``planned`` is the part whose row it is).
+_EFFECTIVE = """
+SELECT {cols}, r.paramset_id, r.part_id AS planned, r.status, r.n_grasps, r.seconds
+FROM parts p JOIN results r ON r.part_id = p.part_id OR (p.alias_of = r.part_id AND NOT EXISTS
+    (SELECT 1 FROM results o WHERE o.part_id = p.part_id AND o.paramset_id = r.paramset_id))
+"""
+
+
+def _effective(con, where: str = "", args=()) -> list[tuple[dict, int, int, str, int, float]]:
+    """Return every result a part answers with (an alias's mapped ones where they map).
+
+    Rows ``(part, paramset_id, planned part id, status, n_grasps, seconds)``.
+    """
+    cols = ", ".join("p." + c for c in _PART_COLUMNS)
+    params = {
+        psid: PlanParams.from_json(text)
+        for psid, text in con.execute("SELECT paramset_id, params FROM paramsets")
+    }
+    out = []
+    for row in con.execute(_EFFECTIVE.format(cols=cols) + where, args):
+        part, rest = _part(row[: len(_PART_COLUMNS)]), row[len(_PART_COLUMNS) :]
+        if rest[1] != part["part_id"] and not _alias.mappable(params[rest[0]]):
+            continue
+        out.append((part, *rest))
+    return out
 
 
 def stored_results(con) -> list[tuple[dict, int, PlanParams]]:
-    """Every stored plan that succeeded: ``(part, paramset_id, params)``, by part, then set."""
-    cols = ", ".join("p." + c for c in _PART_COLUMNS)
-    return [
-        (dict(zip(_PART_COLUMNS, row[:-2], strict=True)), row[-2], PlanParams.from_json(row[-1]))
-        for row in con.execute(
-            f"SELECT {cols}, s.paramset_id, s.params FROM results r "
-            "JOIN parts p ON p.part_id = r.part_id JOIN paramsets s ON s.paramset_id = "
-            "r.paramset_id WHERE r.status = 'ok' ORDER BY p.name, p.key, s.paramset_id"
-        )
-    ]
+    """Every stored plan that succeeded: ``(part, paramset_id, params)``, by part, then set.
+
+    Aliases included (their plans are their planned parts', mapped).
+    """
+    params = {
+        psid: PlanParams.from_json(text)
+        for psid, text in con.execute("SELECT paramset_id, params FROM paramsets")
+    }
+    rows = [r for r in _effective(con) if r[3] == "ok"]
+    rows.sort(key=lambda r: (r[0]["name"], r[0]["key"], r[1]))
+    return [(part, psid, params[psid]) for part, psid, *_ in rows]
 
 
 def summary(con, path: Path, schema_version: int) -> dict:
@@ -209,7 +262,8 @@ def summary(con, path: Path, schema_version: int) -> dict:
         "bytes": path.stat().st_size if path.exists() else 0,
         "parts": one("SELECT count(*) FROM parts"),
         "results": one("SELECT count(*) FROM results WHERE status = 'ok'"),
-        "grasps": one("SELECT count(*) FROM grasps"),
+        "aliases": one("SELECT count(*) FROM parts WHERE alias_of IS NOT NULL"),
+        "grasps": one("SELECT coalesce(sum(n_grasps), 0) FROM results WHERE status = 'ok'"),
         "paramsets": paramsets,
         "load_failures": [
             dict(zip(("source", "error", "message"), r, strict=True))
@@ -229,22 +283,30 @@ def summary(con, path: Path, schema_version: int) -> dict:
 
 
 def grasp_rows(con) -> list[dict]:
-    """Every stored grasp as an export row (:data:`planargrasp._records.EXPORT_KEYS`)."""
+    """Every stored grasp as an export row (:data:`planargrasp._records.EXPORT_KEYS`).
+
+    An alias's rows are its planned part's grasps, mapped.
+    """
+    sets = {
+        psid: (pkey, json.loads(params), version, PlanParams.from_json(params))
+        for psid, pkey, params, version in con.execute(
+            "SELECT paramset_id, params_key, params, package_version FROM paramsets")
+    }  # fmt: skip
+    found = stored_results(con)
+    found.sort(key=lambda r: (r[0]["key"], sets[r[1]][0]))
     out = []
-    for name, key, units, psid, pkey, params, version, record in con.execute(
-        "SELECT p.name, p.key, p.units, s.paramset_id, s.params_key, s.params, "
-        "s.package_version, g.record FROM grasps g JOIN parts p ON p.part_id = g.part_id "
-        "JOIN paramsets s ON s.paramset_id = g.paramset_id "
-        "ORDER BY p.key, s.params_key, g.rank"
-    ):
-        out.append(
-            _records.export_row(
-                {"name": name, "key": key, "units": units},
-                {"paramset_id": psid, "params_key": pkey, "params": json.loads(params),
-                 "planargrasp": version},
-                json.loads(record),
-            )
-        )  # fmt: skip
+    for part, psid, params in found:
+        pkey, text, version, _ = sets[psid]
+        record, _ = stored_record(con, Path(""), part, psid, params, params.top, None)
+        for grasp in record["grasps"]:
+            out.append(
+                _records.export_row(
+                    part,
+                    {"paramset_id": psid, "params_key": pkey, "params": text,
+                     "planargrasp": version},
+                    grasp,
+                )
+            )  # fmt: skip
     return out
 
 
@@ -263,22 +325,30 @@ def part_records(con) -> list[dict]:
 
 
 def parts(con) -> list[dict]:
-    """Every stored part: name, key, source, units, area, results and grasps stored."""
+    """Every stored part: name, key, source, units, area, results and grasps stored.
+
+    An alias's results and grasps are its planned part's (``alias_of`` names that part).
+    """
+    counts: dict[int, list[int]] = {}
+    for part, _, _, status, n, _ in _effective(con):
+        c = counts.setdefault(part["part_id"], [0, 0, 0])
+        c[0] += status == "ok"
+        c[1] += status == "failed"
+        c[2] += n if status == "ok" else 0
+    names = dict(con.execute("SELECT part_id, name FROM parts"))
     out = []
-    for pid, key, name, source, units, outline in con.execute(
-        "SELECT part_id, key, name, source, units, outline FROM parts ORDER BY name, key"
+    for pid, key, name, source, units, outline, alias_of, transform in con.execute(
+        "SELECT part_id, key, name, source, units, outline, alias_of, transform FROM parts "
+        "ORDER BY name, key"
     ):
-        ok, failed, grasps = con.execute(
-            "SELECT coalesce(sum(status = 'ok'), 0), coalesce(sum(status = 'failed'), 0), "
-            "coalesce(sum(n_grasps), 0) FROM results WHERE part_id = ?",
-            (pid,),
-        ).fetchone()
+        ok, failed, grasps = counts.get(pid, (0, 0, 0))
         sources = [r[0] for r in con.execute(
             "SELECT DISTINCT source FROM part_sources WHERE part_id = ? AND source != '' "
             "ORDER BY source", (pid,))]  # fmt: skip
         out.append(
             {"name": name, "key": key, "source": source, "sources": sources, "units": units,
              "area": shapely.from_wkb(outline).area, "results": ok, "failed": failed,
-             "grasps": grasps}
+             "grasps": grasps, "alias_of": None if alias_of is None else names[alias_of],
+             "transform": None if transform is None else json.loads(transform)}
         )  # fmt: skip
     return out

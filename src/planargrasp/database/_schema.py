@@ -1,11 +1,15 @@
 """Schema and migrations of a grasp database, and opening a file (read-write or read-only).
 
-Schema (version 2)
+Schema (version 3)
 ------------------
 ``parts``
     One row per distinct outline: ``key`` (the content key :attr:`Shape.key`, unique),
     ``name`` (the first name seen, by default the file's stem), ``source``, ``units``,
-    ``mm_per_unit``, ``outline`` (WKB of the validated, oriented geometry that was planned).
+    ``mm_per_unit``, ``outline`` (WKB of the validated, oriented geometry), ``bucket`` (its
+    canonical form's bucket, :mod:`._canonical`), and for an alias (a copy of a planned part
+    moved, turned or mirrored) ``alias_of`` (the planned part) and ``transform`` (JSON
+    ``{"matrix": [[a, b], [c, d]], "translation": [tx, ty], "rotation_deg", "mirror"}``: the
+    planned part's points ``x`` map to ``matrix @ x + translation`` on the alias).
 ``part_sources``
     Every (name, source) that loaded to a part, for look-ups by name.
 ``paramsets``
@@ -14,18 +18,20 @@ Schema (version 2)
     ``params_key`` (a hash of the params' identity and the version, unique), and ``fingers``,
     ``mu``, ``method``, ``rank_by``, ``top`` copied out of ``params`` for queries.
 ``results``
-    One row per (part, parameter set): ``status`` (``ok`` or ``failed``, with ``error`` and
-    ``message``), the search statistics (``candidates``, ``force_closure``, ``n_grasps``,
-    ``seconds``), and ``record``: the plan record (:mod:`planargrasp._records`) without its
-    shape and grasps.
-``grasps``
-    ``(part_id, paramset_id, rank)`` primary key; ``record``, the grasp's record (JSON);
-    ``epsilon``, ``epsilon_linf``, ``min_friction`` copied out as reals for queries.
+    One row per planned (part, parameter set): ``status`` (``ok`` or ``failed``, with
+    ``error`` and ``message``), the search statistics (``candidates``, ``force_closure``,
+    ``n_grasps``, ``seconds``), ``contacts_id`` (the contact set) and ``data``: the result
+    record and its grasps as packed columns in one BLOB (:mod:`._packed`).
+``contact_sets``
+    The plans' contact sets, float64 arrays in one compressed BLOB each, stored once per
+    distinct set (``digest``): every parameter set of a part samples the same contacts.
 ``load_failures``
     Sources that failed to load: ``source``, ``error``, ``message``.
 
-Version 1 (planargrasp 0.1) kept the grasp and result fields in columns of their own; it is
-migrated in place by a writer, and in a copy in memory by a reader (which never writes).
+Version 2 (planargrasp 0.2 to 0.5) kept one JSON record per grasp in a ``grasps`` table and
+the whole plan record (contacts included) per result; version 1 (planargrasp 0.1) kept the
+grasp and result fields in columns of their own. Both are migrated in place by a writer, and
+in a copy in memory by a reader (which never writes).
 """
 
 from __future__ import annotations
@@ -36,13 +42,16 @@ import sqlite3
 from collections.abc import Callable
 from pathlib import Path
 
+import shapely
+
 from planargrasp import _records
 from planargrasp._version import __version__
+from planargrasp.database import _canonical, _packed
 from planargrasp.errors import DatabaseError, SchemaVersionError
 from planargrasp.params import PlanParams
 
 #: Schema version this planargrasp writes and reads (``PRAGMA user_version``).
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 #: ``PRAGMA application_id`` of planargrasp databases ("PGDB").
 APPLICATION_ID = 0x50474442
@@ -108,6 +117,48 @@ CREATE TABLE load_failures (
 ) WITHOUT ROWID;
 """
 
+_TABLES_V3 = """
+CREATE TABLE parts (
+    part_id     INTEGER PRIMARY KEY,
+    key         TEXT NOT NULL UNIQUE,
+    name        TEXT NOT NULL,
+    source      TEXT,
+    units       TEXT,
+    mm_per_unit REAL,
+    outline     BLOB NOT NULL,
+    alias_of    INTEGER REFERENCES parts (part_id),
+    transform   TEXT,
+    bucket      TEXT
+);
+CREATE TABLE contact_sets (
+    contacts_id INTEGER PRIMARY KEY,
+    digest      TEXT NOT NULL UNIQUE,
+    data        BLOB NOT NULL
+);
+CREATE TABLE results{suffix} (
+    result_id      INTEGER PRIMARY KEY,
+    part_id        INTEGER NOT NULL REFERENCES parts (part_id),
+    paramset_id    INTEGER NOT NULL REFERENCES paramsets (paramset_id),
+    status         TEXT NOT NULL CHECK (status IN ('ok', 'failed')),
+    error          TEXT,
+    message        TEXT,
+    n_grasps       INTEGER NOT NULL DEFAULT 0,
+    candidates     INTEGER,
+    force_closure  INTEGER,
+    seconds        REAL,
+    contacts_id    INTEGER REFERENCES contact_sets (contacts_id),
+    data           BLOB,
+    created        REAL NOT NULL,
+    UNIQUE (part_id, paramset_id)
+)
+"""
+
+_INDEXES_V3 = {
+    "parts_alias": "CREATE INDEX parts_alias ON parts (alias_of)",
+    "parts_bucket": "CREATE INDEX parts_bucket ON parts (bucket)",
+    "results": "CREATE INDEX results_paramset ON results (paramset_id, status)",
+}
+
 _INDEXES_V2 = {
     "parts": "CREATE INDEX parts_name ON parts (name)",
     "part_sources": "CREATE INDEX part_sources_name ON part_sources (name)",
@@ -139,8 +190,54 @@ def _tables(names: tuple[str, ...], suffix: str = "") -> str:
     return ";".join(chosen)
 
 
-def _create_0_to_2(con: sqlite3.Connection) -> None:
-    _run(con, _TABLES_V2.replace("{suffix}", "") + ";".join(_INDEXES_V2.values()))
+def _create_0_to_3(con: sqlite3.Connection) -> None:
+    v2 = _tables(("part_sources", "paramsets", "load_failures"))
+    _run(con, v2 + ";" + _TABLES_V3.replace("{suffix}", ""))
+    for name in ("part_sources", "paramsets"):
+        con.execute(_INDEXES_V2[name])
+    con.execute(_INDEXES_V2["parts"])
+    for statement in _INDEXES_V3.values():
+        con.execute(statement)
+
+
+def _migrate_2_to_3(con: sqlite3.Connection) -> None:
+    """Version 2 to 3: grasps packed per result, contact sets shared, parts' canonical buckets."""
+    for column in ("alias_of INTEGER REFERENCES parts (part_id)", "transform TEXT",
+                   "bucket TEXT"):  # fmt: skip
+        con.execute(f"ALTER TABLE parts ADD COLUMN {column}")
+    for pid, outline in con.execute("SELECT part_id, outline FROM parts").fetchall():
+        bucket = _canonical.canonical(shapely.from_wkb(outline)).bucket
+        con.execute("UPDATE parts SET bucket = ? WHERE part_id = ?", (bucket, pid))
+    chosen = [st for st in _TABLES_V3.split(";") if "contact_sets" in st.split("(")[0]]
+    _run(con, chosen[0] + ";" + _TABLES_V3.split(";")[-1].replace("{suffix}", "_v3"))
+    paramsets = {
+        psid: (json.loads(params), json.loads(conventions))
+        for psid, params, conventions in con.execute(
+            "SELECT paramset_id, params, conventions FROM paramsets")
+    }  # fmt: skip
+    for row in con.execute(
+        "SELECT part_id, paramset_id, status, error, message, n_grasps, candidates, "
+        "force_closure, seconds, record, created FROM results ORDER BY part_id, paramset_id"
+    ).fetchall():
+        pid, psid = row[:2]
+        cid = data = None
+        if row[2] == "ok":
+            record = json.loads(row[9])
+            record["grasps"] = [json.loads(g[0]) for g in con.execute(
+                "SELECT record FROM grasps WHERE part_id = ? AND paramset_id = ? ORDER BY rank",
+                (pid, psid))]  # fmt: skip
+            cid, data = _packed.store_plan(con, record, *paramsets[psid])
+        con.execute(
+            "INSERT INTO results_v3 (part_id, paramset_id, status, error, message, n_grasps, "
+            "candidates, force_closure, seconds, contacts_id, data, created) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (*row[:9], cid, data, row[10]),
+        )
+    con.execute("DROP TABLE grasps")
+    con.execute("DROP TABLE results")
+    con.execute("ALTER TABLE results_v3 RENAME TO results")
+    for statement in _INDEXES_V3.values():
+        con.execute(statement)
 
 
 def _migrate_1_to_2(con: sqlite3.Connection) -> None:
@@ -223,8 +320,9 @@ def _migrate_1_to_2(con: sqlite3.Connection) -> None:
 
 #: ``MIGRATIONS[v]`` upgrades a database at version ``v`` to the version it returns with.
 MIGRATIONS: dict[int, tuple[int, Callable[[sqlite3.Connection], None]]] = {
-    0: (2, _create_0_to_2),
+    0: (3, _create_0_to_3),
     1: (2, _migrate_1_to_2),
+    2: (3, _migrate_2_to_3),
 }
 
 

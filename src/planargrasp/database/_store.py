@@ -6,6 +6,7 @@ so a crash at any moment leaves only whole results.
 
 from __future__ import annotations
 
+import json
 import sqlite3
 import time
 import warnings
@@ -15,6 +16,7 @@ import shapely
 
 from planargrasp import _records
 from planargrasp._version import __version__
+from planargrasp.database import _alias, _canonical, _packed
 from planargrasp.database._schema import params_key
 from planargrasp.errors import PlanarGraspWarning
 from planargrasp.params import PlanParams
@@ -85,11 +87,19 @@ def load_part(source, load_options) -> list[dict]:
         return [{"ok": False, "label": label, "error": type(exc).__name__, "message": str(exc)}]
 
 
-def register_parts(con, loaded: Sequence[dict]) -> tuple[list[int | None], list[str]]:
-    """Store loaded parts and load failures (from :func:`load_part`); return the part ids."""
+def register_parts(
+    con, loaded: Sequence[dict], *, aliases: bool = True, mirror: bool = False
+) -> tuple[list[int | None], list[str]]:
+    """Store loaded parts and load failures (from :func:`load_part`); return the part ids.
+
+    A new part equal in canonical form to a stored planned part (:mod:`._canonical`; with
+    ``mirror``, mirror images too) is stored as its alias, with the transform, unless
+    ``aliases`` is False.
+    """
     ids: list[int | None] = []
     failed: list[str] = []
     now = time.time()
+    forms: dict[int, _canonical.Canonical] = {}  # planned parts' forms, computed once
     with Transaction(con):
         for item in loaded:
             if not item["ok"]:
@@ -100,14 +110,12 @@ def register_parts(con, loaded: Sequence[dict]) -> tuple[list[int | None], list[
                 ids.append(None)
                 failed.append(item["label"])
                 continue
-            con.execute(
-                "INSERT OR IGNORE INTO parts (key, name, source, units, mm_per_unit, outline)"
-                " VALUES (?, ?, ?, ?, ?, ?)",
-                tuple(item[k] for k in ("key", "name", "source", "units", "mm_per_unit",
-                                        "outline")),
-            )  # fmt: skip
             pid = con.execute("SELECT part_id FROM parts WHERE key = ?", (item["key"],))
-            pid = pid.fetchone()[0]
+            pid = pid.fetchone()
+            if pid is None:
+                pid = _new_part(con, item, aliases, mirror, forms)
+            else:
+                pid = pid[0]
             con.execute(
                 "INSERT OR IGNORE INTO part_sources VALUES (?, ?, ?)",
                 (pid, item["name"], item["source"] or ""),
@@ -116,6 +124,30 @@ def register_parts(con, loaded: Sequence[dict]) -> tuple[list[int | None], list[
                 con.execute("DELETE FROM load_failures WHERE source = ?", (item["source"],))
             ids.append(pid)
     return ids, failed
+
+
+def _new_part(con, item: dict, aliases: bool, mirror: bool, forms: dict) -> int:
+    """Insert a new part, as an alias of an equal planned part if there is one."""
+    form = _canonical.canonical(shapely.from_wkb(item["outline"]), mirror=mirror)
+    alias_of = transform = None
+    if aliases:
+        for pid, outline in con.execute(
+            "SELECT part_id, outline FROM parts WHERE bucket = ? AND alias_of IS NULL "
+            "ORDER BY part_id", (form.bucket,)
+        ).fetchall():  # fmt: skip
+            if pid not in forms:
+                forms[pid] = _canonical.canonical(shapely.from_wkb(outline), mirror=mirror)
+            found = _canonical.match(form, forms[pid], mirror=mirror)
+            if found is not None:
+                alias_of, transform = pid, _records.dumps(_alias.transform_record(*found))
+                break
+    cur = con.execute(
+        "INSERT INTO parts (key, name, source, units, mm_per_unit, outline, alias_of, "
+        "transform, bucket) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        (*(item[k] for k in ("key", "name", "source", "units", "mm_per_unit", "outline")),
+         alias_of, transform, form.bucket),
+    )  # fmt: skip
+    return cur.lastrowid
 
 
 def statuses(con, part_ids, paramset_ids) -> dict[tuple[int, int], str]:
@@ -148,8 +180,8 @@ def store_result(con, result: dict, retry_failed: bool) -> bool:
     """Write one worker result in one transaction; return False if it was already stored.
 
     ``result`` is what :func:`planargrasp.database._build.plan_task` returns: ``ok`` with a
-    plan ``record`` (split here into the result record and one row per grasp), or ``ok=False``
-    with ``error`` and ``message``.
+    plan ``record`` (packed here: :func:`._packed.store_plan`), or ``ok=False`` with
+    ``error`` and ``message``.
     """
     key = (result["part_id"], result["paramset_id"])
     with Transaction(con):
@@ -169,18 +201,15 @@ def store_result(con, result: dict, retry_failed: bool) -> bool:
             return True
         record = result["record"]
         stats, grasps = record["stats"], record["grasps"]
+        params, conventions = con.execute(
+            "SELECT params, conventions FROM paramsets WHERE paramset_id = ?", key[1:]
+        ).fetchone()
+        cid, data = _packed.store_plan(con, record, json.loads(params), json.loads(conventions))
         con.execute(
             "INSERT INTO results (part_id, paramset_id, status, n_grasps, candidates, "
-            "force_closure, seconds, record, created) VALUES (?, ?, 'ok', ?, ?, ?, ?, ?, ?)",
+            "force_closure, seconds, contacts_id, data, created) "
+            "VALUES (?, ?, 'ok', ?, ?, ?, ?, ?, ?, ?)",
             (*key, len(grasps), stats["candidates"], stats["force_closure"], stats["seconds"],
-             _records.dumps(_records.plan_result_record(record)), time.time()),
-        )  # fmt: skip
-        con.executemany(
-            "INSERT INTO grasps VALUES (?, ?, ?, ?, ?, ?, ?)",
-            [
-                (*key, g["rank"], *(_records.real(g[k]) for k in _records.MARGINS),
-                 _records.dumps(g))
-                for g in grasps
-            ],
+             cid, data, time.time()),
         )  # fmt: skip
     return True

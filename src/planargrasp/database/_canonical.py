@@ -1,0 +1,241 @@
+"""Canonical forms of part outlines: plan each distinct part once, map its grasps to copies.
+
+A part's canonical form is its outline moved so that its area centroid is at the origin and
+turned to an orientation read from the outline's own geometry:
+
+1. **Principal axes.** The second moments of area about the centroid give two principal
+   axes; the major one (largest second moment along it) becomes +x, the other +y (a proper
+   rotation). The sign of the major axis is fixed by the third moment: ``integral x^3 dA > 0``
+   in the canonical frame. With mirroring allowed (``--mirror-equal``) the frame may also be
+   reflected, the sign of y fixed by ``integral y^3 dA > 0``.
+2. **Isotropic inertia** (the two second moments equal to a relative :data:`ISOTROPY`:
+   squares, regular polygons, discs, every part with a 3-fold or higher rotational symmetry)
+   has no principal axis: the vertex farthest from the centroid goes on +x instead.
+3. **Ties.** Where a rule does not decide (a third moment near 0, several farthest vertices),
+   every candidate orientation is kept. The part's canonical form is the first candidate by
+   the strict thresholds; a new part is compared, in each of its candidate orientations by
+   looser thresholds (so that a rounding error cannot move a copy to the other side of a
+   threshold), with the canonical form of every stored part of the same bucket.
+
+Two parts are equal when one of those orientations puts the new part's outline within a
+symmetric Hausdorff distance of :data:`TOLERANCE` times the stored part's radius (largest
+centroid-to-outline distance) of the stored part's canonical outline, and their areas,
+perimeters and second moments agree. The bucket (number of vertices of each ring, sorted)
+only narrows the search; the outlines themselves are always compared.
+
+A part equal to a stored one is stored as its *alias*, with the transform ``x -> A x + t``
+(A orthogonal: a rotation, or a reflection with ``--mirror-equal``) that maps the planned
+part onto it. Its grasps are the planned ones mapped: points by ``A x + t``, normals by
+``A n``, the torque reference point with them (the torque scale is the same); verdicts are
+decided again with the exact kernel on the mapped (rounded) coordinates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+#: Relative Hausdorff distance (of the part's radius) under which two outlines are equal.
+TOLERANCE = 1e-9
+
+#: Relative difference of the principal second moments under which inertia is isotropic.
+ISOTROPY = 1e-4
+
+#: Relative third moment (of area * radius^3) under which its sign does not decide.
+SKEW = 1e-6
+
+#: Relative gap (of the radius) under which two vertices tie for the farthest.
+TIE = 1e-9
+
+#: How much looser the thresholds are for the candidates of a new part than for the
+#: canonical form of a stored one.
+LOOSE = 10.0
+
+
+@dataclass(frozen=True)
+class Canonical:
+    """A part outline's canonical form and what is compared before it.
+
+    Parameters
+    ----------
+    center : (2,) float
+        Area centroid.
+    radius : float
+        Largest distance from the centroid to a vertex.
+    bucket : str
+        Ring vertex counts, sorted (parts of different buckets are never equal).
+    invariants : (5,) float
+        Area, perimeter, the two principal second moments, radius: equal parts agree.
+    frames : tuple of (2, 2) float
+        Candidate orientations: ``F`` maps a centred point to canonical coordinates. The
+        first one, by the strict thresholds, defines the canonical outline.
+    geometry : shapely geometry
+        The part's outline (as stored).
+    """
+
+    center: np.ndarray
+    radius: float
+    bucket: str
+    invariants: np.ndarray
+    frames: tuple
+    geometry: object
+
+    def outline(self, frame) -> object:
+        """Return the outline centred and turned by ``frame`` (canonical coordinates)."""
+        c, f = self.center, np.asarray(frame)
+        return shapely.transform(self.geometry, lambda xy: (xy - c) @ f.T)
+
+
+def _rings(geometry) -> list[np.ndarray]:
+    polys = list(getattr(geometry, "geoms", [geometry]))
+    out = []
+    for p in polys:
+        out.append(np.asarray(p.exterior.coords))
+        out.extend(np.asarray(r.coords) for r in p.interiors)
+    return out
+
+
+def _edges(rings, c) -> tuple[np.ndarray, np.ndarray]:
+    """Every ring edge ``(start, end)`` about ``c``, all rings stacked: ``(E, 2)`` each."""
+    return (np.vstack([r[:-1] for r in rings]) - c, np.vstack([r[1:] for r in rings]) - c)
+
+
+def _moments(edges) -> dict[str, float]:
+    """Area moments of the edges' region (Green's theorem, holes clockwise)."""
+    (x, y), (x1, y1) = edges[0].T, edges[1].T
+    cr = x * y1 - x1 * y
+    return {
+        "a": cr.sum() / 2,
+        "xx": (cr * (x * x + x * x1 + x1 * x1)).sum() / 12,
+        "yy": (cr * (y * y + y * y1 + y1 * y1)).sum() / 12,
+        "xy": (cr * (x * y1 + 2 * x * y + 2 * x1 * y1 + x1 * y)).sum() / 24,
+    }
+
+
+def _third(edges, frame) -> tuple[float, float]:
+    """``(integral x^3, integral y^3)`` in the frame (rows: the canonical axes)."""
+    f = np.asarray(frame).T
+    (x, y), (x1, y1) = (edges[0] @ f).T, (edges[1] @ f).T
+    cr = x * y1 - x1 * y
+    return (
+        (cr * (x + x1) * (x * x + x1 * x1)).sum() / 20,
+        (cr * (y + y1) * (y * y + y1 * y1)).sum() / 20,
+    )
+
+
+_MIRROR = np.diag([1.0, -1.0])
+
+
+def _signed(frames, edges, scale, skew, mirror, axis) -> list:
+    """Fix the sign of one canonical axis by its third moment (both signs on a tie)."""
+    out = []
+    flip = np.diag([-1.0, -1.0]) if axis == 0 else _MIRROR
+    for f in frames:
+        m3 = _third(edges, f)[axis]
+        if axis == 1 and not mirror:
+            out.append(f)
+        elif m3 > skew * scale:
+            out.append(f)
+        elif m3 < -skew * scale:
+            out.append(flip @ f)
+        else:
+            out += [f, flip @ f]
+    return out
+
+
+def _frames(edges, m, radius, strict: bool, mirror: bool) -> list[np.ndarray]:
+    """Candidate frames by the axis rule and (isotropic inertia) the farthest-vertex rule.
+
+    Strict (a stored part's canonical form): the axis rule when the inertia is anisotropic,
+    else the vertex rule. Loose (a new part's candidates): both wherever a copy rounded the
+    other way could be on the other side of a threshold.
+    """
+    k = 1.0 if strict else LOOSE
+    inertia = np.array([[m["xx"], m["xy"]], [m["xy"], m["yy"]]])
+    lam, vec = np.linalg.eigh(inertia)
+    aniso = (lam[1] - lam[0]) / max(lam[1] + lam[0], 1e-300)
+    scale = abs(m["a"]) * radius**3
+    frames: list[np.ndarray] = []
+    if aniso >= ISOTROPY / k:
+        e1 = vec[:, 1]
+        frame = np.array([e1, [-e1[1], e1[0]]])
+        frames = _signed([frame], edges, scale, SKEW * k, mirror, 0)
+    if aniso < ISOTROPY * k and not (strict and frames):
+        xy = edges[0]
+        dist = np.hypot(*xy.T)
+        tied = xy[dist >= dist.max() - TIE * k * radius]
+        for v in tied[:1] if strict else tied:
+            ux, uy = v / math.hypot(*v)
+            frames.append(np.array([[ux, uy], [-uy, ux]]))
+    return _signed(frames, edges, scale, SKEW * k, mirror, 1)
+
+
+def canonical(geometry, *, mirror: bool = False) -> Canonical:
+    """Return the canonical form of an outline (see the module's notes).
+
+    Parameters
+    ----------
+    geometry : shapely Polygon or MultiPolygon
+        A validated outline (exteriors counter-clockwise, holes clockwise).
+    mirror : bool, default False
+        Also allow reflections (mirrored parts equal).
+
+    Returns
+    -------
+    Canonical
+        Its :attr:`~Canonical.frames` are the strict ones; :func:`candidates` gives the
+        loose ones of a new part.
+    """
+    geometry = shapely.orient_polygons(geometry)  # exteriors counter-clockwise: area > 0
+    rings = _rings(geometry)
+    centroid = geometry.centroid
+    c = np.array([centroid.x, centroid.y])
+    edges = _edges(rings, c)
+    m = _moments(edges)
+    radius = float(np.hypot(*edges[0].T).max())
+    lam = np.linalg.eigvalsh(np.array([[m["xx"], m["xy"]], [m["xy"], m["yy"]]]))
+    invariants = np.array([abs(m["a"]), geometry.length, lam[0], lam[1], radius])
+    bucket = ",".join(str(n) for n in sorted(len(r) - 1 for r in rings))
+    frames = _frames(edges, m, radius, strict=True, mirror=mirror)
+    return Canonical(c, radius, bucket, invariants, tuple(frames[:1]), geometry)
+
+
+def candidates(form: Canonical, *, mirror: bool) -> list[np.ndarray]:
+    """Return every candidate frame of a part by the loose thresholds."""
+    edges = _edges(_rings(form.geometry), form.center)
+    return _frames(edges, _moments(edges), form.radius, strict=False, mirror=mirror)
+
+
+def match(new: Canonical, stored: Canonical, *, mirror: bool, tol: float = TOLERANCE):
+    """Return the transform ``(A, t)`` mapping ``stored`` onto ``new`` if they are equal, else None.
+
+    Parameters
+    ----------
+    new, stored : Canonical
+        The new part and a stored (planned) part, from :func:`canonical`.
+    mirror : bool
+        Allow a reflection.
+    tol : float, default :data:`TOLERANCE`
+        Relative Hausdorff distance (of the stored part's radius).
+
+    Returns
+    -------
+    tuple of ((2, 2) float, (2,) float) or None
+        ``x_new = A @ x_stored + t`` for every point of the stored part.
+    """
+    if new.bucket != stored.bucket:
+        return None
+    if not np.allclose(new.invariants, stored.invariants, rtol=1e-6, atol=0.0):
+        return None
+    reference = stored.outline(stored.frames[0]).boundary
+    limit = tol * stored.radius
+    for frame in candidates(new, mirror=mirror):
+        if not mirror and np.linalg.det(frame) * np.linalg.det(stored.frames[0]) < 0:
+            continue
+        if shapely.hausdorff_distance(new.outline(frame).boundary, reference) <= limit:
+            a = frame.T @ stored.frames[0]
+            return a, new.center - a @ stored.center
+    return None
