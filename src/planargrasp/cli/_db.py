@@ -1,4 +1,4 @@
-"""The ``planargrasp db`` subcommands (build, top, parts, stats, export) over the database.
+"""The ``planargrasp db`` subcommands (build, top, parts, stats, export, migrate).
 
 The database is :mod:`planargrasp.database`. :func:`add_db_commands` adds them to the main
 parser; every handler returns the exit code (0) or raises a
@@ -44,6 +44,44 @@ def add_db_commands(subparsers) -> None:
     _add_parts(dbsub)
     _add_stats(dbsub)
     _add_export(dbsub)
+    _add_migrate(dbsub)
+
+
+def _add_migrate(dbsub):
+    """Add ``db migrate``: bring a database written by an older planargrasp to this schema."""
+    m = dbsub.add_parser(
+        "migrate",
+        allow_abbrev=False,
+        help="rewrite a database of an older schema in this planargrasp's schema, in place",
+        description="Rewrite a database of an older schema (planargrasp 0.1 to 0.5) in this "
+        "planargrasp's schema, in place, in one transaction. The read-only commands read an "
+        "older database without it (migrating a copy in memory each time); `db build` "
+        "migrates it too.",
+    )
+    options.add_database_argument(m)
+    m.set_defaults(func=_cmd_migrate)
+
+
+def _cmd_migrate(args):
+    from planargrasp.database import GraspDatabase
+
+    with GraspDatabase(args.database, readonly=True) as db:
+        pass  # checks that the file exists and is a planargrasp database, writes nothing
+    import sqlite3
+
+    con = sqlite3.connect(f"{Path(args.database).resolve().as_uri()}?mode=ro", uri=True)
+    before = con.execute("PRAGMA user_version").fetchone()[0]
+    con.close()
+    with GraspDatabase(args.database, create=False) as db:
+        after = db.schema_version
+    if before == after:
+        print(f"{args.database}: schema {after} already")
+    else:
+        con = sqlite3.connect(args.database)
+        con.execute("VACUUM")  # the old tables' pages back to the file system
+        con.close()
+        print(f"{args.database}: migrated from schema {before} to schema {after}")
+    return 0
 
 
 def _add_build(dbsub):
@@ -74,6 +112,16 @@ def _add_build(dbsub):
         "--retry-failed", action="store_true", help="plan again the results recorded as failed"
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    same = b.add_argument_group("distinct parts")
+    same.add_argument(
+        "--mirror-equal", action="store_true",
+        help="a part's mirror image is the same part (planned once, an alias with a reflection)",
+    )  # fmt: skip
+    same.add_argument(
+        "--no-aliases", action="store_true",
+        help="plan every part, even a moved or turned copy of another (default: plan each "
+        "distinct part once; copies are aliases whose grasps are its grasps, mapped)",
+    )  # fmt: skip
     b.set_defaults(func=_cmd_build, on_interrupt=_build_interrupted)
 
 
@@ -183,6 +231,8 @@ def _cmd_build(args):
             progress=False if args.no_progress else None,
             retry_failed=args.retry_failed,
             load_options=options.load_options(args),
+            aliases=not args.no_aliases,
+            mirror_equal=args.mirror_equal,
             **given,
         )
     print(str(summary))
@@ -264,9 +314,15 @@ def _cmd_parts(args):
     print(f"{'name':<24} {'key':<12} {'units':<6} {'area':>12} {'results':>7} {'failed':>6} "
          f"{'grasps':>7}  source")  # fmt: skip
     for r in rows:
+        alias = ""
+        if r["alias_of"] is not None:
+            t = r["transform"]
+            alias = (f"  (alias of {r['alias_of']}: turned {t['rotation_deg']:.6g} deg"
+                     f"{', mirrored' if t['mirror'] else ''})")  # fmt: skip
         print(
             f"{r['name']:<24} {r['key'][:12]:<12} {r['units'] or '-':<6} {r['area']:>12.6g} "
-            f"{r['results']:>7} {r['failed']:>6} {r['grasps']:>7}  {r['source'] or '(in memory)'}"
+            f"{r['results']:>7} {r['failed']:>6} {r['grasps']:>7}  "
+            f"{r['source'] or '(in memory)'}{alias}"
         )
     return 0
 
@@ -277,7 +333,8 @@ def _cmd_stats(args):
         return 0
     print(
         f"{info['path']}: schema {info['schema_version']}, {info['bytes'] / 1e6:.2f} MB, "
-        f"{info['parts']} part(s), {len(info['paramsets'])} parameter set(s), "
+        f"{info['parts']} part(s) ({info['aliases']} alias(es)), "
+        f"{len(info['paramsets'])} parameter set(s), "
         f"{info['results']} result(s), {info['grasps']} grasp(s), "
         f"{len(info['load_failures'])} load failure(s), "
         f"{len(info['plan_failures'])} plan failure(s)"

@@ -145,7 +145,7 @@ def pack_grasps(grasps: list[dict], contacts: dict, mu: float, result: dict) -> 
         meta["x"] = grasps
         return pack({}, meta, compress=True)
     m = sizes.pop() if sizes else 0
-    indices = np.asarray([g["indices"] for g in grasps], dtype=np.int64).reshape(-1, m)
+    indices = np.asarray([g["indices"] for g in grasps], dtype=np.int64).reshape(len(grasps), m)
     arrays = {
         "indices": indices.astype(_index_dtype(int(indices.max(initial=0))))
         if indices.min(initial=0) >= 0 else indices.astype("<i8"),
@@ -156,8 +156,9 @@ def pack_grasps(grasps: list[dict], contacts: dict, mu: float, result: dict) -> 
     if [g["rank"] for g in grasps] != list(range(1, len(grasps) + 1)):
         arrays["rank"] = np.asarray([g["rank"] for g in grasps], dtype="<i8")
     if not _from_contacts(grasps, contacts):
-        arrays["points"] = np.asarray([g["points"] for g in grasps], "<f8").reshape(-1, m, 2)
-        arrays["normals"] = np.asarray([g["normals"] for g in grasps], "<f8").reshape(-1, m, 2)
+        for key in ("points", "normals"):
+            values = np.asarray([g[key] for g in grasps], "<f8")
+            arrays[key] = values.reshape(len(grasps), m, 2)
         for key in ("s", "ring"):
             if grasps and all(g[key] is not None for g in grasps):
                 arrays[key] = np.asarray([g[key] for g in grasps], "<f8" if key == "s" else "<i8")
