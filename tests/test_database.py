@@ -22,6 +22,7 @@ from planargrasp.database import (
     DatabaseError,
     GraspDatabase,
     SchemaVersionError,
+    _packed,
     read_export,
 )
 from planargrasp.errors import InputError
@@ -55,14 +56,11 @@ def write_parts(folder, n, seed=0):
 def comparable(db):
     """Every stored grasp plus the per-result records, less their timing."""
     stats = []
-    for row in db._con.execute(
-        "SELECT p.key, s.params_key, r.status, r.n_grasps, r.candidates, r.force_closure, "
-        "r.record FROM results r JOIN parts p USING (part_id) "
-        "JOIN paramsets s USING (paramset_id) ORDER BY p.key, s.params_key"
-    ).fetchall():
-        record = json.loads(row[-1])
+    for part, psid, params in db.results():
+        record = db.stored(part, psid).to_json()
         record["stats"].pop("seconds")
-        stats.append((*row[:-1], record))
+        stats.append((part["key"], params.identity(), params.fingers, params.mu, record))
+    stats.sort(key=lambda r: r[:4])
     return db.rows(), stats
 
 
@@ -384,12 +382,9 @@ def test_kill_9_then_resume(parts, reference, tmp_path):
     assert 4 <= before < 24
     with GraspDatabase(db) as g:
         assert g.integrity_check() == "ok"
-        # Only whole results: every stored result has all its grasp rows.
-        counts = g._con.execute(
-            "SELECT r.n_grasps, (SELECT count(*) FROM grasps x WHERE x.part_id = r.part_id "
-            "AND x.paramset_id = r.paramset_id) FROM results r"
-        ).fetchall()
-        assert all(a == b for a, b in counts)
+        # Only whole results: every stored result has all its grasps.
+        counts = g._con.execute("SELECT n_grasps, data FROM results").fetchall()
+        assert all(n == _packed.unpack(data)[1]["n"] for n, data in counts)
         resumed = g.build(parts, workers=1, count=COUNT, **GRID)
         assert (resumed.computed, resumed.skipped) == (24 - before, before)
         assert g.integrity_check() == "ok"
@@ -490,14 +485,15 @@ def test_schema_1_database_is_migrated_in_place_by_a_writer(tmp_path):
     with GraspDatabase(path) as db:
         assert db.schema_version == SCHEMA_VERSION and db.integrity_check() == "ok"
         assert db.rows() == read_only[0] and db.stats()["paramsets"] == read_only[1]
-        rows = db._con.execute("SELECT count(*) FROM grasps").fetchone()[0]
-        assert rows == 24
+        rows = db._con.execute("SELECT sum(n_grasps) FROM results").fetchone()[0]
+        assert rows == 24 == len(db.rows())
         with pytest.raises(DatabaseError, match="failed: MultiplePartsError"):
             db.top("two", fingers=2, mu=0.5)
     con = sqlite3.connect(path)
     assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
-    columns = [r[1] for r in con.execute("PRAGMA table_info(grasps)")]
-    assert "record" in columns and "indices" not in columns
+    columns = [r[1] for r in con.execute("PRAGMA table_info(results)")]
+    assert "data" in columns and "record" not in columns
+    assert not con.execute("SELECT * FROM sqlite_master WHERE name = 'grasps'").fetchall()
     con.close()
 
 
