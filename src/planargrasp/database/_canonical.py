@@ -38,17 +38,18 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-#: Relative Hausdorff distance (of the part's radius) under which two outlines are equal.
-TOLERANCE = 1e-9
+#: Relative Hausdorff distance (of the part's radius) under which two outlines are equal:
+#: a file's coordinates rounded to 6 or 7 significant digits still give equal copies.
+TOLERANCE = 1e-6
 
 #: Relative difference of the principal second moments under which inertia is isotropic.
-ISOTROPY = 1e-4
+ISOTROPY = 1e-2
 
 #: Relative third moment (of area * radius^3) under which its sign does not decide.
-SKEW = 1e-6
+SKEW = 1e-4
 
 #: Relative gap (of the radius) under which two vertices tie for the farthest.
-TIE = 1e-9
+TIE = 1e-5
 
 #: How much looser the thresholds are for the candidates of a new part than for the
 #: canonical form of a stored one.
@@ -209,8 +210,31 @@ def candidates(form: Canonical, *, mirror: bool) -> list[np.ndarray]:
     return _frames(edges, _moments(edges), form.radius, strict=False, mirror=mirror)
 
 
+def _fit(p: np.ndarray, q: np.ndarray, proper: bool) -> np.ndarray | None:
+    """Return the orthogonal ``R`` (a rotation if ``proper``) closest to ``R q_i = p_i``.
+
+    The correspondence is each ``q_i``'s nearest ``p``; None if that is not one to one.
+    """
+    from scipy.spatial import cKDTree
+
+    _, near = cKDTree(p).query(q)
+    if len(set(near.tolist())) != len(q):
+        return None
+    u, _, vt = np.linalg.svd(p[near].T @ q)
+    d = np.sign(np.linalg.det(u @ vt))
+    if proper and d < 0:
+        u[:, -1] *= -1
+    elif not proper and d > 0:
+        u[:, -1] *= -1
+    return u @ vt
+
+
 def match(new: Canonical, stored: Canonical, *, mirror: bool, tol: float = TOLERANCE):
     """Return the transform ``(A, t)`` mapping ``stored`` onto ``new`` if they are equal, else None.
+
+    Each candidate orientation of ``new`` is refined by the orthogonal fit of its vertices to
+    the stored part's (so that the rounding of a file's coordinates, which turns principal
+    axes slightly, does not matter), then the outlines are compared.
 
     Parameters
     ----------
@@ -228,14 +252,28 @@ def match(new: Canonical, stored: Canonical, *, mirror: bool, tol: float = TOLER
     """
     if new.bucket != stored.bucket:
         return None
-    if not np.allclose(new.invariants, stored.invariants, rtol=1e-6, atol=0.0):
+    if not np.allclose(new.invariants, stored.invariants, rtol=max(1e-6, 1e3 * tol), atol=0.0):
         return None
-    reference = stored.outline(stored.frames[0]).boundary
+    f_s = stored.frames[0]
+    q = _vertices(stored.geometry) - stored.center
+    p = _vertices(new.geometry) - new.center
     limit = tol * stored.radius
     for frame in candidates(new, mirror=mirror):
-        if not mirror and np.linalg.det(frame) * np.linalg.det(stored.frames[0]) < 0:
+        proper = np.linalg.det(frame) * np.linalg.det(f_s) > 0
+        if not mirror and not proper:
             continue
-        if shapely.hausdorff_distance(new.outline(frame).boundary, reference) <= limit:
-            a = frame.T @ stored.frames[0]
-            return a, new.center - a @ stored.center
+        # coarse: stored canonical -> new canonical is the identity; refine on the vertices
+        coarse = frame.T @ f_s
+        r = _fit(p, q @ coarse.T, proper=True)
+        if r is None:
+            continue
+        a = r @ coarse
+        t = new.center - a @ stored.center
+        mapped = shapely.transform(stored.geometry, lambda xy, a=a, t=t: xy @ a.T + t)
+        if shapely.hausdorff_distance(mapped.boundary, new.geometry.boundary) <= limit:
+            return a, t
     return None
+
+
+def _vertices(geometry) -> np.ndarray:
+    return np.vstack([r[:-1] for r in _rings(geometry)])

@@ -1,0 +1,335 @@
+"""Plan each distinct part once (canonical forms, aliases) and the compact grasp store."""
+
+import json
+import shutil
+import sqlite3
+
+import numpy as np
+import pytest
+import shapely
+from helpers import ROOT, SHAPES, run_cli
+from shapely.geometry import Polygon
+
+import planargrasp as pg
+from planargrasp.database import GraspDatabase, _alias, _canonical, _packed
+from planargrasp.errors import InputError
+
+V05 = ROOT / "tests" / "data" / "v0.5-schema2"
+
+L_SHAPE = [(0, 0), (10, 0), (10, 4), (3, 4), (3, 10), (0, 10)]
+
+
+def moved(points, deg, shift=(0.0, 0.0), mirror=False):
+    """The points turned by ``deg`` about the origin (mirrored in x first), then shifted."""
+    p = np.array(points, dtype=float)
+    if mirror:
+        p[:, 0] *= -1
+    a = np.radians(deg)
+    r = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    return (p @ r.T + shift).tolist()
+
+
+def _oriented(geometry):
+    return shapely.orient_polygons(geometry)
+
+
+def _copy(geometry, deg, shift, mirror=False):
+    def move(xy):
+        return np.asarray(moved(xy, deg, shift, mirror))
+
+    return _oriented(shapely.transform(geometry, move))
+
+
+def _notched(offsets):
+    """A 14 x 14 square with two 0.5 x 0.5 notches per edge at ``offsets`` from the edge's
+    middle, the same on every edge (4-fold symmetric: isotropic inertia)."""
+    square = shapely.box(-7, -7, 7, 7)
+    cuts = [shapely.box(u - 0.25, 6.5, u + 0.25, 7) for u in offsets]
+    notch = shapely.union_all(cuts)
+    for k in range(4):
+        square = square.difference(shapely.affinity.rotate(notch, 90 * k, origin=(0, 0)))
+    return _oriented(square)
+
+
+SHAPES_TO_COPY = {
+    "l-shape": Polygon(L_SHAPE),
+    "square": shapely.box(0, 0, 4, 4),
+    "hexagon": Polygon([(np.cos(t), np.sin(t)) for t in np.arange(6) * np.pi / 3]),
+    "disc": shapely.Point(0, 0).buffer(5, 16),
+    "triangle": Polygon([(0, 0), (1, 0), (0.3, 0.8)]),
+    "plate": Polygon(
+        [(0, 0), (10, 0), (10, 6), (0, 6)], [[(2, 2), (2, 4), (4, 4), (4, 2)]]
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SHAPES_TO_COPY))
+@pytest.mark.parametrize("mirror", [False, True])
+def test_moved_and_turned_copies_are_equal_with_their_transform(name, mirror):
+    geometry = _oriented(SHAPES_TO_COPY[name])
+    stored = _canonical.canonical(geometry, mirror=mirror)
+    for deg in (0.0, 17.0, 90.0, 123.456, 180.0, 301.0):
+        for flip in (False, True):
+            copy = _copy(geometry, deg, (250.0, -31.5), flip)
+            found = _canonical.match(_canonical.canonical(copy, mirror=mirror), stored,
+                                     mirror=mirror)  # fmt: skip
+            chiral = name in ("l-shape", "triangle")  # no mirror symmetry of its own
+            if flip and chiral and not mirror:
+                assert found is None, (deg, flip)
+                continue
+            assert found is not None, (deg, flip)
+            a, t = found
+            assert np.allclose(a.T @ a, np.eye(2), atol=1e-12)
+            assert (np.linalg.det(a) < 0) == (flip and chiral)
+            # the transform maps the stored outline onto the copy
+            mapped = shapely.transform(geometry, lambda xy, a=a, t=t: xy @ a.T + t)
+            assert shapely.hausdorff_distance(mapped, copy) < 1e-9 * stored.radius
+
+
+def test_parts_sharing_area_perimeter_and_inertia_are_not_merged():
+    # Two notches per edge at offsets (3, 4) and (0, 5) from the edge's middle: 3^2 + 4^2 =
+    # 0^2 + 5^2, so the same area, perimeter and (isotropic) second moments.
+    a, b = _notched((3.0, 4.0)), _notched((0.0, 5.0))
+    fa, fb = _canonical.canonical(a), _canonical.canonical(b)
+    assert fa.bucket == fb.bucket
+    assert np.allclose(fa.invariants, fb.invariants, rtol=1e-12)
+    assert a.symmetric_difference(b).area > 0.5  # different shapes
+    for mirror in (False, True):
+        assert _canonical.match(fb, fa, mirror=mirror) is None
+        assert _canonical.match(_canonical.canonical(_copy(a, 33.0, (5, 5))), fa,
+                                mirror=mirror) is not None  # fmt: skip
+
+
+def test_a_part_and_its_mirror_are_merged_only_with_mirror_equal():
+    part = pg.load(L_SHAPE, name="L")
+    mirror = pg.load(moved(L_SHAPE, 0, mirror=True), name="L-mirror")
+    for equal, planned in ((False, 2), (True, 1)):
+        with GraspDatabase(":memory:") as db:
+            s = db.build([part, mirror], fingers=2, count=12, workers=1, progress=False,
+                         mirror_equal=equal)  # fmt: skip
+        assert (s.distinct, s.planned_parts, s.aliases) == (2, planned, 2 - planned)
+        assert f"planned {planned} of 2 ({2 - planned} aliases)" in str(s)
+
+
+def _catalogue():
+    """An L-shape, two moved and turned copies, a mirrored one, a square and a turned square."""
+    return [
+        pg.load(L_SHAPE, name="L"),
+        pg.load(moved(L_SHAPE, 0, (40, 7)), name="L-moved"),
+        pg.load(moved(L_SHAPE, 123.456, (-12.25, 3)), name="L-turned"),
+        pg.load(moved(L_SHAPE, 30, (5, 5), mirror=True), name="L-mirror"),
+        pg.load([(0, 0), (6, 0), (6, 6), (0, 6)], name="sq"),
+        pg.load(moved([(0, 0), (6, 0), (6, 6), (0, 6)], 45, (100, 100)), name="sq-turned"),
+    ]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    path = tmp_path_factory.mktemp("canon") / "g.sqlite"
+    with GraspDatabase(path) as db:
+        summary = db.build(_catalogue(), fingers=(2, 3), mu=(0.0, 0.5), count=16, workers=1,
+                           progress=False)  # fmt: skip
+    return path, summary
+
+
+def test_the_summary_says_planned_n_of_m(built):
+    _, s = built
+    assert (s.parts, s.distinct, s.planned_parts, s.aliases) == (6, 6, 3, 3)
+    assert "planned 3 of 6 (3 aliases)" in str(s)
+    assert s.computed == 3 * 4  # only the planned parts were planned
+    with GraspDatabase(built[0], readonly=True) as db:
+        by_name = {p["name"]: p for p in db.parts()}
+        assert by_name["L-turned"]["alias_of"] == "L" and by_name["sq-turned"]["alias_of"] == "sq"
+        assert by_name["L-mirror"]["alias_of"] is None
+        t = by_name["L-turned"]["transform"]
+        assert t["mirror"] is False and t["rotation_deg"] == pytest.approx(123.456)
+        assert db.stats()["aliases"] == 3
+        assert by_name["L-turned"]["grasps"] == by_name["L"]["grasps"] > 0
+
+
+@pytest.mark.parametrize("fingers", [2, 3])
+@pytest.mark.parametrize("mu", [0.0, 0.5])
+def test_an_alias_top_is_the_planned_grasps_mapped_with_the_same_verdicts(built, fingers, mu):
+    with GraspDatabase(built[0], readonly=True) as db:
+        for name, base in (("L-moved", "L"), ("L-turned", "L"), ("sq-turned", "sq")):
+            planned = db.top(base, fingers=fingers, mu=mu)
+            alias = db.top(name, fingers=fingers, mu=mu)
+            t = db.part(name)["transform"]
+            a, shift = np.array(t["matrix"]), np.array(t["translation"])
+            g, h = planned.grasps, alias.grasps
+            assert len(h) == len(g) and np.array_equal(h.indices, g.indices)
+            assert np.allclose(h.points, g.points @ a.T + shift, atol=1e-12 * 200)
+            assert np.allclose(h.normals, g.normals @ a.T, atol=1e-15 * 4)
+            # the exact kernel on the mapped grasps: the planned verdicts, the same margins
+            kw = {"center": alias.center, "torque_scale": alias.torque_scale}
+            exact = pg.force_closure(h.points, h.normals, mu, **kw)
+            assert np.array_equal(exact, g.force_closure) and np.array_equal(exact,
+                                                                             h.force_closure)
+            assert np.allclose(pg.epsilon(h.points, h.normals, mu, **kw), g.epsilon, atol=1e-12)
+            assert np.allclose(h.epsilon, g.epsilon) and np.allclose(h.min_friction,
+                                                                     g.min_friction)
+            # mapped points lie on the alias's outline, and the contacts are its own
+            on = shapely.distance(alias.shape.geometry.boundary, shapely.points(h.points))
+            assert on.max(initial=0.0) < 1e-9
+            assert len(h) > 0 or mu == 0
+            assert np.allclose(alias.contacts.points[h.indices], h.points, atol=0)
+            assert np.allclose(alias.center, alias.shape.centroid, atol=1e-12)
+            assert alias.torque_scale == pytest.approx(alias.shape.radius, rel=1e-12)
+            assert alias.shape.name == name
+
+
+def test_a_mirrored_alias_keeps_the_verdicts(tmp_path):
+    parts = [pg.load(L_SHAPE, name="L"), pg.load(moved(L_SHAPE, 71, (3, 9), mirror=True),
+                                               name="M")]  # fmt: skip
+    with GraspDatabase(tmp_path / "m.sqlite") as db:
+        s = db.build(parts, fingers=3, mu=0.4, count=16, workers=1, progress=False,
+                     mirror_equal=True)  # fmt: skip
+        assert s.aliases == 1
+        g, h = db.top("L").grasps, db.top("M").grasps
+        assert db.part("M")["transform"]["mirror"] is True
+        kw = {"center": db.top("M").center, "torque_scale": db.top("M").torque_scale}
+        assert np.array_equal(pg.force_closure(h.points, h.normals, 0.4, **kw), g.force_closure)
+        assert np.allclose(pg.epsilon(h.points, h.normals, 0.4, **kw), g.epsilon, atol=1e-12)
+        assert np.allclose(pg.min_friction(h.points, h.normals), g.min_friction, atol=1e-12)
+
+
+def test_a_changed_verdict_of_a_mapped_grasp_is_decided_again():
+    # A marginal grasp whose stored verdict a rounding of its mapped coordinates would flip:
+    # the mapping decides it again with the exact kernel and recomputes its margins.
+    part = pg.load(L_SHAPE, name="L")
+    plan = pg.plan(part, fingers=3, mu=0.5, count=16)
+    record = json.loads(json.dumps(plan.to_json()))
+    record["grasps"][0]["force_closure"] = False  # as if the mapped grasp were not closed
+    record["grasps"][0]["epsilon"] = 0.0
+    ident = _alias.transform_record(np.eye(2), np.zeros(2))
+    out = _alias.map_record(record, ident, part, plan.params)
+    assert out["grasps"][0]["force_closure"] is True
+    assert out["grasps"][0]["epsilon"] == pytest.approx(float(plan.grasps.epsilon[0]))
+    assert out["grasps"][1:] == record["grasps"][1:] or all(
+        a["force_closure"] == b["force_closure"]
+        for a, b in zip(out["grasps"][1:], record["grasps"][1:], strict=True)
+    )
+
+
+def test_an_alias_is_planned_itself_for_a_parameter_set_that_does_not_map():
+    params = pg.PlanParams(fingers=3, count=12, regions=True)
+    assert not _alias.mappable(params) and _alias.mappable(pg.PlanParams())
+    parts = [pg.load(L_SHAPE, name="L"), pg.load(moved(L_SHAPE, 40, (1, 2)), name="T")]
+    with GraspDatabase(":memory:") as db:
+        s = db.build(parts, params, workers=1, progress=False)
+        assert s.aliases == 1 and s.computed == 2
+        assert db.top("T").to_json()["grasps"] == pg.plan(parts[1], params).to_json()["grasps"]
+
+
+def test_no_aliases_plans_every_part_and_mirror_equal_needs_aliases(built):
+    with GraspDatabase(":memory:") as db:
+        s = db.build(_catalogue()[:3], fingers=2, count=12, workers=1, progress=False,
+                     aliases=False)  # fmt: skip
+        assert (s.planned_parts, s.aliases, s.computed) == (3, 0, 3)
+        with pytest.raises(InputError, match="mirror_equal"):
+            db.build(_catalogue()[:1], fingers=2, aliases=False, mirror_equal=True)
+        with pytest.raises(InputError, match="aliases"):
+            db.build(_catalogue()[:1], fingers=2, aliases="yes")
+
+
+def test_rows_and_exports_have_the_aliases_grasps(built, tmp_path):
+    with GraspDatabase(built[0], readonly=True) as db:
+        rows = db.rows()
+        names = {r["part"] for r in rows}
+        assert {"L-moved", "L-turned", "sq-turned"} <= names
+        mapped = [r for r in rows if r["part"] == "L-turned" and r["params"]["fingers"] == 3
+                  and r["params"]["mu"] == 0.5]  # fmt: skip
+        top = db.top("L-turned", fingers=3, mu=0.5)
+        assert [r["points"] for r in mapped] == top.grasps.points.tolist()
+        assert db.export(tmp_path / "all.json") == len(rows) == sum(
+            p["grasps"] for p in db.parts())
+
+
+def test_cli_build_says_planned_and_parts_lists_aliases(tmp_path, capsys):
+    files = []
+    for k, (deg, flip) in enumerate(((0, False), (64, False), (10, True))):
+        path = tmp_path / f"p{k}.wkt"
+        path.write_text(shapely.to_wkt(Polygon(moved(L_SHAPE, deg, (k, 2 * k), flip))))
+        files.append(path)
+    db = tmp_path / "g.sqlite"
+    argv = ["db", "build", db, *files, "--fingers", 2, "--count", 12, "--workers", 1,
+            "--no-progress"]  # fmt: skip
+    assert run_cli([*argv, "--mirror-equal"]) == 0
+    assert "planned 1 of 3 (2 aliases)" in capsys.readouterr().out
+    assert run_cli(["db", "parts", db]) == 0
+    out = capsys.readouterr().out
+    assert "alias of p0: turned 64 deg)" in out and "mirrored)" in out
+    assert run_cli(["db", "top", db, "--shape", "p2"]) == 0
+    assert capsys.readouterr().out.strip()
+
+
+# -- the compact store --------------------------------------------------------------------
+
+
+def _record(part, **kw):
+    return json.loads(json.dumps(pg.plan(part, **kw).to_json()))
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"fingers": 3, "count": 24},
+        {"fingers": 2, "count": 24, "mu": 0.0},
+        {"fingers": 3, "count": 12, "refine": True},
+        {"fingers": 2, "gripper": pg.ParallelJaw(max_opening=80)},
+        {"fingers": 3, "count": 12, "gripper": pg.Fingertips(radius=1.0)},
+    ],
+    ids=["point", "frictionless", "refined", "jaw", "fingertips"],
+)
+def test_packed_grasps_and_contacts_come_back_bit_for_bit(kw):
+    record = _record(pg.load(SHAPES / "plate-with-hole.wkt"), **kw)
+    digest, blob = _packed.pack_contacts(record["contacts"])
+    assert _packed.unpack_contacts(blob) == record["contacts"]
+    assert _packed.pack_contacts(_packed.unpack_contacts(blob))[0] == digest
+    mu = record["params"]["mu"]
+    data = _packed.pack_grasps(record["grasps"], record["contacts"], mu, {"k": [1]})
+    result, grasps = _packed.unpack_grasps(data, record["contacts"], mu)
+    assert result == {"k": [1]} and grasps == record["grasps"]
+
+
+def test_three_finger_grasps_take_at_most_120_bytes_each(tmp_path):
+    # The grasp store proper: the packed columns of every result (ids, indices, verdicts,
+    # margins; points and normals are the result's float64 contact set at the indices).
+    parts = [pg.load(SHAPES / name) for name in ("l-shape.wkt", "plate-with-hole.wkt",
+                                                 "star.wkt", "gear.svg")]  # fmt: skip
+    with GraspDatabase(tmp_path / "g.sqlite") as db:
+        db.build(parts, fingers=3, mu=(0.3, 0.6), count=32, workers=1, progress=False)
+        con = sqlite3.connect(tmp_path / "g.sqlite")
+        n, data = con.execute("SELECT sum(n_grasps), sum(length(data)) FROM results").fetchone()
+        sets = con.execute("SELECT count(*) FROM contact_sets").fetchone()[0]
+        con.close()
+    assert n >= 60 and data / n <= 120
+    assert sets == len(parts)  # one contact set per part, shared by both mu
+
+
+def test_a_schema_2_database_is_read_without_writing_and_migrated_on_request(tmp_path, capsys):
+    fixture = V05 / "schema2.sqlite"
+    assert fixture.stat().st_size < 200_000
+    want = json.loads((V05 / "top_lshape.json").read_text())
+    path = tmp_path / "old.sqlite"
+    shutil.copy(fixture, path)
+    before = path.read_bytes()
+    with GraspDatabase(path, readonly=True) as db:
+        got = db.top("l-shape", fingers=3, mu=0.5, count=16, top=4).to_json()
+        rows, stats = db.rows(), db.stats()
+    assert got == want
+    assert path.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == [
+        "old.sqlite"]  # fmt: skip
+    assert run_cli(["db", "stats", path]) == 0 and path.read_bytes() == before
+    capsys.readouterr()
+    assert run_cli(["db", "migrate", path]) == 0
+    assert "migrated from schema 2 to schema 3" in capsys.readouterr().out
+    con = sqlite3.connect(path)
+    assert con.execute("PRAGMA user_version").fetchone()[0] == 3
+    con.close()
+    with GraspDatabase(path, readonly=True) as db:
+        assert db.top("l-shape", fingers=3, mu=0.5, count=16, top=4).to_json() == want
+        assert db.rows() == rows
+        assert db.stats()["grasps"] == stats["grasps"] == 24
+    assert run_cli(["db", "migrate", path]) == 0
+    assert "schema 3 already" in capsys.readouterr().out
