@@ -185,12 +185,15 @@ def stored_record(con, path: Path, part, psid, stored: PlanParams, top, limit):
 #: (``planned`` is the part whose row it is).
 _EFFECTIVE = """
 SELECT {cols}, r.paramset_id, r.part_id AS planned, r.status, r.n_grasps, r.seconds
-FROM parts p JOIN results r ON r.part_id = p.part_id OR (p.alias_of = r.part_id AND NOT EXISTS
-    (SELECT 1 FROM results o WHERE o.part_id = p.part_id AND o.paramset_id = r.paramset_id))
+FROM parts p JOIN results r ON r.part_id = p.part_id
+UNION ALL
+SELECT {cols}, r.paramset_id, r.part_id AS planned, r.status, r.n_grasps, r.seconds
+FROM parts p JOIN results r ON r.part_id = p.alias_of WHERE NOT EXISTS
+    (SELECT 1 FROM results o WHERE o.part_id = p.part_id AND o.paramset_id = r.paramset_id)
 """
 
 
-def _effective(con, where: str = "", args=()) -> list[tuple[dict, int, int, str, int, float]]:
+def _effective(con) -> list[tuple[dict, int, int, str, int, float]]:
     """Return every result a part answers with (an alias's mapped ones where they map).
 
     Rows ``(part, paramset_id, planned part id, status, n_grasps, seconds)``.
@@ -201,7 +204,7 @@ def _effective(con, where: str = "", args=()) -> list[tuple[dict, int, int, str,
         for psid, text in con.execute("SELECT paramset_id, params FROM paramsets")
     }
     out = []
-    for row in con.execute(_EFFECTIVE.format(cols=cols) + where, args):
+    for row in con.execute(_EFFECTIVE.format(cols=cols)):
         part, rest = _part(row[: len(_PART_COLUMNS)]), row[len(_PART_COLUMNS) :]
         if rest[1] != part["part_id"] and not _alias.mappable(params[rest[0]]):
             continue
