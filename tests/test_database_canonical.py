@@ -333,3 +333,52 @@ def test_a_schema_2_database_is_read_without_writing_and_migrated_on_request(tmp
         assert db.stats()["grasps"] == stats["grasps"] == 24
     assert run_cli(["db", "migrate", path]) == 0
     assert "schema 3 already" in capsys.readouterr().out
+
+
+# -- db diff ------------------------------------------------------------------------------
+
+
+def test_diff_lists_the_results_whose_top_grasps_differ(tmp_path, capsys):
+    square = pg.load([(0, 0), (6, 0), (6, 6), (0, 6)], name="sq")
+    ell = pg.load(L_SHAPE, name="L")
+    a, b = tmp_path / "a.sqlite", tmp_path / "b.sqlite"
+    with GraspDatabase(a) as da:
+        da.build([square, ell], fingers=(2, 3), mu=0.5, count=12, workers=1, progress=False)
+    with GraspDatabase(b) as db:
+        db.build([square, ell], fingers=(2, 3), mu=0.5, count=12, workers=1, progress=False)
+    with GraspDatabase(a, readonly=True) as da, GraspDatabase(b, readonly=True) as db:
+        assert da.diff(db) == []
+    assert run_cli(["db", "diff", a, b]) == 0
+    assert "0 result(s) differ" in capsys.readouterr().out
+    # B's L-shape result of 3 fingers changed (its best grasp's margin), and B has one more set
+    con = sqlite3.connect(b)
+    (pid,) = con.execute("SELECT part_id FROM parts WHERE name = 'L'").fetchone()
+    (psid,) = con.execute("SELECT paramset_id FROM paramsets WHERE fingers = 3").fetchone()
+    cid, data = con.execute(
+        "SELECT contacts_id, data FROM results WHERE part_id = ? AND paramset_id = ?",
+        (pid, psid),
+    ).fetchone()
+    contacts = _packed.unpack_contacts(
+        con.execute("SELECT data FROM contact_sets WHERE contacts_id = ?", (cid,)).fetchone()[0]
+    )
+    result, grasps = _packed.unpack_grasps(data, contacts, 0.5)
+    grasps[0]["epsilon"] *= 1.01
+    con.execute(
+        "UPDATE results SET data = ? WHERE part_id = ? AND paramset_id = ?",
+        (_packed.pack_grasps(grasps, contacts, 0.5, result), pid, psid),
+    )
+    con.commit()
+    con.close()
+    with GraspDatabase(b) as db:
+        db.build([square], fingers=3, mu=0.7, count=12, workers=1, progress=False)
+    with GraspDatabase(a, readonly=True) as da, GraspDatabase(b, readonly=True) as db:
+        rows = da.diff(db)
+        assert [(r["part"], r["fingers"], r["mu"], r["status"]) for r in rows] == [
+            ("L", 3, 0.5, "differ"), ("sq", 3, 0.7, "only in B")]  # fmt: skip
+        assert rows[0]["detail"].startswith("rank 1: epsilon")
+        assert da.diff(db, rtol=0.1)[0]["status"] == "only in B"
+        with pytest.raises(InputError, match="rtol"):
+            da.diff(db, rtol=-1)
+    assert run_cli(["db", "diff", a, b]) == 1
+    out = capsys.readouterr().out
+    assert "L (" in out and "differ: rank 1: epsilon" in out and "2 result(s) differ" in out

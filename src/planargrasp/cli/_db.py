@@ -1,4 +1,4 @@
-"""The ``planargrasp db`` subcommands (build, top, parts, stats, export, migrate).
+"""The ``planargrasp db`` subcommands (build, top, parts, stats, export, migrate, diff).
 
 The database is :mod:`planargrasp.database`. :func:`add_db_commands` adds them to the main
 parser; every handler returns the exit code (0) or raises a
@@ -45,6 +45,45 @@ def add_db_commands(subparsers) -> None:
     _add_stats(dbsub)
     _add_export(dbsub)
     _add_migrate(dbsub)
+    _add_diff(dbsub)
+
+
+def _add_diff(dbsub):
+    """Add ``db diff``: the results whose top grasps differ between two databases."""
+    d = dbsub.add_parser(
+        "diff",
+        allow_abbrev=False,
+        help="list the parts and parameter sets whose top grasps differ between two databases",
+        description="Compare two grasp databases (e.g. built by two planargrasp versions): "
+        "list every (part, parameter set) whose stored top grasps differ (contact indices, "
+        "verdicts, or points, normals and margins beyond --rtol) or that only one has. Parts "
+        "are matched by content, parameter sets by every option. Exit status 0 when they "
+        "agree, 1 when they differ. Both files are opened read-only.",
+    )
+    d.add_argument("database", type=Path, metavar="A", help="the first database file")
+    d.add_argument("other", type=Path, metavar="B", help="the second database file")
+    d.add_argument(
+        "--rtol", type=float, default=1e-9, metavar="R",
+        help="relative tolerance of points, normals and margins (default 1e-9)",
+    )  # fmt: skip
+    d.add_argument("--json", action="store_true", help="print the differences as JSON")
+    d.set_defaults(func=_cmd_diff)
+
+
+def _cmd_diff(args):
+    from planargrasp.database import GraspDatabase
+
+    with GraspDatabase(args.database, readonly=True) as a, \
+            GraspDatabase(args.other, readonly=True) as b:  # fmt: skip
+        rows = a.diff(b, rtol=args.rtol)
+    if args.json:
+        sys.stdout.write(json_text(rows))
+    else:
+        for r in rows:
+            detail = f": {r['detail']}" if r["detail"] else ""
+            print(f"{r['part']} ({r['key'][:12]}) {r['params']}: {r['status']}{detail}")
+        print(f"{len(rows)} result(s) differ between {args.database} and {args.other}")
+    return 1 if rows else 0
 
 
 def _add_migrate(dbsub):

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from planargrasp import _checks as checks
-from planargrasp.database import _build, _export, _query, _schema
+from planargrasp.database import _build, _diff, _export, _query, _schema
 from planargrasp.database._build import BuildSummary
 from planargrasp.database._export import EXPORT_SCHEMA, read_export
 from planargrasp.database._schema import APPLICATION_ID, SCHEMA_VERSION
@@ -419,6 +419,33 @@ class GraspDatabase:
             row format of every export.
         """
         return _query.grasp_rows(self._con)
+
+    @_guarded
+    def diff(self, other: GraspDatabase, *, rtol: float = 1e-9) -> list[dict]:
+        """List the parts and parameter sets whose stored top grasps differ from ``other``'s.
+
+        Parameters
+        ----------
+        other : GraspDatabase
+            The database to compare with (e.g. built by another planargrasp version).
+        rtol : float, default 1e-9
+            Relative tolerance of points, normals and margins; contact indices and verdicts
+            must be equal.
+
+        Returns
+        -------
+        list of dict
+            One per differing (part, parameter set): ``part``, ``key``, ``params``,
+            ``fingers``, ``mu``, ``status`` (``"differ"``, ``"only in A"`` for this one,
+            ``"only in B"`` for ``other``) and ``detail`` (the first difference). Parts are
+            matched by content, parameter sets by every option.
+        """
+        if not isinstance(other, GraspDatabase):
+            raise InputError(f"other: expected a GraspDatabase, got {type(other).__name__}")
+        rtol = float(rtol)
+        if not rtol >= 0:
+            raise InputError(f"rtol: expected a number >= 0, got {rtol}")
+        return _diff.diff(self, other, rtol=rtol)
 
     @_guarded
     def export(self, path, *, format: _export.Format | None = None) -> int:
