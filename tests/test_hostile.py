@@ -284,9 +284,9 @@ def database(tmp_path):
 
 
 _DAMAGE_SQL = {
-    "record": ["UPDATE grasps SET record = substr(record, 1, 20) WHERE rank = 1"],
-    "drop": ["PRAGMA foreign_keys = OFF", "DROP TABLE grasps"],
-    "rename": ["ALTER TABLE results RENAME COLUMN record TO rec"],
+    "record": ["UPDATE results SET data = substr(data, 1, 20)"],
+    "drop": ["PRAGMA foreign_keys = OFF", "DROP TABLE contact_sets"],
+    "rename": ["ALTER TABLE results RENAME COLUMN data TO dat"],
 }
 
 
@@ -297,9 +297,9 @@ def _damage(path, how):
             con.execute(statement)
         con.commit()
         con.close()
-    elif how == "page":  # zero the first page of the grasps table
+    elif how == "page":  # zero the first page of the results table
         con = sqlite3.connect(path)
-        root = con.execute("SELECT rootpage FROM sqlite_master WHERE name = 'grasps'").fetchone()
+        root = con.execute("SELECT rootpage FROM sqlite_master WHERE name = 'results'").fetchone()
         size = con.execute("PRAGMA page_size").fetchone()[0]
         con.close()
         data = bytearray(path.read_bytes())

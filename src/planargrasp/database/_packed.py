@@ -61,10 +61,13 @@ def pack(arrays: dict[str, np.ndarray], meta=None, *, compress: bool = False) ->
 def unpack(blob: bytes) -> tuple[dict[str, np.ndarray], object]:
     """Return the ``(arrays, meta)`` of a :func:`pack` BLOB."""
     blob = bytes(blob)
-    if blob[:4] != _MAGIC:
+    if blob[:4] != _MAGIC or len(blob) < 5:
         raise ValueError("not a packed grasp store BLOB")
-    body = zlib.decompress(blob[5:]) if blob[4] == 1 else blob[5:]
-    (n,) = struct.unpack_from("<I", body)
+    try:
+        body = zlib.decompress(blob[5:]) if blob[4] == 1 else blob[5:]
+        (n,) = struct.unpack_from("<I", body)
+    except (zlib.error, struct.error) as exc:
+        raise ValueError(f"a damaged packed BLOB ({exc})") from None
     head = json.loads(body[4 : 4 + n])
     arrays, at = {}, 4 + n
     for name, dtype, shape in head["a"]:
