@@ -70,13 +70,21 @@ def _positions(points, rings) -> tuple[list, list, list]:
     return s.tolist(), which.tolist(), edge.tolist()
 
 
-def _map_grasp(g: dict, a, t, rings) -> dict:
+def _at(values, indices):
+    return None if values is None else [values[i] for i in indices]
+
+
+def _map_grasp(g: dict, a, t, rings, before: dict, after: dict) -> dict:
+    """Map one grasp record; a grasp on the contacts takes the mapped contacts' values."""
     out = dict(g)
-    out["points"] = _points(g["points"], a, t)
-    out["normals"] = _points(g["normals"], a, np.zeros(2))
-    if g.get("s") is not None:
-        s, ring, _ = _positions(out["points"], rings)
-        out["s"], out["ring"] = s, ring
+    keys = ("points", "normals", "s", "ring")
+    if all(g.get(k) == _at(before.get(k), g["indices"]) for k in keys):
+        out.update({k: _at(after.get(k), g["indices"]) for k in keys})
+    else:
+        out["points"] = _points(g["points"], a, t)
+        out["normals"] = _points(g["normals"], a, np.zeros(2))
+        if g.get("s") is not None:
+            out["s"], out["ring"], _ = _positions(out["points"], rings)
     if g.get("fingertips") is not None:
         out["fingertips"] = _points(g["fingertips"], a, t)
     if g.get("jaw") is not None:
@@ -120,7 +128,7 @@ def map_record(record: dict, transform: dict, shape: Shape, params: PlanParams) 
         c["ring_length"] = [float(np.hypot(*np.diff(r, axis=0).T).sum()) for r in rings]
     out["contacts"] = c
     out["center"] = _points(record["center"], a, t)
-    grasps = [_map_grasp(g, a, t, rings) for g in record["grasps"]]
+    grasps = [_map_grasp(g, a, t, rings, record["contacts"], c) for g in record["grasps"]]
     same = [g for g in grasps if len(g["indices"]) == params.fingers]
     if same:
         pts = np.asarray([g["points"] for g in same], dtype=float)

@@ -71,8 +71,8 @@ class Canonical:
     invariants : (5,) float
         Area, perimeter, the two principal second moments, radius: equal parts agree.
     frames : tuple of (2, 2) float
-        Candidate orientations: ``F`` maps a centred point to canonical coordinates. The
-        first one, by the strict thresholds, defines the canonical outline.
+        The canonical orientation (one frame, by the strict thresholds): ``F`` maps a
+        centred point to canonical coordinates.
     geometry : shapely geometry
         The part's outline (as stored).
     """
@@ -210,8 +210,8 @@ def candidates(form: Canonical, *, mirror: bool) -> list[np.ndarray]:
     return _frames(edges, _moments(edges), form.radius, strict=False, mirror=mirror)
 
 
-def _fit(p: np.ndarray, q: np.ndarray, proper: bool) -> np.ndarray | None:
-    """Return the orthogonal ``R`` (a rotation if ``proper``) closest to ``R q_i = p_i``.
+def _fit(p: np.ndarray, q: np.ndarray) -> np.ndarray | None:
+    """Return the rotation ``R`` closest to ``R q_i = p_i`` (least squares).
 
     The correspondence is each ``q_i``'s nearest ``p``; None if that is not one to one.
     """
@@ -221,10 +221,7 @@ def _fit(p: np.ndarray, q: np.ndarray, proper: bool) -> np.ndarray | None:
     if len(set(near.tolist())) != len(q):
         return None
     u, _, vt = np.linalg.svd(p[near].T @ q)
-    d = np.sign(np.linalg.det(u @ vt))
-    if proper and d < 0:
-        u[:, -1] *= -1
-    elif not proper and d > 0:
+    if np.linalg.det(u @ vt) < 0:
         u[:, -1] *= -1
     return u @ vt
 
@@ -264,7 +261,7 @@ def match(new: Canonical, stored: Canonical, *, mirror: bool, tol: float = TOLER
             continue
         # coarse: stored canonical -> new canonical is the identity; refine on the vertices
         coarse = frame.T @ f_s
-        r = _fit(p, q @ coarse.T, proper=True)
+        r = _fit(p, q @ coarse.T)
         if r is None:
             continue
         a = r @ coarse
