@@ -382,3 +382,20 @@ def test_diff_lists_the_results_whose_top_grasps_differ(tmp_path, capsys):
     assert run_cli(["db", "diff", a, b]) == 1
     out = capsys.readouterr().out
     assert "L (" in out and "differ: rank 1: epsilon" in out and "2 result(s) differ" in out
+
+
+def test_an_alias_of_a_jaw_plan_has_the_poses_mapped(tmp_path):
+    rect = [(0, 0), (30, 0), (30, 12), (0, 12)]
+    parts = [pg.load(rect, name="r"), pg.load(moved(rect, 25, (7, -3)), name="r-turned")]
+    params = pg.PlanParams(fingers=2, gripper=pg.ParallelJaw(max_opening=80), top=3)
+    with GraspDatabase(tmp_path / "j.sqlite") as db:
+        assert db.build(parts, params, workers=1, progress=False).aliases == 1
+        g, h = db.top("r").grasps, db.top("r-turned").grasps
+        t = db.part("r-turned")["transform"]
+    a, shift = np.array(t["matrix"]), np.array(t["translation"])
+    assert len(h) == len(g) > 0
+    assert np.allclose(h.jaw_center, g.jaw_center @ a.T + shift, atol=1e-9)
+    assert np.allclose(h.jaw_opening, g.jaw_opening)
+    u = np.c_[np.cos(g.jaw_theta), np.sin(g.jaw_theta)] @ a.T
+    assert np.allclose(np.c_[np.cos(h.jaw_theta), np.sin(h.jaw_theta)], u, atol=1e-12)
+    assert np.allclose(h.points, g.points @ a.T + shift, atol=1e-9)
