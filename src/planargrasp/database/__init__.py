@@ -384,7 +384,10 @@ class GraspDatabase:
         -------
         list of dict
             ``name``, ``key``, ``source`` (the first), ``sources`` (every file that loaded to
-            it), ``units``, ``area``, ``results`` (ok), ``failed``, ``grasps``.
+            it), ``units``, ``area``, ``results`` (ok), ``failed``, ``grasps``, and
+            ``alias_of`` (the planned part's name, None for a planned part) and
+            ``transform`` (an alias's: ``matrix``, ``translation``, ``rotation_deg``,
+            ``mirror``). An alias's results and grasps are its planned part's.
         """
         return _query.parts(self._con)
 
@@ -395,7 +398,8 @@ class GraspDatabase:
         Returns
         -------
         dict
-            ``path``, ``schema_version``, ``bytes``, ``parts``, ``results``, ``grasps``,
+            ``path``, ``schema_version``, ``bytes``, ``parts``, ``aliases`` (of those parts),
+            ``results`` (planned), ``grasps`` (stored),
             ``load_failures`` (list of ``{source, error, message}``), ``plan_failures`` (list of
             ``{part, key, params, fingers, mu, error, message}``) and ``paramsets`` (one dict
             per parameter set: ``fingers``, ``mu``, ``method``, ``rank_by``, ``top``,
