@@ -17,11 +17,13 @@ turned to an orientation read from the outline's own geometry:
    looser thresholds (so that a rounding error cannot move a copy to the other side of a
    threshold), with the canonical form of every stored part of the same bucket.
 
-Two parts are equal when one of those orientations puts the new part's outline within a
-symmetric Hausdorff distance of :data:`TOLERANCE` times the stored part's radius (largest
-centroid-to-outline distance) of the stored part's canonical outline, and their areas,
-perimeters and second moments agree. The bucket (number of vertices of each ring, sorted)
-only narrows the search; the outlines themselves are always compared.
+Two parts are equal when, for one of those orientations refined by the orthogonal
+least-squares fit of the new part's vertices onto the stored part's (rounded coordinates turn
+principal axes slightly), the stored outline mapped onto the new one is within a symmetric
+Hausdorff distance of :data:`TOLERANCE` times the stored part's radius (largest
+centroid-to-vertex distance), and their areas, perimeters and principal second moments agree.
+The bucket (number of vertices of each ring, sorted) only narrows the search; the outlines
+themselves are always compared.
 
 A part equal to a stored one is stored as its *alias*, with the transform ``x -> A x + t``
 (A orthogonal: a rotation, or a reflection with ``--mirror-equal``) that maps the planned
