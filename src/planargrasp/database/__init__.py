@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from planargrasp import _checks as checks
-from planargrasp.database import _build, _export, _query, _schema
+from planargrasp.database import _build, _diff, _export, _query, _schema
 from planargrasp.database._build import BuildSummary
 from planargrasp.database._export import EXPORT_SCHEMA, read_export
 from planargrasp.database._schema import APPLICATION_ID, SCHEMA_VERSION
@@ -105,7 +105,7 @@ class GraspDatabase:
     ...     print(db.build([part], fingers=(2, 3), mu=0.5, count=8, workers=1, progress=False))
     ...     best = db.top("square", fingers=2, mu=0.5)
     ... # doctest: +ELLIPSIS
-    parts 1, parameter sets 2, results 2 new + 0 already stored, grasps stored 18, ...
+    parts 1, parameter sets 2, planned 1 of 1 (0 aliases), results 2 new + 0 already stored, ...
     >>> best.grasps.indices[0].tolist(), best.params.count
     ([0, 5], 8)
     """
@@ -163,6 +163,8 @@ class GraspDatabase:
         retry_failed: bool = False,
         load_options: dict | None = None,
         chunk: int = 65536,
+        aliases: bool = True,
+        mirror_equal: bool = False,
         **options: Any,
     ) -> BuildSummary:
         """Plan every (part, fingers, mu) combination and store the top grasps.
@@ -192,6 +194,13 @@ class GraspDatabase:
             Keywords for :func:`planargrasp.load` (``repair``, ``part``, ``units``, ...).
         chunk : int, default 65536
             Contact sets per block in each search (memory, not results).
+        aliases : bool, default True
+            Plan each distinct part once: a new part equal in canonical form to a stored
+            planned part (moved, turned) is stored as its alias, and its grasps are that
+            part's mapped by the transform (see :mod:`planargrasp.database._canonical`).
+            ``False`` plans every part.
+        mirror_equal : bool, default False
+            Mirror images are equal too (aliases with a reflection).
         **options
             Fields of :class:`PlanParams` (``count``, ``spacing``, ``top``, ``rank_by``,
             ``method``, ...), except ``center`` and ``torque_scale``, which are each part's.
@@ -223,6 +232,11 @@ class GraspDatabase:
             base.mu if mu is None else mu,
         )
         chunk = checks.integer("chunk", chunk)
+        for name, value in (("aliases", aliases), ("mirror_equal", mirror_equal)):
+            if not isinstance(value, bool):
+                raise InputError(f"{name}: expected True or False, got {value!r}")
+        if mirror_equal and not aliases:
+            raise InputError("mirror_equal: applies to aliases, and aliases is False")
         return _build.build(
             self._con,
             sources,
@@ -233,6 +247,8 @@ class GraspDatabase:
             retry_failed=retry_failed,
             load_options=checks.load_options(load_options),
             chunk=chunk,
+            aliases=aliases,
+            mirror_equal=mirror_equal,
         )
 
     def _writable(self) -> None:
@@ -255,7 +271,10 @@ class GraspDatabase:
         Returns
         -------
         dict
-            ``part_id``, ``key``, ``name``, ``source``, ``units``, ``mm_per_unit``.
+            ``part_id``, ``key``, ``name``, ``source``, ``units``, ``mm_per_unit``, and
+            ``alias_of`` (the planned part's id, None for a planned part) and ``transform``
+            (an alias's, as a dict: ``matrix``, ``translation``, ``rotation_deg``,
+            ``mirror``; None for a planned part).
         """
         return _query.find_part(self._con, self.path, shape, checks.load_options(load_options))
 
@@ -411,7 +430,10 @@ class GraspDatabase:
         -------
         list of dict
             ``name``, ``key``, ``source`` (the first), ``sources`` (every file that loaded to
-            it), ``units``, ``area``, ``results`` (ok), ``failed``, ``grasps``.
+            it), ``units``, ``area``, ``results`` (ok), ``failed``, ``grasps``, and
+            ``alias_of`` (the planned part's name, None for a planned part) and
+            ``transform`` (an alias's: ``matrix``, ``translation``, ``rotation_deg``,
+            ``mirror``). An alias's results and grasps are its planned part's.
         """
         return _query.parts(self._con)
 
@@ -422,7 +444,8 @@ class GraspDatabase:
         Returns
         -------
         dict
-            ``path``, ``schema_version``, ``bytes``, ``parts``, ``results``, ``grasps``,
+            ``path``, ``schema_version``, ``bytes``, ``parts``, ``aliases`` (of those parts),
+            ``results`` (planned), ``grasps`` (stored),
             ``load_failures`` (list of ``{source, error, message}``), ``plan_failures`` (list of
             ``{part, key, params, fingers, mu, error, message, paramset_id}``) and
             ``paramsets`` (one dict per parameter set: ``fingers``, ``mu``, ``method``,
@@ -447,6 +470,33 @@ class GraspDatabase:
             row format of every export.
         """
         return _query.grasp_rows(self._con)
+
+    @_guarded
+    def diff(self, other: GraspDatabase, *, rtol: float = 1e-9) -> list[dict]:
+        """List the parts and parameter sets whose stored top grasps differ from ``other``'s.
+
+        Parameters
+        ----------
+        other : GraspDatabase
+            The database to compare with (e.g. built by another planargrasp version).
+        rtol : float, default 1e-9
+            Relative tolerance of points, normals and margins; contact indices and verdicts
+            must be equal.
+
+        Returns
+        -------
+        list of dict
+            One per differing (part, parameter set): ``part``, ``key``, ``params``,
+            ``fingers``, ``mu``, ``status`` (``"differ"``, ``"only in A"`` for this one,
+            ``"only in B"`` for ``other``) and ``detail`` (the first difference). Parts are
+            matched by content, parameter sets by every option.
+        """
+        if not isinstance(other, GraspDatabase):
+            raise InputError(f"other: expected a GraspDatabase, got {type(other).__name__}")
+        rtol = float(rtol)
+        if not rtol >= 0:
+            raise InputError(f"rtol: expected a number >= 0, got {rtol}")
+        return _diff.diff(self, other, rtol=rtol)
 
     @_guarded
     def export(
