@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -51,6 +52,18 @@ CONVENTIONS = {
     "epsilon_linf": "the same on the Minkowski sum over contacts of {0, f_i1, f_i2}",
     "min_friction": "infimum of mu at which the contacts are force-closure (inf if never)",
     "orientation": "exteriors counter-clockwise, holes clockwise, y axis up",
+    "frame": "the drawing's own coordinates in shape.units (converted only when units were "
+    "asked), y up: an SVG is flipped (y = -y_svg, its user units scaled to the unit); DXF, WKT "
+    "and GeoJSON as drawn; a mesh seen along shape.loader.options.axis in the frame of "
+    "planargrasp.io.projection_frame (u, v, axis right-handed)",
+    "source": "shape.source is the file, shape.loader how it was read: format, part (an index "
+    "in order of decreasing area, 'largest', or a feature id), fill, repair and the reader's "
+    "options with their defaults; shape.name is '<stem>#<part>' for one part of a sheet",
+    "jaw": "center: the jaws' centre at contact (midway between the pads along the closing "
+    "axis, at the pads' lateral offset), part frame and units; theta_deg: the closing axis "
+    "u = (cos theta, sin theta), counter-clockwise from +x (theta and theta + 180 are the same "
+    "grasp); jaw A closes along +u, jaw B along -u (internal grasps: they open); opening: "
+    "the pads' distance at contact",
     "s": "arc length along the contact's ring from its first vertex, in the ring's direction",
 }
 
@@ -94,6 +107,7 @@ def shape_record(shape: Shape) -> dict:
         "source": shape.source,
         "units": shape.units,
         "mm_per_unit": shape.mm_per_unit,
+        "loader": dict(shape.loader),
         "key": shape.key,
         "wkt": shapely.to_wkt(shape.geometry, rounding_precision=-1),
     }
@@ -107,6 +121,7 @@ def shape_from_record(data: Mapping, geometry=None) -> Shape:
         source=data["source"],
         units=data["units"],
         mm_per_unit=data["mm_per_unit"],
+        loader=MappingProxyType(dict(data.get("loader") or {})),  # records before 0.6: none
     )
 
 
@@ -427,8 +442,14 @@ def params_from_v1(params: Mapping) -> PlanParams:
 
 
 def plan_result_record(record: Mapping) -> dict:
-    """Return the part of a plan record a database stores per result: all but shape and grasps."""
-    return {k: v for k, v in record.items() if k not in ("shape", "grasps")}
+    """Return the part of a plan record a database stores per result: all but shape and grasps.
+
+    Of the shape (stored once per part) it keeps how the part was read for this result
+    (``shape_loader``).
+    """
+    out = {k: v for k, v in record.items() if k not in ("shape", "grasps")}
+    out["shape_loader"] = (record.get("shape") or {}).get("loader") or {}
+    return out
 
 
 # --------------------------------------------------------------------------------------------

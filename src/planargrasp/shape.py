@@ -10,12 +10,15 @@ it in an immutable :class:`Shape`.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 import warnings
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
@@ -78,6 +81,12 @@ class Shape:
         units that are not CSS pixels, ...), ``None`` when unknown.
     mm_per_unit : float or None
         Millimetres per coordinate unit, ``None`` when unknown.
+    loader : mapping
+        How the source was read (read-only; not part of equality or the key): the ``format``, the
+        ``part`` selected, ``fill``, ``repair`` and the reader ``options`` with their defaults
+        (a mesh's axis and section height, an SVG's ppi, a DXF's layers, ...), so that a
+        record says which part of which file, read how; empty for in-memory geometry given
+        no options.
 
     Notes
     -----
@@ -91,6 +100,7 @@ class Shape:
     source: str | None = None
     units: str | None = None
     mm_per_unit: float | None = None
+    loader: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}), compare=False)
 
     @cached_property
     def key(self) -> str:
@@ -233,6 +243,7 @@ def split_parts(shape: Shape) -> tuple[Shape, ...]:
             source=shape.source,
             units=shape.units,
             mm_per_unit=shape.mm_per_unit,
+            loader=_with_part(shape.loader, k),
         )  # fmt: skip
         for k, p in enumerate(parts)
     )
@@ -338,6 +349,7 @@ def load(
         raise InputError(f"fill: expected 'as drawn' or 'outer', got {fill!r}")
     if isinstance(part, bool) or (part is not None and not isinstance(part, (int, str))):
         raise InputError(f"part: expected 'largest', an index or an id, got {part!r}")
+    named = name is not None
     geometry, label, src, name, source_unit, mm_per_unit, feature_ids = _source(
         source, name, format, options
     )
@@ -353,13 +365,43 @@ def load(
     geometry, source_unit, mm_per_unit = _convert(
         geometry, label, source_unit, mm_per_unit, units, source_units
     )
+    loader = _loader(source, format, options, part, fill, repair)
+    if part is not None and part != "largest" and not named and not isinstance(source, Shape):
+        name = f"{name}#{part}"  # one part of a sheet, named as --part all names it
     return Shape(
         geometry=geometry,
         name=name or "shape",
         source=src,
         units=source_unit,
         mm_per_unit=mm_per_unit,
+        loader=loader,
     )
+
+
+def _loader(source, format, options, part, fill, repair) -> MappingProxyType:
+    """Return how a source was read (:attr:`Shape.loader`)."""
+    loader = dict(source.loader) if isinstance(source, Shape) else {}
+    if isinstance(source, (str, os.PathLike)):
+        loader.update(io.reading_options(source, format, options))
+    elif not isinstance(source, Shape):
+        loader["format"] = "geometry"
+    if part is not None:
+        loader["part"] = part
+    if fill != "as drawn" or "fill" in loader:
+        loader["fill"] = fill
+    if repair:
+        loader["repair"] = True
+    return _frozen(loader)
+
+
+def _frozen(loader: dict) -> MappingProxyType:
+    """Return loader settings as a read-only mapping (JSON values: a vector as a list)."""
+    return MappingProxyType(json.loads(json.dumps(loader, sort_keys=True)))
+
+
+def _with_part(loader, k: int):
+    """Return loader settings with ``part`` set to ``k`` (a part split out of a sheet)."""
+    return _frozen({**loader, "part": k}) if loader else loader
 
 
 def _source(source, name, format, options):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from types import MappingProxyType
 import math
 import os
 from pathlib import Path
@@ -141,6 +142,7 @@ def stored_plan(con, path: Path, part: dict, psid: int, stored: PlanParams, top,
     if row[0] != "ok":
         raise DatabaseError(f"{path}: planning {what} failed: {row[1]}: {row[2]}")
     record = json.loads(row[3])
+    loader = record.pop("shape_loader", None) or {}  # results stored before 0.6: none
     n = top if limit is None else min(top, limit)
     grasps = con.execute(
         "SELECT record FROM grasps WHERE part_id = ? AND paramset_id = ? ORDER BY rank LIMIT ?",
@@ -153,6 +155,7 @@ def stored_plan(con, path: Path, part: dict, psid: int, stored: PlanParams, top,
     shape = Shape(
         geometry=shapely.from_wkb(outline.fetchone()[0]),
         **{k: part[k] for k in ("name", "source", "units", "mm_per_unit")},
+        loader=MappingProxyType(loader),
     )
     return dataclasses.replace(Plan.from_json(record), shape=shape)
 

@@ -37,6 +37,7 @@ __all__ = [
     "mm_per",
     "polygonal",
     "read",
+    "reading_options",
     "unit_name",
 ]
 
@@ -67,6 +68,9 @@ class Reader:
     #: Whether an empty file is refused before the reader sees it (the text readers say so
     #: themselves, after decoding).
     binary: bool = True
+    #: The options' defaults (those of the reader function; a test checks they agree), so that
+    #: a record can say with what the file was read even where nothing was given.
+    defaults: tuple[tuple[str, Any], ...] = ()
 
 
 def _read_wkt(path) -> Reading:
@@ -98,15 +102,18 @@ def _read_mesh(path, **options) -> Reading:
 
 
 _GEOJSON = Reader("geojson", _read_geojson, binary=False)
-_MESH = Reader("mesh", _read_mesh, frozenset({"axis", "height"}))
+_MESH = Reader("mesh", _read_mesh, frozenset({"axis", "height"}), True,
+               (("axis", "z"), ("height", None)))  # fmt: skip
 
 #: File suffix -> its reader.
 READERS: dict[str, Reader] = {
     ".geojson": _GEOJSON,
     ".json": _GEOJSON,
     ".wkt": Reader("wkt", _read_wkt, binary=False),
-    ".svg": Reader("svg", _read_svg, frozenset({"stroke", "ppi", "outlines", "page"})),
-    ".dxf": Reader("dxf", _read_dxf, frozenset({"layer", "join_tolerance"})),
+    ".svg": Reader("svg", _read_svg, frozenset({"stroke", "ppi", "outlines", "page"}), True,
+                   (("outlines", None), ("page", True), ("ppi", 96.0), ("stroke", False))),
+    ".dxf": Reader("dxf", _read_dxf, frozenset({"layer", "join_tolerance"}), True,
+                   (("join_tolerance", None), ("layer", None))),
     ".stl": _MESH,
     ".obj": _MESH,
     ".ply": _MESH,
@@ -231,6 +238,38 @@ def read(source, fmt: str | None = None, **options: Any) -> Reading:
         raise InputError(f"format: expected one of geojson, wkt, svg, dxf, mesh; got {fmt!r}")
     check_options(fmt, options, str(path))
     return _run(_BY_FORMAT[fmt], path, options)
+
+
+def reading_options(source, fmt: str | None, options: dict[str, Any]) -> dict[str, Any]:
+    """Return the format and every option a file is read with, defaults included.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        The file.
+    fmt : str, optional
+        The format name given (by default from the suffix).
+    options : dict
+        The reader options given.
+
+    Returns
+    -------
+    dict
+        ``{"format": name, "options": {option: value}}`` (JSON-ready: a vector as a list), what
+        a plan record says the file was read with (``None`` format for an unknown suffix).
+
+    Examples
+    --------
+    >>> reading_options("part.stl", None, {"height": 2.0})
+    {'format': 'mesh', 'options': {'axis': 'z', 'height': 2.0}}
+    """
+    fmt = fmt or FORMATS.get(Path(source).suffix.lower())
+    reader = _BY_FORMAT.get(fmt)
+    given = dict(reader.defaults if reader is not None else ())
+    given.update(options)
+    out = {k: (np.asarray(v).tolist() if isinstance(v, list | tuple | np.ndarray) else v)
+           for k, v in sorted(given.items())}  # fmt: skip
+    return {"format": fmt, "options": out}
 
 
 def _check_file(path: Path) -> None:
