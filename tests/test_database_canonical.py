@@ -311,6 +311,7 @@ def test_a_schema_2_database_is_read_without_writing_and_migrated_on_request(tmp
     fixture = V05 / "schema2.sqlite"
     assert fixture.stat().st_size < 200_000
     want = json.loads((V05 / "top_lshape.json").read_text())
+    want["shape"]["loader"] = {}  # a file before 0.6 does not say how its parts were read
     path = tmp_path / "old.sqlite"
     shutil.copy(fixture, path)
     before = path.read_bytes()

@@ -382,8 +382,22 @@ def test_tiny_holes_are_filled_with_one_warning_and_kept_on_request():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         kept = pg.load(part, keep_tiny_holes=True)
-        assert len(kept.geometry.interiors) == 3
+        assert len(kept.geometry.interiors) == 3 and kept.loader["keep_tiny_holes"] is True
         assert len(pg.load(shapely.Polygon(outer, [m2])).geometry.interiors) == 1  # nothing said
     with pytest.raises(InputError, match="keep_tiny_holes"):
         pg.load(part, keep_tiny_holes="yes")
 
+
+
+def test_the_record_says_which_part_of_which_file_read_how(tmp_path):
+    sheet = tmp_path / "sheet.wkt"
+    sheet.write_text("MULTIPOLYGON (((0 0, 4 0, 4 4, 0 4, 0 0)), ((9 0, 10 0, 10 1, 9 1, 9 0)))")
+    one = pg.load(sheet, part=1)
+    assert one.name == "sheet#1" and one.area == 1.0
+    assert dict(one.loader) == {"format": "wkt", "options": {}, "part": 1}
+    assert pg.load(sheet, part=1, name="tab").name == "tab"  # a name given wins
+    assert pg.load(sheet, part="largest").name == "sheet"
+    parts = pg.shape.split_parts(pg.load(sheet))
+    assert [p.loader["part"] for p in parts] == [0, 1] and parts[1].name == "sheet#1"
+    mesh_like = pg.io.reading_options("part.stl", None, {"height": 2.0})
+    assert mesh_like == {"format": "mesh", "options": {"axis": "z", "height": 2.0}}

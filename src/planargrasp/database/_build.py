@@ -6,12 +6,14 @@ and return its plan record as data; only the driver writes (:mod:`._store`).
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 import time
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -161,6 +163,7 @@ def plan_task(task: dict) -> dict:
             source=task["source"],
             units=task["units"],
             mm_per_unit=task["mm_per_unit"],
+            loader=MappingProxyType(json.loads(task.get("loader") or "{}")),
         )
         params = PlanParams.from_json(task["params"])
         result = planner.plan(shape, params, chunk=task["chunk"])

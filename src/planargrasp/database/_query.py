@@ -7,6 +7,7 @@ import json
 import math
 import os
 from pathlib import Path
+from types import MappingProxyType
 
 import shapely
 
@@ -179,10 +180,13 @@ def stored_record(con, path: Path, part, psid, stored: PlanParams, top, limit):
         raise DatabaseError(f"{path}: planning {what} failed: {row[1]}: {row[2]}")
     conventions = con.execute("SELECT conventions FROM paramsets WHERE paramset_id = ?", (psid,))
     record = _packed.load_plan(con, row[3], row[4], stored, json.loads(conventions.fetchone()[0]))
-    outline = con.execute("SELECT outline FROM parts WHERE part_id = ?", (part["part_id"],))
+    outline, loader = con.execute(
+        "SELECT outline, loader FROM parts WHERE part_id = ?", (part["part_id"],)
+    ).fetchone()
     shape = Shape(
-        geometry=shapely.from_wkb(outline.fetchone()[0]),
+        geometry=shapely.from_wkb(outline),
         **{k: part[k] for k in ("name", "source", "units", "mm_per_unit")},
+        loader=MappingProxyType(json.loads(loader or "{}")),  # files before 0.6: not said
     )
     n = top if limit is None else min(top, limit)
     record["grasps"] = record["grasps"][:n]

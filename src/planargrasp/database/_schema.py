@@ -9,7 +9,8 @@ Schema (version 3)
     canonical form's bucket, :mod:`._canonical`), and for an alias (a copy of a planned part
     moved, turned or mirrored) ``alias_of`` (the planned part) and ``transform`` (JSON
     ``{"matrix": [[a, b], [c, d]], "translation": [tx, ty], "rotation_deg", "mirror"}``: the
-    planned part's points ``x`` map to ``matrix @ x + translation`` on the alias).
+    planned part's points ``x`` map to ``matrix @ x + translation`` on the alias), ``loader``
+    (JSON: how the first source was read, :attr:`Shape.loader`; NULL in older files).
 ``part_sources``
     Every (name, source) that loaded to a part, for look-ups by name.
 ``paramsets``
@@ -128,7 +129,8 @@ CREATE TABLE parts (
     outline     BLOB NOT NULL,
     alias_of    INTEGER REFERENCES parts (part_id),
     transform   TEXT,
-    bucket      TEXT
+    bucket      TEXT,
+    loader      TEXT
 );
 CREATE TABLE contact_sets (
     contacts_id INTEGER PRIMARY KEY,
@@ -203,7 +205,7 @@ def _create_0_to_3(con: sqlite3.Connection) -> None:
 def _migrate_2_to_3(con: sqlite3.Connection) -> None:
     """Version 2 to 3: grasps packed per result, contact sets shared, parts' canonical buckets."""
     for column in ("alias_of INTEGER REFERENCES parts (part_id)", "transform TEXT",
-                   "bucket TEXT"):  # fmt: skip
+                   "bucket TEXT", "loader TEXT"):  # fmt: skip
         con.execute(f"ALTER TABLE parts ADD COLUMN {column}")
     for pid, outline in con.execute("SELECT part_id, outline FROM parts").fetchall():
         bucket = _canonical.canonical(shapely.from_wkb(outline)).bucket

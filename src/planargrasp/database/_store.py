@@ -78,6 +78,7 @@ def load_part(source, load_options) -> list[dict]:
                 "source": s.source,
                 "units": s.units,
                 "mm_per_unit": s.mm_per_unit,
+                "loader": _records.dumps(dict(s.loader)),
                 "outline": shapely.to_wkb(s.geometry),
                 "warnings": said if k == 0 else [],
             }
@@ -143,9 +144,9 @@ def _new_part(con, item: dict, aliases: bool, mirror: bool, forms: dict) -> int:
                 break
     cur = con.execute(
         "INSERT INTO parts (key, name, source, units, mm_per_unit, outline, alias_of, "
-        "transform, bucket) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        "transform, bucket, loader) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         (*(item[k] for k in ("key", "name", "source", "units", "mm_per_unit", "outline")),
-         alias_of, transform, form.bucket),
+         alias_of, transform, form.bucket, item.get("loader")),
     )  # fmt: skip
     return cur.lastrowid
 
@@ -168,10 +169,11 @@ def outlines(con, part_ids) -> dict[int, dict]:
     out = {}
     for pid in part_ids:
         row = con.execute(
-            "SELECT name, source, units, mm_per_unit, outline FROM parts WHERE part_id = ?",
+            "SELECT name, source, units, mm_per_unit, outline, loader FROM parts "
+            "WHERE part_id = ?",
             (pid,),
         ).fetchone()
-        keys = ("name", "source", "units", "mm_per_unit", "outline")
+        keys = ("name", "source", "units", "mm_per_unit", "outline", "loader")
         out[pid] = dict(zip(keys, row, strict=True))
     return out
 
