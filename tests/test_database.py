@@ -755,3 +755,90 @@ def test_db_pose_exports_refuse_before_writing(pose_db, tmp_path, capsys):
         assert run_cli([*argv, "--grasp-height", 0.01]) == 1
         err = capsys.readouterr().err
         assert "states no unit" in err and "--source-units" in err and not out.exists()
+
+
+_OPTIONAL = {  # every optional answer a database row can carry, for each hand
+    "points": {"fingers": 3, "count": 16, "pfc": 32, "regions": True, "refine": True},
+    "fingertips": {"fingers": 3, "count": 16, "pfc": 32, "regions": True,
+                   "gripper": pg.Fingertips(radius=1.0)},
+    "jaw": {"fingers": 2, "pfc": 32, "regions": True,
+            "gripper": pg.ParallelJaw(max_opening=80, pad_width=10, max_force=20)},
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def optional_db(tmp_path_factory):
+    """A database of one part planned with every hand, each with PFC, regions and a task."""
+    from planargrasp.tasks import Task
+
+    tmp = tmp_path_factory.mktemp("optional")
+    part = tmp / "rect.wkt"
+    part.write_text("POLYGON ((-50 -20, 50 -20, 50 20, -50 20, -50 -20))")
+    path = tmp / "g.sqlite"
+    with GraspDatabase(path) as db:
+        for kw in _OPTIONAL.values():
+            task = Task(mass=0.2, gravity="down") if "refine" not in kw else None
+            params = pg.PlanParams(top=3, task=task, **kw)
+            db.build([pg.load(part, source_units="mm")], params, workers=1, progress=False)
+    return path
+
+
+@pytest.mark.parametrize("fmt", ["csv", "json", "parquet"])
+def test_every_optional_answer_is_exported_and_read_back(optional_db, fmt, tmp_path):
+    """PFC, regions, the jaw's region, the task and the hand's pose: each format, read back."""
+    pa = pytest.importorskip("pyarrow", reason="parquet export needs pyarrow")
+    pd = pytest.importorskip("pandas", reason="the export is read back with pandas")
+    out = tmp_path / f"g.{fmt}"
+    with GraspDatabase(optional_db, readonly=True) as db:
+        assert db.export(out) == 9
+        rows = db.rows()
+    same = json.dumps(read_export(out), sort_keys=True) == json.dumps(rows, sort_keys=True)
+    assert same  # exact, NaN (a fingertip task's) included
+    assert all(r["pfc"] is not None and r["tolerance"] is not None for r in rows)
+    assert sum(r["regions"] is not None for r in rows) == 6
+    assert sum(r["jaw_region"] is not None for r in rows) == 3
+    assert sum(r["required_force_n"] is not None for r in rows) == 6
+    if fmt == "parquet":
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(out)
+        assert pa.types.is_struct(table.schema.field("jaw_region").type)
+        assert table.schema.field("pfc").type == pa.float64()
+        frame = pd.read_parquet(out)
+        jaw = frame[frame["jaw_x"].notna()]
+        assert len(jaw) == 3 and jaw["jaw_opening"].dtype == "float64"
+        assert jaw["jaw_x"].tolist() == [r["jaw"]["center"][0] for r in rows if r["jaw"]]
+    elif fmt == "csv":
+        frame = pd.read_csv(out)
+        assert frame["pfc"].tolist() == [r["pfc"] for r in rows]
+        assert frame["jaw_opening"].notna().sum() == 3
+    else:
+        frame = pd.DataFrame(json.loads(out.read_text())["grasps"])
+        assert frame["pfc"].tolist() == [r["pfc"] for r in rows]
+
+
+def test_a_bug_is_not_called_damage(reference, monkeypatch):
+    """A TypeError inside an export is raised as itself; only SQLite's reports are damage."""
+    from planargrasp.database import _export
+
+    def broken(*args):
+        raise TypeError("a bug")
+
+    monkeypatch.setattr(_export, "write", broken)
+    with GraspDatabase(reference[0], readonly=True) as db, pytest.raises(TypeError, match="a bug"):
+        db.export("x.csv")
+
+
+@pytest.mark.parametrize("fmt", ["moveit", "poses", "poses-csv", "graspnet"])
+def test_pose_exports_of_a_database_with_every_hand_and_answer(optional_db, fmt, tmp_path,
+                                                                 capsys):  # fmt: skip
+    """``db export --export`` writes one pose file per stored plan, whatever it carries."""
+    out = tmp_path / "poses"
+    argv = ["db", "export", optional_db, "--export", fmt, out, *_POSE]
+    rc = run_cli(argv)
+    got = capsys.readouterr()
+    if fmt == "graspnet":  # a jaw-only format: refused, naming the plan, before writing
+        assert rc == 1 and "parallel-jaw format" in got.err and not out.exists()
+        return
+    assert rc == 0, got.err
+    assert got.out == f"wrote 3 file(s) to {out}\n" and len(list(out.iterdir())) == 3

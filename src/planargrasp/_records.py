@@ -555,6 +555,11 @@ def tip_cells(grasp: Mapping, fingers: int) -> list:
     return cells
 
 
+#: The optional answers of an export row (None when the plan did not ask for them): the
+#: probability of closure and its 95 % interval, the certified region's radius (``tolerance``)
+#: and the per-finger arc intervals (``regions``) or a jaw's offset and angle intervals.
+OPTIONAL_EXPORT = ("pfc", "pfc_ci", "tolerance", "regions", "jaw_region")
+
 #: Keys of a database export row, in order: the part, the parameter set, the grasp record.
 #: The task answers of an export row (None without a task): N, bool, ratio, kg.
 TASK_EXPORT = ("required_force_n", "holds", "task_margin", "max_payload_kg")
@@ -579,6 +584,7 @@ EXPORT_KEYS = (
     "fingertips",
     "jaw",
     *TASK_EXPORT,
+    *OPTIONAL_EXPORT,
 )
 EXPORT_INT = frozenset({"paramset_id", "rank"})
 EXPORT_FLOAT = frozenset(MARGINS)
@@ -600,6 +606,9 @@ def export_row(part: Mapping, paramset: Mapping, grasp: Mapping) -> dict:
         "fingertips": grasp.get("fingertips"),
         "jaw": grasp.get("jaw"),
         **_task_export(grasp.get("task")),
+        "pfc": None if grasp.get("pfc") is None else float(grasp["pfc"]["value"]),
+        "pfc_ci": None if grasp.get("pfc") is None else [float(v) for v in grasp["pfc"]["ci"]],
+        **{k: grasp.get(k) for k in ("tolerance", "regions", "jaw_region")},
     }
 
 
@@ -637,14 +646,67 @@ def export_csv(rows: Sequence[Mapping]) -> tuple[list[str], list[list]]:
     tips = any(r.get("fingertips") is not None for r in rows)
     jaws = any(r.get("jaw") is not None for r in rows)
     tasks = any(r.get("required_force_n") is not None for r in rows)
+    extra = _optional_csv_columns(rows, m)
     for row, r in zip(out, rows, strict=True):
         row += (tip_cells(r, m) if tips else []) + (jaw_cells(r) if jaws else [])
         if tasks:
             row += ["" if r.get(k) is None else int(r[k]) if k == "holds" else repr(float(r[k]))
                     for k in TASK_EXPORT]  # fmt: skip
+        cells = _optional_csv_cells(r, m)
+        row += [cells.get(c, "") for c in extra]
     head = [*EXPORT_CSV_HEAD, *finger_columns(m)]
     return [*head, *(tip_columns(m) if tips else []), *(JAW_COLUMNS if jaws else ()),
-            *(TASK_EXPORT if tasks else ())], out  # fmt: skip
+            *(TASK_EXPORT if tasks else ()), *extra], out  # fmt: skip
+
+
+def _optional_csv_cells(r: Mapping, m: int) -> dict[str, str]:
+    """Return the CSV cells of a row's :data:`OPTIONAL_EXPORT` answers, by column."""
+    cells: dict[str, str] = {}
+    if r.get("pfc") is not None:
+        cells.update(pfc=repr(r["pfc"]), pfc_ci_low=repr(r["pfc_ci"][0]),
+                     pfc_ci_high=repr(r["pfc_ci"][1]))  # fmt: skip
+    if r.get("tolerance") is not None:
+        cells["tolerance"] = repr(float(r["tolerance"]))
+    if r.get("regions") is not None:
+        cells["regions"] = "1"
+    for j, interval in enumerate(r.get("regions") or []):
+        if interval is not None:
+            cells[f"region_lo{j}"], cells[f"region_hi{j}"] = map(repr, interval)
+    jr = r.get("jaw_region")
+    if jr is not None:  # a jaw grasp that is not force-closure has no region: blank cells
+        cells["jaw_region"] = "1"
+        for k in ("offset", "angle_deg"):
+            if jr[k] is not None:
+                cells[f"jaw_{k}_lo"], cells[f"jaw_{k}_hi"] = map(repr, jr[k])
+    return cells
+
+
+def _optional_csv_columns(rows: Sequence[Mapping], m: int) -> list[str]:
+    """Return the CSV columns of the optional answers some row carries, in a fixed order."""
+    present: set[str] = set()
+    for r in rows:
+        present.update(_optional_csv_cells(r, m))
+    order = ["pfc", "pfc_ci_low", "pfc_ci_high", "tolerance", "regions",
+             *(f"region_{e}{j}" for j in range(m) for e in ("lo", "hi")), "jaw_region",
+             *(f"jaw_{k}_{e}" for k in ("offset", "angle_deg") for e in ("lo", "hi"))]  # fmt: skip
+    return [c for c in order if c in present]
+
+
+def _optional_from_csv(row: Mapping[str, str], m: int) -> dict:
+    """Read back the cells :func:`_optional_csv_cells` wrote (None where blank)."""
+    def cell(k):
+        return None if row.get(k, "") == "" else float(row[k])
+
+    def pair(lo, hi):
+        return None if cell(lo) is None else [cell(lo), cell(hi)]
+
+    out: dict[str, Any] = {"pfc": cell("pfc"), "pfc_ci": pair("pfc_ci_low", "pfc_ci_high"),
+                           "tolerance": cell("tolerance"), "regions": None, "jaw_region": None}
+    if row.get("regions", "") != "":
+        out["regions"] = [pair(f"region_lo{j}", f"region_hi{j}") for j in range(m)]
+    if row.get("jaw_region", "") != "":
+        out["jaw_region"] = {k: pair(f"jaw_{k}_lo", f"jaw_{k}_hi") for k in ("offset", "angle_deg")}
+    return out
 
 
 def export_from_csv(row: Mapping[str, str]) -> dict:
@@ -681,10 +743,11 @@ def export_from_csv(row: Mapping[str, str]) -> dict:
     for k in TASK_EXPORT:
         cell = row.get(k, "")
         out[k] = None if cell == "" else bool(int(cell)) if k == "holds" else float(cell)
+    out.update(_optional_from_csv(row, len(out["indices"])))
     return {k: out[k] for k in EXPORT_KEYS}
 
 
-_TASK_FLOATS = tuple(k for k in TASK_EXPORT if k != "holds")
+_TASK_FLOATS = (*(k for k in TASK_EXPORT if k != "holds"), "tolerance")
 
 
 def export_json(row: Mapping) -> dict:
@@ -696,7 +759,8 @@ def export_json(row: Mapping) -> dict:
 def export_from_json(row: Mapping) -> dict:
     """Read back :func:`export_json` (rows of older exports get no task: None)."""
     floats = {k: real(row[k]) if row.get(k) is not None else None for k in _TASK_FLOATS}
-    return {**dict.fromkeys(TASK_EXPORT), **row, **{k: real(row[k]) for k in MARGINS}, **floats}
+    absent = dict.fromkeys((*TASK_EXPORT, *OPTIONAL_EXPORT))
+    return {**absent, **row, **{k: real(row[k]) for k in MARGINS}, **floats}
 
 
 __all__ = [

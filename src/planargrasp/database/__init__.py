@@ -52,7 +52,13 @@ __all__ = [
 
 
 def _guarded(method):
-    """Turn damage found after opening (SQLite errors, broken records) into a DatabaseError."""
+    """Turn what SQLite reports after opening into a DatabaseError that says what it is.
+
+    Only SQLite's own corruption reports ("malformed", "not a database") are called damage; a
+    query SQLite refuses (a table or column missing: not the layout planargrasp wrote) and a
+    stored record that is not JSON are named as such. Any other exception is a bug (ours or
+    the caller's) and propagates as itself.
+    """
 
     @functools.wraps(method)
     def call(self, *args, **kwargs):
@@ -60,12 +66,23 @@ def _guarded(method):
             return method(self, *args, **kwargs)
         except PlanarGraspError:
             raise
-        except (sqlite3.DatabaseError, json.JSONDecodeError, KeyError, TypeError, ValueError,
-                IndexError, AttributeError) as exc:  # fmt: skip
+        except sqlite3.DatabaseError as exc:
+            text = str(exc)
+            if "malformed" in text or "not a database" in text:
+                raise DatabaseError(
+                    f"{self.path}: the database is damaged ({text}); check it with PRAGMA "
+                    f"integrity_check (`sqlite3 {self.path} 'PRAGMA integrity_check'`) or "
+                    "build it again"
+                ) from None
             raise DatabaseError(
-                f"{self.path}: the database is damaged ({type(exc).__name__}: {exc}); check it "
-                f"with PRAGMA integrity_check (`sqlite3 {self.path} 'PRAGMA integrity_check'`) "
-                "or build it again"
+                f"{self.path}: SQLite refused the query ({type(exc).__name__}: {text}); the "
+                "file is not laid out as planargrasp writes it (changed by another program?) "
+                "or is in use; build it again into a new file if it persists"
+            ) from None
+        except json.JSONDecodeError as exc:
+            raise DatabaseError(
+                f"{self.path}: a stored record is not valid JSON ({exc}); it was changed "
+                "outside planargrasp: build the database again"
             ) from None
 
     return call

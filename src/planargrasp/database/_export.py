@@ -3,7 +3,9 @@
 One row per grasp, with the keys of :data:`planargrasp._records.EXPORT_KEYS`: the part (name,
 key, units), the parameter set (id, key, its params as a JSON object, the planargrasp version)
 and the grasp's record (rank, indices, points, normals, arc positions, verdict, margins). CSV
-has the flat per-finger columns of ``plan --csv`` instead of arrays.
+has the flat per-finger columns of ``plan --csv`` instead of arrays. Parquet has typed columns:
+lists for the arrays, a struct for the jaw pose and its certified region, and the jaw pose
+again as flat float columns (:data:`PARQUET_FLAT`, for pandas; dropped on reading back).
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ def write(rows: list[dict], parts: list[dict], path, fmt: str) -> int:
             raise DatabaseError("parquet export needs pyarrow: pip install pyarrow") from None
         if path == "-" or not isinstance(path, str | os.PathLike):
             raise InputError("path: parquet is binary; give a file name")
-        flat = [{**r, "params": _records.dumps(r["params"])} for r in rows]
+        flat = [{**r, **_flat_pose(r), "params": _records.dumps(r["params"])} for r in rows]
         pq.write_table(pa.Table.from_pylist(flat, schema=_arrow_schema(pa)), str(path))
         return len(rows)
     if fmt == "csv":
@@ -91,8 +93,11 @@ def read_export(path, *, format: Format | None = None) -> list[dict]:
     if fmt == "parquet":
         import pyarrow.parquet as pq
 
-        rows = pq.read_table(str(path)).to_pylist()
-        return [{**r, "params": json.loads(r["params"])} for r in rows]
+        table = pq.read_table(str(path))
+        table = table.drop_columns([c for c in PARQUET_FLAT if c in table.column_names])
+        rows = table.to_pylist()
+        missing = dict.fromkeys(k for k in _records.EXPORT_KEYS if k not in table.column_names)
+        return [{**missing, **r, "params": json.loads(r["params"])} for r in rows]
     text = Path(path).read_text(encoding="utf-8")
     if fmt == "json":
         data = json.loads(text)
@@ -104,7 +109,22 @@ def read_export(path, *, format: Format | None = None) -> list[dict]:
     return [_records.export_from_csv(row) for row in csv.DictReader(io.StringIO(text))]
 
 
+#: The flat pose columns of a Parquet export (null for a grasp without a jaw pose).
+PARQUET_FLAT = ("jaw_x", "jaw_y", "jaw_theta_deg", "jaw_opening")
+
+
+def _flat_pose(row: dict) -> dict:
+    """Return the :data:`PARQUET_FLAT` cells of an export row."""
+    jaw = row.get("jaw")
+    if jaw is None:
+        return dict.fromkeys(PARQUET_FLAT)
+    x, y = jaw["center"]
+    return {"jaw_x": x, "jaw_y": y, "jaw_theta_deg": jaw["theta_deg"],
+            "jaw_opening": jaw["opening"]}  # fmt: skip
+
+
 def _arrow_schema(pa):
+    interval = pa.list_(pa.float64())  # [lo, hi]
     types = {
         "indices": pa.list_(pa.int64()),
         "ring": pa.list_(pa.int64()),
@@ -122,6 +142,11 @@ def _arrow_schema(pa):
             ("contacts", pa.list_(pa.list_(pa.list_(pa.float64())))),
         ]),
     }  # fmt: skip
+    types.update(
+        pfc=pa.float64(), pfc_ci=interval, tolerance=pa.float64(),
+        regions=pa.list_(interval),  # per finger, null where a finger has no interval
+        jaw_region=pa.struct([("offset", interval), ("angle_deg", interval)]),
+    )  # fmt: skip
     types["holds"] = pa.bool_()
     for k in ("required_force_n", "task_margin", "max_payload_kg"):
         types[k] = pa.float64()
@@ -129,4 +154,6 @@ def _arrow_schema(pa):
         types[k] = pa.int64()
     for k in _records.EXPORT_FLOAT:
         types[k] = pa.float64()
-    return pa.schema([pa.field(k, types.get(k, pa.string())) for k in _records.EXPORT_KEYS])
+    keys = (*_records.EXPORT_KEYS, *PARQUET_FLAT)
+    return pa.schema([pa.field(k, types.get(k, pa.float64() if k in PARQUET_FLAT
+                                            else pa.string())) for k in keys])  # fmt: skip
