@@ -182,3 +182,62 @@ def test_distinct_flag_groups_point_fingers_and_is_refused_for_a_jaw(tmp_path, c
     assert "--distinct: does not apply to a parallel jaw" in capsys.readouterr().err
     assert run_cli(["plan", "--help"]) == 0
     assert "--distinct" in capsys.readouterr().out
+
+
+# -- start-up and noise --------------------------------------------------------------------
+
+
+def test_python_dash_m_planargrasp_runs_the_command_line():
+    done = subprocess.run([sys.executable, "-m", "planargrasp", "--version"],
+                          capture_output=True, text=True, check=False)  # fmt: skip
+    assert done.returncode == 0 and done.stdout.startswith("planargrasp ")
+
+
+def test_a_drawing_loads_without_the_mesh_reader():
+    """trimesh (and scipy) load only when a file needs them: import and DXF stay light."""
+    code = ("import sys, planargrasp as pg; a = sorted({'trimesh', 'scipy'} & set(sys.modules)); "
+            f"pg.load({bundled('flange.dxf')!r}); print(a, 'trimesh' in sys.modules)")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)  # fmt: skip
+    assert done.stdout.split() == ["[]", "False"]
+
+
+@pytest.fixture
+def slow_load(monkeypatch):
+    """Every load takes 0.2 s and the slow-load note comes after 0.01 s."""
+    import time
+
+    from planargrasp import shape as shape_module
+    from planargrasp.cli import _commands
+
+    real = shape_module.load
+
+    def slow(*args, **kwargs):
+        time.sleep(0.2)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(shape_module, "load", slow)
+    monkeypatch.setattr(_commands, "SLOW_LOAD_SECONDS", 0.01)
+
+
+@pytest.mark.parametrize(("tty", "quiet", "lines"), [(False, False, 0), (True, False, 1),
+                                                      (True, True, 0)])  # fmt: skip
+def test_a_slow_load_says_so_once_and_only_on_a_terminal(slow_load, tty, quiet, lines,
+                                                          monkeypatch, capsys):  # fmt: skip
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: tty)
+    argv = ["plan", bundled("square.geojson"), "--fingers", 2, "--count", 8, "--top", 1]
+    assert run_cli([*argv, *(["--quiet"] if quiet else [])]) == 0
+    err = capsys.readouterr().err
+    assert err.count("loading") == lines and err.count("\n") == lines
+
+
+def test_plan_quiet_prints_nothing_on_stderr_but_errors(tmp_path, capsys):
+    argv = ["plan", bundled("square.geojson"), "--fingers", 2, "--count", 8, "--top", 1,
+            "--json", "-"]  # fmt: skip
+    assert run_cli(argv) == 0
+    assert "contact sets" in capsys.readouterr().err  # the table, on stderr
+    assert run_cli([*argv, "--quiet"]) == 0
+    got = capsys.readouterr()
+    assert got.err == "" and json.loads(got.out)["grasps"]
+    assert run_cli(["plan", tmp_path / "missing.wkt", "--quiet"]) == 1
+    assert "missing.wkt" in capsys.readouterr().err

@@ -6,6 +6,7 @@ Errors are raised as :class:`~planargrasp.errors.PlanarGraspError` (one line on 
 
 from __future__ import annotations
 
+import io
 import sys
 
 from planargrasp._version import __version__
@@ -14,14 +15,15 @@ from planargrasp.cli._poses import pose_request
 from planargrasp.cli._print import csv_text, json_text, print_contacts, print_plan
 from planargrasp.errors import InputError
 
-#: Seconds after which a load that is still running says so on stderr.
-SLOW_LOAD_SECONDS = 2.0
+#: Seconds after which a load that is still running says so on stderr (on a terminal only).
+SLOW_LOAD_SECONDS = 5.0
 
 
 def _load_shape(args):
     from planargrasp.shape import load
 
-    with options.slow_note(f"loading {args.shape}", SLOW_LOAD_SECONDS):
+    quiet = getattr(args, "quiet", False)
+    with options.slow_note(f"loading {args.shape}", SLOW_LOAD_SECONDS, False if quiet else None):
         return load(args.shape, **options.load_options(args))
 
 
@@ -95,7 +97,8 @@ def _run_plan(args, poses=None, **execution):
         )
     if poses is not None:
         poses.check(shape, params.gripper)
-    return [options.checked(plan, one, params, progress=None, **execution) for one in shapes]
+    progress = False if getattr(args, "quiet", False) else None
+    return [options.checked(plan, one, params, progress=progress, **execution) for one in shapes]
 
 
 def _cmd_plan(args):
@@ -110,6 +113,8 @@ def _cmd_plan(args):
                         workers=args.workers)  # fmt: skip
     to_stdout = "-" in (args.json, args.csv, export)
     out = sys.stderr if to_stdout else None
+    if to_stdout and args.quiet:  # the table and "wrote" lines would be info on stderr
+        out = io.StringIO()
     for k, result in enumerate(results):
         if len(results) > 1:
             x0, y0, x1, y1 = result.shape.bounds

@@ -92,6 +92,13 @@ def _add_plan(sub):
     pp.add_argument("--csv", metavar="OUT.csv", help="write the top grasps as CSV (- for stdout)")
     pp.add_argument("--plot", metavar="OUT.png", help="draw the best grasp (.png, .svg, .pdf)")
     pp.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress bar nor slow-load line on stderr, and no table there when an output "
+        "goes to stdout (warnings and errors are still printed)",
+    )
+    pp.add_argument(
         "--time-limit",
         type=float,
         metavar="SECONDS",

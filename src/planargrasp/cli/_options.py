@@ -18,7 +18,6 @@ import os
 import sys
 import tempfile
 import threading
-import time
 import types
 import typing
 from pathlib import Path
@@ -544,25 +543,25 @@ def add_database_argument(p: argparse.ArgumentParser, *, creates=False) -> None:
 
 
 @contextlib.contextmanager
-def slow_note(what: str, after: float):
-    """Say on stderr that ``what`` runs once it takes over ``after`` seconds, then its time."""
-    t0 = time.perf_counter()
-    said = threading.Event()
+def slow_note(what: str, after: float, show: bool | None = None):
+    """Say on stderr, in one line, that ``what`` is still running after ``after`` seconds.
 
-    def note():
-        said.set()
-        sys.stderr.write(f"planargrasp: {what} ...\n")
-        sys.stderr.flush()
-
-    timer = threading.Timer(after, note)
-    timer.daemon = True
-    timer.start()
+    ``show`` None (the default) says it only on a terminal, as the progress bars do: a pipe, a
+    log or a script gets no such line; False never (``--quiet``), True always.
+    """
+    if show is None:
+        show = sys.stderr.isatty()
+    timer = None
+    if show:
+        timer = threading.Timer(after, lambda: (sys.stderr.write(f"planargrasp: {what} ...\n"),
+                                                sys.stderr.flush()))  # fmt: skip
+        timer.daemon = True
+        timer.start()
     try:
         yield
     finally:
-        timer.cancel()
-        if said.is_set():
-            sys.stderr.write(f"planargrasp: {what}: {time.perf_counter() - t0:.1f} s\n")
+        if timer is not None:
+            timer.cancel()
 
 
 def warn(text: str) -> None:

@@ -16,7 +16,6 @@ from collections.abc import Iterator
 
 import numpy as np
 import shapely
-from scipy.spatial import cKDTree
 
 from planargrasp.errors import (
     GeometryError,
@@ -272,6 +271,8 @@ def _part(source, lines, layers_of, hatches, size, join):
 
 def _dangling_crossing(lines, tol, geometry):
     """Return the open lines with a free end (meeting no other end) that cross the part."""
+    from scipy.spatial import cKDTree
+
     is_open = [len(p) >= 2 and np.any(p[0] != p[-1]) for p in lines]
     ends = np.concatenate([np.stack([p[0], p[-1]]) for p in lines])
     dist, _ = cKDTree(ends).query(ends, k=2)
@@ -360,6 +361,8 @@ def _report_open_ends(source, lines, tol, geometry, size) -> None:
     pieces = [p for p in lines if len(p) >= 2 and np.any(p[0] != p[-1])]
     if len(pieces) < 1 or tol <= 0:
         return
+    from scipy.spatial import cKDTree
+
     ends = np.concatenate([np.stack([p[0], p[-1]]) for p in pieces])
     dist, _ = cKDTree(ends).query(ends, k=2)
     near = (dist[:, 1] > tol) & (dist[:, 1] <= NEAR_GAP_FACTOR * tol)

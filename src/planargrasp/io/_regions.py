@@ -12,9 +12,6 @@ from collections.abc import Iterator
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_array
-from scipy.sparse.csgraph import connected_components, shortest_path
-from scipy.spatial import cKDTree
 from shapely.geometry import MultiPolygon, Polygon
 
 __all__ = [
@@ -223,6 +220,10 @@ def chain(pieces: list[np.ndarray]) -> np.ndarray:
 
 def _snap_ends(pieces: list[np.ndarray], tol: float) -> list[np.ndarray]:
     """Merge polyline ends closer than `tol` to the first end of their cluster."""
+    from scipy.sparse import coo_array  # scipy is imported when a drawing needs it
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
     ends = np.concatenate([np.stack([p[0], p[-1]]) for p in pieces])
     pairs = cKDTree(ends).query_pairs(tol, output_type="ndarray")
     if len(pairs) == 0:
@@ -272,6 +273,9 @@ def _odd_faces(faces: np.ndarray) -> np.ndarray:
     right = face_of[order[pair + 1]] + 1
     rows = np.concatenate([np.zeros(len(outside), dtype=np.int64), left])
     cols = np.concatenate([outside, right])
+    from scipy.sparse import coo_array
+    from scipy.sparse.csgraph import shortest_path
+
     graph = coo_array((np.ones(len(rows)), (rows, cols)), shape=(n + 1, n + 1)).tocsr()
     depth = shortest_path(graph, directed=False, unweighted=True, indices=0)[1:]
     finite = np.isfinite(depth)
