@@ -745,3 +745,22 @@ def test_extension_lines_near_the_part_are_not_a_lost_outline(tmp_path):
     doc.saveas(path)
     with pytest.warns(PlanarGraspWarning, match="nearly meet"):
         assert pg.load(path).area == 6000  # joined, the gaps would close no larger outline
+
+
+def test_a_file_of_too_many_entities_is_refused_before_parsing(tmp_path, monkeypatch):
+    """The record count is read from the text (a file of a million LINEs: refused at once)."""
+    from planargrasp.io import _dxf
+
+    doc, msp = new_doc()
+    for k in range(40):  # a square of 40 short lines
+        a, b = k % 10, k // 10
+        corners = [(0, 0), (10, 0), (10, 10), (0, 10), (0, 0)]
+        (x0, y0), (x1, y1) = corners[b], corners[b + 1]
+        msp.add_line((x0 + (x1 - x0) * a / 10, y0 + (y1 - y0) * a / 10),
+                     (x0 + (x1 - x0) * (a + 1) / 10, y0 + (y1 - y0) * (a + 1) / 10))  # fmt: skip
+    path = save(doc, tmp_path)
+    geometry, _, _ = read_dxf(path)
+    assert geometry.area == pytest.approx(100.0)
+    monkeypatch.setattr(_dxf, "MAX_DXF_ENTITIES", 30)
+    with pytest.raises(ShapeLoadError, match="more than 30 entities; planargrasp reads at most"):
+        read_dxf(path)

@@ -86,3 +86,20 @@ def test_a_report_with_a_task_says_the_forces(tmp_path):
     assert "task: required force" in text and "N per finger (certified" in text
     assert "max force 20 N: holds" in text and "contact forces at the worst load" in text
     assert len(write_report(plan, tmp_path / "r.pdf")) == 1
+
+
+@pytest.mark.parametrize("name", ["r.pdf", "r.png", "r.html"])
+def test_a_report_into_a_missing_folder_is_refused_naming_it(small_plan, tmp_path, name):
+    missing = tmp_path / "no-such-folder"
+    with pytest.raises(InputError, match=f"the folder {re.escape(str(missing))} does not exist"):
+        write_report(small_plan, missing / name)
+    assert not missing.exists()
+
+
+def test_report_command_refuses_a_missing_folder_before_planning(tmp_path, capsys):
+    from helpers import bundled, run_cli
+
+    out = tmp_path / "nowhere" / "r.pdf"
+    assert run_cli(["report", bundled("square.geojson"), "--out", out]) == 1
+    got = capsys.readouterr()
+    assert got.out == "" and f"the folder {out.parent} does not exist" in got.err

@@ -630,3 +630,22 @@ def test_a_shape_across_the_page_edge_is_clipped_to_it(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert read_svg(inside)[0].area == pytest.approx(800)  # on the page: no word, no change
+
+
+@pytest.mark.parametrize(
+    ("body", "bad"),
+    [('<polygon points="nan,nan 4,0 4,4 0,4"/>', "'nan'"),
+     ('<polygon id="p7" points="0,0 4,0 4,4 0,1e400"/>', "'1e400'"),
+     ('<polyline points="0,0 inf,0 4,4"/>', "'inf'"),
+     ('<path d="M 0 0 L NaN 3 L 4 4 Z"/>', "'NaN'"),
+     ('<rect width="-inf" height="4"/>', "'-inf'")],
+)  # fmt: skip
+def test_a_coordinate_that_is_not_finite_is_refused_naming_the_element(tmp_path, body, bad):
+    """svgelements drops a NaN point: the polygon would load as a triangle of area 8."""
+    with pytest.raises(ShapeLoadError) as exc:
+        load(tmp_path, body)
+    message = str(exc.value)
+    tag = body.split()[0]
+    assert tag in message and bad in message and "not a finite number" in message
+    if "p7" in body:
+        assert 'id="p7"' in message

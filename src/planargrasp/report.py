@@ -410,7 +410,7 @@ def write_report(
     Raises
     ------
     InputError
-        On an unknown format or a bad ``top``.
+        On an unknown format, a bad ``top``, or a ``path`` whose folder does not exist.
 
     Examples
     --------
@@ -421,6 +421,10 @@ def write_report(
     format = report_format(path, format)
     if top is not None:
         top = integer("top", top, low=0)
+    folder = Path(path).parent
+    if not folder.is_dir():  # before planning pages (matplotlib would say FileNotFoundError)
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise InputError(f"path {path}: the folder {folder} {what}; create it first")
     if format == "html":
         from planargrasp.report_html import write_html_report
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import sys
+from pathlib import Path
 
 from planargrasp._version import __version__
 from planargrasp.cli import _options as options
@@ -162,6 +163,9 @@ def _cmd_report(args):
     from planargrasp.report import DISTRIBUTION_SAMPLE, report_format, write_report
 
     fmt = report_format(args.out, args.format)
+    folder = Path(args.out).parent
+    if not folder.is_dir():  # said before planning, not after
+        raise InputError(f"--out {args.out}: the folder {folder} does not exist; create it first")
     # the HTML page has no distribution page: it does not need the sample
     sample = {} if fmt == "html" else {"distribution": DISTRIBUTION_SAMPLE}
     results = _run_plan(args, workers=args.workers, **sample)

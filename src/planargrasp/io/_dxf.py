@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import warnings
 from collections.abc import Iterator
 
@@ -59,6 +60,14 @@ _MAX_BLOCK_DEPTH = 32
 #: itself twice, or a chain of blocks each inserting the last four times, grows exponentially
 #: while the depth limit alone allows 2**32 copies).
 MAX_EXPANDED_ENTITIES = 1_000_000
+
+#: Most entity records an ASCII DXF file may hold, counted in its text before ezdxf parses it
+#: (ezdxf's recovering reader takes about a second per 10,000 entities: a file of a million
+#: tiny LINEs would take minutes, so it is refused at once).
+MAX_DXF_ENTITIES = 200_000
+
+#: A group code 0 line and the record name after it (a group code is never a letter).
+_RECORD = re.compile(rb"^[ \t]*0[ \t]*\r?\n[ \t]*[A-Za-z_]", re.MULTILINE)
 _BINARY_SENTINEL = b"AutoCAD Binary DXF"
 
 
@@ -482,6 +491,15 @@ def _open(source):
     try:
         with open(source, "rb") as f:
             binary = f.read(len(_BINARY_SENTINEL)) == _BINARY_SENTINEL
+            count = None if binary else _records(f.read())  # bounded: stops past the limit
+    except OSError as exc:
+        raise ShapeLoadError(source, f"cannot read the file ({exc.strerror or exc})") from None
+    if count is not None and count > MAX_DXF_ENTITIES:
+        raise ShapeLoadError(
+            source, f"the file holds more than {MAX_DXF_ENTITIES:,} entities; planargrasp "
+            "reads at most that many (split the drawing into smaller files)"
+        )  # fmt: skip
+    try:
         # the recovering reader reads ASCII DXF only; binary DXF is machine written
         doc = ezdxf.readfile(source) if binary else recover.readfile(source)[0]
     except OSError as exc:
@@ -491,6 +509,16 @@ def _open(source):
     except (ValueError, TypeError, KeyError, IndexError, UnicodeError) as exc:
         raise ShapeLoadError(source, f"not a readable DXF file ({type(exc).__name__})") from None
     return doc
+
+
+def _records(data: bytes) -> int:
+    """Count the records of DXF text, stopping once past :data:`MAX_DXF_ENTITIES`."""
+    count = 0
+    for _ in _RECORD.finditer(data):
+        count += 1
+        if count > MAX_DXF_ENTITIES:
+            break
+    return count
 
 
 def _layer_set(layer):

@@ -22,6 +22,13 @@ from shapely.geometry import LineString, MultiPolygon, Polygon
 
 from planargrasp.errors import InputError, NoRegionError, PlanarGraspWarning, ShapeLoadError
 from planargrasp.io._regions import polygonal, region_from_lines
+from planargrasp.io._svg_checks import (  # noqa: F401 (the limits are documented here)
+    MAX_SVG_DEPTH,
+    MAX_SVG_ELEMENTS,
+    check_expansion,
+    check_finite,
+)
+from planargrasp.io._svg_checks import local_name as _local
 from planargrasp.io._units import CSS_UNITS, mm_per
 
 __all__ = ["read_svg", "CHORD_TOLERANCE", "SNAP_FRACTION"]
@@ -289,63 +296,6 @@ def _check_stroke(stroke):
     raise InputError(f"stroke must be True, False or a positive stroke width, got {stroke!r}")
 
 
-#: Deepest element nesting read (deeper is refused before svgelements recurses into it).
-MAX_SVG_DEPTH = 200
-
-#: Most elements an SVG may expand to, ``use`` references included (a 2 KB file of groups
-#: that each use the level below twice expands to millions of copies).
-MAX_SVG_ELEMENTS = 200_000
-
-_HREF = ("href", "{http://www.w3.org/1999/xlink}href")
-
-
-def _check_expansion(root, source):
-    """Refuse an SVG nested deeper than MAX_SVG_DEPTH or expanding past MAX_SVG_ELEMENTS."""
-    by_id = {}
-    stack = [(root, 1)]
-    while stack:
-        elem, depth = stack.pop()
-        if depth > MAX_SVG_DEPTH:
-            raise ShapeLoadError(
-                source, f"elements nested more than {MAX_SVG_DEPTH} deep; planargrasp reads at "
-                "most that depth"
-            )  # fmt: skip
-        if elem.get("id") is not None:
-            by_id.setdefault(elem.get("id"), elem)
-        stack.extend((child, depth + 1) for child in elem)
-    sizes: dict[int, int] = {}
-    active: set[int] = set()
-
-    def size(elem, chain):
-        key = id(elem)
-        if key in sizes:
-            return sizes[key]
-        if key in active or chain > MAX_SVG_DEPTH:
-            raise ShapeLoadError(
-                source, "a <use> refers to itself or its ancestors, or use references are "
-                f"chained more than {MAX_SVG_DEPTH} deep"
-            )  # fmt: skip
-        active.add(key)
-        total = 1
-        for child in elem:
-            total += size(child, chain + 1)
-        if _local(elem.tag) == "use":
-            ref = next((elem.get(a) for a in _HREF if elem.get(a)), None)
-            target = by_id.get(ref[1:]) if ref and ref.startswith("#") else None
-            if target is not None:
-                total += size(target, chain + 1)
-        active.discard(key)
-        if total > MAX_SVG_ELEMENTS:
-            raise ShapeLoadError(
-                source, f"the drawing expands to more than {MAX_SVG_ELEMENTS:,} elements (use "
-                "references repeated); planargrasp reads at most that many"
-            )  # fmt: skip
-        sizes[key] = total
-        return total
-
-    size(root, 1)
-
-
 def _read_xml(path, source):
     try:
         with open(path, "rb") as fh:
@@ -362,12 +312,9 @@ def _read_xml(path, source):
         raise ShapeLoadError(
             source, f"not an SVG document (the root element is <{_local(root.tag)}>, not <svg>)"
         )
-    _check_expansion(root, source)
+    check_expansion(root, source)
+    check_finite(root, source)
     return root
-
-
-def _local(tag):
-    return tag.rsplit("}", 1)[-1] if isinstance(tag, str) else ""
 
 
 def _length(text):
