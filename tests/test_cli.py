@@ -241,3 +241,23 @@ def test_plan_quiet_prints_nothing_on_stderr_but_errors(tmp_path, capsys):
     assert got.err == "" and json.loads(got.out)["grasps"]
     assert run_cli(["plan", tmp_path / "missing.wkt", "--quiet"]) == 1
     assert "missing.wkt" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("flags", "said"),
+    [(["--mu-range", 0.5, 0.2], "--mu-range: expected 0 <= LO <= HI, got 0.5 0.2"),
+     (["--pose-sigma", 1, -1, 2, "--pfc", 8],
+      "--pose-sigma: expected three finite standard deviations >= 0, got 1 -1 2"),
+     (["--center-of-mass", "nan", 0, "--mass", 1],
+      "--center-of-mass x: expected a finite number, got nan")],
+)  # fmt: skip
+def test_messages_name_the_flag_and_show_values_as_typed(flags, said, capsys):
+    assert run_cli(["plan", bundled("square.geojson"), *flags]) == 1
+    assert capsys.readouterr().err == f"planargrasp: error: {said}\n"
+
+
+def test_a_jaw_that_opens_too_little_for_the_part_says_so(capsys):
+    assert run_cli(["plan", bundled("square.geojson"), "--gripper", "jaw", "--max-opening",
+                    0.01]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert "no jaw opening fits" in out and "no force-closure grasp found" in out

@@ -842,3 +842,30 @@ def test_pose_exports_of_a_database_with_every_hand_and_answer(optional_db, fmt,
         return
     assert rc == 0, got.err
     assert got.out == f"wrote 3 file(s) to {out}\n" and len(list(out.iterdir())) == 3
+
+
+def test_db_top_messages_read_as_options_and_point_to_db_parts(tmp_path, capsys):
+    """No Python dict nor float noise; an unknown part points to `db parts`; a sheet's file
+    given without --part says how to pick one of its parts."""
+    sheet = tmp_path / "sheet.wkt"
+    sheet.write_text("MULTIPOLYGON (((0 0, 10 0, 10 10, 0 10, 0 0)), "
+                     "((20 0, 26 0, 26 6, 20 6, 20 0)))")  # fmt: skip
+    part = tmp_path / "rect.wkt"
+    part.write_text(_RECT)
+    db = tmp_path / "g.sqlite"
+    for argv in ([sheet, "--fingers", 2, "--count", 8], [part, *_HANDS["jaw"]]):
+        assert run_cli(["db", "build", db, *argv, "--top", 2, "--workers", 1, "--no-progress"]) == 0
+    capsys.readouterr()
+    assert run_cli(["db", "top", db, "--shape", "nothere"]) == 1
+    assert capsys.readouterr().err.endswith(
+        "no part 'nothere' (see `planargrasp db parts` for the stored parts)\n")  # fmt: skip
+    assert run_cli(["db", "top", db, "--shape", sheet, "--fingers", 2]) == 1
+    err = capsys.readouterr().err
+    assert "is a sheet of parts, stored one by one (sheet#0, sheet#1); give --part K" in err
+    assert run_cli(["db", "top", db, "--shape", sheet, "--part", 1, "--fingers", 2]) == 1
+    err = capsys.readouterr().err  # the two stored sets, told apart by their options
+    assert "match fingers=2: count=8 gripper=none; count=64 gripper=jaw(max_opening=80)" in err
+    assert run_cli(["db", "top", db, "--shape", "rect", "--friction-angle", 20]) == 1
+    err = capsys.readouterr().err
+    assert "mu=0.36397 " in err and "gripper=jaw(max_opening=80)" in err
+    assert "{" not in err and "'" not in err

@@ -52,7 +52,7 @@ def test_every_bundled_shape_draws(shape_file):
     markers = next(a for a in artists if a.get_label() == "18 contacts")
     np.testing.assert_allclose(markers.get_offsets(), result.contacts.points)
     if len(result.grasps):
-        drawn = plotting.plot_grasp(result, 0)
+        drawn = plotting.plot_grasp(result, 0).grasp_artists
         fingers = next(a for a in drawn if a.get_label() == "3 fingers")
         np.testing.assert_allclose(np.column_stack(fingers.get_data()), result.grasps.points[0])
     # each contact coloured by how many grasps use it; a start marker on every ring
@@ -72,7 +72,7 @@ def test_a_bundled_shape_renders(name, tmp_path):
 
     shape, result = _shape_and_plan(SHAPES / name)
     drawn = plotting.plot_grasp(result, 0) if len(result.grasps) else None
-    ax = drawn[0].axes if drawn else plotting.plot_contacts(shape, result.contacts)[0].axes
+    ax = drawn.axes[0] if drawn else plotting.plot_contacts(shape, result.contacts)[0].axes
     path = tmp_path / "figure.png"
     plotting.save_figure(ax, path, dpi=30, tight=False)
     height, width = mpimg.imread(path).shape[:2]
@@ -91,8 +91,8 @@ def test_the_gallery_draws_one_panel_per_grasp(small_plan, tmp_path):
 
 
 def test_plot_grasp_draws_fingers_cones_and_margins(small_plan):
-    artists = plotting.plot_grasp(small_plan, 0)
-    ax = artists[0].axes
+    fig = plotting.plot_grasp(small_plan, 0)
+    artists, ax = fig.grasp_artists, fig.axes[0]
     legend = ax.get_legend()
     texts = [t.get_text() for t in legend.get_texts()]
     assert any("ε (L1 margin)" in t for t in texts)
@@ -162,7 +162,7 @@ def test_usage_counts_each_contact(small_plan):
 def test_save_figure_writes_identical_bytes(small_plan, tmp_path, suffix):
     outs = []
     for i in range(2):
-        ax = plotting.plot_grasp(small_plan, 0)[0].axes
+        ax = plotting.plot_grasp(small_plan, 0).axes[0]
         path = tmp_path / f"g{i}.{suffix}"
         plotting.save_figure(ax, path, dpi=50)
         outs.append(path.read_bytes())
@@ -175,7 +175,7 @@ def test_figures_mark_the_torque_reference_and_number_the_contacts(small_plan):
     assert "centroid (torque ref.)" in labels
     numbers = sorted(int(a.get_text()) for a in artists if hasattr(a, "get_text"))
     assert numbers == list(range(len(small_plan.contacts)))
-    grasp = plotting.plot_grasp(small_plan, 0)
+    grasp = plotting.plot_grasp(small_plan, 0).grasp_artists
     ref = next(a for a in grasp if a.get_label() == "torque reference")
     np.testing.assert_allclose(ref.get_offsets()[0], small_plan.center)
 
@@ -184,7 +184,7 @@ def test_saved_figures_keep_the_legend_outside_the_axes(small_plan, tmp_path):
     """bbox_inches='tight' by default: the saved image grows to hold the outside legend."""
     import matplotlib.image as mpimg
 
-    ax = plotting.plot_grasp(small_plan, 0)[0].axes
+    ax = plotting.plot_grasp(small_plan, 0).axes[0]
     fig = ax.figure
     fig.canvas.draw()
     legend = ax.get_legend().get_window_extent()
@@ -222,9 +222,22 @@ def test_plot_grasp_draws_the_task_loads_and_contact_forces():
     shape = load(str(SHAPES / "flange.dxf"))
     task = Task(mass=0.2, gravity=(0, -1), accel=1.0, loads=[Load((30, 20), (0, -3), cone=15)])
     result = plan(shape, fingers=3, mu=0.5, count=24, top=1, task=task)
-    artists = plotting.plot_grasp(result, 0)
-    labels = artists[0].axes.get_legend_handles_labels()[1]
+    ax = plotting.plot_grasp(result, 0).axes[0]
+    labels = ax.get_legend_handles_labels()[1]
     assert any(t.startswith("contact forces (largest") for t in labels)
     assert "weight 1.96 N" in labels and "1 external load(s)" in labels
-    texts = [t.get_text() for t in artists[0].axes.get_legend().get_texts()]
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any(t.startswith("required force:") and "N per finger" in t for t in texts)
+
+
+def test_plot_grasp_returns_the_figure_and_still_indexes_as_its_artists(small_plan):
+    """A notebook cell ending in plot_grasp(...) displays it; 0.5's ``[0].axes`` still works."""
+    from matplotlib.figure import Figure
+
+    fig = plotting.plot_grasp(small_plan, 0)
+    assert isinstance(fig, Figure) and fig.axes[0].get_legend() is not None
+    with pytest.warns(FutureWarning, match="returns the Figure"):
+        assert fig[0].axes is fig.axes[0]
+    mine = Figure().add_subplot()
+    assert plotting.plot_grasp(small_plan, 0, mine) is mine.figure
+    assert small_plan.plot(0).axes[0].get_title() == fig.axes[0].get_title()

@@ -142,7 +142,7 @@ def test_the_picture_marks_the_refined_grasp():
 
     matplotlib.use("Agg")
     res = pg.plan(bundled("l-shape.wkt"), fingers=3, mu=0.5, count=30, top=2, refine=True)
-    ax = plotting.plot_grasp(res, 0)[0].axes
+    ax = plotting.plot_grasp(res, 0).axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any(t.startswith("refined: ε = ") for t in labels)
     assert any(t.startswith("ε (L1 margin)") for t in labels)  # the margins stay in it

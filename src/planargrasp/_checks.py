@@ -79,6 +79,22 @@ def as_scale(torque_scale):
 DEFAULT_SEED = 0
 
 
+def shown(value) -> str:
+    """Return a value for a message as the user would write it: ``0.5 0.2``, ``3``, ``nan``.
+
+    Numbers in their shortest form (``1`` for 1.0), sequences space-separated (a command
+    line's ``LO HI``), anything else as its ``repr``.
+    """
+    if isinstance(value, bool) or value is None:
+        return repr(value)
+    if isinstance(value, int | float | np.integer | np.floating):
+        x = float(value)
+        return f"{x:.0f}" if x.is_integer() and abs(x) < 1e16 else repr(x)
+    if isinstance(value, list | tuple | np.ndarray):
+        return " ".join(map(shown, value))
+    return repr(value)
+
+
 def is_int(value) -> bool:
     """Return whether ``value`` is an integer (``bool`` is not)."""
     return not isinstance(value, bool) and isinstance(value, int | np.integer)

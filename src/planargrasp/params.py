@@ -20,7 +20,7 @@ from typing import Any, Literal, get_args
 
 import numpy as np
 
-from planargrasp._checks import CORNER_ANGLE, angle, friction, integer, is_int, is_real
+from planargrasp._checks import CORNER_ANGLE, angle, friction, integer, is_int, is_real, shown
 from planargrasp.closure import Method
 from planargrasp.contacts import DEFAULT_COUNT
 from planargrasp.errors import InputError
@@ -339,11 +339,11 @@ class PlanParams:
         if self.mu_range is not None:
             lo, hi = self.mu_range
             if not (is_real(lo) and is_real(hi) and 0 <= lo <= hi):
-                raise InputError(f"mu_range: expected 0 <= LO <= HI, got {self.mu_range!r}")
+                raise InputError(f"mu_range: expected 0 <= LO <= HI, got {shown(self.mu_range)}")
             if mu_given and self.mu != lo:
                 raise InputError(
-                    f"mu and mu_range: give one or the other (mu={self.mu!r} with "
-                    f"mu_range={self.mu_range!r}); with a range the search runs at its low end"
+                    f"mu and mu_range: give one or the other (mu={shown(self.mu)} with "
+                    f"mu_range={shown(self.mu_range)}); with a range the search runs at its low end"
                 )
             object.__setattr__(self, "mu", float(lo))
         elif not mu_given:  # stays the unset default through replace()
@@ -703,7 +703,7 @@ def _point(name, value):
     except (TypeError, ValueError):
         raise InputError(f"{name}: expected 2 finite coordinates, got {value!r}") from None
     if len(xy) != 2 or not all(map(math.isfinite, xy)):
-        raise InputError(f"{name}: expected 2 finite coordinates, got {value!r}")
+        raise InputError(f"{name}: expected 2 finite coordinates, got {shown(value)}")
     return xy
 
 
@@ -713,7 +713,9 @@ def _triple(name, value):
     except (TypeError, ValueError):
         raise InputError(f"{name}: expected three standard deviations, got {value!r}") from None
     if len(out) != 3 or not all(math.isfinite(v) and v >= 0 for v in out):
-        raise InputError(f"{name}: expected three finite standard deviations >= 0, got {value!r}")
+        raise InputError(
+            f"{name}: expected three finite standard deviations >= 0, got {shown(value)}"
+        )
     return out
 
 

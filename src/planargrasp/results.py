@@ -462,7 +462,7 @@ class Plan:
         """
         from planargrasp import plotting
 
-        return plotting.plot_grasp(self, k, **options)[0].figure
+        return plotting.plot_grasp(self, k, **options)
 
     def score(self, points, normals) -> dict[str, np.ndarray]:
         """Return the margins of any grasps in this plan's frame (its mu, centre, torque scale).

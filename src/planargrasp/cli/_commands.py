@@ -141,7 +141,7 @@ def _cmd_plan(args):
         for k, result in enumerate(results):
             where = plot if len(results) == 1 else plot.with_name(f"{plot.stem}-{k}{plot.suffix}")
             if len(result.grasps):
-                ax = plot_grasp(result, 0)[0].axes
+                ax = plot_grasp(result, 0).axes[0]
             else:  # the part and its contacts, said to have no grasp: the file is written
                 ax = plot_contacts(result.shape, result.contacts)[0].axes
                 ax.set_title(f"{result.shape.name}: no force-closure grasp found")

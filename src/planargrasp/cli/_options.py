@@ -375,7 +375,10 @@ def _task_of(args):
         return Task(**given)
     except InputError as exc:
         name, sep, rest = str(exc).partition(": ")
+        name, _, coordinate = name.partition(" ")  # "center_of_mass x"
         flag = TASK_FLAGS.get(name, "--load" if name.startswith("load") else None)
+        if flag and coordinate:
+            flag = f"{flag} {coordinate}"
         if name == "task":
             flag = "--mass"
         raise InputError(f"{flag}: {rest}" if flag and sep else str(exc)) from None

@@ -49,11 +49,40 @@ def find_part(con, path: Path, shape, load_options: dict | None = None) -> dict:
             f"shape: expected a name, a key, a file or a Shape, got {type(shape).__name__}"
         )
     if not rows:
-        raise DatabaseError(f"{path}: no part {label!r} (see `planargrasp db stats`)")
+        raise DatabaseError(f"{path}: no part {label!r}{_sheet_hint(con, label)}")
     if len(rows) > 1:
         keys = ", ".join(f"{r[2]} ({r[3] or 'in memory'}, key {r[1][:12]})" for r in rows)
         raise DatabaseError(f"{path}: {len(rows)} parts are called {label!r}: {keys}; give a key")
     return dict(zip(_PART_COLUMNS, rows[0], strict=True))
+
+
+def _sheet_hint(con, label: str) -> str:
+    """Say how to find a part of a sheet given by its file (stored as ``<stem>#<k>``)."""
+    if Path(label).is_file():
+        stem = Path(label).stem.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_")
+        names = [r[0] for r in con.execute(
+            "SELECT name FROM parts WHERE name LIKE ? ESCAPE '\\' ORDER BY name", (stem + "#%",))]
+        if names:
+            shown = ", ".join(names[:6]) + (", ..." if len(names) > 6 else "")
+            return (f": {label} is a sheet of parts, stored one by one ({shown}); give --part K "
+                    "(part=K) with the file, or one of those names")  # fmt: skip
+    return " (see `planargrasp db parts` for the stored parts)"
+
+
+def _shown(value) -> str:
+    """Return an option's value as a reader writes it: ``0.364``, ``jaw(max_opening=80)``."""
+    if hasattr(value, "to_json"):  # a gripper or a task: its fields
+        value = value.to_json()
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, dict):
+        kind = {"parallel_jaw": "jaw"}.get(value.get("type"), value.get("type", ""))
+        inner = " ".join(f"{k}={_shown(v)}" for k, v in value.items()
+                         if k != "type" and v not in (None, 0, 0.0, False))  # fmt: skip
+        return f"{kind}({inner})"
+    if isinstance(value, list | tuple):
+        return ",".join(map(_shown, value))
+    return "none" if value is None else str(value)
 
 
 def describe(params: PlanParams, names=None) -> str:
@@ -65,7 +94,7 @@ def describe(params: PlanParams, names=None) -> str:
         shown = {"fingers": params.fingers, "mu": params.mu, **json.loads(params.identity())}
     else:
         shown = {n: getattr(params, n) for n in PlanParams.database_fields() if n in names}
-    return " ".join(f"{k}={v}" for k, v in shown.items()) or "(any options)"
+    return " ".join(f"{k}={_shown(v)}" for k, v in shown.items()) or "(any options)"
 
 
 #: Relative tolerance of ``mu`` in queries: a stored 0.3 answers 0.30000000000000004, and

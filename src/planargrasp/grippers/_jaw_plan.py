@@ -75,7 +75,7 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
     fit = np.flatnonzero(cand.fits)
     pts, nrm = cand.points[fit], cand.normals[fit]
     kw = {"center": ref, "torque_scale": rho}
-    fc = _distinct(closure.force_closure, pts, nrm, p.mu, method=p.method)
+    fc = np.asarray(_distinct(closure.force_closure, pts, nrm, p.mu, method=p.method), bool)
     ok = fit[fc]
     eps = _distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu, **kw)
     bound = getattr(score, "bound", None)

@@ -30,6 +30,7 @@ from planargrasp.plotting._style import (
     _legend_below,
     _margin_text,
     _no_handle,
+    grasp_axes,
 )
 from planargrasp.shape import Shape
 
@@ -443,15 +444,17 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
 
     Returns
     -------
-    list of matplotlib.artist.Artist
-        As :func:`draw_grasp`; ``artists[0].axes`` is the axes drawn on.
+    matplotlib.figure.Figure
+        The figure drawn on (``ax.figure`` when ``ax`` is given; a notebook displays it), with
+        the artists of :func:`draw_grasp` as ``fig.grasp_artists``. Until 0.5 this returned
+        the list of artists: indexing the figure still gives them, with a FutureWarning.
 
     Examples
     --------
     Save the best grasp of a plan (what ``planargrasp plan ... --plot best.png`` does)::
 
-        ax = plot_grasp(result, 0)[0].axes
-        save_figure(ax, "best.png")
+        fig = plot_grasp(result, 0)
+        save_figure(fig.axes[0], "best.png")
     """
     k, p, n, mu, margins, fc = _plan_grasp(plan, k)
     options.setdefault("title", None)
@@ -489,8 +492,8 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
         if g.holds is not None:
             margins["holds"] = "yes" if g.holds[k] else "no"
     artists = draw_grasp(
-        plan.shape, p, n, mu, ax, samples=None if jaw else plan.contacts, margins=margins,
-        force_closure=fc, **options,
+        plan.shape, p, n, mu, grasp_axes(ax), samples=None if jaw else plan.contacts,
+        margins=margins, force_closure=fc, **options,
     )  # fmt: skip
     if g.required_force is not None and plan.shape is not None:
         from planargrasp.plotting._task import draw_task
@@ -504,7 +507,9 @@ def plot_grasp(plan, k: int = 0, ax=None, **options):
                 axes.get_legend().remove()
             artists.append(_grasp_legend(axes, margins, legend, options.get("compact", False)))
     _mark_refined(plan, k, artists, options)
-    return artists
+    fig = artists[0].axes.figure
+    fig.grasp_artists = artists
+    return fig
 
 
 def _mark_refined(plan, k, artists, options):

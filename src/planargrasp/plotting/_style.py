@@ -6,6 +6,9 @@ from here, so that the figures of a plan, a report and the paper look the same.
 
 from __future__ import annotations
 
+import functools
+import warnings
+
 from planargrasp.shape import Shape
 
 PART_FACE = "#d9dee6"
@@ -29,6 +32,35 @@ def _axes(ax, figsize=(6, 6)):
         from matplotlib.figure import Figure
 
         ax = Figure(figsize=figsize, layout="constrained").add_subplot()
+    return ax
+
+
+@functools.cache
+def _grasp_figure_class():
+    """Return the Figure class of :func:`plot_grasp` (matplotlib imported on first use)."""
+    from matplotlib.figure import Figure
+
+    class GraspFigure(Figure):
+        """A Figure that still indexes as the list of artists ``plot_grasp`` returned (0.5)."""
+
+        grasp_artists: list = []
+
+        def __getitem__(self, i):
+            warnings.warn(
+                "plot_grasp returns the Figure now: use fig.axes[0] for the axes, "
+                "fig.grasp_artists for the artists",
+                FutureWarning,
+                stacklevel=2,
+            )
+            return self.grasp_artists[i]
+
+    return GraspFigure
+
+
+def grasp_axes(ax, figsize=(6, 6)):
+    """Return ``ax``, or the axes of a new :func:`_grasp_figure_class` figure."""
+    if ax is None:
+        ax = _grasp_figure_class()(figsize=figsize, layout="constrained").add_subplot()
     return ax
 
 

@@ -32,7 +32,7 @@ def _pair(name, value, *, optional=False):
         x, y = value
     except (TypeError, ValueError):
         raise InputError(f"{name}: expected two numbers (x, y), got {value!r}") from None
-    return (_number(f"{name}[0]", x, low=-math.inf), _number(f"{name}[1]", y, low=-math.inf))
+    return (_number(f"{name} x", x, low=-math.inf), _number(f"{name} y", y, low=-math.inf))
 
 
 @dataclass(frozen=True)
@@ -195,7 +195,8 @@ class Task:
         known = {f for f in cls.__dataclass_fields__}
         unknown = sorted(set(data) - known)
         if unknown:
-            raise InputError(f"task: unknown field {unknown[0]!r} (known: {sorted(known)})")
+            names = ", ".join(sorted(known))
+            raise InputError(f"task: unknown field {unknown[0]!r} (known: {names})")
         kw = dict(data)
         kw["loads"] = tuple(_load_from(x) for x in kw.get("loads", ()))
         return cls(**kw)
