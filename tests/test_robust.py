@@ -311,3 +311,27 @@ def test_the_noise_model_has_one_vocabulary_and_the_old_names_warn():
         closure_probability(SQUARE, g, 0.5, slip=0.3, slip_sigma=0.3)
     with pytest.raises(InputError, match="spin: unknown option"):
         closure_probability(SQUARE, g, 0.5, spin=1)
+
+
+@pytest.mark.parametrize("pose", [(0.5, 0.5, 1.0), (3.0, 3.0, 10.0), (0.0, 0.0, 20.0)])
+def test_pose_error_ray_casts_are_the_scan_of_every_edge(pose, monkeypatch):
+    """The bundled casts (near edges, then the bundle's box) find each ray's first entering
+    edge exactly as a scan of every edge of the flange does, bit for bit."""
+    from planargrasp.robust import _probability as module
+    from planargrasp.robust._outline import Outline
+
+    shape = pg.load(bundled("flange.dxf"))
+    points = pg.plan(shape, fingers=3, mu=0.5, count=32, top=6).grasps.points
+    outline = Outline(shape, 180.0, 0.0)
+    fast = module._pose_contacts(shape, outline, points, pose, 200, np.random.default_rng(3))
+
+    def scan(outline, o, d, points, size):
+        edges = module._edges(outline)
+        t, j, u = module._cast(edges, o.reshape(-1, 2), d.reshape(-1, 2), np.arange(len(edges[0])))
+        arc = edges[4][j] + np.clip(u, 0, 1) * edges[5][j]
+        return t.reshape(o.shape[:3]), edges[3][j].reshape(o.shape[:3]), arc.reshape(o.shape[:3])
+
+    monkeypatch.setattr(module, "_ray_hits", scan)
+    slow = module._pose_contacts(shape, outline, points, pose, 200, np.random.default_rng(3))
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(a, b)

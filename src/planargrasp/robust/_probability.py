@@ -380,38 +380,113 @@ def _pose_contacts(shape, outline, points, pose, k, gen):
     o = np.stack([cos * o[..., 0] + sin * o[..., 1], -sin * o[..., 0] + cos * o[..., 1]], -1) + c
     dr = np.broadcast_to(n0[:, None], o.shape)
     dr = np.stack([cos * dr[..., 0] + sin * dr[..., 1], -sin * dr[..., 0] + cos * dr[..., 1]], -1)
-    # first edge each ray enters the material through (inward normal against the ray)
-    rings = outline.rings
-    best_t = np.full(o.shape[:-1], np.inf)
-    best_r = np.zeros(o.shape[:-1], dtype=np.int64)
-    best_s = np.zeros(o.shape[:-1])
-    flat_o = o.reshape(-1, 2)
-    flat_d = dr.reshape(-1, 2)
-    for r, xy in enumerate(rings):
-        a, b = xy[:-1], xy[1:]
-        e = b - a
-        nrm = np.stack([-e[:, 1], e[:, 0]], 1)
-        cum = outline.cum[r]
-        for lo in range(0, len(flat_o), 2048):
-            oo, dd = flat_o[lo : lo + 2048, None, :], flat_d[lo : lo + 2048, None, :]
-            den = dd[..., 0] * e[None, :, 1] - dd[..., 1] * e[None, :, 0]
-            w = a[None] - oo
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / den
-                u = (w[..., 0] * dd[..., 1] - w[..., 1] * dd[..., 0]) / den
-            entering = (dd[..., 0] * nrm[None, :, 0] + dd[..., 1] * nrm[None, :, 1]) > 0
-            ok = entering & (t >= 0) & (u >= 0) & (u <= 1) & np.isfinite(t)
-            t = np.where(ok, t, np.inf)
-            j = t.argmin(1)
-            tj = t[np.arange(len(j)), j]
-            uj = u[np.arange(len(j)), j]
-            sl = slice(lo, lo + len(j))
-            view_t = best_t.reshape(-1)[sl]
-            better = tj < view_t
-            best_t.reshape(-1)[sl] = np.where(better, tj, view_t)
-            best_r.reshape(-1)[sl] = np.where(better, r, best_r.reshape(-1)[sl])
-            arc = cum[j] + np.clip(uj, 0, 1) * (cum[j + 1] - cum[j])
-            best_s.reshape(-1)[sl] = np.where(better, arc, best_s.reshape(-1)[sl])
+    # first edge each ray enters the material through, cast against the few edges near its
+    # planned contact (exact: see _ray_hits)
+    best_t, best_r, best_s = _ray_hits(outline, o, dr, points, shape.size)
     missed = ~np.isfinite(best_t).reshape(g, k, m)
     best_s = np.where(missed, 0.0, best_s)
     return best_r, best_s, missed.any(-1)
+
+
+def _edges(outline):
+    """Every outline edge: start ``(E, 2)``, vector, inward normal, ring, start arc, length."""
+    a = np.concatenate([xy[:-1] for xy in outline.rings])
+    e = np.concatenate([np.diff(xy, axis=0) for xy in outline.rings])
+    ring = np.concatenate([np.full(len(xy) - 1, r) for r, xy in enumerate(outline.rings)])
+    c0 = np.concatenate([c[:-1] for c in outline.cum])
+    ln = np.concatenate([np.diff(c) for c in outline.cum])
+    return a, e, np.stack([-e[:, 1], e[:, 0]], 1), ring, c0, ln
+
+
+def _cast(edges, o, d, idx):
+    """First entering hit of rays ``o + t d (R, 2)`` on edges ``idx``: ``t`` (inf: none), edge.
+
+    Ties go to the lowest edge index (``idx`` ascending), as a scan of the rings in order.
+    """
+    a, e, nrm = edges[0][idx], edges[1][idx], edges[2][idx]
+    t_best = np.full(len(o), np.inf)
+    j_best = np.zeros(len(o), dtype=np.int64)
+    u_best = np.zeros(len(o))
+    step = max(1, 2_000_000 // max(len(idx), 1))
+    for lo in range(0, len(o), step):
+        oo, dd = o[lo : lo + step, None, :], d[lo : lo + step, None, :]
+        den = dd[..., 0] * e[None, :, 1] - dd[..., 1] * e[None, :, 0]
+        w = a[None] - oo
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / den
+            u = (w[..., 0] * dd[..., 1] - w[..., 1] * dd[..., 0]) / den
+        entering = (dd[..., 0] * nrm[None, :, 0] + dd[..., 1] * nrm[None, :, 1]) > 0
+        ok = entering & (t >= 0) & (u >= 0) & (u <= 1) & np.isfinite(t)
+        t = np.where(ok, t, np.inf)
+        j = t.argmin(1)
+        rows = np.arange(len(j))
+        t_best[lo : lo + len(j)] = t[rows, j]
+        u_best[lo : lo + len(j)] = u[rows, j]
+        j_best[lo : lo + len(j)] = idx[j] if len(idx) else 0
+    return t_best, j_best, u_best
+
+
+def _ray_hits(outline, o, d, points, size):
+    """First entering hit of the rays ``o + t d (G, k, m, 2)`` aimed at ``points (G, m, 2)``.
+
+    Per planned contact, in bundles of rays of close directions, the rays are cast first
+    against the edges near the contact (an upper bound ``T`` of each ray's hit), then against
+    the edges whose box, in the frame of the bundle, meets the box of the rays' segments up to
+    ``T``: any edge a ray enters before ``T`` crosses its segment, so the answer is the scan
+    of every edge's (rays without a hit near the contact are cast against every edge).
+    Returns ``t``, ring and arc length ``(G, k, m)``.
+    """
+    edges = _edges(outline)
+    a, e, _, ring, c0, ln = edges
+    b = a + e
+    lo_e, hi_e = np.minimum(a, b), np.maximum(a, b)
+    g, k, m = o.shape[:3]
+    t_out = np.full((g, k, m), np.inf)
+    j_out = np.zeros((g, k, m), dtype=np.int64)
+    u_out = np.zeros((g, k, m))
+    everything = np.arange(len(a))
+    for gi in range(g):
+        for fi in range(m):
+            oo, dd, p = o[gi, :, fi], d[gi, :, fi], points[gi, fi]
+            lateral = np.abs(dd[:, 0] * (p[1] - oo[:, 1]) - dd[:, 1] * (p[0] - oo[:, 0]))
+            near = np.flatnonzero(np.hypot(*(p - np.clip(p, lo_e, hi_e)).T)
+                                  <= 1.5 * float(lateral.max()) + 0.002 * size)  # fmt: skip
+            if len(near) > len(a) // 4:  # a wide bundle: as cheap to scan every edge
+                hit = _cast(edges, oo, dd, everything)
+            else:
+                t_near = _cast(edges, oo, dd, near)[0]
+                order = np.argsort(np.arctan2(dd[:, 1], dd[:, 0]), kind="stable")
+                hit = (np.full(k, np.inf), np.zeros(k, dtype=np.int64), np.zeros(k))
+                for sel in np.array_split(order, max(1, k // _BUNDLE)):
+                    part = _bundle_hits(edges, b, oo[sel], dd[sel], t_near[sel], size)
+                    for whole, piece in zip(hit, part, strict=True):
+                        whole[sel] = piece
+            t_out[gi, :, fi], j_out[gi, :, fi], u_out[gi, :, fi] = hit
+    arc = c0[j_out] + np.clip(u_out, 0, 1) * ln[j_out]
+    return t_out, ring[j_out], arc
+
+
+#: Rays per bundle of :func:`_ray_hits` (sorted by direction: a narrow box each).
+_BUNDLE = 125
+
+
+def _bundle_hits(edges, b, oo, dd, t_near, size):
+    """:func:`_cast` of a bundle of rays, given each one's hit ``t_near`` on the near edges."""
+    a = edges[0]
+    bound = np.isfinite(t_near)
+    t, j, u = np.full(len(oo), np.inf), np.zeros(len(oo), dtype=np.int64), np.zeros(len(oo))
+    if bound.any():
+        ends = np.concatenate([oo[bound], oo[bound] + t_near[bound, None] * dd[bound]])
+        axis = dd[bound].mean(0)
+        axis = axis / np.hypot(*axis)
+        frame = np.array([axis, [-axis[1], axis[0]]])
+        lo_box, hi_box = (ends @ frame.T).min(0), (ends @ frame.T).max(0)
+        ea, eb = a @ frame.T, b @ frame.T
+        slack = 1e-9 * size
+        meets = np.all((np.minimum(ea, eb) <= hi_box + slack)
+                       & (np.maximum(ea, eb) >= lo_box - slack), axis=1)  # fmt: skip
+        t[bound], j[bound], u[bound] = _cast(edges, oo[bound], dd[bound], np.flatnonzero(meets))
+    if (~bound).any():
+        t[~bound], j[~bound], u[~bound] = _cast(edges, oo[~bound], dd[~bound],
+                                                np.arange(len(a)))  # fmt: skip
+    return t, j, u
