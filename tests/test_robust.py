@@ -335,3 +335,28 @@ def test_pose_error_ray_casts_are_the_scan_of_every_edge(pose, monkeypatch):
     slow = module._pose_contacts(shape, outline, points, pose, 200, np.random.default_rng(3))
     for a, b in zip(fast, slow, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_saturated_pfc_ranking_says_it_ranks_by_epsilon():
+    """Every grasp scored at PFC 1.000: the plan says so, and the order is epsilon's."""
+    shape = pg.load(bundled("square.geojson"))
+    kw = {"fingers": 2, "count": 16, "top": 3, "pfc": 20, "slip_sigma": 1e-9}
+    ranked = pg.plan(shape, rank_by="pfc", **kw)
+    assert np.all(ranked.grasps.pfc == 1.0)
+    note = next(n for n in ranked.stats.notes if n.startswith("pfc saturated"))
+    assert "ranked by epsilon (the next criterion)" in note and "PFC 1.000" in note
+    plain = pg.plan(shape, **kw)
+    np.testing.assert_array_equal(ranked.grasps.epsilon, plain.grasps.epsilon)
+    assert not any(n.startswith("pfc saturated") for n in plain.stats.notes)
+    jaw = pg.plan(shape, fingers=2, gripper=pg.ParallelJaw(max_opening=60), top=3, pfc=20,
+                  rank_by="pfc")  # fmt: skip
+    assert any(n.startswith("pfc saturated") for n in jaw.stats.notes)
+
+
+def test_the_saturation_note_counts_the_tied_best():
+    from planargrasp._extras import saturation_note
+
+    assert saturation_note([1.0, 0.9, 1.0], 2).startswith(
+        "pfc saturated: the best 2 of the 3 grasps scored all have PFC 1.000")  # fmt: skip
+    assert saturation_note([1.0, 0.9, 1.0], 3) is None
+    assert saturation_note([0.5], 1) is None

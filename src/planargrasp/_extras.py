@@ -40,6 +40,9 @@ def choose(shape, p, table, work, fc_idx, fc_eps, images, out):
             key = np.array([r.radius for r in regions(shape, p, pts, nrms, symmetric=True)])
         else:
             key = pfc(shape, p, pts).value
+            note = saturation_note(key, p.top)
+            if note:
+                scored = {**scored, "pfc_note": note}
         sub = ranking.rank_order(fc_idx[chosen], {p.rank_by: key, "epsilon": fc_eps[chosen]},
                                  p.rank_by, limit=p.top)  # fmt: skip
         return chosen[sub], scored, False
@@ -152,24 +155,54 @@ def regions(shape, p, points, normals, *, symmetric=False):
     ]
 
 
+def saturation_note(values, top: int) -> str | None:
+    """Say so when the best ``top`` of the probabilities scored ``values`` are all equal.
+
+    The ranking by PFC then orders them by epsilon, its next criterion.
+    """
+    values = np.sort(np.asarray(values, dtype=float))[::-1]
+    best = values[: max(top, 1)]
+    if len(best) < 2 or not np.all(best == best[0]):
+        return None
+    which = (f"all {len(values)} grasps scored have" if len(best) == len(values) else
+             f"the best {len(best)} of the {len(values)} grasps scored all have")  # fmt: skip
+    return (f"pfc saturated: {which} PFC {best[0]:.3f}, so they are ranked by epsilon (the "
+            "next criterion); more noise (--pose-sigma, --slip-sigma, --normal-sigma, "
+            "--mu-sigma) or --rank-by tolerance tells them apart")  # fmt: skip
+
+
+#: Probabilities of closure already computed in this process, by (shape, model, grasp): the
+#: ranking pool and the grasps returned score the same grasps once.
+_PFC_MEMO: dict = {}
+
+
 def pfc(shape, p, points):
     """Return the probability of closure of grasps ``points (G, m, 2)`` (the plan's model).
 
     Each grasp draws from its own stream, seeded by the plan's ``seed`` and the grasp's
     contact points, so its value does not depend on which other grasps are evaluated with it
-    (the ranking pool and the grasps returned agree).
+    (the ranking pool and the grasps returned agree, and each is computed once).
     """
     import zlib
 
     from planargrasp.robust import Probability, closure_probability
 
-    parts = [
-        closure_probability(shape, g, p.mu, slip_sigma=p.slip_sigma, normal_sigma=p.normal_sigma,
-                            mu_sigma=p.mu_sigma or 0.0, samples=p.pfc, pose_sigma=p.pose_sigma,
-                            rng=np.random.default_rng([p.seed, zlib.crc32(g.tobytes())]),
-                            validate=False)
-        for g in phase(np.ascontiguousarray(points, dtype=float), "pfc", len(points))
-    ]  # fmt: skip
+    model = (shape.key, p.mu, p.slip_sigma, p.normal_sigma, p.mu_sigma, p.pfc, p.pose_sigma,
+             p.seed)  # fmt: skip
+
+    def one(g):
+        key = (model, g.tobytes())
+        if key not in _PFC_MEMO:
+            if len(_PFC_MEMO) > 4096:
+                _PFC_MEMO.clear()
+            _PFC_MEMO[key] = closure_probability(
+                shape, g, p.mu, slip_sigma=p.slip_sigma, normal_sigma=p.normal_sigma,
+                mu_sigma=p.mu_sigma or 0.0, samples=p.pfc, pose_sigma=p.pose_sigma,
+                rng=np.random.default_rng([p.seed, zlib.crc32(g.tobytes())]), validate=False)
+        return _PFC_MEMO[key]
+
+    parts = [one(g) for g in phase(np.ascontiguousarray(points, dtype=float), "pfc",
+                                   len(points))]  # fmt: skip
     return Probability(
         value=np.array([float(q.value[0]) for q in parts]),
         low=np.array([float(q.low[0]) for q in parts]),
@@ -260,6 +293,13 @@ class JawExtras:
     def pfc(self, center, theta, **_):
         """Return each placement's probability of closure."""
         return self.probability(center, theta)[:, 0]
+
+    def notes(self) -> tuple:
+        """Say so when ranked by PFC and every placement scored had the same."""
+        if self.p.rank_by != "pfc":
+            return ()
+        note = saturation_note([v[0] for v in self._pfc.values()], self.p.top)
+        return () if note is None else (note,)
 
     def fields(self, center, theta):
         """Return the Grasps fields of the chosen placements (none unless asked for)."""

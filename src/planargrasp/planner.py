@@ -492,6 +492,8 @@ def _stats(p, shape, space: _Space, f: _Found, grasps: Grasps, run: RunOptions, 
                  "tests and scores every set)")  # fmt: skip
     if "task_note" in f.scored:  # the task ranking says how far it proved the order
         notes = (*notes, f.scored["task_note"])
+    if "pfc_note" in f.scored:  # every grasp scored had the same PFC: ranked by epsilon
+        notes = (*notes, f.scored["pfc_note"])
     if stopped is not None:
         notes = (f"partial: stopped by {stopped} after {counts.covered:,} of "
                  f"{space.considered:,} contact sets; the grasps are the best of those",
@@ -561,7 +563,7 @@ def _jaw_plan(shape, p, run, ref, rho, t0) -> Plan:
         contacts=int(len(j.contacts)),
         returned=int(len(grasps)),
         seconds=time.perf_counter() - t0,
-        notes=j.notes + _task_plan.jaw_note(p),
+        notes=j.notes + _task_plan.jaw_note(p) + memo.notes(),
     )
     return _make_plan(p, run, shape, j.contacts, grasps, stats, ref, rho)
 
