@@ -281,12 +281,15 @@ def test_a_closed_pipe_ends_quietly():
 
 
 def test_a_slow_load_says_so(monkeypatch, capsys):
+    """On a terminal, in one line (a pipe or a log gets none: tests/test_cli.py)."""
     from planargrasp.cli import _commands
 
     monkeypatch.setattr(_commands, "SLOW_LOAD_SECONDS", 0.0)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     assert run_cli(["sample", bundled("gear.svg"), "--count", 4]) == 0
     err = capsys.readouterr().err
-    assert "planargrasp: loading" in err and "gear.svg: " in err and err.rstrip().endswith(" s")
+    assert err.startswith("planargrasp: loading ") and "gear.svg ..." in err
+    assert err.count("loading") == 1
 
 
 SHEET = ("MULTIPOLYGON (((0 0, 20 0, 20 10, 0 10, 0 0)), ((30 0, 40 0, 40 10, 30 10, 30 0)), "
