@@ -311,3 +311,52 @@ def test_the_noise_model_has_one_vocabulary_and_the_old_names_warn():
         closure_probability(SQUARE, g, 0.5, slip=0.3, slip_sigma=0.3)
     with pytest.raises(InputError, match="spin: unknown option"):
         closure_probability(SQUARE, g, 0.5, spin=1)
+
+
+@pytest.mark.parametrize("pose", [(0.5, 0.5, 1.0), (3.0, 3.0, 10.0), (0.0, 0.0, 20.0)])
+def test_pose_error_ray_casts_are_the_scan_of_every_edge(pose, monkeypatch):
+    """The bundled casts (near edges, then the bundle's box) find each ray's first entering
+    edge exactly as a scan of every edge of the flange does, bit for bit."""
+    from planargrasp.robust import _probability as module
+    from planargrasp.robust._outline import Outline
+
+    shape = pg.load(bundled("flange.dxf"))
+    points = pg.plan(shape, fingers=3, mu=0.5, count=32, top=6).grasps.points
+    outline = Outline(shape, 180.0, 0.0)
+    fast = module._pose_contacts(shape, outline, points, pose, 200, np.random.default_rng(3))
+
+    def scan(outline, o, d, points, size):
+        edges = module._edges(outline)
+        t, j, u = module._cast(edges, o.reshape(-1, 2), d.reshape(-1, 2), np.arange(len(edges[0])))
+        arc = edges[4][j] + np.clip(u, 0, 1) * edges[5][j]
+        return t.reshape(o.shape[:3]), edges[3][j].reshape(o.shape[:3]), arc.reshape(o.shape[:3])
+
+    monkeypatch.setattr(module, "_ray_hits", scan)
+    slow = module._pose_contacts(shape, outline, points, pose, 200, np.random.default_rng(3))
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_saturated_pfc_ranking_says_it_ranks_by_epsilon():
+    """Every grasp scored at PFC 1.000: the plan says so, and the order is epsilon's."""
+    shape = pg.load(bundled("square.geojson"))
+    kw = {"fingers": 2, "count": 16, "top": 3, "pfc": 20, "slip_sigma": 1e-9}
+    ranked = pg.plan(shape, rank_by="pfc", **kw)
+    assert np.all(ranked.grasps.pfc == 1.0)
+    note = next(n for n in ranked.stats.notes if n.startswith("pfc saturated"))
+    assert "ranked by epsilon (the next criterion)" in note and "PFC 1.000" in note
+    plain = pg.plan(shape, **kw)
+    np.testing.assert_array_equal(ranked.grasps.epsilon, plain.grasps.epsilon)
+    assert not any(n.startswith("pfc saturated") for n in plain.stats.notes)
+    jaw = pg.plan(shape, fingers=2, gripper=pg.ParallelJaw(max_opening=60), top=3, pfc=20,
+                  rank_by="pfc")  # fmt: skip
+    assert any(n.startswith("pfc saturated") for n in jaw.stats.notes)
+
+
+def test_the_saturation_note_counts_the_tied_best():
+    from planargrasp._extras import saturation_note
+
+    assert saturation_note([1.0, 0.9, 1.0], 2).startswith(
+        "pfc saturated: the best 2 of the 3 grasps scored all have PFC 1.000")  # fmt: skip
+    assert saturation_note([1.0, 0.9, 1.0], 3) is None
+    assert saturation_note([0.5], 1) is None
