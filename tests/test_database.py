@@ -925,8 +925,9 @@ def test_db_top_messages_read_as_options_and_point_to_db_parts(tmp_path, capsys)
     assert "is a sheet of parts, stored one by one (sheet#0, sheet#1); give --part K" in err
     assert run_cli(["db", "top", db, "--shape", sheet, "--part", 1, "--fingers", 2]) == 1
     err = capsys.readouterr().err  # the two stored sets, told apart by their options
-    assert "match fingers=2: count=8 gripper=none; count=64 gripper=jaw(max_opening=80)" in err
+    assert ("match fingers=2: count=8 gripper=none; count=64 gripper=(parallel jaw opening up "
+            "to 80, knife-edge pads)") in err
     assert run_cli(["db", "top", db, "--shape", "rect", "--friction-angle", 20]) == 1
     err = capsys.readouterr().err
-    assert "mu=0.36397 " in err and "gripper=jaw(max_opening=80)" in err
+    assert "mu=0.36397 " in err and "gripper=(parallel jaw opening up to 80, knife-edge" in err
     assert "{" not in err and "'" not in err
