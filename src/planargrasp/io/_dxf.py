@@ -37,6 +37,7 @@ from planargrasp.io._regions import (
     grid_spacing,
     polygonal,
     region_from_lines,
+    report_open_ends,
 )
 from planargrasp.io._units import INSUNITS
 
@@ -147,7 +148,7 @@ def read_dxf(path, *, layer=None, join_tolerance=None):
             "join_tolerance= (--join-tolerance) joins wider gaps)",
         )
     _check_degenerate(source, degenerate, geometry, size)
-    _report_open_ends(source, lines, join, geometry, size)
+    report_open_ends(source, lines, join, geometry, size)
     _report_crossing_lines(source, lines, layers_of, join, geometry, size)
     return geometry, unit_name, mm_per_unit
 
@@ -343,49 +344,6 @@ def _report_crossing_lines(source, lines, layers_of, tol, geometry, size) -> Non
 def _join(size, join_tolerance) -> float:
     """Return the join tolerance in drawing units (default ``SNAP_TOLERANCE * size``)."""
     return SNAP_TOLERANCE * size if join_tolerance is None else float(join_tolerance)
-
-
-#: Open curve ends nearer than this many join tolerances to another end look like an outline
-#: that does not quite close (centre lines and leaders end far from anything).
-NEAR_GAP_FACTOR = 100.0
-
-
-def _report_open_ends(source, lines, tol, geometry, size) -> None:
-    """Report curve ends that nearly meet another end: an outline left open was dropped.
-
-    Refuse when joining those gaps closes a region markedly larger than what is left and
-    holding it: the gaps were in the part's outline, and the rest (its holes) would be a
-    confidently wrong part.
-    """
-    pieces = [p for p in lines if len(p) >= 2 and np.any(p[0] != p[-1])]
-    if len(pieces) < 1 or tol <= 0:
-        return
-    ends = np.concatenate([np.stack([p[0], p[-1]]) for p in pieces])
-    dist, _ = cKDTree(ends).query(ends, k=2)
-    near = (dist[:, 1] > tol) & (dist[:, 1] <= NEAR_GAP_FACTOR * tol)
-    if not near.any():
-        return
-    gap = float(dist[near, 1].max())
-    # The signature of a lost outline: joined, the gaps close a region that holds what is
-    # left (its holes, or a part of it) and is markedly larger.
-    joined = region_from_lines(lines, size=size, join_tolerance=1.5 * gap)
-    outer = shapely.union_all(
-        [shapely.Polygon(p.exterior) for p in getattr(joined, "geoms", [joined]) if not p.is_empty]
-    )  # fmt: skip
-    if joined.area > 1.5 * geometry.area and outer.buffer(tol).contains(geometry):
-        raise GeometryError(
-            source,
-            f"an outline does not close (its ends are up to {gap:.3g} drawing units apart, "
-            f"over the join tolerance {tol:.3g}): what is left would be its holes, refusing; "
-            f"join_tolerance={gap * 1.5:.3g} (--join-tolerance) closes it",
-        )
-    warnings.warn(
-        f"{source}: {int(near.sum())} curve ends nearly meet (gaps up to {gap:.3g} drawing "
-        f"units, over the join tolerance {tol:.3g}): an outline that does not close was left "
-        "out; join_tolerance= (--join-tolerance) above the gap closes it",
-        PlanarGraspWarning,
-        stacklevel=4,
-    )
 
 
 def _closed(entity) -> bool:

@@ -8,6 +8,7 @@ cross-sections (:func:`region_from_lines`); :func:`polygonal` is the one way any
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterator
 
 import numpy as np
@@ -17,8 +18,11 @@ from scipy.sparse.csgraph import connected_components, shortest_path
 from scipy.spatial import cKDTree
 from shapely.geometry import MultiPolygon, Polygon
 
+from planargrasp.errors import GeometryError, PlanarGraspWarning
+
 __all__ = [
     "GRID_TOLERANCE",
+    "NEAR_GAP_FACTOR",
     "SNAP_TOLERANCE",
     "arrangement_faces",
     "chain",
@@ -27,6 +31,7 @@ __all__ = [
     "leaves",
     "polygonal",
     "region_from_lines",
+    "report_open_ends",
 ]
 
 #: Curve ends closer than this (relative to the drawing size) are joined: CAD noise (an
@@ -151,6 +156,73 @@ def region_from_lines(lines, *, size=None, join_tolerance=None):
         region = shapely.union_all(faces[material], grid_size=grid)
     region = polygonal(region)
     return shapely.Polygon() if region is None else region
+
+
+#: Open curve ends nearer than this many join tolerances to another end look like an outline
+#: that does not quite close (centre lines and leaders end far from anything).
+NEAR_GAP_FACTOR = 100.0
+
+
+def report_open_ends(source, lines, tol, geometry, size, *, ends="curve ends", stacklevel=4):
+    """Report open-line ends that nearly meet another end: an outline left open was dropped.
+
+    Parameters
+    ----------
+    source : str
+        The file named in the message.
+    lines : sequence of (k, 2) float arrays
+        The polylines the region was filled from (closed ones are skipped).
+    tol : float
+        The join tolerance used (drawing units).
+    geometry : shapely.Polygon or shapely.MultiPolygon
+        The region filled with that tolerance.
+    size : float
+        The drawing size.
+    ends : str, default "curve ends"
+        What the message calls the ends (``"subpath ends"`` for SVG).
+    stacklevel : int, default 4
+        Passed to :func:`warnings.warn`.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    GeometryError
+        Joining those gaps closes a region markedly larger than what is left and holding it:
+        the gaps were in the part's outline, and the rest (its holes) would be a confidently
+        wrong part.
+    """
+    pieces = [p for p in lines if len(p) >= 2 and np.any(p[0] != p[-1])]
+    if len(pieces) < 1 or tol <= 0:
+        return
+    points = np.concatenate([np.stack([p[0], p[-1]]) for p in pieces])
+    dist, _ = cKDTree(points).query(points, k=2)
+    near = (dist[:, 1] > tol) & (dist[:, 1] <= NEAR_GAP_FACTOR * tol)
+    if not near.any():
+        return
+    gap = float(dist[near, 1].max())
+    # The signature of a lost outline: joined, the gaps close a region that holds what is
+    # left (its holes, or a part of it) and is markedly larger.
+    joined = region_from_lines(lines, size=size, join_tolerance=1.5 * gap)
+    outer = shapely.union_all(
+        [shapely.Polygon(p.exterior) for p in getattr(joined, "geoms", [joined]) if not p.is_empty]
+    )  # fmt: skip
+    if joined.area > 1.5 * geometry.area and outer.buffer(tol).contains(geometry):
+        raise GeometryError(
+            source,
+            f"an outline does not close (its ends are up to {gap:.3g} drawing units apart, "
+            f"over the join tolerance {tol:.3g}): what is left would be its holes, refusing; "
+            f"join_tolerance={gap * 1.5:.3g} (--join-tolerance) closes it",
+        )
+    warnings.warn(
+        f"{source}: {int(near.sum())} {ends} nearly meet (gaps up to {gap:.3g} drawing "
+        f"units, over the join tolerance {tol:.3g}): an outline that does not close was left "
+        "out; join_tolerance= (--join-tolerance) above the gap closes it",
+        PlanarGraspWarning,
+        stacklevel=stacklevel,
+    )
 
 
 def _size_of(lines):
