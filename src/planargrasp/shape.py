@@ -298,7 +298,10 @@ def load(
         Reader options. SVG: ``stroke`` (bool or a stroke width: thicken stroke-only elements
         into outlines), ``ppi``, ``outlines`` (read closed paths as region boundaries, nested
         even-odd; by default when nothing is filled), ``page`` (clip to the page, default
-        True). DXF: ``layer`` (a name or a list of
+        True), ``join_tolerance`` (reading outlines: subpath ends closer than this, in user
+        units, are joined, so a subpath returning to its start and open subpaths meeting end
+        to end close; default 1e-4 of the drawing's size, or the widest stroke of an open
+        subpath when wider). DXF: ``layer`` (a name or a list of
         names), ``join_tolerance`` (curve ends closer than this, in drawing units, are
         joined; default 1e-4 of the drawing's size). Mesh: ``axis`` (``"x"``, ``"y"``,
         ``"z"`` or a 3-vector; default ``"z"``) and ``height`` (cross-section at that height

@@ -126,7 +126,8 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
         "--join-tolerance",
         type=float,
         metavar="D",
-        help="DXF: join curve ends closer than D (drawing units; default 1e-4 of the size)",
+        help="DXF, SVG outlines: join curve and subpath ends closer than D (drawing units; "
+        "default 1e-4 of the size, for SVG at least the stroke width)",
     )
     g.add_argument("--axis", help="mesh: projection axis x, y or z (default z)")
     g.add_argument(

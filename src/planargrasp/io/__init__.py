@@ -106,7 +106,9 @@ READERS: dict[str, Reader] = {
     ".geojson": _GEOJSON,
     ".json": _GEOJSON,
     ".wkt": Reader("wkt", _read_wkt, binary=False),
-    ".svg": Reader("svg", _read_svg, frozenset({"stroke", "ppi", "outlines", "page"})),
+    ".svg": Reader(
+        "svg", _read_svg, frozenset({"stroke", "ppi", "outlines", "page", "join_tolerance"})
+    ),
     ".dxf": Reader("dxf", _read_dxf, frozenset({"layer", "join_tolerance"})),
     ".stl": _MESH,
     ".obj": _MESH,

@@ -21,7 +21,8 @@ from shapely import affinity
 from shapely.geometry import LineString, MultiPolygon, Polygon
 
 from planargrasp.errors import InputError, NoRegionError, PlanarGraspWarning, ShapeLoadError
-from planargrasp.io._regions import polygonal, region_from_lines
+from planargrasp.io._regions import polygonal
+from planargrasp.io._svg_outlines import outline_region
 from planargrasp.io._units import CSS_UNITS, mm_per
 
 __all__ = ["read_svg", "CHORD_TOLERANCE", "SNAP_FRACTION"]
@@ -73,6 +74,7 @@ def read_svg(
     ppi: float = 96.0,
     outlines: bool | None = None,
     page: bool = True,
+    join_tolerance: float | None = None,
 ) -> tuple[Polygon | MultiPolygon, str, float]:
     """Read the filled region of an SVG file.
 
@@ -99,6 +101,13 @@ def read_svg(
         Keep what a renderer shows: the drawing clipped to the page (the viewBox, else the
         width and height), with a warning when something was cut; ``False`` reads the whole
         drawing.
+    join_tolerance : float, optional
+        Reading outlines, subpath ends closer than this (user units) are joined: a subpath
+        whose end meets its start is closed, and open stroked subpaths meeting end to end
+        are chained into one outline, as the DXF reader joins curve ends. Default
+        ``SNAP_TOLERANCE * size`` (1e-4 of the drawing's diagonal), or the widest stroke of
+        an open subpath when that is wider (ends a stroke width apart touch on screen).
+        Refused when the drawing is not read as outlines.
 
     Returns
     -------
@@ -162,21 +171,23 @@ def read_svg(
         page_box = None
     if page_box is not None:
         items = _on_page_items(items, page_box, source)
-    if outlines or (
-        outlines is None
-        and not stroke_mode
-        and not any(item.filled for item in items)
-        and _outline_rings([item for item in items if item.stroked])
-    ):
-        if outlines is None:
+    region = None
+    auto = outlines is None and not stroke_mode and not any(item.filled for item in items)
+    if outlines or (auto and any(item.stroked for item in items)):
+        region = _outline_region(items, source, join_tolerance, auto=not outlines)
+        if region is not None and not outlines:
             warnings.warn(
                 f"{source}: no filled element: reading its closed stroked paths as outlines "
                 "(nested even-odd; outlines=False or --stroke to read it otherwise)",
                 PlanarGraspWarning,
                 stacklevel=4,
             )
-        region = _outline_region(items, source)
-    else:
+    if region is None:
+        if join_tolerance is not None:
+            raise InputError(
+                f"join_tolerance: applies to SVG outlines only, and {source} is read by its "
+                "fills (outlines=True, --outlines, reads its paths as outlines)"
+            )
         region = _filled_region(items, stroke_mode, stroke_override, source)
     return _on_page(region, page_box, source), unit, mm_per_unit
 
@@ -656,32 +667,18 @@ def _flatten(item, tol):
     return out
 
 
-def _outline_region(items, source):
-    """Return the region bounded by the closed paths of ``items``, nested even-odd."""
+def _outline_region(items, source, join_tolerance, *, auto):
+    """Return the region bounded by the outlines of ``items`` (None: none, when ``auto``)."""
     size = _diagonal(items)
     if not size > 0:
         raise NoRegionError(source, "the drawn elements have zero extent")
-    rings = _outline_rings(items)
-    geometry = polygonal(region_from_lines(rings, size=size)) if rings else None
-    if geometry is None or geometry.area <= 0:
-        raise NoRegionError(
-            source, f"reading outlines: the {len(rings)} closed paths enclose no area"
-        )
-    return geometry
-
-
-def _outline_rings(items) -> list[np.ndarray]:
-    """Return the closed subpaths of ``items`` (closed with ``Z``, or ending where they start)."""
-    size = _diagonal(items) if items else 0.0
-    if not size > 0:
-        return []
     tol = CHORD_TOLERANCE * size
-    rings = []
+    subpaths = []
     for item in items:
-        for pts, closed in _flatten(item, tol):
-            if len(pts) >= 3 and (closed or np.hypot(*(pts[0] - pts[-1])) <= tol):
-                rings.append(_ring(pts))
-    return rings
+        scale = np.linalg.svd(item.matrix[:, :2], compute_uv=False)[0]
+        width = item.stroke_width * scale if item.stroked else None
+        subpaths.extend((pts, closed, width) for pts, closed in _flatten(item, tol))
+    return outline_region(subpaths, size, join_tolerance, source, auto=auto)
 
 
 def _ring(pts):

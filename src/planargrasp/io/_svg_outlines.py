@@ -1,0 +1,79 @@
+"""SVG outlines: the region bounded by a drawing's cut paths, as laser-cutter exports draw them.
+
+Laser-cut sheets (boxes.py and the like) draw every cut as an unfilled stroke. A part outline
+is a subpath closed with ``Z``, a subpath that returns to its start without one, or several
+open subpaths meeting end to end (the sides of a rectangle, drawn in any direction). All of
+them become polylines for :func:`planargrasp.io._regions.region_from_lines`, the chainer the
+DXF reader uses: ends closer than the join tolerance are joined, and ends that nearly meet
+are reported the same way.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planargrasp.errors import NoRegionError
+from planargrasp.io._regions import SNAP_TOLERANCE, polygonal, region_from_lines, report_open_ends
+
+__all__ = ["Subpath", "outline_lines", "outline_region", "default_join"]
+
+#: One flattened subpath: ``(points (k, 2) in root user units, closed with Z, stroke width in
+#: root user units or None when the element is not stroked)``.
+Subpath = tuple[np.ndarray, bool, float | None]
+
+
+def default_join(subpaths: list[Subpath], size: float) -> float:
+    """Return the default join tolerance: ``SNAP_TOLERANCE * size``, or the stroke if wider.
+
+    Two stroked ends closer than the stroke width touch on screen (their round or square caps
+    overlap, and a laser's kerf is as wide), so a gap narrower than the widest stroke of an
+    open subpath is not a gap a renderer shows.
+    """
+    widths = [w for pts, closed, w in subpaths if w is not None and not closed and len(pts) >= 2]
+    return max(SNAP_TOLERANCE * size, max(widths, default=0.0))
+
+
+def outline_lines(subpaths: list[Subpath], join: float) -> list[np.ndarray]:
+    """Return the polylines that bound outlines.
+
+    A subpath closed with ``Z`` is a ring; an open stroked subpath is a line (joined to the
+    lines it meets end to end, or to its own start, by the region builder); an open
+    unstroked one counts only when its end meets its start within ``join``.
+    """
+    lines = []
+    for pts, closed, width in subpaths:
+        if len(pts) < 2:
+            continue
+        if closed:
+            if len(pts) >= 3:
+                lines.append(pts if np.array_equal(pts[0], pts[-1]) else np.vstack([pts, pts[:1]]))
+        elif width is not None or (len(pts) >= 3 and np.hypot(*(pts[0] - pts[-1])) <= join):
+            lines.append(pts)
+    return lines
+
+
+def outline_region(subpaths: list[Subpath], size: float, join_tolerance, source, *, auto):
+    """Return the region bounded by the outlines, nested even-odd, or None.
+
+    ``None`` (only when ``auto``) means that nothing encloses area, so that the caller can
+    read the drawing otherwise; on request (``auto=False``) that is a NoRegionError. Ends
+    that nearly meet (wider than the join tolerance, within ``NEAR_GAP_FACTOR`` of it) are
+    reported as the DXF reader reports them.
+    """
+    join = default_join(subpaths, size) if join_tolerance is None else float(join_tolerance)
+    lines = outline_lines(subpaths, join)
+    geometry = None
+    if lines:
+        geometry = polygonal(region_from_lines(lines, size=size, join_tolerance=join))
+    if geometry is None or geometry.area <= 0:
+        if auto:
+            return None
+        n_open = sum(1 for p in lines if not np.array_equal(p[0], p[-1]))
+        raise NoRegionError(
+            source,
+            f"reading outlines: the {len(lines) - n_open} closed paths and {n_open} open "
+            f"stroked subpaths enclose no area (ends joined within {join:.3g} user units; "
+            "join_tolerance= (--join-tolerance) joins wider gaps)",
+        )
+    report_open_ends(source, lines, join, geometry, size, ends="subpath ends", stacklevel=6)
+    return geometry
