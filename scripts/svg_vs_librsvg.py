@@ -17,10 +17,22 @@ polygon, polyline, line) outside defs/symbol/clipPath/mask/pattern/marker has a 
 ``fill`` other than ``none`` (inherited through groups, black by default). The others are
 *stroke-only*; they are loaded with ``stroke=True`` and reported separately.
 
+``--files A.svg B.svg ...`` measures local drawings instead, read as planargrasp reads them
+(laser-cut sheets drawn with unfilled strokes load as outlines): the renderer draws only the
+strokes, so the reference is what they enclose. The pixels librsvg paints (alpha > 0) are
+the cuts; the unpainted pixels split into connected regions (4-connected, so that a region
+does not leak through the corner between two stroke pixels), and two regions are
+neighbours when one stroke (an 8-connected set of painted pixels) touches both. A region is
+material when the fewest strokes crossed to reach it from the page border is odd: a loop
+inside a loop is a hole, and pieces separated by cuts are all material. The IoU counts only
+unpainted pixels (a stroke pixel belongs to both sides); it is printed per file with the
+before figure of the same run when ``--before SRC`` names another source tree.
+
 Usage::
 
     python scripts/svg_vs_librsvg.py [--set bootstrap-icons|simple-icons] [--limit N]
         [--size 128] [--only NAME ...] [--jobs 2] [--no-baseline]
+    python scripts/svg_vs_librsvg.py --files A.svg ... [--size 1024] [--before SRC]
 """
 
 from __future__ import annotations
@@ -179,6 +191,118 @@ def measure(args):
     return out
 
 
+def enclosed_by_strokes(painted: np.ndarray) -> np.ndarray:
+    """Pixels a stroke-only drawing encloses: odd stroke-crossing depth from the border."""
+    from scipy import ndimage
+    from scipy.sparse import coo_array
+    from scipy.sparse.csgraph import shortest_path
+
+    free, n_free = ndimage.label(~painted)  # 4-connected
+    cuts, n_cuts = ndimage.label(painted, structure=np.ones((3, 3)))
+    # a free pixel next to a cut pixel: its region touches that cut
+    pairs = set()
+    for dy, dx in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+        shifted = np.roll(cuts, (dy, dx), axis=(0, 1))
+        touch = (free > 0) & (shifted > 0)
+        pairs.update(zip(free[touch].tolist(), shifted[touch].tolist(), strict=True))
+    border = set(np.unique(np.r_[free[0], free[-1], free[:, 0], free[:, -1]]).tolist()) - {0}
+    # nodes: 0 the outside, 1..n_free the regions, n_free+1.. the cuts (a crossing = 2 steps)
+    rows = [0] * len(border) + [r for r, _ in pairs]
+    cols = list(border) + [n_free + c for _, c in pairs]
+    weights = [0.5] * len(border) + [0.5] * len(pairs)
+    graph = coo_array((weights, (rows, cols)), shape=(n_free + n_cuts + 1,) * 2).tocsr()
+    depth = shortest_path(graph, directed=False, indices=0)[1 : n_free + 1]
+    crossings = np.where(np.isfinite(depth), np.round(depth - 0.5), 0).astype(int)
+    material = np.r_[False, crossings % 2 == 1]
+    return material[free]
+
+
+def render_without_text(path: Path, size: int):
+    """Render a drawing with its text left out, at its own aspect ratio (longer side ``size``).
+
+    Returns the painted pixels (alpha > 0) and the user-unit coordinates (y down) of the
+    pixel centres. Text is engraving or labels on a cut sheet, and planargrasp does not draw
+    it.
+    """
+    import tempfile
+
+    tree = ET.parse(path)
+    root = tree.getroot()
+    for parent in list(root.iter()):
+        for child in list(parent):
+            if local(child.tag) == "text":
+                parent.remove(child)
+    vx, vy, vw, vh = (float(v) for v in root.get("viewBox").replace(",", " ").split())
+    scale = size / max(vw, vh)
+    width, height = max(round(vw * scale), 1), max(round(vh * scale), 1)
+    with tempfile.TemporaryDirectory() as folder:
+        stripped = Path(folder) / "drawing.svg"
+        tree.write(stripped)
+        png = subprocess.run(
+            ["rsvg-convert", "-w", str(width), "-h", str(height), "-f", "png", str(stripped)],
+            check=True,
+            capture_output=True,
+        ).stdout
+    from PIL import Image
+
+    painted = np.asarray(Image.open(io.BytesIO(png)).convert("RGBA"))[..., 3] > 0
+    px, py = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    return painted, px * vw / width + vx, py * vh / height + vy
+
+
+def measure_file(path: Path, size: int, source: str | None = None) -> dict:
+    """IoU of a local drawing as loaded against what its strokes enclose when rendered."""
+    code = (
+        "import sys, warnings, shapely\n"
+        "warnings.simplefilter('ignore')\n"
+        "from planargrasp.io._svg import read_svg\n"
+        "g = read_svg(sys.argv[1])[0]\n"
+        "print(shapely.to_wkb(g, hex=True))\n"
+    )
+    env = dict(os.environ)
+    if source is not None:
+        env["PYTHONPATH"] = source
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(path)], capture_output=True, text=True, env=env
+    )
+    painted, ux, uy = render_without_text(path, size)
+    reference = enclosed_by_strokes(painted)
+    if done.returncode != 0:
+        return {"name": path.name, "iou": 0.0, "error": done.stderr.strip().splitlines()[-1]}
+    geometry = shapely.from_wkb(done.stdout.strip())
+    ours = shapely.contains_xy(geometry, ux, -uy)
+    keep = ~painted
+    parts = len(getattr(geometry, "geoms", [geometry]))
+    return {"name": path.name, "iou": iou(ours & keep, reference & keep), "error": None,
+            "parts": parts, "area": geometry.area}  # fmt: skip
+
+
+def files_main(args) -> int:
+    """Print the IoU of each local file (and of the ``--before`` source tree, same run)."""
+    size = args.size if args.size != SIZE else 1024
+    print(f"local drawings, rendered with librsvg, {size} px on the longer side, text left out;")
+    print(
+        "reference: what the painted strokes enclose (odd stroke-crossing depth from the "
+        "border); IoU on unpainted pixels"
+    )
+    for name in args.files:
+        path = Path(name)
+        now = measure_file(path, size)
+        line = f"  {path.name}: IoU {now['iou']:.4f}"
+        if now["error"]:
+            line += f" (load failed: {now['error']})"
+        else:
+            line += f", {now['parts']} part(s), area {now['area']:.1f}"
+        if args.before:
+            then = measure_file(path, size, args.before)
+            line += f"; before ({args.before}): IoU {then['iou']:.4f}"
+            line += f" (load failed: {then['error']})" if then["error"] else (
+                f", {then['parts']} part(s), area {then['area']:.1f}"
+            )  # fmt: skip
+        print(line)
+    return 0
+
+
 def summarise(label, values, names, worst=8):
     if not values:
         print(f"  {label}: no icons")
@@ -204,8 +328,14 @@ def main(argv=None):
     parser.add_argument("--only", nargs="+", metavar="NAME", help="only these icons (file stems)")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--no-baseline", action="store_true", help="skip trimesh's loader")
+    parser.add_argument("--files", nargs="+", metavar="SVG", help="measure these local files")
+    parser.add_argument(
+        "--before", metavar="SRC", help="with --files: also load with this source tree (src/)"
+    )
     add_docs_table_option(parser)
     args = parser.parse_args(argv)
+    if args.files:
+        return files_main(args)
 
     package_root, version = fetch(args.set)
     folder = package_root / "icons"
