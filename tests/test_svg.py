@@ -13,7 +13,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from planargrasp.errors import InputError, NoRegionError, PlanarGraspWarning, ShapeLoadError
+import planargrasp as pg
+from planargrasp.errors import (
+    InputError,
+    NoRegionError,
+    PlanarGraspWarning,
+    ShapeLoadError,
+)
 from planargrasp.io._svg import CHORD_TOLERANCE, read_svg
 
 DATA = ROOT / "tests" / "data" / "svg"
@@ -630,3 +636,101 @@ def test_a_shape_across_the_page_edge_is_clipped_to_it(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert read_svg(inside)[0].area == pytest.approx(800)  # on the page: no word, no change
+
+
+# -- outlines not closed by Z (boxes.py): returning to the start, open sides meeting ------------
+
+BOX = 'fill="none" stroke="#000" stroke-width="0.2"'
+
+
+def parts_of(geometry):
+    return sorted(getattr(geometry, "geoms", [geometry]), key=lambda g: (g.bounds[0], g.bounds[1]))
+
+
+def same_region(geometry, expected, tol=1e-9):
+    """The loaded region equals ``expected`` (y already flipped) up to ``tol`` of its area."""
+    assert shapely.symmetric_difference(geometry, expected).area <= tol * expected.area, (
+        geometry.area,
+        expected.area,
+    )
+
+
+def flip(geometry):
+    return shapely.affinity.scale(geometry, 1.0, -1.0, origin=(0, 0))
+
+
+def test_subpaths_returning_to_their_start_without_z_close(tmp_path):
+    # as boxes.py draws them: a plate that ends 0.04 from its start (under the 0.2 stroke: a
+    # renderer shows it closed), a D-shaped hole whose flat side passes 0.1 from the arc's start
+    body = (
+        f'<path d="M 10.04 10 H 60 V 50 H 10 V 10.01" {BOX}/>'
+        f'<path d="M 30 20 A 10 10 0 0 0 30 40 V 20.1" {BOX}/>'
+    )
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        geometry = load(tmp_path, body)
+    plate = shapely.box(10, 10, 60, 50)
+    d_hole = shapely.Point(30, 30).buffer(10, quad_segs=256).intersection(shapely.box(0, 0, 30, 99))
+    expected = flip(plate.difference(d_hole))
+    assert isinstance(geometry, shapely.Polygon) and len(geometry.interiors) == 1
+    same_region(geometry, expected, tol=1e-3)  # the arc's chords against a 1024-gon
+
+
+def test_open_sides_meeting_end_to_end_chain_into_a_piece(tmp_path):
+    # a rectangle drawn as four open sides, in mixed directions, as one path with four
+    # subpaths and as four separate elements (a path, lines, a polyline), plus a hole drawn
+    # the same way
+    one_path = f'<path d="M 10 10 L 40 10 M 10 30 L 40 30 M 10 10 L 10 30 M 40 30 L 40 10" {BOX}/>'
+    elements = (
+        f'<path d="M 60 10 H 90" {BOX}/>'
+        f'<line x1="90" y1="40" x2="90" y2="10" {BOX}/>'
+        f'<polyline points="90,40 75,40 60,40" {BOX}/>'
+        f'<line x1="60" y1="10" x2="60" y2="40" {BOX}/>'
+        f'<path d="M 70 20 H 80 M 80 30 V 20 M 70 30 H 80 M 70 20 V 30" {BOX}/>'
+    )
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        geometry = load(tmp_path, one_path + elements)
+    expected = flip(
+        shapely.union_all(
+            [shapely.box(10, 10, 40, 30), shapely.box(60, 10, 90, 40).difference(
+                shapely.box(70, 20, 80, 30))]
+        )
+    )  # fmt: skip
+    assert len(parts_of(geometry)) == 2 and holes(geometry) == 1
+    same_region(geometry, expected)
+    # before: no subpath was closed, so nothing was read as an outline
+    assert geometry.area == pytest.approx(30 * 20 + 30 * 30 - 10 * 10)
+
+
+PUZZLE = (
+    # a 100 x 10 calibration square (1000 units^2), closed with Z, and its label
+    f'<path d="M 10 110 H 110 V 100 H 10 V 110 Z" {BOX}/>'
+    '<text x="60" y="102" font-size="6" fill="red">100.0mm, burn:0.10mm</text>'
+    # a jigsaw-like piece: four open sides (two with a round tab) meeting end to end
+    f'<path d="M 10 10 H 20 A 5 5 0 0 1 30 10 H 40" {BOX}/>'
+    f'<path d="M 40 10 V 40" {BOX}/>'
+    f'<path d="M 10 40 H 40" {BOX}/>'
+    f'<path d="M 10 40 V 30 A 5 5 0 0 0 10 20 V 10" {BOX}/>'
+    # a piece that returns to its start without Z, with a round hole that does the same
+    f'<path d="M 60 10 H 90 V 40 H 60 V 10.03 M 75 20 A 5 5 0 0 1 75 30 A 5 5 0 0 1 75 20" {BOX}/>'
+    # an open cut that frees nothing (a fractal-puzzle curve, as boxes.py JigsawPuzzle draws)
+    f'<path d="M 10 60 H 20 V 70 H 30 V 60 H 40 V 70 H 50" {BOX}/>'
+)
+
+
+def test_a_puzzle_sheet_loads_its_pieces_not_only_the_calibration_square(tmp_path):
+    path = write(tmp_path, PUZZLE, attrs='viewBox="0 0 120 120"', name="puzzle.svg")
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        geometry, _u, _mm = read_svg(path)
+    tab = shapely.Point(25, 10).buffer(5, quad_segs=256).intersection(shapely.box(0, 0, 99, 10))
+    notch = shapely.Point(10, 25).buffer(5, quad_segs=256).intersection(shapely.box(10, 0, 99, 99))
+    jigsaw = shapely.box(10, 10, 40, 40).union(tab).difference(notch)
+    ring = shapely.box(60, 10, 90, 40).difference(shapely.Point(75, 25).buffer(5, quad_segs=256))
+    square = shapely.box(10, 100, 110, 110)
+    parts = parts_of(geometry)
+    assert len(parts) == 3  # the two pieces and the square; the open cut encloses nothing
+    assert max(p.area for p in parts) == pytest.approx(1000)
+    same_region(geometry, flip(shapely.union_all([jigsaw, ring, square])), tol=1e-3)
+    # through load: three parts, largest first, with the pieces' areas
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        sheet = pg.load(path)
+    assert_allclose([p.area for p in sheet.parts], [1000, jigsaw.area, ring.area], rtol=1e-3)

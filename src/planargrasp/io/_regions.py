@@ -163,7 +163,9 @@ def region_from_lines(lines, *, size=None, join_tolerance=None):
 NEAR_GAP_FACTOR = 100.0
 
 
-def report_open_ends(source, lines, tol, geometry, size, *, ends="curve ends", stacklevel=4):
+def report_open_ends(
+    source, lines, tol, geometry, size, *, near=None, ends="curve ends", stacklevel=4
+):
     """Report open-line ends that nearly meet another end: an outline left open was dropped.
 
     Parameters
@@ -178,6 +180,8 @@ def report_open_ends(source, lines, tol, geometry, size, *, ends="curve ends", s
         The region filled with that tolerance.
     size : float
         The drawing size.
+    near : float, optional
+        Gaps up to this (drawing units) nearly meet; default ``NEAR_GAP_FACTOR * tol``.
     ends : str, default "curve ends"
         What the message calls the ends (``"subpath ends"`` for SVG).
     stacklevel : int, default 4
@@ -199,7 +203,7 @@ def report_open_ends(source, lines, tol, geometry, size, *, ends="curve ends", s
         return
     points = np.concatenate([np.stack([p[0], p[-1]]) for p in pieces])
     dist, _ = cKDTree(points).query(points, k=2)
-    near = (dist[:, 1] > tol) & (dist[:, 1] <= NEAR_GAP_FACTOR * tol)
+    near = (dist[:, 1] > tol) & (dist[:, 1] <= (NEAR_GAP_FACTOR * tol if near is None else near))
     if not near.any():
         return
     gap = float(dist[near, 1].max())

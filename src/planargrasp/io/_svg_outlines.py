@@ -11,9 +11,16 @@ are reported the same way.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from planargrasp.errors import NoRegionError
-from planargrasp.io._regions import SNAP_TOLERANCE, polygonal, region_from_lines, report_open_ends
+from planargrasp.io._regions import (
+    NEAR_GAP_FACTOR,
+    SNAP_TOLERANCE,
+    polygonal,
+    region_from_lines,
+    report_open_ends,
+)
 
 __all__ = ["Subpath", "outline_lines", "outline_region", "default_join"]
 
@@ -61,19 +68,42 @@ def outline_region(subpaths: list[Subpath], size: float, join_tolerance, source,
     reported as the DXF reader reports them.
     """
     join = default_join(subpaths, size) if join_tolerance is None else float(join_tolerance)
+    # ends this far apart nearly meet: 1 % of the size by default (as DXF), whatever the stroke
+    near = NEAR_GAP_FACTOR * (SNAP_TOLERANCE * size if join_tolerance is None else join)
     lines = outline_lines(subpaths, join)
     geometry = None
     if lines:
         geometry = polygonal(region_from_lines(lines, size=size, join_tolerance=join))
     if geometry is None or geometry.area <= 0:
-        if auto:
+        gap = _near_gap(lines, join, near)
+        if auto and gap is None:
             return None
         n_open = sum(1 for p in lines if not np.array_equal(p[0], p[-1]))
+        said = (
+            f"subpath ends nearly meet (gaps up to {gap:.3g} user units, over the join "
+            f"tolerance {join:.3g}): join_tolerance={1.5 * gap:.3g} (--join-tolerance) closes "
+            "them, stroke=True (--stroke) reads the strokes"
+            if gap is not None
+            else f"ends joined within {join:.3g} user units; join_tolerance= "
+            "(--join-tolerance) joins wider gaps"
+        )
         raise NoRegionError(
             source,
             f"reading outlines: the {len(lines) - n_open} closed paths and {n_open} open "
-            f"stroked subpaths enclose no area (ends joined within {join:.3g} user units; "
-            "join_tolerance= (--join-tolerance) joins wider gaps)",
+            f"stroked subpaths enclose no area ({said})",
         )
-    report_open_ends(source, lines, join, geometry, size, ends="subpath ends", stacklevel=6)
+    report_open_ends(
+        source, lines, join, geometry, size, near=near, ends="subpath ends", stacklevel=6
+    )
     return geometry
+
+
+def _near_gap(lines, join, limit):
+    """Return the widest gap between open ends that nearly meet (None when none do)."""
+    pieces = [p for p in lines if not np.array_equal(p[0], p[-1])]
+    if not pieces or join <= 0:
+        return None
+    points = np.concatenate([np.stack([p[0], p[-1]]) for p in pieces])
+    dist = cKDTree(points).query(points, k=2)[0][:, 1]
+    near = dist[(dist > join) & (dist <= limit)]
+    return float(near.max()) if len(near) else None
