@@ -15,6 +15,7 @@ from numpy.testing import assert_allclose
 
 import planargrasp as pg
 from planargrasp.errors import (
+    GeometryError,
     InputError,
     NoRegionError,
     PlanarGraspWarning,
@@ -734,3 +735,89 @@ def test_a_puzzle_sheet_loads_its_pieces_not_only_the_calibration_square(tmp_pat
     with pytest.warns(PlanarGraspWarning, match="as outlines"):
         sheet = pg.load(path)
     assert_allclose([p.area for p in sheet.parts], [1000, jigsaw.area, ring.area], rtol=1e-3)
+
+
+def test_ends_that_nearly_meet_are_reported_as_for_dxf(tmp_path):
+    # a plate, and a small bracket whose last side stops 0.5 short of its start (over the
+    # 0.2 stroke, under 1 % of the drawing): it is left out, and the warning says how to close it
+    body = f'<rect x="10" y="10" width="60" height="60" {BOX}/>' + (
+        f'<path d="M 80 10 H 90 V 20 H 80 V 10.5" {BOX}/>'
+    )
+    path = write(tmp_path, body, name="near.svg")
+    with pytest.warns(PlanarGraspWarning) as record:
+        geometry, _u, _mm = read_svg(path)
+    said = " ".join(str(w.message) for w in record)
+    assert "2 subpath ends nearly meet (gaps up to 0.5 drawing units" in said
+    assert "join_tolerance= (--join-tolerance) above the gap closes it" in said
+    assert geometry.area == pytest.approx(3600)
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        joined = read_svg(path, join_tolerance=0.6)[0]
+    assert joined.area == pytest.approx(3600 + 100)
+
+
+def test_an_outline_left_open_around_its_holes_is_refused(tmp_path):
+    # the plate's outline stops short while its hole closes: what is left would be the hole
+    body = f'<path d="M 10 10 H 70 V 70 H 10 V 10.5" {BOX}/><circle cx="40" cy="40" r="5" {BOX}/>'
+    with pytest.raises(GeometryError, match="an outline does not close"):
+        load(tmp_path, body)
+    # nothing closes at all: the error says the gap, not only "stroke=True"
+    with pytest.raises(NoRegionError, match=r"gaps up to 0.5 user units.*join_tolerance=0.75"):
+        load(tmp_path, f'<path d="M 10 10 H 70 V 70 H 10 V 10.5" {BOX}/>')
+
+
+def test_the_join_tolerance_option(tmp_path):
+    # the boxes.py gap (0.04) is under the 0.2 stroke: closed by default, open with the
+    # DXF-like 1e-4 of the size given explicitly (and then reported)
+    body = f'<path d="M 10.04 10 H 60 V 50 H 10 V 10" {BOX}/>'
+    path = write(tmp_path, body, name="gap.svg")
+    # the end is joined to the start: the polygon of the drawn vertices
+    area = shapely.Polygon([(10.04, 10), (60, 10), (60, 50), (10, 50)]).area
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        assert read_svg(path)[0].area == pytest.approx(area)
+    with pytest.raises(NoRegionError, match="subpath ends nearly meet"):
+        read_svg(path, join_tolerance=0.01)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert read_svg(path, outlines=True, join_tolerance=0.05)[0].area == pytest.approx(area)
+    # it applies to outlines only: refused with stroke=, for a filled drawing, outlines=False
+    filled = write(tmp_path, '<rect width="10" height="10"/>', name="filled.svg")
+    for where, options in ((path, {"stroke": True}), (filled, {}), (path, {"outlines": False})):
+        with pytest.raises(InputError, match="join_tolerance: applies to SVG outlines only"):
+            read_svg(where, join_tolerance=0.1, **options)
+    with pytest.raises(InputError, match="join_tolerance: expected a length"):
+        pg.load(path, join_tolerance=-1)
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        assert pg.load(path, join_tolerance=0.1).area == pytest.approx(area)
+
+
+def test_the_cli_join_tolerance_applies_to_svg(tmp_path, capsys):
+    from helpers import run_cli
+
+    path = write(tmp_path, f'<path d="M 10.04 10 H 60 V 50 H 10 V 10" {BOX}/>', name="gap.svg")
+    assert run_cli(["sample", path, "--join-tolerance", "0.01", "--count", 8]) == 1
+    assert "subpath ends nearly meet" in capsys.readouterr().err
+    assert run_cli(["sample", path, "--join-tolerance", "0.1", "--count", 8]) == 0
+
+
+def test_z_closed_outlines_load_exactly_as_before(tmp_path):
+    # a sheet drawn only with Z-closed paths (and exact returns): the same polygons, vertex
+    # for vertex, whatever the join tolerance
+    body = (
+        f'<path d="M 5 5 H 45 V 45 H 5 Z M 15 15 H 35 V 35 H 15 Z" {CUT}/>'
+        f'<path d="M 55 5 L 95 5 L 75 40 Z" {CUT}/>'
+        f'<path d="M 20 60 H 40 V 80 H 20 V 60" {CUT}/>'
+    )
+    path = write(tmp_path, body, name="closed.svg")
+    expected = flip(
+        shapely.MultiPolygon(
+            [
+                shapely.box(5, 5, 45, 45).difference(shapely.box(15, 15, 35, 35)),
+                shapely.Polygon([(55, 5), (95, 5), (75, 40)]),
+                shapely.box(20, 60, 40, 80),
+            ]
+        )
+    )
+    for options in ({}, {"join_tolerance": 0.0}, {"join_tolerance": 1.0}):
+        with pytest.warns(PlanarGraspWarning, match="as outlines"):
+            geometry = read_svg(path, **options)[0]
+        assert shapely.equals(shapely.normalize(geometry), shapely.normalize(expected))
