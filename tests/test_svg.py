@@ -821,3 +821,30 @@ def test_z_closed_outlines_load_exactly_as_before(tmp_path):
         with pytest.warns(PlanarGraspWarning, match="as outlines"):
             geometry = read_svg(path, **options)[0]
         assert shapely.equals(shapely.normalize(geometry), shapely.normalize(expected))
+
+
+def test_pieces_that_share_cuts_are_separate_parts(tmp_path):
+    # a 3 x 3 puzzle: a frame and four cuts across it (open subpaths, mixed directions), and
+    # the calibration square; a renderer shows nine pieces separated by the 0.2 strokes, and
+    # a laser frees nine: each is its own part, the kerf split between neighbours
+    body = (
+        f'<path d="M 10 110 H 110 V 100 H 10 V 110 Z" {BOX}/>'
+        f'<path d="M 10 10 H 100 V 90 H 10 Z" {BOX}/>'
+        f'<path d="M 40 10 V 90 M 70 90 V 10 M 10 36 H 100 M 100 63 H 10" {BOX}/>'
+    )
+    path = write(tmp_path, body, attrs='viewBox="0 0 120 120"', name="grid.svg")
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        geometry, _u, _mm = read_svg(path)
+    xs, ys, half = [10, 40, 70, 100], [10, 36, 63, 90], 0.1
+    pieces = [
+        shapely.box(
+            xs[i] + half * (i > 0), ys[j] + half * (j > 0),
+            xs[i + 1] - half * (i < 2), ys[j + 1] - half * (j < 2),
+        )
+        for i in range(3) for j in range(3)
+    ]  # fmt: skip
+    expected = flip(shapely.union_all([*pieces, shapely.box(10, 100, 110, 110)]))
+    assert len(parts_of(geometry)) == 10
+    same_region(geometry, expected, tol=1e-6)
+    # the centre piece is a piece, not a hole (it is in no loop's hole)
+    assert geometry.contains(shapely.Point(55, -50))

@@ -11,18 +11,20 @@ are reported the same way.
 from __future__ import annotations
 
 import numpy as np
+import shapely
 from scipy.spatial import cKDTree
 
 from planargrasp.errors import NoRegionError
 from planargrasp.io._regions import (
     NEAR_GAP_FACTOR,
     SNAP_TOLERANCE,
+    arrangement_faces,
+    grid_spacing,
     polygonal,
-    region_from_lines,
     report_open_ends,
 )
 
-__all__ = ["Subpath", "outline_lines", "outline_region", "default_join"]
+__all__ = ["Subpath", "default_join", "outline_lines", "outline_region", "sheet_pieces"]
 
 #: One flattened subpath: ``(points (k, 2) in root user units, closed with Z, stroke width in
 #: root user units or None when the element is not stroked)``.
@@ -71,9 +73,8 @@ def outline_region(subpaths: list[Subpath], size: float, join_tolerance, source,
     # ends this far apart nearly meet: 1 % of the size by default (as DXF), whatever the stroke
     near = NEAR_GAP_FACTOR * (SNAP_TOLERANCE * size if join_tolerance is None else join)
     lines = outline_lines(subpaths, join)
-    geometry = None
-    if lines:
-        geometry = polygonal(region_from_lines(lines, size=size, join_tolerance=join))
+    widths = [w for _pts, _closed, w in subpaths if w is not None]
+    geometry = sheet_pieces(lines, size, join, max(widths, default=SNAP_TOLERANCE * size))
     if geometry is None or geometry.area <= 0:
         gap = _near_gap(lines, join, near)
         if auto and gap is None:
@@ -96,6 +97,51 @@ def outline_region(subpaths: list[Subpath], size: float, join_tolerance, source,
         source, lines, join, geometry, size, near=near, ends="subpath ends", stacklevel=6
     )
     return geometry
+
+
+def sheet_pieces(lines, size, join, kerf):
+    """Return the pieces a laser cutting along ``lines`` frees, as one geometry (or None).
+
+    Every line is a cut. The faces of the arrangement (ends joined within ``join``, noded
+    on the grid) nest: a face lying in a hole of ``k`` other faces is a piece when ``k`` is
+    even and scrap when it is odd (a loop inside a loop is a hole, a loop inside that an
+    island). Pieces that share a cut (a puzzle, a sheet cut into strips) are kept apart by
+    the ``kerf`` (the stroke width), half on each side of the shared cut, so that each is
+    its own part; pieces that do not touch are exactly their faces.
+    """
+    faces = arrangement_faces(lines, size, join) if lines else np.zeros(0, dtype=object)
+    if faces.size == 0:
+        return None
+    n_holes = shapely.get_num_interior_rings(faces)
+    owner = np.repeat(np.arange(len(faces)), n_holes)
+    rings = [
+        shapely.get_interior_ring(f, k)
+        for f, n in zip(faces, n_holes, strict=True)
+        for k in range(n)
+    ]
+    holes = np.array([shapely.Polygon(r) for r in rings], dtype=object)
+    depth = np.zeros(len(faces), dtype=np.int64)
+    if len(holes):
+        inside = shapely.point_on_surface(faces)
+        pi, hi = shapely.STRtree(holes).query(inside, predicate="within")
+        keep = owner[hi] != pi
+        depth += np.bincount(pi[keep], minlength=len(faces))
+    material = faces[depth % 2 == 0]
+    if not len(material):
+        return None
+    grid = grid_spacing(size)
+    region = shapely.coverage_union_all(material)
+    if not region.is_valid:
+        region = shapely.union_all(material, grid_size=grid)
+    # cuts between two pieces: on the pieces' boundaries but not on the region's
+    shared = shapely.difference(
+        shapely.union_all(shapely.boundary(material), grid_size=grid),
+        shapely.boundary(region),
+        grid_size=grid,
+    )
+    if shared.length > kerf:
+        region = shapely.difference(region, shared.buffer(kerf / 2, quad_segs=4), grid_size=grid)
+    return polygonal(region)
 
 
 def _near_gap(lines, join, limit):
