@@ -92,11 +92,13 @@ def read_svg(
     ppi : float, default 96.0
         Pixels per inch used for ``px`` lengths (CSS says 96).
     outlines : bool, optional
-        Read the closed paths of the drawing as region boundaries, nested even-odd (a loop
-        inside a loop is a hole), whatever their paint: what laser-cutter and CAD exports
-        draw, unfilled closed strokes for cuts. ``None`` (default) does so when the drawing
-        has no filled element but has closed stroked paths (with a warning saying so);
-        ``False`` never.
+        Read the paths of the drawing as cuts, as a laser cuts them, whatever their paint:
+        what laser-cutter and CAD exports draw, unfilled strokes. Closed subpaths (and open
+        stroked ones, joined end to end) bound faces; a face in the holes of an even number
+        of others is a piece (a loop inside a loop is a hole), and pieces sharing a cut are
+        separate parts (``planargrasp.io._svg_outlines.sheet_pieces``). ``None``
+        (default) does so when the drawing has no filled element but its strokes enclose
+        area (with a warning saying so); ``False`` never.
     page : bool, default True
         Keep what a renderer shows: the drawing clipped to the page (the viewBox, else the
         width and height), with a warning when something was cut; ``False`` reads the whole
