@@ -173,6 +173,12 @@ def read_svg(
         page_box = None
     if page_box is not None:
         items = _on_page_items(items, page_box, source)
+    region = _region(items, outlines, stroke_mode, stroke_override, join_tolerance, source)
+    return _on_page(region, page_box, source), unit, mm_per_unit
+
+
+def _region(items, outlines, stroke_mode, stroke_override, join_tolerance, source):
+    """Return the drawing's region: its outlines (as cuts) or its fills and strokes."""
     region = None
     auto = outlines is None and not stroke_mode and not any(item.filled for item in items)
     if outlines or (auto and any(item.stroked for item in items)):
@@ -182,7 +188,7 @@ def read_svg(
                 f"{source}: no filled element: reading its closed stroked paths as outlines "
                 "(nested even-odd; outlines=False or --stroke to read it otherwise)",
                 PlanarGraspWarning,
-                stacklevel=4,
+                stacklevel=5,
             )
     if region is None:
         if join_tolerance is not None:
@@ -191,7 +197,7 @@ def read_svg(
                 "fills (outlines=True, --outlines, reads its paths as outlines)"
             )
         region = _filled_region(items, stroke_mode, stroke_override, source)
-    return _on_page(region, page_box, source), unit, mm_per_unit
+    return region
 
 
 def _parse(root, ppi, source):
