@@ -13,7 +13,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from planargrasp.errors import InputError, NoRegionError, PlanarGraspWarning, ShapeLoadError
+import planargrasp as pg
+from planargrasp.errors import (
+    GeometryError,
+    InputError,
+    NoRegionError,
+    PlanarGraspWarning,
+    ShapeLoadError,
+)
 from planargrasp.io._svg import CHORD_TOLERANCE, read_svg
 
 DATA = ROOT / "tests" / "data" / "svg"
@@ -649,3 +656,214 @@ def test_a_coordinate_that_is_not_finite_is_refused_naming_the_element(tmp_path,
     assert tag in message and bad in message and "not a finite number" in message
     if "p7" in body:
         assert 'id="p7"' in message
+
+
+# -- outlines not closed by Z (boxes.py): returning to the start, open sides meeting ------------
+
+BOX = 'fill="none" stroke="#000" stroke-width="0.2"'
+
+
+def parts_of(geometry):
+    return sorted(getattr(geometry, "geoms", [geometry]), key=lambda g: (g.bounds[0], g.bounds[1]))
+
+
+def same_region(geometry, expected, tol=1e-9):
+    """The loaded region equals ``expected`` (y already flipped) up to ``tol`` of its area."""
+    assert shapely.symmetric_difference(geometry, expected).area <= tol * expected.area, (
+        geometry.area,
+        expected.area,
+    )
+
+
+def flip(geometry):
+    return shapely.affinity.scale(geometry, 1.0, -1.0, origin=(0, 0))
+
+
+def test_subpaths_returning_to_their_start_without_z_close(tmp_path):
+    # as boxes.py draws them: a plate that ends 0.04 from its start (under the 0.2 stroke: a
+    # renderer shows it closed), a D-shaped hole whose flat side passes 0.1 from the arc's start
+    body = (
+        f'<path d="M 10.04 10 H 60 V 50 H 10 V 10.01" {BOX}/>'
+        f'<path d="M 30 20 A 10 10 0 0 0 30 40 V 20.1" {BOX}/>'
+    )
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        geometry = load(tmp_path, body)
+    plate = shapely.box(10, 10, 60, 50)
+    d_hole = shapely.Point(30, 30).buffer(10, quad_segs=256).intersection(shapely.box(0, 0, 30, 99))
+    expected = flip(plate.difference(d_hole))
+    assert isinstance(geometry, shapely.Polygon) and len(geometry.interiors) == 1
+    same_region(geometry, expected, tol=1e-3)  # the arc's chords against a 1024-gon
+
+
+def test_open_sides_meeting_end_to_end_chain_into_a_piece(tmp_path):
+    # a rectangle drawn as four open sides, in mixed directions, as one path with four
+    # subpaths and as four separate elements (a path, lines, a polyline), plus a hole drawn
+    # the same way
+    one_path = f'<path d="M 10 10 L 40 10 M 10 30 L 40 30 M 10 10 L 10 30 M 40 30 L 40 10" {BOX}/>'
+    elements = (
+        f'<path d="M 60 10 H 90" {BOX}/>'
+        f'<line x1="90" y1="40" x2="90" y2="10" {BOX}/>'
+        f'<polyline points="90,40 75,40 60,40" {BOX}/>'
+        f'<line x1="60" y1="10" x2="60" y2="40" {BOX}/>'
+        f'<path d="M 70 20 H 80 M 80 30 V 20 M 70 30 H 80 M 70 20 V 30" {BOX}/>'
+    )
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        geometry = load(tmp_path, one_path + elements)
+    expected = flip(
+        shapely.union_all(
+            [shapely.box(10, 10, 40, 30), shapely.box(60, 10, 90, 40).difference(
+                shapely.box(70, 20, 80, 30))]
+        )
+    )  # fmt: skip
+    assert len(parts_of(geometry)) == 2 and holes(geometry) == 1
+    same_region(geometry, expected)
+    # before: no subpath was closed, so nothing was read as an outline
+    assert geometry.area == pytest.approx(30 * 20 + 30 * 30 - 10 * 10)
+
+
+PUZZLE = (
+    # a 100 x 10 calibration square (1000 units^2), closed with Z, and its label
+    f'<path d="M 10 110 H 110 V 100 H 10 V 110 Z" {BOX}/>'
+    '<text x="60" y="102" font-size="6" fill="red">100.0mm, burn:0.10mm</text>'
+    # a jigsaw-like piece: four open sides (two with a round tab) meeting end to end
+    f'<path d="M 10 10 H 20 A 5 5 0 0 1 30 10 H 40" {BOX}/>'
+    f'<path d="M 40 10 V 40" {BOX}/>'
+    f'<path d="M 10 40 H 40" {BOX}/>'
+    f'<path d="M 10 40 V 30 A 5 5 0 0 0 10 20 V 10" {BOX}/>'
+    # a piece that returns to its start without Z, with a round hole that does the same
+    f'<path d="M 60 10 H 90 V 40 H 60 V 10.03 M 75 20 A 5 5 0 0 1 75 30 A 5 5 0 0 1 75 20" {BOX}/>'
+    # an open cut that frees nothing (a fractal-puzzle curve, as boxes.py JigsawPuzzle draws)
+    f'<path d="M 10 60 H 20 V 70 H 30 V 60 H 40 V 70 H 50" {BOX}/>'
+)
+
+
+def test_a_puzzle_sheet_loads_its_pieces_not_only_the_calibration_square(tmp_path):
+    path = write(tmp_path, PUZZLE, attrs='viewBox="0 0 120 120"', name="puzzle.svg")
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        geometry, _u, _mm = read_svg(path)
+    tab = shapely.Point(25, 10).buffer(5, quad_segs=256).intersection(shapely.box(0, 0, 99, 10))
+    notch = shapely.Point(10, 25).buffer(5, quad_segs=256).intersection(shapely.box(10, 0, 99, 99))
+    jigsaw = shapely.box(10, 10, 40, 40).union(tab).difference(notch)
+    ring = shapely.box(60, 10, 90, 40).difference(shapely.Point(75, 25).buffer(5, quad_segs=256))
+    square = shapely.box(10, 100, 110, 110)
+    parts = parts_of(geometry)
+    assert len(parts) == 3  # the two pieces and the square; the open cut encloses nothing
+    assert max(p.area for p in parts) == pytest.approx(1000)
+    same_region(geometry, flip(shapely.union_all([jigsaw, ring, square])), tol=1e-3)
+    # through load: three parts, largest first, with the pieces' areas
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        sheet = pg.load(path)
+    assert_allclose([p.area for p in sheet.parts], [1000, jigsaw.area, ring.area], rtol=1e-3)
+
+
+def test_ends_that_nearly_meet_are_reported_as_for_dxf(tmp_path):
+    # a plate, and a small bracket whose last side stops 0.5 short of its start (over the
+    # 0.2 stroke, under 1 % of the drawing): it is left out, and the warning says how to close it
+    body = f'<rect x="10" y="10" width="60" height="60" {BOX}/>' + (
+        f'<path d="M 80 10 H 90 V 20 H 80 V 10.5" {BOX}/>'
+    )
+    path = write(tmp_path, body, name="near.svg")
+    with pytest.warns(PlanarGraspWarning) as record:
+        geometry, _u, _mm = read_svg(path)
+    said = " ".join(str(w.message) for w in record)
+    assert "2 subpath ends nearly meet (gaps up to 0.5 drawing units" in said
+    assert "join_tolerance= (--join-tolerance) above the gap closes it" in said
+    assert geometry.area == pytest.approx(3600)
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        joined = read_svg(path, join_tolerance=0.6)[0]
+    assert joined.area == pytest.approx(3600 + 100)
+
+
+def test_an_outline_left_open_around_its_holes_is_refused(tmp_path):
+    # the plate's outline stops short while its hole closes: what is left would be the hole
+    body = f'<path d="M 10 10 H 70 V 70 H 10 V 10.5" {BOX}/><circle cx="40" cy="40" r="5" {BOX}/>'
+    with pytest.raises(GeometryError, match="an outline does not close"):
+        load(tmp_path, body)
+    # nothing closes at all: the error says the gap, not only "stroke=True"
+    with pytest.raises(NoRegionError, match=r"gaps up to 0.5 user units.*join_tolerance=0.75"):
+        load(tmp_path, f'<path d="M 10 10 H 70 V 70 H 10 V 10.5" {BOX}/>')
+
+
+def test_the_join_tolerance_option(tmp_path):
+    # the boxes.py gap (0.04) is under the 0.2 stroke: closed by default, open with the
+    # DXF-like 1e-4 of the size given explicitly (and then reported)
+    body = f'<path d="M 10.04 10 H 60 V 50 H 10 V 10" {BOX}/>'
+    path = write(tmp_path, body, name="gap.svg")
+    # the end is joined to the start: the polygon of the drawn vertices
+    area = shapely.Polygon([(10.04, 10), (60, 10), (60, 50), (10, 50)]).area
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        assert read_svg(path)[0].area == pytest.approx(area)
+    with pytest.raises(NoRegionError, match="subpath ends nearly meet"):
+        read_svg(path, join_tolerance=0.01)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert read_svg(path, outlines=True, join_tolerance=0.05)[0].area == pytest.approx(area)
+    # it applies to outlines only: refused with stroke=, for a filled drawing, outlines=False
+    filled = write(tmp_path, '<rect width="10" height="10"/>', name="filled.svg")
+    for where, options in ((path, {"stroke": True}), (filled, {}), (path, {"outlines": False})):
+        with pytest.raises(InputError, match="join_tolerance: applies to SVG outlines only"):
+            read_svg(where, join_tolerance=0.1, **options)
+    with pytest.raises(InputError, match="join_tolerance: expected a length"):
+        pg.load(path, join_tolerance=-1)
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        assert pg.load(path, join_tolerance=0.1).area == pytest.approx(area)
+
+
+def test_the_cli_join_tolerance_applies_to_svg(tmp_path, capsys):
+    from helpers import run_cli
+
+    path = write(tmp_path, f'<path d="M 10.04 10 H 60 V 50 H 10 V 10" {BOX}/>', name="gap.svg")
+    assert run_cli(["sample", path, "--join-tolerance", "0.01", "--count", 8]) == 1
+    assert "subpath ends nearly meet" in capsys.readouterr().err
+    assert run_cli(["sample", path, "--join-tolerance", "0.1", "--count", 8]) == 0
+
+
+def test_z_closed_outlines_load_exactly_as_before(tmp_path):
+    # a sheet drawn only with Z-closed paths (and exact returns): the same polygons, vertex
+    # for vertex, whatever the join tolerance
+    body = (
+        f'<path d="M 5 5 H 45 V 45 H 5 Z M 15 15 H 35 V 35 H 15 Z" {CUT}/>'
+        f'<path d="M 55 5 L 95 5 L 75 40 Z" {CUT}/>'
+        f'<path d="M 20 60 H 40 V 80 H 20 V 60" {CUT}/>'
+    )
+    path = write(tmp_path, body, name="closed.svg")
+    expected = flip(
+        shapely.MultiPolygon(
+            [
+                shapely.box(5, 5, 45, 45).difference(shapely.box(15, 15, 35, 35)),
+                shapely.Polygon([(55, 5), (95, 5), (75, 40)]),
+                shapely.box(20, 60, 40, 80),
+            ]
+        )
+    )
+    for options in ({}, {"join_tolerance": 0.0}, {"join_tolerance": 1.0}):
+        with pytest.warns(PlanarGraspWarning, match="as outlines"):
+            geometry = read_svg(path, **options)[0]
+        assert shapely.equals(shapely.normalize(geometry), shapely.normalize(expected))
+
+
+def test_pieces_that_share_cuts_are_separate_parts(tmp_path):
+    # a 3 x 3 puzzle: a frame and four cuts across it (open subpaths, mixed directions), and
+    # the calibration square; a renderer shows nine pieces separated by the 0.2 strokes, and
+    # a laser frees nine: each is its own part, the kerf split between neighbours
+    body = (
+        f'<path d="M 10 110 H 110 V 100 H 10 V 110 Z" {BOX}/>'
+        f'<path d="M 10 10 H 100 V 90 H 10 Z" {BOX}/>'
+        f'<path d="M 40 10 V 90 M 70 90 V 10 M 10 36 H 100 M 100 63 H 10" {BOX}/>'
+    )
+    path = write(tmp_path, body, attrs='viewBox="0 0 120 120"', name="grid.svg")
+    with pytest.warns(PlanarGraspWarning, match="as outlines"):
+        geometry, _u, _mm = read_svg(path)
+    xs, ys, half = [10, 40, 70, 100], [10, 36, 63, 90], 0.1
+    pieces = [
+        shapely.box(
+            xs[i] + half * (i > 0), ys[j] + half * (j > 0),
+            xs[i + 1] - half * (i < 2), ys[j + 1] - half * (j < 2),
+        )
+        for i in range(3) for j in range(3)
+    ]  # fmt: skip
+    expected = flip(shapely.union_all([*pieces, shapely.box(10, 100, 110, 110)]))
+    assert len(parts_of(geometry)) == 10
+    same_region(geometry, expected, tol=1e-6)
+    # the centre piece is a piece, not a hole (it is in no loop's hole)
+    assert geometry.contains(shapely.Point(55, -50))

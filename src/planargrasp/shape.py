@@ -309,7 +309,10 @@ def load(
         Reader options. SVG: ``stroke`` (bool or a stroke width: thicken stroke-only elements
         into outlines), ``ppi``, ``outlines`` (read closed paths as region boundaries, nested
         even-odd; by default when nothing is filled), ``page`` (clip to the page, default
-        True). DXF: ``layer`` (a name or a list of
+        True), ``join_tolerance`` (reading outlines: subpath ends closer than this, in user
+        units, are joined, so a subpath returning to its start and open subpaths meeting end
+        to end close; default 1e-4 of the drawing's size, or the widest stroke of an open
+        subpath when wider). DXF: ``layer`` (a name or a list of
         names), ``join_tolerance`` (curve ends closer than this, in drawing units, are
         joined; default 1e-4 of the drawing's size). Mesh: ``axis`` (``"x"``, ``"y"``,
         ``"z"`` or a 3-vector; default ``"z"``) and ``height`` (cross-section at that height
@@ -349,32 +352,13 @@ def load(
     ...
     planargrasp.errors.SelfIntersectionError: shape: the outline intersects itself ...
     """
-    if units is not None:
-        units = unit_name(units, "units")
-    if source_units is not None:
-        source_units = unit_name(source_units, "source_units")
-    if default_units is not None:
-        default_units = unit_name(default_units, "default_units")
-    if fill not in ("as drawn", "outer"):
-        raise InputError(f"fill: expected 'as drawn' or 'outer', got {fill!r}")
-    if isinstance(part, bool) or (part is not None and not isinstance(part, (int, str))):
-        raise InputError(f"part: expected 'largest', an index or an id, got {part!r}")
+    units, source_units, default_units = _check_load(units, source_units, default_units, fill,
+                                                     part, keep_tiny_holes)  # fmt: skip
     named = name is not None
     geometry, label, src, name, source_unit, mm_per_unit, feature_ids = _source(
         source, name, format, options
     )
-    try:
-        geometry = _validate(geometry, label, repair)
-        if fill == "outer":
-            outers = [Polygon(p.exterior) for p in getattr(geometry, "geoms", [geometry])]
-            geometry = _validate(shapely.union_all(outers), label, repair)
-        geometry = _select_part(geometry, part, feature_ids, label, repair)
-        if not isinstance(keep_tiny_holes, bool):
-            raise InputError(f"keep_tiny_holes: expected True or False, got {keep_tiny_holes!r}")
-        if not keep_tiny_holes:
-            geometry = _fill_tiny_holes(geometry, label)
-    except shapely.errors.ShapelyError as exc:  # GEOS on degenerate input: say so, by name
-        raise GeometryError(label, f"the outline cannot be processed ({exc})") from None
+    geometry = _region(geometry, label, repair, fill, part, feature_ids, keep_tiny_holes)
     source_units = _source_unit(label, source_unit, mm_per_unit, source_units, default_units)
     geometry, source_unit, mm_per_unit = _convert(
         geometry, label, source_unit, mm_per_unit, units, source_units
@@ -390,6 +374,35 @@ def load(
         mm_per_unit=mm_per_unit,
         loader=loader,
     )
+
+
+def _check_load(units, source_units, default_units, fill, part, keep_tiny):
+    """Check ``load``'s arguments; return the three units' canonical names (or None)."""
+    units, source_units, default_units = (
+        None if u is None else unit_name(u, n)
+        for u, n in ((units, "units"), (source_units, "source_units"),
+                     (default_units, "default_units"))
+    )  # fmt: skip
+    if fill not in ("as drawn", "outer"):
+        raise InputError(f"fill: expected 'as drawn' or 'outer', got {fill!r}")
+    if isinstance(part, bool) or (part is not None and not isinstance(part, (int, str))):
+        raise InputError(f"part: expected 'largest', an index or an id, got {part!r}")
+    if not isinstance(keep_tiny, bool):
+        raise InputError(f"keep_tiny_holes: expected True or False, got {keep_tiny!r}")
+    return units, source_units, default_units
+
+
+def _region(geometry, label, repair, fill, part, feature_ids, keep_tiny):
+    """Return the validated, filled, selected region of what a reader gave."""
+    try:
+        geometry = _validate(geometry, label, repair)
+        if fill == "outer":
+            outers = [Polygon(p.exterior) for p in getattr(geometry, "geoms", [geometry])]
+            geometry = _validate(shapely.union_all(outers), label, repair)
+        geometry = _select_part(geometry, part, feature_ids, label, repair)
+        return geometry if keep_tiny else _fill_tiny_holes(geometry, label)
+    except shapely.errors.ShapelyError as exc:  # GEOS on degenerate input: say so, by name
+        raise GeometryError(label, f"the outline cannot be processed ({exc})") from None
 
 
 def _loader(source, format, options, part, fill, repair, keep_tiny) -> MappingProxyType:
@@ -512,7 +525,7 @@ def _fill_tiny_holes(geometry, label):
         f"area or narrower than {TINY_HOLE_WIDTH:g} of the drawing's size: burn-correction "
         "loops and slivers, not features); keep_tiny_holes=True (--keep-tiny-holes) keeps them",
         PlanarGraspWarning,
-        stacklevel=4,
+        stacklevel=5,
     )
     return out[0] if len(out) == 1 else MultiPolygon(out)
 

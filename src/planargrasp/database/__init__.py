@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from planargrasp import _checks as checks
-from planargrasp.database import _build, _diff, _export, _query, _schema
+from planargrasp.database import _build, _diff, _export, _packed, _query, _schema
 from planargrasp.database._build import BuildSummary
 from planargrasp.database._export import EXPORT_SCHEMA, read_export
 from planargrasp.database._schema import APPLICATION_ID, SCHEMA_VERSION
@@ -79,10 +79,11 @@ def _guarded(method):
                 "file is not laid out as planargrasp writes it (changed by another program?) "
                 "or is in use; build it again into a new file if it persists"
             ) from None
-        except json.JSONDecodeError as exc:
+        except (json.JSONDecodeError, _packed.PackedError) as exc:
+            what = "is not valid JSON" if isinstance(exc, json.JSONDecodeError) else "is damaged"
             raise DatabaseError(
-                f"{self.path}: a stored record is not valid JSON ({exc}); it was changed "
-                "outside planargrasp: build the database again"
+                f"{self.path}: a stored record {what} ({exc}); it was changed outside "
+                "planargrasp: build the database again"
             ) from None
 
     return call
