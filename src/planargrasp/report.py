@@ -1,10 +1,12 @@
-"""Plan reports: a multi-page A4 PDF (or one PNG per page) of a part, its grasps and margins.
+"""Plan reports: one A4 sheet per part (PDF, or one PNG per page), an appendix on request.
 
-Pages, in order: the part (outline, samples, size and units, parameters, conventions, stats);
-the gallery of the top grasps (12 per page); one page per top grasp with its grasp figure, its
-central-axis figure and its numbers; the distributions (epsilon, least friction, and how often
-each contact takes part in a force-closure grasp). The same plan gives the same bytes: no
-dates, no timings, seeded random central axes.
+The sheet: the part with its top grasps drawn on it, the best three grasps one by one, and the
+table of the top grasps with their pose (jaw centre, angle and opening; fingertip centres; or
+the contact points) and, with a task, the force they need. With ``full=True`` an appendix
+follows each sheet: the part page (samples, parameters, conventions, notes), the gallery of
+the top grasps (12 per page), one page per top grasp with its central-axis figure and its
+numbers, and the distributions (epsilon, least friction, contact usage). The same plan gives
+the same bytes: no dates, no timings, seeded random central axes.
 """
 
 from __future__ import annotations
@@ -26,8 +28,10 @@ __all__ = [
     "A4",
     "DISTRIBUTION_SAMPLE",
     "GALLERY_PER_PAGE",
+    "gripper_text",
     "page_count",
     "report_format",
+    "sheet_lines",
     "write_report",
 ]
 
@@ -40,25 +44,30 @@ GALLERY_PER_PAGE = 12
 _MONO = {"family": "monospace", "size": 7.2}
 
 
-def page_count(n_grasps: int) -> int:
-    """Return the number of pages :func:`write_report` writes for ``n_grasps`` grasps.
+def page_count(n_grasps: int, *, full: bool = False) -> int:
+    """Return the number of pages :func:`write_report` writes for one plan of ``n_grasps``.
 
     Parameters
     ----------
     n_grasps : int
         Grasps in the report (after ``top``).
+    full : bool, default False
+        Whether the appendix follows the sheet.
 
     Returns
     -------
     int
-        ``1`` (part) + gallery pages (at least one) + ``n_grasps`` + ``1`` (distributions).
+        ``1`` (the sheet); with ``full``, also ``1`` (part) + gallery pages (at least one)
+        + ``n_grasps`` + ``1`` (distributions).
 
     Examples
     --------
-    >>> page_count(0), page_count(3), page_count(13)
-    (3, 6, 17)
+    >>> page_count(10), page_count(0, full=True), page_count(3, full=True)
+    (1, 4, 7)
     """
-    return 1 + max(1, math.ceil(n_grasps / GALLERY_PER_PAGE)) + n_grasps + 1
+    if not full:
+        return 1
+    return 2 + max(1, math.ceil(n_grasps / GALLERY_PER_PAGE)) + n_grasps + 1
 
 
 def report_format(path, format=None) -> str:
@@ -113,15 +122,218 @@ def _lines(title, items, width=112):
     return out
 
 
+def gripper_text(gripper, unit: str | None = None) -> str:
+    """Return a gripper as a readable line (what the report prints, never a Python dict).
+
+    Parameters
+    ----------
+    gripper : ParallelJaw, Fingertips or None
+        The plan's hand (``PlanParams.gripper``).
+    unit : str, optional
+        The part's length unit, written after each length (none when not given).
+
+    Returns
+    -------
+    str
+        One line such as ``"parallel jaw: max opening 150 mm, pad width 10 mm, ..."``.
+
+    Examples
+    --------
+    >>> from planargrasp import Fingertips, ParallelJaw
+    >>> gripper_text(ParallelJaw(150, pad_width=10, max_force=20), "mm")
+    'parallel jaw: max opening 150 mm, min opening 0 mm, pad width 10 mm, finger thickness 0 mm, max force 20 N, external grasps'
+    >>> gripper_text(Fingertips(radius=2, max_span=50))
+    'round fingertips: radius 2, centres at least 4 apart, max span 50'
+    >>> gripper_text(None)
+    'point fingers'
+    """  # noqa: E501
+    u = f" {unit}" if unit else ""
+    if gripper is None:
+        return "point fingers"
+    force = "" if gripper.max_force is None else f", max force {gripper.max_force:g} N"
+    if gripper.kind == "parallel_jaw":
+        return (
+            f"parallel jaw: max opening {gripper.max_opening:g}{u}, min opening "
+            f"{gripper.min_opening:g}{u}, pad width {gripper.pad_width:g}{u}, finger thickness "
+            f"{gripper.finger_thickness:g}{u}{force}, "
+            f"{'internal' if gripper.internal else 'external'} grasps"
+        )
+    span = "" if math.isinf(gripper.max_span) else f", max span {gripper.max_span:g}{u}"
+    return (
+        f"round fingertips: radius {gripper.radius:g}{u}, centres at least "
+        f"{gripper.spacing:g}{u} apart{span}{force}"
+    )
+
+
+def _parameter_lines(plan):
+    """Return the parameters as the report prints them (the gripper and the task as lines).
+
+    A jaw has no sampling count nor finger count: it plans placements, not sampled contacts.
+    """
+    grip, unit = plan.params.gripper, _unit(plan)
+    jaw = grip is not None and grip.kind == "parallel_jaw"
+    out = []
+    for key, value in parameter_lines(plan.params):
+        if key == "gripper":
+            value = gripper_text(grip, unit)
+        elif key == "task" and plan.params.task is not None:
+            value = _task_text(plan.params.task)
+        elif jaw and key in ("sampling", "fingers"):
+            continue
+        out.append((key, value))
+    return out
+
+
+def _unit(plan):
+    shape = plan.shape
+    return shape.units if shape is not None and shape.units else None
+
+
+def _hand(plan) -> str:
+    """Return the hand and friction of a plan as one line."""
+    p = plan.params
+    mu = f"mu {p.mu:.6g} (friction angle {p.friction_angle:.3g} deg)"
+    if p.gripper is None:
+        return f"{p.fingers} point fingers, {mu}"
+    if p.gripper.kind == "parallel_jaw":
+        return f"{gripper_text(p.gripper, _unit(plan))}; {mu}"
+    return f"{p.fingers} {gripper_text(p.gripper, _unit(plan))}; {mu}"
+
+
+def sheet_lines(plan, rows: int = 10) -> tuple[list[str], list[str]]:
+    """Return the text of a plan's report sheet: the summary above it, the table below.
+
+    Parameters
+    ----------
+    plan : Plan
+    rows : int, default 10
+        Grasps in the table (at most the plan's).
+
+    Returns
+    -------
+    (list of str, list of str)
+        The summary lines (part, hand, search, task) and the table of the top grasps with
+        their pose columns and, with a task, the force they need.
+    """
+    shape, st, p = plan.shape, plan.stats, plan.params
+    unit = _unit(plan)
+    head = []
+    if shape is not None:
+        x0, y0, x1, y1 = shape.bounds
+        u = unit or "(unit not given)"
+        holes = sum(len(q.interiors) for q in shape.parts)
+        head.append(f"part     {shape.name}: {x1 - x0:.4g} x {y1 - y0:.4g} {u}, area "
+                    f"{shape.area:.4g} {u}^2, {holes} hole{'s' * (holes != 1)}"
+                    + (f"; from {shape.source}" if shape.source else ""))  # fmt: skip
+    head.append(f"hand     {_hand(plan)}")
+    jaw = plan.grasps.jaw_center is not None
+    what = "jaw placements" if jaw else "contact sets"
+    sampled = f" (sample of {st.total_sets:,})" if st.sampled else ""
+    tail = "" if jaw else f" of {st.contacts} sampled contacts"
+    head.append(f"search   {st.candidates:,} {what}{sampled}{tail}, {st.force_closure:,} "
+                f"force-closure; ranked by {p.rank_by}")  # fmt: skip
+    if p.task is not None:
+        head.append(f"task     {_task_text(p.task)}")
+    head += [f"note     {note}" for note in st.notes]
+    wrapped = [w for line in head for w in textwrap.wrap(line, 112, subsequent_indent=" " * 9)]
+    return wrapped, _pose_table(plan, rows)
+
+
+def _task_text(task) -> str:
+    """Return a task as one line: its mass (or density), gravity and extra loads."""
+    mass = (f"mass {task.mass:g} kg" if task.mass is not None
+            else f"density {task.density:g}, thickness {task.thickness:g}")  # fmt: skip
+    extra = f", {len(task.loads)} extra loads" if task.loads else ""
+    accel = f", acceleration {task.accel:g}" if task.accel else ""
+    return f"{mass}, gravity {task.gravity}{accel}{extra}, safety factor {task.safety:g}"
+
+
+def _pose_table(plan, rows: int) -> list[str]:
+    """Return the top grasps as a table with their pose: jaw, fingertip centres or contacts."""
+    g = plan.grasps
+    if not len(g):
+        return ["no force-closure grasp found"]
+    n = min(rows, len(g))
+    u = _unit(plan) or "units"
+    cols = [("rank", [f"{k + 1}" for k in range(n)]),
+            ("epsilon", [f"{g.epsilon[k]:.4g}" for k in range(n)]),
+            ("eps_linf", [f"{g.epsilon_linf[k]:.4g}" for k in range(n)]),
+            ("least mu", [least_friction_text(g.min_friction[k], g.points[k], g.normals[k],
+                                              ".3g") for k in range(n)])]  # fmt: skip
+    if g.pfc is not None:
+        cols.append(("p(closure)", [f"{g.pfc[k]:.3f}" for k in range(n)]))
+    if g.required_force is not None:
+        cols.append(("force N", [f"{g.required_force[k]:.3g}" if np.isfinite(g.required_force[k])
+                                  else "never" for k in range(n)]))  # fmt: skip
+        if g.holds is not None:
+            cols.append(("holds", ["yes" if g.holds[k] else "no" for k in range(n)]))
+    if g.jaw_center is not None:
+        cols += [("centre x", [f"{g.jaw_center[k, 0]:.4g}" for k in range(n)]),
+                 ("centre y", [f"{g.jaw_center[k, 1]:.4g}" for k in range(n)]),
+                 ("angle deg", [f"{math.degrees(g.jaw_theta[k]):.4g}" for k in range(n)]),
+                 ("opening", [f"{g.jaw_opening[k]:.4g}" for k in range(n)])]  # fmt: skip
+        pose = f"jaw pose in {u}: closing-axis centre, angle from +x, opening at contact"
+    else:
+        at = g.tip_centers if g.tip_centers is not None else g.points
+        name = "tip" if g.tip_centers is not None else "contact"
+        for i in range(at.shape[1]):
+            cols.append((f"{name} {i + 1} (x, y)",
+                         [f"({at[k, i, 0]:.4g}, {at[k, i, 1]:.4g})" for k in range(n)]))
+        pose = (f"pose in {u}: fingertip centres" if g.tip_centers is not None
+                else f"contact points in {u}")  # fmt: skip
+    widths = [max(len(h), *(len(v) for v in vals)) for h, vals in cols]
+    out = [f"Top grasps ({n} of {len(g)}); {pose}"]
+    out.append("  ".join(h.rjust(w) for (h, _), w in zip(cols, widths, strict=True)))
+    for k in range(n):
+        out.append("  ".join(vals[k].rjust(w) for (_, vals), w in zip(cols, widths, strict=True)))
+    return out
+
+
+def _sheet_page(plan, fig, rows=10):
+    """Draw a plan's one-page sheet: the part with its top grasps, the best three, the table.
+
+    The axes are placed at fixed positions (no layout engine): the page is drawn once.
+    """
+    shape, g = plan.shape, plan.grasps
+    name = shape.name if shape is not None else "contacts"
+    head, table = sheet_lines(plan, rows)
+    fig.text(0.5, 0.985, f"planargrasp report: {name}", ha="center", va="top", fontsize=14,
+             fontweight="bold")  # fmt: skip
+    fig.text(0.04, 0.955, "\n".join(head), va="top", ha="left", fontdict=_MONO)
+    y = 0.955 - 0.0112 * len(head)  # the summary's last line (7.2 pt lines on A4)
+    n = min(rows, len(g))
+    ax = fig.add_axes((0.1, 0.5, 0.8, y - 0.54))
+    plotting.plot_overview(plan, ax, top=n)
+    ax.set_title(f"the top {n} grasps (ranks 1, 2, 3 in red, blue, green)" if n
+                 else "no force-closure grasp found", fontsize="medium")  # fmt: skip
+    for k in range(min(3, n)):
+        a = fig.add_axes((0.07 + 0.315 * k, 0.245, 0.25, 0.165))
+        least = least_friction_text(g.min_friction[k], g.points[k], g.normals[k], ".3g")
+        plotting.plot_grasp(plan, k, a, compact=True, legend=False,
+                            title=f"#{k + 1}  ε = {g.epsilon[k]:.3g}, least μ = {least}")
+        a.tick_params(labelsize=6)
+        a.xaxis.label.set_fontsize(7)
+        a.yaxis.label.set_fontsize(7)
+        a.title.set_fontsize(8)
+    flipped = shape is not None and str(shape.source or "").lower().endswith(".svg")
+    conv = ("normals point into the part; y axis up"
+            + (" (the SVG's y axis, which points down, is flipped)" if flipped else ""))
+    fig.text(0.04, 0.2, "\n".join([*table, "", conv]), va="top", ha="left",
+             fontdict={"family": "monospace", "size": 7.6})  # fmt: skip
+
 def _part_page(plan, fig):
-    shape, p, st = plan.shape, plan.params, plan.stats
+    shape, st = plan.shape, plan.stats
     name = shape.name if shape is not None else "contacts"
     fig.suptitle(f"planargrasp report: {name}", fontsize=14, fontweight="bold")
     top, bottom = fig.subfigures(2, 1, height_ratios=[0.85, 1.3])
     ax = top.add_subplot()
     if shape is not None:
         plotting.plot_contacts(shape, plan.contacts, ax)
-        ax.set_title(f"{name}: the part and its {len(plan.contacts)} sampled contacts")
+        if plan.grasps.jaw_center is not None:  # a jaw's contacts are where its pads touch
+            ax.set_title(f"{name}: the part and the {len(plan.contacts)} ends of the jaw "
+                         "contacts of its top grasps")  # fmt: skip
+        else:
+            ax.set_title(f"{name}: the part and its {len(plan.contacts)} sampled contacts")
     else:
         ax.scatter(plan.contacts.points[:, 0], plan.contacts.points[:, 1], s=10)
         ax.set_aspect("equal")
@@ -153,13 +365,15 @@ def _part_page(plan, fig):
             ("torque scale rho", plan.torque_scale),
         ],
     )
-    text += _lines("Parameters", parameter_lines(p))
+    text += _lines("Parameters", _parameter_lines(plan))
+    jaw = plan.grasps.jaw_center is not None
     search = [
-        ("contact sets", f"{st.candidates:,}" + (f" (sample of {st.total_sets:,})" if st.sampled
-                                                 else "")),
+        ("jaw placements" if jaw else "contact sets",
+         f"{st.candidates:,}" + (f" (sample of {st.total_sets:,})" if st.sampled else "")),
         ("force-closure", f"{st.force_closure:,}"),
-        ("contacts", f"{st.contacts} ({st.usable_contacts} usable)"),
     ]  # fmt: skip
+    if not jaw:
+        search.append(("contacts", f"{st.contacts} ({st.usable_contacts} usable)"))
     if st.separated_out:
         search.append(("separated out", f"{st.separated_out:,} (min_separation)"))
     search += [("note", n) for n in st.notes]
@@ -196,9 +410,12 @@ def _gallery_page(plan, fig, start, count):
     fig.get_layout_engine().set(rect=(0, 0.02, 1, 0.98))  # room for the legend line below
     # Few grasps get larger cells: two columns up to six, three above (12 per page).
     plotting.plot_gallery(plan, top=count, start=start, ncols=2 if count <= 6 else 3, fig=fig)
+    jaw = plan.grasps.jaw_center is not None
     fig.text(
         0.5,
         0.005,
+        "Red dots: the ends of the jaw contacts (numbered); orange wedges: friction cones; "
+        "arrows: inward normals; outlines: the jaws at contact and open." if jaw else
         "Red dots: fingers (numbered); orange wedges: friction cones; arrows: inward normals; "
         "grey dots: sampled contacts.",
         ha="center",
@@ -211,13 +428,11 @@ def _grasp_page(plan, fig, k, *, count, rng):
     g = plan.grasps
     name = plan.shape.name if plan.shape is not None else "contacts"
     fig.suptitle(f"{name}: grasp #{k + 1} of {len(g)}", fontsize=13, fontweight="bold")
-    top, mid, low = fig.subfigures(3, 1, height_ratios=[1.0, 1.55, 0.42])
-    plotting.plot_grasp(plan, k, top.add_subplot(), title="the grasp")
-    plotting.plot_central_axes(plan, k, mid.add_subplot(), count=count, rng=rng)
     unit = plotting.unit_label(plan.shape)
     tips = g.tip_centers
     pose = f"  {'tip x':>10} {'tip y':>10}" if tips is not None else ""
-    rows = [f"{'finger':>6}  {'contact':>7}  {'x':>10} {'y':>10}  {'n_x':>7} {'n_y':>7}{pose}  s"]
+    who = "end" if g.jaw_center is not None else "finger"
+    rows = [f"{who:>6}  {'contact':>7}  {'x':>10} {'y':>10}  {'n_x':>7} {'n_y':>7}{pose}  s"]
     c = plan.contacts
     for i, idx in enumerate(g.indices[k]):
         s = "" if c.s is None else f"{c.s[idx]:.5g} (ring {c.ring[idx]})"
@@ -235,11 +450,11 @@ def _grasp_page(plan, fig, k, *, count, rng):
     elif grip is not None and g.jaw_center is not None:
         c = g.jaw_center[k]
         rows.append(
-            f"parallel jaw (opening {grip.min_opening:g} to {grip.max_opening:g}, pad width "
-            f"{grip.pad_width:g}): centre ({c[0]:.5g}, {c[1]:.5g}), closing axis "
-            f"{math.degrees(g.jaw_theta[k]):.4g} deg, opening {g.jaw_opening[k]:.5g}"
+            f"jaw pose: centre ({c[0]:.5g}, {c[1]:.5g}), closing axis "
+            f"{math.degrees(g.jaw_theta[k]):.4g} deg from +x, opening {g.jaw_opening[k]:.5g}"
         )
-        rows.append("fingers 1-2: the ends of the first jaw's contact, 3-4: the second jaw's")
+        rows.append(gripper_text(grip, _unit(plan)))
+        rows.append("ends 1-2: the ends of the first jaw's contact, 3-4: the second jaw's")
     rows.append(
         f"epsilon (L1) = {_fmt(float(g.epsilon[k]))}   epsilon (Linf) = "
         f"{_fmt(float(g.epsilon_linf[k]))}   least mu for closure = "
@@ -272,7 +487,23 @@ def _grasp_page(plan, fig, k, *, count, rng):
         f"rotation of the normals below {tol:.3g} deg each (certified)"
     )
     rows.append(f"coordinates in [{unit}]; normals point into the part; s = arc length")
+    rows = [w for r in rows for w in textwrap.wrap(r, 112, subsequent_indent="  ") or [r]]
+    top, mid, low = fig.subfigures(3, 1, height_ratios=[1.0, 1.55, max(0.42, 0.045 * len(rows))])
+    axes = [top.add_subplot(), mid.add_subplot()]
+    plotting.plot_grasp(plan, k, axes[0], title="the grasp")
+    plotting.plot_central_axes(plan, k, axes[1], count=count, rng=rng)
+    if g.jaw_center is not None:
+        for ax in axes:
+            _name_jaw_contacts(ax)
     low.text(0.03, 0.95, "\n".join(rows), va="top", ha="left", fontdict=_MONO)
+
+
+def _name_jaw_contacts(ax) -> None:
+    """Say "jaw contact ends" in a jaw grasp's legend where the drawing says "fingers"."""
+    legend = ax.get_legend()
+    for t in [] if legend is None else legend.get_texts():
+        if t.get_text().endswith(" fingers"):
+            t.set_text(t.get_text().replace(" fingers", " jaw contact ends"))
 
 
 def _task_rows(plan, k) -> list[str]:
@@ -315,6 +546,28 @@ def _least_friction(plan):
     return d.min_friction, title
 
 
+#: Fewest distinct values (to 4 significant digits) a histogram is drawn for; fewer are
+#: listed as text instead (a histogram of 3 bars says less, and its axis labels collide).
+FEW_VALUES = 5
+
+
+def _few_values(ax, values, what, counted=None) -> bool:
+    """List ``values`` as text in ``ax`` when they have fewer than FEW_VALUES distinct ones."""
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    if counted is not None and int(np.sum(counted.counts)):
+        return False  # exact counts over every force-closure grasp: a histogram
+    distinct = sorted({f"{x:.4g}" for x in v}, key=float)
+    if len(distinct) >= FEW_VALUES:
+        return False
+    ax.set_axis_off()
+    listed = ", ".join(distinct) if distinct else "none"
+    ax.text(0.5, 0.5, f"{what}: {len(v)} grasps, {len(distinct)} distinct values\n{listed}\n"
+            f"(no histogram below {FEW_VALUES} distinct values)", ha="center", va="center",
+            fontsize=8, wrap=True, transform=ax.transAxes)  # fmt: skip
+    return True
+
+
 def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_title=None):
     g = plan.grasps
     fig.suptitle("Distributions over the force-closure grasps", fontsize=13, fontweight="bold")
@@ -329,19 +582,29 @@ def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_ti
         idx = np.arange(len(plan.contacts))[:, None]
         weights = plan.histogram.usage
     full = fc_epsilon is not None or hist is not None
-    plotting.plot_epsilon_histogram(eps, a1, marks=g.epsilon if full else None, histogram=hist)
-    plotting.plot_min_friction_histogram(
-        mins,
-        a2,
-        mu=plan.params.mu,
-        marks=g.min_friction if fc_min_friction is not None else None,
-    )
-    if not full:
-        a1.set_title("grasp margin ε (top grasps only)", fontsize="medium")
-    if fc_min_friction is None:
-        a2.set_title("friction needed (top grasps only)", fontsize="medium")
-    elif mf_title:
-        a2.set_title(mf_title, fontsize="medium")
+    if not _few_values(a1, eps, "grasp margin ε", hist):
+        plotting.plot_epsilon_histogram(eps, a1, marks=g.epsilon if full else None,
+                                        histogram=hist)  # fmt: skip
+        a1.ticklabel_format(axis="x", useOffset=False)
+        if not full:
+            a1.set_title("grasp margin ε (top grasps only)", fontsize="medium")
+    if not _few_values(a2, mins, "friction needed"):
+        plotting.plot_min_friction_histogram(
+            mins,
+            a2,
+            mu=plan.params.mu,
+            marks=g.min_friction if fc_min_friction is not None else None,
+        )
+        a2.ticklabel_format(axis="x", useOffset=False)
+        if fc_min_friction is None:
+            a2.set_title("friction needed (top grasps only)", fontsize="medium")
+        elif mf_title:
+            a2.set_title(mf_title, fontsize="medium")
+    if g.jaw_center is not None and fc_indices is None:
+        mid.text(0.5, 0.5, "contact usage: not drawn for a parallel jaw (its contacts are the "
+                 "ends of the top grasps' jaw contacts, each used once)", ha="center",
+                 va="center", fontsize=9)  # fmt: skip
+        return
     what = "force-closure grasps" if fc_indices is not None or weights is not None else "top grasps"
     plotting.plot_contact_usage(plan.contacts, idx, mid.add_subplot(), shape=plan.shape,
                                 weights=weights, what=what)  # fmt: skip
@@ -349,13 +612,13 @@ def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_ti
         plotting.plot_usage_on_shape(plan.shape, plan.contacts, idx, low.add_subplot(),
                                      weights=weights)  # fmt: skip
 
-
 def write_report(
     plan,
     path,
     *,
     format: Literal["pdf", "png", "html"] | None = None,
     top: int | None = None,
+    full: bool = False,
     axes: int = 300,
     rng=0,
     dpi: int = 110,
@@ -369,8 +632,8 @@ def write_report(
     Parameters
     ----------
     plan : Plan or list of Plan
-        The result of :func:`planargrasp.plan`; a list (the parts of a sheet) gives their
-        pages one plan after the other.
+        The result of :func:`planargrasp.plan`; a list (the parts of a sheet) gives one sheet
+        per part (each followed by its appendix with ``full``).
     path : str or os.PathLike
         The PDF to write; for ``format="png"`` the pages go to ``<stem>-01.png``,
         ``<stem>-02.png``, ... next to it; for ``format="html"`` one self-contained page
@@ -380,9 +643,14 @@ def write_report(
     format : {"pdf", "png", "html"}, optional
         Default: from the suffix of ``path`` (``.pdf``, ``.png``, ``.html`` or ``.htm``).
     top : int, optional
-        Grasps in the gallery and with a page each (default all of the plan's).
+        Grasps in the sheet's table and drawing (default all of the plan's, at most 10)
+        and, with ``full``, in the gallery and with a page each (default all of them).
+    full : bool, default False
+        Follow each sheet with its appendix: the part page (samples, parameters,
+        conventions, notes), the gallery, a page per grasp with its central axes, and the
+        distributions (``planargrasp report --full``).
     axes : int, default 300
-        Random central axes per grasp page.
+        Random central axes per grasp page (``full`` only).
     rng : int, default 0
         Seed of the random central axes (the same seed gives the same bytes).
     dpi : int, default 110
@@ -405,18 +673,19 @@ def write_report(
     Returns
     -------
     list of pathlib.Path
-        The files written (one PDF, or one PNG per page); :func:`page_count` pages.
+        The files written (one PDF, or one PNG per page); :func:`page_count` pages per plan.
 
     Raises
     ------
     InputError
-        On an unknown format or a bad ``top``.
+        On an unknown format, a bad ``top``, or ``fc_*`` arrays without ``full``.
 
     Examples
     --------
-    What ``planargrasp report SHAPE --out report.pdf`` does::
+    What ``planargrasp report SHAPE --out report.pdf`` does, and with ``--full``::
 
-        write_report(plan(shape, distribution=DISTRIBUTION_SAMPLE), "report.pdf")
+        write_report(plan(shape), "report.pdf")
+        write_report(plan(shape, distribution=DISTRIBUTION_SAMPLE), "report.pdf", full=True)
     """
     format = report_format(path, format)
     if top is not None:
@@ -429,8 +698,18 @@ def write_report(
     plans = list(plan) if isinstance(plan, list | tuple) else [plan]
     if len(plans) > 1 and any(a is not None for a in (fc_epsilon, fc_min_friction, fc_indices)):
         raise InputError("fc_epsilon, fc_min_friction, fc_indices: for one plan only")
+    if not full and any(a is not None for a in (fc_epsilon, fc_min_friction, fc_indices)):
+        raise InputError("fc_epsilon, fc_min_friction, fc_indices: they draw the appendix's "
+                         "distributions; give full=True")
 
     def pages_of(one):
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=A4)
+        _sheet_page(one, fig, rows=10 if top is None else min(top, 10))
+        yield fig
+        if not full:
+            return
         n = len(one.grasps) if top is None else min(top, len(one.grasps))
         eps = one.fc_epsilon if fc_epsilon is None else fc_epsilon
         idx = one.fc_indices if fc_indices is None else fc_indices

@@ -15,6 +15,8 @@ Where things are (private modules, imported from here):
 - ``_part``: the part and its sampled contacts (:func:`plot_shape`, :func:`plot_contacts`);
 - ``_grasp``: one grasp and many (:func:`draw_grasp`, :func:`plot_grasp`,
   :func:`plot_gallery`);
+- ``_overview``: the report sheet's drawing of the part with its top grasps
+  (:func:`plot_overview`);
 - ``_central_axes``: the paper's central-axis figures (:func:`draw_central_axes`,
   :func:`plot_central_axes`);
 - ``_stats``: histograms of the margins and the friction needed, contact usage;
@@ -23,6 +25,7 @@ Where things are (private modules, imported from here):
 
 from planargrasp.plotting._central_axes import draw_central_axes, plot_central_axes
 from planargrasp.plotting._grasp import draw_grasp, plot_gallery, plot_grasp
+from planargrasp.plotting._overview import plot_overview
 from planargrasp.plotting._part import plot_contacts, plot_shape
 from planargrasp.plotting._save import save_figure
 from planargrasp.plotting._stats import (
@@ -43,6 +46,7 @@ __all__ = [
     "plot_gallery",
     "plot_grasp",
     "plot_min_friction_histogram",
+    "plot_overview",
     "plot_shape",
     "plot_usage_on_shape",
     "save_figure",
