@@ -49,6 +49,7 @@ __all__ = [
     "load",
     "split_parts",
     "symmetries",
+    "text_parts",
     "unit_name",
     "FORMATS",
     "MM_PER_UNIT",
@@ -236,6 +237,79 @@ def split_parts(shape: Shape) -> tuple[Shape, ...]:
         )  # fmt: skip
         for k, p in enumerate(parts)
     )
+
+
+#: A run of glyph-like parts: at least this many pieces ...
+GLYPH_MIN_PIECES = 4
+#: ... whose total area is at most this fraction of the sheet's (every part's) area.
+GLYPH_MAX_AREA_FRACTION = 0.05
+
+
+def text_parts(parts) -> tuple[bool, ...]:
+    """Return which parts of a sheet look like text drawn as outlines (glyphs), not parts.
+
+    A geometric test (the loaders do not read text): a part is a glyph when it belongs to a
+    row of at least ``GLYPH_MIN_PIECES`` small pieces side by side, like the letters of a
+    line of text. Two pieces are neighbours when their bounding boxes overlap vertically by
+    at least half the lower one's height and the gap between them is at most the taller
+    one's height; a row is a chain of neighbours. A row is text when it is wider than twice
+    its height, its pieces do not all have the same area (the letters differ: a row of
+    identical washers is parts), and together they cover at most
+    ``GLYPH_MAX_AREA_FRACTION`` of the area of every part (labels are small next to the
+    parts they name). A calibration box drawn as a rectangle with an SVG ``<text>`` label
+    inside is a rectangle to this test, and a part.
+
+    Parameters
+    ----------
+    parts : sequence of Shape
+        The parts of one sheet (:func:`split_parts`).
+
+    Returns
+    -------
+    tuple of bool
+        One flag per part, ``True`` for a glyph.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> plate = load(box(0, 0, 100, 60))
+    >>> word = [load(box(10 + 5 * i, 70, 13 + 5 * i, 74 + 2 * (i % 2))) for i in range(5)]
+    >>> text_parts([plate, *word])
+    (False, True, True, True, True, True)
+    >>> text_parts([plate, *[load(box(10 + 5 * i, 70, 13 + 5 * i, 74)) for i in range(5)]])
+    (False, False, False, False, False, False)
+    """
+    parts = list(parts)
+    n = len(parts)
+    if n < GLYPH_MIN_PIECES:
+        return (False,) * n
+    b = np.array([p.bounds for p in parts], dtype=float)
+    area = np.array([p.area for p in parts], dtype=float)
+    h = b[:, 3] - b[:, 1]
+    overlap = np.minimum(b[:, None, 3], b[None, :, 3]) - np.maximum(b[:, None, 1], b[None, :, 1])
+    gap = np.maximum(b[None, :, 0] - b[:, None, 2], b[:, None, 0] - b[None, :, 2])
+    near = (overlap >= 0.5 * np.minimum(h[:, None], h[None, :])) & (
+        gap <= np.maximum(h[:, None], h[None, :])
+    )
+    label = np.arange(n)  # connected rows: propagate the smallest index through neighbours
+    for _ in range(n):
+        new = np.where(near, label[None, :], n).min(axis=1)
+        new = np.minimum(new, label)
+        if np.array_equal(new, label):
+            break
+        label = new
+    flags = np.zeros(n, dtype=bool)
+    for row in np.unique(label):
+        members = np.flatnonzero(label == row)
+        if len(members) < GLYPH_MIN_PIECES:
+            continue
+        width = b[members, 2].max() - b[members, 0].min()
+        height = b[members, 3].max() - b[members, 1].min()
+        a = area[members]
+        if (width > 2 * height and a.max() > 1.25 * a.min()
+                and a.sum() <= GLYPH_MAX_AREA_FRACTION * area.sum()):  # fmt: skip
+            flags[members] = True
+    return tuple(bool(f) for f in flags)
 
 
 def _parts(geometry) -> tuple[Polygon, ...]:

@@ -83,11 +83,10 @@ def _run_plan(args, poses=None, **execution):
     A pose request (``poses``) is checked against the part and the hand before planning.
     """
     from planargrasp.planner import plan
-    from planargrasp.shape import split_parts
 
     shape = _load_shape(args)
     params = options.params_from_args(args)
-    shapes = split_parts(shape) if args.part == "all" else (shape,)
+    shapes = _sheet_parts(shape) if args.part == "all" else (shape,)
     if params.gripper is not None and shape.units is None:
         options.warn(
             f"{shape.name} has no unit, so the gripper's sizes are read in its drawing units; "
@@ -96,6 +95,26 @@ def _run_plan(args, poses=None, **execution):
     if poses is not None:
         poses.check(shape, params.gripper)
     return [options.checked(plan, one, params, progress=None, **execution) for one in shapes]
+
+
+def _sheet_parts(shape):
+    """Return the parts of a sheet for ``--part all``, without the text drawn as outlines.
+
+    The parts that :func:`planargrasp.shape.text_parts` reads as glyphs (a row of small
+    letter-like pieces) are named on stderr and skipped: ``--part K`` plans one of them.
+    """
+    from planargrasp.shape import split_parts, text_parts
+
+    parts = split_parts(shape)
+    glyphs = text_parts(parts)
+    if any(glyphs):
+        ids = [k for k, g in enumerate(glyphs) if g]
+        listed = ", ".join(f"#{k}" for k in ids[:8]) + (", ..." if len(ids) > 8 else "")
+        print(f"planargrasp: note: skipping {len(ids)} of the {len(parts)} parts of "
+              f"{shape.name} ({listed}): they look like text drawn as outlines (glyphs side by "
+              f"side, a label or a calibration mark); give --part {ids[0]} to plan one",
+              file=sys.stderr)  # fmt: skip
+    return tuple(p for p, g in zip(parts, glyphs, strict=True) if not g)
 
 
 def _cmd_plan(args):
@@ -157,11 +176,16 @@ def _cmd_report(args):
     from planargrasp.report import DISTRIBUTION_SAMPLE, report_format, write_report
 
     fmt = report_format(args.out, args.format)
-    # the HTML page has no distribution page: it does not need the sample
-    sample = {} if fmt == "html" else {"distribution": DISTRIBUTION_SAMPLE}
+    if args.full and fmt == "html":
+        raise InputError("--full: the appendix is for PDF and PNG reports (the HTML page has "
+                         "no appendix); leave it out")
+    # only the appendix draws the distributions: the sheet does not need the sample (nor the
+    # search that scores every set to draw it)
+    sample = {"distribution": DISTRIBUTION_SAMPLE} if args.full else {}
     results = _run_plan(args, workers=args.workers, **sample)
     for result in results:
         print_plan(result)
-    for path in write_report(results, args.out, format=fmt, progress=None):
+    full = {"full": True} if args.full else {}
+    for path in write_report(results, args.out, format=fmt, progress=None, **full):
         print(f"wrote {path}")
     return 0

@@ -114,10 +114,13 @@ def _add_report(sub):
     rp = _shape_command(
         sub,
         "report",
-        help="plan a part and write a multi-page report",
-        description="Plan a part like 'planargrasp plan' and write an A4 report: the part, "
-        "a gallery of the top grasps, a page per grasp with its central axes, distributions; "
-        "or, with --out REPORT.html, one self-contained interactive page.",
+        help="plan a part and write a one-page report (an appendix with --full)",
+        description="Plan a part like 'planargrasp plan' and write an A4 sheet per part: the "
+        "part with its top grasps, the best three grasps, and the table of the top grasps "
+        "with their pose (jaw centre, angle and opening; fingertip centres or contact "
+        "points) and, with a task, the force they need. --full adds an appendix: the "
+        "parameters and conventions, a gallery, a page per grasp with its central axes, "
+        "the distributions. Or, with --out REPORT.html, one self-contained interactive page.",
     )
     rp.add_argument(
         "--out",
@@ -131,6 +134,15 @@ def _add_report(sub):
         dest="format",
         choices=["pdf", "png", "html"],
         help="pdf, png or html (default: from the suffix of --out)",
+    )
+    rp.add_argument(
+        "--full",
+        action="store_true",
+        help="follow each part's sheet with the appendix: the part page (samples, "
+        "parameters, conventions, notes), a gallery, a page per top grasp with its central "
+        "axes, and the distributions (epsilon, least friction on a sample of at most "
+        "50,000 grasps, contact usage: the search then scores every contact set); PDF and "
+        "PNG only",
     )
     _workers_option(rp)
     rp.set_defaults(func=_cmd_report)

@@ -52,7 +52,8 @@ def add_loading_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--part",
         help="select one part: 'largest', an index (by decreasing area) or a GeoJSON feature "
-        "id; 'all' plans every part of a sheet, one result each (plan, report)",
+        "id; 'all' plans every part of a sheet, one result each (plan, report), but for "
+        "parts that look like text drawn as outlines (named on stderr; --part K plans one)",
     )
     g.add_argument(
         "--repair",
