@@ -161,7 +161,7 @@ def test_a_failing_report_leaves_no_file(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("disk on fire")
 
-    monkeypatch.setattr(report, "_grasp_page", broken)
+    monkeypatch.setattr(report, "_sheet_page", broken)
     plan = pg.plan(bundled("star.wkt"), count=12, top=2)
     with pytest.raises(RuntimeError):
         report.write_report(plan, tmp_path / "r.pdf")
@@ -314,7 +314,7 @@ def test_part_all_plans_every_part_of_a_sheet(tmp_path, capsys):
     assert one["grasps"] == data["plans"][1]["grasps"]
 
 
-@pytest.mark.slow  # twelve report pages, 4-8 s
+@pytest.mark.slow  # three report sheets, 3-6 s
 def test_part_all_reports_every_part_of_a_sheet(tmp_path):
     sheet = tmp_path / "sheet.wkt"
     sheet.write_text(SHEET)

@@ -2,11 +2,12 @@
 A report of a plan
 ==================
 
-``write_report`` writes a multi-page A4 report: the part and its contacts, the parameters,
-the search's notes, a table of the top grasps, a gallery, a page per top grasp with its
-central-axis figure, and the distributions. Here as PNG pages in a temporary folder; a
-``.pdf`` path writes one PDF. ``distribution=`` keeps a seeded sample of force-closure grasps
-for the least-friction histogram, as ``planargrasp report`` asks for.
+``write_report`` writes one A4 sheet per part: the part with its top grasps, the best three
+grasps, and the table of the top grasps with their pose. ``full=True`` adds the appendix (the
+parameters, a gallery, a page per grasp with its central-axis figure, the distributions; for
+the least-friction histogram ``distribution=`` keeps a seeded sample of force-closure grasps,
+as ``planargrasp report --full`` asks for). Here as PNG pages in a temporary folder; a
+``.pdf`` path writes one PDF.
 """
 
 # sphinx_gallery_start_ignore
@@ -27,14 +28,13 @@ from matplotlib.image import imread
 import planargrasp as pg
 from planargrasp.report import write_report
 
-result = pg.plan("shapes/plate-with-hole.wkt", fingers=3, mu=0.5, count=32, top=3,
-                 distribution=5000)
+result = pg.plan("shapes/plate-with-hole.wkt", fingers=3, mu=0.5, count=32, top=3)
 out = Path(tempfile.mkdtemp()) / "report.png"
-written = write_report(result, out, top=3)
+written = write_report(result, out)
 print(written)
 
 # %%
-# The first page of the report.
+# The sheet.
 
 pages = sorted(out.parent.glob("*.png"))
 print([p.name for p in pages])

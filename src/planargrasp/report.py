@@ -149,9 +149,10 @@ def _sheet_page(plan, fig, rows=10):
         least = least_friction_text(g.min_friction[k], g.points[k], g.normals[k], ".3g")
         plotting.plot_grasp(plan, k, a, compact=True, legend=False,
                             title=f"#{k + 1}  ε = {g.epsilon[k]:.3g}, least μ = {least}")
-        a.tick_params(labelsize=6)
-        a.xaxis.label.set_fontsize(7)
-        a.yaxis.label.set_fontsize(7)
+        a.set_xticks([])  # the drawing above has the scale; ticks cost most of the time
+        a.set_yticks([])
+        a.set_xlabel("")
+        a.set_ylabel("")
         a.title.set_fontsize(8)
     flipped = shape is not None and str(shape.source or "").lower().endswith(".svg")
     conv = ("normals point into the part; y axis up"

@@ -110,7 +110,7 @@ def _add_plan(sub):
 
 
 def _add_report(sub):
-    """Add ``planargrasp report``: plan a part and write a multi-page report."""
+    """Add ``planargrasp report``: plan a part and write a sheet per part (``--full``: more)."""
     rp = _shape_command(
         sub,
         "report",
