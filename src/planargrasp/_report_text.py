@@ -13,7 +13,7 @@ import numpy as np
 
 from planargrasp._records import least_friction_text, parameter_lines
 
-__all__ = ["gripper_text", "sheet_lines"]
+__all__ = ["gripper_text", "plan_unit", "report_parameters", "sheet_lines"]
 
 
 def gripper_text(gripper, unit: str | None = None) -> str:
@@ -59,12 +59,21 @@ def gripper_text(gripper, unit: str | None = None) -> str:
     )
 
 
-def _parameter_lines(plan):
+def report_parameters(plan):
     """Return the parameters as the report prints them (the gripper and the task as lines).
 
     A jaw has no sampling count nor finger count: it plans placements, not sampled contacts.
+
+    Parameters
+    ----------
+    plan : Plan
+
+    Returns
+    -------
+    list of (str, object)
+        ``(name, value)`` pairs, as :func:`planargrasp._records.parameter_lines`.
     """
-    grip, unit = plan.params.gripper, _unit(plan)
+    grip, unit = plan.params.gripper, plan_unit(plan)
     jaw = grip is not None and grip.kind == "parallel_jaw"
     out = []
     for key, value in parameter_lines(plan.params):
@@ -78,7 +87,17 @@ def _parameter_lines(plan):
     return out
 
 
-def _unit(plan):
+def plan_unit(plan):
+    """Return the length unit of a plan's part, ``None`` when it is not known.
+
+    Parameters
+    ----------
+    plan : Plan
+
+    Returns
+    -------
+    str or None
+    """
     shape = plan.shape
     return shape.units if shape is not None and shape.units else None
 
@@ -90,8 +109,8 @@ def _hand(plan) -> str:
     if p.gripper is None:
         return f"{p.fingers} point fingers, {mu}"
     if p.gripper.kind == "parallel_jaw":
-        return f"{gripper_text(p.gripper, _unit(plan))}; {mu}"
-    return f"{p.fingers} {gripper_text(p.gripper, _unit(plan))}; {mu}"
+        return f"{gripper_text(p.gripper, plan_unit(plan))}; {mu}"
+    return f"{p.fingers} {gripper_text(p.gripper, plan_unit(plan))}; {mu}"
 
 
 def sheet_lines(plan, rows: int = 10) -> tuple[list[str], list[str]]:
@@ -110,7 +129,7 @@ def sheet_lines(plan, rows: int = 10) -> tuple[list[str], list[str]]:
         their pose columns and, with a task, the force they need.
     """
     shape, st, p = plan.shape, plan.stats, plan.params
-    unit = _unit(plan)
+    unit = plan_unit(plan)
     head = []
     if shape is not None:
         x0, y0, x1, y1 = shape.bounds
@@ -150,7 +169,7 @@ def _pose_table(plan, rows: int) -> list[str]:
     n = min(rows, len(g))
     if n == 0:
         return [f"Top grasps: none shown of {len(g)} (top=0)"]
-    u = _unit(plan) or "units"
+    u = plan_unit(plan) or "units"
     cols = [("rank", [f"{k + 1}" for k in range(n)]),
             ("epsilon", [f"{g.epsilon[k]:.4g}" for k in range(n)]),
             ("eps_linf", [f"{g.epsilon_linf[k]:.4g}" for k in range(n)]),

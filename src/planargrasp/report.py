@@ -22,7 +22,7 @@ import numpy as np
 from planargrasp import closure, plotting, robust
 from planargrasp._checks import integer
 from planargrasp._records import least_friction_text
-from planargrasp._report_text import _parameter_lines, _unit, gripper_text, sheet_lines
+from planargrasp._report_text import gripper_text, plan_unit, report_parameters, sheet_lines
 from planargrasp.errors import InputError
 
 # the text builders live in planargrasp._report_text; they are documented here
@@ -204,7 +204,7 @@ def _part_page(plan, fig):
             ("torque scale rho", plan.torque_scale),
         ],
     )
-    text += _lines("Parameters", _parameter_lines(plan))
+    text += _lines("Parameters", report_parameters(plan))
     jaw = plan.grasps.jaw_center is not None
     search = [
         ("jaw placements" if jaw else "contact sets",
@@ -292,7 +292,7 @@ def _grasp_page(plan, fig, k, *, count, rng):
             f"jaw pose: centre ({c[0]:.5g}, {c[1]:.5g}), closing axis "
             f"{math.degrees(g.jaw_theta[k]):.4g} deg from +x, opening {g.jaw_opening[k]:.5g}"
         )
-        rows.append(gripper_text(grip, _unit(plan)))
+        rows.append(gripper_text(grip, plan_unit(plan)))
         rows.append("ends 1-2: the ends of the first jaw's contact, 3-4: the second jaw's")
     rows.append(
         f"epsilon (L1) = {_fmt(float(g.epsilon[k]))}   epsilon (Linf) = "
