@@ -170,8 +170,7 @@ def test_the_sheet_table_has_the_fingertip_centres_or_the_contacts(tips_plan_fla
 def test_a_jaw_report_says_jaw_and_never_point_fingers(jaw_task_plan):
     pages = _report_text(jaw_task_plan, full=True)
     assert len(pages) == page_count(len(jaw_task_plan.grasps), full=True)
-    line = ("parallel jaw: max opening 150 mm, min opening 0 mm, pad width 10 mm, finger "
-            "thickness 0 mm, max force 20 N, external grasps")  # fmt: skip
+    line = "parallel jaw opening up to 150 mm, pads 10 mm wide, at most 20 N per jaw"
     whole = "\n".join(pages)
     assert line in whole.replace("\n         ", " ")  # the sheet wraps it
     for k, text in enumerate(pages):
@@ -184,7 +183,7 @@ def test_a_jaw_report_says_jaw_and_never_point_fingers(jaw_task_plan):
 
 def test_a_fingertip_report_says_its_fingertips(tips_plan_flange):
     pages = _report_text(tips_plan_flange, full=True)
-    assert "3 round fingertips: radius 2 mm, centres at least 4 mm apart" in pages[0]
+    assert "3 fingertips of radius 2 mm" in pages[0]
     assert "radius 2 mm" in pages[1] and "{'" not in "\n".join(pages)
     assert "24 sampled contacts" in pages[1]  # fingertips do sample contacts
 
@@ -202,12 +201,12 @@ def test_a_histogram_needs_five_distinct_values():
 
 def test_gripper_text_reads_as_a_line():
     assert report.gripper_text(pg.ParallelJaw(80, min_opening=5, internal=True)) == (
-        "parallel jaw: max opening 80, min opening 5, pad width 0, finger thickness 0, "
-        "internal grasps"
+        "parallel jaw opening 5 to 80 (internal: opens inside a gap), knife-edge pads"
     )
     assert report.gripper_text(pg.Fingertips(radius=3, min_spacing=10, max_force=5), "in") == (
-        "round fingertips: radius 3 in, centres at least 10 in apart, max force 5 N"
+        "fingertips of radius 3 in, centres at least 10 in apart, at most 5 N per finger"
     )
+    assert report.gripper_text(None) == "point fingers"
 
 
 # --------------------------------------------------------------------------------------------

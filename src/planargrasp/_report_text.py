@@ -19,6 +19,8 @@ __all__ = ["gripper_text", "plan_unit", "report_parameters", "sheet_lines"]
 def gripper_text(gripper, unit: str | None = None) -> str:
     """Return a gripper as a readable line (what the report prints, never a Python dict).
 
+    The hand's own :meth:`~planargrasp.ParallelJaw.describe` (one wording everywhere).
+
     Parameters
     ----------
     gripper : ParallelJaw, Fingertips or None
@@ -29,34 +31,19 @@ def gripper_text(gripper, unit: str | None = None) -> str:
     Returns
     -------
     str
-        One line such as ``"parallel jaw: max opening 150 mm, pad width 10 mm, ..."``.
+        One line such as ``"parallel jaw opening up to 150 mm, pads 10 mm wide"``.
 
     Examples
     --------
     >>> from planargrasp import Fingertips, ParallelJaw
     >>> gripper_text(ParallelJaw(150, pad_width=10, max_force=20), "mm")
-    'parallel jaw: max opening 150 mm, min opening 0 mm, pad width 10 mm, finger thickness 0 mm, max force 20 N, external grasps'
+    'parallel jaw opening up to 150 mm, pads 10 mm wide, at most 20 N per jaw'
     >>> gripper_text(Fingertips(radius=2, max_span=50))
-    'round fingertips: radius 2, centres at least 4 apart, max span 50'
+    'fingertips of radius 2, span at most 50'
     >>> gripper_text(None)
     'point fingers'
-    """  # noqa: E501
-    u = f" {unit}" if unit else ""
-    if gripper is None:
-        return "point fingers"
-    force = "" if gripper.max_force is None else f", max force {gripper.max_force:g} N"
-    if gripper.kind == "parallel_jaw":
-        return (
-            f"parallel jaw: max opening {gripper.max_opening:g}{u}, min opening "
-            f"{gripper.min_opening:g}{u}, pad width {gripper.pad_width:g}{u}, finger thickness "
-            f"{gripper.finger_thickness:g}{u}{force}, "
-            f"{'internal' if gripper.internal else 'external'} grasps"
-        )
-    span = "" if math.isinf(gripper.max_span) else f", max span {gripper.max_span:g}{u}"
-    return (
-        f"round fingertips: radius {gripper.radius:g}{u}, centres at least "
-        f"{gripper.spacing:g}{u} apart{span}{force}"
-    )
+    """
+    return "point fingers" if gripper is None else gripper.describe(unit)
 
 
 def report_parameters(plan):

@@ -281,11 +281,8 @@ def _grasp_page(plan, fig, k, *, count, rng):
         rows.append(f"{i + 1:>6}  {idx:>7}  {x:>10.5g} {y:>10.5g}  {nx:>7.3f} {ny:>7.3f}{tip}  {s}")
     grip = plan.params.gripper
     if grip is not None and grip.kind == "fingertips":
-        span = "" if math.isinf(grip.max_span) else f", span at most {grip.max_span:g}"
-        rows.append(
-            f"gripper: round fingertips of radius {grip.radius:g}, centres at least "
-            f"{grip.spacing:g} apart{span}; tip x, y: fingertip centres (the pose)"
-        )
+        rows.append(f"gripper: {gripper_text(grip, plan_unit(plan))}; tip x, y: fingertip "
+                    "centres (the pose)")  # fmt: skip
     elif grip is not None and g.jaw_center is not None:
         c = g.jaw_center[k]
         rows.append(
