@@ -95,6 +95,13 @@ def test_the_compiled_path_is_used_when_numba_is_present(monkeypatch):
     monkeypatch.delenv(KERNEL_ENV, raising=False)
     assert kernel_name() == "numba" and kernel_info().startswith("numba ")
     rng = np.random.default_rng(0)
+    # a small plan stays on numpy (loading numba would cost more than it saves) ...
+    monkeypatch.setattr(_kernel, "_SEEN", [0])
+    before = compiled_calls()
+    force_closure(rng.normal(size=(50, 3, 2)), rng.normal(size=(50, 3, 2)), 0.5)
+    assert compiled_calls() == before and _kernel._SEEN[0] == 50
+    # ... and past AUTO_AFTER grasps every verdict's filter runs compiled
+    monkeypatch.setattr(_kernel, "AUTO_AFTER", 50)
     for m in (2, 3, 5):
         before = compiled_calls()
         force_closure(rng.normal(size=(50, m, 2)), rng.normal(size=(50, m, 2)), 0.5)
@@ -150,8 +157,9 @@ def test_batch_verdicts_and_exact_counts_equal_the_numpy_path(monkeypatch, m):
 
 
 @needs_numba
-def test_the_counts_of_both_kernels_add_up_to_the_settled_states():
+def test_the_counts_of_both_kernels_add_up_to_the_settled_states(monkeypatch):
     """The filter's settled states agree with the exact verdicts; only state 2 is left over."""
+    monkeypatch.setenv(KERNEL_ENV, "numba")
     rng = np.random.default_rng(3)
     p, n, mu = degenerate(rng, 3000, 3)
     state = _kernel.batch_states(p, n, mu)

@@ -31,6 +31,15 @@ _CALLS = [0, 0]
 #: a pair: 96 MB at N = 1000); above it the numpy path decides.
 _ROWS_MAX_N = 1000
 
+#: With numba installed and ``PLANARGRASP_KERNEL`` unset, the compiled kernels take over once
+#: the process has decided this many grasps on the numpy path: loading numba and its cached
+#: kernels costs about a second, more than numpy spends on a small plan (the README's gear:
+#: 41,664 sets). ``PLANARGRASP_KERNEL=numba`` uses them from the first grasp.
+AUTO_AFTER = 1 << 21
+
+#: Grasps decided on the numpy path while below :data:`AUTO_AFTER`.
+_SEEN = [0]
+
 #: Seconds a first call may take before a progress line says that numba is compiling.
 _COMPILE_NOTE_AFTER = 1.0
 
@@ -191,12 +200,22 @@ def _tables(m):
     }
 
 
+def _compiled(count: int) -> bool:
+    """Whether ``count`` more grasps go to the compiled kernel (see :data:`AUTO_AFTER`)."""
+    if kernel_name() != "numba":
+        return False
+    if os.environ.get(KERNEL_ENV, "").strip().lower() == "numba" or _SEEN[0] >= AUTO_AFTER:
+        return True
+    _SEEN[0] += count
+    return False
+
+
 def batch_states(p, n, mu):
     """Filter states of grasps ``p, n (K, m, 2)``, ``mu (K,)``, or None on the numpy kernel.
 
     0: not force-closure, 1: force-closure, 2: undecided (the exact path decides).
     """
-    if kernel_name() != "numba" or p.shape[1] > 32:
+    if p.shape[1] > 32 or not _compiled(p.shape[0]):
         return None
     m = p.shape[1]
     out = np.empty(p.shape[0], dtype=np.int8)
@@ -213,7 +232,7 @@ def batch_states(p, n, mu):
 
 def indexed_states(table, idx):
     """Filter states of the sorted candidates ``idx (K, m)`` of a ``ContactTable``, or None."""
-    if kernel_name() != "numba" or idx.shape[1] > 32:
+    if idx.shape[1] > 32 or not _compiled(idx.shape[0]):
         return None
     out = np.empty(idx.shape[0], dtype=np.int8)
     m = idx.shape[1]
