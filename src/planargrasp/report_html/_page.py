@@ -173,16 +173,21 @@ def page_html(
     sections = [header] * bool(header) + head + [
         _section(plan, top, i, view, title) for i, (plan, title) in pairs
     ]
+    return document(title or "planargrasp report: " + names, sections, STYLE, SCRIPT)
+
+
+def document(title: str, body: list[str], style: str, script: str) -> str:
+    """Return one self-contained page: the head (CSP, no request), ``body``, the script."""
     return "\n".join([
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
         f'<meta http-equiv="Content-Security-Policy" content="{CSP}">',
         '<meta name="viewport" content="width=device-width, initial-scale=1">',
         f'<meta name="generator" content="planargrasp {escape(__version__)}">',
-        f"<title>{escape(title or 'planargrasp report: ' + names)}</title>",
-        f"<style>{STYLE}</style></head><body>",
-        *sections,
-        f"<script>{SCRIPT}</script>",
+        f"<title>{escape(title)}</title>",
+        f"<style>{style}</style></head><body>",
+        *body,
+        f"<script>{script}</script>",
         "</body></html>",
         "",
     ])  # fmt: skip

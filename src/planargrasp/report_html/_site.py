@@ -18,10 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from planargrasp._version import __version__
 from planargrasp.errors import InputError
 from planargrasp.report_html._files import write_atomic
-from planargrasp.report_html._page import CSP, page_html
+from planargrasp.report_html._page import document, page_html
 from planargrasp.report_html._script import INDEX_SCRIPT, INDEX_STYLE, STYLE
 from planargrasp.report_html._table import _g4, value_text
 
@@ -178,20 +177,6 @@ def _row(entry: PartEntry, paramsets) -> str:
             + "".join(cells) + "</tr>")  # fmt: skip
 
 
-def _document(title: str, body: list[str], style: str, script: str) -> str:
-    return "\n".join([
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        f'<meta http-equiv="Content-Security-Policy" content="{CSP}">',
-        '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f'<meta name="generator" content="planargrasp {escape(__version__)}">',
-        f"<title>{escape(title)}</title>",
-        f"<style>{style}</style></head><body>",
-        *body,
-        f"<script>{script}</script>",
-        "</body></html>",
-        "",
-    ])  # fmt: skip
 
 
 def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
@@ -246,7 +231,7 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
         f'<table class="grasps index" id="index-table"><thead><tr>{"".join(heads)}</tr>'
         f"</thead><tbody>{rows}</tbody></table>",
     ]
-    return _document(f"planargrasp database: {title}", body, STYLE + INDEX_STYLE, INDEX_SCRIPT)
+    return document(f"planargrasp database: {title}", body, STYLE + INDEX_STYLE, INDEX_SCRIPT)
 
 
 def _part_page(entry: PartEntry, plans, psids, labels) -> str:
