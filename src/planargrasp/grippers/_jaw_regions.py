@@ -84,6 +84,10 @@ class JawRegion:
         centre), the offset held. NaN when the grasp is not force-closure.
     force_closure : bool
         The exact verdict of the planned placement.
+    box_offset, box_angle : (float, float)
+        A certified box of both together (``jaw_regions(..., box=True)``): every placement
+        with its offset in ``box_offset`` and its angle in ``box_angle`` (radians), slid and
+        turned, holds; inside the two intervals. NaN when not computed or not force-closure.
     """
 
     offset_lo: float
@@ -91,6 +95,8 @@ class JawRegion:
     angle_lo: float
     angle_hi: float
     force_closure: bool
+    box_offset: tuple = (math.nan, math.nan)
+    box_angle: tuple = (math.nan, math.nan)
 
     @property
     def tolerance(self) -> float:
@@ -100,13 +106,21 @@ class JawRegion:
         return float(min(-self.offset_lo, self.offset_hi))
 
     def to_json(self) -> dict:
-        """Return ``{"offset": [lo, hi], "angle_deg": [lo, hi]}`` (None if not force-closure)."""
+        """Return ``{"offset": [lo, hi], "angle_deg": [lo, hi]}`` (None if not force-closure).
+
+        With a box, also ``"box": {"offset": [lo, hi], "angle_deg": [lo, hi]}``.
+        """
+        boxed = not math.isnan(self.box_offset[0])
         if not self.force_closure:
-            return {"offset": None, "angle_deg": None}
-        return {
+            return {"offset": None, "angle_deg": None, **({"box": None} if boxed else {})}
+        out = {
             "offset": [float(self.offset_lo), float(self.offset_hi)],
             "angle_deg": [math.degrees(self.angle_lo), math.degrees(self.angle_hi)],
         }
+        if boxed:
+            out["box"] = {"offset": [float(x) for x in self.box_offset],
+                          "angle_deg": [math.degrees(x) for x in self.box_angle]}  # fmt: skip
+        return out
 
 
 # -- polynomials: coefficient arrays (..., n), lowest degree first ------------------------------
@@ -191,14 +205,15 @@ def _cheb_roots(values, size, x):
 
 
 class _Walk:
-    """The polynomials of one interval: ``s = a lam``, ``tan(delta / 2) = b lam``."""
+    """The polynomials of one interval: ``s = a lam``, ``tan(delta / 2) = t0 + b lam``."""
 
-    def __init__(self, ctx, a, b):
-        self.ctx, self.a, self.b = ctx, a, b
-        self.ep, self.eq = self._near(ctx, a, b)
+    def __init__(self, ctx, a, b, t0=0.0, edges=None):
+        self.ctx, self.a, self.b, self.t0 = ctx, a, b, t0
+        self.ep, self.eq = self._near(ctx, a, b) if edges is None else edges
         self.live = np.unique(np.concatenate([self.ep, self.eq]))  # the vertices of those edges
         self._order, self._first, self._det = {}, {}, {}
-        tau = np.array([0.0, b])
+        self.seen = None  # a list: every first touch met at a decided placement is noted
+        tau = np.array([t0, b])  # a line of the box (t0 != 0) gives its own edges
         self.H = _add([1.0], _mul(tau, tau))
         C, S = _add([1.0], _mul(tau, tau), -1.0), 2 * tau
         wx, wy = ctx.w[:, :1], ctx.w[:, 1:]
@@ -248,13 +263,16 @@ class _Walk:
         (:attr:`_Context.marks`), where the candidates a jaw can touch and the descent
         footprints' overlap with the part change.
         """
+        return np.concatenate([_roots(p, 0, 1) for p in self.structure_polys()])
+
+    def structure_polys(self):
+        """Return the polynomials of :meth:`structure_events`, a list of arrays ``(..., n)``."""
         live = self.live
         lines = _add(self.Y[live, None], self.cH[None], -1.0)  # vertex against band line
         k = np.asarray(self.ctx.marks)[:, None, None]
         at_v = _add(self.X[live][None], k * self.H[None, None], -1.0)
         at_b = _add(self.N[None], k[..., None] * self.M[None], -1.0)
-        return np.concatenate([_roots(lines, 0, 1), _roots(self.NX, 0, 1), _roots(self.D, 0, 1),
-                               _roots(at_v, 0, 1), _roots(at_b, 0, 1)])  # fmt: skip
+        return [lines, self.NX, self.D, at_v, at_b]
 
     def candidates(self, lam):
         """Return per jaw side the valid candidates at every ``lam (L,)``.
@@ -345,23 +363,34 @@ class _Walk:
                 m = union.get((j, first))
                 union[j, first] = self.valid[j][r] if m is None else m | self.valid[j][r]
         for (j, first), m in union.items():
-            nf, mf = self.num_den(first)
-            vk, bk = np.flatnonzero(m[:nv]), np.flatnonzero(m[nv:])
-            dv = _add(_mul(self.X[vk], mf), _mul(nf, self.H), -1.0)
-            db = _add(_mul(self.N.reshape(-1, self.N.shape[-1])[bk], mf),
-                      _mul(nf, self.M.reshape(-1, self.M.shape[-1])[bk]), -1.0)  # fmt: skip
+            dv, db = self.order_polys(first, np.flatnonzero(m[:nv]), np.flatnonzero(m[nv:]))
             self._first[j, first] = np.concatenate([_roots(dv, 0, 1), _roots(db, 0, 1)])
         return [self._pair([t[0] for t in touches[r]]) for r in range(stop)]
+
+    def order_polys(self, first, vk, bk):
+        """Return ``u_k - u_first``'s numerators against the vertices ``vk`` and band points ``bk``.
+
+        ``bk`` indexes the band points flattened ``(E * 2)``.
+        """
+        nf, mf = self.num_den(first)
+        dv = _add(_mul(self.X[vk], mf), _mul(nf, self.H), -1.0)
+        db = _add(_mul(self.N.reshape(-1, self.N.shape[-1])[bk], mf),
+                  _mul(nf, self.M.reshape(-1, self.M.shape[-1])[bk]), -1.0)  # fmt: skip
+        return dv, db
+
+    def opening_polys(self, firsts):
+        """Return the polynomials of the opening of both sides' firsts against the jaw's limits."""
+        (na, ma), (nb, mb) = (self.num_den(f) for f in firsts)
+        gap = _add(_mul(nb, ma), _mul(na, mb), -1.0)
+        return np.stack([_add(gap, k * _mul(ma, mb), -1.0)
+                         for k in (self.ctx.least, self.ctx.jaw.max_opening)])  # fmt: skip
 
     def _pair(self, firsts):
         """Return the order roots of both sides' firsts and the opening's, on ``(0, 1)``."""
         key = tuple(firsts)
         if key not in self._order:
             found = [self._first[j, f] for j, f in enumerate(firsts)]
-            (na, ma), (nb, mb) = (self.num_den(f) for f in firsts)
-            gap = _add(_mul(nb, ma), _mul(na, mb), -1.0)
-            for k in (self.ctx.least, self.ctx.jaw.max_opening):
-                found.append(_roots(_add(gap, k * _mul(ma, mb), -1.0), 0, 1))
+            found.append(_roots(self.opening_polys(firsts), 0, 1))
             self._order[key] = np.unique(np.concatenate(found))
         return self._order[key]
 
@@ -473,9 +502,14 @@ class _Walk:
         return _cheb_roots(np.concatenate(funcs, 1), np.concatenate(sizes, 1), x)
 
     def _determinant_roots(self, touch):
+        det = self.determinant_polys(touch)
+        return np.zeros(0) if det is None else _roots(det, 0, 1)
+
+    def determinant_polys(self, touch):
+        """Return the determinants ``(T, n)`` of every three wrench rows (None under three)."""
         rows = self.wrench_rows(touch)
         if len(rows) < 3:
-            return np.zeros(0)
+            return None
         width = max(len(x) for r in rows for x in r)
         w = np.zeros((len(rows), 3, width))
         for k, r in enumerate(rows):
@@ -488,8 +522,7 @@ class _Walk:
             return _add(_mul(r2[:, i], r3[:, j]), _mul(r2[:, j], r3[:, i]), -1.0)
 
         det = _add(_mul(r1[:, 0], minor(1, 2)), _mul(r1[:, 1], minor(0, 2)), -1.0)
-        det = _add(det, _mul(r1[:, 2], minor(0, 1)))
-        return _roots(det, 0, 1)
+        return _add(det, _mul(r1[:, 2], minor(0, 1)))
 
     def placements(self, lam):
         """World placements at ``lam (K,)``: closing angles, lateral offsets, descent centres.
@@ -497,7 +530,7 @@ class _Walk:
         The jaws come down at the planned centre slid by the offset along the pads: along the
         closing axis, at ``u . centre``.
         """
-        delta = 2 * np.arctan(self.b * lam)
+        delta = 2 * np.arctan(self.t0 + self.b * lam)
         th = self.ctx.theta + delta
         v = np.stack([-np.sin(th), np.cos(th)], -1)
         u = np.stack([np.cos(th), np.sin(th)], -1)
@@ -513,7 +546,11 @@ def _walk(ctx, a, b):
     decided by the exact kernel, in order, in batches; the walk stops where a jaw meets
     nothing or at the first failure.
     """
-    w = _Walk(ctx, a, b)
+    return _walk_on(ctx, _Walk(ctx, a, b))
+
+
+def _walk_on(ctx, w):
+    """Return the certified extent ``lam*`` of the interval of the walk ``w`` (:func:`_walk`)."""
     cuts = np.unique(np.concatenate([[0.0, 1.0], w.structure_events()]))
     for b0 in range(0, len(cuts) - 1, _BLOCK):  # a block of pieces at a time, in order
         part = cuts[b0 : b0 + _BLOCK + 1]
@@ -550,6 +587,8 @@ def _decide_pieces(ctx, w, cuts):
     crit = np.unique(np.concatenate(more))
     test = np.sort(np.concatenate([crit, 0.5 * (crit[:-1] + crit[1:])]))
     ok = ctx.holds(*w.placements(test))  # every root and one placement between each two
+    if w.seen is not None:
+        w.seen.extend(t for t in w.touch(test) if t is not None)
     if not ok.all():
         f = int(np.argmin(ok))
         if f == 0:
@@ -655,6 +694,7 @@ def jaw_regions(
     min_epsilon: float = 0.0,
     torque_center=None,
     torque_scale=None,
+    box: bool = False,
 ) -> list:
     """Certified regions of parallel-jaw grasps (see the module notes).
 
@@ -676,6 +716,11 @@ def jaw_regions(
     torque_center, torque_scale : optional
         The torque reference of epsilon (defaults: the part's centroid and radius, as the
         planner's margins).
+    box : bool, default False
+        Also certify a box of both together (``JawRegion.box_offset``, ``box_angle``: every
+        placement slid and turned within it holds; :mod:`planargrasp.grippers._jaw_box`).
+        It walks many lines (tens of times the intervals' cost), so it is asked for; it is
+        refused with ``min_epsilon > 0``.
 
     Returns
     -------
@@ -695,6 +740,10 @@ def jaw_regions(
     """
     if not (is_real(min_epsilon) and math.isfinite(min_epsilon) and min_epsilon >= 0):
         raise InputError(f"min_epsilon: expected a finite margin >= 0, got {min_epsilon!r}")
+    if not isinstance(box, (bool, np.bool_)):
+        raise InputError(f"box: expected True or False, got {box!r}")
+    if box and min_epsilon > 0:
+        raise InputError("box: not certified with a margin (min_epsilon > 0); ask for one of them")
     ref, rho = torque_frame(shape, torque_center, torque_scale)
     center = np.asarray(center, dtype=float).reshape(-1, 2)
     theta = np.asarray(theta, dtype=float).reshape(-1)
@@ -716,5 +765,11 @@ def jaw_regions(
         lo, hi = (-reach * _walk(ctx, -reach, 0.0), reach * _walk(ctx, reach, 0.0))
         a_lo = -2 * math.atan(b * _walk(ctx, 0.0, -b))
         a_hi = 2 * math.atan(b * _walk(ctx, 0.0, b))
-        out.append(JawRegion(lo, hi, a_lo, a_hi, True))
+        extra = {}
+        if box:
+            from planargrasp.grippers._jaw_box import certified_box
+
+            extra = dict(zip(("box_offset", "box_angle"),
+                             certified_box(ctx, (lo, hi), (a_lo, a_hi)), strict=True))  # fmt: skip
+        out.append(JawRegion(lo, hi, a_lo, a_hi, True, **extra))
     return out
