@@ -109,9 +109,11 @@ class _Family:
     """
 
     def __init__(self, ctx, s_lo, s_hi, t_lo, t_hi):
-        self.s_lo, self.s_hi, self.t_lo, self.t_hi = s_lo, s_hi, t_lo, t_hi
-        self.x = np.cos(np.pi * (np.arange(_NODES) + 0.5) / _NODES)
+        self.ctx, self.s_lo, self.s_hi, self.t_lo, self.t_hi = ctx, s_lo, s_hi, t_lo, t_hi
         self.edges = _box_edges(ctx, max(-s_lo, s_hi))
+        if t_hi - t_lo <= 1e-12:
+            return
+        self.x = np.cos(np.pi * (np.arange(_NODES) + 0.5) / _NODES)
         self.walks = [_Walk(ctx, 1.0, 0.0, t0=t, edges=self.edges) for t in self.tau(self.x)]
         self.A = np.zeros((_NODES, 0))
         self.B = np.zeros((_NODES, 0))
@@ -196,9 +198,12 @@ class _Family:
         tiny = [(np.abs(v) <= 1e-10 * size).any(0) for v in sides]
         active = np.array([len(a) or len(b) for a, b in zip(*roots, strict=True)], dtype=bool)
         active |= tiny[0] | tiny[1] | (np.sign(sides[0]) != np.sign(sides[1])).any(0)
-        for r in roots[0] + roots[1]:
-            self.crit.extend(self.tau(r).tolist())
         gid = self.groups.setdefault(key, len(self.groups))
+        for side, rs in zip((self.s_lo, self.s_hi), roots, strict=True):
+            x = np.concatenate([np.zeros(0), *rs])
+            if len(x):
+                x = x[self._matters(x, np.full(len(x), side), [gid] * len(x))]
+                self.crit.extend(self.tau(x).tolist())
         n = int(active.sum())
         self.A = np.concatenate([self.A, A[:, active]], 1)
         self.B = np.concatenate([self.B, B[:, active]], 1)
@@ -268,7 +273,40 @@ class _Family:
                 s = -np.where(use, a[0], a[1]) / np.where(use, b[0], b[1])
             margin = 1e-6 * (self.s_hi - self.s_lo) + 1e-9
             inside = ~np.isfinite(s) | ((s >= self.s_lo - margin) & (s <= self.s_hi + margin))
+            k = np.flatnonzero(inside)
+            both = list(zip(self.group[ii[k]].tolist(), self.group[jj[k]].tolist(), strict=True))
+            inside[k] = self._matters(x[k], np.clip(s[k], self.s_lo, self.s_hi), both)
             self.crit.extend(self.tau(x[inside]).tolist())
+
+    def _matters(self, x, s, groups):
+        """Return whether the groups' curves meeting at each ``(s, tau(x))`` matter there.
+
+        They do where the placement's first touches and contacts make them: the structure
+        always, the order against each side's first, the opening of the pair, the contacts'
+        determinants and tie curve (:meth:`_Walk.touch` at the point). A curve entering the box
+        or crossing another where it does not matter bounds no cell (where it starts to, it
+        crosses a curve bounding the region where it does).
+        """
+        keep = np.ones(len(x), dtype=bool)
+        cache = {}
+        taus = self.tau(x)
+        for k, (t, sv, g) in enumerate(zip(taus.tolist(), s.tolist(), groups, strict=True)):
+            g = {g} if isinstance(g, int) else set(g)
+            if g <= {self.groups[("s",)]}:
+                continue
+            if (t, sv) not in cache:
+                w = _Walk(self.ctx, sv, 0.0, t0=t, edges=self.edges)
+                touch = w.touch(np.ones(1))[0]
+                if touch is None:
+                    cache[t, sv] = None
+                else:
+                    (fa, ea), (fb, eb) = touch
+                    keys = [("s",), ("o", 0, fa), ("o", 1, fb), ("p", (fa, fb)),
+                            ("d", (ea, eb)), ("t", (ea, eb))]  # fmt: skip
+                    cache[t, sv] = {self.groups[q] for q in keys if q in self.groups}
+            have = cache[t, sv]
+            keep[k] = have is None or g <= have
+        return keep
 
 
 def _line(ctx, fam, t):
@@ -287,7 +325,11 @@ def _line(ctx, fam, t):
 
 def box_holds(ctx, s_lo, s_hi, d_lo, d_hi):
     """Return whether every placement of the box holds (see the module notes)."""
+    if s_hi - s_lo <= 0:  # the angle interval at the planned offset: certified by its walk
+        return True
     fam = _Family(ctx, s_lo, s_hi, math.tan(d_lo / 2), math.tan(d_hi / 2))
+    if fam.t_hi - fam.t_lo <= 1e-12:  # one angle: its lines
+        return all(_line(ctx, fam, t)[0] for t in {fam.t_lo, fam.t_hi})
     walked = []
     while True:
         crit = np.unique(np.clip([fam.t_lo, fam.t_hi, *fam.crit], fam.t_lo, fam.t_hi))
