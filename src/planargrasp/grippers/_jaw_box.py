@@ -34,13 +34,25 @@ and determinant polynomials join the family, the critical taus are recomputed, a
 lines walked, until no line meets a new one. Every cell of the final family meets a walked
 line, where its touch was noted, so its verdict is that of the line's placement there.
 
+Not every pair matters. At a placement the verdict hangs on the structure, the order against
+each side's first, the opening of that pair of firsts and the determinants of its contacts
+(its *groups*, :class:`_Family`); curves that never matter at one placement together are not
+paired (where they cross, both cross the curve between their regions, which matters to each),
+and a line contact is touched only on its tie curve (its two ends level, a curve of the
+family), so its determinants are paired with that curve alone. A side or crossing root counts
+only where the touch at that point (:meth:`_Walk.touch`) makes its curves matter: elsewhere
+the curve bounds no cell of the state there, and where it starts to, it crosses a curve that
+bounds that state's region, whose root counts.
+
 A polynomial whose sign is constant on the box (both side functions free of roots in the
 tau-interval, with the same sign) has no curve inside and is left out before the pairs are
 formed. The polynomials' coefficients in ``s`` are evaluated at Chebyshev nodes in ``tau``
 (exactly, as the interval walk builds them at a fixed angle); each side function and each
 pair's resultant (degree at most 36) is rooted through its Chebyshev interpolant, as
 :func:`_cheb_roots` does. The roots are floating point (near-real roots count, which only adds
-lines): a crossing confined to a stretch narrower than their rounding could be missed.
+lines): a crossing confined to a stretch narrower than their rounding could be missed, and a
+line contact is taken on its tie curve exactly (the kernel takes ends level within its touch
+tolerance, a band of about ``1e-9`` of the part's size about the curve).
 
 The box is searched from the product of the two intervals, both half-widths halved towards
 the planned placement up to :data:`SHRINKS` times until it is certified; failing that it is
@@ -51,7 +63,6 @@ degree 4 in ``s``, whose curves fold): a box with a margin is refused.
 from __future__ import annotations
 
 import math
-from itertools import combinations
 
 import numpy as np
 

@@ -46,6 +46,11 @@ roots of the polynomials that fix which triples of wrenches are facets of their 
 far each facet's plane passes from the origin against ``min_epsilon`` (``_Walk._epsilon_roots``)
 the comparison cannot change either, so the same walk certifies it.
 
+The intervals are each with the other held; ``jaw_regions(..., box=True)`` also certifies a box
+of both together (every placement slid and turned within it holds): a cylindrical
+decomposition over the angle whose lines are walked by this same walk
+(:mod:`planargrasp.grippers._jaw_box`, with its argument and limits).
+
 The walk runs up to the part's size in offset and :data:`MAX_ANGLE` degrees each way in angle.
 On a flattened curve the pads change vertices at every edge, so the region there is the run of
 the one edge or vertex they touched (certified, smaller than the true curve would allow).
