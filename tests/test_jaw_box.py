@@ -69,7 +69,7 @@ def test_a_box_whose_angle_interval_is_one_angle_is_the_offset_interval():
 
 
 PLANS = [
-    ("hexagon", ParallelJaw(50.0, pad_width=10.0), 0.5, 1),
+    pytest.param("hexagon", ParallelJaw(50.0, pad_width=10.0), 0.5, 1, marks=pytest.mark.slow),
     ("u-shape", U_JAW, 0.5, 2),
     ("slot-plate", SLOT_JAW, 1.5, 1),
     pytest.param("l-shape.wkt", ParallelJaw(80.0, pad_width=10.0), 0.5, 2,

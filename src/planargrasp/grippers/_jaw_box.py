@@ -284,7 +284,7 @@ class _Family:
                 s = -np.where(use, a[0], a[1]) / np.where(use, b[0], b[1])
             margin = 1e-6 * (self.s_hi - self.s_lo) + 1e-9
             inside = ~np.isfinite(s) | ((s >= self.s_lo - margin) & (s <= self.s_hi + margin))
-            k = np.flatnonzero(inside)
+            k = np.flatnonzero(inside & np.isfinite(s))  # a curve along tau: kept as it is
             both = list(zip(self.group[ii[k]].tolist(), self.group[jj[k]].tolist(), strict=True))
             inside[k] = self._matters(x[k], np.clip(s[k], self.s_lo, self.s_hi), both)
             self.crit.extend(self.tau(x[inside]).tolist())
