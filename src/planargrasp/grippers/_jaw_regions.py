@@ -724,8 +724,8 @@ def jaw_regions(
     box : bool, default False
         Also certify a box of both together (``JawRegion.box_offset``, ``box_angle``: every
         placement slid and turned within it holds; :mod:`planargrasp.grippers._jaw_box`).
-        It walks many lines (tens of times the intervals' cost), so it is asked for; it is
-        refused with ``min_epsilon > 0``.
+        It walks many lines (20 to 100 times the intervals' cost on small parts, far more on
+        curved ones such as the flange), so it is asked for; refused with ``min_epsilon > 0``.
 
     Returns
     -------
