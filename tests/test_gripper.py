@@ -496,7 +496,7 @@ def test_the_top_jaw_grasps_are_different_ways_to_hold_the_part():
     assert len(set(_ways(every.grasps))) < 5  # the same pads slid along the same faces
     # the distinct plan's best is the best placement of all
     assert top.grasps.epsilon[0] == every.grasps.epsilon[0]
-    assert (np.diff(top.grasps.epsilon) <= 0).all()  # still ranked by the margin
+    assert (np.diff(pg.ranking.tie_key(top.grasps.epsilon)) <= 0).all()  # ranked by the margin
     with pytest.raises(InputError, match="all_placements: applies only to a parallel jaw"):
         pg.plan(plate, fingers=2, count=12, all_placements=True)
 

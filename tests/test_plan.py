@@ -61,7 +61,7 @@ def test_every_bundled_shape_plans(shape_file):
     assert len(result.grasps) == min(3, result.stats.force_closure)
     assert result.stats.force_closure > 0
     assert np.all(result.grasps.epsilon > 0)
-    assert np.all(np.diff(result.grasps.epsilon) <= 0)
+    assert np.all(np.diff(pg.ranking.tie_key(result.grasps.epsilon)) <= 0)  # to 12 digits
 
 
 def test_explicit_contacts_antipodal_closed_form():
@@ -80,7 +80,7 @@ def test_rank_by_min_friction(l_shape_contacts):
     assert np.all(np.diff(result.grasps.min_friction) >= 0)
     assert np.all(result.grasps.min_friction <= 0.6)
     lin = plan(shape, fingers=3, mu=0.6, count=13, top=5, rank_by="epsilon_linf")
-    assert np.all(np.diff(lin.grasps.epsilon_linf) <= 0)
+    assert np.all(np.diff(pg.ranking.tie_key(lin.grasps.epsilon_linf)) <= 0)
 
 
 def test_min_separation_against_brute_force(l_shape_contacts):

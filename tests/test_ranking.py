@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from helpers import SHAPES
 
 import planargrasp as pg
 from planargrasp.errors import InputError
@@ -132,3 +133,54 @@ def test_distinct_is_refused_where_it_does_not_apply():
     with pytest.raises(InputError, match="distinct: needs the contacts' edges"):
         pg.plan(bare, fingers=3, distinct=True)
     assert len(pg.plan(c, fingers=3, distinct=True, top=3).grasps) == 3
+
+
+# -- ties: the mirror images of a grasp on a symmetric part differ only in rounding ----------
+
+
+def test_rank_order_takes_epsilon_equal_to_twelve_digits_as_a_tie():
+    from planargrasp.ranking import tie_key
+
+    x = 0.3277725240566235
+    idx = np.array([[0, 1, 2], [3, 4, 5], [0, 1, 3]])
+    eps = np.array([x, np.nextafter(x, 1.0), x * (1 + 1e-9)])  # a tie, then a real difference
+    linf = np.array([0.9, 0.1, 0.0])
+    order = rank_order(idx, {"epsilon": eps, "epsilon_linf": linf}, "epsilon")
+    assert order.tolist() == [2, 0, 1]  # the real difference first, then the tie by linf
+    assert tie_key(eps[0]) == tie_key(eps[1]) != tie_key(eps[2])
+    assert tie_key([0.0, np.inf, -2.5]).tolist() == [0.0, np.inf, -2.5]
+
+
+def _reference_top(shape, m, top):
+    """Every force-closure set, ranked by epsilon then epsilon_linf to 12 digits, then index."""
+    from planargrasp.ranking import tie_key
+
+    every = pg.plan(shape, fingers=m, mu=0.5, count=24, top=10**6, prune=False).grasps
+    keys = tuple(every.indices[:, j] for j in range(m - 1, -1, -1))
+    fine = np.lexsort(keys + (-tie_key(every.epsilon_linf), -tie_key(every.epsilon)))[:top]
+    raw = np.lexsort(keys + (-every.epsilon,))[:top]  # the order by epsilon's last bits
+    return every.indices[fine], every.indices[raw]
+
+
+@pytest.mark.parametrize("name", ["square.geojson", "hexagon.geojson", "star.wkt"])
+@pytest.mark.parametrize("m", [3, 4])
+def test_pruned_top_breaks_epsilon_ties_by_epsilon_linf(name, m):
+    """The pruned, parallel top-k equals the brute-force ranking with ties to 12 digits."""
+    shape = pg.load(SHAPES / name)
+    want, by_bits = _reference_top(shape, m, 10)
+    got = pg.plan(shape, fingers=m, mu=0.5, count=24, top=10, workers=2).grasps.indices
+    np.testing.assert_array_equal(got, want)
+    if name == "square.geojson":  # the case this guards: rounding noise used to decide
+        assert not np.array_equal(by_bits, want)
+
+
+def test_jaw_ties_go_to_the_larger_epsilon_linf():
+    from planargrasp.ranking import tie_key
+
+    jaw = pg.ParallelJaw(150, pad_width=10)
+    g = pg.plan(pg.load(SHAPES / "flange.dxf"), fingers=2, gripper=jaw, mu=0.5, top=6).grasps
+    e, f = tie_key(g.epsilon), tie_key(g.epsilon_linf)
+    assert (np.diff(e) <= 0).all()
+    tied = np.diff(e) == 0
+    assert tied.any()  # the flange's mirror images
+    assert (np.diff(f)[tied] <= 0).all()

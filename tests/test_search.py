@@ -27,8 +27,14 @@ def test_pruning_never_changes_the_top(shape, m):
     fast = pg.plan(bundled(shape), **kw)
     full = pg.plan(bundled(shape), prune=False, keep_all=True, **kw)
     same_grasps(fast, full)
-    # and the reference: every force-closure set, ranked by the one ranking function
-    order = pg.ranking.rank_order(full.fc_indices, {"epsilon": full.fc_epsilon}, "epsilon")
+    # and the reference: every force-closure set, ranked by the one ranking function (epsilon,
+    # its ties to 12 digits by epsilon_linf, computed here for every set)
+    pts = full.contacts.points[full.fc_indices]
+    nrm = full.contacts.normals[full.fc_indices]
+    linf = closure.epsilon(pts, nrm, 0.4, norm="linf", center=full.center,
+                           torque_scale=full.torque_scale)  # fmt: skip
+    margins = {"epsilon": full.fc_epsilon, "epsilon_linf": linf}
+    order = pg.ranking.rank_order(full.fc_indices, margins, "epsilon")
     np.testing.assert_array_equal(full.grasps.indices, full.fc_indices[order[:10]])
     assert full.stats.pruned == 0 and full.stats.scored == full.stats.force_closure
     if m >= 3 and full.stats.force_closure > 50:
@@ -179,7 +185,8 @@ def test_keeper_keeps_ties_at_the_boundary():
     k.add(np.arange(20).reshape(10, 2), np.array([5, 1, 5, 2, 5, 5, 0, 3, 1, 5.0]))
     idx, eps = k.result()
     assert sorted(eps.tolist()) == [5.0] * 5  # the 3rd best is a 5: every 5 stays
-    assert k.dropped and k.threshold == 5.0
+    # the threshold sits just below the 5s: what the ranking takes as tied with them stays too
+    assert k.dropped and k.threshold == 5.0 * (1 - pg.ranking.TIE_SLACK)
 
 
 def test_bad_execution_options():

@@ -12,6 +12,9 @@ from planargrasp.errors import InputError
 
 __all__ = [
     "RANK_KEYS",
+    "TIE_DIGITS",
+    "TIE_SLACK",
+    "by_epsilon",
     "NeedMore",
     "RankBy",
     "drop_images",
@@ -22,12 +25,14 @@ __all__ = [
     "rank",
     "rank_order",
     "select_diverse",
+    "tie_key",
     "want_for",
 ]
 
 RankBy = Literal["epsilon", "epsilon_linf", "min_friction", "tolerance", "pfc", "task"]
 
-#: For each ranking: the margins it sorts by, in priority order, and whether larger is better.
+#: For each ranking: the margins it sorts by, in priority order, and whether larger is better
+#: (epsilon and epsilon_linf compared to :data:`TIE_DIGITS` digits, :func:`tie_key`).
 #: ``tolerance`` (the certified contact-region half-width) and ``pfc`` (the Monte Carlo
 #: probability of closure) break their ties by epsilon, as ``task`` (the least per-finger
 #: force that holds the task, smaller first) does.
@@ -39,6 +44,47 @@ RANK_KEYS: dict[str, tuple[tuple[str, bool], ...]] = {
     "pfc": (("pfc", True), ("epsilon", True), ("epsilon_linf", True)),
     "task": (("required_force", False), ("epsilon", True), ("epsilon_linf", True)),
 }
+
+
+#: Significant digits to which epsilon and epsilon_linf are compared when ranking: the mirror
+#: images of one grasp on a symmetric part have the same margins mathematically but differ in
+#: their last bits, and a plan must not order them by rounding noise (the next margin decides).
+TIE_DIGITS = 12
+
+#: Relative slack that keeps every set tied with the ``want``-th best at :data:`TIE_DIGITS`
+#: (a rounding step of 12 digits is at most ``1e-11`` of the value): a search that drops sets
+#: below a threshold drops only those below ``threshold * (1 - TIE_SLACK)``.
+TIE_SLACK = 2e-11
+
+#: The margins compared to :data:`TIE_DIGITS` digits.
+_TIED = ("epsilon", "epsilon_linf")
+
+
+def tie_key(values) -> np.ndarray:
+    """Return ``values`` rounded to :data:`TIE_DIGITS` significant digits (the ranking's key).
+
+    Parameters
+    ----------
+    values : array_like of float
+        Margins (zeros, infinities and NaN are returned unchanged).
+
+    Returns
+    -------
+    ndarray of float
+        Equal for values that agree to 12 significant digits (up to a rounding boundary).
+
+    Examples
+    --------
+    >>> x = 0.3277725240566236
+    >>> bool(tie_key(x) == tie_key(np.nextafter(x, 0))), bool(tie_key(x) == tie_key(0.3277))
+    (True, False)
+    """
+    v = np.array(values, dtype=float)
+    nz = np.isfinite(v) & (v != 0)
+    if nz.any():
+        scale = 10.0 ** (TIE_DIGITS - 1 - np.floor(np.log10(np.abs(v[nz]))))
+        v[nz] = np.round(v[nz] * scale) / scale
+    return v
 
 
 def rank_order(
@@ -67,13 +113,17 @@ def rank_order(
     Returns
     -------
     (F,) or (limit,) int
-        A permutation, best first. Exact ties on every margin go to the lexicographically
-        smaller contact set, so the order never depends on chunking or enumeration order.
+        A permutation, best first. epsilon and epsilon_linf are compared to
+        :data:`TIE_DIGITS` significant digits (:func:`tie_key`); ties on every margin go to
+        the lexicographically smaller contact set, so the order never depends on chunking,
+        enumeration order or rounding noise.
     """
     keys = [indices[:, j] for j in range(indices.shape[1] - 1, -1, -1)]
     for name, larger_better in reversed(RANK_KEYS[rank_by]):
         if name in margins:
             value = np.asarray(margins[name], dtype=float)
+            if name in _TIED:
+                value = tie_key(value)
             keys.append(-value if larger_better else value)
     main = keys[-1]
     if limit is None or limit >= len(main):
@@ -291,7 +341,7 @@ def rank(p, table, contacts, fc_idx, fc_eps, images=(), rest=None):
         else:
             pool, values = None, None
         if pool is None:
-            order = rank_order(fc_idx, {"epsilon": fc_eps}, "epsilon", limit=limit)
+            order = by_epsilon(table, fc_idx, fc_eps, limit, p.method)
             complete = len(order) == len(fc_idx)
         else:
             sub = rank_order(fc_idx[pool], {p.rank_by: values}, p.rank_by, limit=limit)
@@ -314,6 +364,31 @@ def rank(p, table, contacts, fc_idx, fc_eps, images=(), rest=None):
     full = np.full(len(fc_idx), np.nan)
     full[pool] = values
     return chosen, {p.rank_by: full}, len(pool) == len(fc_idx)
+
+
+def by_epsilon(table, fc_idx, fc_eps, limit, method):
+    """Positions into ``fc_idx`` of the ``limit`` best by epsilon, ties by epsilon_linf.
+
+    Epsilon is compared to :data:`TIE_DIGITS` digits (:func:`tie_key`); the epsilon_linf of
+    the sets tied with another one of the top (the group at the boundary included) is
+    computed to order them, then the contact sets decide. A search that kept every set within
+    :data:`TIE_SLACK` of its threshold holds every member of the boundary group.
+    """
+    order = rank_order(fc_idx, {"epsilon": fc_eps}, "epsilon", limit=limit)
+    if not len(order):
+        return order
+    key = tie_key(fc_eps)
+    sel = np.flatnonzero(key >= key[order[-1]])  # the top and everything tied with it
+    _, inv, counts = np.unique(key[sel], return_inverse=True, return_counts=True)
+    tied = counts[inv] > 1
+    if not tied.any():
+        return order
+    linf = np.zeros(len(sel))  # a set tied with no other keeps its place whatever this is
+    linf[tied] = closure.epsilon_indices(
+        table, fc_idx[sel[tied]], norm="linf", verdicts=known_verdicts(method, int(tied.sum()))
+    )
+    margins = {"epsilon": fc_eps[sel], "epsilon_linf": linf}
+    return sel[rank_order(fc_idx[sel], margins, "epsilon", limit=limit)]
 
 
 def linf_pool(table, fc_idx, fc_eps, want, method, rest=None):

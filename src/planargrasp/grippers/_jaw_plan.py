@@ -9,6 +9,7 @@ import numpy as np
 from planargrasp import closure
 from planargrasp.contacts import Contacts
 from planargrasp.grippers._jaw import boundary_edges, jaw_candidates, jaw_sweep_clear
+from planargrasp.ranking import tie_key
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,19 +123,29 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
 def _choose(shape, p, cand, ok, eps, kw):
     """Return the positions in ``ok`` of the top placements the jaws can sweep to.
 
-    Ranked by the margin (then the smaller opening, angle and offset). By default one per
+    Ranked by the margin (epsilon and epsilon_linf to 12 digits, :func:`ranking.tie_key`),
+    then the next margin (epsilon_linf after epsilon, epsilon after the others), then the
+    smaller opening, angle and offset. By default one per
     way of holding the part: the placements whose jaws push on the same lines along
     the same closing axis (the same lines of the part) are one grasp, its best placement
     (``all_placements`` keeps every placement, each distinct contact geometry once).
     """
     if p.rank_by == "epsilon":
-        key = -eps
+        key = -tie_key(eps)
+        # ties (mirror images on a symmetric part) by epsilon_linf, as for point fingers
+        _, inv, counts = np.unique(key, return_inverse=True, return_counts=True)
+        tied = counts[inv.ravel()] > 1
+        second = np.zeros(len(ok))
+        second[tied] = -tie_key(_distinct(closure.epsilon, cand.points[ok[tied]],
+                                          cand.normals[ok[tied]], p.mu, norm="linf", **kw))
     elif p.rank_by == "epsilon_linf":
-        key = -_distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu, norm="linf",
-                         **kw)  # fmt: skip
+        key = -tie_key(_distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu,
+                                 norm="linf", **kw))  # fmt: skip
+        second = -tie_key(eps)
     else:
         key = _distinct(closure.min_friction, cand.points[ok], cand.normals[ok])
-    order = np.lexsort((cand.offset[ok], cand.theta[ok], cand.opening[ok], key))
+        second = -tie_key(eps)
+    order = np.lexsort((cand.offset[ok], cand.theta[ok], cand.opening[ok], second, key))
     group = np.arange(len(order))  # every placement its own group
     if not p.all_placements:
         order, group = _one_per_group(cand, ok, order, shape.size)

@@ -7,10 +7,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from planargrasp import closure
+from planargrasp.ranking import TIE_SLACK
 
 #: Fixed bins of the epsilon histogram a search keeps (over ``[0, E]``, ``E`` the largest
 #: primitive wrench norm, which bounds every epsilon).
 HISTOGRAM_BINS = 200
+
+
+def _slack(threshold: float) -> float:
+    """Lower ``threshold`` by :data:`planargrasp.ranking.TIE_SLACK` of itself.
+
+    The sets the ranking takes as tied with it (:func:`planargrasp.ranking.tie_key`) are kept.
+    """
+    return threshold - TIE_SLACK * abs(threshold)
 
 
 class TopKeeper:
@@ -27,10 +36,12 @@ class TopKeeper:
 
     Notes
     -----
-    ``threshold`` is the ``want``-th largest epsilon kept (or ``floor``); every set shown
-    with a smaller epsilon is dropped, every set with epsilon at least the final threshold is
-    kept (ties at the boundary too), so the top ``want`` by any order that sorts by epsilon
-    first is exactly the top ``want`` of all the sets shown. Memory holds about ``2 want``
+    ``threshold`` is the ``want``-th largest epsilon kept (or ``floor``), lowered by
+    :data:`planargrasp.ranking.TIE_SLACK` of itself; every set shown with a smaller epsilon
+    is dropped, every set with epsilon at least the final threshold is kept (ties at the
+    boundary too, and the sets the ranking takes as tied with it at its 12 digits), so the
+    top ``want`` by any order that sorts by epsilon first is exactly the top ``want`` of all
+    the sets shown. Memory holds about ``2 want``
     sets plus one block.
 
     Examples
@@ -45,7 +56,7 @@ class TopKeeper:
 
     def __init__(self, want: int, floor: float = 0.0):
         self.want = int(want)
-        self.threshold = float(floor)
+        self.threshold = _slack(float(floor))
         self._idx: list[np.ndarray] = []
         self._eps: list[np.ndarray] = []
         self._held = 0
@@ -69,7 +80,7 @@ class TopKeeper:
         idx = np.concatenate(self._idx)
         eps = np.concatenate(self._eps)
         if len(eps) > self.want:
-            kth = float(np.partition(eps, len(eps) - self.want)[len(eps) - self.want])
+            kth = _slack(float(np.partition(eps, len(eps) - self.want)[len(eps) - self.want]))
             if kth > self.threshold:
                 self.threshold = kth
             keep = eps >= self.threshold
