@@ -1,4 +1,4 @@
-"""The ``planargrasp db`` subcommands (build, top, parts, stats, export, report, migrate, diff).
+"""The ``planargrasp db`` subcommands (build, merge, top, parts, stats, export, report, ...).
 
 The database is :mod:`planargrasp.database`. :func:`add_db_commands` adds them to the main
 parser; every handler returns the exit code (0) or raises a
@@ -40,6 +40,7 @@ def add_db_commands(subparsers) -> None:
     dbsub = db.add_subparsers(dest="db_command", metavar="DB_COMMAND", required=True)
 
     _add_build(dbsub)
+    _add_merge(dbsub)
     _add_top(dbsub)
     _add_parts(dbsub)
     _add_stats(dbsub)
@@ -203,6 +204,15 @@ def _add_build(dbsub):
         "--retry-failed", action="store_true", help="plan again the results recorded as failed"
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--shards", metavar="DIR",
+        help="write the results as Parquet shards into the folder DIR (by the workers "
+        "themselves; on a Dask cluster DIR must be on a file system every worker shares) "
+        "instead of into DB, which gets the parts and parameter sets; the same command "
+        "resumes; `db merge DB DIR` brings the results into DB (needs pyarrow)",
+    )  # fmt: skip
+    run.add_argument("--shard-size", type=int, metavar="N",
+                     help="with --shards: (part, parameter set) results per shard (default 8)")
     same = b.add_argument_group("distinct parts")
     same.add_argument(
         "--mirror-equal", action="store_true",
@@ -332,9 +342,14 @@ def _cmd_build(args):
             load_options=options.load_options(args),
             aliases=not args.no_aliases,
             mirror_equal=args.mirror_equal,
+            **_shard_options(args),
             **given,
         )
     print(str(summary))
+    if args.shards is not None:
+        print(f"results in the shards of {args.shards}: `planargrasp db merge {args.database} "
+              f"{args.shards}` brings them into {args.database} (the db queries read "
+              f"{args.shards} as it is too)")  # fmt: skip
     if summary.failures:
         raise BuildError(
             f"{summary.failures} failure(s) in {args.database} "
@@ -343,11 +358,49 @@ def _cmd_build(args):
     return 0
 
 
+def _shard_options(args) -> dict:
+    if args.shards is None:
+        if args.shard_size is not None:
+            raise InputError("--shard-size: applies to --shards; give --shards DIR too")
+        return {}
+    return {"shards": args.shards, "shard_size": args.shard_size}
+
+
 def _build_interrupted(args) -> str:
+    where = args.database if args.shards is None else f"the shards of {args.shards}"
     return (
-        f"every result finished so far is saved in {args.database}; "
+        f"every result finished so far is saved in {where}; "
         "run the same command again to do only the rest"
     )
+
+
+def _add_merge(dbsub):
+    """Add ``db merge``: a shard folder's results into the database."""
+    m = dbsub.add_parser(
+        "merge",
+        allow_abbrev=False,
+        help="bring the shards of a `db build --shards DIR` into a database",
+        description="Bring a shard folder written by `db build DB ... --shards DIR` into the "
+        "database DB (created if missing): its parts and parameter sets, then every result of "
+        "every shard its manifest lists, each shard in one transaction. Idempotent (merging "
+        "again adds nothing). Every shard's sha256 is checked first: a damaged or missing "
+        "shard merges nothing (the build's command plans it again); a parameter set held in "
+        "DB with other params or conventions under the same key is refused.",
+    )
+    options.add_database_argument(m, creates=True)
+    m.add_argument("folder", metavar="DIR", help="the shard folder (--shards of db build)")
+    m.set_defaults(func=_cmd_merge)
+
+
+def _cmd_merge(args):
+    from planargrasp.database import GraspDatabase
+
+    with GraspDatabase(args.database) as db:
+        done = db.merge(args.folder)
+    print(f"merged {done['shards']} shard(s) of {args.folder} into {args.database}: "
+          f"{done['results']} result(s) new, {done['already']} already held, "
+          f"{done['parts']} part(s), {done['paramsets']} parameter set(s)")  # fmt: skip
+    return 0
 
 
 def _cmd_top(args):

@@ -10,8 +10,9 @@ same parameters.
 
 The package, one module per concern: ``_schema`` (tables, migrations, opening a file),
 ``_store`` (transactions and writes), ``_build`` (the parameter grid, workers, executors),
-``_query`` (parts, parameter sets, stored plans, summaries) and ``_export`` (CSV, JSON,
-Parquet). :class:`GraspDatabase` is the one public entry to them.
+``_query`` (parts, parameter sets, stored plans, summaries), ``_export`` (CSV, JSON,
+Parquet) and ``_shards`` (a build's results as Parquet shards in a folder, merged into the
+database later, or read as they are). :class:`GraspDatabase` is the one public entry to them.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from planargrasp import _checks as checks
-from planargrasp.database import _build, _diff, _export, _packed, _query, _schema
+from planargrasp.database import _build, _diff, _export, _packed, _query, _schema, _shards
 from planargrasp.database._build import BuildSummary
 from planargrasp.database._export import EXPORT_SCHEMA, read_export
 from planargrasp.database._schema import APPLICATION_ID, SCHEMA_VERSION
@@ -95,7 +96,8 @@ class GraspDatabase:
     Parameters
     ----------
     path : str or os.PathLike
-        The database file.
+        The database file, or (``readonly`` only) a shard folder a ``build(shards=...)``
+        wrote: it is read as the database it merges into (in memory, see :meth:`merge`).
     create : bool, default True
         Create the file (and its schema) when it does not exist, at the first :meth:`build`
         (a query on a missing file is an error and creates nothing); with ``False`` a missing
@@ -133,7 +135,14 @@ class GraspDatabase:
         self.readonly = bool(readonly)
         self._timeout = timeout
         self._conn = None
-        if readonly or not create or self.path.exists():
+        if self.path.is_dir():
+            if not readonly:
+                raise DatabaseError(
+                    f"{self.path}: a folder (shards of a build?); a shard folder is opened "
+                    f"read-only, or merged into a database: planargrasp db merge DB {self.path}"
+                )
+            self._conn = _shards.open_folder(self.path)
+        elif readonly or not create or self.path.exists():
             self._conn = _schema.connect(
                 self.path, create=create, readonly=readonly, timeout=timeout
             )
@@ -183,6 +192,8 @@ class GraspDatabase:
         chunk: int = 65536,
         aliases: bool = True,
         mirror_equal: bool = False,
+        shards=None,
+        shard_size: int | None = None,
         **options: Any,
     ) -> BuildSummary:
         """Plan every (part, fingers, mu) combination and store the top grasps.
@@ -219,6 +230,15 @@ class GraspDatabase:
             ``False`` plans every part.
         mirror_equal : bool, default False
             Mirror images are equal too (aliases with a reflection).
+        shards : str or os.PathLike, optional
+            A folder (created if missing): the parts and parameter sets go into this
+            database, the results into Parquet shard files in the folder, written by the
+            workers themselves (a Dask cluster's workers need the folder on a shared file
+            system), and its ``manifest.json``. What the folder holds is not planned again.
+            :meth:`merge` brings the results into a database; the read-only queries read the
+            folder as it is too. Needs pyarrow.
+        shard_size : int, optional
+            Tasks (part, parameter set) per shard (default 8): what a killed worker loses.
         **options
             Fields of :class:`PlanParams` (``count``, ``spacing``, ``top``, ``rank_by``,
             ``method``, ...), except ``center`` and ``torque_scale``, which are each part's.
@@ -255,6 +275,18 @@ class GraspDatabase:
                 raise InputError(f"{name}: expected True or False, got {value!r}")
         if mirror_equal and not aliases:
             raise InputError("mirror_equal: applies to aliases, and aliases is False")
+        if shards is None:
+            if shard_size is not None:
+                raise InputError("shard_size: applies to shards, and shards is None")
+            return self._build(sources, paramsets, workers, scheduler, progress, retry_failed,
+                               load_options, chunk, aliases, mirror_equal, None)  # fmt: skip
+        size = _shards.SHARD_SIZE if shard_size is None else shard_size
+        with _shards.ShardFolder(shards, checks.integer("shard_size", size)) as folder:
+            return self._build(sources, paramsets, workers, scheduler, progress, retry_failed,
+                               load_options, chunk, aliases, mirror_equal, folder)  # fmt: skip
+
+    def _build(self, sources, paramsets, workers, scheduler, progress, retry_failed,
+               load_options, chunk, aliases, mirror_equal, folder) -> BuildSummary:  # fmt: skip
         return _build.build(
             self._con,
             sources,
@@ -267,7 +299,46 @@ class GraspDatabase:
             chunk=chunk,
             aliases=aliases,
             mirror_equal=mirror_equal,
+            shards=folder,
         )
+
+    @_guarded
+    def merge(self, folder) -> dict:
+        """Bring a shard folder (``build(shards=...)``) into this database.
+
+        Parts and parameter sets the database lacks are added (parts by content key,
+        parameter sets by key: their row ids here are this database's), then every result of
+        every shard the manifest lists, each shard in one transaction. Idempotent: a result
+        held already is kept (a failed one is replaced by a success). Every shard's sha256 is
+        checked before the first is read: a damaged or missing shard merges nothing.
+
+        Parameters
+        ----------
+        folder : str or os.PathLike
+            The shard folder.
+
+        Returns
+        -------
+        dict
+            ``shards``, ``parts``, ``paramsets`` (in the folder), ``results`` (new here) and
+            ``already`` (held already).
+
+        Raises
+        ------
+        DatabaseError
+            Not a shard folder, a damaged or missing shard, or a parameter set whose params or
+            conventions here are not the folder's under the same key.
+        """
+        self._writable()
+        folder = Path(folder)
+        if not folder.is_dir():
+            raise DatabaseError(f"{folder}: no such shard folder")
+        if self._conn is None:
+            _shards.read_manifest(folder)  # a clear error before a database is made
+            self._conn = _schema.connect(
+                self.path, create=True, readonly=False, timeout=self._timeout
+            )
+        return _shards.merge(self._con, folder)
 
     def _writable(self) -> None:
         if self.readonly:

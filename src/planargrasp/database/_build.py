@@ -59,6 +59,9 @@ class BuildSummary:
     aliases : int, default 0
         Of those, the aliases: copies of another part moved, turned (or, with
         ``mirror_equal``, mirrored), whose grasps are that part's mapped, not planned.
+    shards : int or None, default None
+        Shard files this run wrote (a build with ``shards``: its results are in them, not
+        in the database, until ``merge``); None for a build into the database.
     """
 
     parts: int
@@ -73,6 +76,7 @@ class BuildSummary:
     write_seconds: float
     distinct: int = 0
     aliases: int = 0
+    shards: int | None = None
 
     @property
     def planned_parts(self) -> int:
@@ -86,12 +90,13 @@ class BuildSummary:
 
     def __str__(self) -> str:
         lost = f", {self.lost} lost (run again)" if self.lost else ""
+        shards = "" if self.shards is None else f", shards written {self.shards}"
         return (
             f"parts {self.parts}, parameter sets {self.parameter_sets}, "
             f"planned {self.planned_parts} of {self.distinct} ({self.aliases} aliases), "
             f"results {self.computed} new + {self.skipped} already stored, "
             f"grasps stored {self.grasps_stored}, failures {self.failures} "
-            f"({self.load_failures} load, {self.plan_failures} plan{lost}), "
+            f"({self.load_failures} load, {self.plan_failures} plan{lost}){shards}, "
             f"time {self.seconds:.2f} s (writing {self.write_seconds:.2f} s)"
         )
 
@@ -316,8 +321,13 @@ def build(
     chunk: int,
     aliases: bool = True,
     mirror_equal: bool = False,
+    shards=None,
 ) -> BuildSummary:
-    """Plan every (part, parameter set) not stored yet and store it (``GraspDatabase.build``)."""
+    """Plan every (part, parameter set) not stored yet and store it (``GraspDatabase.build``).
+
+    With ``shards`` (a :class:`._shards.ShardFolder`) the results go into its shard files
+    instead, and what it holds already is not planned again.
+    """
     t0 = time.perf_counter()
     runner = _runner(workers, scheduler, progress)
     sources = list(sources)
@@ -333,6 +343,10 @@ def build(
     planner = _planners(con, part_ids, paramsets)
     tasks, failed_before, skipped = _missing(con, planner, paramsets, paramset_ids,
                                              retry_failed, chunk)  # fmt: skip
+    if shards is not None:
+        tasks, (failed_in, skipped_in) = shards.pending(con, part_ids, load_failed, tasks,
+                                                        retry_failed)  # fmt: skip
+        failed_before, skipped = failed_before + failed_in, skipped + skipped_in
     n_alias = con.execute(
         f"SELECT count(*) FROM parts WHERE alias_of IS NOT NULL AND part_id IN "
         f"({','.join(map(str, part_ids)) or 'NULL'})"
@@ -352,7 +366,7 @@ def build(
         if not need[-1]:
             bar.update(1)
 
-    running = runner(tasks, plan_task)
+    running = runner(tasks, plan_task) if shards is None else shards.run(tasks, runner)
     computed = grasps_stored = plan_failures = lost = 0
     try:
         for task, result in running:
@@ -363,14 +377,14 @@ def build(
             if isinstance(result, BaseException):
                 lost += 1
             else:
-                tw = time.perf_counter()
-                stored = _store.store_result(con, result, retry_failed)
+                tw = time.perf_counter()  # a shard is written by its worker
+                stored = shards is not None or _store.store_result(con, result, retry_failed)
                 write_seconds += time.perf_counter() - tw
                 if not result["ok"]:
                     plan_failures += 1
                 if stored:
                     computed += 1
-                    grasps_stored += len(result["record"]["grasps"]) if result["ok"] else 0
+                    grasps_stored += _grasps(result)
                 elif result["ok"]:
                     skipped += 1
             remaining[pid] -= 1
@@ -394,10 +408,18 @@ def build(
         plan_failures=plan_failures + failed_before,
         lost=lost,
         seconds=time.perf_counter() - t0,
-        write_seconds=write_seconds,
+        write_seconds=write_seconds + (0.0 if shards is None else shards.write_seconds),
         distinct=len(part_ids),
         aliases=n_alias,
+        shards=None if shards is None else shards.written,
     )
+
+
+def _grasps(result: dict) -> int:
+    """Grasps of a worker's result (a shard's outcome holds only the count)."""
+    if not result["ok"]:
+        return 0
+    return result["n_grasps"] if "n_grasps" in result else len(result["record"]["grasps"])
 
 
 def _runner(workers, scheduler, progress):

@@ -231,6 +231,42 @@ def _same(value, stored) -> bool:
     return json.loads(_records.dumps(value)) == stored
 
 
+def pack_plan(record: dict, params: dict, conventions: dict) -> tuple[str, bytes, bytes]:
+    """Return a plan record's contact set and result as BLOBs: ``(digest, contacts, data)``.
+
+    What :func:`store_plan` stores, without a database: a shard of a distributed build holds
+    these same bytes (:mod:`._shards`).
+
+    Parameters
+    ----------
+    record : dict
+        The plan record (:meth:`Plan.to_json`); its shape is the part's, not packed here.
+    params, conventions : dict
+        The parameter set's (dropped from the packed result record when equal).
+
+    Returns
+    -------
+    tuple of (str, bytes, bytes)
+        The contact set's digest and BLOB, and the ``data`` BLOB of the result's row.
+    """
+    contacts = record["contacts"]
+    digest, blob = pack_contacts(contacts)
+    rest = {k: v for k, v in record.items() if k not in ("shape", "grasps", "contacts")}
+    for key, stored in (("params", params), ("conventions", conventions)):
+        if key in rest and _same(rest[key], stored):
+            del rest[key]
+    mu = PlanParams.from_json(params).mu
+    data = pack_grasps(record["grasps"], contacts, mu, json.loads(_records.dumps(rest)))
+    return digest, blob, data
+
+
+def store_contacts(con, digest: str, blob: bytes) -> int:
+    """Store a contact set once (by digest); return its ``contacts_id``."""
+    con.execute("INSERT OR IGNORE INTO contact_sets (digest, data) VALUES (?, ?)", (digest, blob))
+    cid = con.execute("SELECT contacts_id FROM contact_sets WHERE digest = ?", (digest,))
+    return cid.fetchone()[0]
+
+
 def store_plan(con, record: dict, params: dict, conventions: dict) -> tuple[int, bytes]:
     """Store a plan record's contact set (once per distinct set); return its id and ``data``.
 
@@ -248,17 +284,8 @@ def store_plan(con, record: dict, params: dict, conventions: dict) -> tuple[int,
     tuple of (int, bytes)
         ``contacts_id`` and the ``data`` BLOB of the result's row.
     """
-    contacts = record["contacts"]
-    digest, blob = pack_contacts(contacts)
-    con.execute("INSERT OR IGNORE INTO contact_sets (digest, data) VALUES (?, ?)", (digest, blob))
-    cid = con.execute("SELECT contacts_id FROM contact_sets WHERE digest = ?", (digest,))
-    rest = {k: v for k, v in record.items() if k not in ("shape", "grasps", "contacts")}
-    for key, stored in (("params", params), ("conventions", conventions)):
-        if key in rest and _same(rest[key], stored):
-            del rest[key]
-    mu = PlanParams.from_json(params).mu
-    return cid.fetchone()[0], pack_grasps(record["grasps"], contacts, mu, json.loads(
-        _records.dumps(rest)))  # fmt: skip
+    digest, blob, data = pack_plan(record, params, conventions)
+    return store_contacts(con, digest, blob), data
 
 
 def load_plan(con, contacts_id: int, data: bytes, params: PlanParams, conventions: dict) -> dict:

@@ -305,7 +305,7 @@ def summary(con, path: Path, schema_version: int) -> dict:
     return {
         "path": str(path),
         "schema_version": schema_version,
-        "bytes": path.stat().st_size if path.exists() else 0,
+        "bytes": _size(path),
         "parts": one("SELECT count(*) FROM parts"),
         "results": one("SELECT count(*) FROM results WHERE status = 'ok'"),
         "aliases": one("SELECT count(*) FROM parts WHERE alias_of IS NOT NULL"),
@@ -399,3 +399,10 @@ def parts(con) -> list[dict]:
              "transform": None if transform is None else json.loads(transform)}
         )  # fmt: skip
     return out
+
+
+def _size(path: Path) -> int:
+    """Bytes of a database file, or of every file of a shard folder."""
+    if path.is_dir():
+        return sum(f.stat().st_size for f in path.iterdir() if f.is_file())
+    return path.stat().st_size if path.exists() else 0
