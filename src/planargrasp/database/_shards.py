@@ -200,7 +200,7 @@ def read_manifest(path: Path) -> dict:
 
 
 def _verified(path: Path, entry: dict) -> bytes | None:
-    """The file's bytes if it is there and its sha256 is the manifest's, else None."""
+    """Return the file's bytes if it is there and its sha256 is the manifest's, else None."""
     file = path / f"{entry['name']}.parquet"
     try:
         data = file.read_bytes()
@@ -429,7 +429,7 @@ def _lock(path: Path):
 
 
 def _store_parts(con, part_ids) -> list[dict]:
-    """The index's parts as parts-file rows (aliases by their planned part's key)."""
+    """Return the index's parts as parts-file rows (aliases by their planned part's key)."""
     keys = dict(con.execute("SELECT part_id, key FROM parts"))
     out = []
     for pid in part_ids:
