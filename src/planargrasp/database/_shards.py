@@ -240,6 +240,14 @@ class ShardFolder:
             raise InputError(f"shards {self.path}: a file, not a folder")
         self.path.mkdir(parents=True, exist_ok=True)
         self._lock = _lock(self.path)
+        try:
+            self._open()
+        except BaseException:
+            self.__exit__()
+            raise
+        return self
+
+    def _open(self) -> None:
         manifest = (read_manifest(self.path) if (self.path / MANIFEST).exists()
                     else _new_manifest())  # fmt: skip
         if manifest["planargrasp"] != __version__ or manifest["conventions"] != json.loads(
@@ -253,11 +261,11 @@ class ShardFolder:
         self.manifest = manifest
         self._check_landed()
         self._remove_orphans()
-        return self
 
     def __exit__(self, *exc) -> None:
         if self._lock is not None:
             self._lock.close()
+            self._lock = None
 
     def _check_landed(self) -> None:
         """Check every landed shard's checksum; forget (and plan again) the damaged ones."""
