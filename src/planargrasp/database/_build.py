@@ -41,7 +41,7 @@ class BuildSummary:
         (part, parameter set) results planned and stored by this run.
     skipped : int
         Results already in the database (from an earlier run, or another builder that stored
-        them first), not stored again.
+        them first), or with ``shards`` in the shard folder, not stored again.
     grasps_stored : int
         Grasp rows this run wrote.
     load_failures : int
