@@ -434,3 +434,32 @@ def test_progress_eta_uses_the_whole_run_rate():
     finally:
         bar.close()
     assert search_bar(False, 10) is None
+
+
+@pytest.mark.parametrize("rank_by", ["epsilon", "pfc"])
+def test_ctrl_c_during_pfc_keeps_the_finished_search(monkeypatch, capsys, rank_by):
+    """Ctrl-C while the probabilities of closure are computed: the search's table is shown."""
+    from helpers import run_cli
+
+    from planargrasp import _extras
+    from planargrasp.errors import SearchInterrupted
+
+    part = bundled("ellipse.geojson")
+    kw = {"fingers": 3, "count": 24, "top": 3, "pfc": 200, "rank_by": rank_by}
+    plain = plan(part, **{**kw, "pfc": None, "rank_by": "epsilon"})
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(_extras, "pfc", interrupted)
+    with pytest.raises(SearchInterrupted) as info:
+        plan(part, **kw)
+    got = info.value.plan
+    assert got.stats.partial and got.grasps.pfc is None
+    assert got.stats.notes[0].startswith("partial: interrupted after the search")
+    np.testing.assert_array_equal(got.grasps.indices, plain.grasps.indices)  # epsilon's top
+    argv = ["plan", part, "--count", "24", "--top", "3", "--pfc", "200", "--rank-by", rank_by]
+    assert run_cli(argv) == 130
+    err = capsys.readouterr()
+    assert "rank  contacts" in err.out and "partial: interrupted after the search" in err.out
+    assert "the table above is the best" in err.err

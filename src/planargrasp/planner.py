@@ -12,6 +12,7 @@ in :mod:`planargrasp._extras`, the words in :mod:`planargrasp._notes`.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 import time
@@ -194,8 +195,15 @@ def _plan(source, p: PlanParams, run: RunOptions) -> Plan:
         return _jaw_plan(shape, p, run, ref, rho, t0)
     space = _space(p, shape, contacts, run)
     found = _search(p, shape, space, ref, rho, run, t0)
-    grasps = _grasps(p, shape, found)
+    cut = found.cut
+    try:
+        grasps = _grasps(p, shape, found, extras=cut is None)
+    except KeyboardInterrupt:  # Ctrl-C in the extras: the search's grasps are known, keep them
+        cut = _CUT
+        grasps = _grasps(p, shape, found, extras=False)
     stats, histogram = _stats(p, shape, space, found, grasps, run, t0)
+    if cut is not None:
+        stats = dataclasses.replace(stats, notes=(cut, *stats.notes), partial=True)
     f = found
     full_minf = f.scored.get("min_friction")
     if full_minf is not None and not (f.complete and run.keep_all):
@@ -211,9 +219,14 @@ def _plan(source, p: PlanParams, run: RunOptions) -> Plan:
                  if p.refine else None),
         usable=None if space.mask.all() else space.mask,
     )  # fmt: skip
-    if f.out.stopped == "Ctrl-C":
+    if f.out.stopped == "Ctrl-C" or cut is not None:
         raise SearchInterrupted(result)
     return result
+
+
+#: The note of a plan whose extras were cut short by Ctrl-C (the search itself had finished).
+_CUT = ("partial: interrupted after the search, while computing the regions, probabilities of "
+        "closure or task answers: the grasps are the search's, ranked by epsilon, without them")
 
 
 def _source(source, p: PlanParams):
@@ -321,6 +334,7 @@ class _Found:
     work: Contacts  # the contacts the sets index
     used: np.ndarray  # indices of ``work`` into the plan's contacts
     tips: np.ndarray | None  # fingertip centres of ``work``
+    cut: str | None = None  # a note when Ctrl-C cut the ranking's extras (ranked by epsilon)
 
     @property
     def best(self) -> np.ndarray:
@@ -406,17 +420,27 @@ def _search(p, shape, space: _Space, ref, rho, run: RunOptions, t0: float) -> _F
             extra = _task_plan.other_sets(work, fc_idx.reshape(-1, p.fingers), filters)
             fc_idx = np.concatenate([fc_idx.reshape(-1, p.fingers), extra]).astype(np.int32)
             fc_eps = np.concatenate([fc_eps, np.zeros(len(extra))])
+        cut = None
         try:
-            chosen, scored, complete = _extras.choose(
-                shape, p, table, work, fc_idx, fc_eps, images, None if exhaustive else out
-            )
+            try:
+                chosen, scored, complete = _extras.choose(
+                    shape, p, table, work, fc_idx, fc_eps, images, None if exhaustive else out
+                )
+            except KeyboardInterrupt:  # in a pool's tolerance or PFC: what epsilon ranks
+                if p.rank_by not in ("tolerance", "pfc"):
+                    raise
+                cut = _CUT
+                chosen, scored, complete = ranking.rank(
+                    p.replace(rank_by="epsilon"), table, work, fc_idx, fc_eps, images,
+                    None if exhaustive else out.threshold)  # fmt: skip
         except ranking.NeedMore:
             if linf_floor:  # the floor did not prove it: keep every set (nothing is dropped)
                 linf_floor = False
             else:
                 want *= 4
             continue
-        return _Found(out, fc_idx, fc_eps, chosen, scored, complete, table, work, used, tips)
+        return _Found(out, fc_idx, fc_eps, chosen, scored, complete, table, work, used, tips,
+                      cut)  # fmt: skip
 
 
 def _contacts_of(space: _Space) -> Contacts:
@@ -438,8 +462,11 @@ def _images(p, shape, work):
     return images
 
 
-def _grasps(p, shape, f: _Found) -> Grasps:
-    """Return the top grasps with their final margins (the search's, and the rest for G)."""
+def _grasps(p, shape, f: _Found, extras: bool = True) -> Grasps:
+    """Return the top grasps with their final margins (the search's, and the rest for G).
+
+    ``extras=False`` leaves out the regions, probabilities of closure and task answers.
+    """
     best = f.best
     points, normals = f.work.points, f.work.normals
     # ranked by a task, the grasps may include sets that are not force-closure
@@ -467,9 +494,9 @@ def _grasps(p, shape, f: _Found) -> Grasps:
         min_friction=best_minf,
         force_closure=verdict,
         tip_centers=None if f.tips is None else f.tips[best],
-        **_extras.region_fields(shape, p, points[best], normals[best]),
-        **_extras.pfc_fields(shape, p, points[best]),
-        **_task_plan.task_fields(shape, p, points[best], normals[best]),
+        **(_extras.region_fields(shape, p, points[best], normals[best]) if extras else {}),
+        **(_extras.pfc_fields(shape, p, points[best]) if extras else {}),
+        **(_task_plan.task_fields(shape, p, points[best], normals[best]) if extras else {}),
     )
 
 
