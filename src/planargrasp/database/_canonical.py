@@ -212,14 +212,22 @@ def candidates(form: Canonical, *, mirror: bool) -> list[np.ndarray]:
     return _frames(edges, _moments(edges), form.radius, strict=False, mirror=mirror)
 
 
+#: Up to this many vertex pairs the nearest vertices are found by comparing all pairs.
+_BRUTE_PAIRS = 250_000
+
+
 def _fit(p: np.ndarray, q: np.ndarray) -> np.ndarray | None:
     """Return the rotation ``R`` closest to ``R q_i = p_i`` (least squares).
 
     The correspondence is each ``q_i``'s nearest ``p``; None if that is not one to one.
     """
-    from scipy.spatial import cKDTree
+    if len(p) * len(q) <= _BRUTE_PAIRS:  # a few hundred vertices: all pairs, no scipy import
+        d = (q * q).sum(1)[:, None] - 2.0 * q @ p.T + (p * p).sum(1)[None, :]
+        near = np.argmin(d, axis=1)
+    else:
+        from scipy.spatial import cKDTree
 
-    _, near = cKDTree(p).query(q)
+        _, near = cKDTree(p).query(q)
     if len(set(near.tolist())) != len(q):
         return None
     u, _, vt = np.linalg.svd(p[near].T @ q)

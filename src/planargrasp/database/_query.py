@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -128,6 +129,12 @@ def _agrees(stored: PlanParams, query: PlanParams, name: str) -> bool:
     return a == b
 
 
+@functools.lru_cache(maxsize=4096)
+def _params(text: str) -> PlanParams:
+    """Read a stored parameter set's record (once per process: a frozen, validated carrier)."""
+    return PlanParams.from_json(text)
+
+
 def find_paramset(
     con, path: Path, query: PlanParams, given: set[str], mu_at_most: float | None = None
 ) -> tuple[int, PlanParams]:
@@ -145,7 +152,7 @@ def find_paramset(
     for psid, text, version in con.execute(
         "SELECT paramset_id, params, package_version FROM paramsets ORDER BY paramset_id"
     ):
-        stored = PlanParams.from_json(text)
+        stored = _params(text)
         same = all(_agrees(stored, query, n) for n in given - {"top"})
         if mu_at_most is not None and stored.mu > mu_at_most * (1 + MU_RTOL):
             same = False
@@ -155,7 +162,7 @@ def find_paramset(
         top_mu = max(m[3].mu for m in matches)
         matches = [m for m in matches if m[3].mu == top_mu]
     if not matches:
-        known = [PlanParams.from_json(r[0]) for r in con.execute("SELECT params FROM paramsets")]
+        known = [_params(r[0]) for r in con.execute("SELECT params FROM paramsets")]
         listing = "; ".join(describe(p) for p in known[:8]) + ("; ..." if len(known) > 8 else "")
         asked = describe(query, given) + ("" if mu_at_most is None else f" mu<={mu_at_most:g}")
         raise DatabaseError(f"{path}: no parameter set {asked} (stored: {listing or 'none'})")
