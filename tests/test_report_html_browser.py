@@ -255,6 +255,57 @@ def test_hovering_a_grasp_in_the_picture_highlights_its_row(watch):
     assert _marked(page, "hl") == ([rank], [rank])
 
 
+def _grasps_on_top(page, count):
+    """Return ``count`` ranks (after the best) with a finger drawn on top, and their points."""
+    found = []
+    for rank in range(2, TOP + 1):
+        point = _visible_finger(page, rank)
+        if point is not None:
+            found.append((rank, point))
+        if len(found) == count:
+            return found
+    raise AssertionError(f"fewer than {count} grasps with a finger on top")
+
+
+def test_leaving_a_grasp_in_the_picture_clears_its_highlight_and_tooltip(watch):
+    """Entering one grasp after another marks one at a time; leaving the picture none."""
+    page, tip = watch.page, watch.page.locator("#p1-tip")
+    found = _grasps_on_top(page, 3)
+    for rank, point in found:
+        page.mouse.move(1, 1)
+        assert _marked(page, "hl") == ([], []) and not tip.is_visible()
+        page.mouse.move(*point)
+        assert _marked(page, "hl") == ([rank], [rank])
+        assert tip.is_visible() and tip.inner_text().startswith(f"grasp #{rank},")
+        assert page.get_attribute("#p1-top-hl", "href") == f"#p1-g{rank}"  # drawn on top
+    page.mouse.move(1, 1)
+    assert page.get_attribute("#p1-top-hl", "href") is None
+    assert _marked(page, "hl") == ([], []) and not tip.is_visible()
+    assert watch.messages == []
+
+
+def test_clicking_a_grasp_in_the_picture_selects_it_and_copy_copies_it(browser, gear_page,
+                                                                       gear_plan):
+    w = Watch(browser, gear_page, permissions=["clipboard-read", "clipboard-write"])
+    try:
+        page = w.page
+        (rank, point), (other, there) = _grasps_on_top(page, 2)
+        page.mouse.click(*point)
+        assert _marked(page, "sel") == ([rank], [rank])
+        assert page.locator("#p1-detail").inner_text().startswith(f"grasp #{rank},")
+        page.mouse.click(*there)  # another grasp: it is selected instead
+        assert _marked(page, "sel") == ([other], [other])
+        page.click("#p1-copy")
+        page.wait_for_function("document.getElementById('p1-copied').textContent !== ''")
+        assert json.loads(page.evaluate("navigator.clipboard.readText()")) == _record(
+            gear_plan, other)
+        page.mouse.click(*_visible_finger(page, other))  # again (the page scrolled): unselected
+        assert _marked(page, "sel") == ([], []) and page.locator("#p1-copy").is_disabled()
+        assert w.messages == []
+    finally:
+        w.close()
+
+
 def test_clicking_a_row_selects_its_grasp(watch):
     page = watch.page
     page.click("#p1-r3 td:nth-child(2)")

@@ -18,14 +18,14 @@ h1{font-size:1.5em}h2{font-size:1.2em;margin-top:1.5em}
 dl.facts{display:grid;grid-template-columns:max-content auto;gap:.1em 1em}
 dl.facts dt{color:#4b5563}dl.facts dd{margin:0}
 svg.picture{width:100%;max-height:36em;background:#f9fafb;border:1px solid #e5e7eb}
-svg.picture path,svg.picture circle{vector-effect:non-scaling-stroke}
+svg.picture path,svg.picture circle,.grasp path,.grasp circle{vector-effect:non-scaling-stroke}
 .part{fill:#dbeafe;stroke:#1e3a8a;stroke-width:1.2;fill-rule:evenodd}
 .sample{fill:none;stroke:#6b7280;stroke-width:3;stroke-linecap:round;opacity:.6}
 .center{fill:none;stroke:#1e3a8a;stroke-width:1.2}
 .scale{fill:none;stroke:#111827;stroke-width:1.5}
 .scale-label{fill:#111827;dominant-baseline:central}
 .grasp{opacity:.16}.grasp.best,.grasp:target,.grasp.hl,.grasp.sel{opacity:1}
-.grasp.off{display:none}
+.grasp.off{display:none}use.top{pointer-events:none}
 .cone{fill:#fdba74;stroke:#c2410c;stroke-width:1;fill-opacity:.6}
 .normal{fill:none;stroke:#111827;stroke-width:1.4}.head{fill:#111827}
 .finger{fill:#dc2626;stroke:#fff;stroke-width:1.2}
@@ -66,17 +66,19 @@ SCRIPT = r"""
     if (x === 0 || (Math.abs(x) >= 1e-3 && Math.abs(x) < 1e5)) return String(+x.toPrecision(5));
     return x.toExponential(4);
   }
+  function on(el, type, f) { el.addEventListener(type, f); }
+  function list(x) { return Array.prototype.slice.call(x); }
   function pair(p) { return "(" + fmt(p[0]) + ", " + fmt(p[1]) + ")"; }
   function setup(sec) {
-    var pre = sec.getAttribute("data-prefix");
+    var pre = sec.dataset.prefix;
     var byId = function (s) { return document.getElementById(pre + s); };
     var data = JSON.parse(byId("data").textContent);
-    var table = byId("table"), tbody = table.tBodies[0], heads = table.tHead.rows[0].cells;
+    var table = byId("table"), tbody = table.tBodies[0], heads = list(table.tHead.rows[0].cells);
     var tip = byId("tip"), detail = byId("detail"), copy = byId("copy"), form = byId("filters");
     var status = byId("status"), selected = 0;
-    var rows = Array.prototype.filter.call(tbody.rows, function (r) { return r.id; });
+    var rows = list(tbody.rows).filter(function (r) { return r.id; });
     var col = {};
-    Array.prototype.forEach.call(heads, function (th, i) { col[th.getAttribute("data-key")] = i; });
+    heads.forEach(function (th, i) { col[th.dataset.key] = i; });
     form.hidden = false; copy.hidden = false; detail.hidden = false;
     function group(rank) { return byId("g" + rank); }
     function lines(rank) {
@@ -106,10 +108,11 @@ SCRIPT = r"""
       }
       return out.join("\n");
     }
-    function mark(rank, cls, on) {
-      var g = group(rank), r = byId("r" + rank);
-      if (g) { g.classList.toggle(cls, on); if (on) g.parentNode.appendChild(g); }
-      if (r) r.classList.toggle(cls, on);
+    function mark(rank, cls, on) {  // on top: a copy (<use>); never move the element
+      var g = group(rank), r = byId("r" + rank), top = byId("top-" + cls), h = "#" + g.id;
+      g.classList.toggle(cls, on); r.classList.toggle(cls, on);
+      if (on) top.setAttribute("href", h);
+      else if (top.getAttribute("href") === h) top.removeAttribute("href");
     }
     function hover(rank, ev) {
       mark(rank, "hl", true);
@@ -130,69 +133,69 @@ SCRIPT = r"""
       copy.disabled = !selected;
     }
     function wire(el, rank) {
-      el.addEventListener("mouseenter", function (ev) { hover(rank, ev); });
-      el.addEventListener("mousemove", move);
-      el.addEventListener("mouseleave", function () { leave(rank); });
-      el.addEventListener("click", function (ev) { ev.preventDefault(); select(rank); });
+      on(el, "mouseenter", function (ev) { hover(rank, ev); });
+      on(el, "mousemove", move);
+      on(el, "mouseleave", function () { leave(rank); });
+      on(el, "click", function (ev) { ev.preventDefault(); select(rank); });
     }
     rows.forEach(function (tr) {
-      var rank = +tr.getAttribute("data-rank"), g = group(rank);
+      var rank = +tr.dataset.rank, g = group(rank);
       tr.tabIndex = 0;
       wire(tr, rank);
-      tr.addEventListener("keydown", function (ev) { if (ev.key === "Enter") select(rank); });
+      on(tr, "keydown", function (ev) { if (ev.key === "Enter") select(rank); });
       if (g) wire(g, rank);
     });
-    Array.prototype.forEach.call(heads, function (th, i) {
+    heads.forEach(function (th, i) {
       th.tabIndex = 0;
       function go() { sortBy(i, th); }
-      th.addEventListener("click", go);
-      th.addEventListener("keydown", function (ev) { if (ev.key === "Enter") go(); });
+      on(th, "click", go);
+      on(th, "keydown", function (ev) { if (ev.key === "Enter") go(); });
     });
     function sortBy(i, th) {
       var dir = th.getAttribute("aria-sort") === "ascending" ? -1 : 1;
-      var text = th.getAttribute("data-type") === "text";
-      Array.prototype.forEach.call(heads, function (h) { h.removeAttribute("aria-sort"); });
+      var text = th.dataset.type === "text";
+      heads.forEach(function (h) { h.removeAttribute("aria-sort"); });
       th.setAttribute("aria-sort", dir > 0 ? "ascending" : "descending");
       rows.slice().sort(function (a, b) {
-        var x = a.cells[i].getAttribute("data-v"), y = b.cells[i].getAttribute("data-v"), c;
+        var x = a.cells[i].dataset.v, y = b.cells[i].dataset.v, c;
         if (text) c = x < y ? -1 : x > y ? 1 : 0;
         else {
           x = num(x); y = num(y);
           c = x < y ? -1 : x > y ? 1 : x === y ? 0 : isNaN(x) ? (isNaN(y) ? 0 : 1) : -1;
         }
-        return c * dir || (+a.getAttribute("data-rank") - +b.getAttribute("data-rank"));
+        return c * dir || (+a.dataset.rank - +b.dataset.rank);
       }).forEach(function (r) { tbody.appendChild(r); });
     }
     var mu = byId("mu"), slider = byId("mu-slider");
-    var limits = Array.prototype.slice.call(form.querySelectorAll("input[data-key]"));
+    var limits = list(form.querySelectorAll("input[data-key]"));
     function keep(tr) {
       var m = parseFloat(mu.value);
       if (!isNaN(m)) {
-        var cell = tr.cells[col.min_friction], v = num(cell.getAttribute("data-v"));
+        var cell = tr.cells[col.min_friction], v = num(cell.dataset.v);
         if (!(v < m || (v === 0 && m >= 0 && cell.textContent !== "0+"))) return false;
       }
       return limits.every(function (inp) {
         var t = parseFloat(inp.value);
         if (isNaN(t)) return true;
-        var v = num(tr.cells[col[inp.getAttribute("data-key")]].getAttribute("data-v"));
-        return inp.getAttribute("data-op") === "min" ? v >= t : v <= t;
+        var v = num(tr.cells[col[inp.dataset.key]].dataset.v);
+        return inp.dataset.op === "min" ? v >= t : v <= t;
       });
     }
     function apply() {
       var shown = 0;
       rows.forEach(function (tr) {
-        var ok = keep(tr), g = group(tr.getAttribute("data-rank"));
+        var ok = keep(tr), g = group(tr.dataset.rank);
         tr.hidden = !ok; if (g) g.classList.toggle("off", !ok); if (ok) shown++;
       });
       status.textContent = shown + " of " + rows.length + " grasps shown";
     }
-    slider.addEventListener("input", function () { mu.value = slider.value; apply(); });
-    mu.addEventListener("input", function () {
+    on(slider, "input", function () { mu.value = slider.value; apply(); });
+    on(mu, "input", function () {
       if (!isNaN(parseFloat(mu.value))) slider.value = mu.value; apply();
     });
-    limits.forEach(function (inp) { inp.addEventListener("input", apply); });
-    form.addEventListener("reset", function () { setTimeout(apply, 0); });
-    form.addEventListener("submit", function (ev) { ev.preventDefault(); });
+    limits.forEach(function (inp) { on(inp, "input", apply); });
+    on(form, "reset", function () { setTimeout(apply, 0); });
+    on(form, "submit", function (ev) { ev.preventDefault(); });
     function say(text) { byId("copied").textContent = text; }
     function fallback(text) {
       var ta = document.createElement("textarea"), ok = false;
@@ -203,7 +206,7 @@ SCRIPT = r"""
       document.body.removeChild(ta);
       say(ok ? "copied" : "could not copy: select the text below");
     }
-    copy.addEventListener("click", function () {
+    on(copy, "click", function () {
       if (!selected) return;
       var text = JSON.stringify(data.grasps[selected - 1], null, 1);
       if (navigator.clipboard && navigator.clipboard.writeText)
@@ -213,7 +216,7 @@ SCRIPT = r"""
     });
     apply();
   }
-  Array.prototype.forEach.call(document.querySelectorAll("section.plan"), setup);
+  list(document.querySelectorAll("section.plan")).forEach(setup);
 })();
 """
 

@@ -280,6 +280,7 @@ def grasp_svg(
     body.append('<g class="grasps">')
     body += [_grasp_group(plan, k, length, f, titles[k], prefix) for k in range(n)]
     body.append("</g>")
+    body += [f'<use class="top" id="{prefix}top-{c}"/>' for c in ("sel", "hl")]  # script
     bar = nice_length(w)
     bx, by = x0 + 0.05 * w, y0 + 0.06 * h
     body.append(f'<path class="scale" d="M{f(bx)},{f(by)}h{f(bar)}'
