@@ -161,6 +161,52 @@ def test_the_picture_has_a_group_per_grasp_and_draws_the_gripper(jaw_plan, tips_
     assert 'transform="matrix(1 0 0 -1 0 0)"' in html_report(jaw_plan)  # y up
 
 
+def _rings(d):
+    """The closed rings of a path ``M x,y L x,y ... Z``, as arrays of points."""
+    return [np.array([[float(v) for v in q.split(",")] for q in ring.split("L")])
+            for ring in re.findall(r"M([^MZ]+)Z", d)]  # fmt: skip
+
+
+@pytest.mark.parametrize("internal", [False, True])
+def test_the_open_jaws_are_drawn_where_they_come_down(jaw_plan, internal):
+    """Dashed pads, ``descent_opening`` apart about the jaw's centre, across its axis."""
+    plan = jaw_plan
+    if internal:
+        import shapely
+
+        ring = pg.load(shapely.Polygon([(-50, -20), (50, -20), (50, 20), (-50, 20)],
+                                       [[(-30, -10), (30, -10), (30, 10), (-30, 10)]]),
+                       source_units="mm", name="ring")  # fmt: skip
+        grip = pg.ParallelJaw(max_opening=50, min_opening=4, pad_width=6, internal=True,
+                              finger_thickness=3)  # fmt: skip
+        plan = pg.plan(ring, gripper=grip, fingers=2, top=3)
+    g, grip, size = plan.grasps, plan.params.gripper, plan.shape.size
+    assert len(g) >= 2
+    text = html_report(plan)
+    assert text.count('class="jaw-open"') == len(g)
+    width = grip.max_opening if not internal else max(grip.min_opening, 2 * grip.finger_thickness)
+    half_w = max(grip.pad_width, 0.02 * size) / 2  # drawn at least 2 % of the size wide
+    back = max(grip.finger_thickness, 0.04 * size)  # and 4 % thick
+    for k in range(len(g)):
+        group = re.search(rf'<g class="grasp[^"]*" id="p1-g{k + 1}".*?</g>', text).group(0)
+        d = re.search(r'<path class="jaw-open" d="([^"]+)"', group).group(1)
+        th = g.jaw_theta[k]
+        u, v = np.array([np.cos(th), np.sin(th)]), np.array([-np.sin(th), np.cos(th)])
+        h = width / 2
+        want = []
+        # jaw A's face at -h, B's at +h; the backs outwards (internal: towards the centre)
+        spans = ((-h, -h + back), (h - back, h)) if internal else ((-h - back, -h), (h, h + back))
+        for lo, hi in spans:
+            a, b = g.jaw_center[k] + lo * u, g.jaw_center[k] + hi * u
+            want.append(np.array([a + half_w * v, b + half_w * v, b - half_w * v, a - half_w * v]))
+        got = _rings(d)
+        assert len(got) == 2
+        for w_ring, g_ring in zip(want, got, strict=True):
+            np.testing.assert_allclose(g_ring, w_ring, atol=1e-4 * size)
+    legend = re.search(r'<p class="legend">(.*?)</p>', text).group(1)
+    assert ("where they come down, closed" if internal else "where they come down, open") in legend
+
+
 def test_the_data_are_the_plans_grasp_records(tips_plan):
     text = html_report(tips_plan, top=2)
     data = json.loads(re.search(r'<script type="application/json" id="p1-data">(.*?)</script>',

@@ -429,8 +429,12 @@ def test_two_plans_on_one_page_work_apart(browser, gear_plan, tmp_path):
         assert down != sorted(down)  # the clicks change the order
         assert page.eval_on_selector_all("#p2-table tbody tr", ranks) == [k + 1 for k in down]
         assert [r for r, _ in _column(page, "rank")] == list(range(1, TOP + 1))  # p1 unsorted
+        assert not page.locator("#p2-g2 path.jaw-open").is_visible()
         page.hover("#p2-r2 td:nth-child(3)")
         assert page.eval_on_selector_all(".hl", "es => es.map(e => e.id)") == ["p2-g2", "p2-r2"]
+        # the open jaws (dashed) come with the highlight, of this grasp only
+        assert page.locator("#p2-g2 path.jaw-open").is_visible()
+        assert not page.locator("#p2-g3 path.jaw-open").is_visible()
     finally:
         w.close()
 

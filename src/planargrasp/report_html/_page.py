@@ -94,7 +94,9 @@ def _legend(plan) -> str:
     if g.tip_centers is not None:
         what.append("green disks: fingertips")
     if g.jaw_center is not None:
-        what.append("green bars: jaw pads at contact")
+        how = "closed" if getattr(plan.params.gripper, "internal", False) else "open"
+        what.append("green bars: jaw pads at contact (dashed, with the highlighted grasp: "
+                    f"where they come down, {how})")
     if g.regions is not None and g.jaw_center is None:
         what.append("thick green: certified contact regions")
     return (f'<p class="legend">{escape("; ".join(what))}. The best grasp is drawn strongly, '

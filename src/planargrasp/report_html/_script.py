@@ -31,6 +31,8 @@ svg.picture path,svg.picture circle,.grasp path,.grasp circle{vector-effect:non-
 .finger{fill:#dc2626;stroke:#fff;stroke-width:1.2}
 .tip{fill:#a7f3d0;stroke:#047857;stroke-width:1;fill-opacity:.7}
 .jaw{fill:#a7f3d0;stroke:#047857;stroke-width:1;fill-opacity:.8}
+.jaw-open{fill:none;stroke:#047857;stroke-width:1;stroke-dasharray:4 3;display:none}
+.grasp.hl .jaw-open,.grasp.sel .jaw-open,.grasp:target .jaw-open{display:inline}
 .region{fill:none;stroke:#16a34a;stroke-width:6;opacity:.55}
 .num{fill:#dc2626;font-weight:bold;text-anchor:middle;dominant-baseline:central}
 table.grasps{border-collapse:collapse;margin-top:.5em;font-variant-numeric:tabular-nums}

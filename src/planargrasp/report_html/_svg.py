@@ -4,7 +4,8 @@ The drawing's frame is kept: coordinates are written in part units with y up, an
 transform (``matrix(1 0 0 -1 0 0)``) flips the picture for the screen. Strokes do not scale
 with the units (``vector-effect: non-scaling-stroke`` in the page's style). Every grasp is one
 ``<g class="grasp">`` with its fingers, friction cones, inward normals, fingertip disks or jaw
-pads and certified regions, and a ``<title>`` (the browser's own tooltip, without script).
+pads (at contact, and dashed where they come down: shown with the grasp's highlight) and
+certified regions, and a ``<title>`` (the browser's own tooltip, without script).
 """
 
 from __future__ import annotations
@@ -104,9 +105,9 @@ def _label(p, text, size, f: Numbers, cls="num") -> str:
     )
 
 
-def _jaw_paths(plan, k, f: Numbers) -> list[str]:
-    """Return the two jaws at contact as paths (pad width from the gripper)."""
-    return [_ring_path(poly.exterior.coords, f) for poly in _jaw_polygons(plan, k)]
+def _jaw_paths(plan, k, f: Numbers, opened: bool = False) -> list[str]:
+    """Return the two jaws at contact (``opened``: where they come down) as paths."""
+    return [_ring_path(poly.exterior.coords, f) for poly in _jaw_polygons(plan, k, opened)]
 
 
 def _region_paths(plan, k, f: Numbers) -> list[str]:
@@ -137,6 +138,7 @@ def _grasp_group(plan, k, length, f: Numbers, title: str, prefix: str) -> str:
                   for x, y in g.tip_centers[k]]  # fmt: skip
     if g.jaw_center is not None and grip is not None and plan.shape is not None:
         parts += [f'<path class="jaw" d="{d}"/>' for d in _jaw_paths(plan, k, f)]
+        parts.append(f'<path class="jaw-open" d="{"".join(_jaw_paths(plan, k, f, True))}"/>')
     if g.regions is not None and g.jaw_center is None and plan.shape is not None:
         parts += [f'<path class="region" d="{d}"/>' for d in _region_paths(plan, k, f)]
     cones = "".join(_cone(p[i], n[i], mu, length, f) for i in range(len(p)))
@@ -206,7 +208,7 @@ def _view(plan, n, size):
         import shapely
 
         for k in range(n):
-            for poly in _jaw_polygons(plan, k):
+            for poly in (*_jaw_polygons(plan, k), *_jaw_polygons(plan, k, True)):
                 pts.append(np.asarray(shapely.get_coordinates(poly)))
     every = np.concatenate(pts)
     x0, y0 = every.min(axis=0)
@@ -218,14 +220,18 @@ def _view(plan, n, size):
     return x0 - pad, y0 - 1.8 * pad, x1 + pad, y1 + pad  # room for the scale bar below
 
 
-def _jaw_polygons(plan, k):
-    """Return the two jaws of grasp ``k`` at contact (``grippers.jaw_polygons``)."""
+def _jaw_polygons(plan, k, opened: bool = False):
+    """Return the two jaws of grasp ``k`` at contact (``grippers.jaw_polygons``).
+
+    ``opened``: the jaws where they come down, ``descent_opening`` apart (external grasps:
+    the maximum opening; internal ones: closed), as the PDF report draws them dashed.
+    """
     from planargrasp.grippers import jaw_polygons
 
-    g = plan.grasps
-    return jaw_polygons(plan.params.gripper, g.jaw_center[k], float(g.jaw_theta[k]),
-                        float(g.jaw_opening[k]), swept=False, size=plan.shape.size,
-                        draw=True)  # fmt: skip
+    g, grip = plan.grasps, plan.params.gripper
+    width = grip.descent_opening if opened else float(g.jaw_opening[k])
+    return jaw_polygons(grip, g.jaw_center[k], float(g.jaw_theta[k]), width, swept=False,
+                        size=plan.shape.size, draw=True)  # fmt: skip
 
 
 def _size(plan) -> float:
