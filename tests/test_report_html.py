@@ -466,7 +466,7 @@ def test_cli_compare_from_options_and_from_a_record(tmp_path, capsys):
     assert f"wrote {out}" in said
     text = out.read_text(encoding="utf-8")
     assert len({v for _, _, v in _view_boxes(text)}) == 1 and text.count("c4-svg") == 1
-    rows = re.findall(r'<tr id="c(\d)-row" data-plan="p\d-"><td data-v="\d">.*?</td>'
+    rows = re.findall(r'<tr id="c(\d)-row" data-plan="p\d-"[^>]*><td data-v="\d">.*?</td>'
                       r'<td data-v="([^"]*)">', text)  # fmt: skip
     assert [r[0] for r in rows] == ["1", "2", "3", "4"]
     assert "mu=0.3" in rows[1][1] and "fingers=2" in rows[2][1] and "parallel jaw" in rows[3][1]
@@ -502,3 +502,25 @@ def test_cli_compare_refusals_name_the_option_or_the_file(tmp_path, capsys):
             assert run_cli([*base, *extra]) == 1, extra
         assert message in capsys.readouterr().err, extra
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sheet.json", "star.json"]
+
+
+def test_one_plan_says_its_fingers_and_gripper_and_has_no_plan_filter(small_plan, jaw_plan):
+    from planargrasp.report_html._script import PLANS_SCRIPT
+
+    for plan, hand in ((small_plan, "points"), (jaw_plan, jaw_plan.params.gripper.describe())):
+        text = html_report(plan)
+        page = _Numbers()
+        page.feed(text)
+        assert page.facts["fingers"] == str(plan.params.fingers)
+        assert page.facts["gripper"] == hand
+        assert 'id="plans-filter"' not in text and PLANS_SCRIPT not in text
+    same = html_report([small_plan, small_plan])  # two plans, nothing to choose: text
+    assert 'id="plans-filter"' not in same
+    said = re.sub("<[^>]+>", "", re.search(r'<p class="plans">.*?</p>', same).group(0))
+    assert said == f"fingers: {small_plan.params.fingers} (every one); gripper: points (every one)"
+    assert PLANS_SCRIPT not in same
+    both = html_report([small_plan, jaw_plan])
+    assert both.count('id="plans-filter"') == 1 and PLANS_SCRIPT in both
+    assert re.findall(r'<section class="plan"[^>]* data-fingers="(\d+)" data-gripper="([^"]*)"',
+                      both) == [(str(small_plan.params.fingers), "points"),
+                                ("2", jaw_plan.params.gripper.describe("mm"))]  # fmt: skip

@@ -510,3 +510,87 @@ def test_the_database_index_sorts_filters_and_links(browser, tmp_path):
         assert (site / href).parent.joinpath(back).resolve() == (site / "index.html").resolve()
     finally:
         w.close()
+
+
+def _shown(page, selector):
+    """Return the ids of the elements ``selector`` that are shown (none of them hidden)."""
+    return page.eval_on_selector_all(selector, "es => es.filter(e => !e.hidden).map(e => e.id)")
+
+
+def test_the_fingers_and_gripper_filter_hides_the_other_plans(browser, gear_plan, tmp_path):
+    """Compare view: the panels, the table's rows and the sections of the other plans."""
+    jaw = pg.plan(gear_plan.shape, fingers=2, gripper=pg.ParallelJaw(150.0, pad_width=10.0),
+                  mu=MU, top=3)  # fmt: skip
+    two = pg.plan(gear_plan.shape, fingers=2, mu=0.8, count=COUNT, top=3)
+    plans = [gear_plan, jaw, two]  # 3 fingers and points, 2 and a jaw, 2 and points
+    (path,) = write_html_report(plans, tmp_path / "c.html", compare=True)
+    w = Watch(browser, path.resolve().as_uri())
+    try:
+        page = w.page
+        every = (["c1-panel", "c2-panel", "c3-panel"], ["c1-row", "c2-row", "c3-row"],
+                 ["p1-plan", "p2-plan", "p3-plan"])  # fmt: skip
+        seen = lambda: (_shown(page, "figure.panel"), _shown(page, "#compare-table tbody tr"),  # noqa: E731
+                        _shown(page, "section.plan"))  # fmt: skip
+        assert seen() == every
+        hands = page.eval_on_selector_all("#plans-gripper option", "os => os.map(o => o.value)")
+        assert hands == ["", jaw.params.gripper.describe("mm"), "points"]
+        page.select_option("#plans-fingers", "2")
+        assert seen() == tuple(e[1:] for e in every)
+        assert page.locator("#plans-count").inner_text() == "2 of 3 plans shown"
+        page.select_option("#plans-gripper", "points")
+        assert seen() == tuple(e[2:] for e in every)
+        page.select_option("#plans-fingers", "3")
+        assert seen() == tuple(e[:1] for e in every)
+        page.select_option("#plans-gripper", hands[1])  # no jaw plan of three fingers
+        assert seen() == ([], [], [])
+        assert page.locator("#plans-count").inner_text() == "0 of 3 plans shown"
+        page.select_option("#plans-fingers", "")
+        page.select_option("#plans-gripper", "")
+        assert seen() == every
+        assert w.messages == [] and w.others() == []
+    finally:
+        w.close()
+
+
+def test_the_database_filters_its_parameter_sets_by_fingers(browser, tmp_path):
+    """The index hides the other sets' columns; a part's page the other sets' sections."""
+    folder = tmp_path / "parts"
+    folder.mkdir()
+    for name in ("l-shape.wkt", "plate-with-hole.wkt"):
+        shutil.copy(SHAPES / name, folder / name)
+    db, site = tmp_path / "g.sqlite", tmp_path / "site"
+    assert run_cli(["db", "build", db, *sorted(folder.iterdir()), "--source-units", "mm",
+                    "--fingers", 2, 3, "--mu", 0.5, "--count", 12, "--top", 2,
+                    "--workers", 1, "--no-progress"]) == 0  # fmt: skip
+    assert run_cli(["db", "report", db, "--out", site]) == 0
+    w = Watch(browser, (site / "index.html").resolve().as_uri())
+    cells = """k => [...document.querySelectorAll("#index-table tr")].map(r =>
+        [...r.cells].filter(c => !c.hidden).length)"""
+    try:
+        page = w.page
+        keys = "hs => hs.filter(h => !h.hidden).map(h => h.dataset.key)"
+        assert page.eval_on_selector_all("#index-table th", keys) == [
+            "thumb", "name", "units", "area", "set-1", "set-2", "status"]
+        page.select_option("#plans-fingers", "3")
+        assert page.eval_on_selector_all("#index-table th", keys) == [
+            "thumb", "name", "units", "area", "set-2", "status"]
+        assert set(page.evaluate(cells, 0)) == {6}  # every row lost the same column
+        assert page.locator("#plans-count").inner_text() == "1 of 2 parameter sets shown"
+        # a best margin at least: of the sets shown only
+        best3 = page.eval_on_selector_all("#index-table tbody tr",
+                                          "rs => rs.map(r => +r.cells[5].dataset.v)")  # fmt: skip
+        page.fill("#index-min", repr(max(best3) + 1e-9))
+        assert page.locator("#index-count").inner_text() == "0 of 2 parts shown"
+        assert w.messages == []
+    finally:
+        w.close()
+    w = Watch(browser, (site / "parts" / "l-shape.html").resolve().as_uri())
+    try:
+        page = w.page
+        assert _shown(page, "section.plan") == ["p1-plan", "p2-plan"]
+        page.select_option("#plans-fingers", "3")
+        assert _shown(page, "section.plan") == ["p2-plan"]
+        assert page.locator("#p2-plan h1").inner_text().startswith("l-shape: parameter set 2")
+        assert w.messages == [] and w.others() == []
+    finally:
+        w.close()

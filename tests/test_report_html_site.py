@@ -182,8 +182,8 @@ def _wavy(n=400, seed=0):
 
 def test_the_index_of_500_parts_stays_under_2_mb():
     shapes = [_wavy(seed=k % 7) for k in range(7)]  # 400 vertices each
-    paramsets = [{"paramset_id": k, "options": f"fingers={2 + k % 2} mu=0.{k + 2}"}
-                 for k in range(1, 5)]  # fmt: skip
+    paramsets = [{"paramset_id": k, "options": f"fingers={2 + k % 2} mu=0.{k + 2}",
+                  "fingers": 2 + k % 2} for k in range(1, 5)]  # fmt: skip
     rng = np.random.default_rng(0)
     entries = []
     for k in range(500):

@@ -11,6 +11,7 @@ from html import escape
 
 from planargrasp._records import parameter_lines
 from planargrasp.errors import InputError
+from planargrasp.report_html._filter import hand_text, kind_attrs
 from planargrasp.report_html._svg import grasp_svg, union_view, view_box
 from planargrasp.report_html._table import _g4, _least, title_of, value_text
 
@@ -93,7 +94,11 @@ def _cell(text, value) -> str:
     return f'<td data-v="{value_text(value)}">{escape(text)}</td>'
 
 
-def _row(k: int, plan, label: str) -> str:
+def _kind(plan, unit: str) -> str:
+    return kind_attrs(plan.params.fingers, hand_text(plan.params.gripper, unit))
+
+
+def _row(k: int, plan, label: str, unit: str) -> str:
     g, prefix = plan.grasps, f"p{k + 1}-"
     cells = [f'<td data-v="{k + 1}"><a href="#{prefix}plan">{k + 1}</a></td>',
              f'<td data-v="{escape(label)}">{escape(label)}</td>',
@@ -107,7 +112,7 @@ def _row(k: int, plan, label: str) -> str:
                   _cell(_least(g, 0), g.min_friction[0])]  # fmt: skip
     else:
         cells += ['<td data-v="NaN">-</td>'] * 3
-    return f'<tr id="c{k + 1}-row" data-plan="{prefix}">{"".join(cells)}</tr>'
+    return f'<tr id="c{k + 1}-row" data-plan="{prefix}"{_kind(plan, unit)}>{"".join(cells)}</tr>'
 
 
 _HEADS = (("plan", "plan", ""), ("label", "differs", ""), ("fingers", "fingers", ""),
@@ -116,7 +121,7 @@ _HEADS = (("plan", "plan", ""), ("label", "differs", ""), ("fingers", "fingers",
           ("min_friction", "least friction of the best", "mu"))  # fmt: skip
 
 
-def compare_html(plans, top, unit: str) -> tuple[str, tuple]:
+def compare_html(plans, top, unit: str, choose: str = "") -> tuple[str, tuple]:
     """Return the compare section of ``plans`` and the view box every picture shares.
 
     Parameters
@@ -127,6 +132,8 @@ def compare_html(plans, top, unit: str) -> tuple[str, tuple]:
         Grasps per plan in the sections (the panels draw at most :data:`PANEL_GRASPS`).
     unit : str
         The part's unit.
+    choose : str, default ""
+        The plan filter (``_filter.plans_filter_html``), put above the panels.
 
     Returns
     -------
@@ -143,7 +150,8 @@ def compare_html(plans, top, unit: str) -> tuple[str, tuple]:
         svg = grasp_svg(plan, m, titles, prefix=f"c{k + 1}-", unit=unit, view=view,
                         cls="picture panel")  # fmt: skip
         panels.append(
-            f'<figure class="panel" id="c{k + 1}-panel" data-plan="p{k + 1}-">{svg}'
+            f'<figure class="panel" id="c{k + 1}-panel" data-plan="p{k + 1}-"'
+            f"{_kind(plan, unit)}>{svg}"
             f'<figcaption><a href="#p{k + 1}-plan">plan {k + 1}</a>: {escape(label)} '
             f"({len(plan.grasps)} grasps, best {m} drawn)</figcaption></figure>"
         )
@@ -152,7 +160,8 @@ def compare_html(plans, top, unit: str) -> tuple[str, tuple]:
         + (f' <span class="unit">[{unit_}]</span>' if unit_ else "") + "</th>"
         for key, text, unit_ in _HEADS
     )
-    rows = "".join(_row(k, p, lab) for k, (p, lab) in enumerate(zip(plans, labels, strict=True)))
+    pairs = enumerate(zip(plans, labels, strict=True))
+    rows = "".join(_row(k, p, lab, unit) for k, (p, lab) in pairs)
     x0, y0, x1, y1 = view
     name = plans[0].shape.name
     return "\n".join([
@@ -161,6 +170,7 @@ def compare_html(plans, top, unit: str) -> tuple[str, tuple]:
         f"<p>Every panel shows the same window of the part, {x1 - x0:.6g} x {y1 - y0:.6g} "
         f"{escape(unit)} (the same view box), so a {escape(unit)} is as long on screen in "
         "each. A plan's number links to its section below.</p>",
+        *([choose] if choose else []),
         f'<div class="panels n{len(plans)}">{"".join(panels)}</div>',
         f'<table class="grasps compare" id="compare-table"><thead><tr>{heads}</tr></thead>'
         f"<tbody>{rows}</tbody></table>",

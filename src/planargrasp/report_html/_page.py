@@ -15,7 +15,8 @@ import numpy as np
 from planargrasp._records import parameter_lines
 from planargrasp._version import __version__
 from planargrasp.report_html._compare import check_comparable, compare_html
-from planargrasp.report_html._script import SCRIPT, STYLE
+from planargrasp.report_html._filter import hand_text, kind_attrs, plans_filter_html
+from planargrasp.report_html._script import PLANS_SCRIPT, SCRIPT, STYLE
 from planargrasp.report_html._svg import grasp_svg
 from planargrasp.report_html._table import columns, records_json, table_html, title_of
 
@@ -49,6 +50,8 @@ def _facts(plan, unit: str) -> str:
         ("torque scale rho", f"{plan.torque_scale:.6g} {unit}"),
     ]
     items += [(name, _g(value)) for name, value in parameter_lines(plan.params)]
+    if plan.params.gripper is None:
+        items.append(("gripper", "points"))
     items += [
         ("contact sets", f"{st.candidates:,}" + (f" (sample of {st.total_sets:,})"
                                                  if st.sampled else "")),
@@ -115,7 +118,8 @@ def _section(plan, top, index: int, view=None, title=None) -> str:
     conventions = "".join(f"<dt>{escape(k)}</dt><dd>{escape(v)}</dd>"
                           for k, v in plan.conventions.items())  # fmt: skip
     return "\n".join([
-        f'<section class="plan" id="{prefix}plan" data-prefix="{prefix}">',
+        f'<section class="plan" id="{prefix}plan" data-prefix="{prefix}"'
+        f"{kind_attrs(plan.params.fingers, hand_text(plan.params.gripper, unit))}>",
         f"<h1>{escape(title or 'planargrasp report: ' + name)}</h1>",
         _facts(plan, unit),
         f"<h2>The part and its top {n} grasps (in {escape(unit)}, y up)</h2>",
@@ -165,17 +169,25 @@ def page_html(
     if compare and plans:
         names = f"{plans[0].shape.name if plans[0].shape is not None else 'contacts'} compared"
     view, head = None, []
+    kinds = [(p.params.fingers, hand_text(p.params.gripper, _unit(p))) for p in plans]
+    choose = plans_filter_html(kinds)
     if compare:
         check_comparable(plans)
-        shape = plans[0].shape
-        section, view = compare_html(plans, top, shape.units or "units")
+        section, view = compare_html(plans, top, _unit(plans[0]), choose)
         head = [section]
+    elif choose:
+        head = [choose]
     titles = titles or [None] * len(plans)
     pairs = enumerate(zip(plans, titles, strict=True))
     sections = [header] * bool(header) + head + [
         _section(plan, top, i, view, title) for i, (plan, title) in pairs
     ]
-    return document(title or "planargrasp report: " + names, sections, STYLE, SCRIPT)
+    script = SCRIPT + PLANS_SCRIPT if choose.startswith("<form") else SCRIPT
+    return document(title or "planargrasp report: " + names, sections, STYLE, script)
+
+
+def _unit(plan) -> str:
+    return (plan.shape.units if plan.shape is not None else None) or "units"
 
 
 def document(title: str, body: list[str], style: str, script: str) -> str:

@@ -9,7 +9,7 @@ selected grasp's record to the clipboard.
 
 from __future__ import annotations
 
-__all__ = ["INDEX_SCRIPT", "INDEX_STYLE", "SCRIPT", "STYLE"]
+__all__ = ["INDEX_SCRIPT", "INDEX_STYLE", "PLANS_SCRIPT", "SCRIPT", "STYLE"]
 
 STYLE = """
 body{font:14px/1.4 system-ui,sans-serif;margin:1.5em auto;max-width:72em;padding:0 1em;
@@ -277,7 +277,7 @@ INDEX_SCRIPT = r"""
       if (which === "ok") ok = ok && !failed;
       if (which === "failed") ok = ok && failed;
       if (!isNaN(m)) ok = ok && sets.some(function (i) {
-        return num(tr.cells[i].getAttribute("data-v")) >= m;
+        return !heads[i].hidden && num(tr.cells[i].getAttribute("data-v")) >= m;
       });
       tr.hidden = !ok; if (ok) n++;
     });
@@ -285,8 +285,44 @@ INDEX_SCRIPT = r"""
   }
   [text, show, min].forEach(function (el) { el.addEventListener("input", apply); });
   show.addEventListener("change", apply);
+  document.addEventListener("plans", apply);
   form.addEventListener("reset", function () { setTimeout(apply, 0); });
   form.addEventListener("submit", function (ev) { ev.preventDefault(); });
+  apply();
+})();
+"""
+
+
+#: The plan filter (pages with several plans): hide the elements whose fingers or gripper
+#: differ from the chosen ones; a header ``th`` hides its column.
+PLANS_SCRIPT = r"""
+(function () {
+  "use strict";
+  var form = document.getElementById("plans-filter");
+  if (!form) return;
+  var list = function (x) { return Array.prototype.slice.call(x); };
+  var sels = list(form.querySelectorAll("select")), out = document.getElementById("plans-count");
+  var els = list(document.querySelectorAll("[data-fingers]"));
+  function apply() {
+    var n = 0, of = 0;
+    els.forEach(function (el) {
+      var ok = sels.every(function (s) {
+        return !s.value || el.getAttribute("data-" + s.dataset.key) === s.value;
+      });
+      if (el.tagName === "TH") {
+        var i = el.cellIndex;
+        list(el.closest("table").rows).forEach(function (r) {
+          if (r.cells.length > i) r.cells[i].hidden = !ok;
+        });
+      } else el.hidden = !ok;
+      if (el.tagName === "TH" || el.matches("section.plan")) { of++; if (ok) n++; }
+    });
+    out.textContent = n + " of " + of + " " + out.dataset.noun + " shown";
+    document.dispatchEvent(new Event("plans"));
+  }
+  sels.forEach(function (s) { s.addEventListener("change", apply); });
+  form.addEventListener("reset", function () { setTimeout(apply, 0); });
+  form.hidden = false;
   apply();
 })();
 """

@@ -20,8 +20,9 @@ import numpy as np
 
 from planargrasp.errors import InputError
 from planargrasp.report_html._files import write_atomic
+from planargrasp.report_html._filter import hand_text, kind_attrs, plans_filter_html
 from planargrasp.report_html._page import document, page_html
-from planargrasp.report_html._script import INDEX_SCRIPT, INDEX_STYLE, STYLE
+from planargrasp.report_html._script import INDEX_SCRIPT, INDEX_STYLE, PLANS_SCRIPT, STYLE
 from planargrasp.report_html._table import _g4, value_text
 
 __all__ = ["PartEntry", "index_html", "page_names", "thumbnail_svg", "write_site"]
@@ -187,8 +188,9 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
     entries : list of PartEntry
         One row each, in this order.
     paramsets : list of dict
-        The stored parameter sets, ``paramset_id`` and ``options`` (as
-        ``GraspDatabase.stats()["paramsets"]``): one margin column each.
+        The stored parameter sets, ``paramset_id``, ``options``, ``fingers`` and optionally
+        ``params`` (its gripper; as ``GraspDatabase.stats()["paramsets"]``): one margin
+        column each, which the fingers and gripper filter shows or hides.
     title : str
         The page's title (the database's name).
 
@@ -201,13 +203,16 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
              '<th scope="col" data-key="name" data-type="text">name</th>',
              '<th scope="col" data-key="units" data-type="text">units</th>',
              '<th scope="col" data-key="area" data-type="num">area</th>']  # fmt: skip
-    legend = []
+    legend, kinds = [], []
     for p in paramsets:
         k, options = p["paramset_id"], escape(p["options"])
-        heads.append(f'<th scope="col" data-key="set-{k}" data-type="num" title="{options}">'
-                     f'set {k} <span class="unit">[epsilon]</span></th>')  # fmt: skip
+        kinds.append((p["fingers"], hand_text((p.get("params") or {}).get("gripper"))))
+        heads.append(f'<th scope="col" data-key="set-{k}" data-type="num" title="{options}"'
+                     f'{kind_attrs(*kinds[-1])}>set {k} <span class="unit">[epsilon]</span>'
+                     "</th>")  # fmt: skip
         legend.append(f"<dt>set {k}</dt><dd>{options}</dd>")
     heads.append('<th scope="col" data-key="status" data-type="num">status</th>')
+    choose = plans_filter_html(kinds, "parameter sets")
     failed = sum(1 for e in entries if e.failed and e.page)
     unread = sum(1 for e in entries if not e.page)
     rows = "".join(_row(e, paramsets) for e in entries)
@@ -228,10 +233,12 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
         '<label>a best margin at least <input type="number" id="index-min" step="any" '
         'placeholder="any"></label><button type="reset">clear</button>'
         '<output id="index-count"></output></form>',
+        choose,
         f'<table class="grasps index" id="index-table"><thead><tr>{"".join(heads)}</tr>'
         f"</thead><tbody>{rows}</tbody></table>",
     ]
-    return document(f"planargrasp database: {title}", body, STYLE + INDEX_STYLE, INDEX_SCRIPT)
+    script = INDEX_SCRIPT + PLANS_SCRIPT if choose.startswith("<form") else INDEX_SCRIPT
+    return document(f"planargrasp database: {title}", body, STYLE + INDEX_STYLE, script)
 
 
 def _part_page(entry: PartEntry, plans, psids, labels) -> str:
