@@ -13,20 +13,28 @@ database as an index page and a page per part.
 
 What the pages promise to scripts and browser tests (kept stable):
 
-- a plan's section: ``section.plan#{p}plan[data-prefix="{p}"]`` with ``p`` = ``p1-``,
-  ``p2-``, ...; its picture ``svg.picture#{p}svg``, each grasp ``g.grasp#{p}g{rank}
-  [data-rank]`` (``.best`` the first, ``.hl`` hovered, ``.sel`` selected, ``.off`` filtered
-  out); its table ``table.grasps#{p}table``, headers ``th[data-key][data-type]``, rows
+- a plan's section: ``section.plan#{p}plan[data-prefix="{p}"][data-fingers][data-gripper]``
+  with ``p`` = ``p1-``, ``p2-``, ...; its picture ``svg.picture#{p}svg``, each grasp
+  ``g.grasp#{p}g{rank}[data-rank]`` (``.best`` the first, ``.hl`` hovered, ``.sel`` selected,
+  ``.off`` filtered out; ``path.jaw`` its pads, ``path.jaw-open`` where they come down, shown
+  with ``.hl``/``.sel``), ``use#{p}top-sel`` and ``use#{p}top-hl`` (the marked grasps drawn
+  on top, ``href="#{p}g{rank}"``); its table ``table.grasps#{p}table``, headers ``th[data-key][data-type]``, rows
   ``tr#{p}r{rank}[data-rank]``, cells ``td[data-v]`` (the exact value); the filters
   ``form#{p}filters`` (``#{p}mu-slider``, ``#{p}mu``, ``input[data-key][data-op]``,
   ``#{p}status``), ``#{p}copy``, ``#{p}copied``, ``#{p}detail``, ``#{p}tip`` and the records
   ``script#{p}data``;
 - the compare view: ``section.compare#compare[data-plans]``, its panels
-  ``figure.panel#c{k}-panel[data-plan="p{k}-"]`` each holding ``svg.picture.panel#c{k}-svg``
+  ``figure.panel#c{k}-panel[data-plan="p{k}-"][data-fingers][data-gripper]`` each holding ``svg.picture.panel#c{k}-svg``
   (grasps ``g.grasp#c{k}-g{rank}``), every ``svg`` of the page with the same ``viewBox``, and
-  ``table#compare-table`` with rows ``tr#c{k}-row[data-plan]`` and ``td[data-v]``;
+  ``table#compare-table`` with rows ``tr#c{k}-row[data-plan][data-fingers][data-gripper]``
+  and ``td[data-v]``;
+- on a page of several plans (the compare view, a part's page, the index's parameter sets):
+  ``form#plans-filter`` with ``select#plans-fingers`` and ``select#plans-gripper`` (value
+  ``""``: any) where the plans differ and ``output#plans-count``, or ``p.plans`` when they do
+  not;
 - a database's index: ``table#index-table`` with headers ``th[data-key]`` (``thumb``,
-  ``name``, ``units``, ``area``, ``set-{id}`` per parameter set, ``status``;
+  ``name``, ``units``, ``area``, ``set-{id}`` per parameter set (``[data-fingers]
+  [data-gripper]``), ``status``;
   ``data-type`` ``text``, ``num`` or ``none``: not sortable), rows ``tr[data-key]
   [data-failed="0"|"1"]`` (``td[data-v]``; ``td.failed`` a failure), thumbnails
   ``svg.thumb`` (``path.thumb-part``, ``circle.thumb-finger``), the filters
@@ -35,8 +43,8 @@ What the pages promise to scripts and browser tests (kept stable):
   ``header#part[data-key]``, ``ul#failures`` and one plan section per stored parameter set.
 
 Modules: ``_svg`` (the picture), ``_table`` (the columns, rows and records), ``_script`` (the
-style and the scripts), ``_page`` (the document), ``_compare`` (the compare view), ``_site``
-(a database's pages), ``_files`` (atomic writes).
+style and the scripts), ``_page`` (the document), ``_compare`` (the compare view), ``_filter``
+(the fingers and gripper filter), ``_site`` (a database's pages), ``_files`` (atomic writes).
 """
 
 from __future__ import annotations
