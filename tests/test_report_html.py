@@ -207,6 +207,33 @@ def test_the_open_jaws_are_drawn_where_they_come_down(jaw_plan, internal):
     assert ("where they come down, closed" if internal else "where they come down, open") in legend
 
 
+def test_a_jaw_region_is_drawn_from_its_record():
+    """The band: the pads' centre line slid over the offsets; the lines: turned to the angles."""
+    bar = pg.load([(-50, -20), (50, -20), (50, 20), (-50, 20)], source_units="mm", name="bar")
+    plan = pg.plan(bar, gripper=pg.ParallelJaw(max_opening=60, pad_width=8), fingers=2, top=3,
+                   regions=True)  # fmt: skip
+    text, size = html_report(plan), bar.size
+    records = plan.to_json()["grasps"]
+    assert len(records) == 3 and all(r["jaw_region"]["offset"] for r in records)
+    for k, r in enumerate(records):
+        group = re.search(rf'<g class="grasp[^"]*" id="p1-g{k + 1}".*?</g>', text).group(0)
+        c, th = np.array(r["jaw"]["center"]), math.radians(r["jaw"]["theta_deg"])
+        h = r["jaw"]["opening"] / 2
+        u, v = np.array([math.cos(th), math.sin(th)]), np.array([-math.sin(th), math.cos(th)])
+        lo, hi = r["jaw_region"]["offset"]
+        band = np.array([c - h * u + lo * v, c + h * u + lo * v, c + h * u + hi * v,
+                         c - h * u + hi * v])  # fmt: skip
+        (got,) = _rings(re.search(r'<path class="jaw-band" d="([^"]+)"', group).group(1))
+        np.testing.assert_allclose(got, band, atol=1e-4 * size)
+        d = re.search(r'<path class="jaw-ray" d="([^"]+)"', group).group(1)
+        ends = np.array([[float(x) for x in q.split(",")] for q in re.split("[ML]", d)[1:]])
+        want = []
+        for a in r["jaw_region"]["angle_deg"]:
+            w = np.array([math.cos(th + math.radians(a)), math.sin(th + math.radians(a))])
+            want += [c - h * w, c + h * w]
+        np.testing.assert_allclose(ends, np.array(want), atol=1e-4 * size)
+
+
 def test_the_data_are_the_plans_grasp_records(tips_plan):
     text = html_report(tips_plan, top=2)
     data = json.loads(re.search(r'<script type="application/json" id="p1-data">(.*?)</script>',
@@ -344,6 +371,11 @@ def _expected(record, k, key):
         return " ".join(map(str, g["indices"])), None
     if key == "holds":
         return ("yes" if task["holds"] else "no"), float(bool(task["holds"]))
+    if key in ("jaw_offsets", "jaw_angles"):  # an interval: [lo, hi], sorted by its width
+        lo_hi = g["jaw_region"]["offset" if key == "jaw_offsets" else "angle_deg"]
+        if lo_hi is None:
+            return "-", math.nan
+        return f"[{_shown(lo_hi[0])}, {_shown(lo_hi[1])}]", lo_hi[1] - lo_hi[0]
     value = exact[key]
     return _shown(value, spec), float(value)
 
@@ -363,7 +395,7 @@ def _parity(page_text, record):
     assert len(page.rows) == len(record["grasps"]) > 0
     known = {"rank", "contacts", "epsilon", "epsilon_linf", "min_friction", "normal_tolerance",
              "tolerance", "pfc", "jaw_x", "jaw_y", "jaw_theta", "jaw_opening", "required_force",
-             "task_margin", "holds"}  # fmt: skip
+             "task_margin", "holds", "jaw_offsets", "jaw_angles"}  # fmt: skip
     assert set(page.keys) <= known, "a new column: compare it with the record here"
     for k, row in enumerate(page.rows):
         assert set(row) == set(page.keys)
@@ -382,6 +414,7 @@ def _parity(page_text, record):
     ["flange.dxf", "--fingers", "3", "--count", "16", "--top", "4", "--finger-radius", "2",
      "--regions", "--pfc", "20", "--mass", "0.1", "--gravity", "0,-1", "--max-force", "50"],
     ["l-shape.wkt", "--gripper", "jaw", "--max-opening", "80", "--top", "5"],
+    ["l-shape.wkt", "--gripper", "jaw", "--max-opening", "80", "--top", "4", "--regions"],
 ])  # fmt: skip
 def test_every_number_shown_is_the_plan_json_record(options, tmp_path, capsys):
     shape, rest = bundled(options[0]), options[1:]
@@ -392,6 +425,8 @@ def test_every_number_shown_is_the_plan_json_record(options, tmp_path, capsys):
     page = _parity((tmp_path / "r.html").read_text(encoding="utf-8"), record)
     wanted = {"tolerance", "pfc", "required_force", "task_margin", "holds"} if "--pfc" in rest \
         else {"jaw_x", "jaw_y", "jaw_theta", "jaw_opening"}  # fmt: skip
+    if "--regions" in rest and "--gripper" in rest:
+        wanted |= {"tolerance", "jaw_offsets", "jaw_angles"}
     assert wanted <= set(page.keys)
 
 

@@ -594,3 +594,32 @@ def test_the_database_filters_its_parameter_sets_by_fingers(browser, tmp_path):
         assert w.messages == [] and w.others() == []
     finally:
         w.close()
+
+
+def test_a_jaw_region_shows_with_its_grasp_and_in_the_tooltip(browser, tmp_path):
+    import re
+
+    bar = pg.load([(-50, -20), (50, -20), (50, 20), (-50, 20)], source_units="mm", name="bar")
+    plan = pg.plan(bar, gripper=pg.ParallelJaw(max_opening=60, pad_width=8), fingers=2, top=3,
+                   regions=True)  # fmt: skip
+    (path,) = write_html_report(plan, tmp_path / "r.html")
+    w = Watch(browser, path.resolve().as_uri())
+    try:
+        page = w.page
+        assert not page.locator("#p1-g2 path.jaw-band").is_visible()
+        page.hover("#p1-r2 td:nth-child(3)")
+        assert page.locator("#p1-g2 path.jaw-band").is_visible()
+        assert page.locator("#p1-g2 path.jaw-ray").is_visible()
+        assert not page.locator("#p1-g3 path.jaw-band").is_visible()
+        line = [s for s in page.locator("#p1-tip").inner_text().split("\n")
+                if s.startswith("certified offsets ")]  # fmt: skip
+        got = re.fullmatch(r"certified offsets (\S+) to (\S+) mm, angles (\S+) to (\S+) deg",
+                           line[0])  # fmt: skip
+        region = plan.to_json()["grasps"][1]["jaw_region"]
+        want = [*region["offset"], *region["angle_deg"]]
+        assert [float(x) for x in got.groups()] == pytest.approx(want, rel=1e-4, abs=1e-9)
+        page.mouse.move(1, 1)
+        assert not page.locator("#p1-g2 path.jaw-band").is_visible()
+        assert w.messages == []
+    finally:
+        w.close()

@@ -16,16 +16,18 @@ What the pages promise to scripts and browser tests (kept stable):
 - a plan's section: ``section.plan#{p}plan[data-prefix="{p}"][data-fingers][data-gripper]``
   with ``p`` = ``p1-``, ``p2-``, ...; its picture ``svg.picture#{p}svg``, each grasp
   ``g.grasp#{p}g{rank}[data-rank]`` (``.best`` the first, ``.hl`` hovered, ``.sel`` selected,
-  ``.off`` filtered out; ``path.jaw`` its pads, ``path.jaw-open`` where they come down, shown
-  with ``.hl``/``.sel``), ``use#{p}top-sel`` and ``use#{p}top-hl`` (the marked grasps drawn
-  on top, ``href="#{p}g{rank}"``); its table ``table.grasps#{p}table``, headers ``th[data-key][data-type]``, rows
-  ``tr#{p}r{rank}[data-rank]``, cells ``td[data-v]`` (the exact value); the filters
-  ``form#{p}filters`` (``#{p}mu-slider``, ``#{p}mu``, ``input[data-key][data-op]``,
-  ``#{p}status``), ``#{p}copy``, ``#{p}copied``, ``#{p}detail``, ``#{p}tip`` and the records
-  ``script#{p}data``;
+  ``.off`` filtered out; ``path.jaw`` its pads; shown with ``.hl``/``.sel``: ``path.jaw-open``
+  where they come down, ``path.jaw-band`` and ``path.jaw-ray`` a jaw's certified region),
+  ``use#{p}top-sel`` and ``use#{p}top-hl`` (the marked grasps drawn on top,
+  ``href="#{p}g{rank}"``); its table ``table.grasps#{p}table``, headers
+  ``th[data-key][data-type]``, rows ``tr#{p}r{rank}[data-rank]``, cells ``td[data-v]`` (the
+  exact value); the filters ``form#{p}filters`` (``#{p}mu-slider``, ``#{p}mu``,
+  ``input[data-key][data-op]``, ``#{p}status``), ``#{p}copy``, ``#{p}copied``, ``#{p}detail``,
+  ``#{p}tip`` and the records ``script#{p}data``;
 - the compare view: ``section.compare#compare[data-plans]``, its panels
-  ``figure.panel#c{k}-panel[data-plan="p{k}-"][data-fingers][data-gripper]`` each holding ``svg.picture.panel#c{k}-svg``
-  (grasps ``g.grasp#c{k}-g{rank}``), every ``svg`` of the page with the same ``viewBox``, and
+  ``figure.panel#c{k}-panel[data-plan="p{k}-"][data-fingers][data-gripper]`` each holding
+  ``svg.picture.panel#c{k}-svg`` (grasps ``g.grasp#c{k}-g{rank}``), every ``svg`` of the page
+  with the same ``viewBox``, and
   ``table#compare-table`` with rows ``tr#c{k}-row[data-plan][data-fingers][data-gripper]``
   and ``td[data-v]``;
 - on a page of several plans (the compare view, a part's page, the index's parameter sets):

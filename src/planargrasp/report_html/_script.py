@@ -32,7 +32,12 @@ svg.picture path,svg.picture circle,.grasp path,.grasp circle{vector-effect:non-
 .tip{fill:#a7f3d0;stroke:#047857;stroke-width:1;fill-opacity:.7}
 .jaw{fill:#a7f3d0;stroke:#047857;stroke-width:1;fill-opacity:.8}
 .jaw-open{fill:none;stroke:#047857;stroke-width:1;stroke-dasharray:4 3;display:none}
-.grasp.hl .jaw-open,.grasp.sel .jaw-open,.grasp:target .jaw-open{display:inline}
+.jaw-band{fill:#16a34a;fill-opacity:.15;stroke:#16a34a;stroke-width:1}
+.jaw-ray{fill:none;stroke:#16a34a;stroke-width:1;opacity:.6}
+.jaw-band,.jaw-ray{display:none}
+.grasp.hl .jaw-open,.grasp.sel .jaw-open,.grasp:target .jaw-open,.grasp.hl .jaw-band,
+.grasp.sel .jaw-band,.grasp:target .jaw-band,.grasp.hl .jaw-ray,.grasp.sel .jaw-ray,
+.grasp:target .jaw-ray{display:inline}
 .region{fill:none;stroke:#16a34a;stroke-width:6;opacity:.55}
 .num{fill:#dc2626;font-weight:bold;text-anchor:middle;dominant-baseline:central}
 table.grasps{border-collapse:collapse;margin-top:.5em;font-variant-numeric:tabular-nums}
@@ -100,6 +105,9 @@ SCRIPT = r"""
       if (r.normal_tolerance_deg !== undefined)
         out.push("normal tolerance " + fmt(r.normal_tolerance_deg) + " deg");
       if (r.tolerance !== undefined) out.push("region tolerance " + fmt(r.tolerance) + " " + u);
+      var j = r.jaw_region;
+      if (j && j.offset) out.push("certified offsets " + j.offset.map(fmt).join(" to ") + " " +
+                                  u + ", angles " + j.angle_deg.map(fmt).join(" to ") + " deg");
       if (r.pfc)
         out.push("P(closure) " + fmt(r.pfc.value) + " [" + r.pfc.ci.map(fmt).join(", ") + "]");
       if (r.task) {

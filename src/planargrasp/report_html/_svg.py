@@ -110,6 +110,28 @@ def _jaw_paths(plan, k, f: Numbers, opened: bool = False) -> list[str]:
     return [_ring_path(poly.exterior.coords, f) for poly in _jaw_polygons(plan, k, opened)]
 
 
+def _jaw_region(plan, k, f: Numbers) -> str:
+    """Return a jaw grasp's certified region: the offsets as a band, the angles' end lines.
+
+    The band is the pads' centre line (along the closing axis, the opening long) slid
+    sideways over the offset interval; the two lines are that centre line turned about the
+    jaw's centre to the ends of the angle interval. Empty when the grasp has no region.
+    """
+    g = plan.grasps
+    (o_lo, o_hi), (a_lo, a_hi) = g.regions[k]
+    if np.isnan(o_lo):
+        return ""
+    c, th, h = g.jaw_center[k], float(g.jaw_theta[k]), float(g.jaw_opening[k]) / 2
+    u, v = np.array([math.cos(th), math.sin(th)]), np.array([-math.sin(th), math.cos(th)])
+    band = [c - h * u + o_lo * v, c + h * u + o_lo * v, c + h * u + o_hi * v, c - h * u + o_hi * v]
+    lines = []
+    for a in (a_lo, a_hi):
+        w = np.array([math.cos(th + a), math.sin(th + a)])
+        lines.append(f"M{f.pair(c - h * w)}L{f.pair(c + h * w)}")
+    return (f'<path class="jaw-band" d="{_ring_path(band, f)}"/>'
+            f'<path class="jaw-ray" d="{"".join(lines)}"/>')  # fmt: skip
+
+
 def _region_paths(plan, k, f: Numbers) -> list[str]:
     """Certified contact regions of a fingered grasp: polylines along the outline."""
     from planargrasp.robust import boundary_point
@@ -139,6 +161,8 @@ def _grasp_group(plan, k, length, f: Numbers, title: str, prefix: str) -> str:
     if g.jaw_center is not None and grip is not None and plan.shape is not None:
         parts += [f'<path class="jaw" d="{d}"/>' for d in _jaw_paths(plan, k, f)]
         parts.append(f'<path class="jaw-open" d="{"".join(_jaw_paths(plan, k, f, True))}"/>')
+    if g.regions is not None and g.jaw_center is not None:
+        parts.append(_jaw_region(plan, k, f))
     if g.regions is not None and g.jaw_center is None and plan.shape is not None:
         parts += [f'<path class="region" d="{d}"/>' for d in _region_paths(plan, k, f)]
     cones = "".join(_cone(p[i], n[i], mu, length, f) for i in range(len(p)))

@@ -14,7 +14,7 @@ from html import escape
 
 import numpy as np
 
-from planargrasp._records import least_friction_text
+from planargrasp._records import jaw_region_record, least_friction_text
 from planargrasp.robust import normal_tolerance
 
 __all__ = ["Column", "columns", "records_json", "table_html", "title_of"]
@@ -117,8 +117,30 @@ def columns(plan, unit: str) -> list[Column]:
             Column("jaw_theta", "closing axis", "deg", _number(th)),
             Column("jaw_opening", "opening", unit, _number(w)),
         ]
+    if g.jaw_center is not None and g.regions is not None:
+        cols += _jaw_region_columns(g, unit)
     cols += _task_columns(g)
     return cols
+
+
+def _jaw_region_columns(g, unit: str) -> list[Column]:
+    """Return a jaw region's two columns: its offset and angle intervals (as the record's).
+
+    Shown ``[lo, hi]``; sorted by the interval's width. ``-``: no region (not force-closure).
+    """
+    records = [jaw_region_record(g.regions[k]) for k in range(len(g))]
+
+    def cells(name):
+        def cell(k):
+            lo_hi = records[k][name]
+            if lo_hi is None:
+                return "-", math.nan
+            return f"[{_g4(lo_hi[0])}, {_g4(lo_hi[1])}]", lo_hi[1] - lo_hi[0]
+
+        return cell
+
+    return [Column("jaw_offsets", "offset interval", unit, cells("offset")),
+            Column("jaw_angles", "angle interval", "deg", cells("angle_deg"))]  # fmt: skip
 
 
 def _task_columns(g) -> list[Column]:
