@@ -388,7 +388,8 @@ def _parity(page_text, record):
     assert page.facts["contact sets"] == f"{st['candidates']:,}"
     assert page.facts["force-closure sets"] == f"{st['force_closure']:,}"
     assert page.facts["contacts"] == f"{st['contacts']} ({st['usable_contacts']} usable)"
-    assert page.facts["torque reference"] == "({:.6g}, {:.6g}) {}".format(*record["center"], unit)
+    center = [c + 0.0 for c in record["center"]]  # -0.0 printed as 0
+    assert page.facts["torque reference"] == "({:.6g}, {:.6g}) {}".format(*center, unit)
     assert page.facts["torque scale rho"] == f"{record['torque_scale']:.6g} {unit}"
     assert page.facts["fingers"] == str(record["params"]["fingers"])
     assert page.facts["top"] == str(record["params"]["top"])
@@ -559,3 +560,45 @@ def test_one_plan_says_its_fingers_and_gripper_and_has_no_plan_filter(small_plan
     assert re.findall(r'<section class="plan"[^>]* data-fingers="(\d+)" data-gripper="([^"]*)"',
                       both) == [(str(small_plan.params.fingers), "points"),
                                 ("2", jaw_plan.params.gripper.describe("mm"))]  # fmt: skip
+
+
+def test_a_point_like_region_is_one_dot(tips_plan):
+    """A region of no length is drawn as one point (a dot), not as 24 copies of it."""
+    import dataclasses
+
+    g = tips_plan.grasps
+    regions = g.regions.copy()
+    regions[0, :, 1] = regions[0, :, 0]  # grasp 1: every region a point
+    plan = dataclasses.replace(tips_plan, grasps=dataclasses.replace(g, regions=regions))
+    text = html_report(plan)
+    first = re.search(r'<g class="grasp best" id="p1-g1".*?</g>', text).group(0)
+    dots = re.findall(r'<path class="region" d="([^"]+)"', first)
+    assert len(dots) == int(np.sum(~np.isnan(regions[0, :, 0]))) > 0
+    assert all(re.fullmatch(r"M-?[\d.]+,-?[\d.]+h0", d) for d in dots)
+    second = re.search(r'<g class="grasp" id="p1-g2".*?</g>', text).group(0)
+    lines = re.findall(r'<path class="region" d="([^"]+)"', second)
+    assert lines and all("L" in d for d in lines)  # the others are still polylines
+
+
+def test_the_facts_say_the_task_in_words_as_the_command_line(tmp_path, capsys):
+    args = [bundled("flange.dxf"), "--fingers", "3", "--count", "12", "--top", "2", "--mass",
+            "0.1", "--gravity", "0,-1", "--accel", "2", "--safety", "1.5"]  # fmt: skip
+    assert run_cli(["plan", *args]) == 0
+    line = [s for s in capsys.readouterr().out.splitlines() if s.startswith("task: ")]
+    assert len(line) == 1
+    words = line[0].removeprefix("task: ").split("; ")[0]
+    assert run_cli(["report", *args, "--out", tmp_path / "r.html"]) == 0
+    page = _Numbers()
+    page.feed((tmp_path / "r.html").read_text(encoding="utf-8"))
+    assert page.facts["task"] == words
+    assert words.startswith("mass 0.1 kg, gravity along (0, -1), accel 2 m/s^2")
+    assert "{" not in page.facts["task"]
+
+
+def test_the_torque_reference_prints_minus_zero_as_zero():
+    sq = pg.load([(-2, -1), (2, -1), (2, 1), (-2, 1)], name="centred")
+    plan = pg.plan(sq, count=12, top=1, center=(-0.0, 0.5))
+    assert math.copysign(1.0, plan.center[0]) < 0  # the plan keeps -0.0
+    page = _Numbers()
+    page.feed(html_report(plan))
+    assert page.facts["torque reference"] == "(0, 0.5) units"

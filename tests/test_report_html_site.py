@@ -139,6 +139,34 @@ def test_the_site_has_the_same_bytes_and_replaces_an_old_one(database, tmp_path,
     assert not [p for p in b.rglob("*") if p.name.startswith(".")]
 
 
+def test_a_smaller_database_leaves_no_stale_page_and_spares_other_files(database, tmp_path,
+                                                                       capsys):
+    out = tmp_path / "site"
+    assert run_cli(["db", "report", database, "--out", out]) == 0
+    assert sorted(_files(out)) == ["index.html", "parts/l-shape.html", "parts/saw.html",
+                                   "parts/square.html"]  # fmt: skip
+    mine = {"parts/notes.html": b"<!DOCTYPE html><p>my notes</p>",  # not a part page
+            "parts/readme.txt": b"kept",
+            "parts/copy of square.html": (out / "parts" / "square.html").read_bytes(),
+            "parts/sub/square.html": b"kept"}  # fmt: skip
+    for name, data in mine.items():
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
+        (out / name).write_bytes(data)
+    small = tmp_path / "small.sqlite"
+    with GraspDatabase(small) as db:
+        db.build([SHAPES / "square.geojson"], workers=1, progress=False, **GRID)
+    assert run_cli(["db", "report", small, "--out", out]) == 0
+    files = _files(out)
+    # the pages of l-shape and saw are gone: the new index does not link them
+    assert sorted(files) == sorted(["index.html", "parts/square.html", *mine])
+    assert all(files[name] == data for name, data in mine.items())
+    _, rows = _index(files["index.html"].decode("utf-8"))
+    assert [r["name"][1] for r in rows] == ["square"]
+    again = tmp_path / "again"
+    assert run_cli(["db", "report", small, "--out", again]) == 0
+    assert {k: v for k, v in files.items() if k not in mine} == _files(again)
+
+
 def test_db_report_refusals(database, tmp_path, capsys):
     (tmp_path / "file").write_text("x")
     cases = [

@@ -13,7 +13,7 @@ import numpy as np
 
 from planargrasp._records import least_friction_text, parameter_lines
 
-__all__ = ["gripper_text", "plan_unit", "report_parameters", "sheet_lines"]
+__all__ = ["gripper_text", "plan_unit", "report_parameters", "sheet_lines", "task_words"]
 
 
 def gripper_text(gripper, unit: str | None = None) -> str:
@@ -137,6 +137,45 @@ def sheet_lines(plan, rows: int = 10) -> tuple[list[str], list[str]]:
     head += [f"note     {note}" for note in st.notes]
     wrapped = [w for line in head for w in textwrap.wrap(line, 112, subsequent_indent=" " * 9)]
     return wrapped, _pose_table(plan, rows)
+
+
+def task_words(task) -> str:
+    """Return a task in words, as ``planargrasp plan`` prints its ``task:`` line.
+
+    Parameters
+    ----------
+    task : Task
+
+    Returns
+    -------
+    str
+        Its mass (or density and thickness), gravity, accelerations, loads and safety factor,
+        the ones it has.
+
+    Examples
+    --------
+    >>> from planargrasp.tasks import Task
+    >>> task_words(Task(mass=0.2, gravity=(0, -1), accel=3.0))
+    'mass 0.2 kg, gravity along (0, -1), accel 3 m/s^2'
+    """
+    what = []
+    if task.mass is not None:
+        what.append(f"mass {task.mass:g} kg")
+    elif task.density is not None:
+        what.append(f"density {task.density:g} kg/m^3 x thickness {task.thickness:g}")
+    if task.gravity == "down":
+        what.append("top-down (weight out of the plane, carried by friction)")
+    elif task.gravity is not None:
+        what.append(f"gravity along ({task.gravity[0]:.3g}, {task.gravity[1]:.3g})")
+    if task.accel:
+        what.append(f"accel {task.accel:g} m/s^2")
+    if task.angular_accel:
+        what.append(f"angular accel {task.angular_accel:g} rad/s^2")
+    if task.loads:
+        what.append(f"{len(task.loads)} load(s)")
+    if task.safety != 1:
+        what.append(f"safety x{task.safety:g}")
+    return ", ".join(what)
 
 
 def _task_text(task) -> str:

@@ -182,29 +182,14 @@ def _task_cells(g, k) -> str:
 def _print_task(result, out) -> None:
     """Say what the task is, the force model, and what it takes when no grasp holds it."""
     p, g = result.params, result.grasps
+    from planargrasp._report_text import task_words
+
     t = p.task
     limit = getattr(p.gripper, "max_force", None)
-    what = []
-    if t.mass is not None:
-        what.append(f"mass {t.mass:g} kg")
-    elif t.density is not None:
-        what.append(f"density {t.density:g} kg/m^3 x thickness {t.thickness:g}")
-    if t.gravity == "down":
-        what.append("top-down (weight out of the plane, carried by friction)")
-    elif t.gravity is not None:
-        what.append(f"gravity along ({t.gravity[0]:.3g}, {t.gravity[1]:.3g})")
-    if t.accel:
-        what.append(f"accel {t.accel:g} m/s^2")
-    if t.angular_accel:
-        what.append(f"angular accel {t.angular_accel:g} rad/s^2")
-    if t.loads:
-        what.append(f"{len(t.loads)} load(s)")
-    if t.safety != 1:
-        what.append(f"safety x{t.safety:g}")
     model = ("req N: the least per-finger force, certified to 0.5 % (3-D friction cones)"
              if t.gravity == "down" else "req N: the least per-finger force (exact)")  # fmt: skip
     lim = f"; max force {limit:g} N per finger" if limit is not None else ""
-    print(f"task: {', '.join(what)}; {model}{lim}", file=out)
+    print(f"task: {task_words(t)}; {model}{lim}", file=out)
     if limit is not None and len(g) and not g.holds.any():
         best = float(np.min(g.required_force))
         need = ("no force holds it (the part turns or slips at every grasp shown)"

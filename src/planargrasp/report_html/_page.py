@@ -13,6 +13,7 @@ from html import escape
 import numpy as np
 
 from planargrasp._records import parameter_lines
+from planargrasp._report_text import task_words
 from planargrasp._version import __version__
 from planargrasp.report_html._compare import check_comparable, compare_html
 from planargrasp.report_html._filter import hand_text, kind_attrs, plans_filter_html
@@ -46,10 +47,11 @@ def _facts(plan, unit: str) -> str:
             ("holes", sum(len(q.interiors) for q in shape.parts)),
         ]
     items += [
-        ("torque reference", "({:.6g}, {:.6g}) {}".format(*plan.center, unit)),
+        ("torque reference", "({:.6g}, {:.6g}) {}".format(*(c + 0.0 for c in plan.center), unit)),
         ("torque scale rho", f"{plan.torque_scale:.6g} {unit}"),
     ]
-    items += [(name, _g(value)) for name, value in parameter_lines(plan.params)]
+    items += [(name, task_words(plan.params.task) if name == "task" else _g(value))
+              for name, value in parameter_lines(plan.params)]  # fmt: skip
     if plan.params.gripper is None:
         items.append(("gripper", "points"))
     items += [

@@ -38,7 +38,7 @@ svg.picture path,svg.picture circle,.grasp path,.grasp circle{vector-effect:non-
 .grasp.hl .jaw-open,.grasp.sel .jaw-open,.grasp:target .jaw-open,.grasp.hl .jaw-band,
 .grasp.sel .jaw-band,.grasp:target .jaw-band,.grasp.hl .jaw-ray,.grasp.sel .jaw-ray,
 .grasp:target .jaw-ray{display:inline}
-.region{fill:none;stroke:#16a34a;stroke-width:6;opacity:.55}
+.region{fill:none;stroke:#16a34a;stroke-width:6;stroke-linecap:round;opacity:.55}
 .num{fill:#dc2626;font-weight:bold;text-anchor:middle;dominant-baseline:central}
 table.grasps{border-collapse:collapse;margin-top:.5em;font-variant-numeric:tabular-nums}
 table.grasps th,table.grasps td{border-bottom:1px solid #e5e7eb;padding:.2em .6em;text-align:right}

@@ -5,6 +5,7 @@ its name, units, area, the best margin of each stored parameter set, its failure
 that a small inline script sorts and filters; each part links to ``parts/<safe-name>.html``,
 an HTML report (as ``planargrasp report``) with a section per stored parameter set. Links are
 relative, so the folder works from the file system. Every page is written atomically; the
+part pages an earlier site wrote for parts no longer stored are removed (nothing else); the
 database is only read.
 """
 
@@ -267,6 +268,32 @@ def _out_folder(out) -> Path:
     return out
 
 
+#: What marks a part's page this module wrote (near its start: after the style).
+PART_MARK, MARK_BYTES = b'<header class="part" id="part"', 32_768
+
+
+def _stale_pages(out: Path, pages) -> list[Path]:
+    """Return the part pages in ``out/parts`` that an older site wrote and ``pages`` do not.
+
+    Only a file this module names and writes: ``parts/<safe-name>.html`` (a regular file, a
+    safe stem), a planargrasp page with a part's header near its start. Anything else in
+    the folder is left alone.
+    """
+    keep = {Path(p).name for p in pages}
+    stale = []
+    for path in sorted((out / "parts").glob("*.html")):
+        if path.name in keep or path.is_symlink() or not path.is_file():
+            continue
+        if _safe(path.stem) != path.stem:
+            continue
+        with path.open("rb") as fh:
+            head = fh.read(MARK_BYTES)
+        if head.startswith(b"<!DOCTYPE html>") and b'content="planargrasp ' in head and \
+                PART_MARK in head:  # fmt: skip
+            stale.append(path)
+    return stale
+
+
 def write_site(db, out) -> list[Path]:
     """Write the site of a grasp database: ``index.html`` and ``parts/<name>.html`` per part.
 
@@ -276,7 +303,8 @@ def write_site(db, out) -> list[Path]:
         An open database (only read).
     out : str or os.PathLike
         The folder (created if missing; the files it already has of the same names are
-        replaced; a file there is refused).
+        replaced, and the part pages an earlier site wrote there for parts no longer stored
+        are removed, nothing else; a file there is refused).
 
     Returns
     -------
@@ -312,4 +340,7 @@ def write_site(db, out) -> list[Path]:
         entries.append(PartEntry(Path(f["source"]).name, f["source"], None, math.nan, None,
                                  failed={0: f"load failed: {f['error']}: {f['message']}"}))
     index = index_html(entries, paramsets, title=Path(stats["path"]).name)
-    return [write_atomic(out / "index.html", index.encode("utf-8")), *written]
+    first = write_atomic(out / "index.html", index.encode("utf-8"))
+    for path in _stale_pages(out, [e.page for e in entries if e.page]):
+        path.unlink()
+    return [first, *written]

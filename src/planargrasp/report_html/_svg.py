@@ -145,7 +145,9 @@ def _region_paths(plan, k, f: Numbers) -> list[str]:
         span = (hi - lo) % c.ring_length[ring]
         s = lo + np.linspace(0.0, span, 24)
         pts, _ = boundary_point(plan.shape, np.full(s.shape, ring), s)
-        out.append("M" + "L".join(f.pair(q) for q in pts))
+        text = [f.pair(q) for q in pts]
+        text = [t for j, t in enumerate(text) if j == 0 or t != text[j - 1]]
+        out.append(f"M{text[0]}h0" if len(text) == 1 else "M" + "L".join(text))  # a point: a dot
     return out
 
 
