@@ -161,6 +161,79 @@ def test_the_picture_has_a_group_per_grasp_and_draws_the_gripper(jaw_plan, tips_
     assert 'transform="matrix(1 0 0 -1 0 0)"' in html_report(jaw_plan)  # y up
 
 
+def _rings(d):
+    """The closed rings of a path ``M x,y L x,y ... Z``, as arrays of points."""
+    return [np.array([[float(v) for v in q.split(",")] for q in ring.split("L")])
+            for ring in re.findall(r"M([^MZ]+)Z", d)]  # fmt: skip
+
+
+@pytest.mark.parametrize("internal", [False, True])
+def test_the_open_jaws_are_drawn_where_they_come_down(jaw_plan, internal):
+    """Dashed pads, ``descent_opening`` apart about the jaw's centre, across its axis."""
+    plan = jaw_plan
+    if internal:
+        import shapely
+
+        ring = pg.load(shapely.Polygon([(-50, -20), (50, -20), (50, 20), (-50, 20)],
+                                       [[(-30, -10), (30, -10), (30, 10), (-30, 10)]]),
+                       source_units="mm", name="ring")  # fmt: skip
+        grip = pg.ParallelJaw(max_opening=50, min_opening=4, pad_width=6, internal=True,
+                              finger_thickness=3)  # fmt: skip
+        plan = pg.plan(ring, gripper=grip, fingers=2, top=3)
+    g, grip, size = plan.grasps, plan.params.gripper, plan.shape.size
+    assert len(g) >= 2
+    text = html_report(plan)
+    assert text.count('class="jaw-open"') == len(g)
+    width = grip.max_opening if not internal else max(grip.min_opening, 2 * grip.finger_thickness)
+    half_w = max(grip.pad_width, 0.02 * size) / 2  # drawn at least 2 % of the size wide
+    back = max(grip.finger_thickness, 0.04 * size)  # and 4 % thick
+    for k in range(len(g)):
+        group = re.search(rf'<g class="grasp[^"]*" id="p1-g{k + 1}".*?</g>', text).group(0)
+        d = re.search(r'<path class="jaw-open" d="([^"]+)"', group).group(1)
+        th = g.jaw_theta[k]
+        u, v = np.array([np.cos(th), np.sin(th)]), np.array([-np.sin(th), np.cos(th)])
+        h = width / 2
+        want = []
+        # jaw A's face at -h, B's at +h; the backs outwards (internal: towards the centre)
+        spans = ((-h, -h + back), (h - back, h)) if internal else ((-h - back, -h), (h, h + back))
+        for lo, hi in spans:
+            a, b = g.jaw_center[k] + lo * u, g.jaw_center[k] + hi * u
+            want.append(np.array([a + half_w * v, b + half_w * v, b - half_w * v, a - half_w * v]))
+        got = _rings(d)
+        assert len(got) == 2
+        for w_ring, g_ring in zip(want, got, strict=True):
+            np.testing.assert_allclose(g_ring, w_ring, atol=1e-4 * size)
+    legend = re.search(r'<p class="legend">(.*?)</p>', text).group(1)
+    assert ("where they come down, closed" if internal else "where they come down, open") in legend
+
+
+def test_a_jaw_region_is_drawn_from_its_record():
+    """The band: the pads' centre line slid over the offsets; the lines: turned to the angles."""
+    bar = pg.load([(-50, -20), (50, -20), (50, 20), (-50, 20)], source_units="mm", name="bar")
+    plan = pg.plan(bar, gripper=pg.ParallelJaw(max_opening=60, pad_width=8), fingers=2, top=3,
+                   regions=True)  # fmt: skip
+    text, size = html_report(plan), bar.size
+    records = plan.to_json()["grasps"]
+    assert len(records) == 3 and all(r["jaw_region"]["offset"] for r in records)
+    for k, r in enumerate(records):
+        group = re.search(rf'<g class="grasp[^"]*" id="p1-g{k + 1}".*?</g>', text).group(0)
+        c, th = np.array(r["jaw"]["center"]), math.radians(r["jaw"]["theta_deg"])
+        h = r["jaw"]["opening"] / 2
+        u, v = np.array([math.cos(th), math.sin(th)]), np.array([-math.sin(th), math.cos(th)])
+        lo, hi = r["jaw_region"]["offset"]
+        band = np.array([c - h * u + lo * v, c + h * u + lo * v, c + h * u + hi * v,
+                         c - h * u + hi * v])  # fmt: skip
+        (got,) = _rings(re.search(r'<path class="jaw-band" d="([^"]+)"', group).group(1))
+        np.testing.assert_allclose(got, band, atol=1e-4 * size)
+        d = re.search(r'<path class="jaw-ray" d="([^"]+)"', group).group(1)
+        ends = np.array([[float(x) for x in q.split(",")] for q in re.split("[ML]", d)[1:]])
+        want = []
+        for a in r["jaw_region"]["angle_deg"]:
+            w = np.array([math.cos(th + math.radians(a)), math.sin(th + math.radians(a))])
+            want += [c - h * w, c + h * w]
+        np.testing.assert_allclose(ends, np.array(want), atol=1e-4 * size)
+
+
 def test_the_data_are_the_plans_grasp_records(tips_plan):
     text = html_report(tips_plan, top=2)
     data = json.loads(re.search(r'<script type="application/json" id="p1-data">(.*?)</script>',
@@ -298,6 +371,11 @@ def _expected(record, k, key):
         return " ".join(map(str, g["indices"])), None
     if key == "holds":
         return ("yes" if task["holds"] else "no"), float(bool(task["holds"]))
+    if key in ("jaw_offsets", "jaw_angles"):  # an interval: [lo, hi], sorted by its width
+        lo_hi = g["jaw_region"]["offset" if key == "jaw_offsets" else "angle_deg"]
+        if lo_hi is None:
+            return "-", math.nan
+        return f"[{_shown(lo_hi[0])}, {_shown(lo_hi[1])}]", lo_hi[1] - lo_hi[0]
     value = exact[key]
     return _shown(value, spec), float(value)
 
@@ -310,14 +388,15 @@ def _parity(page_text, record):
     assert page.facts["contact sets"] == f"{st['candidates']:,}"
     assert page.facts["force-closure sets"] == f"{st['force_closure']:,}"
     assert page.facts["contacts"] == f"{st['contacts']} ({st['usable_contacts']} usable)"
-    assert page.facts["torque reference"] == "({:.6g}, {:.6g}) {}".format(*record["center"], unit)
+    center = [c + 0.0 for c in record["center"]]  # -0.0 printed as 0
+    assert page.facts["torque reference"] == "({:.6g}, {:.6g}) {}".format(*center, unit)
     assert page.facts["torque scale rho"] == f"{record['torque_scale']:.6g} {unit}"
     assert page.facts["fingers"] == str(record["params"]["fingers"])
     assert page.facts["top"] == str(record["params"]["top"])
     assert len(page.rows) == len(record["grasps"]) > 0
     known = {"rank", "contacts", "epsilon", "epsilon_linf", "min_friction", "normal_tolerance",
              "tolerance", "pfc", "jaw_x", "jaw_y", "jaw_theta", "jaw_opening", "required_force",
-             "task_margin", "holds"}  # fmt: skip
+             "task_margin", "holds", "jaw_offsets", "jaw_angles"}  # fmt: skip
     assert set(page.keys) <= known, "a new column: compare it with the record here"
     for k, row in enumerate(page.rows):
         assert set(row) == set(page.keys)
@@ -336,6 +415,7 @@ def _parity(page_text, record):
     ["flange.dxf", "--fingers", "3", "--count", "16", "--top", "4", "--finger-radius", "2",
      "--regions", "--pfc", "20", "--mass", "0.1", "--gravity", "0,-1", "--max-force", "50"],
     ["l-shape.wkt", "--gripper", "jaw", "--max-opening", "80", "--top", "5"],
+    ["l-shape.wkt", "--gripper", "jaw", "--max-opening", "80", "--top", "4", "--regions"],
 ])  # fmt: skip
 def test_every_number_shown_is_the_plan_json_record(options, tmp_path, capsys):
     shape, rest = bundled(options[0]), options[1:]
@@ -346,6 +426,8 @@ def test_every_number_shown_is_the_plan_json_record(options, tmp_path, capsys):
     page = _parity((tmp_path / "r.html").read_text(encoding="utf-8"), record)
     wanted = {"tolerance", "pfc", "required_force", "task_margin", "holds"} if "--pfc" in rest \
         else {"jaw_x", "jaw_y", "jaw_theta", "jaw_opening"}  # fmt: skip
+    if "--regions" in rest and "--gripper" in rest:
+        wanted |= {"tolerance", "jaw_offsets", "jaw_angles"}
     assert wanted <= set(page.keys)
 
 
@@ -420,7 +502,7 @@ def test_cli_compare_from_options_and_from_a_record(tmp_path, capsys):
     assert f"wrote {out}" in said
     text = out.read_text(encoding="utf-8")
     assert len({v for _, _, v in _view_boxes(text)}) == 1 and text.count("c4-svg") == 1
-    rows = re.findall(r'<tr id="c(\d)-row" data-plan="p\d-"><td data-v="\d">.*?</td>'
+    rows = re.findall(r'<tr id="c(\d)-row" data-plan="p\d-"[^>]*><td data-v="\d">.*?</td>'
                       r'<td data-v="([^"]*)">', text)  # fmt: skip
     assert [r[0] for r in rows] == ["1", "2", "3", "4"]
     assert "mu=0.3" in rows[1][1] and "fingers=2" in rows[2][1] and "parallel jaw" in rows[3][1]
@@ -456,3 +538,67 @@ def test_cli_compare_refusals_name_the_option_or_the_file(tmp_path, capsys):
             assert run_cli([*base, *extra]) == 1, extra
         assert message in capsys.readouterr().err, extra
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sheet.json", "star.json"]
+
+
+def test_one_plan_says_its_fingers_and_gripper_and_has_no_plan_filter(small_plan, jaw_plan):
+    from planargrasp.report_html._script import PLANS_SCRIPT
+
+    for plan, hand in ((small_plan, "points"), (jaw_plan, jaw_plan.params.gripper.describe())):
+        text = html_report(plan)
+        page = _Numbers()
+        page.feed(text)
+        assert page.facts["fingers"] == str(plan.params.fingers)
+        assert page.facts["gripper"] == hand
+        assert 'id="plans-filter"' not in text and PLANS_SCRIPT not in text
+    same = html_report([small_plan, small_plan])  # two plans, nothing to choose: text
+    assert 'id="plans-filter"' not in same
+    said = re.sub("<[^>]+>", "", re.search(r'<p class="plans">.*?</p>', same).group(0))
+    assert said == f"fingers: {small_plan.params.fingers} (every one); gripper: points (every one)"
+    assert PLANS_SCRIPT not in same
+    both = html_report([small_plan, jaw_plan])
+    assert both.count('id="plans-filter"') == 1 and PLANS_SCRIPT in both
+    assert re.findall(r'<section class="plan"[^>]* data-fingers="(\d+)" data-gripper="([^"]*)"',
+                      both) == [(str(small_plan.params.fingers), "points"),
+                                ("2", jaw_plan.params.gripper.describe("mm"))]  # fmt: skip
+
+
+def test_a_point_like_region_is_one_dot(tips_plan):
+    """A region of no length is drawn as one point (a dot), not as 24 copies of it."""
+    import dataclasses
+
+    g = tips_plan.grasps
+    regions = g.regions.copy()
+    regions[0, :, 1] = regions[0, :, 0]  # grasp 1: every region a point
+    plan = dataclasses.replace(tips_plan, grasps=dataclasses.replace(g, regions=regions))
+    text = html_report(plan)
+    first = re.search(r'<g class="grasp best" id="p1-g1".*?</g>', text).group(0)
+    dots = re.findall(r'<path class="region" d="([^"]+)"', first)
+    assert len(dots) == int(np.sum(~np.isnan(regions[0, :, 0]))) > 0
+    assert all(re.fullmatch(r"M-?[\d.]+,-?[\d.]+h0", d) for d in dots)
+    second = re.search(r'<g class="grasp" id="p1-g2".*?</g>', text).group(0)
+    lines = re.findall(r'<path class="region" d="([^"]+)"', second)
+    assert lines and all("L" in d for d in lines)  # the others are still polylines
+
+
+def test_the_facts_say_the_task_in_words_as_the_command_line(tmp_path, capsys):
+    args = [bundled("flange.dxf"), "--fingers", "3", "--count", "12", "--top", "2", "--mass",
+            "0.1", "--gravity", "0,-1", "--accel", "2", "--safety", "1.5"]  # fmt: skip
+    assert run_cli(["plan", *args]) == 0
+    line = [s for s in capsys.readouterr().out.splitlines() if s.startswith("task: ")]
+    assert len(line) == 1
+    words = line[0].removeprefix("task: ").split("; ")[0]
+    assert run_cli(["report", *args, "--out", tmp_path / "r.html"]) == 0
+    page = _Numbers()
+    page.feed((tmp_path / "r.html").read_text(encoding="utf-8"))
+    assert page.facts["task"] == words
+    assert words.startswith("mass 0.1 kg, gravity along (0, -1), accel 2 m/s^2")
+    assert "{" not in page.facts["task"]
+
+
+def test_the_torque_reference_prints_minus_zero_as_zero():
+    sq = pg.load([(-2, -1), (2, -1), (2, 1), (-2, 1)], name="centred")
+    plan = pg.plan(sq, count=12, top=1, center=(-0.0, 0.5))
+    assert math.copysign(1.0, plan.center[0]) < 0  # the plan keeps -0.0
+    page = _Numbers()
+    page.feed(html_report(plan))
+    assert page.facts["torque reference"] == "(0, 0.5) units"

@@ -255,6 +255,57 @@ def test_hovering_a_grasp_in_the_picture_highlights_its_row(watch):
     assert _marked(page, "hl") == ([rank], [rank])
 
 
+def _grasps_on_top(page, count):
+    """Return ``count`` ranks (after the best) with a finger drawn on top, and their points."""
+    found = []
+    for rank in range(2, TOP + 1):
+        point = _visible_finger(page, rank)
+        if point is not None:
+            found.append((rank, point))
+        if len(found) == count:
+            return found
+    raise AssertionError(f"fewer than {count} grasps with a finger on top")
+
+
+def test_leaving_a_grasp_in_the_picture_clears_its_highlight_and_tooltip(watch):
+    """Entering one grasp after another marks one at a time; leaving the picture none."""
+    page, tip = watch.page, watch.page.locator("#p1-tip")
+    found = _grasps_on_top(page, 3)
+    for rank, point in found:
+        page.mouse.move(1, 1)
+        assert _marked(page, "hl") == ([], []) and not tip.is_visible()
+        page.mouse.move(*point)
+        assert _marked(page, "hl") == ([rank], [rank])
+        assert tip.is_visible() and tip.inner_text().startswith(f"grasp #{rank},")
+        assert page.get_attribute("#p1-top-hl", "href") == f"#p1-g{rank}"  # drawn on top
+    page.mouse.move(1, 1)
+    assert page.get_attribute("#p1-top-hl", "href") is None
+    assert _marked(page, "hl") == ([], []) and not tip.is_visible()
+    assert watch.messages == []
+
+
+def test_clicking_a_grasp_in_the_picture_selects_it_and_copy_copies_it(browser, gear_page,
+                                                                       gear_plan):
+    w = Watch(browser, gear_page, permissions=["clipboard-read", "clipboard-write"])
+    try:
+        page = w.page
+        (rank, point), (other, there) = _grasps_on_top(page, 2)
+        page.mouse.click(*point)
+        assert _marked(page, "sel") == ([rank], [rank])
+        assert page.locator("#p1-detail").inner_text().startswith(f"grasp #{rank},")
+        page.mouse.click(*there)  # another grasp: it is selected instead
+        assert _marked(page, "sel") == ([other], [other])
+        page.click("#p1-copy")
+        page.wait_for_function("document.getElementById('p1-copied').textContent !== ''")
+        assert json.loads(page.evaluate("navigator.clipboard.readText()")) == _record(
+            gear_plan, other)
+        page.mouse.click(*_visible_finger(page, other))  # again (the page scrolled): unselected
+        assert _marked(page, "sel") == ([], []) and page.locator("#p1-copy").is_disabled()
+        assert w.messages == []
+    finally:
+        w.close()
+
+
 def test_clicking_a_row_selects_its_grasp(watch):
     page = watch.page
     page.click("#p1-r3 td:nth-child(2)")
@@ -378,8 +429,12 @@ def test_two_plans_on_one_page_work_apart(browser, gear_plan, tmp_path):
         assert down != sorted(down)  # the clicks change the order
         assert page.eval_on_selector_all("#p2-table tbody tr", ranks) == [k + 1 for k in down]
         assert [r for r, _ in _column(page, "rank")] == list(range(1, TOP + 1))  # p1 unsorted
+        assert not page.locator("#p2-g2 path.jaw-open").is_visible()
         page.hover("#p2-r2 td:nth-child(3)")
         assert page.eval_on_selector_all(".hl", "es => es.map(e => e.id)") == ["p2-g2", "p2-r2"]
+        # the open jaws (dashed) come with the highlight, of this grasp only
+        assert page.locator("#p2-g2 path.jaw-open").is_visible()
+        assert not page.locator("#p2-g3 path.jaw-open").is_visible()
     finally:
         w.close()
 
@@ -453,5 +508,118 @@ def test_the_database_index_sorts_filters_and_links(browser, tmp_path):
         assert w.page.locator("table.grasps").count() == 2  # one section per parameter set
         back = w.page.locator("a", has_text="every part").first.get_attribute("href")
         assert (site / href).parent.joinpath(back).resolve() == (site / "index.html").resolve()
+    finally:
+        w.close()
+
+
+def _shown(page, selector):
+    """Return the ids of the elements ``selector`` that are shown (none of them hidden)."""
+    return page.eval_on_selector_all(selector, "es => es.filter(e => !e.hidden).map(e => e.id)")
+
+
+def test_the_fingers_and_gripper_filter_hides_the_other_plans(browser, gear_plan, tmp_path):
+    """Compare view: the panels, the table's rows and the sections of the other plans."""
+    jaw = pg.plan(gear_plan.shape, fingers=2, gripper=pg.ParallelJaw(150.0, pad_width=10.0),
+                  mu=MU, top=3)  # fmt: skip
+    two = pg.plan(gear_plan.shape, fingers=2, mu=0.8, count=COUNT, top=3)
+    plans = [gear_plan, jaw, two]  # 3 fingers and points, 2 and a jaw, 2 and points
+    (path,) = write_html_report(plans, tmp_path / "c.html", compare=True)
+    w = Watch(browser, path.resolve().as_uri())
+    try:
+        page = w.page
+        every = (["c1-panel", "c2-panel", "c3-panel"], ["c1-row", "c2-row", "c3-row"],
+                 ["p1-plan", "p2-plan", "p3-plan"])  # fmt: skip
+        seen = lambda: (_shown(page, "figure.panel"), _shown(page, "#compare-table tbody tr"),  # noqa: E731
+                        _shown(page, "section.plan"))  # fmt: skip
+        assert seen() == every
+        hands = page.eval_on_selector_all("#plans-gripper option", "os => os.map(o => o.value)")
+        assert hands == ["", jaw.params.gripper.describe("mm"), "points"]
+        page.select_option("#plans-fingers", "2")
+        assert seen() == tuple(e[1:] for e in every)
+        assert page.locator("#plans-count").inner_text() == "2 of 3 plans shown"
+        page.select_option("#plans-gripper", "points")
+        assert seen() == tuple(e[2:] for e in every)
+        page.select_option("#plans-fingers", "3")
+        assert seen() == tuple(e[:1] for e in every)
+        page.select_option("#plans-gripper", hands[1])  # no jaw plan of three fingers
+        assert seen() == ([], [], [])
+        assert page.locator("#plans-count").inner_text() == "0 of 3 plans shown"
+        page.select_option("#plans-fingers", "")
+        page.select_option("#plans-gripper", "")
+        assert seen() == every
+        assert w.messages == [] and w.others() == []
+    finally:
+        w.close()
+
+
+def test_the_database_filters_its_parameter_sets_by_fingers(browser, tmp_path):
+    """The index hides the other sets' columns; a part's page the other sets' sections."""
+    folder = tmp_path / "parts"
+    folder.mkdir()
+    for name in ("l-shape.wkt", "plate-with-hole.wkt"):
+        shutil.copy(SHAPES / name, folder / name)
+    db, site = tmp_path / "g.sqlite", tmp_path / "site"
+    assert run_cli(["db", "build", db, *sorted(folder.iterdir()), "--source-units", "mm",
+                    "--fingers", 2, 3, "--mu", 0.5, "--count", 12, "--top", 2,
+                    "--workers", 1, "--no-progress"]) == 0  # fmt: skip
+    assert run_cli(["db", "report", db, "--out", site]) == 0
+    w = Watch(browser, (site / "index.html").resolve().as_uri())
+    cells = """k => [...document.querySelectorAll("#index-table tr")].map(r =>
+        [...r.cells].filter(c => !c.hidden).length)"""
+    try:
+        page = w.page
+        keys = "hs => hs.filter(h => !h.hidden).map(h => h.dataset.key)"
+        assert page.eval_on_selector_all("#index-table th", keys) == [
+            "thumb", "name", "units", "area", "set-1", "set-2", "status"]
+        page.select_option("#plans-fingers", "3")
+        assert page.eval_on_selector_all("#index-table th", keys) == [
+            "thumb", "name", "units", "area", "set-2", "status"]
+        assert set(page.evaluate(cells, 0)) == {6}  # every row lost the same column
+        assert page.locator("#plans-count").inner_text() == "1 of 2 parameter sets shown"
+        # a best margin at least: of the sets shown only
+        best3 = page.eval_on_selector_all("#index-table tbody tr",
+                                          "rs => rs.map(r => +r.cells[5].dataset.v)")  # fmt: skip
+        page.fill("#index-min", repr(max(best3) + 1e-9))
+        assert page.locator("#index-count").inner_text() == "0 of 2 parts shown"
+        assert w.messages == []
+    finally:
+        w.close()
+    w = Watch(browser, (site / "parts" / "l-shape.html").resolve().as_uri())
+    try:
+        page = w.page
+        assert _shown(page, "section.plan") == ["p1-plan", "p2-plan"]
+        page.select_option("#plans-fingers", "3")
+        assert _shown(page, "section.plan") == ["p2-plan"]
+        assert page.locator("#p2-plan h1").inner_text().startswith("l-shape: parameter set 2")
+        assert w.messages == [] and w.others() == []
+    finally:
+        w.close()
+
+
+def test_a_jaw_region_shows_with_its_grasp_and_in_the_tooltip(browser, tmp_path):
+    import re
+
+    bar = pg.load([(-50, -20), (50, -20), (50, 20), (-50, 20)], source_units="mm", name="bar")
+    plan = pg.plan(bar, gripper=pg.ParallelJaw(max_opening=60, pad_width=8), fingers=2, top=3,
+                   regions=True)  # fmt: skip
+    (path,) = write_html_report(plan, tmp_path / "r.html")
+    w = Watch(browser, path.resolve().as_uri())
+    try:
+        page = w.page
+        assert not page.locator("#p1-g2 path.jaw-band").is_visible()
+        page.hover("#p1-r2 td:nth-child(3)")
+        assert page.locator("#p1-g2 path.jaw-band").is_visible()
+        assert page.locator("#p1-g2 path.jaw-ray").is_visible()
+        assert not page.locator("#p1-g3 path.jaw-band").is_visible()
+        line = [s for s in page.locator("#p1-tip").inner_text().split("\n")
+                if s.startswith("certified offsets ")]  # fmt: skip
+        got = re.fullmatch(r"certified offsets (\S+) to (\S+) mm, angles (\S+) to (\S+) deg",
+                           line[0])  # fmt: skip
+        region = plan.to_json()["grasps"][1]["jaw_region"]
+        want = [*region["offset"], *region["angle_deg"]]
+        assert [float(x) for x in got.groups()] == pytest.approx(want, rel=1e-4, abs=1e-9)
+        page.mouse.move(1, 1)
+        assert not page.locator("#p1-g2 path.jaw-band").is_visible()
+        assert w.messages == []
     finally:
         w.close()

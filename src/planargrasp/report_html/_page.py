@@ -13,9 +13,11 @@ from html import escape
 import numpy as np
 
 from planargrasp._records import parameter_lines
+from planargrasp._report_text import task_words
 from planargrasp._version import __version__
 from planargrasp.report_html._compare import check_comparable, compare_html
-from planargrasp.report_html._script import SCRIPT, STYLE
+from planargrasp.report_html._filter import hand_text, kind_attrs, plans_filter_html
+from planargrasp.report_html._script import PLANS_SCRIPT, SCRIPT, STYLE
 from planargrasp.report_html._svg import grasp_svg
 from planargrasp.report_html._table import columns, records_json, table_html, title_of
 
@@ -45,10 +47,13 @@ def _facts(plan, unit: str) -> str:
             ("holes", sum(len(q.interiors) for q in shape.parts)),
         ]
     items += [
-        ("torque reference", "({:.6g}, {:.6g}) {}".format(*plan.center, unit)),
+        ("torque reference", "({:.6g}, {:.6g}) {}".format(*(c + 0.0 for c in plan.center), unit)),
         ("torque scale rho", f"{plan.torque_scale:.6g} {unit}"),
     ]
-    items += [(name, _g(value)) for name, value in parameter_lines(plan.params)]
+    items += [(name, task_words(plan.params.task) if name == "task" else _g(value))
+              for name, value in parameter_lines(plan.params)]  # fmt: skip
+    if plan.params.gripper is None:
+        items.append(("gripper", "points"))
     items += [
         ("contact sets", f"{st.candidates:,}" + (f" (sample of {st.total_sets:,})"
                                                  if st.sampled else "")),
@@ -94,7 +99,9 @@ def _legend(plan) -> str:
     if g.tip_centers is not None:
         what.append("green disks: fingertips")
     if g.jaw_center is not None:
-        what.append("green bars: jaw pads at contact")
+        how = "closed" if getattr(plan.params.gripper, "internal", False) else "open"
+        what.append("green bars: jaw pads at contact (dashed, with the highlighted grasp: "
+                    f"where they come down, {how})")
     if g.regions is not None and g.jaw_center is None:
         what.append("thick green: certified contact regions")
     return (f'<p class="legend">{escape("; ".join(what))}. The best grasp is drawn strongly, '
@@ -113,7 +120,8 @@ def _section(plan, top, index: int, view=None, title=None) -> str:
     conventions = "".join(f"<dt>{escape(k)}</dt><dd>{escape(v)}</dd>"
                           for k, v in plan.conventions.items())  # fmt: skip
     return "\n".join([
-        f'<section class="plan" id="{prefix}plan" data-prefix="{prefix}">',
+        f'<section class="plan" id="{prefix}plan" data-prefix="{prefix}"'
+        f"{kind_attrs(plan.params.fingers, hand_text(plan.params.gripper, unit))}>",
         f"<h1>{escape(title or 'planargrasp report: ' + name)}</h1>",
         _facts(plan, unit),
         f"<h2>The part and its top {n} grasps (in {escape(unit)}, y up)</h2>",
@@ -163,17 +171,25 @@ def page_html(
     if compare and plans:
         names = f"{plans[0].shape.name if plans[0].shape is not None else 'contacts'} compared"
     view, head = None, []
+    kinds = [(p.params.fingers, hand_text(p.params.gripper, _unit(p))) for p in plans]
+    choose = plans_filter_html(kinds)
     if compare:
         check_comparable(plans)
-        shape = plans[0].shape
-        section, view = compare_html(plans, top, shape.units or "units")
+        section, view = compare_html(plans, top, _unit(plans[0]), choose)
         head = [section]
+    elif choose:
+        head = [choose]
     titles = titles or [None] * len(plans)
     pairs = enumerate(zip(plans, titles, strict=True))
     sections = [header] * bool(header) + head + [
         _section(plan, top, i, view, title) for i, (plan, title) in pairs
     ]
-    return document(title or "planargrasp report: " + names, sections, STYLE, SCRIPT)
+    script = SCRIPT + PLANS_SCRIPT if choose.startswith("<form") else SCRIPT
+    return document(title or "planargrasp report: " + names, sections, STYLE, script)
+
+
+def _unit(plan) -> str:
+    return (plan.shape.units if plan.shape is not None else None) or "units"
 
 
 def document(title: str, body: list[str], style: str, script: str) -> str:

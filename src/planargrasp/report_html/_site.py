@@ -5,6 +5,7 @@ its name, units, area, the best margin of each stored parameter set, its failure
 that a small inline script sorts and filters; each part links to ``parts/<safe-name>.html``,
 an HTML report (as ``planargrasp report``) with a section per stored parameter set. Links are
 relative, so the folder works from the file system. Every page is written atomically; the
+part pages an earlier site wrote for parts no longer stored are removed (nothing else); the
 database is only read.
 """
 
@@ -20,8 +21,9 @@ import numpy as np
 
 from planargrasp.errors import InputError
 from planargrasp.report_html._files import write_atomic
+from planargrasp.report_html._filter import hand_text, kind_attrs, plans_filter_html
 from planargrasp.report_html._page import document, page_html
-from planargrasp.report_html._script import INDEX_SCRIPT, INDEX_STYLE, STYLE
+from planargrasp.report_html._script import INDEX_SCRIPT, INDEX_STYLE, PLANS_SCRIPT, STYLE
 from planargrasp.report_html._table import _g4, value_text
 
 __all__ = ["PartEntry", "index_html", "page_names", "thumbnail_svg", "write_site"]
@@ -187,8 +189,9 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
     entries : list of PartEntry
         One row each, in this order.
     paramsets : list of dict
-        The stored parameter sets, ``paramset_id`` and ``options`` (as
-        ``GraspDatabase.stats()["paramsets"]``): one margin column each.
+        The stored parameter sets, ``paramset_id``, ``options``, ``fingers`` and optionally
+        ``params`` (its gripper; as ``GraspDatabase.stats()["paramsets"]``): one margin
+        column each, which the fingers and gripper filter shows or hides.
     title : str
         The page's title (the database's name).
 
@@ -201,13 +204,16 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
              '<th scope="col" data-key="name" data-type="text">name</th>',
              '<th scope="col" data-key="units" data-type="text">units</th>',
              '<th scope="col" data-key="area" data-type="num">area</th>']  # fmt: skip
-    legend = []
+    legend, kinds = [], []
     for p in paramsets:
         k, options = p["paramset_id"], escape(p["options"])
-        heads.append(f'<th scope="col" data-key="set-{k}" data-type="num" title="{options}">'
-                     f'set {k} <span class="unit">[epsilon]</span></th>')  # fmt: skip
+        kinds.append((p["fingers"], hand_text((p.get("params") or {}).get("gripper"))))
+        heads.append(f'<th scope="col" data-key="set-{k}" data-type="num" title="{options}"'
+                     f'{kind_attrs(*kinds[-1])}>set {k} <span class="unit">[epsilon]</span>'
+                     "</th>")  # fmt: skip
         legend.append(f"<dt>set {k}</dt><dd>{options}</dd>")
     heads.append('<th scope="col" data-key="status" data-type="num">status</th>')
+    choose = plans_filter_html(kinds, "parameter sets")
     failed = sum(1 for e in entries if e.failed and e.page)
     unread = sum(1 for e in entries if not e.page)
     rows = "".join(_row(e, paramsets) for e in entries)
@@ -228,10 +234,12 @@ def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
         '<label>a best margin at least <input type="number" id="index-min" step="any" '
         'placeholder="any"></label><button type="reset">clear</button>'
         '<output id="index-count"></output></form>',
+        choose,
         f'<table class="grasps index" id="index-table"><thead><tr>{"".join(heads)}</tr>'
         f"</thead><tbody>{rows}</tbody></table>",
     ]
-    return document(f"planargrasp database: {title}", body, STYLE + INDEX_STYLE, INDEX_SCRIPT)
+    script = INDEX_SCRIPT + PLANS_SCRIPT if choose.startswith("<form") else INDEX_SCRIPT
+    return document(f"planargrasp database: {title}", body, STYLE + INDEX_STYLE, script)
 
 
 def _part_page(entry: PartEntry, plans, psids, labels) -> str:
@@ -260,6 +268,32 @@ def _out_folder(out) -> Path:
     return out
 
 
+#: What marks a part's page this module wrote (near its start: after the style).
+PART_MARK, MARK_BYTES = b'<header class="part" id="part"', 32_768
+
+
+def _stale_pages(out: Path, pages) -> list[Path]:
+    """Return the part pages in ``out/parts`` that an older site wrote and ``pages`` do not.
+
+    Only a file this module names and writes: ``parts/<safe-name>.html`` (a regular file, a
+    safe stem), a planargrasp page with a part's header near its start. Anything else in
+    the folder is left alone.
+    """
+    keep = {Path(p).name for p in pages}
+    stale = []
+    for path in sorted((out / "parts").glob("*.html")):
+        if path.name in keep or path.is_symlink() or not path.is_file():
+            continue
+        if _safe(path.stem) != path.stem:
+            continue
+        with path.open("rb") as fh:
+            head = fh.read(MARK_BYTES)
+        if head.startswith(b"<!DOCTYPE html>") and b'content="planargrasp ' in head and \
+                PART_MARK in head:  # fmt: skip
+            stale.append(path)
+    return stale
+
+
 def write_site(db, out) -> list[Path]:
     """Write the site of a grasp database: ``index.html`` and ``parts/<name>.html`` per part.
 
@@ -269,7 +303,8 @@ def write_site(db, out) -> list[Path]:
         An open database (only read).
     out : str or os.PathLike
         The folder (created if missing; the files it already has of the same names are
-        replaced; a file there is refused).
+        replaced, and the part pages an earlier site wrote there for parts no longer stored
+        are removed, nothing else; a file there is refused).
 
     Returns
     -------
@@ -305,4 +340,7 @@ def write_site(db, out) -> list[Path]:
         entries.append(PartEntry(Path(f["source"]).name, f["source"], None, math.nan, None,
                                  failed={0: f"load failed: {f['error']}: {f['message']}"}))
     index = index_html(entries, paramsets, title=Path(stats["path"]).name)
-    return [write_atomic(out / "index.html", index.encode("utf-8")), *written]
+    first = write_atomic(out / "index.html", index.encode("utf-8"))
+    for path in _stale_pages(out, [e.page for e in entries if e.page]):
+        path.unlink()
+    return [first, *written]
