@@ -22,13 +22,16 @@ from planargrasp.closure import (
     _kernel,
     _table,
     compiled_calls,
+    MIN_MARGIN,
     epsilon,
+    epsilon_indices,
     exact_sign_count,
     force_closure,
     force_closure_indices,
     kernel_info,
     kernel_name,
     prepare,
+    score_batch,
 )
 from planargrasp.errors import KernelError
 
@@ -211,12 +214,116 @@ def test_indexed_verdicts_equal_the_numpy_path(monkeypatch, kind, mu):
         assert np.array_equal(got, force_closure(p[s], n[s], mu)), m
 
 
+def random_grasps(rng, k, m):
+    """Contacts near an ellipse with noisy inward normals (a good share force-closure)."""
+    ang = rng.uniform(0, 2 * np.pi, (k, m))
+    pts = np.stack([2 * np.cos(ang), np.sin(ang)], -1)
+    nrm = -np.stack([np.cos(ang) / 2, np.sin(ang)], -1) + 0.3 * rng.normal(size=(k, m, 2))
+    return pts, nrm
+
+
+def same_bits(a, b):
+    """The two float arrays are equal bit for bit (the sign of a zero and NaNs included)."""
+    return a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+def margin_sets(rng, k, m):
+    """Grasps for the margins: random, degenerate, far away or tiny, huge friction."""
+    p, n, mu = degenerate(rng, k // 2, m)
+    out = {
+        "random": (rng.normal(size=(k, m, 2)), rng.normal(size=(k, m, 2)), rng.uniform(0, 2, k)),
+        "degenerate": (p, n, mu),
+        # contacts near an ellipse: a third to three quarters force-closure
+        "ellipse": (*random_grasps(rng, k, m), rng.choice([0.0, 0.2, 0.5, 1.0], k)),
+    }
+    q, nn, mq = out["ellipse"]
+    # out of the vectorised loops' range (torques above BOUNDED, overflow to inf) and tiny
+    s = rng.choice([1.0, 1e-150, 2.0**-120, 1e120, 1e200, 1e300], (k, 1, 1))
+    out["scaled"] = (q * s + rng.choice([0.0, 1e7, -(2.0**45)], (k, 1, 1)), nn, mq)
+    out["huge mu"] = (q, nn, rng.choice([0.5, 1e50, 1e120, 1e200], k))
+    return out
+
+
 @needs_numba
-def test_epsilon_is_the_same_on_both_kernels(monkeypatch):
-    rng = np.random.default_rng(8)
-    p, n, mu = degenerate(rng, 2000, 3)
-    (got, _), (want, _) = both(monkeypatch, epsilon, p, n, mu)
-    assert np.array_equal(got, want)
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 6])
+@pytest.mark.parametrize("norm", ["l1", "linf"])
+def test_margins_are_the_numpy_paths_bit_for_bit(monkeypatch, m, norm):
+    """epsilon (and score_batch) on both kernels: the same floats, bit for bit."""
+    rng = np.random.default_rng(70 + m)
+    k = {2: 6000, 3: 4000, 4: 2000, 5: 800, 6: 400}[m]
+    for name, (p, n, mu) in margin_sets(rng, k, m).items():
+        for c, rho in (((0.0, 0.0), 1.0), ((0.3, -2.0), 3.5)):
+            kw = {"center": c, "torque_scale": rho, "norm": norm}
+            (got, _), (want, _) = both(monkeypatch, epsilon, p, n, mu, **kw)
+            bad = np.flatnonzero(got.view(np.int64) != want.view(np.int64))
+            assert same_bits(got, want), (name, c, bad[:5], got[bad[:5]], want[bad[:5]])
+            assert (want > 0).any() or name in ("scaled", "degenerate"), name
+    # the search's scoring: verdicts and L1 margins in one pass
+    p, n = random_grasps(rng, k, m)
+    (got, _), (want, _) = both(monkeypatch, score_batch, p, n, 0.5, np.zeros(2), 2.0)
+    assert np.array_equal(got[0], want[0]) and same_bits(got[1], want[1])
+
+
+@needs_numba
+def test_the_compiled_margins_handle_what_numpy_maps_to_the_least_margin(monkeypatch):
+    """Overflowing torques (NaN planes on numpy) and marginal grasps: MIN_MARGIN on both."""
+    p = np.array([[[1e300, 0.0], [-1e300, 0.0], [0.0, 1e300]], [[1, 0], [-1, 0], [0, 1]]])
+    n = np.array([[[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0]]] * 2)
+    for norm in ("l1", "linf"):
+        (got, _), (want, _) = both(monkeypatch, epsilon, p, n, 0.5, norm=norm)
+        assert same_bits(got, want) and want[0] == MIN_MARGIN and want[1] > 0.1, norm
+
+
+@needs_numba
+def test_the_compiled_margins_are_used_when_numba_is_present(monkeypatch):
+    monkeypatch.setenv(KERNEL_ENV, "numba")
+    rng = np.random.default_rng(9)
+    p, n = random_grasps(rng, 500, 3)
+    for norm in ("l1", "linf"):
+        before = compiled_calls()
+        epsilon(p, n, 0.5, norm=norm)
+        # the verdicts' filter, the wrenches and the margins
+        assert compiled_calls() == before + 3, norm
+    t = prepare(*_outlines("ellipse", 16), 0.5)
+    idx = np.array(list(combinations(range(16), 3)))
+    fc = force_closure_indices(t, idx)
+    before = compiled_calls()
+    epsilon_indices(t, idx, norm="linf", verdicts=fc)
+    assert compiled_calls() == before + 1
+    monkeypatch.setenv(KERNEL_ENV, "numpy")
+    before = compiled_calls()
+    epsilon(p, n, 0.5)
+    epsilon_indices(t, idx, norm="linf", verdicts=fc)
+    assert compiled_calls() == before
+
+
+@needs_numba
+@pytest.mark.parametrize("norm", ["l1", "linf"])
+def test_indexed_margins_are_the_numpy_paths_bit_for_bit(monkeypatch, norm):
+    rng = np.random.default_rng(12)
+    for kind, mu in (("ellipse", 0.5), ("square", 0.3), ("square", 0.0)):
+        p, n = _outlines(kind, 24)
+        t = prepare(p, n, mu, center=(0.1, 0.2), torque_scale=1.5)
+        for m in (2, 3, 4):
+            idx = np.array(list(combinations(range(24), m)))
+            idx = np.r_[idx[rng.permutation(len(idx))[:1500]], rng.integers(0, 24, (200, m))]
+            (got, _), (want, _) = both(monkeypatch, epsilon_indices, t, idx, norm=norm)
+            assert same_bits(got, want), (kind, mu, m)
+            s = np.sort(idx, axis=1)
+            plain = epsilon(p[s], n[s], mu, center=(0.1, 0.2), torque_scale=1.5, norm=norm)
+            assert same_bits(got, plain), (kind, mu, m)
+
+
+def test_the_linf_normals_of_the_compiled_kernel_are_the_numpy_paths():
+    """The candidate normals' edge offsets (``_kernel._linf_normals``) follow _eps_linf_chunk."""
+    for m in (2, 3, 4):
+        ci, cj = _kernel._linf_normals(m)
+        edge = [(q, e) for q in range(m) for e in range(3)]  # offset 9 q + 3 e
+        want = [((q, 0), (q, 1)) for q in range(m)]
+        want += [((p, i), (q, j)) for p, q in combinations(range(m), 2)
+                 for i in range(3) for j in range(3)]  # fmt: skip
+        got = [(edge[i // 3], edge[j // 3]) for i, j in zip(ci, cj, strict=True)]
+        assert got == want and len(got) == m + 9 * m * (m - 1) // 2
 
 
 @needs_numba

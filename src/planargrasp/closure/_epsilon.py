@@ -14,13 +14,9 @@ from planargrasp.closure._batch import (
     _flat,
     _verdict_chunk,
 )
+from planargrasp.closure._kernel import batch_margins, wrench_margins
 from planargrasp.closure._wrenches import _WORK, CHUNK, Norm, _cross, _dot, _quiet, _select
 from planargrasp.errors import InputError
-
-
-def _unit_chunk_wrenches(p, n, mu, c, rho):
-    ln = np.hypot(n[..., 0], n[..., 1])
-    return _chunk_wrenches(p, n / ln[..., None], mu, c, rho)
 
 
 # plane geometry shared by the plain and the table paths of epsilon (L1)
@@ -116,6 +112,13 @@ def _plane_indices(m):
     return pairs, triples
 
 
+@cache
+def _plane_arrays(m):
+    """The wrench triples ``(a, b, c)`` of every plane, pairs then triples (``_eps_l1_chunk``)."""
+    pairs, triples = _plane_indices(m)
+    return tuple(np.concatenate([g[x] for g in pairs + triples]) for x in (1, 2, 3))
+
+
 def _eps_l1_chunk(w, m):
     """Ferrari-Canny L1 value of one chunk of force-closure grasps.
 
@@ -128,8 +131,7 @@ def _eps_l1_chunk(w, m):
     we = _edge_arrays(w)
     k = we[0].shape[1]
     best = np.full(k, np.inf)
-    pairs, triples = _plane_indices(m)
-    a, b, c = (np.concatenate([g[x] for g in pairs + triples]) for x in (1, 2, 3))
+    a, b, c = _plane_arrays(m)
     step = max(64, _WORK // a.size)
     for s in range(0, k, step):
         ws = tuple(x[:, s : s + step] for x in we)
@@ -170,7 +172,11 @@ def _eps_linf_chunk(w, m):
 
 
 def _epsilon_chunk(w, m, norm, fc):
-    """Margins of one chunk: ``w`` unit-normal wrenches, ``fc`` the exact verdicts."""
+    """Margins of one chunk: ``w`` unit-normal wrenches, ``fc`` the exact verdicts.
+
+    On the compiled kernel the margins of the force-closure grasps are computed compiled
+    (the same values, see :mod:`planargrasp.closure._numba_margin`).
+    """
     out = np.zeros(fc.shape[0])
     if not fc.any():
         return out
@@ -178,8 +184,39 @@ def _epsilon_chunk(w, m, norm, fc):
         ws = w
     else:
         ws = [_select(x, fc) for x in w]
-    val = _eps_l1_chunk(ws, m) if norm == "l1" else _eps_linf_chunk(ws, m)
-    out[fc] = _positive(val)
+    got = None
+    if m >= 2:
+        got = wrench_margins(_wrench_stack(ws), norm, _plane_arrays(m), ORIENT_RTOL, MIN_MARGIN)
+    if got is None:
+        got = _positive(_eps_l1_chunk(ws, m) if norm == "l1" else _eps_linf_chunk(ws, m))
+    out[fc] = got
+    return out
+
+
+def _wrench_stack(w):
+    """Per-position wrench tuples ``w[p] = (w1, w2, M)`` to rows ``(6 m, K)`` (``_numba_margin``)."""
+    return np.stack([np.broadcast_to(x, np.shape(w[0][2])) for p in w for e in p[:2] for x in e])
+
+
+def _chunk_margins(p, n, mu, c, rho, m, norm, fc):
+    """Margins of one chunk of validated contacts ``(K, m, 2)`` with exact verdicts ``fc``.
+
+    The unit normals are numpy's; the wrenches and margins
+    of the force-closure grasps are computed compiled on the compiled kernel.
+    """
+    out = np.zeros(fc.shape[0])
+    if not fc.any():
+        return out
+    nu = n / np.hypot(n[..., 0], n[..., 1])[..., None]
+    if m >= 2:
+        sel = np.flatnonzero(fc)
+        got = batch_margins(p, nu, mu, c, rho, sel, norm, _plane_arrays(m), ORIENT_RTOL,
+                            MIN_MARGIN)  # fmt: skip
+        if got is not None:
+            out[sel] = got
+            return out
+    ws = [_select(x, fc) for x in _chunk_wrenches(p, nu, mu, c, rho)]
+    out[fc] = _positive(_eps_l1_chunk(ws, m) if norm == "l1" else _eps_linf_chunk(ws, m))
     return out
 
 
@@ -264,8 +301,7 @@ def epsilon(
     for s in range(0, k, chunk):
         e = min(k, s + chunk)
         fc = _verdict_chunk(p[s:e], n[s:e], mu_f[s:e], "exact", c, rho)
-        w = _unit_chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho)
-        out[s:e] = _epsilon_chunk(w, m, norm, fc)
+        out[s:e] = _chunk_margins(p[s:e], n[s:e], mu_f[s:e], c, rho, m, norm, fc)
     return out.reshape(batch)
 
 
@@ -306,6 +342,5 @@ def score_batch(p, n, mu, c, rho, method="exact", chunk=CHUNK):
         fc = _verdict_chunk(p[s:e], n[s:e], mu_f[s:e], "exact", c, rho)
         verdict[s:e] = fc if method == "exact" else _decide_batch(
             p[s:e], n[s:e], mu_f[s:e], c, rho, method, chunk)  # fmt: skip
-        w = _unit_chunk_wrenches(p[s:e], n[s:e], mu_f[s:e], c, rho)
-        eps[s:e] = _epsilon_chunk(w, m, "l1", fc)
+        eps[s:e] = _chunk_margins(p[s:e], n[s:e], mu_f[s:e], c, rho, m, "l1", fc)
     return verdict, eps

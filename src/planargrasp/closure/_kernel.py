@@ -261,3 +261,65 @@ def indexed_states(table, idx):
     )
     _run(_module().indexed_states, args)
     return out
+
+
+@functools.cache
+def _margin_module():
+    from planargrasp.closure import _numba_margin
+
+    return _numba_margin
+
+
+def wrench_margins(w, norm, planes, orient_rtol, least):
+    """Margins ``(K,)`` of force-closure grasps with wrenches ``w (6 m, K)``, or None.
+
+    Row ``3 e + x`` of ``w`` is component ``x`` of edge wrench ``e`` (``2 q`` and ``2 q + 1``
+    for contact ``q``).
+
+    ``norm``: ``"l1"`` (``planes = (a, b, c)``, the wrench triples of the planes) or
+    ``"linf"``; ``orient_rtol`` and ``least``: ``ORIENT_RTOL`` and ``MIN_MARGIN`` of the numpy
+    path. None on the numpy kernel (the caller computes them there).
+    """
+    if w.shape[0] < 12 or not _compiled(w.shape[1]):
+        return None
+    return _margins(np.ascontiguousarray(w, dtype=np.float64), norm, planes, orient_rtol, least)
+
+
+def _margins(w, norm, planes, orient_rtol, least):
+    out = np.empty(w.shape[1])
+    if norm == "l1":
+        a, b, c = (np.ascontiguousarray(x, dtype=np.int64) for x in planes)
+        _run(_margin_module().eps_l1, (w, a, b, c, float(orient_rtol), float(least), out))
+    else:
+        _run(_margin_module().eps_linf, (w, *_linf_normals(w.shape[0] // 6), float(least), out))
+    return out
+
+
+@functools.cache
+def _linf_normals(m):
+    """The candidate normals of the L-infinity margin as pairs of edge offsets (``_numba_margin``).
+
+    Edge ``j`` (``w_1``, ``w_2``, ``w_2 - w_1``) of contact ``q`` is at offset ``9 q + 3 j``:
+    each contact's ``w_1 x w_2``, then edge ``i`` of ``p`` times edge ``j`` of ``q > p``.
+    """
+    pairs = [(9 * q, 9 * q + 3) for q in range(m)]
+    pairs += [(9 * p + 3 * i, 9 * q + 3 * j)
+              for p, q in combinations(range(m), 2) for i in range(3) for j in range(3)]  # fmt: skip
+    return tuple(np.array(x, dtype=np.int64) for x in zip(*pairs, strict=True))
+
+
+def batch_margins(p, nu, mu, c, rho, sel, norm, planes, orient_rtol, least):
+    """Margins ``(S,)`` of the force-closure grasps ``sel`` of a chunk, or None (numpy kernel).
+
+    ``p, nu (K, m, 2)``: points and unit normals, ``mu (K,)``, ``c (2,)``, ``rho`` a float; the
+    wrenches are computed compiled with the operations of ``_contact_wrenches``, then as
+    :func:`wrench_margins`.
+    """
+    if c.ndim != 1 or p.shape[1] < 2 or not _compiled(sel.size):
+        return None
+    w = np.empty((6 * p.shape[1], sel.size))
+    arrays = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (p, nu, mu))
+    cx, cy = float(c[0]), float(c[1])
+    rows = np.ascontiguousarray(sel, dtype=np.int64)
+    _run(_margin_module().unit_wrenches, (*arrays, cx, cy, float(rho), rows, w))
+    return _margins(w, norm, planes, orient_rtol, least)

@@ -1,0 +1,278 @@
+"""The compiled margins (numba; imported only when the kernel is used): L1 and L-infinity epsilon.
+
+Each kernel computes, grasp by grasp, the values of :mod:`planargrasp.closure._epsilon`
+(``_chunk_wrenches``, ``_eps_l1_chunk``, ``_eps_linf_chunk``, ``_positive``) with the same
+floating-point operations in the same order, compiled **without** ``fastmath`` (no
+reassociation, no fused multiply-add): every plane value is the numpy path's bit for bit. The
+maxima and minima propagate NaN as ``np.maximum`` and ``np.minimum`` do (:func:`_max`,
+:func:`_min`), and the order in which they are taken cannot change their value except for the
+sign of a zero, which :func:`_positive` maps to ``MIN_MARGIN`` either way: the margins are the
+numpy path's bit for bit. ``tests/test_kernel.py`` checks that on random and degenerate grasps.
+
+Layout: the wrenches of ``K`` grasps are one array ``w (6 m, K)``, row ``3 e + x`` component ``x``
+of edge wrench ``e`` (``2 q + 0`` and ``2 q + 1`` for contact ``q``), so that the loops over
+grasps are contiguous and vectorise. A grasp whose wrench components all lie within
+:data:`BOUNDED` in absolute value takes the vectorised loops, where no intermediate value can
+overflow (every edge difference stays below ``2**101``, a normal component below ``2**203``, a
+dot product below ``2**306``) and so none is NaN, and plain comparisons give the maxima and
+minima of numpy; any other grasp is computed again by the scalar loops that propagate NaN as
+numpy does. One specialisation each: float64 C arrays, int64 index arrays; compiled with
+``error_model="numpy"`` (a division by zero gives inf or NaN as in numpy, not an exception).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Wrench components up to this size take the vectorised loops (see the module).
+BOUNDED = 2.0**100
+
+#: Grasps per block of the vectorised loops (their values stay in the first cache levels).
+_BLOCK = 256
+
+_JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
+
+@njit(inline="always", **_JIT)
+def _max(a, b):
+    """``np.maximum(a, b)`` on scalars: NaN if either is NaN."""
+    return a if (a >= b or a != a) else b
+
+
+@njit(inline="always", **_JIT)
+def _min(a, b):
+    """``np.minimum(a, b)`` on scalars: NaN if either is NaN."""
+    return a if (a <= b or a != a) else b
+
+
+@njit(inline="always", **_JIT)
+def _positive(v, least):
+    """``_epsilon._positive`` on a scalar (``least``: ``MIN_MARGIN``)."""
+    return v if (np.isfinite(v) and v > least) else least
+
+
+@njit(**_JIT)
+def unit_wrenches(p, nu, mu, cx, cy, rho, sel, w):
+    """Wrenches ``w (6 m, S)`` of the grasps ``sel (S,)`` of ``p, nu (K, m, 2)``, ``mu (K,)``.
+
+    ``nu``: the unit normals (``n / hypot(n)``, computed by numpy); the operations of
+    ``_contact_wrenches`` about the reference point ``(cx, cy)`` with torque scale ``rho``.
+    """
+    m = p.shape[1]
+    for s in range(sel.shape[0]):
+        g = sel[s]
+        mv = mu[g]
+        for q in range(m):
+            nx, ny = nu[g, q, 0], nu[g, q, 1]
+            tx, ty = -ny, nx
+            f1x, f1y = nx + mv * tx, ny + mv * ty
+            f2x, f2y = nx - mv * tx, ny - mv * ty
+            rx, ry = p[g, q, 0] - cx, p[g, q, 1] - cy
+            r = 6 * q
+            w[r, s], w[r + 1, s] = f1x, f1y
+            w[r + 2, s] = (rx * f1y - ry * f1x) / rho
+            w[r + 3, s], w[r + 4, s] = f2x, f2y
+            w[r + 5, s] = (rx * f2y - ry * f2x) / rho
+
+
+@njit(**_JIT)
+def _bounded(w, g0, nb, ok):
+    """``ok[i]``: every wrench component of grasp ``g0 + i`` is within :data:`BOUNDED`."""
+    for i in range(nb):
+        ok[i] = True
+    for r in range(w.shape[0]):
+        for i in range(nb):
+            ok[i] &= abs(w[r, g0 + i]) <= BOUNDED  # NaN: False
+
+
+@njit(inline="always", **_JIT)
+def _support(w, g, nw, s0, s1, s2):
+    """``max_x s.w_x`` over the ``nw`` wrenches of grasp ``g`` (``_epsilon._support``)."""
+    mx = s0 * w[0, g] + s1 * w[1, g] + s2 * w[2, g]
+    for x in range(1, nw):
+        mx = _max(mx, s0 * w[3 * x, g] + s1 * w[3 * x + 1, g] + s2 * w[3 * x + 2, g])
+    return mx
+
+
+@njit(**_JIT)
+def _l1_one(w, g, a, b, c, orient_rtol):
+    """The L1 value of grasp ``g`` before ``_positive``, NaN as numpy (the scalar loops)."""
+    nw = w.shape[0] // 3
+    best = np.inf
+    for s in range(a.shape[0]):
+        ia, ib, ic = 3 * a[s], 3 * b[s], 3 * c[s]
+        wa0, wa1, wa2 = w[ia, g], w[ia + 1, g], w[ia + 2, g]
+        e10, e11, e12 = w[ib, g] - wa0, w[ib + 1, g] - wa1, w[ib + 2, g] - wa2
+        e20, e21, e22 = w[ic, g] - wa0, w[ic + 1, g] - wa1, w[ic + 2, g] - wa2
+        u0 = e11 * e22 - e12 * e21
+        u1 = e12 * e20 - e10 * e22
+        u2 = e10 * e21 - e11 * e20
+        side = u0 * wa0 + u1 * wa1 + u2 * wa2
+        sg = math.copysign(1.0, side)
+        s0, s1, s2 = u0 * sg, u1 * sg, u2 * sg
+        nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        if not nu > 0:  # a degenerate plane: value inf (NaN lengths too, as numpy's)
+            continue
+        v = _support(w, g, nw, s0, s1, s2) / nu
+        scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))
+        scale = scale * (abs(wa0) + abs(wa1) + abs(wa2))
+        if abs(side) <= orient_rtol * scale:  # either orientation (ORIENT_RTOL)
+            v = _min(v, _support(w, g, nw, -s0, -s1, -s2) / nu)
+        best = _min(best, v)
+    return best
+
+
+@njit(**_JIT)
+def eps_l1(w, a, b, c, orient_rtol, least, out):
+    """L1 margins of the force-closure grasps with wrenches ``w (6 m, K)`` into ``out (K,)``.
+
+    ``a, b, c (S,)``: the wrench triples of the planes (``_epsilon._plane_indices``); the
+    operations of ``_plane_set`` and ``_plane_value`` (``orient_rtol``: ``ORIENT_RTOL``), then
+    ``_positive`` (``least``: ``MIN_MARGIN``). The support of the other orientation,
+    ``max_x (-s).w_x``, is ``-min_x s.w_x`` (rounding is symmetric; a zero's sign aside).
+    Each step loops over a block of grasps innermost (vectorised).
+    """
+    nw, k = w.shape[0] // 3, w.shape[1]
+    best = np.empty(_BLOCK)
+    pl = np.empty((6, _BLOCK))  # per grasp: the normal, its length, max and min of s.w
+    ok = np.empty(_BLOCK, np.bool_)
+    for g0 in range(0, k, _BLOCK):
+        nb = min(_BLOCK, k - g0)
+        best[:] = np.inf
+        for s in range(a.shape[0]):
+            ia, ib, ic = 3 * a[s], 3 * b[s], 3 * c[s]
+            for i in range(nb):
+                g = g0 + i
+                wa0, wa1, wa2 = w[ia, g], w[ia + 1, g], w[ia + 2, g]
+                e10, e11, e12 = w[ib, g] - wa0, w[ib + 1, g] - wa1, w[ib + 2, g] - wa2
+                e20, e21, e22 = w[ic, g] - wa0, w[ic + 1, g] - wa1, w[ic + 2, g] - wa2
+                u0 = e11 * e22 - e12 * e21
+                u1 = e12 * e20 - e10 * e22
+                u2 = e10 * e21 - e11 * e20
+                side = u0 * wa0 + u1 * wa1 + u2 * wa2
+                sg = math.copysign(1.0, side)
+                s0, s1, s2 = u0 * sg, u1 * sg, u2 * sg
+                nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+                scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))
+                scale = scale * (abs(wa0) + abs(wa1) + abs(wa2))
+                d = s0 * w[0, g] + s1 * w[1, g] + s2 * w[2, g]
+                pl[0, i], pl[1, i], pl[2, i] = s0, s1, s2
+                # the length, negative where the plane may face either way (ORIENT_RTOL)
+                pl[3, i] = -nu if abs(side) <= orient_rtol * scale else nu
+                pl[4, i] = d
+                pl[5, i] = d
+            for x in range(1, nw):
+                r = 3 * x
+                for i in range(nb):
+                    g = g0 + i
+                    d = pl[0, i] * w[r, g] + pl[1, i] * w[r + 1, g] + pl[2, i] * w[r + 2, g]
+                    pl[4, i] = d if d > pl[4, i] else pl[4, i]
+                    pl[5, i] = d if d < pl[5, i] else pl[5, i]
+            for i in range(nb):
+                nu = abs(pl[3, i])
+                v = pl[4, i] / nu
+                vn = -pl[5, i] / nu
+                v = vn if (pl[3, i] < 0 and vn < v) else v
+                v = v if nu > 0 else np.inf
+                best[i] = v if v < best[i] else best[i]
+        _bounded(w, g0, nb, ok)
+        for i in range(nb):
+            v = best[i] if ok[i] else _l1_one(w, g0 + i, a, b, c, orient_rtol)
+            out[g0 + i] = _positive(v, least)
+
+
+@njit(inline="always", **_JIT)
+def _linf_value(w, g, m, u0, u1, u2):
+    """``min(h+, h-) / |u|`` of one candidate normal (``_eps_linf_chunk``), inf if ``u = 0``."""
+    nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    if not nu > 0:
+        return np.inf
+    hp = 0.0
+    hn = 0.0
+    for q in range(m):
+        r = 6 * q
+        d1 = u0 * w[r, g] + u1 * w[r + 1, g] + u2 * w[r + 2, g]
+        d2 = u0 * w[r + 3, g] + u1 * w[r + 4, g] + u2 * w[r + 5, g]
+        hp += _max(_max(d1, d2), 0.0)
+        hn += _max(_max(-d1, -d2), 0.0)
+    return _min(hp, hn) / nu
+
+
+@njit(**_JIT)
+def _edge_rows(w, g, m, ed):
+    """``ed (3 m * 3,)``: contact ``q``'s edges ``w_1, w_2, w_2 - w_1`` at ``9 q + 3 j``."""
+    for q in range(m):
+        for x in range(3):
+            ed[9 * q + x] = w[6 * q + x, g]
+            ed[9 * q + 3 + x] = w[6 * q + 3 + x, g]
+            ed[9 * q + 6 + x] = w[6 * q + 3 + x, g] - w[6 * q + x, g]
+
+
+@njit(**_JIT)
+def _linf_one(w, g, ci, cj, ed):
+    """The L-infinity value of grasp ``g`` before ``_positive``, NaN as numpy (scalar loops)."""
+    m = w.shape[0] // 6
+    _edge_rows(w, g, m, ed)
+    best = np.inf
+    for s in range(ci.shape[0]):
+        i, j = ci[s], cj[s]
+        a0, a1, a2 = ed[i], ed[i + 1], ed[i + 2]
+        b0, b1, b2 = ed[j], ed[j + 1], ed[j + 2]
+        v = _linf_value(w, g, m, a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
+        best = _min(best, v)
+    return best
+
+
+@njit(**_JIT)
+def eps_linf(w, ci, cj, least, out):
+    """L-infinity margins of the force-closure grasps with wrenches ``w (6 m, K)``.
+
+    The candidate normals of ``_eps_linf_chunk``, in its order, as pairs of edge vectors
+    ``ci, cj (S,)`` (offsets ``9 q + 3 j`` of :func:`_edge_rows`): each contact's
+    ``w_1 x w_2``, and the cross products of an edge (``w_1``, ``w_2``, ``w_2 - w_1``) of one
+    contact with one of another.
+    """
+    m, k = w.shape[0] // 6, w.shape[1]
+    best = np.empty(_BLOCK)
+    ok = np.empty(_BLOCK, np.bool_)
+    ed = np.empty((9 * m, _BLOCK))
+    one = np.empty(9 * m)
+    for g0 in range(0, k, _BLOCK):
+        nb = min(_BLOCK, k - g0)
+        best[:] = np.inf
+        for q in range(m):
+            for x in range(3):
+                for i in range(nb):
+                    a, b = w[6 * q + x, g0 + i], w[6 * q + 3 + x, g0 + i]
+                    ed[9 * q + x, i] = a
+                    ed[9 * q + 3 + x, i] = b
+                    ed[9 * q + 6 + x, i] = b - a
+        for s in range(ci.shape[0]):
+            ii, jj = ci[s], cj[s]
+            for i in range(nb):
+                g = g0 + i
+                a0, a1, a2 = ed[ii, i], ed[ii + 1, i], ed[ii + 2, i]
+                b0, b1, b2 = ed[jj, i], ed[jj + 1, i], ed[jj + 2, i]
+                u0 = a1 * b2 - a2 * b1
+                u1 = a2 * b0 - a0 * b2
+                u2 = a0 * b1 - a1 * b0
+                nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+                hp = 0.0
+                hn = 0.0
+                for q in range(m):
+                    r = 6 * q
+                    d1 = u0 * w[r, g] + u1 * w[r + 1, g] + u2 * w[r + 2, g]
+                    d2 = u0 * w[r + 3, g] + u1 * w[r + 4, g] + u2 * w[r + 5, g]
+                    d = d1 if d1 > d2 else d2
+                    hp += d if d > 0.0 else 0.0
+                    d = -d1 if -d1 > -d2 else -d2
+                    hn += d if d > 0.0 else 0.0
+                v = (hp if hp < hn else hn) / nu
+                v = v if nu > 0 else np.inf
+                best[i] = v if v < best[i] else best[i]
+        _bounded(w, g0, nb, ok)
+        for i in range(nb):
+            v = best[i] if ok[i] else _linf_one(w, g0 + i, ci, cj, one)
+            out[g0 + i] = _positive(v, least)
