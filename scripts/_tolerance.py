@@ -34,5 +34,5 @@ def tolerance_force_closure(points, normals, mu):
         pos = (d > tol).any(1)
         neg = (d < -tol).any(1)
         rank3 |= pos | neg
-        ok &= (pos == neg)
+        ok &= pos == neg
     return ok & rank3

@@ -11,14 +11,23 @@ timed on a sample and extrapolated.
 Part 2: the indexed kernel (``prepare``, ``force_closure_indices``, ``epsilon_indices``) on every
 m-subset of N contacts evenly spaced on an ellipse (the grasp-search configurations of issue 4),
 chunked; seconds per stage and the peak resident memory of the process.
+
+``--kernel both``: instead, the targets of the compiled kernel (``planargrasp[fast]``), each
+measured on the numpy and on the numba kernel in the same run (``PLANARGRASP_KERNEL``, best of
+``--repeat``, the kernels alternating), with the results of the two compared element by
+element (verdicts equal, margins equal bit for bit); the search and the database grid run in
+fresh subprocesses, one worker. ``--kernel numpy`` or ``numba``: parts 1-3 on that kernel.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
 import time
 from math import comb
+from pathlib import Path
 
 import numpy as np
 from _bench import add_docs_table_option, run_main
@@ -26,6 +35,7 @@ from _tolerance import tolerance_force_closure
 from scipy.spatial import ConvexHull, QhullError
 
 from planargrasp.closure import (
+    KERNEL_ENV,
     epsilon,
     epsilon_indices,
     exact_sign_count,
@@ -34,6 +44,8 @@ from planargrasp.closure import (
     min_friction,
     prepare,
 )
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def random_grasps(rng, k, m):
@@ -212,9 +224,7 @@ def part3(args):
     ):
         for m in (2, 3, 4, 5):
             pts, nrm = make(rng, k, m)
-            r_old, v_old = best_rate(
-                lambda p=pts, n=nrm: tolerance_force_closure(p, n, 0.5), k, 3
-            )
+            r_old, v_old = best_rate(lambda p=pts, n=nrm: tolerance_force_closure(p, n, 0.5), k, 3)
             c0 = exact_sign_count()
             r_new, v_new = best_rate(lambda p=pts, n=nrm: force_closure(p, n, 0.5), k, 3)
             signs = (exact_sign_count() - c0) / 3
@@ -238,8 +248,21 @@ def main():
     ap.add_argument("--skip-indexed", action="store_true")
     ap.add_argument("--skip-exact", action="store_true")
     ap.add_argument("--exact-only", action="store_true")
+    ap.add_argument("--kernel", choices=["both", "numpy", "numba"], default=None)
+    ap.add_argument("--repeat", type=int, default=3, help="--kernel both: runs per kernel")
+    ap.add_argument("--plan-count", type=int, default=200, help="--kernel both: the gear's N")
+    ap.add_argument("--database-parts", type=int, default=20, help="--kernel both: 0 skips")
+    ap.add_argument("--one-plan", action="store_true", help=argparse.SUPPRESS)
     add_docs_table_option(ap)
     args = ap.parse_args()
+    if args.one_plan:
+        return one_plan(args)
+    if args.kernel == "both":
+        from _kernels import kernel_targets
+
+        return kernel_targets(args)
+    if args.kernel:
+        os.environ[KERNEL_ENV] = args.kernel
     try:
         from threadpoolctl import threadpool_info
 
@@ -258,6 +281,22 @@ def main():
         part1(args)
     if not args.skip_indexed:
         part2(args)
+
+
+def one_plan(args):
+    """The gear's ``prune=False`` search on one worker, in this process; print a JSON line."""
+    import planargrasp
+
+    planargrasp.plan(ROOT / "shapes" / "gear.svg", fingers=4, count=12, prune=False, workers=1)
+    t = time.perf_counter()
+    res = planargrasp.plan(
+        ROOT / "shapes" / "gear.svg", fingers=4, count=args.plan_count, mu=0.5, top=10,
+        prune=False, workers=1,
+    )  # fmt: skip
+    out = {"seconds": time.perf_counter() - t, "candidates": res.stats.candidates}
+    out["top"] = res.grasps.indices.tolist()
+    out["eps"] = [float(e).hex() for e in res.grasps.epsilon]
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

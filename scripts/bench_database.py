@@ -85,13 +85,28 @@ def old_layout_bytes(db, path):
         st = record["stats"]
         con.execute(
             "INSERT INTO results VALUES (?, ?, 'ok', NULL, NULL, ?, ?, ?, ?, ?, 0)",
-            (pid, psid, len(grasps), st["candidates"], st["force_closure"], st["seconds"],
-             dumps(record)),
+            (
+                pid,
+                psid,
+                len(grasps),
+                st["candidates"],
+                st["force_closure"],
+                st["seconds"],
+                dumps(record),
+            ),
         )
         con.executemany(
             "INSERT INTO grasps VALUES (?, ?, ?, ?, ?, ?, ?)",
-            [(pid, psid, g["rank"], *(float(g[k]) for k in ("epsilon", "epsilon_linf",
-              "min_friction")), dumps(g)) for g in grasps],
+            [
+                (
+                    pid,
+                    psid,
+                    g["rank"],
+                    *(float(g[k]) for k in ("epsilon", "epsilon_linf", "min_friction")),
+                    dumps(g),
+                )
+                for g in grasps
+            ],
         )
     con.commit()
     con.execute("VACUUM")

@@ -58,8 +58,9 @@ def index_500(path: Path) -> Path:
     entries = []
     for k in range(500):
         failed = {3: "InputError: a plan that failed"} if k % 50 == 0 else {}
-        margins = {j: float(rng.uniform(0, 0.6)) for j in (1, 2, 4)} | ({} if failed
-                                                                        else {3: float("nan")})
+        margins = {j: float(rng.uniform(0, 0.6)) for j in (1, 2, 4)} | (
+            {} if failed else {3: float("nan")}
+        )
         entries.append(PartEntry(f"part-{k:03d}", f"{k:032x}", "mm", shape.area,
                                  f"parts/part-{k:03d}.html", shape,
                                  rng.uniform(-50, 50, (3, 2)), margins, failed))  # fmt: skip

@@ -73,8 +73,10 @@ def main():
               f"{top:.4f} | {t_ex:.2f} | {'yes' if win else 'no'} | "
               f"{'yes' if t_ref < t_ex else 'no'} |", flush=True)  # fmt: skip
     print()
-    print(f"refined from {args.coarse} at least matches exhaustive {args.fine} on {wins} of "
-          f"{len(SHAPES)} shapes; faster on {faster} of {len(SHAPES)}")
+    print(
+        f"refined from {args.coarse} at least matches exhaustive {args.fine} on {wins} of "
+        f"{len(SHAPES)} shapes; faster on {faster} of {len(SHAPES)}"
+    )
 
 
 if __name__ == "__main__":

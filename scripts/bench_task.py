@@ -95,8 +95,10 @@ def part2():
         ans = task_answers(g.points[:1], g.normals[:1], 0.5, ts, groups=pads, max_force=20.0)
         t = time.perf_counter() - t0
         width = (ans.required_force[0] - ans.required_low[0]) / ans.required_force[0]
-        print(f"top down, {label}: {t:.3f} s per jaw grasp (bracket {width * 100:.3f} %, "
-              f"required {ans.required_force[0]:.4g} N); the plain jaw plan: {t_plan:.3f} s")
+        print(
+            f"top down, {label}: {t:.3f} s per jaw grasp (bracket {width * 100:.3f} %, "
+            f"required {ans.required_force[0]:.4g} N); the plain jaw plan: {t_plan:.3f} s"
+        )
 
 
 def main(argv=None):

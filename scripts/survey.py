@@ -36,10 +36,7 @@ def survey(path: Path, options: dict) -> tuple[str, list[str]]:
     holes = sum(len(p.interiors) for p in parts)
     unit = shape.units or "units (not stated)"
     areas = ", ".join(f"{p.area:.4g}" for p in parts[:5]) + (", ..." if len(parts) > 5 else "")
-    line = (
-        f"{path}: {len(parts)} part(s), {holes} hole(s), areas {areas} {unit}^2, "
-        f"{seconds:.2f} s"
-    )
+    line = f"{path}: {len(parts)} part(s), {holes} hole(s), areas {areas} {unit}^2, {seconds:.2f} s"
     return line, said
 
 

@@ -465,8 +465,16 @@ def test_schema_1_database_is_read_without_writing(tmp_path):
     for key in ("indices", "points", "normals", "epsilon", "epsilon_linf", "min_friction"):
         assert [g[key] for g in got["grasps"]] == [g[key] for g in old["grasps"]], key
     assert got["contacts"] == old["contacts"] and got["center"] == old["center"]
-    new = {"notes": [], "gripper_out": 0, "partial": False, "tested": 0, "pruned": 0,
-           "scored": 0, "fc_counted": True, "workers": 1}  # fields added since: defaults
+    new = {
+        "notes": [],
+        "gripper_out": 0,
+        "partial": False,
+        "tested": 0,
+        "pruned": 0,
+        "scored": 0,
+        "fc_counted": True,
+        "workers": 1,
+    }  # fields added since: defaults
     assert got["stats"] == {**old["stats"], **new}
     assert got["planargrasp"] == "0.1.0"
     assert (info["parts"], info["results"], info["grasps"]) == (4, 12, 24)
@@ -925,8 +933,10 @@ def test_db_top_messages_read_as_options_and_point_to_db_parts(tmp_path, capsys)
     assert "is a sheet of parts, stored one by one (sheet#0, sheet#1); give --part K" in err
     assert run_cli(["db", "top", db, "--shape", sheet, "--part", 1, "--fingers", 2]) == 1
     err = capsys.readouterr().err  # the two stored sets, told apart by their options
-    assert ("match fingers=2: count=8 gripper=none; count=64 gripper=(parallel jaw opening up "
-            "to 80, knife-edge pads)") in err
+    assert (
+        "match fingers=2: count=8 gripper=none; count=64 gripper=(parallel jaw opening up "
+        "to 80, knife-edge pads)"
+    ) in err
     assert run_cli(["db", "top", db, "--shape", "rect", "--friction-angle", 20]) == 1
     err = capsys.readouterr().err
     assert "mu=0.36397 " in err and "gripper=(parallel jaw opening up to 80, knife-edge" in err

@@ -57,9 +57,7 @@ SHAPES_TO_COPY = {
     "hexagon": Polygon([(np.cos(t), np.sin(t)) for t in np.arange(6) * np.pi / 3]),
     "disc": shapely.Point(0, 0).buffer(5, 16),
     "triangle": Polygon([(0, 0), (1, 0), (0.3, 0.8)]),
-    "plate": Polygon(
-        [(0, 0), (10, 0), (10, 6), (0, 6)], [[(2, 2), (2, 4), (4, 4), (4, 2)]]
-    ),
+    "plate": Polygon([(0, 0), (10, 0), (10, 6), (0, 6)], [[(2, 2), (2, 4), (4, 4), (4, 2)]]),
 }
 
 
@@ -163,11 +161,9 @@ def test_an_alias_top_is_the_planned_grasps_mapped_with_the_same_verdicts(built,
             # the exact kernel on the mapped grasps: the planned verdicts, the same margins
             kw = {"center": alias.center, "torque_scale": alias.torque_scale}
             exact = pg.force_closure(h.points, h.normals, mu, **kw)
-            assert np.array_equal(exact, g.force_closure) and np.array_equal(exact,
-                                                                             h.force_closure)
+            assert np.array_equal(exact, g.force_closure) and np.array_equal(exact, h.force_closure)
             assert np.allclose(pg.epsilon(h.points, h.normals, mu, **kw), g.epsilon, atol=1e-12)
-            assert np.allclose(h.epsilon, g.epsilon) and np.allclose(h.min_friction,
-                                                                     g.min_friction)
+            assert np.allclose(h.epsilon, g.epsilon) and np.allclose(h.min_friction, g.min_friction)
             # mapped points lie on the alias's outline, and the contacts are its own
             on = shapely.distance(alias.shape.geometry.boundary, shapely.points(h.points))
             assert on.max(initial=0.0) < 1e-9
@@ -241,8 +237,7 @@ def test_rows_and_exports_have_the_aliases_grasps(built, tmp_path):
                   and r["params"]["mu"] == 0.5]  # fmt: skip
         top = db.top("L-turned", fingers=3, mu=0.5)
         assert [r["points"] for r in mapped] == top.grasps.points.tolist()
-        assert db.export(tmp_path / "all.json") == len(rows) == sum(
-            p["grasps"] for p in db.parts())
+        assert db.export(tmp_path / "all.json") == len(rows) == sum(p["grasps"] for p in db.parts())
 
 
 def test_cli_build_says_planned_and_parts_lists_aliases(tmp_path, capsys):

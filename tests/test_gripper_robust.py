@@ -142,7 +142,6 @@ def test_no_friction_to_spare_gives_no_angle():
     )[0]
 
 
-
 HEXAGON = [(20 * math.cos(a), 20 * math.sin(a)) for a in np.arange(6) * math.pi / 3]
 
 
@@ -236,6 +235,7 @@ def test_min_epsilon_of_jaw_regions_is_checked_by_name(bad):
     with pytest.raises(InputError, match="min_epsilon"):
         jaw_regions(pg.load(BOX), ParallelJaw(50.0, pad_width=10.0), [[0, 0]], [0.0], 0.5,
                     min_epsilon=bad)  # fmt: skip
+
 
 PLANNED = [
     ("u-shape", U_JAW, 0.5),
@@ -404,8 +404,12 @@ def shapely_probability(shape, jaw, center, theta, mu, pose_sigma, samples, rng)
 @pytest.mark.parametrize(
     ("name", "jaw", "sigma"),
     [
-        pytest.param("flange.dxf", ParallelJaw(150.0, pad_width=10.0), (1.5, 1.5, 3.0),
-                     marks=pytest.mark.slow),
+        pytest.param(
+            "flange.dxf",
+            ParallelJaw(150.0, pad_width=10.0),
+            (1.5, 1.5, 3.0),
+            marks=pytest.mark.slow,
+        ),
         ("l-shape.wkt", ParallelJaw(80.0, pad_width=10.0), (1.5, 1.5, 3.0)),
         ("u-shape", U_JAW, (0.5, 0.5, 1.0)),
         ("slot-plate", SLOT_JAW, (1.0, 1.0, 0.0)),

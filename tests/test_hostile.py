@@ -154,8 +154,15 @@ def test_a_sampled_search_tables_only_the_contacts_it_uses():
     ("name", "text"),
     [
         ("z.wkt", "POLYGON Z ((0 0 5, 4 0 5, 4 4 6, 0 4 5, 0 0 5))"),
-        ("alt.geojson", json.dumps({"type": "Polygon", "coordinates": [[[0, 0, 10], [4, 0, 10],
-                                   [4, 4, 10], [0, 4, 10], [0, 0, 10]]]})),  # fmt: skip
+        (
+            "alt.geojson",
+            json.dumps(
+                {
+                    "type": "Polygon",
+                    "coordinates": [[[0, 0, 10], [4, 0, 10], [4, 4, 10], [0, 4, 10], [0, 0, 10]]],
+                }
+            ),
+        ),  # fmt: skip
     ],
 )
 def test_3d_coordinates_drop_z_and_say_so(tmp_path, name, text):
@@ -208,11 +215,18 @@ def test_negative_svg_sizes_are_not_drawn(tmp_path):
     ("name", "content"),
     [
         ("type.geojson", '{"type": "Banana", "coordinates": []}'),
-        ("big.geojson", '{"type": "Polygon", "coordinates": [[[0, 0], [' + "9" * 400
-         + ', 0], [1, 1], [0, 0]]]}'),  # fmt: skip
+        (
+            "big.geojson",
+            '{"type": "Polygon", "coordinates": [[[0, 0], ['
+            + "9" * 400
+            + ", 0], [1, 1], [0, 0]]]}",
+        ),  # fmt: skip
         ("bin.dxf", b"AutoCAD Binary DXF\r\n\x1a\x00" + struct.pack("<h", 0) + b"SEC"),
-        ("lat.stl", b"solid t\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n"
-         b"   vertex 1 0 0\n   vertex 0 1 0\n  endloop\n endfacet\nendsolid t \xe9\n"),  # fmt: skip
+        (
+            "lat.stl",
+            b"solid t\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n"
+            b"   vertex 1 0 0\n   vertex 0 1 0\n  endloop\n endfacet\nendsolid t \xe9\n",
+        ),  # fmt: skip
     ],
 )
 def test_malformed_files_give_one_clear_error(tmp_path, name, content):

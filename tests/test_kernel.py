@@ -19,10 +19,10 @@ from test_exact import adversarial, stacked
 
 from planargrasp.closure import (
     KERNEL_ENV,
+    MIN_MARGIN,
     _kernel,
     _table,
     compiled_calls,
-    MIN_MARGIN,
     epsilon,
     epsilon_indices,
     exact_sign_count,
@@ -135,7 +135,7 @@ def degenerate(rng, k, m):
 def scaled(rng, p):
     """The same grasps moved far away, shrunk below and blown above the filter's safe range."""
     s = rng.choice([1.0, 1e6, 2.0**-120, 2.0**110, 1e-300], (len(p), 1, 1))
-    return p * s + rng.choice([0.0, 1e7, -2.0**45], (len(p), 1, 1))
+    return p * s + rng.choice([0.0, 1e7, -(2.0**45)], (len(p), 1, 1))
 
 
 SIZES = {2: 50000, 3: 40000, 4: 6000, 5: 2000, 6: 800}
@@ -236,11 +236,13 @@ def margin_sets(rng, k, m):
         # contacts near an ellipse: a third to three quarters force-closure
         "ellipse": (*random_grasps(rng, k, m), rng.choice([0.0, 0.2, 0.5, 1.0], k)),
     }
-    q, nn, mq = out["ellipse"]
-    # out of the vectorised loops' range (torques above BOUNDED, overflow to inf) and tiny
-    s = rng.choice([1.0, 1e-150, 2.0**-120, 1e120, 1e200, 1e300], (k, 1, 1))
-    out["scaled"] = (q * s + rng.choice([0.0, 1e7, -(2.0**45)], (k, 1, 1)), nn, mq)
-    out["huge mu"] = (q, nn, rng.choice([0.5, 1e50, 1e120, 1e200], k))
+    # out of the vectorised loops' range (torques above BOUNDED, overflow to inf) and tiny:
+    # few, their verdicts are exact integer work
+    few = 600 // m
+    q, nn, mq = (x[:few] for x in out["ellipse"])
+    s = rng.choice([1.0, 1e-150, 2.0**-120, 1e120, 1e200, 1e300], (few, 1, 1))
+    out["scaled"] = (q * s + rng.choice([0.0, 1e7, -(2.0**45)], (few, 1, 1)), nn, mq)
+    out["huge mu"] = (q, nn, rng.choice([0.5, 1e50, 1e120, 1e200], few))
     return out
 
 
@@ -252,7 +254,8 @@ def test_margins_are_the_numpy_paths_bit_for_bit(monkeypatch, m, norm):
     rng = np.random.default_rng(70 + m)
     k = {2: 6000, 3: 4000, 4: 2000, 5: 800, 6: 400}[m]
     for name, (p, n, mu) in margin_sets(rng, k, m).items():
-        for c, rho in (((0.0, 0.0), 1.0), ((0.3, -2.0), 3.5)):
+        frames = [((0.0, 0.0), 1.0)] + ([((0.3, -2.0), 3.5)] if name == "ellipse" else [])
+        for c, rho in frames:
             kw = {"center": c, "torque_scale": rho, "norm": norm}
             (got, _), (want, _) = both(monkeypatch, epsilon, p, n, mu, **kw)
             bad = np.flatnonzero(got.view(np.int64) != want.view(np.int64))

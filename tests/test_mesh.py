@@ -306,8 +306,10 @@ end_header
         (lambda d: write(d, "cloud.ply", POINT_CLOUD_PLY), "no triangles"),
         (lambda d: write(d, "nan.stl", NAN_STL), "non-finite"),
         # random bytes decode as (non-UTF-8) text, which holds no triangles
-        (lambda d: write(d, "noise.stl", np.random.default_rng(3).bytes(3000)),
-         "not a readable|no triangles"),  # fmt: skip
+        (
+            lambda d: write(d, "noise.stl", np.random.default_rng(3).bytes(3000)),
+            "not a readable|no triangles",
+        ),  # fmt: skip
         (lambda d: write(d, "noise.ply", np.random.default_rng(4).bytes(3000)), "not a readable"),
     ],
     ids=[

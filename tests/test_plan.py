@@ -252,7 +252,13 @@ def test_min_friction_ranking_matches_scoring_every_grasp(source, m, mu, top, di
     from planargrasp import closure, ranking
 
     result = plan(
-        source, fingers=m, mu=mu, count=36, top=top, rank_by="min_friction", diversity=diversity,
+        source,
+        fingers=m,
+        mu=mu,
+        count=36,
+        top=top,
+        rank_by="min_friction",
+        diversity=diversity,
         keep_all=True,
     )
     c, fc = result.contacts, result.fc_indices

@@ -139,7 +139,6 @@ def test_bad_input_and_cli(capsys):
 def test_the_picture_marks_the_refined_grasp():
     import matplotlib
 
-
     matplotlib.use("Agg")
     res = pg.plan(bundled("l-shape.wkt"), fingers=3, mu=0.5, count=30, top=2, refine=True)
     ax = plotting.plot_grasp(res, 0).axes[0]

@@ -142,16 +142,35 @@ def test_a_report_with_a_task_says_the_forces(jaw_task_plan, tmp_path):
 def test_the_sheet_table_has_the_jaw_pose_and_the_required_force(jaw_task_plan):
     g = jaw_task_plan.grasps
     head, table = report.sheet_lines(jaw_task_plan)
-    assert table[1].split() == ["rank", "epsilon", "eps_linf", "least", "mu", "force", "N",
-                                "holds", "centre", "x", "centre", "y", "angle", "deg", "opening"]
+    assert table[1].split() == [
+        "rank",
+        "epsilon",
+        "eps_linf",
+        "least",
+        "mu",
+        "force",
+        "N",
+        "holds",
+        "centre",
+        "x",
+        "centre",
+        "y",
+        "angle",
+        "deg",
+        "opening",
+    ]
     for k, row in enumerate(table[2:]):
         cells = row.split()
         assert cells[0] == str(k + 1) and cells[1] == f"{g.epsilon[k]:.4g}"
         f = g.required_force[k]
         assert cells[4] == (f"{f:.3g}" if np.isfinite(f) else "never")
         assert cells[5] == ("yes" if g.holds[k] else "no")
-        assert cells[6:] == [f"{g.jaw_center[k, 0]:.4g}", f"{g.jaw_center[k, 1]:.4g}",
-                             f"{np.degrees(g.jaw_theta[k]):.4g}", f"{g.jaw_opening[k]:.4g}"]
+        assert cells[6:] == [
+            f"{g.jaw_center[k, 0]:.4g}",
+            f"{g.jaw_center[k, 1]:.4g}",
+            f"{np.degrees(g.jaw_theta[k]):.4g}",
+            f"{g.jaw_opening[k]:.4g}",
+        ]
     assert len(table) == 2 + len(g)
     assert any(line.startswith("task     mass 0.2 kg, gravity down") for line in head)
 

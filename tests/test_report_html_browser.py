@@ -424,7 +424,8 @@ def test_the_database_index_sorts_filters_and_links(browser, tmp_path):
     try:
         page = w.page
         names = lambda: page.eval_on_selector_all(  # noqa: E731
-            "#index-table tbody tr:not([hidden])", "rs => rs.map(r => r.cells[1].dataset.v)")
+            "#index-table tbody tr:not([hidden])", "rs => rs.map(r => r.cells[1].dataset.v)"
+        )
         assert w.messages == [] and w.others() == []
         assert sorted(names()) == ["gear", "l-shape", "plate-with-hole"]
         head = page.locator('#index-table th[data-key="area"]')

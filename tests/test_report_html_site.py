@@ -84,7 +84,8 @@ def test_db_report_writes_an_index_and_a_page_per_part(database, tmp_path, capsy
     # read-only: not a byte of the database written (SQLite's reader of a WAL file keeps its
     # shared-memory index next to it, and an empty log: no transaction)
     assert {k: v for k, v in after.items() if not k.endswith("-shm")} == before | {
-        k: b"" for k in after if k.endswith("-wal")}
+        k: b"" for k in after if k.endswith("-wal")
+    }
     assert sorted(_files(out)) == ["index.html", "parts/l-shape.html", "parts/saw.html",
                                    "parts/square.html"]  # fmt: skip
     text = (out / "index.html").read_text(encoding="utf-8")
@@ -190,7 +191,8 @@ def test_the_index_of_500_parts_stays_under_2_mb():
         shape = shapes[k % 7]
         failed = {3: "InputError: " + "x" * 80} if k % 50 == 0 else {}
         margins = {j: float(rng.uniform(0, 0.6)) for j in (1, 2, 4)} | (
-            {} if failed else {3: math.nan})
+            {} if failed else {3: math.nan}
+        )
         entries.append(PartEntry(f"part-{k:03d}-with-a-longish-name", f"{k:032x}", "mm",
                                  shape.area, f"parts/part-{k:03d}.html", shape,
                                  rng.uniform(-50, 50, (3, 2)), margins, failed))  # fmt: skip

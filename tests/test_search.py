@@ -246,8 +246,9 @@ def test_a_search_stopped_at_once_still_gives_the_seed_grasps(monkeypatch):
 def test_a_budget_of_ranks_unranked_by_the_tasks_is_the_same_plan(monkeypatch, m, n, budget):
     c = pg.candidates
     ranked = c.ranked_sample(n, m, budget, np.random.default_rng(5))
-    np.testing.assert_array_equal(ranked[0:budget],
-                                  c.sample_combinations(n, m, budget, np.random.default_rng(5)))
+    np.testing.assert_array_equal(
+        ranked[0:budget], c.sample_combinations(n, m, budget, np.random.default_rng(5))
+    )
     kw = {"fingers": m, "mu": 0.5, "count": n, "top": 8, "budget": budget, "seed": 3}
     lazy = pg.plan(bundled("gear.svg"), workers=2, **kw)
     monkeypatch.setattr(pg.candidates, "ranked_sample", lambda *a: None)

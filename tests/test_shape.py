@@ -388,7 +388,6 @@ def test_tiny_holes_are_filled_with_one_warning_and_kept_on_request():
         pg.load(part, keep_tiny_holes="yes")
 
 
-
 def test_the_record_says_which_part_of_which_file_read_how(tmp_path):
     sheet = tmp_path / "sheet.wkt"
     sheet.write_text("MULTIPOLYGON (((0 0, 4 0, 4 4, 0 4, 0 0)), ((9 0, 10 0, 10 1, 9 1, 9 0)))")

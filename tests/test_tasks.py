@@ -223,8 +223,9 @@ def test_payload_is_the_mass_at_the_force_limit():
     c = pg.sample_contacts(shape, count=16)
     idx = np.array([0, 5, 10])
     task = Task(mass=0.2, gravity=(0, -1), accel=3.0, loads=[Load(tuple(shape.centroid), (1, 0))])
-    ans = task_answers(c.points[idx], c.normals[idx], 0.5, task, shape=shape, scale=1e-3,
-                       max_force=40.0)
+    ans = task_answers(
+        c.points[idx], c.normals[idx], 0.5, task, shape=shape, scale=1e-3, max_force=40.0
+    )
     heavy = Task(mass=float(ans.max_payload[0]), gravity=(0, -1), accel=3.0,
                  loads=[Load(tuple(shape.centroid), (1, 0))])  # fmt: skip
     again = task_answers(c.points[idx], c.normals[idx], 0.5, heavy, shape=shape, scale=1e-3)
@@ -242,7 +243,8 @@ def test_units_and_density():
     # the polar moment of a rectangle about its centre: (b^2 + h^2) / 12 per kg
     rect = pg.load(_rect(100, 40), source_units="mm")
     assert resolve(Task(mass=1.0, angular_accel=1.0), rect).inertia_per_kg == pytest.approx(
-        (0.1**2 + 0.04**2) / 12, rel=1e-12)
+        (0.1**2 + 0.04**2) / 12, rel=1e-12
+    )
 
 
 def _rect(w, h):
@@ -298,8 +300,13 @@ def test_lower_bounds_never_exceed_the_answer_top_down():
     pts = rng.uniform(-0.05, 0.05, (12, 4, 2))
     pts[:, 1] = pts[:, 0]  # point pads: each pad's two ends at one point
     pts[:, 3] = pts[:, 2]
-    nrm = np.concatenate([-pts[:, :2] / np.linalg.norm(pts[:, :2], axis=-1, keepdims=True),
-                          -pts[:, 2:] / np.linalg.norm(pts[:, 2:], axis=-1, keepdims=True)], 1)
+    nrm = np.concatenate(
+        [
+            -pts[:, :2] / np.linalg.norm(pts[:, :2], axis=-1, keepdims=True),
+            -pts[:, 2:] / np.linalg.norm(pts[:, 2:], axis=-1, keepdims=True),
+        ],
+        1,
+    )
     ts = resolve(Task(mass=0.3, gravity="down", center_of_mass=(0.001, 0.002)), None, scale=1.0)
     lows = lower_bounds(pts, nrm, 0.6, ts, PADS)
     ans = task_answers(pts, nrm, 0.6, ts, groups=PADS, forces=False)

@@ -196,9 +196,17 @@ def pfc(shape, p, points):
             if len(_PFC_MEMO) > 4096:
                 _PFC_MEMO.clear()
             _PFC_MEMO[key] = closure_probability(
-                shape, g, p.mu, slip_sigma=p.slip_sigma, normal_sigma=p.normal_sigma,
-                mu_sigma=p.mu_sigma or 0.0, samples=p.pfc, pose_sigma=p.pose_sigma,
-                rng=np.random.default_rng([p.seed, zlib.crc32(g.tobytes())]), validate=False)
+                shape,
+                g,
+                p.mu,
+                slip_sigma=p.slip_sigma,
+                normal_sigma=p.normal_sigma,
+                mu_sigma=p.mu_sigma or 0.0,
+                samples=p.pfc,
+                pose_sigma=p.pose_sigma,
+                rng=np.random.default_rng([p.seed, zlib.crc32(g.tobytes())]),
+                validate=False,
+            )
         return _PFC_MEMO[key]
 
     parts = [one(g) for g in phase(np.ascontiguousarray(points, dtype=float), "pfc",

@@ -158,9 +158,14 @@ def grasp_records(grasps, contacts: Contacts, mu: float | None = None) -> list[d
                 else {"pfc": {"value": float(g.pfc[k]), "ci": g.pfc_ci[k].tolist()}}
             ),  # fmt: skip
             **({} if g.required_force is None else {"task": task_record(g, k)}),
-            **({} if g.regions is None or g.jaw_center is None else {
-                "jaw_region": jaw_region_record(g.regions[k]),
-                "tolerance": float(g.tolerance[k])}),  # fmt: skip
+            **(
+                {}
+                if g.regions is None or g.jaw_center is None
+                else {
+                    "jaw_region": jaw_region_record(g.regions[k]),
+                    "tolerance": float(g.tolerance[k]),
+                }
+            ),  # fmt: skip
             **(
                 {}
                 if g.regions is None or g.jaw_center is not None
@@ -688,14 +693,20 @@ def _optional_csv_columns(rows: Sequence[Mapping], m: int) -> list[str]:
 
 def _optional_from_csv(row: Mapping[str, str], m: int) -> dict:
     """Read back the cells :func:`_optional_csv_cells` wrote (None where blank)."""
+
     def cell(k):
         return None if row.get(k, "") == "" else float(row[k])
 
     def pair(lo, hi):
         return None if cell(lo) is None else [cell(lo), cell(hi)]
 
-    out: dict[str, Any] = {"pfc": cell("pfc"), "pfc_ci": pair("pfc_ci_low", "pfc_ci_high"),
-                           "tolerance": cell("tolerance"), "regions": None, "jaw_region": None}
+    out: dict[str, Any] = {
+        "pfc": cell("pfc"),
+        "pfc_ci": pair("pfc_ci_low", "pfc_ci_high"),
+        "tolerance": cell("tolerance"),
+        "regions": None,
+        "jaw_region": None,
+    }
     if row.get("regions", "") != "":
         out["regions"] = [pair(f"region_lo{j}", f"region_hi{j}") for j in range(m)]
     if row.get("jaw_region", "") != "":

@@ -179,8 +179,12 @@ def _pose_table(plan, rows: int) -> list[str]:
         at = g.tip_centers if g.tip_centers is not None else g.points
         name = "tip" if g.tip_centers is not None else "contact"
         for i in range(at.shape[1]):
-            cols.append((f"{name} {i + 1} (x, y)",
-                         [f"({at[k, i, 0]:.4g}, {at[k, i, 1]:.4g})" for k in range(n)]))
+            cols.append(
+                (
+                    f"{name} {i + 1} (x, y)",
+                    [f"({at[k, i, 0]:.4g}, {at[k, i, 1]:.4g})" for k in range(n)],
+                )
+            )
         pose = (f"pose in {u}: fingertip centres" if g.tip_centers is not None
                 else f"contact points in {u}")  # fmt: skip
     widths = [max(len(h), *(len(v) for v in vals)) for h, vals in cols]
@@ -189,4 +193,3 @@ def _pose_table(plan, rows: int) -> list[str]:
     for k in range(n):
         out.append("  ".join(vals[k].rjust(w) for (_, vals), w in zip(cols, widths, strict=True)))
     return out
-

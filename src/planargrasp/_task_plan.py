@@ -139,9 +139,11 @@ def _walk_note(points, normals, p, ts, order, lows, top):
                                       if walked < len(order) else True)  # fmt: skip
     if proven:
         return found, force, None
-    note = (f"task: the top-down ranking solved the {walked} sets of least lower bound "
-            f"(of {len(order):,}); sets past them were not solved, so a better grasp may be "
-            "among them (its bound is below the last force found)")
+    note = (
+        f"task: the top-down ranking solved the {walked} sets of least lower bound "
+        f"(of {len(order):,}); sets past them were not solved, so a better grasp may be "
+        "among them (its bound is below the last force found)"
+    )
     return found, force, note
 
 
@@ -210,6 +212,8 @@ def jaw_note(p) -> tuple:
     if p.task is None or p.rank_by != "task":
         return ()
     pool = max(4 * p.top, 40)
-    return (f"task: ranked the best {pool} distinct force-closure placements by epsilon and "
-            f"the {pool} others of least lower bound by their required force (the rest were "
-            "not solved)",)
+    return (
+        f"task: ranked the best {pool} distinct force-closure placements by epsilon and "
+        f"the {pool} others of least lower bound by their required force (the rest were "
+        "not solved)",
+    )

@@ -449,4 +449,3 @@ def reachable(shape: Shape, contacts: Contacts, length: float) -> np.ndarray:
     segments = shapely.linestrings(np.stack([p - eps * n, p - length * n], axis=1))
     shapely.prepare(shape.geometry)
     return ~shapely.intersects(shape.geometry, segments)
-

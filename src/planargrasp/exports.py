@@ -168,7 +168,8 @@ def moveit_grasps(
                 "post_place_retreat": _translation(
                     "tool", [0.0, 0.0, -1.0], poses.conventions["retreat_distance"]
                 ),
-                "max_contact_force": 0.0 if max_contact_force is None
+                "max_contact_force": 0.0
+                if max_contact_force is None
                 else float(max_contact_force[k]),
                 "allowed_touch_objects": [],
                 "planargrasp": extra,

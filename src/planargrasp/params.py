@@ -545,6 +545,7 @@ _JAW_UNUSED = {
     "budget": lambda p: p.budget is not None,
 }
 
+
 def _known_names(options) -> None:
     unknown = set(options) - set(_FIELDS)
     if unknown:
@@ -552,6 +553,7 @@ def _known_names(options) -> None:
             f"{', '.join(sorted(unknown))}: unknown search option(s); expected some of "
             f"{', '.join(_FIELDS)}"
         )
+
 
 @dataclass(frozen=True)
 class RunOptions:

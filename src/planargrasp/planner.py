@@ -346,8 +346,12 @@ def _search(p, shape, space: _Space, ref, rho, run: RunOptions, t0: float) -> _F
     least = p.rank_by == "min_friction" and not run.keep_all and not space.batch
     use_prune = (run.prune and not run.keep_all and run.distribution == 0
                  and p.rank_by != "min_friction")  # fmt: skip
-    every = (run.keep_all or (p.rank_by == "min_friction" and space.batch)
-             or p.rank_by == "task" or p.holds)  # a task scores every force-closure set
+    every = (
+        run.keep_all
+        or (p.rank_by == "min_friction" and space.batch)
+        or p.rank_by == "task"
+        or p.holds
+    )  # a task scores every force-closure set
     use_prune = use_prune and not every
     filtered = bool(images) or p.diversity > 0 or p.distinct
     want = sys.maxsize if every else ranking.want_for(p, filtered)

@@ -147,18 +147,26 @@ def _sheet_page(plan, fig, rows=10):
     for k in range(min(3, n)):
         a = fig.add_axes((0.07 + 0.315 * k, 0.245, 0.25, 0.165))
         least = least_friction_text(g.min_friction[k], g.points[k], g.normals[k], ".3g")
-        plotting.plot_grasp(plan, k, a, compact=True, legend=False,
-                            title=f"#{k + 1}  ε = {g.epsilon[k]:.3g}, least μ = {least}")
+        plotting.plot_grasp(
+            plan,
+            k,
+            a,
+            compact=True,
+            legend=False,
+            title=f"#{k + 1}  ε = {g.epsilon[k]:.3g}, least μ = {least}",
+        )
         a.set_xticks([])  # the drawing above has the scale; ticks cost most of the time
         a.set_yticks([])
         a.set_xlabel("")
         a.set_ylabel("")
         a.title.set_fontsize(8)
     flipped = shape is not None and str(shape.source or "").lower().endswith(".svg")
-    conv = ("normals point into the part; y axis up"
-            + (" (the SVG's y axis, which points down, is flipped)" if flipped else ""))
+    conv = "normals point into the part; y axis up" + (
+        " (the SVG's y axis, which points down, is flipped)" if flipped else ""
+    )
     fig.text(0.04, 0.2, "\n".join([*table, "", conv]), va="top", ha="left",
              fontdict={"family": "monospace", "size": 7.6})  # fmt: skip
+
 
 def _part_page(plan, fig):
     shape, st = plan.shape, plan.stats
@@ -254,8 +262,9 @@ def _gallery_page(plan, fig, start, count):
         0.5,
         0.005,
         "Red dots: the ends of the jaw contacts (numbered); orange wedges: friction cones; "
-        "arrows: inward normals; outlines: the jaws at contact and open." if jaw else
-        "Red dots: fingers (numbered); orange wedges: friction cones; arrows: inward normals; "
+        "arrows: inward normals; outlines: the jaws at contact and open."
+        if jaw
+        else "Red dots: fingers (numbered); orange wedges: friction cones; arrows: inward normals; "
         "grey dots: sampled contacts.",
         ha="center",
         va="bottom",
@@ -448,6 +457,7 @@ def _distribution_page(plan, fig, fc_epsilon, fc_min_friction, fc_indices, mf_ti
         plotting.plot_usage_on_shape(plan.shape, plan.contacts, idx, low.add_subplot(),
                                      weights=weights)  # fmt: skip
 
+
 def write_report(
     plan,
     path,
@@ -540,8 +550,10 @@ def write_report(
     if len(plans) > 1 and any(a is not None for a in (fc_epsilon, fc_min_friction, fc_indices)):
         raise InputError("fc_epsilon, fc_min_friction, fc_indices: for one plan only")
     if not full and any(a is not None for a in (fc_epsilon, fc_min_friction, fc_indices)):
-        raise InputError("fc_epsilon, fc_min_friction, fc_indices: they draw the appendix's "
-                         "distributions; give full=True")
+        raise InputError(
+            "fc_epsilon, fc_min_friction, fc_indices: they draw the appendix's "
+            "distributions; give full=True"
+        )
 
     def pages():  # one plan after the other (a sheet of parts: one each)
         fc = (fc_epsilon, fc_min_friction, fc_indices)

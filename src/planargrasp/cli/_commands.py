@@ -191,8 +191,10 @@ def _cmd_report(args):
     if not folder.is_dir():  # said before planning, not after
         raise InputError(f"--out {args.out}: the folder {folder} does not exist; create it first")
     if args.full and fmt == "html":
-        raise InputError("--full: the appendix is for PDF and PNG reports (the HTML page has "
-                         "no appendix); leave it out")
+        raise InputError(
+            "--full: the appendix is for PDF and PNG reports (the HTML page has "
+            "no appendix); leave it out"
+        )
     # only the appendix draws the distributions: the sheet does not need the sample (nor the
     # search that scores every set to draw it)
     sample = {"distribution": DISTRIBUTION_SAMPLE} if args.full else {}

@@ -62,11 +62,17 @@ def _add_report(dbsub):
         "system (no server, no network); the database is only read.",
     )
     options.add_database_argument(r)
-    r.add_argument("--out", required=True, metavar="DIR",
-                   help="the site's folder (created if missing; its pages are replaced)")
-    r.add_argument("--serve", action="store_true",
-                   help="then serve the folder on http://127.0.0.1:PORT/ (Python's http.server) "
-                   "until Ctrl-C")
+    r.add_argument(
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="the site's folder (created if missing; its pages are replaced)",
+    )
+    r.add_argument(
+        "--serve",
+        action="store_true",
+        help="then serve the folder on http://127.0.0.1:PORT/ (Python's http.server) until Ctrl-C",
+    )
     r.add_argument("--port", type=int, metavar="PORT",
                    help="the port of --serve (default 8000; 0: any free port)")  # fmt: skip
     r.set_defaults(func=_cmd_report)
@@ -291,16 +297,21 @@ def _add_export(dbsub):
     )
     options.add_database_argument(e)
     e.add_argument(
-        "--format", choices=["csv", "json", "parquet"],
-        help="the rows' format (default: from the -o file's suffix, else csv)"
+        "--format",
+        choices=["csv", "json", "parquet"],
+        help="the rows' format (default: from the -o file's suffix, else csv)",
     )
     e.add_argument(
         "-o", "--output", metavar="PATH",
         help="output file (default stdout; parquet needs a file)",
     )  # fmt: skip
     sel = e.add_argument_group("selection", "export only these (default: everything stored)")
-    sel.add_argument("--shape", nargs="+", metavar="NAME",
-                     help="parts, each a name, a key or a file (as `db top --shape`)")
+    sel.add_argument(
+        "--shape",
+        nargs="+",
+        metavar="NAME",
+        help="parts, each a name, a key or a file (as `db top --shape`)",
+    )
     sel.add_argument("--fingers", type=int, metavar="M", help="parameter sets of M fingers")
     sel.add_argument("--mu", type=float, metavar="MU", help="parameter sets of friction MU")
     sel.add_argument("--params", type=int, metavar="ID",

@@ -326,26 +326,63 @@ def _add_task_options(p: argparse.ArgumentParser) -> None:
         "and rad/s^2, points in the shape's units (a part with no unit needs --source-units)",
     )  # fmt: skip
     g.add_argument("--mass", type=float, metavar="KG", help="the part's mass")
-    g.add_argument("--density", type=float, metavar="KG_M3",
-                   help="the part's density (with --thickness): mass = density x area x thickness")
-    g.add_argument("--thickness", type=float, metavar="D",
-                   help="the part's thickness (shape units)")
-    g.add_argument("--center-of-mass", type=float, nargs=2, metavar=("X", "Y"),
-                   help="the centre of mass (shape units; default the outline's centroid)")
-    g.add_argument("--gravity", metavar="down|GX,GY",
-                   help="'down': a top-down pick (the weight out of the plane, carried by "
-                   "friction); GX,GY: the part in a vertical plane, gravity along that direction")
-    g.add_argument("--accel", type=float, metavar="A",
-                   help="bound on the arm's in-plane acceleration (m/s^2, any direction)")
-    g.add_argument("--angular-accel", type=float, metavar="ALPHA",
-                   help="bound on the angular acceleration about the plane's normal (rad/s^2)")
-    g.add_argument("--load", type=float, nargs=4, action="append", metavar=("X", "Y", "FX", "FY"),
-                   help="an external force (N) at a point; repeat for more")
-    g.add_argument("--cone", type=float, metavar="DEG",
-                   help="every --load may take any direction within DEG of its own")
+    g.add_argument(
+        "--density",
+        type=float,
+        metavar="KG_M3",
+        help="the part's density (with --thickness): mass = density x area x thickness",
+    )
+    g.add_argument(
+        "--thickness", type=float, metavar="D", help="the part's thickness (shape units)"
+    )
+    g.add_argument(
+        "--center-of-mass",
+        type=float,
+        nargs=2,
+        metavar=("X", "Y"),
+        help="the centre of mass (shape units; default the outline's centroid)",
+    )
+    g.add_argument(
+        "--gravity",
+        metavar="down|GX,GY",
+        help="'down': a top-down pick (the weight out of the plane, carried by "
+        "friction); GX,GY: the part in a vertical plane, gravity along that direction",
+    )
+    g.add_argument(
+        "--accel",
+        type=float,
+        metavar="A",
+        help="bound on the arm's in-plane acceleration (m/s^2, any direction)",
+    )
+    g.add_argument(
+        "--angular-accel",
+        type=float,
+        metavar="ALPHA",
+        help="bound on the angular acceleration about the plane's normal (rad/s^2)",
+    )
+    g.add_argument(
+        "--load",
+        type=float,
+        nargs=4,
+        action="append",
+        metavar=("X", "Y", "FX", "FY"),
+        help="an external force (N) at a point; repeat for more",
+    )
+    g.add_argument(
+        "--cone",
+        type=float,
+        metavar="DEG",
+        help="every --load may take any direction within DEG of its own",
+    )
     g.add_argument("--safety", type=float, metavar="S", help="safety factor on every load (>= 1)")
-    g.add_argument("--holds", dest="holds", action="store_const", const=True, default=None,
-                   help="return only grasps that hold the task within --max-force")
+    g.add_argument(
+        "--holds",
+        dest="holds",
+        action="store_const",
+        const=True,
+        default=None,
+        help="return only grasps that hold the task within --max-force",
+    )
 
 
 #: The task flags: their dest and the Task field each sets.

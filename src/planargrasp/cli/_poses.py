@@ -64,20 +64,39 @@ def add_pose_options(p, *, out: str = "OUT", out_help: str = "", per_part: bool 
     g.add_argument("--grasp-height", type=float, metavar="H",
                    help="the tool centre point's height above the surface, metres (needed "
                    "with --export)")  # fmt: skip
-    g.add_argument("--tcp-offset", type=float, metavar="D",
-                   help="from the tool centre point back to the link the robot moves, metres")
-    g.add_argument("--approach-distance", type=float, metavar="D",
-                   help="pre-grasp distance along the approach, metres (default 0.1)")
-    g.add_argument("--retreat-distance", type=float, metavar="D",
-                   help="lift after the grasp, metres (default 0.1)")
+    g.add_argument(
+        "--tcp-offset",
+        type=float,
+        metavar="D",
+        help="from the tool centre point back to the link the robot moves, metres",
+    )
+    g.add_argument(
+        "--approach-distance",
+        type=float,
+        metavar="D",
+        help="pre-grasp distance along the approach, metres (default 0.1)",
+    )
+    g.add_argument(
+        "--retreat-distance",
+        type=float,
+        metavar="D",
+        help="lift after the grasp, metres (default 0.1)",
+    )
     g.add_argument("--yaw-reference", type=float, metavar="DEG",
                    help="a jaw grasp takes theta or theta + 180 deg, whichever turns the tool's "
                    "x axis nearest this world yaw (default 0: the world x axis)")  # fmt: skip
-    g.add_argument("--face-down", action="store_true",
-                   help="the part lies flipped (its drawing seen from below: mirrored)")
+    g.add_argument(
+        "--face-down",
+        action="store_true",
+        help="the part lies flipped (its drawing seen from below: mirrored)",
+    )
     g.add_argument("--frame-id", metavar="FRAME", help="the world frame's name (default world)")
-    g.add_argument("--joint-names", nargs="+", metavar="JOINT",
-                   help="the hand's joints, for the MoveIt postures")
+    g.add_argument(
+        "--joint-names",
+        nargs="+",
+        metavar="JOINT",
+        help="the hand's joints, for the MoveIt postures",
+    )
 
 
 @dataclass(frozen=True)
@@ -179,8 +198,11 @@ def pose_request(args, *, stdout: bool = True) -> PoseRequest | None:
     if stdout and fmt == "graspnet" and Path(out).suffix != ".npy":
         raise InputError(f"--export graspnet: {out}: expected a .npy file name")
     x, y, yaw = args.part_pose or (0.0, 0.0, 0.0)
-    kw = {v: getattr(args, k) for k, v in POSE_FLAGS.items()
-          if v is not None and v != "grasp_height" and getattr(args, k) not in (None, False)}
+    kw = {
+        v: getattr(args, k)
+        for k, v in POSE_FLAGS.items()
+        if v is not None and v != "grasp_height" and getattr(args, k) not in (None, False)
+    }
     return PoseRequest(fmt, out, (x, y, yaw, args.surface_z or 0.0), args.grasp_height, kw,
                        args.frame_id or "world", tuple(args.joint_names or ()))  # fmt: skip
 

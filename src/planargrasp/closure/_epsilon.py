@@ -18,7 +18,6 @@ from planargrasp.closure._kernel import batch_margins, wrench_margins
 from planargrasp.closure._wrenches import _WORK, CHUNK, Norm, _cross, _dot, _quiet, _select
 from planargrasp.errors import InputError
 
-
 # plane geometry shared by the plain and the table paths of epsilon (L1)
 
 
@@ -114,7 +113,7 @@ def _plane_indices(m):
 
 @cache
 def _plane_arrays(m):
-    """The wrench triples ``(a, b, c)`` of every plane, pairs then triples (``_eps_l1_chunk``)."""
+    """Return the wrench triples ``(a, b, c)`` of every plane, pairs then triples."""
     pairs, triples = _plane_indices(m)
     return tuple(np.concatenate([g[x] for g in pairs + triples]) for x in (1, 2, 3))
 
@@ -194,7 +193,7 @@ def _epsilon_chunk(w, m, norm, fc):
 
 
 def _wrench_stack(w):
-    """Per-position wrench tuples ``w[p] = (w1, w2, M)`` to rows ``(6 m, K)`` (``_numba_margin``)."""
+    """Per-position wrench tuples ``w[p] = (w1, w2, M)`` to rows ``(6 m, K)``."""
     return np.stack([np.broadcast_to(x, np.shape(w[0][2])) for p in w for e in p[:2] for x in e])
 
 

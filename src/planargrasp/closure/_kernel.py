@@ -297,14 +297,14 @@ def _margins(w, norm, planes, orient_rtol, least):
 
 @functools.cache
 def _linf_normals(m):
-    """The candidate normals of the L-infinity margin as pairs of edge offsets (``_numba_margin``).
+    """Return the L-infinity margin's candidate normals as pairs of edge offsets.
 
     Edge ``j`` (``w_1``, ``w_2``, ``w_2 - w_1``) of contact ``q`` is at offset ``9 q + 3 j``:
     each contact's ``w_1 x w_2``, then edge ``i`` of ``p`` times edge ``j`` of ``q > p``.
     """
     pairs = [(9 * q, 9 * q + 3) for q in range(m)]
-    pairs += [(9 * p + 3 * i, 9 * q + 3 * j)
-              for p, q in combinations(range(m), 2) for i in range(3) for j in range(3)]  # fmt: skip
+    for p, q in combinations(range(m), 2):
+        pairs += [(9 * p + 3 * i, 9 * q + 3 * j) for i in range(3) for j in range(3)]
     return tuple(np.array(x, dtype=np.int64) for x in zip(*pairs, strict=True))
 
 

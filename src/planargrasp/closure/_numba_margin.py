@@ -35,6 +35,7 @@ _BLOCK = 256
 
 _JIT = {"cache": True, "nogil": True, "error_model": "numpy"}
 
+
 @njit(inline="always", **_JIT)
 def _max(a, b):
     """``np.maximum(a, b)`` on scalars: NaN if either is NaN."""
@@ -98,7 +99,7 @@ def _support(w, g, nw, s0, s1, s2):
 
 @njit(**_JIT)
 def _l1_one(w, g, a, b, c, orient_rtol):
-    """The L1 value of grasp ``g`` before ``_positive``, NaN as numpy (the scalar loops)."""
+    """Return the L1 value of grasp ``g`` before ``_positive``, NaN as numpy (the scalar loops)."""
     nw = w.shape[0] // 3
     best = np.inf
     for s in range(a.shape[0]):
@@ -212,7 +213,7 @@ def _edge_rows(w, g, m, ed):
 
 @njit(**_JIT)
 def _linf_one(w, g, ci, cj, ed):
-    """The L-infinity value of grasp ``g`` before ``_positive``, NaN as numpy (scalar loops)."""
+    """Return the L-infinity value of grasp ``g`` before ``_positive`` (NaN as numpy)."""
     m = w.shape[0] // 6
     _edge_rows(w, g, m, ed)
     best = np.inf

@@ -10,7 +10,10 @@ import numpy as np
 
 from planargrasp.closure._batch import _as_chunk
 from planargrasp.closure._epsilon import (
+    MIN_MARGIN,
+    ORIENT_RTOL,
     _epsilon_chunk,
+    _plane_arrays,
     _plane_indices,
     _plane_set,
     _plane_value,
@@ -18,6 +21,7 @@ from planargrasp.closure._epsilon import (
     _support,
     _value,
 )
+from planargrasp.closure._kernel import wrench_margins
 from planargrasp.closure._table import ContactTable, _as_indices, _rows_to_w, force_closure_indices
 from planargrasp.closure._wrenches import _WORK, CHUNK, Norm, _quiet
 from planargrasp.errors import InputError
@@ -483,6 +487,24 @@ def _reach(su, nu, w):
     return np.maximum(d1, d2) / nu
 
 
+def _compiled_rows(table, idx, good, out):
+    """L1 margins of the rows ``good`` into ``out`` on the compiled kernel; False on numpy.
+
+    For ``m <= 3`` the compiled plain computation on the gathered unit wrenches beats the
+    plane tables (the same floats: the tables hold the plain path's numbers).
+    """
+    rows = np.flatnonzero(good)
+    m = idx.shape[1]
+    for b in range(0, max(rows.size, 1), CHUNK):
+        sub = idx[rows[b : b + CHUNK]]
+        w = table.unit_wrench[:6, sub].transpose(2, 0, 1).reshape(6 * m, sub.shape[0])
+        got = wrench_margins(w, "l1", _plane_arrays(m), ORIENT_RTOL, MIN_MARGIN)
+        if got is None:
+            return False
+        out[rows[b : b + CHUNK]] = got
+    return True
+
+
 @_quiet
 def epsilon_indices(
     table: ContactTable, indices, *, norm: Norm = "l1", verdicts=None, chunk: int = CHUNK
@@ -536,6 +558,8 @@ def epsilon_indices(
         for q in range(1, m):
             distinct &= idx[:, q] > idx[:, q - 1]
         good = fc_all & distinct
+        if m <= 3 and _compiled_rows(table, idx, good, out):
+            good = np.zeros(k, dtype=bool)
         step = _WORK // 8
         if good.all():
             for b in range(0, k, step):

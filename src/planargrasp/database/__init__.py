@@ -405,8 +405,10 @@ class GraspDatabase:
         for name, value in (("paramset_id", paramset_id), ("fingers", fingers), ("mu", mu)):
             if value is not None and not any(p[name] == value for p in sets):
                 stored = ", ".join(sorted({f"{p[name]:g}" for p in sets})) or "none"
-                raise InputError(f"{name}: {self.path} has no parameter set with {name} "
-                                 f"{value:g} (stored: {stored}; see `planargrasp db stats`)")
+                raise InputError(
+                    f"{name}: {self.path} has no parameter set with {name} "
+                    f"{value:g} (stored: {stored}; see `planargrasp db stats`)"
+                )
 
         def keep(key, psid, params):
             return ((keys is None or key in keys) and (fingers is None or params.fingers == fingers)
@@ -547,8 +549,11 @@ class GraspDatabase:
         """
         fmt = format or _export.export_format(path)
         keep = self._selection(shapes, fingers, mu, paramset_id)
-        rows = [r for r in self.rows()
-                if keep(r["part_key"], r["paramset_id"], PlanParams.from_json(r["params"]))]
+        rows = [
+            r
+            for r in self.rows()
+            if keep(r["part_key"], r["paramset_id"], PlanParams.from_json(r["params"]))
+        ]
         kept = {r["part_key"] for r in rows}
         parts = [p for p in _query.part_records(self._con) if p["key"] in kept]
         parts = parts if fmt == "json" else []

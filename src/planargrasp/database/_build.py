@@ -156,7 +156,6 @@ def plan_task(task: dict) -> dict:
     """
     out = {"part_id": task["part_id"], "paramset_id": task["paramset_id"]}
     try:
-
         shape = Shape(
             geometry=shapely.from_wkb(task["outline"]),
             name=task["name"],

@@ -34,12 +34,14 @@ def _difference(ga, gb, rtol: float) -> str | None:
         if not np.array_equal(ga.indices[k], gb.indices[k]):
             return f"rank {k + 1}: contacts {ga.indices[k].tolist()} vs {gb.indices[k].tolist()}"
         if bool(ga.force_closure[k]) != bool(gb.force_closure[k]):
-            return f"rank {k + 1}: force closure {bool(ga.force_closure[k])} vs " \
+            return (
+                f"rank {k + 1}: force closure {bool(ga.force_closure[k])} vs "
                 f"{bool(gb.force_closure[k])}"
+            )
         for name in ("points", "normals", *_records.MARGINS):
             a, b = getattr(ga, name)[k], getattr(gb, name)[k]
             if not _close(a, b, rtol):
-                shown = (f"{float(a):.6g} vs {float(b):.6g}" if np.ndim(a) == 0 else "differ")
+                shown = f"{float(a):.6g} vs {float(b):.6g}" if np.ndim(a) == 0 else "differ"
                 return f"rank {k + 1}: {name} {shown}"
     return None
 

@@ -69,8 +69,12 @@ def _sheet_hint(con, label: str) -> str:
     """Say how to find a part of a sheet given by its file (stored as ``<stem>#<k>``)."""
     if Path(label).is_file():
         stem = Path(label).stem.replace("\\", "\\\\").replace("%", "\\%").replace("_", "\\_")
-        names = [r[0] for r in con.execute(
-            "SELECT name FROM parts WHERE name LIKE ? ESCAPE '\\' ORDER BY name", (stem + "#%",))]
+        names = [
+            r[0]
+            for r in con.execute(
+                "SELECT name FROM parts WHERE name LIKE ? ESCAPE '\\' ORDER BY name", (stem + "#%",)
+            )
+        ]
         if names:
             shown = ", ".join(names[:6]) + (", ..." if len(names) > 6 else "")
             return (f": {label} is a sheet of parts, stored one by one ({shown}); give --part K "

@@ -169,8 +169,7 @@ def outlines(con, part_ids) -> dict[int, dict]:
     out = {}
     for pid in part_ids:
         row = con.execute(
-            "SELECT name, source, units, mm_per_unit, outline, loader FROM parts "
-            "WHERE part_id = ?",
+            "SELECT name, source, units, mm_per_unit, outline, loader FROM parts WHERE part_id = ?",
             (pid,),
         ).fetchone()
         keys = ("name", "source", "units", "mm_per_unit", "outline", "loader")

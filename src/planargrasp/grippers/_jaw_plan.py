@@ -200,7 +200,9 @@ def _notes(p, cand, fit, ok, pts, nrm, blocked):
         f"{len(cand.theta):,} placements over {len(np.unique(cand.theta))} closing angles; "
         "the contacts are where the jaws touch (the contact sampling options do not apply)",
         "internal grasps: the jaws come down closed into a hole, slot or notch and open onto "
-        "its walls" if jaw.internal else "external grasps: the jaws come down open wherever "
+        "its walls"
+        if jaw.internal
+        else "external grasps: the jaws come down open wherever "
         "both are clear of the part (outside it, or in a notch, slot or hole) and close",
     ]
     if not len(fit) and len(cand.opening):

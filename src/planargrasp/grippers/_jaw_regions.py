@@ -126,8 +126,10 @@ def jaw_regions(
     for k in range(len(theta)):
         ctx = _Context(shape, jaw, center[k], theta[k], mu, (pts[k, :2], pts[k, 2:]),
                        min_epsilon, ref, rho)  # fmt: skip
-        if not (touched[k] and ctx.holds(theta[k : k + 1], v[k : k + 1] @ center[k],
-                                         along[k : k + 1])[0]):
+        if not (
+            touched[k]
+            and ctx.holds(theta[k : k + 1], v[k : k + 1] @ center[k], along[k : k + 1])[0]
+        ):
             nan = math.nan
             out.append(JawRegion(nan, nan, nan, nan, False))
             continue

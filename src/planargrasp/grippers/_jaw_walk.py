@@ -232,7 +232,7 @@ class _Walk:
         P, Q = self.ep, self.eq
         with np.errstate(divide="ignore", invalid="ignore"):
             uband = _at(self.N, lam) / _at(self.M, lam)  # (L, E, 2)
-        cross = ((Y[:, P, None] - c[:, None]) * (Y[:, Q, None] - c[:, None]) <= 0)
+        cross = (Y[:, P, None] - c[:, None]) * (Y[:, Q, None] - c[:, None]) <= 0
         cross &= np.isfinite(uband)
         out, tol = [], GEOM_RTOL * ctx.size
         reach = ctx.jaw.max_opening / 2 + tol

@@ -199,13 +199,17 @@ class ParallelJaw:
 
     def to_json(self) -> dict[str, Any]:
         """Return the JSON form."""
-        return {
-            "type": self.kind,
-            "max_opening": self.max_opening,
-            "min_opening": self.min_opening,
-            "pad_width": self.pad_width,
-            "finger_thickness": self.finger_thickness,
-        } | _force_json(self.max_force) | ({"internal": True} if self.internal else {})
+        return (
+            {
+                "type": self.kind,
+                "max_opening": self.max_opening,
+                "min_opening": self.min_opening,
+                "pad_width": self.pad_width,
+                "finger_thickness": self.finger_thickness,
+            }
+            | _force_json(self.max_force)
+            | ({"internal": True} if self.internal else {})
+        )
 
 
 def _force(value):
@@ -227,8 +231,14 @@ Gripper = Fingertips | ParallelJaw
 
 _FIELDS = {
     "fingertips": ("radius", "min_spacing", "max_span", "max_force"),
-    "parallel_jaw": ("max_opening", "min_opening", "pad_width", "finger_thickness", "max_force",
-                     "internal"),
+    "parallel_jaw": (
+        "max_opening",
+        "min_opening",
+        "pad_width",
+        "finger_thickness",
+        "max_force",
+        "internal",
+    ),
 }
 _CLASSES = {"fingertips": Fingertips, "parallel_jaw": ParallelJaw}
 

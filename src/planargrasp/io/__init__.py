@@ -111,12 +111,26 @@ READERS: dict[str, Reader] = {
     ".geojson": _GEOJSON,
     ".json": _GEOJSON,
     ".wkt": Reader("wkt", _read_wkt, binary=False),
-    ".svg": Reader("svg", _read_svg,
-                   frozenset({"stroke", "ppi", "outlines", "page", "join_tolerance"}), True,
-                   (("join_tolerance", None), ("outlines", None), ("page", True), ("ppi", 96.0),
-                    ("stroke", False))),  # fmt: skip
-    ".dxf": Reader("dxf", _read_dxf, frozenset({"layer", "join_tolerance"}), True,
-                   (("join_tolerance", None), ("layer", None))),
+    ".svg": Reader(
+        "svg",
+        _read_svg,
+        frozenset({"stroke", "ppi", "outlines", "page", "join_tolerance"}),
+        True,
+        (
+            ("join_tolerance", None),
+            ("outlines", None),
+            ("page", True),
+            ("ppi", 96.0),
+            ("stroke", False),
+        ),
+    ),  # fmt: skip
+    ".dxf": Reader(
+        "dxf",
+        _read_dxf,
+        frozenset({"layer", "join_tolerance"}),
+        True,
+        (("join_tolerance", None), ("layer", None)),
+    ),
     ".stl": _MESH,
     ".obj": _MESH,
     ".ply": _MESH,

@@ -103,6 +103,7 @@ def check_finite(root, source) -> None:
                 shown = text if len(text) <= 60 else text[:57] + "..."
                 ident = f' id="{elem.get("id")}"' if elem.get("id") is not None else ""
                 raise ShapeLoadError(
-                    source, f'<{name}{ident} {attr}="{shown}">: {bad.group()!r} is not a '
-                    "finite number; refusing the element rather than dropping its point"
+                    source,
+                    f'<{name}{ident} {attr}="{shown}">: {bad.group()!r} is not a '
+                    "finite number; refusing the element rather than dropping its point",
                 )

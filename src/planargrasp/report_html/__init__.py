@@ -96,9 +96,7 @@ def html_report(plan, *, top: int | None = None, compare: bool = False) -> str:
     return page_html(plans, top, compare=bool(compare))
 
 
-def write_html_report(
-    plan, path, *, top: int | None = None, compare: bool = False
-) -> list[Path]:
+def write_html_report(plan, path, *, top: int | None = None, compare: bool = False) -> list[Path]:
     """Write the HTML report of a plan (or plans) to ``path``, atomically.
 
     The page is written under a temporary name next to ``path`` and renamed into place: an
@@ -148,4 +146,3 @@ def site_server(folder, port: int = 8000):
         raise InputError(f"port: expected 0 to 65535, got {port}")
     handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(folder))
     return http.server.ThreadingHTTPServer(("127.0.0.1", port), handler)
-

@@ -149,7 +149,8 @@ def compare_html(plans, top, unit: str) -> tuple[str, tuple]:
         )
     heads = "".join(
         f'<th scope="col" data-key="{key}">{escape(text)}'
-        + (f' <span class="unit">[{unit_}]</span>' if unit_ else "") + "</th>"
+        + (f' <span class="unit">[{unit_}]</span>' if unit_ else "")
+        + "</th>"
         for key, text, unit_ in _HEADS
     )
     rows = "".join(_row(k, p, lab) for k, (p, lab) in enumerate(zip(plans, labels, strict=True)))

@@ -170,9 +170,11 @@ def page_html(
         head = [section]
     titles = titles or [None] * len(plans)
     pairs = enumerate(zip(plans, titles, strict=True))
-    sections = [header] * bool(header) + head + [
-        _section(plan, top, i, view, title) for i, (plan, title) in pairs
-    ]
+    sections = (
+        [header] * bool(header)
+        + head
+        + [_section(plan, top, i, view, title) for i, (plan, title) in pairs]
+    )
     return document(title or "planargrasp report: " + names, sections, STYLE, SCRIPT)
 
 

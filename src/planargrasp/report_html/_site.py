@@ -177,8 +177,6 @@ def _row(entry: PartEntry, paramsets) -> str:
             + "".join(cells) + "</tr>")  # fmt: skip
 
 
-
-
 def index_html(entries, paramsets, *, title: str = "grasp database") -> str:
     """Return the index page of a database's parts.
 
@@ -238,11 +236,14 @@ def _part_page(entry: PartEntry, plans, psids, labels) -> str:
     """Return a part's page: its stored plans, one section each, and its failures."""
     units = entry.units or "no unit"
     sets = ", ".join(f'<a href="#p{j + 1}-plan">set {k}</a>' for j, k in enumerate(psids))
-    nav = ['<nav><a href="../index.html">&larr; every part</a></nav>',
-           f'<header class="part" id="part" data-key="{escape(entry.key)}">'
-           f"<h1>{escape(entry.name)}</h1><p>units {escape(units)}, area "
-           f"{entry.area:.6g}, key {escape(entry.key[:12])}; {len(psids)} stored plan(s)"
-           + (f": {sets}" if sets else "") + f", {len(entry.failed)} failure(s)</p></header>"]
+    nav = [
+        '<nav><a href="../index.html">&larr; every part</a></nav>',
+        f'<header class="part" id="part" data-key="{escape(entry.key)}">'
+        f"<h1>{escape(entry.name)}</h1><p>units {escape(units)}, area "
+        f"{entry.area:.6g}, key {escape(entry.key[:12])}; {len(psids)} stored plan(s)"
+        + (f": {sets}" if sets else "")
+        + f", {len(entry.failed)} failure(s)</p></header>",
+    ]
     if entry.failed:
         items = "".join(f"<li>set {k}: {escape(v)}</li>" if k else f"<li>{escape(v)}</li>"
                         for k, v in sorted(entry.failed.items()))  # fmt: skip
@@ -302,7 +303,15 @@ def write_site(db, out) -> list[Path]:
         text = _part_page(entry, [p for _, p in stored], [k for k, _ in stored], labels)
         written.append(write_atomic(out / page, text.encode("utf-8")))
     for f in stats["load_failures"]:
-        entries.append(PartEntry(Path(f["source"]).name, f["source"], None, math.nan, None,
-                                 failed={0: f"load failed: {f['error']}: {f['message']}"}))
+        entries.append(
+            PartEntry(
+                Path(f["source"]).name,
+                f["source"],
+                None,
+                math.nan,
+                None,
+                failed={0: f"load failed: {f['error']}: {f['message']}"},
+            )
+        )
     index = index_html(entries, paramsets, title=Path(stats["path"]).name)
     return [write_atomic(out / "index.html", index.encode("utf-8")), *written]

@@ -143,7 +143,7 @@ def lower_bounds(points, normals, mu, tset: TaskSet, groups=None) -> np.ndarray:
     for s in range(0, len(p), CHUNK):
         gens = finger_generators(primitive_wrenches(p[s:s + CHUNK], n[s:s + CHUNK], mu,
                                                     tset.center, tset.scale), g)  # fmt: skip
-        out[s:s + CHUNK] = required_planar(gens, tset)[0]
+        out[s : s + CHUNK] = required_planar(gens, tset)[0]
     if tset.top_down:
         w = tset.weight
         out = np.maximum(out, np.inf if mu == 0 and w > 0 else w / max(mu * len(g), 1e-300))
@@ -274,6 +274,7 @@ def _planar_forces(w, groups, wrench, mu):
         return np.full((c, 3), np.nan)
     a = a.reshape(c, 2)
     return np.column_stack([a.sum(1), mu * (a[:, 0] - a[:, 1]), np.zeros(c)])
+
 
 # The public home of the carriers (pickles, reprs and the API reference name this path).
 for _cls in (Load, Task, TaskAnswers, TaskSet):

@@ -177,4 +177,3 @@ def lp_required(gens6, finger, wrenches, *, payload=None, tight=True):
     if res.status == 3:
         return np.inf, None
     return (float(res.x[-1]), None) if res.status == 0 else (0.0, None)
-
