@@ -157,7 +157,8 @@ def compare_html(plans, top, unit: str, choose: str = "") -> tuple[str, tuple]:
         )
     heads = "".join(
         f'<th scope="col" data-key="{key}">{escape(text)}'
-        + (f' <span class="unit">[{unit_}]</span>' if unit_ else "") + "</th>"
+        + (f' <span class="unit">[{unit_}]</span>' if unit_ else "")
+        + "</th>"
         for key, text, unit_ in _HEADS
     )
     pairs = enumerate(zip(plans, labels, strict=True))
