@@ -53,8 +53,8 @@ def index_500(path: Path) -> Path:
     """
     rng = np.random.default_rng(0)
     shape = wavy_400()
-    paramsets = [{"paramset_id": k, "options": f"fingers={2 + k % 2} mu=0.{k + 2}"}
-                 for k in range(1, 5)]  # fmt: skip
+    paramsets = [{"paramset_id": k, "fingers": 2 + k % 2,
+                  "options": f"fingers={2 + k % 2} mu=0.{k + 2}"} for k in range(1, 5)]  # fmt: skip
     entries = []
     for k in range(500):
         failed = {3: "InputError: a plan that failed"} if k % 50 == 0 else {}
