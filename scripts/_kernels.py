@@ -30,8 +30,8 @@ HERE = Path(__file__).resolve().parent
 KERNELS = ("numpy", "numba")
 
 
-def _grasps(rng, k, m):
-    """Contacts near an ellipse (as ``bench_closure.random_grasps``)."""
+def random_grasps(rng, k, m):
+    """Contacts near an ellipse with noisy inward normals: ``(points, normals) (k, m, 2)``."""
     ang = rng.uniform(0, 2 * np.pi, (k, m))
     pts = np.stack([2 * np.cos(ang), np.sin(ang)], -1)
     nrm = -np.stack([np.cos(ang) / 2, np.sin(ang)], -1) + 0.3 * rng.normal(size=(k, m, 2))
@@ -107,7 +107,7 @@ def kernel_targets(args):
     print("|---|---|---|---|---|---|---|")
     rng = np.random.default_rng(args.seed)
     k = args.batch
-    p, n = _grasps(rng, k, 3)
+    p, n = random_grasps(rng, k, 3)
     best, out = _both(force_closure, (p, n, 0.5), args.repeat)
     _row("batch exact force closure, m = 3, M/s", "M/s", 20, k, best, out)
     fc = out["numpy"]

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 from _bench import add_docs_table_option, run_main
+from _kernels import random_grasps
 from _tolerance import tolerance_force_closure
 from scipy.spatial import ConvexHull, QhullError
 
@@ -46,13 +47,6 @@ from planargrasp.closure import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def random_grasps(rng, k, m):
-    ang = rng.uniform(0, 2 * np.pi, (k, m))
-    pts = np.stack([2 * np.cos(ang), np.sin(ang)], -1)
-    nrm = -np.stack([np.cos(ang) / 2, np.sin(ang)], -1) + 0.3 * rng.normal(size=(k, m, 2))
-    return pts, nrm
 
 
 def hull_baseline(pts, nrm, mu):

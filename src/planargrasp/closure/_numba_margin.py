@@ -97,28 +97,37 @@ def _support(w, g, nw, s0, s1, s2):
     return mx
 
 
+@njit(inline="always", **_JIT)
+def _plane(w, g, ia, ib, ic):
+    """Return the plane of wrench rows ``ia, ib, ic`` of grasp ``g`` (``_plane_set``'s steps).
+
+    Returns its normal oriented away from the origin's side ``s0, s1, s2``, its length, the
+    orientation value ``side`` and the scale of the ORIENT_RTOL test.
+    """
+    wa0, wa1, wa2 = w[ia, g], w[ia + 1, g], w[ia + 2, g]
+    e10, e11, e12 = w[ib, g] - wa0, w[ib + 1, g] - wa1, w[ib + 2, g] - wa2
+    e20, e21, e22 = w[ic, g] - wa0, w[ic + 1, g] - wa1, w[ic + 2, g] - wa2
+    u0 = e11 * e22 - e12 * e21
+    u1 = e12 * e20 - e10 * e22
+    u2 = e10 * e21 - e11 * e20
+    side = u0 * wa0 + u1 * wa1 + u2 * wa2
+    sg = math.copysign(1.0, side)
+    nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))
+    scale = scale * (abs(wa0) + abs(wa1) + abs(wa2))
+    return u0 * sg, u1 * sg, u2 * sg, nu, side, scale
+
+
 @njit(**_JIT)
 def _l1_one(w, g, a, b, c, orient_rtol):
     """Return the L1 value of grasp ``g`` before ``_positive``, NaN as numpy (the scalar loops)."""
     nw = w.shape[0] // 3
     best = np.inf
     for s in range(a.shape[0]):
-        ia, ib, ic = 3 * a[s], 3 * b[s], 3 * c[s]
-        wa0, wa1, wa2 = w[ia, g], w[ia + 1, g], w[ia + 2, g]
-        e10, e11, e12 = w[ib, g] - wa0, w[ib + 1, g] - wa1, w[ib + 2, g] - wa2
-        e20, e21, e22 = w[ic, g] - wa0, w[ic + 1, g] - wa1, w[ic + 2, g] - wa2
-        u0 = e11 * e22 - e12 * e21
-        u1 = e12 * e20 - e10 * e22
-        u2 = e10 * e21 - e11 * e20
-        side = u0 * wa0 + u1 * wa1 + u2 * wa2
-        sg = math.copysign(1.0, side)
-        s0, s1, s2 = u0 * sg, u1 * sg, u2 * sg
-        nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        s0, s1, s2, nu, side, scale = _plane(w, g, 3 * a[s], 3 * b[s], 3 * c[s])
         if not nu > 0:  # a degenerate plane: value inf (NaN lengths too, as numpy's)
             continue
         v = _support(w, g, nw, s0, s1, s2) / nu
-        scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))
-        scale = scale * (abs(wa0) + abs(wa1) + abs(wa2))
         if abs(side) <= orient_rtol * scale:  # either orientation (ORIENT_RTOL)
             v = _min(v, _support(w, g, nw, -s0, -s1, -s2) / nu)
         best = _min(best, v)
@@ -146,18 +155,7 @@ def eps_l1(w, a, b, c, orient_rtol, least, out):
             ia, ib, ic = 3 * a[s], 3 * b[s], 3 * c[s]
             for i in range(nb):
                 g = g0 + i
-                wa0, wa1, wa2 = w[ia, g], w[ia + 1, g], w[ia + 2, g]
-                e10, e11, e12 = w[ib, g] - wa0, w[ib + 1, g] - wa1, w[ib + 2, g] - wa2
-                e20, e21, e22 = w[ic, g] - wa0, w[ic + 1, g] - wa1, w[ic + 2, g] - wa2
-                u0 = e11 * e22 - e12 * e21
-                u1 = e12 * e20 - e10 * e22
-                u2 = e10 * e21 - e11 * e20
-                side = u0 * wa0 + u1 * wa1 + u2 * wa2
-                sg = math.copysign(1.0, side)
-                s0, s1, s2 = u0 * sg, u1 * sg, u2 * sg
-                nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
-                scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))
-                scale = scale * (abs(wa0) + abs(wa1) + abs(wa2))
+                s0, s1, s2, nu, side, scale = _plane(w, g, ia, ib, ic)
                 d = s0 * w[0, g] + s1 * w[1, g] + s2 * w[2, g]
                 pl[0, i], pl[1, i], pl[2, i] = s0, s1, s2
                 # the length, negative where the plane may face either way (ORIENT_RTOL)
