@@ -36,6 +36,11 @@ class JawRegion:
         centre), the offset held. NaN when the grasp is not force-closure.
     force_closure : bool
         The exact verdict of the planned placement.
+    box_offset, box_angle : (float, float)
+        A certified box of both together (``jaw_regions(..., box=True)``): every placement
+        with its offset in ``box_offset`` and its angle in ``box_angle`` (radians), slid and
+        turned, holds (:mod:`planargrasp.grippers._jaw_box`). NaN when not asked for or not
+        force-closure; ``(0, 0), (0, 0)`` when no box was certified.
     """
 
     offset_lo: float
@@ -43,6 +48,8 @@ class JawRegion:
     angle_lo: float
     angle_hi: float
     force_closure: bool
+    box_offset: tuple = (math.nan, math.nan)
+    box_angle: tuple = (math.nan, math.nan)
 
     @property
     def tolerance(self) -> float:
@@ -52,13 +59,22 @@ class JawRegion:
         return float(min(-self.offset_lo, self.offset_hi))
 
     def to_json(self) -> dict:
-        """Return ``{"offset": [lo, hi], "angle_deg": [lo, hi]}`` (None if not force-closure)."""
+        """Return ``{"offset": [lo, hi], "angle_deg": [lo, hi]}`` (None if not force-closure).
+
+        With a box, also ``"box_offset"`` and ``"box_angle_deg"``.
+        """
+        boxed = not math.isnan(self.box_offset[0])
         if not self.force_closure:
-            return {"offset": None, "angle_deg": None}
-        return {
+            out = {"offset": None, "angle_deg": None}
+            return {**out, "box_offset": None, "box_angle_deg": None} if boxed else out
+        out = {
             "offset": [float(self.offset_lo), float(self.offset_hi)],
             "angle_deg": [math.degrees(self.angle_lo), math.degrees(self.angle_hi)],
         }
+        if boxed:
+            out["box_offset"] = [float(x) for x in self.box_offset]
+            out["box_angle_deg"] = [math.degrees(x) for x in self.box_angle]
+        return out
 
 
 def jaw_regions(
@@ -70,6 +86,7 @@ def jaw_regions(
     *,
     max_angle: float = MAX_ANGLE,
     min_epsilon: float = 0.0,
+    box: bool = False,
     torque_center=None,
     torque_scale=None,
 ) -> list:
@@ -90,11 +107,15 @@ def jaw_regions(
         Every placement in the region also keeps ``epsilon >= min_epsilon``
         (:func:`planargrasp.epsilon` with the torque reference below); a grasp whose own
         epsilon is smaller has no region.
+    box : bool, default False
+        Also certify a box of both together (``JawRegion.box_offset``, ``box_angle``: every
+        placement slid and turned within it holds; :mod:`planargrasp.grippers._jaw_box`).
+        It walks many lines (its cost against the intervals alone:
+        ``scripts/bench_gripper.py --box``), so it is asked for; refused with
+        ``min_epsilon > 0``.
     torque_center, torque_scale : optional
         The torque reference of epsilon (defaults: the part's centroid and radius, as the
         planner's margins).
-        It walks many lines (20 to 100 times the intervals' cost on small parts, far more on
-        curved ones such as the flange), so it is asked for; refused with ``min_epsilon > 0``.
 
     Returns
     -------
@@ -114,6 +135,10 @@ def jaw_regions(
     """
     if not (is_real(min_epsilon) and math.isfinite(min_epsilon) and min_epsilon >= 0):
         raise InputError(f"min_epsilon: expected a finite margin >= 0, got {min_epsilon!r}")
+    if not isinstance(box, (bool, np.bool_)):
+        raise InputError(f"box: expected True or False, got {box!r}")
+    if box and min_epsilon > 0:
+        raise InputError("box: not certified with a margin (min_epsilon > 0); ask for one of them")
     ref, rho = torque_frame(shape, torque_center, torque_scale)
     center = np.asarray(center, dtype=float).reshape(-1, 2)
     theta = np.asarray(theta, dtype=float).reshape(-1)
@@ -129,11 +154,18 @@ def jaw_regions(
         if not (touched[k] and ctx.holds(theta[k : k + 1], v[k : k + 1] @ center[k],
                                          along[k : k + 1])[0]):
             nan = math.nan
-            out.append(JawRegion(nan, nan, nan, nan, False))
+            extra = {"box_offset": (nan, nan), "box_angle": (nan, nan)}
+            out.append(JawRegion(nan, nan, nan, nan, False, **(extra if box else {})))
             continue
         reach = shape.size
         lo, hi = (-reach * _walk(ctx, -reach, 0.0), reach * _walk(ctx, reach, 0.0))
         a_lo = -2 * math.atan(b * _walk(ctx, 0.0, -b))
         a_hi = 2 * math.atan(b * _walk(ctx, 0.0, b))
-        out.append(JawRegion(lo, hi, a_lo, a_hi, True))
+        extra = {}
+        if box:
+            from planargrasp.grippers._jaw_box import certified_box
+
+            extra = dict(zip(("box_offset", "box_angle"),
+                             certified_box(ctx, (lo, hi), (a_lo, a_hi)), strict=True))  # fmt: skip
+        out.append(JawRegion(lo, hi, a_lo, a_hi, True, **extra))
     return out

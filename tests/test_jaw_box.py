@@ -1,0 +1,107 @@
+"""Certified boxes of jaw placements, slid and turned together (grippers._jaw_box)."""
+
+import math
+
+import numpy as np
+import pytest
+from test_gripper_robust import MAX_ANGLE, holds
+
+import planargrasp as pg
+from planargrasp.errors import InputError
+from planargrasp.grippers import ParallelJaw, jaw_contacts, jaw_regions
+from planargrasp.grippers._jaw_box import box_holds
+from planargrasp.grippers._jaw_walk import _Context
+
+BOX_JAW = ParallelJaw(50.0, pad_width=10.0)
+NOTCH_BOX = [(-20, -10), (20, -10), (20, 4.5), (19, 5), (20, 5.5), (20, 10), (-20, 10)]
+
+
+def context(shape, jaw, center, theta, mu):
+    v = np.array([-math.sin(theta), math.cos(theta)])
+    u = np.array([math.cos(theta), math.sin(theta)])
+    pts = jaw_contacts(shape, jaw, np.array([theta]), np.array([v @ center]),
+                       np.array([u @ center]))[0][0]  # fmt: skip
+    return _Context(shape, jaw, np.asarray(center, float), theta, mu, (pts[:2], pts[2:])), pts
+
+
+def grid(box, n=60):
+    """An ``n x n`` grid of placements over the box, its sides included."""
+    (s0, s1), (d0, d1) = box
+    s, d = np.meshgrid(np.linspace(s0, s1, n), np.linspace(d0, d1, n))
+    return s.ravel(), d.ravel()
+
+
+def test_the_review_placement_fails_and_no_box_about_it_is_certified():
+    """The review's counterexample: both band lines pass within the touch tolerance of two
+    diagonal corners; the contacts take the top and bottom edges' normals."""
+    shape, center = pg.load(NOTCH_BOX), np.array([0.0, -0.5])
+    ctx, planned = context(shape, BOX_JAW, center, 0.0, 0.5)
+    s, d = 0.4858898943408499, -0.23813420338622243
+    assert not holds(shape, BOX_JAW, 0.5, planned, center, 0.0, [s], [d])[0]
+    assert not box_holds(ctx, s - 0.05, s + 0.05, d - 0.002, d + 0.002)
+    # the same box slid off the corners' crossing holds everywhere: certified
+    s_far = s - 0.3
+    assert box_holds(ctx, s_far - 0.05, s_far + 0.05, d - 0.002, d + 0.002)
+    ss, dd = grid(((s_far - 0.05, s_far + 0.05), (d - 0.002, d + 0.002)))
+    assert holds(shape, BOX_JAW, 0.5, planned, center, 0.0, ss, dd).all()
+
+
+def near_corner_crossings(ctx, box, rng, n=400):
+    """Placements about where a band line passes a vertex of the part (on either line),
+    within a few touch tolerances: where the kernel's decisions change."""
+    (s0, s1), (d0, d1) = box
+    d = rng.uniform(d0, d1, n)
+    k = rng.integers(0, len(ctx.w), n)
+    wx, wy = ctx.w[k].T
+    v = -wx * np.sin(d) + wy * np.cos(d)  # the vertex's v in the turned frame
+    line = rng.choice([-ctx.half, ctx.half], n)
+    s = v - line + rng.normal(0, 3e-9 * ctx.size, n)
+    keep = (s >= s0) & (s <= s1)
+    return s[keep], d[keep]
+
+
+BOXES = [  # part, jaw, mu, centre, theta, a box to certify (offset, angle)
+    (NOTCH_BOX, BOX_JAW, 0.5, [0.0, -0.5], 0.0, ((-0.5, 0.5), (-0.03, 0.03))),
+    ([(-20, -10), (20, -10), (20, 10), (-20, 10)], BOX_JAW, 0.5, [0.0, 0.0], 0.0,
+     ((-1.0, 1.0), (-0.05, 0.05))),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", range(len(BOXES)))
+def test_dense_sampling_inside_a_certified_box_and_about_its_crossings_holds(case):
+    poly, jaw, mu, center, theta, box = BOXES[case]
+    shape, rng = pg.load(poly), np.random.default_rng(case)
+    ctx, planned = context(shape, jaw, center, theta, mu)
+    (s0, s1), (d0, d1) = box
+    assert box_holds(ctx, s0, s1, d0, d1)
+    s, d = grid(box)
+    s2, d2 = near_corner_crossings(ctx, box, rng)
+    assert len(s2) > 20
+    assert holds(shape, jaw, mu, planned, center, theta, np.r_[s, s2], np.r_[d, d2]).all()
+
+
+@pytest.mark.slow
+def test_jaw_regions_box_holds_on_a_grid_and_fails_just_outside():
+    shape, center = pg.load(NOTCH_BOX), np.array([0.0, -0.5])
+    _, planned = context(shape, BOX_JAW, center, 0.0, 0.5)
+    r = jaw_regions(shape, BOX_JAW, [center], [0.0], 0.5, box=True)[0]
+    (s0, s1), (d0, d1) = r.box_offset, r.box_angle
+    assert r.offset_lo <= s0 <= 0.0 <= s1 <= r.offset_hi
+    assert r.angle_lo <= d0 <= 0.0 <= d1 <= r.angle_hi
+    s, d = grid((r.box_offset, r.box_angle))
+    assert holds(shape, BOX_JAW, 0.5, planned, center, 0.0, s, d).all()
+    js = r.to_json()
+    assert js["box_offset"] == [s0, s1]
+    assert js["box_angle_deg"] == [math.degrees(d0), math.degrees(d1)]
+
+
+def test_a_box_is_not_taken_with_a_margin_nor_other_than_a_bool():
+    shape = pg.load(NOTCH_BOX)
+    with pytest.raises(InputError, match="box"):
+        jaw_regions(shape, BOX_JAW, [[0, -0.5]], [0.0], 0.5, box=True, min_epsilon=0.1)
+    with pytest.raises(InputError, match="box"):
+        jaw_regions(shape, BOX_JAW, [[0, -0.5]], [0.0], 0.5, box="yes")
+    r = jaw_regions(shape, BOX_JAW, [[0, -0.5]], [0.0], 0.5)[0]
+    assert math.isnan(r.box_offset[0]) and "box_offset" not in r.to_json()
+    assert MAX_ANGLE > 0
