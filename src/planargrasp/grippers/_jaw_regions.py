@@ -2,7 +2,8 @@
 
 :func:`jaw_regions` gives each grasp two intervals, of the pads' lateral offset and of the
 closing angle, each with the other held. Why finitely many placements certify an interval, and with
-``min_epsilon`` a margin along it: :mod:`._jaw_walk`.
+``min_epsilon`` a margin along it: :mod:`._jaw_walk`. With ``box=True`` also a box of both
+together: :mod:`._jaw_box` (imported when asked for).
 """
 
 from __future__ import annotations

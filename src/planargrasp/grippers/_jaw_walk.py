@@ -46,9 +46,10 @@ roots of the polynomials that fix which triples of wrenches are facets of their 
 far each facet's plane passes from the origin against ``min_epsilon`` (``_Walk._epsilon_roots``)
 the comparison cannot change either, so the same walk certifies it.
 
-The intervals are each with the other held: no certificate here covers a placement both slid
-and turned (see docs/guarantees.md, "Not a box of both together"). A walk can also run along a
-line of fixed angle ``t0`` (``_Walk(..., t0=)``), the building block such a certificate needs.
+The intervals are each with the other held: a box of both together is certified by
+:mod:`._jaw_box` (``jaw_regions(..., box=True)``; docs/guarantees.md, "A box of both
+together"), which builds its curves from this module's polynomials at fixed angles
+(``_Walk(..., t0=)``).
 
 The walk runs up to the part's size in offset and ``MAX_ANGLE`` degrees each way in angle.
 On a flattened curve the pads change vertices at every edge, so the region there is the run of
