@@ -60,11 +60,14 @@ def near_corner_crossings(ctx, box, rng, n=400):
     return s[keep], d[keep]
 
 
+S_REVIEW, D_REVIEW = 0.4858898943408499, -0.23813420338622243
 BOXES = [  # part, jaw, mu, centre, theta, a box to certify (offset, angle)
-    (NOTCH_BOX, BOX_JAW, 0.5, [0.0, -0.5], 0.0, ((-0.5, 0.5), (-0.03, 0.03))),
+    # the review's angle, slid off the corners' crossing
+    (NOTCH_BOX, BOX_JAW, 0.5, [0.0, -0.5], 0.0,
+     ((S_REVIEW - 0.35, S_REVIEW - 0.25), (D_REVIEW - 0.002, D_REVIEW + 0.002))),
     ([(-20, -10), (20, -10), (20, 10), (-20, 10)], BOX_JAW, 0.5, [0.0, 0.0], 0.0,
-     ((-1.0, 1.0), (-0.05, 0.05))),
-]
+     ((-1.0, 1.0), (-0.04, 0.04))),
+]  # fmt: skip
 
 
 @pytest.mark.slow
