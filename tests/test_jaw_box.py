@@ -56,7 +56,10 @@ def near_corner_crossings(ctx, box, rng, n=400):
     v = -wx * np.sin(d) + wy * np.cos(d)  # the vertex's v in the turned frame
     line = rng.choice([-ctx.half, ctx.half], n)
     s = v - line + rng.normal(0, 3e-9 * ctx.size, n)
-    keep = (s >= s0) & (s <= s1)
+    if d0 <= 0 <= d1:  # and about the planned angle, where line contacts tie
+        s = np.r_[s, rng.uniform(s0, s1, n)]
+        d = np.r_[d, rng.normal(0, 3e-9 * ctx.size / max(ctx.half, 1e-9), n)]
+    keep = (s >= s0) & (s <= s1) & (d >= d0) & (d <= d1)
     return s[keep], d[keep]
 
 
@@ -70,7 +73,6 @@ BOXES = [  # part, jaw, mu, centre, theta, a box to certify (offset, angle)
 ]  # fmt: skip
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("case", range(len(BOXES)))
 def test_dense_sampling_inside_a_certified_box_and_about_its_crossings_holds(case):
     poly, jaw, mu, center, theta, box = BOXES[case]
@@ -80,7 +82,8 @@ def test_dense_sampling_inside_a_certified_box_and_about_its_crossings_holds(cas
     assert box_holds(ctx, s0, s1, d0, d1)
     s, d = grid(box)
     s2, d2 = near_corner_crossings(ctx, box, rng)
-    assert len(s2) > 20
+    if d0 <= 0 <= d1:
+        assert len(s2) > 20
     assert holds(shape, jaw, mu, planned, center, theta, np.r_[s, s2], np.r_[d, d2]).all()
 
 

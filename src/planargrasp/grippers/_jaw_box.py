@@ -353,8 +353,9 @@ class _Curves:
         if not len(rows) or not len(un0):
             return set()
         s = s[rows]
-        cu = (un0[None] + s[:, None] * un1[None]) / ud[None]  # (R, C)
-        cv = (vn0[None] + s[:, None] * vn1[None]) / vd[None]
+        with np.errstate(divide="ignore", invalid="ignore"):  # a level edge: no band point
+            cu = (un0[None] + s[:, None] * un1[None]) / ud[None]  # (R, C)
+            cv = (vn0[None] + s[:, None] * vn1[None]) / vd[None]
         rel = pts[rows] - ctx.center
         pu, pv = rel @ u, rel @ v  # (R, 4)
         du = np.abs(cu[:, None] - pu[..., None])  # (R, 4, C)
