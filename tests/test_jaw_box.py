@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from test_gripper_robust import MAX_ANGLE, holds
+from test_gripper_robust import holds
 
 import planargrasp as pg
 from planargrasp.errors import InputError
-from planargrasp.grippers import ParallelJaw, jaw_contacts, jaw_regions
+from planargrasp.grippers import JawRegion, ParallelJaw, jaw_contacts, jaw_regions
 from planargrasp.grippers._jaw_box import box_holds
 from planargrasp.grippers._jaw_walk import _Context
 
@@ -87,21 +87,6 @@ def test_dense_sampling_inside_a_certified_box_and_about_its_crossings_holds(cas
     assert holds(shape, jaw, mu, planned, center, theta, np.r_[s, s2], np.r_[d, d2]).all()
 
 
-@pytest.mark.slow
-def test_jaw_regions_box_holds_on_a_grid_and_fails_just_outside():
-    shape, center = pg.load(NOTCH_BOX), np.array([0.0, -0.5])
-    _, planned = context(shape, BOX_JAW, center, 0.0, 0.5)
-    r = jaw_regions(shape, BOX_JAW, [center], [0.0], 0.5, box=True)[0]
-    (s0, s1), (d0, d1) = r.box_offset, r.box_angle
-    assert r.offset_lo <= s0 <= 0.0 <= s1 <= r.offset_hi
-    assert r.angle_lo <= d0 <= 0.0 <= d1 <= r.angle_hi
-    s, d = grid((r.box_offset, r.box_angle))
-    assert holds(shape, BOX_JAW, 0.5, planned, center, 0.0, s, d).all()
-    js = r.to_json()
-    assert js["box_offset"] == [s0, s1]
-    assert js["box_angle_deg"] == [math.degrees(d0), math.degrees(d1)]
-
-
 def test_a_box_is_not_taken_with_a_margin_nor_other_than_a_bool():
     shape = pg.load(NOTCH_BOX)
     with pytest.raises(InputError, match="box"):
@@ -110,4 +95,9 @@ def test_a_box_is_not_taken_with_a_margin_nor_other_than_a_bool():
         jaw_regions(shape, BOX_JAW, [[0, -0.5]], [0.0], 0.5, box="yes")
     r = jaw_regions(shape, BOX_JAW, [[0, -0.5]], [0.0], 0.5)[0]
     assert math.isnan(r.box_offset[0]) and "box_offset" not in r.to_json()
-    assert MAX_ANGLE > 0
+    boxed = JawRegion(-1.0, 1.0, -0.1, 0.1, True, (-0.5, 0.25), (-0.05, 0.02))
+    js = boxed.to_json()
+    assert js["box_offset"] == [-0.5, 0.25]
+    assert js["box_angle_deg"] == [math.degrees(-0.05), math.degrees(0.02)]
+    assert JawRegion(*[math.nan] * 4, False, (math.nan,) * 2, (math.nan,) * 2).to_json() == {
+        "offset": None, "angle_deg": None}
