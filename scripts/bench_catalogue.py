@@ -186,10 +186,13 @@ def main():
                       f"{1e3 * np.median(lat):.2f} ms, 99th percentile "
                       f"{1e3 * np.percentile(lat, 99):.2f} ms; "
                       f"db stats {1e3 * stats:.0f} ms")  # fmt: skip
-    one = rates[min(rates)][0] / min(rates)
+    w = min(rates)
+    one, distinct = rates[w][0] / w, rates[w][1] / w
     hours = 100_000 / (16 * one) / 3600
     print(f"extrapolation: 100,000 parts of this mix on 16 cores at {one:.2f} parts/s per core "
-          f"(the {min(rates)}-worker rate, linear scaling assumed): {hours:.2f} h")  # fmt: skip
+          f"(the {w}-worker rate, linear scaling assumed): {hours:.2f} h; 100,000 distinct "
+          f"parts (no copies) at {distinct:.2f} planned parts/s per core: "
+          f"{100_000 / (16 * distinct) / 3600:.2f} h")  # fmt: skip
 
 
 if __name__ == "__main__":
