@@ -81,11 +81,10 @@ def test_db_report_writes_an_index_and_a_page_per_part(database, tmp_path, capsy
     assert run_cli(["db", "report", database, "--out", out]) == 0
     assert f"wrote 4 page(s) to {out}" in capsys.readouterr().out
     after = _files(database.parent)
-    # read-only: not a byte of the database written (SQLite's reader of a WAL file keeps its
-    # shared-memory index next to it, and an empty log: no transaction)
-    assert {k: v for k, v in after.items() if not k.endswith("-shm")} == before | {
-        k: b"" for k in after if k.endswith("-wal")
-    }
+    # read-only: not a byte of the database written, and no file left next to it (the build
+    # left the file in rollback-journal mode, so the reader keeps no log or index beside it)
+    assert after == before
+    assert not [k for k in after if k.endswith(("-wal", "-shm"))]
     assert sorted(_files(out)) == ["index.html", "parts/l-shape.html", "parts/saw.html",
                                    "parts/square.html"]  # fmt: skip
     text = (out / "index.html").read_text(encoding="utf-8")

@@ -155,8 +155,10 @@ class GraspDatabase:
         return self._conn
 
     def close(self) -> None:
-        """Close the connection."""
+        """Close the connection (a writer leaves no log next to the file, see ``release``)."""
         if self._conn is not None:
+            if not self.readonly:
+                _schema.release(self._conn)
             self._conn.close()
 
     def __enter__(self) -> GraspDatabase:

@@ -336,6 +336,22 @@ def _wal(con: sqlite3.Connection) -> None:
     con.execute("PRAGMA synchronous = NORMAL")
 
 
+def release(con: sqlite3.Connection) -> None:
+    """Leave a writer's file in rollback-journal mode when it is the last one open.
+
+    A reader of a WAL file keeps a shared-memory index and an empty log next to it (SQLite's
+    read-only connections cannot remove them), so a read-only command would leave two files
+    behind. Switching back to ``journal_mode = DELETE`` checkpoints the log and removes both;
+    it needs the file to itself, so while another connection is open it fails at once (no
+    wait) and the file stays in WAL, as it must. The next writer switches to WAL again.
+    """
+    try:
+        con.execute("PRAGMA busy_timeout = 0")
+        con.execute("PRAGMA journal_mode = DELETE")
+    except (sqlite3.OperationalError, sqlite3.ProgrammingError):
+        pass  # another connection holds the file (it stays in WAL), or this one is closed
+
+
 def _versions(con):
     return (
         con.execute("PRAGMA user_version").fetchone()[0],
