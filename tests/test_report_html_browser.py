@@ -12,6 +12,7 @@ import json
 import os
 import shutil
 import struct
+import time
 from pathlib import Path
 
 import numpy as np
@@ -138,6 +139,18 @@ def _column(page, key):
     }""", key)  # fmt: skip
 
 
+def _wait_text(page, selector, ok, timeout=10.0):
+    """Wait until the element's text satisfies ``ok``, polled from here.
+
+    Not ``page.wait_for_function``: its polling evaluates a string in the page, which the
+    report's Content-Security-Policy (no ``unsafe-eval``) rightly refuses.
+    """
+    end = time.monotonic() + timeout
+    while not ok(page.locator(selector).inner_text()):
+        assert time.monotonic() < end, f"{selector}: {page.locator(selector).inner_text()!r}"
+        page.wait_for_timeout(20)
+
+
 def test_the_page_loads_with_no_console_message_and_no_request(watch):
     page = watch.page
     assert page.title() == "planargrasp report: gear"
@@ -194,7 +207,7 @@ def test_the_friction_filter_hides_the_grasps_that_need_more(watch, gear_plan):
     assert sorted(off) == [r for r in range(1, TOP + 1) if r not in holds]
     assert page.locator("#p1-status").inner_text() == f"{len(holds)} of {TOP} grasps shown"
     page.click("#p1-filters button[type=reset]")
-    page.wait_for_function("document.getElementById('p1-status').textContent.startsWith('10 ')")
+    _wait_text(page, "#p1-status", lambda t: t.startswith("10 "))
     assert len(_column(page, "rank")) == TOP
 
 
@@ -296,7 +309,7 @@ def test_clicking_a_grasp_in_the_picture_selects_it_and_copy_copies_it(browser, 
         page.mouse.click(*there)  # another grasp: it is selected instead
         assert _marked(page, "sel") == ([other], [other])
         page.click("#p1-copy")
-        page.wait_for_function("document.getElementById('p1-copied').textContent !== ''")
+        _wait_text(page, "#p1-copied", lambda t: t != "")
         assert json.loads(page.evaluate("navigator.clipboard.readText()")) == _record(
             gear_plan, other)
         page.mouse.click(*_visible_finger(page, other))  # again (the page scrolled): unselected
@@ -329,7 +342,7 @@ def test_copy_puts_the_grasps_record_on_the_clipboard(browser, gear_page, gear_p
         page = w.page
         page.click("#p1-r2 td:nth-child(2)")
         page.click("#p1-copy")
-        page.wait_for_function("document.getElementById('p1-copied').textContent !== ''")
+        _wait_text(page, "#p1-copied", lambda t: t != "")
         assert page.locator("#p1-copied").inner_text() == "copied"
         text = page.evaluate("navigator.clipboard.readText()")
         assert json.loads(text) == _record(gear_plan, 2)
