@@ -45,8 +45,10 @@ def main() -> None:
             t = time.perf_counter()
             r = jaw_regions(shape, jaw, *where, box=True)[0]
             boxed = time.perf_counter() - t
-            box = (f"offset [{r.box_offset[0]:.4g}, {r.box_offset[1]:.4g}] angle "
-                   f"[{math.degrees(r.box_angle[0]):.4g}, {math.degrees(r.box_angle[1]):.4g}] deg")
+            box = (
+                f"offset [{r.box_offset[0]:.4g}, {r.box_offset[1]:.4g}] angle "
+                f"[{math.degrees(r.box_angle[0]):.4g}, {math.degrees(r.box_angle[1]):.4g}] deg"
+            )
             row = f"{name:12} {k:5d} {base:8.2f} {boxed:8.2f} {boxed / base:6.1f}  {box}"
             print(row, flush=True)
 

@@ -604,10 +604,11 @@ def test_export_of_a_database_built_with_a_gripper(hand, fmt, tmp_path):
         db.build([bundled("square.geojson")], params, workers=1)
         n = db.export(out)
         rows = db.rows()
-    assert n == len(rows) == 3
+    # a jaw holds the square in two ways (across either pair of faces)
+    assert n == len(rows) == (2 if hand == "jaw" else 3)
     back = read_export(out)
     if fmt == "csv":  # the flat columns: the pose is in the per-finger columns
-        assert len(back) == 3
+        assert len(back) == n
         return
     assert back == rows
     key = "jaw" if hand == "jaw" else "fingertips"
@@ -748,7 +749,8 @@ def test_db_pose_exports_refuse_before_writing(pose_db, tmp_path, capsys):
     assert run_cli(["db", "top", db, "--shape", "rect", "--face-down"]) == 1
     assert "--face-down: applies only with --export" in capsys.readouterr().err
     assert run_cli(["db", "export", db, "-o", tmp_path / "rows.csv"]) == 0  # the rows: csv
-    assert len(read_export(tmp_path / "rows.csv")) == 16
+    # 4 point-finger grasps of each part; a jaw holds the L in 4 ways, the rectangle in one
+    assert len(read_export(tmp_path / "rows.csv")) == 4 + 4 + 4 + 1
 
     unitless = tmp_path / "u.sqlite"
     assert run_cli(["db", "build", unitless, folder / "rect.wkt", "--workers", 1, "--count", 12,

@@ -19,6 +19,7 @@ from planargrasp.grippers import (
     Fingertips,
     ParallelJaw,
     body_clear,
+    boundary_edges,
     gripper_from_json,
     jaw_candidates,
     jaw_polygons,
@@ -474,31 +475,75 @@ def test_the_noise_of_pfc_without_pfc_is_refused():
     assert run_cli(["plan", bundled("square.geojson"), "--count", 12, "--slip-sigma", 0.5]) == 1
 
 
-def _ways(g):
-    """(axis, the two lines the jaws push on) of each jaw grasp, jaw order ignored."""
-    out = []
-    for k in range(len(g)):
-        lines = sorted(
-            (tuple(np.round(g.normals[k, c], 6)), round(float(g.normals[k, c] @ g.points[k, c]), 6))
-            for c in (0, 2)
-        )
-        out.append((round(float(np.degrees(g.jaw_theta[k])) % 180, 6), tuple(lines)))
-    return out
+def _ways(shape, plan):
+    """The features (real corners, runs between them) each jaw grasp pushes on, jaws unordered."""
+    from planargrasp.grippers._jaw_plan import contact_features
+
+    g = plan.grasps
+    feat = contact_features(shape, g.points, g.normals, plan.contacts.edge[g.indices], 15.0)
+    return [tuple(sorted((frozenset(f[:2]), frozenset(f[2:])), key=sorted)) for f in feat.tolist()]
+
+
+def test_contact_features_are_real_corners_faces_or_curves():
+    from planargrasp.grippers._jaw_plan import contact_features
+
+    square = pg.load(bundled("square.geojson"))
+    start, end, n = boundary_edges(square)[:3]  # the edges as the jaw sees them
+    mid, prev = (start + end) / 2, np.roll(np.arange(4), 1)
+    bisector = (n + n[prev]) / np.linalg.norm(n + n[prev], axis=1)[:, None]
+    # a pad touching a corner (as the start of its edge or the end of the one before) with a
+    # normal between the faces': the corner itself
+    f = contact_features(square, np.vstack([start, start]), np.vstack([bisector, bisector]),
+                         np.r_[np.arange(4), prev], 15.0)  # fmt: skip
+    assert f.tolist() == [0, 1, 2, 3] * 2
+    faces = contact_features(square, mid, n, np.arange(4), 15.0)
+    assert len(set(faces.tolist())) == 4 and faces.min() >= 4  # four faces
+    # a pad flat on a face, slid to its end: that face, whichever edge the corner is given on
+    assert (contact_features(square, start, n, prev, 15.0) == faces).all()
+    assert (contact_features(square, start, n[prev], np.arange(4), 15.0) == faces[prev]).all()
+    # a flattened disk has no corner and no flat: one curve, every vertex on it
+    disk = pg.load(bundled("disk.wkt"))
+    xy, _, dn = boundary_edges(disk)[:3]
+    assert len(set(contact_features(disk, xy, dn, np.arange(len(xy)), 15.0).tolist())) == 1
+    # a rounded rectangle: its flats and its fillets are distinct pieces, not one ring
+    rounded = pg.load(shapely.box(0, 0, 100, 40).buffer(-5).buffer(5))
+    rs, re_, rn = boundary_edges(rounded)[:3]
+    pieces = contact_features(rounded, (rs + re_) / 2, rn, np.arange(len(rs)), 15.0)
+    assert len(set(pieces.tolist())) == 8  # four faces, four fillets
 
 
 def test_the_top_jaw_grasps_are_different_ways_to_hold_the_part():
     plate = pg.load(bundled("plate-with-hole.wkt"))
     jaw = ParallelJaw(max_opening=80, pad_width=10)
     top = pg.plan(plate, gripper=jaw, fingers=2, top=5)
-    ways = _ways(top.grasps)
+    ways = _ways(plate, top)
     assert len(top.grasps) == 5 and len(set(ways)) == 5
     every = pg.plan(plate, gripper=jaw, fingers=2, top=5, all_placements=True)
-    assert len(set(_ways(every.grasps))) < 5  # the same pads slid along the same faces
+    assert len(set(_ways(plate, every))) < 5  # the same pads slid along the same faces
     # the distinct plan's best is the best placement of all
     assert top.grasps.epsilon[0] == every.grasps.epsilon[0]
     assert (np.diff(pg.ranking.tie_key(top.grasps.epsilon)) <= 0).all()  # ranked by the margin
     with pytest.raises(InputError, match="all_placements: applies only to a parallel jaw"):
         pg.plan(plate, fingers=2, count=12, all_placements=True)
+
+
+def test_a_jaw_turned_on_the_same_faces_is_the_same_grasp():
+    # a 100 x 40 plate and a jaw that opens 80: it can only close across the width; turning
+    # the jaw a degree keeps it on the same two faces (inside the friction cone), which is
+    # the same grasp, not five
+    plate = pg.load(shapely.Polygon([(0, 0), (100, 0), (100, 40), (0, 40)]))
+    jaw = ParallelJaw(max_opening=80)
+    top = pg.plan(plate, gripper=jaw, fingers=2, top=5)
+    assert len(top.grasps) == 1 and np.isclose(top.grasps.jaw_theta[0], np.pi / 2)
+    assert any("are all one way to hold the part" in n for n in top.stats.notes)
+    every = pg.plan(plate, gripper=jaw, fingers=2, top=40, all_placements=True)
+    assert len(every.grasps) == 40 and len(set(_ways(plate, every))) == 1
+    assert len(np.unique(np.round(np.degrees(every.grasps.jaw_theta)))) > 1  # turned copies
+    assert len(np.unique(np.round(every.grasps.jaw_center, 6), axis=0)) > 1  # slid copies
+    # a disk: every diameter is the same way to hold it
+    disk = pg.load(bundled("disk.wkt"))
+    one = pg.plan(disk, gripper=ParallelJaw(max_opening=80), fingers=2, top=5)
+    assert len(one.grasps) == 1
 
 
 # ------------------------------------------- jaws coming down into notches, slots and holes

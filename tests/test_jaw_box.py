@@ -100,4 +100,6 @@ def test_a_box_is_not_taken_with_a_margin_nor_other_than_a_bool():
     assert js["box_offset"] == [-0.5, 0.25]
     assert js["box_angle_deg"] == [math.degrees(-0.05), math.degrees(0.02)]
     assert JawRegion(*[math.nan] * 4, False, (math.nan,) * 2, (math.nan,) * 2).to_json() == {
-        "offset": None, "angle_deg": None}
+        "offset": None,
+        "angle_deg": None,
+    }

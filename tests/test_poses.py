@@ -180,8 +180,19 @@ def test_moveit_export_has_exactly_the_message_fields(jaw_plan, tmp_path):
 def test_pose_files_and_their_refusals(tmp_path):
     rect = tmp_path / "rect.wkt"
     rect.write_text("POLYGON ((-50 -20, 50 -20, 50 20, -50 20, -50 -20))")
-    base = ["plan", rect, "--source-units", "mm", "--gripper", "jaw", "--max-opening", 60,
-            "--top", 2]  # fmt: skip
+    base = [
+        "plan",
+        rect,
+        "--source-units",
+        "mm",
+        "--gripper",
+        "jaw",
+        "--max-opening",
+        60,
+        "--top",
+        2,
+        "--all-placements",
+    ]  # fmt: skip (one way to hold it: two placements)
     assert run_cli([*base, "--grasp-height", 0.01]) == 1  # a pose flag without --export
     assert run_cli([*base, "--export", "moveit", tmp_path / "x.json"]) == 1  # no grasp height
     assert run_cli([*base, "--export", "urdf", tmp_path / "x.json", "--grasp-height", 0]) == 1

@@ -177,7 +177,7 @@ def test_pruned_top_breaks_epsilon_ties_by_epsilon_linf(name, m):
 def test_jaw_ties_go_to_the_larger_epsilon_linf():
     from planargrasp.ranking import tie_key
 
-    jaw = pg.ParallelJaw(150, pad_width=10)
+    jaw = pg.ParallelJaw(80)
     g = pg.plan(pg.load(SHAPES / "flange.dxf"), fingers=2, gripper=jaw, mu=0.5, top=6).grasps
     e, f = tie_key(g.epsilon), tie_key(g.epsilon_linf)
     assert (np.diff(e) <= 0).all()

@@ -179,7 +179,8 @@ def test_the_open_jaws_are_drawn_where_they_come_down(jaw_plan, internal):
                        source_units="mm", name="ring")  # fmt: skip
         grip = pg.ParallelJaw(max_opening=50, min_opening=4, pad_width=6, internal=True,
                               finger_thickness=3)  # fmt: skip
-        plan = pg.plan(ring, gripper=grip, fingers=2, top=3)
+        # one way to hold the ring from inside: its placements, slid along the hole's walls
+        plan = pg.plan(ring, gripper=grip, fingers=2, top=3, all_placements=True)
     g, grip, size = plan.grasps, plan.params.gripper, plan.shape.size
     assert len(g) >= 2
     text = html_report(plan)

@@ -297,8 +297,9 @@ def test_leaving_a_grasp_in_the_picture_clears_its_highlight_and_tooltip(watch):
     assert watch.messages == []
 
 
-def test_clicking_a_grasp_in_the_picture_selects_it_and_copy_copies_it(browser, gear_page,
-                                                                       gear_plan):
+def test_clicking_a_grasp_in_the_picture_selects_it_and_copy_copies_it(
+    browser, gear_page, gear_plan
+):
     w = Watch(browser, gear_page, permissions=["clipboard-read", "clipboard-write"])
     try:
         page = w.page
@@ -311,7 +312,8 @@ def test_clicking_a_grasp_in_the_picture_selects_it_and_copy_copies_it(browser, 
         page.click("#p1-copy")
         _wait_text(page, "#p1-copied", lambda t: t != "")
         assert json.loads(page.evaluate("navigator.clipboard.readText()")) == _record(
-            gear_plan, other)
+            gear_plan, other
+        )
         page.mouse.click(*_visible_finger(page, other))  # again (the page scrolled): unselected
         assert _marked(page, "sel") == ([], []) and page.locator("#p1-copy").is_disabled()
         assert w.messages == []
@@ -584,10 +586,23 @@ def test_the_database_filters_its_parameter_sets_by_fingers(browser, tmp_path):
         page = w.page
         keys = "hs => hs.filter(h => !h.hidden).map(h => h.dataset.key)"
         assert page.eval_on_selector_all("#index-table th", keys) == [
-            "thumb", "name", "units", "area", "set-1", "set-2", "status"]
+            "thumb",
+            "name",
+            "units",
+            "area",
+            "set-1",
+            "set-2",
+            "status",
+        ]
         page.select_option("#plans-fingers", "3")
         assert page.eval_on_selector_all("#index-table th", keys) == [
-            "thumb", "name", "units", "area", "set-2", "status"]
+            "thumb",
+            "name",
+            "units",
+            "area",
+            "set-2",
+            "status",
+        ]
         assert set(page.evaluate(cells, 0)) == {6}  # every row lost the same column
         assert page.locator("#plans-count").inner_text() == "1 of 2 parameter sets shown"
         # a best margin at least: of the sets shown only

@@ -139,8 +139,7 @@ def test_the_site_has_the_same_bytes_and_replaces_an_old_one(database, tmp_path,
     assert not [p for p in b.rglob("*") if p.name.startswith(".")]
 
 
-def test_a_smaller_database_leaves_no_stale_page_and_spares_other_files(database, tmp_path,
-                                                                       capsys):
+def test_a_smaller_database_leaves_no_stale_page_and_spares_other_files(database, tmp_path, capsys):
     out = tmp_path / "site"
     assert run_cli(["db", "report", database, "--out", out]) == 0
     assert sorted(_files(out)) == ["index.html", "parts/l-shape.html", "parts/saw.html",

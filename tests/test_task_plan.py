@@ -93,9 +93,12 @@ def test_jaw_top_down_answers_and_ranking():
     shape = pg.load(FLANGE)
     jaw = pg.ParallelJaw(150, pad_width=10, max_force=20)
     task = Task(mass=0.2, gravity="down")
-    plan = pg.plan(shape, fingers=2, mu=0.5, top=4, gripper=jaw, task=task, rank_by="task")
+    # across the outer circle is the only way this jaw holds the flange: every placement of it
+    # (all_placements), turned about the centre, ranked by the force it needs
+    plan = pg.plan(shape, fingers=2, mu=0.5, top=4, gripper=jaw, task=task, rank_by="task",
+                   all_placements=True)  # fmt: skip
     g = plan.grasps
-    assert (g.required_force[:-1] <= g.required_force[1:]).all()
+    assert len(g) == 4 and (g.required_force[:-1] <= g.required_force[1:]).all()
     again = task_answers(g.points, g.normals, 0.5, task, shape=shape, groups=[(0, 1), (2, 3)],
                          max_force=20)  # fmt: skip
     assert g.required_force == pytest.approx(again.required_force)

@@ -115,9 +115,10 @@ class PlanParams:
         the top stays the exact top of the sampled sets, as stored databases and earlier
         versions give it. A parallel jaw groups its placements already (``all_placements``).
     all_placements : bool, default False
-        A parallel jaw only. By default the placements whose pads touch the same edges along
-        the same closing axis are one grasp, its best placement (the same pads slid along the
-        same faces are one way to hold the part); ``True`` returns every placement.
+        A parallel jaw only. By default the placements whose pads push on the same features
+        (flat faces, curves between them, real corners), whatever their closing axis and
+        offset, are one grasp, its best placement (the same pads slid or turned on the same
+        faces are one way to hold the part; a disk has one); ``True`` returns every placement.
     refine : bool, default False
         Also slide the fingers of the top grasps (and of distinct clusters of good grasps)
         continuously along the outline to raise the ranking margin, keeping the corner
@@ -253,7 +254,8 @@ class PlanParams:
     all_placements: bool = _opt(
         False, "--all-placements",
         "a parallel jaw: return every placement, not one per way of holding the part (the "
-        "placements that touch the same edges along the same axis are one grasp by default)",
+        "placements that push on the same faces, curves or corners, slid or turned, are one "
+        "grasp by default)",
     )  # fmt: skip
     refine: bool = _opt(
         False, "--refine",
@@ -397,8 +399,8 @@ class PlanParams:
         if not isinstance(self.gripper, ParallelJaw):
             if self.all_placements:
                 raise InputError(
-                    "all_placements: applies only to a parallel jaw (its placements along "
-                    "one pair of edges); leave it out"
+                    "all_placements: applies only to a parallel jaw (its placements on one "
+                    "pair of faces); leave it out"
                 )
             if self.distinct and (self.refine or self.rank_by in ("tolerance", "pfc")):
                 raise InputError(

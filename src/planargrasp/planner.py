@@ -225,8 +225,10 @@ def _plan(source, p: PlanParams, run: RunOptions) -> Plan:
 
 
 #: The note of a plan whose extras were cut short by Ctrl-C (the search itself had finished).
-_CUT = ("partial: interrupted after the search, while computing the regions, probabilities of "
-        "closure or task answers: the grasps are the search's, ranked by epsilon, without them")
+_CUT = (
+    "partial: interrupted after the search, while computing the regions, probabilities of "
+    "closure or task answers: the grasps are the search's, ranked by epsilon, without them"
+)
 
 
 def _source(source, p: PlanParams):

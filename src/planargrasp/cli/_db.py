@@ -217,8 +217,12 @@ def _add_build(dbsub):
         "instead of into DB, which gets the parts and parameter sets; the same command "
         "resumes; `db merge DB DIR` brings the results into DB (needs pyarrow)",
     )  # fmt: skip
-    run.add_argument("--shard-size", type=int, metavar="N",
-                     help="with --shards: (part, parameter set) results per shard (default 8)")
+    run.add_argument(
+        "--shard-size",
+        type=int,
+        metavar="N",
+        help="with --shards: (part, parameter set) results per shard (default 8)",
+    )
     same = b.add_argument_group("distinct parts")
     same.add_argument(
         "--mirror-equal", action="store_true",

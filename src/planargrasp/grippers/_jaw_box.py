@@ -317,8 +317,17 @@ class _Curves:
             for sg in (1.0, -1.0):
                 fx, fy = nx - sg * mu * ny, ny + sg * mu * nx
                 g = ud[f] * vd[e]
-                rows.append(np.stack([fx * g, fy * g, un0[f] * fy * vd[e] - vn0[e] * fx * ud[f],
-                                      un1[f] * fy * vd[e] - vn1[e] * fx * ud[f]], -1))
+                rows.append(
+                    np.stack(
+                        [
+                            fx * g,
+                            fy * g,
+                            un0[f] * fy * vd[e] - vn0[e] * fx * ud[f],
+                            un1[f] * fy * vd[e] - vn1[e] * fx * ud[f],
+                        ],
+                        -1,
+                    )
+                )
             rows = np.concatenate(rows, 1)  # (K, 2n, 4)
             if rows.shape[1] < 3:
                 continue
@@ -372,14 +381,17 @@ class _Curves:
                         -1)  # fmt: skip
         bits = np.concatenate([first[:, [0, 2]].reshape(len(rows), -1),
                                src.reshape(len(rows), -1), same], 1)  # fmt: skip
-        key = np.concatenate([np.packbits(bits, axis=1),
-                              np.ascontiguousarray(kind, dtype=np.int64).view(np.uint8)], 1)
+        key = np.concatenate(
+            [np.packbits(bits, axis=1), np.ascontiguousarray(kind, dtype=np.int64).view(np.uint8)],
+            1,
+        )
         # one reading per distinct key (the masks and the normals' edges, bit for bit)
         _, pick = np.unique(key, axis=0, return_index=True)
         out = set()
         for r in pick.tolist():
             if not (first[r, 0].any() and first[r, 2].any() and src[r].any(-1).all()) or any(
-                    kind[r, j] >= 0 and int(kind[r, j]) not in ep for j in range(4)):
+                kind[r, j] >= 0 and int(kind[r, j]) not in ep for j in range(4)
+            ):
                 self.refused = True  # a contact that is no candidate: not certified
                 return out
             combos = [()]

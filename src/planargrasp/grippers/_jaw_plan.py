@@ -7,8 +7,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from planargrasp import closure
+from planargrasp._checks import CORNER_ANGLE
 from planargrasp.contacts import Contacts
-from planargrasp.grippers._jaw import boundary_edges, jaw_candidates, jaw_sweep_clear
+from planargrasp.grippers._jaw import (
+    FLAT_FRACTION,
+    boundary_edges,
+    jaw_candidates,
+    jaw_sweep_clear,
+)
 from planargrasp.ranking import tie_key
 
 
@@ -78,6 +84,7 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
     kw = {"center": ref, "torque_scale": rho}
     fc = np.asarray(_distinct(closure.force_closure, pts, nrm, p.mu, method=p.method), bool)
     ok = fit[fc]
+    ways = _ways(shape, p, cand, ok)
     eps = _distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu, **kw)
     bound = getattr(score, "bound", None)
     if score is None:
@@ -116,7 +123,7 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
         placements=int(len(cand.theta)),
         fitting=int(len(fit)),
         force_closure_count=int(len(ok)),
-        notes=_notes(p, cand, fit, ok, pts, nrm, blocked),
+        notes=_notes(p, cand, fit, ok, pts, nrm, blocked) + ways,
     )
 
 
@@ -136,8 +143,16 @@ def _choose(shape, p, cand, ok, eps, kw):
         _, inv, counts = np.unique(key, return_inverse=True, return_counts=True)
         tied = counts[inv.ravel()] > 1
         second = np.zeros(len(ok))
-        second[tied] = -tie_key(_distinct(closure.epsilon, cand.points[ok[tied]],
-                                          cand.normals[ok[tied]], p.mu, norm="linf", **kw))
+        second[tied] = -tie_key(
+            _distinct(
+                closure.epsilon,
+                cand.points[ok[tied]],
+                cand.normals[ok[tied]],
+                p.mu,
+                norm="linf",
+                **kw,
+            )
+        )
     elif p.rank_by == "epsilon_linf":
         key = -tie_key(_distinct(closure.epsilon, cand.points[ok], cand.normals[ok], p.mu,
                                  norm="linf", **kw))  # fmt: skip
@@ -148,7 +163,7 @@ def _choose(shape, p, cand, ok, eps, kw):
     order = np.lexsort((cand.offset[ok], cand.theta[ok], cand.opening[ok], second, key))
     group = np.arange(len(order))  # every placement its own group
     if not p.all_placements:
-        order, group = _one_per_group(cand, ok, order, shape.size)
+        order, group = _one_per_group(shape, cand, ok, order, CORNER_ANGLE)
     size = shape.size
     chosen, seen, taken, blocked = [], set(), set(), 0
     for q, g in zip(order.tolist(), group.tolist(), strict=True):
@@ -167,30 +182,107 @@ def _choose(shape, p, cand, ok, eps, kw):
     return np.asarray(chosen, dtype=np.int64), blocked
 
 
-def _one_per_group(cand, ok, order, size):
+def _one_per_group(shape, cand, ok, order, corner_angle):
     """Return ``order`` (positions in ``ok``, best first) and each placement's group.
 
-    A group is the placements along the same closing axis whose jaws push on the same two
-    lines of the part (a jaw's line: its contact normal and the normal's offset ``n . p``,
-    the same for a pad slid along a face, whichever ends of the face it covers): one
-    placement slid along its faces. The caller keeps the first of each group that the jaws
-    can sweep to, its best placement by the ranking margin (margins are taken about the
-    centroid, so that is the centred one on a symmetric part).
+    A group is the placements whose jaws push on the same features of the part, whatever
+    their closing axis and offset: the same pads slid along the same faces, or turned on
+    them, are one way to hold the part. A contact's feature is the real corner it sits on
+    (a vertex turning by more than ``corner_angle`` degrees), else the run of the outline
+    between two real corners that holds it (a straight face, or a whole flattened curve:
+    a disk has one). The caller keeps the first of each group that the jaws can sweep to,
+    its best placement by the ranking margin (margins are taken about the centroid, so that
+    is the centred one on a symmetric part).
     """
-    pts, nrm = cand.points[ok], cand.normals[ok]
-    lines = []
-    for c in (0, 2):  # jaw A's first contact, jaw B's first contact
-        n = nrm[:, c]
-        lines.append(np.column_stack([np.round(n / 1e-9), np.round(
-            np.einsum("ki,ki->k", n, pts[:, c]) / (1e-9 * size))]))  # fmt: skip
-    a, b = lines
-    # order the two jaws' lines lexicographically (row by row, first differing column)
-    d = np.sign(a - b)
-    swap = d[np.arange(len(d)), np.argmax(d != 0, axis=1)] > 0
-    pair = np.where(swap[:, None], np.hstack([b, a]), np.hstack([a, b]))
-    axis = np.round((cand.theta[ok] % np.pi) / 1e-9)
-    _, group = np.unique(np.column_stack([axis, pair]), axis=0, return_inverse=True)
+    feat = contact_features(shape, cand.points[ok], cand.normals[ok], cand.edges[ok],
+                            corner_angle)  # fmt: skip
+    pads = np.sort(feat.reshape(-1, 2, 2), axis=2)  # each jaw's features, its two ends
+    flat = pads.reshape(-1, 4)
+    swap = (flat[:, 0] > flat[:, 2]) | ((flat[:, 0] == flat[:, 2]) & (flat[:, 1] > flat[:, 3]))
+    pair = np.where(swap[:, None], flat[:, [2, 3, 0, 1]], flat)
+    key = np.column_stack([pair, cand.internal[ok].astype(np.int64)])
+    _, group = np.unique(key, axis=0, return_inverse=True)
     return order, group.ravel()[order]
+
+
+def contact_features(shape, points, normals, edges, corner_angle):
+    """Return the feature each jaw contact touches: a real corner, a flat face, or a curve.
+
+    The outline is cut at its real corners (vertices turning by more than ``corner_angle``
+    degrees) and where a flat (an edge at least :data:`FLAT_FRACTION` of the part's size, as
+    the jaw's closing angles take them) meets a curve (a run of shorter edges) or another
+    flat. A contact at a real corner touches that corner; any other contact touches the piece
+    of outline that holds its edge: a flat face, or a curve (a flattened fillet, a disk's
+    whole circle). A contact at a vertex that pushes along the normal of an edge there (a pad
+    flat on a face, slid to its end) touches that edge's piece.
+
+    Parameters
+    ----------
+    shape : Shape
+    points, normals : (..., 2) float
+        Contact points on the outline and their inward normals.
+    edges : (...) int
+        Their boundary edges (indices into :func:`boundary_edges`).
+    corner_angle : float
+        Turning angle in degrees above which a vertex is a real corner.
+
+    Returns
+    -------
+    (...) int
+        ``v`` for a contact within ``1e-9`` of the part's size of real-corner vertex ``v``
+        (the start of edge ``v``), ``E + r`` for one on piece ``r`` (numbered over all rings).
+    """
+    p, q, n, rings, _, _ = boundary_edges(shape)
+    n_edges = len(p)
+    first = np.flatnonzero(np.r_[True, rings[1:] != rings[:-1]])
+    last = np.r_[first[1:], n_edges] - 1
+    prev = np.arange(n_edges) - 1
+    prev[first] = last
+    d, d_in = q - p, (q - p)[prev]
+    turn = np.abs(np.arctan2(d_in[:, 0] * d[:, 1] - d_in[:, 1] * d[:, 0],
+                             (d_in * d).sum(axis=1)))  # fmt: skip
+    corner = turn > np.radians(corner_angle)
+    flat = np.hypot(d[:, 0], d[:, 1]) >= FLAT_FRACTION * shape.size
+    cut = corner | (flat != flat[prev]) | (flat & flat[prev] & (turn > 1e-9))
+    nxt = np.arange(n_edges) + 1
+    nxt[last] = first
+    # pieces: a new one starts at every cut; a ring's edges before its first cut belong to
+    # its last piece (it wraps round), a ring with no cut (a disk) is one piece
+    run = np.zeros(n_edges, dtype=np.int64)
+    for a, b in zip(first, last, strict=True):
+        local = np.cumsum(cut[a : b + 1])
+        local[local == 0] = local[-1]  # before the first cut: the ring's last piece
+        run[a : b + 1] = rings[a] * (n_edges + 1) + local
+    run = np.unique(run, return_inverse=True)[1].ravel()
+    e = np.asarray(edges)
+    pts, nrm = np.asarray(points, dtype=float), np.asarray(normals, dtype=float)
+    tol = 1e-9 * shape.size
+    at_start = np.hypot(*np.moveaxis(pts - p[e], -1, 0)) <= tol
+    at_end = ~at_start & (np.hypot(*np.moveaxis(pts - q[e], -1, 0)) <= tol)
+    other = np.where(at_start, prev[e], nxt[e])  # the other edge at the vertex touched
+    vertex = np.where(at_start, e, nxt[e])
+
+    def along(k):  # the pad pushes along edge k's normal: it is flat on that edge
+        return np.abs(nrm - n[k]).max(axis=-1) <= 1e-9
+
+    out = np.where(corner[vertex] & (at_start | at_end), vertex, n_edges + run[e])
+    out = np.where((at_start | at_end) & along(other) & ~along(e), n_edges + run[other], out)
+    return np.where(along(e), n_edges + run[e], out)
+
+
+def _ways(shape, p, cand, ok):
+    """Say so when the force-closure placements hold the part in fewer ways than ``top``."""
+    if p.all_placements or not len(ok):
+        return ()
+    n = int(_one_per_group(shape, cand, ok, np.arange(len(ok)), CORNER_ANGLE)[1].max()) + 1
+    if n >= p.top:
+        return ()
+    ways = "all one way" if n == 1 else f"{n} distinct ways"
+    return (
+        f"the {len(ok):,} force-closure placements are {ways} to hold the part: placements "
+        "whose jaws push on the same faces, curves or corners (slid or turned on them) are "
+        "one grasp, its best placement (all_placements keeps every placement)",
+    )
 
 
 def _contacts(shape, cand, best):

@@ -100,8 +100,10 @@ def _legend(plan) -> str:
         what.append("green disks: fingertips")
     if g.jaw_center is not None:
         how = "closed" if getattr(plan.params.gripper, "internal", False) else "open"
-        what.append("green bars: jaw pads at contact (dashed, with the highlighted grasp: "
-                    f"where they come down, {how})")
+        what.append(
+            "green bars: jaw pads at contact (dashed, with the highlighted grasp: "
+            f"where they come down, {how})"
+        )
     if g.regions is not None and g.jaw_center is None:
         what.append("thick green: certified contact regions")
     return (f'<p class="legend">{escape("; ".join(what))}. The best grasp is drawn strongly, '
@@ -181,9 +183,11 @@ def page_html(
         head = [choose]
     titles = titles or [None] * len(plans)
     pairs = enumerate(zip(plans, titles, strict=True))
-    sections = [header] * bool(header) + head + [
-        _section(plan, top, i, view, title) for i, (plan, title) in pairs
-    ]
+    sections = (
+        [header] * bool(header)
+        + head
+        + [_section(plan, top, i, view, title) for i, (plan, title) in pairs]
+    )
     script = SCRIPT + PLANS_SCRIPT if choose.startswith("<form") else SCRIPT
     return document(title or "planargrasp report: " + names, sections, STYLE, script)
 
