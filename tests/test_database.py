@@ -207,7 +207,7 @@ def test_cli_build_top_stats_export(parts, tmp_path, capsys):
     argv = ["db", "build", db, *shapes, "--count", COUNT, "--workers", "1"]
     assert run_cli([*argv, "--fingers", "2", "3", "--mu", "0.3", "0.6"]) == 0
     out = capsys.readouterr().out
-    assert "parts 2, parameter sets 4" in out and "failures 0" in out
+    assert "inputs 2, parameter sets 4" in out and "failures 0" in out
     assert run_cli(["db", "build", db, *shapes, bad, "--count", COUNT, "--friction-angle", 20]) == 1
     captured = capsys.readouterr()
     assert captured.err.count("\n") == 1 and "1 failure(s)" in captured.err

@@ -34,7 +34,7 @@ class BuildSummary:
     Parameters
     ----------
     parts : int
-        Sources given (files or shapes).
+        Sources given (files or shapes), printed as ``inputs``: a sheet of several parts is one.
     parameter_sets : int
         Parameter sets in the grid (fingers x mu).
     computed : int
@@ -92,7 +92,7 @@ class BuildSummary:
         lost = f", {self.lost} lost (run again)" if self.lost else ""
         shards = "" if self.shards is None else f", shards written {self.shards}"
         return (
-            f"parts {self.parts}, parameter sets {self.parameter_sets}, "
+            f"inputs {self.parts}, parameter sets {self.parameter_sets}, "
             f"planned {self.planned_parts} of {self.distinct} ({self.aliases} aliases), "
             f"results {self.computed} new + {self.skipped} already stored, "
             f"grasps stored {self.grasps_stored}, failures {self.failures} "
