@@ -10,8 +10,9 @@ an alias, so the build must plan exactly the distinct glyphs and store every cop
 Prints: parts planned and aliases against the known numbers, parts/s on 1 and 2 workers (all
 parts, and planned parts), the build's own overhead (its wall time minus the time inside
 ``plan()``, serial build), the bytes per grasp, ``db top`` latency (median and 99th percentile
-over 1,000 queries of random parts, in process), ``db stats`` time, and the extrapolation to
-100,000 parts on 16 cores.
+over 1,000 queries of random parts, in process), ``db stats`` time, the same two on a copy
+of the database repeated under new names to ``--scale-to`` grasps (default 1,000,000: the
+query path of a catalogue that size), and the extrapolation to 100,000 parts on 16 cores.
 
     python scripts/bench_catalogue.py                    # 5,000 parts, 1,000 distinct
     python scripts/bench_catalogue.py --parts 600 --workers 1
@@ -20,6 +21,9 @@ over 1,000 queries of random parts, in process), ``db stats`` time, and the extr
 from __future__ import annotations
 
 import argparse
+import math
+import shutil
+import sqlite3
 import string
 import tempfile
 import time
@@ -126,6 +130,44 @@ def query_latency(path, names, args, rng, n=1000):
     return np.array(times), stats
 
 
+def scale_copy(path, out, grasps):
+    """Copy the database at ``path`` to ``out`` and repeat its parts until it holds at least
+    ``grasps`` grasps; return the names of every part in it and its grasp count.
+
+    Each repetition ``c`` stores every part again under the key and name suffixed ``~c``,
+    the planned ones with their results (the same packed grasp rows), the aliases as aliases
+    of the repeated planned part: a synthetic database of the size asked for, with the same
+    share of aliases, queried through the same code as a built one.
+    """
+    shutil.copyfile(path, out)
+    con = sqlite3.connect(out)
+    with con:
+        have = con.execute("SELECT sum(n_grasps) FROM results WHERE status = 'ok'").fetchone()[0]
+        k = con.execute("SELECT max(part_id) + 1 FROM parts").fetchone()[0]
+        cols = ("status, error, message, n_grasps, candidates, force_closure, seconds, "
+                "contacts_id, data, created")  # fmt: skip
+        for c in range(1, math.ceil(grasps / have)):
+            con.execute(
+                "INSERT INTO parts (part_id, key, name, source, units, mm_per_unit, outline, "
+                "alias_of, transform, bucket, loader) SELECT part_id + ?, key || ?, name || ?, "
+                "source, units, mm_per_unit, outline, alias_of + ?, transform, bucket, loader "
+                "FROM parts WHERE part_id < ?", (c * k, f"~{c}", f"~{c}", c * k, k)
+            )  # fmt: skip
+            con.execute(
+                "INSERT INTO part_sources (part_id, name, source) SELECT part_id + ?, name || ?, "
+                "source FROM part_sources WHERE part_id < ?", (c * k, f"~{c}", k)
+            )  # fmt: skip
+            con.execute(
+                f"INSERT INTO results (part_id, paramset_id, {cols}) SELECT part_id + ?, "
+                f"paramset_id, {cols} FROM results WHERE part_id < ?", (c * k, k)
+            )  # fmt: skip
+        total = con.execute("SELECT sum(n_grasps) FROM results WHERE status = 'ok'").fetchone()[0]
+        names = [r[0] for r in con.execute("SELECT name FROM parts")]
+    con.execute("PRAGMA journal_mode=DELETE")
+    con.close()
+    return names, int(total)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--parts", type=int, default=5000, help="parts, copies included")
@@ -136,6 +178,9 @@ def main():
     ap.add_argument("--mu", type=float, nargs="+", default=[0.5])
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scale-to", type=int, default=1_000_000, metavar="GRASPS",
+                    help="also time db top and db stats on a copy repeated to this many "
+                         "grasps (0: not)")  # fmt: skip
     add_docs_table_option(ap)
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -186,6 +231,16 @@ def main():
                       f"{1e3 * np.median(lat):.2f} ms, 99th percentile "
                       f"{1e3 * np.percentile(lat, 99):.2f} ms; "
                       f"db stats {1e3 * stats:.0f} ms")  # fmt: skip
+                if args.scale_to:
+                    big = Path(tmp) / "scaled.sqlite"
+                    all_names, total = scale_copy(path, big, args.scale_to)
+                    lat, stats = query_latency(big, all_names, args, rng)
+                    med, p99 = 1e3 * np.median(lat), 1e3 * np.percentile(lat, 99)
+                    print(f"db top on {total:,} grasps ({len(all_names):,} parts: the "
+                          "catalogue repeated under new names, aliases included): median "
+                          f"{med:.2f} ms, 99th percentile {p99:.2f} ms; db stats "
+                          f"{1e3 * stats:.0f} ms")  # fmt: skip
+                    big.unlink()
     w = min(rates)
     one, distinct = rates[w][0] / w, rates[w][1] / w
     hours = 100_000 / (16 * one) / 3600

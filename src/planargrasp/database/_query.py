@@ -42,9 +42,11 @@ def find_part(con, path: Path, shape, load_options: dict | None = None) -> dict:
         label = shape.name
     elif isinstance(shape, str | os.PathLike):
         label = str(shape)
+        # two indexed lookups (an OR across the join would scan every part)
         rows = con.execute(
-            f"SELECT DISTINCT {', '.join('p.' + c for c in _PART_COLUMNS)} FROM parts p "
-            "JOIN part_sources s ON s.part_id = p.part_id WHERE s.name = ? OR p.name = ?",
+            f"SELECT {cols} FROM parts WHERE name = ? UNION "
+            f"SELECT {', '.join('p.' + c for c in _PART_COLUMNS)} FROM parts p "
+            "JOIN part_sources s ON s.part_id = p.part_id WHERE s.name = ?",
             (label, label),
         ).fetchall()
         if not rows and len(label) >= 6:
