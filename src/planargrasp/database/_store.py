@@ -148,6 +148,8 @@ def _new_part(con, item: dict, aliases: bool, mirror: bool, forms: dict) -> int:
         (*(item[k] for k in ("key", "name", "source", "units", "mm_per_unit", "outline")),
          alias_of, transform, form.bucket, item.get("loader")),
     )  # fmt: skip
+    if alias_of is None:
+        forms[cur.lastrowid] = form  # a later copy in this batch compares with it
     return cur.lastrowid
 
 
