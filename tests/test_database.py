@@ -943,3 +943,25 @@ def test_db_top_messages_read_as_options_and_point_to_db_parts(tmp_path, capsys)
     err = capsys.readouterr().err
     assert "mu=0.36397 " in err and "gripper=(parallel jaw opening up to 80, knife-edge" in err
     assert "{" not in err and "'" not in err
+
+
+def test_db_build_skips_text_drawn_as_outlines(tmp_path, capsys):
+    """A sheet's label (glyphs side by side, small next to the part) is not stored as parts."""
+    import shapely
+
+    word = [shapely.box(10 + 5 * i, 70, 13 + 5 * i, 74 + 2 * (i % 2)) for i in range(5)]
+    sheet = tmp_path / "sheet.wkt"
+    sheet.write_text(shapely.MultiPolygon([shapely.box(0, 0, 100, 60), *word]).wkt)
+    db = tmp_path / "g.sqlite"
+    argv = ["db", "build", db, sheet, "--source-units", "mm", "--fingers", 2, "--count", 12,
+            "--workers", 1, "--no-progress"]  # fmt: skip
+    assert run_cli(argv) == 0
+    err = capsys.readouterr().err
+    assert "skipped 5 of its 6 parts (#1, #2, #3, #4, #5): they look like text" in err
+    with GraspDatabase(db, readonly=True) as g:
+        assert [p["name"] for p in g.parts()] == ["sheet#0"]
+        assert g.parts()[0]["area"] == pytest.approx(6000)
+    # asked for by index, a glyph is stored
+    assert run_cli([*argv, "--part", 1]) == 0
+    with GraspDatabase(db, readonly=True) as g:
+        assert len(g.parts()) == 2

@@ -20,7 +20,7 @@ from planargrasp.database import _alias, _canonical, _packed
 from planargrasp.database._schema import params_key
 from planargrasp.errors import PlanarGraspWarning
 from planargrasp.params import PlanParams
-from planargrasp.shape import Shape, load, split_parts
+from planargrasp.shape import Shape, load, split_parts, text_parts
 
 
 class Transaction:
@@ -68,7 +68,7 @@ def load_part(source, load_options) -> list[dict]:
             warnings.simplefilter("always", PlanarGraspWarning)
             shape = load(source, **load_options)  # a Shape is validated again
         said = [str(w.message) for w in caught if issubclass(w.category, PlanarGraspWarning)]
-        shapes = (shape,) if "part" in load_options else split_parts(shape)
+        shapes = (shape,) if "part" in load_options else _sheet_parts(shape, label, said)
         return [
             {
                 "ok": True,
@@ -86,6 +86,27 @@ def load_part(source, load_options) -> list[dict]:
         ]
     except Exception as exc:  # noqa: BLE001 - any unreadable file is a recorded failure
         return [{"ok": False, "label": label, "error": type(exc).__name__, "message": str(exc)}]
+
+
+def _sheet_parts(shape, label, said) -> tuple[Shape, ...]:
+    """The parts of a sheet to store: not those that look like text drawn as outlines.
+
+    The glyphs (:func:`planargrasp.shape.text_parts`: a label, a calibration mark, small
+    next to the parts) are skipped with a warning appended to ``said``, as by
+    ``plan --part all``; ``part=K`` stores one of them.
+    """
+    parts = split_parts(shape)
+    glyphs = text_parts(parts)
+    if not any(glyphs):
+        return parts
+    ids = [k for k, g in enumerate(glyphs) if g]
+    listed = ", ".join(f"#{k}" for k in ids[:8]) + (", ..." if len(ids) > 8 else "")
+    said.append(
+        f"{label}: skipped {len(ids)} of its {len(parts)} parts ({listed}): they look like "
+        f"text drawn as outlines (a label or a calibration mark); give part=K (--part K) to "
+        f"store one"
+    )
+    return tuple(p for p, g in zip(parts, glyphs, strict=True) if not g)
 
 
 def register_parts(
