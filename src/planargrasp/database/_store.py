@@ -89,7 +89,7 @@ def load_part(source, load_options) -> list[dict]:
 
 
 def _sheet_parts(shape, label, said) -> tuple[Shape, ...]:
-    """The parts of a sheet to store: not those that look like text drawn as outlines.
+    """Return the parts of a sheet to store: not those that look like text (glyph outlines).
 
     The glyphs (:func:`planargrasp.shape.text_parts`: a label, a calibration mark, small
     next to the parts) are skipped with a warning appended to ``said``, as by
