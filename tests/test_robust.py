@@ -360,3 +360,59 @@ def test_the_saturation_note_counts_the_tied_best():
         "pfc saturated: the best 2 of the 3 grasps scored all have PFC 1.000")  # fmt: skip
     assert saturation_note([1.0, 0.9, 1.0], 3) is None
     assert saturation_note([0.5], 1) is None
+
+
+def _full_pool_pfc_top(shape, p):
+    """The PFC top as it was computed before: every grasp of the pool scored."""
+    from planargrasp import _extras
+
+    pool = pg.plan(shape, p.replace(rank_by="epsilon", pfc=None, slip_sigma=0.0,
+                                    normal_sigma=0.0, top=max(4 * p.top, 40)))  # fmt: skip
+    value = _extras.pfc(shape, p, pool.grasps.points).value
+    order = pg.ranking.rank_order(pool.grasps.indices, {"pfc": value,
+                                  "epsilon": pool.grasps.epsilon}, "pfc")  # fmt: skip
+    return pool.grasps.points[order[: p.top]], len(pool.grasps)
+
+
+@pytest.mark.parametrize(
+    ("name", "noise"),
+    [("square.geojson", {"slip_sigma": 1e-9}),  # saturated: every PFC 1
+     ("square.geojson", {"normal_sigma": 15.0, "mu": 0.3}),  # none at 1
+     ("l-shape.wkt", {"slip_sigma": 3.0, "mu": 0.3})],  # the best at 1, the next below
+)  # fmt: skip
+def test_pfc_ranking_scores_only_what_its_top_needs(monkeypatch, name, noise):
+    """Scoring stops once the top cannot change (saturated), with the full pool's answer."""
+    from planargrasp import _extras
+    from planargrasp.robust import closure_probability
+
+    shape = pg.load(bundled(name))
+    p = pg.PlanParams(fingers=2, count=16, top=3, pfc=40, rank_by="pfc", **noise)
+    want, pool = _full_pool_pfc_top(shape, p)
+    calls = []
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return closure_probability(*args, **kwargs)
+
+    monkeypatch.setattr("planargrasp.robust.closure_probability", counted)
+    _extras._PFC_MEMO.clear()
+    got = pg.plan(shape, p)
+    np.testing.assert_array_equal(got.grasps.points, want)
+    if np.all(got.grasps.pfc == 1.0):  # saturated: a batch of top, not the whole pool
+        assert len(calls) < pool and any("of a pool of" in n for n in got.stats.notes)
+    else:
+        assert len(calls) <= pool
+
+
+def test_scored_until_settled_stops_only_when_nothing_unscored_can_enter():
+    from planargrasp.ranking import scored_until_settled
+
+    eps = np.array([5.0, 4, 3, 3, 2, 1])
+    ones = np.ones(6)
+    assert scored_until_settled(lambda k: ones[k], eps, 2)[1] == 2
+    # the 2nd value at the ceiling ties the next unscored epsilon: that one could still win
+    assert scored_until_settled(lambda k: ones[k], eps, 3)[1] == 6
+    below = np.array([0.9, 1.0, 0.8, 1.0, 1.0, 1.0])
+    got, n = scored_until_settled(lambda k: below[k], eps, 2)
+    assert n == 4 and np.isnan(got[n:]).all() and (got[:n] == below[:n]).all()
+    assert scored_until_settled(lambda k: below[k], eps, 2, ceiling=2.0)[1] == 6

@@ -38,9 +38,11 @@ def choose(shape, p, table, work, fc_idx, fc_eps, images, out):
         if p.rank_by == "tolerance":
             nrms = work.normals[fc_idx[chosen]]
             key = np.array([r.radius for r in regions(shape, p, pts, nrms, symmetric=True)])
-        else:
-            key = pfc(shape, p, pts).value
-            note = saturation_note(key, p.top)
+        else:  # scored in epsilon order until the top is settled (saturated PFC: early)
+            key, n = ranking.scored_until_settled(lambda k: pfc(shape, p, pts[k]).value,
+                                                  fc_eps[chosen], p.top)  # fmt: skip
+            chosen, key = chosen[:n], key[:n]
+            note = saturation_note(key, p.top, pool=len(pts))
             if note:
                 scored = {**scored, "pfc_note": note}
         sub = ranking.rank_order(fc_idx[chosen], {p.rank_by: key, "epsilon": fc_eps[chosen]},
@@ -155,17 +157,22 @@ def regions(shape, p, points, normals, *, symmetric=False):
     ]
 
 
-def saturation_note(values, top: int) -> str | None:
+def saturation_note(values, top: int, pool: int | None = None) -> str | None:
     """Say so when the best ``top`` of the probabilities scored ``values`` are all equal.
 
-    The ranking by PFC then orders them by epsilon, its next criterion.
+    The ranking by PFC then orders them by epsilon, its next criterion. ``pool``: the grasps
+    that were to be scored, when scoring stopped early (:func:`ranking.scored_until_settled`).
     """
     values = np.sort(np.asarray(values, dtype=float))[::-1]
     best = values[: max(top, 1)]
     if len(best) < 2 or not np.all(best == best[0]):
         return None
-    which = (f"all {len(values)} grasps scored have" if len(best) == len(values) else
-             f"the best {len(best)} of the {len(values)} grasps scored all have")  # fmt: skip
+    scored = f"{len(values)} grasps scored"
+    if pool is not None and pool > len(values):
+        scored = (f"{len(values)} grasps scored (of a pool of {pool}: the others could not "
+                  "enter the top)")  # fmt: skip
+    which = (f"all {scored} have" if len(best) == len(values) else
+             f"the best {len(best)} of the {scored} all have")  # fmt: skip
     return (f"pfc saturated: {which} PFC {best[0]:.3f}, so they are ranked by epsilon (the "
             "next criterion); more noise (--pose-sigma, --slip-sigma, --normal-sigma, "
             "--mu-sigma) or --rank-by tolerance tells them apart")  # fmt: skip

@@ -571,7 +571,7 @@ def _jaw_plan(shape, p, run, ref, rho, t0) -> Plan:
     score = {"tolerance": memo.tolerance, "pfc": memo.pfc}.get(p.rank_by)
     if p.rank_by == "task" or p.holds:
         score = _task_plan.jaw_score(shape, p)
-    j = plan_jaw(shape, p, ref, rho, score=score)
+    j = plan_jaw(shape, p, ref, rho, score=score, ceiling=1.0 if p.rank_by == "pfc" else None)
     grasps = Grasps(
         indices=np.arange(4 * len(j.points)).reshape(-1, 4),
         points=j.points,

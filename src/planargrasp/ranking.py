@@ -24,6 +24,7 @@ __all__ = [
     "linf_pool",
     "rank",
     "rank_order",
+    "scored_until_settled",
     "select_diverse",
     "tie_key",
     "want_for",
@@ -134,6 +135,54 @@ def rank_order(
     threshold = np.partition(main, limit - 1)[limit - 1]
     sel = np.flatnonzero(main <= threshold)
     return sel[np.lexsort([k[sel] for k in keys])][:limit]
+
+
+def scored_until_settled(score, epsilon, top: int, ceiling: float = 1.0):
+    """Score a pool, best epsilon first, only as far as its top by that score needs.
+
+    The pool is ranked by the score (larger first, NaN: left out), ties by epsilon (larger
+    first). It is scored in batches of ``top``, in its own order: descending epsilon to
+    :func:`tie_key` digits. Once ``top`` scored values equal ``ceiling``, the largest value
+    the score can take (a probability's 1), and the last of those in pool order has an
+    epsilon strictly above the next unscored one's, no grasp left unscored can enter the
+    top: at best it equals the ceiling and loses the tie. The rest stays unscored. Each
+    grasp's score must not depend on which others are scored with it.
+
+    Parameters
+    ----------
+    score : callable
+        ``score(positions (k,) int) -> (k,) float``, the pool's scores at those positions.
+    epsilon : (n,) float
+        The pool's epsilon, in pool order (non-increasing to :func:`tie_key` digits).
+    top : int
+    ceiling : float, default 1.0
+
+    Returns
+    -------
+    (n,) float
+        The scores, NaN where not scored (a NaN from ``score`` too: left out).
+    int
+        How many were scored (a prefix of the pool).
+
+    Examples
+    --------
+    >>> values = np.array([1.0, 0.9, 1.0, 1.0, 0.5])
+    >>> got, n = scored_until_settled(lambda k: values[k], np.array([5.0, 4, 3, 2, 1]), 2)
+    >>> n, got.tolist()[:n]
+    (3, [1.0, 0.9, 1.0])
+    """
+    eps = tie_key(np.asarray(epsilon, dtype=float))
+    n, step = len(eps), max(int(top), 1)
+    out = np.full(n, np.nan)
+    done = 0
+    while done < n:
+        nxt = min(n, done + step)
+        out[done:nxt] = np.asarray(score(np.arange(done, nxt)), dtype=float)
+        done = nxt
+        at_ceiling = np.flatnonzero(out[:done] == ceiling)
+        if done < n and len(at_ceiling) >= top and eps[at_ceiling[top - 1]] > eps[done]:
+            break
+    return out, done
 
 
 def select_diverse(

@@ -15,7 +15,7 @@ from planargrasp.grippers._jaw import (
     jaw_candidates,
     jaw_sweep_clear,
 )
-from planargrasp.ranking import tie_key
+from planargrasp.ranking import scored_until_settled, tie_key
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,7 +52,7 @@ class JawPlan:
     notes: tuple
 
 
-def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
+def plan_jaw(shape, p, ref, rho, score=None, ceiling=None) -> JawPlan:
     """Plan for a parallel jaw: close the jaws over every placement (see :func:`jaw_candidates`).
 
     The placements whose opening fits are decided by the exact kernel at ``mu``; the top ones
@@ -76,6 +76,10 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
         ``bound(points, normals) -> (K,)`` attribute (an upper bound of the score, higher
         first) also pools the fitting placements that are not force-closure, by that bound
         (``rank_by="task"``: a grasp that is not force-closure may hold a task).
+    ceiling : float, optional
+        The largest value ``score`` can take (a probability's 1): the pool is then scored in
+        its epsilon order only as far as its top needs (:func:`ranking.scored_until_settled`;
+        the score of a placement must not depend on the others scored with it).
     """
     jaw = p.gripper
     cand = jaw_candidates(shape, jaw)
@@ -103,8 +107,17 @@ def plan_jaw(shape, p, ref, rho, score=None) -> JawPlan:
         chosen, blocked = _choose(shape, pool, cand, ok, eps, kw)
     if score is not None:
         sel = ok[chosen]
-        key = np.asarray(score(cand.center[sel], cand.theta[sel], points=cand.points[sel],
-                               normals=cand.normals[sel]), dtype=float)  # fmt: skip
+
+        def scores(k):
+            return np.asarray(score(cand.center[sel[k]], cand.theta[sel[k]],
+                                    points=cand.points[sel[k]], normals=cand.normals[sel[k]]),
+                              dtype=float)  # fmt: skip
+
+        if ceiling is None:
+            key = scores(np.arange(len(sel)))
+        else:  # scored in the pool's epsilon order only as far as the top needs
+            key, n = scored_until_settled(scores, eps[chosen], p.top, ceiling)
+            chosen, key = chosen[:n], key[:n]
         order = np.lexsort((-eps[chosen], -key))
         chosen = chosen[order[~np.isnan(key[order])]][: p.top]  # NaN: a placement left out
     best = ok[chosen]
