@@ -103,12 +103,18 @@ def test_the_compiled_path_is_used_when_numba_is_present(monkeypatch):
     before = compiled_calls()
     force_closure(rng.normal(size=(50, 3, 2)), rng.normal(size=(50, 3, 2)), 0.5)
     assert compiled_calls() == before and _kernel._SEEN[0] == 50
-    # ... and past AUTO_AFTER grasps every verdict's filter runs compiled
+    # ... and past AUTO_AFTER grasps every verdict's filter at m = 2, 3 runs compiled, while
+    # the looped kernels of larger m (slower than numpy) wait for PLANARGRASP_KERNEL=numba
     monkeypatch.setattr(_kernel, "AUTO_AFTER", 50)
-    for m in (2, 3, 5):
+    for m in (2, 3, 4, 5):
         before = compiled_calls()
         force_closure(rng.normal(size=(50, m, 2)), rng.normal(size=(50, m, 2)), 0.5)
-        assert compiled_calls() == before + 1, m
+        assert compiled_calls() == before + (m in _kernel.AUTO_FINGERS), m
+    monkeypatch.setenv(KERNEL_ENV, "numba")
+    before = compiled_calls()
+    force_closure(rng.normal(size=(50, 5, 2)), rng.normal(size=(50, 5, 2)), 0.5)
+    assert compiled_calls() == before + 1
+    monkeypatch.delenv(KERNEL_ENV)
     t = prepare(rng.normal(size=(9, 2)), rng.normal(size=(9, 2)), 0.5)
     for m in (2, 3):  # m >= 4 on small tables reads the numpy path's triple table
         before = compiled_calls()

@@ -37,6 +37,14 @@ _ROWS_MAX_N = 1000
 #: 41,664 sets). ``PLANARGRASP_KERNEL=numba`` uses them from the first grasp.
 AUTO_AFTER = 1 << 21
 
+#: The finger counts the compiled kernels take over by themselves (``PLANARGRASP_KERNEL``
+#: unset): those of the unrolled kernels, measured faster than numpy (``python
+#: scripts/bench_closure.py --kernel both``: the batch test 6.7x, the indexed search 1.9x at
+#: m = 3). The looped kernels of larger m are not (a ``prune=False`` search of the gear at
+#: m = 4 took 140.6 s on them, 115.9 s on numpy), so there numpy decides unless
+#: ``PLANARGRASP_KERNEL=numba``.
+AUTO_FINGERS = (2, 3)
+
 #: Grasps decided on the numpy path while below :data:`AUTO_AFTER`.
 _SEEN = [0]
 
@@ -200,11 +208,19 @@ def _tables(m):
     }
 
 
-def _compiled(count: int) -> bool:
-    """Whether ``count`` more grasps go to the compiled kernel (see :data:`AUTO_AFTER`)."""
+def _compiled(count: int, m: int) -> bool:
+    """Whether ``count`` more grasps of ``m`` contacts go to the compiled kernel.
+
+    Forced by ``PLANARGRASP_KERNEL=numba``; else only for :data:`AUTO_FINGERS` once the
+    process has decided :data:`AUTO_AFTER` grasps on numpy.
+    """
     if kernel_name() != "numba":
         return False
-    if os.environ.get(KERNEL_ENV, "").strip().lower() == "numba" or _SEEN[0] >= AUTO_AFTER:
+    if os.environ.get(KERNEL_ENV, "").strip().lower() == "numba":
+        return True
+    if m not in AUTO_FINGERS:
+        return False
+    if _SEEN[0] >= AUTO_AFTER:
         return True
     _SEEN[0] += count
     return False
@@ -215,7 +231,7 @@ def batch_states(p, n, mu):
 
     0: not force-closure, 1: force-closure, 2: undecided (the exact path decides).
     """
-    if p.shape[1] > 32 or not _compiled(p.shape[0]):
+    if p.shape[1] > 32 or not _compiled(p.shape[0], p.shape[1]):
         return None
     m = p.shape[1]
     out = np.empty(p.shape[0], dtype=np.int8)
@@ -232,7 +248,7 @@ def batch_states(p, n, mu):
 
 def indexed_states(table, idx):
     """Filter states of the sorted candidates ``idx (K, m)`` of a ``ContactTable``, or None."""
-    if idx.shape[1] > 32 or not _compiled(idx.shape[0]):
+    if idx.shape[1] > 32 or not _compiled(idx.shape[0], idx.shape[1]):
         return None
     out = np.empty(idx.shape[0], dtype=np.int8)
     m = idx.shape[1]
@@ -280,7 +296,7 @@ def wrench_margins(w, norm, planes, orient_rtol, least):
     ``"linf"``; ``orient_rtol`` and ``least``: ``ORIENT_RTOL`` and ``MIN_MARGIN`` of the numpy
     path. None on the numpy kernel (the caller computes them there).
     """
-    if w.shape[0] < 12 or not _compiled(w.shape[1]):
+    if w.shape[0] < 12 or not _compiled(w.shape[1], w.shape[0] // 6):
         return None
     return _margins(np.ascontiguousarray(w, dtype=np.float64), norm, planes, orient_rtol, least)
 
@@ -315,7 +331,7 @@ def batch_margins(p, nu, mu, c, rho, sel, norm, planes, orient_rtol, least):
     wrenches are computed compiled with the operations of ``_contact_wrenches``, then as
     :func:`wrench_margins`.
     """
-    if c.ndim != 1 or p.shape[1] < 2 or not _compiled(sel.size):
+    if c.ndim != 1 or p.shape[1] < 2 or not _compiled(sel.size, p.shape[1]):
         return None
     w = np.empty((6 * p.shape[1], sel.size))
     arrays = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (p, nu, mu))
