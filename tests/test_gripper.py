@@ -440,7 +440,7 @@ def test_regions_with_check_access_keep_the_finger_body_clear():
 # one value per option that a parallel jaw does not use (each set, so each must be refused)
 JAW_UNUSED = {
     "count": 20, "spacing": 3.0, "corner_angle": 30.0, "corner_clearance": 0.5,
-    "min_separation": 1.0, "diversity": 1.0, "plane_diversity": 0.1, "drop_symmetric": True,
+    "min_separation": 1.0, "diversity": 1.0, "plane_diversity": 0.1,
     "refine": True, "holes": "exclude",
     "check_access": True, "approach_length": 5.0, "budget": 100,
 }  # fmt: skip
@@ -525,6 +525,31 @@ def test_the_top_jaw_grasps_are_different_ways_to_hold_the_part():
     assert (np.diff(pg.ranking.tie_key(top.grasps.epsilon)) <= 0).all()  # ranked by the margin
     with pytest.raises(InputError, match="all_placements: applies only to a parallel jaw"):
         pg.plan(plate, fingers=2, count=12, all_placements=True)
+
+
+def test_drop_symmetric_leaves_out_a_jaw_grasp_that_is_an_image_of_a_better_one():
+    from planargrasp.shape import symmetries
+
+    gear = pg.load(bundled("gear.svg"))
+    turns = symmetries(gear)
+    assert len(turns)  # the gear's quarter turns
+    jaw = ParallelJaw(max_opening=80)
+    every = pg.plan(gear, gripper=jaw, fingers=2, top=5)
+    kept = pg.plan(gear, gripper=jaw, fingers=2, top=5, drop_symmetric=True)
+
+    def images_of_earlier(g):
+        out = []
+        for k in range(1, len(g)):
+            for j in range(k):
+                img = np.einsum("sij,mj->smi", turns[:, :, :2], g.points[j]) + turns[:, None, :, 2]
+                d = np.linalg.norm(g.points[k][None, :, None] - img[:, None], axis=-1)
+                if (np.maximum(d.min(2).max(1), d.min(1).max(1)) <= 0.01 * gear.size).any():
+                    out.append(k)
+        return out
+
+    assert images_of_earlier(every.grasps)  # without it: the best grasp turned a quarter
+    assert not images_of_earlier(kept.grasps)
+    assert kept.grasps.epsilon[0] == every.grasps.epsilon[0]
 
 
 def test_a_jaw_turned_on_the_same_faces_is_the_same_grasp():

@@ -116,10 +116,11 @@ def test_every_search_option_is_used_or_refused_by_name(name, hand):
     from planargrasp.grippers import Fingertips, ParallelJaw
     from planargrasp.params import _JAW_UNUSED
 
-    assert name in _JAW_UNUSED  # the table names every option the matrix covers
+    # the table names every option the matrix covers but drop_symmetric, which a jaw uses
+    assert (name in _JAW_UNUSED) == (name != "drop_symmetric")
     gripper = {"points": None, "fingertips": Fingertips(1.0), "jaw": ParallelJaw(30.0)}[hand]
     p = PlanParams(fingers=2, gripper=gripper, **{name: _SEARCH_OPTIONS[name]})
-    if hand == "jaw":
+    if hand == "jaw" and name in _JAW_UNUSED:
         with pytest.raises(InputError, match=rf"^{name}: does not apply to a parallel jaw"):
             p.refuse_inapplicable()
     else:

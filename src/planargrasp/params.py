@@ -107,7 +107,8 @@ class PlanParams:
     drop_symmetric : bool, default False
         Leave out grasps that are images of a better one under a rotation symmetry of the
         part (:func:`planargrasp.shape.symmetries`): an image lands within one mean contact
-        spacing of the better grasp's contacts (:func:`planargrasp.ranking.drop_images`).
+        spacing of the better grasp's contacts (:func:`planargrasp.ranking.drop_images`); for
+        a parallel jaw, within 1 % of the part's size of its contact ends.
     distinct : bool, default False
         Point fingers and fingertips: of the grasps whose contacts lie on the same edges of
         the outline (each finger on the same edge, or rolling on the same corner), return
@@ -539,7 +540,6 @@ _JAW_UNUSED = {
     "min_separation": lambda p: p.min_separation > 0,
     "diversity": lambda p: p.diversity > 0,
     "plane_diversity": lambda p: p.plane_diversity > 0,
-    "drop_symmetric": lambda p: p.drop_symmetric,
     "refine": lambda p: p.refine,
     "holes": lambda p: p.holes != "include",
     "check_access": lambda p: p.check_access,

@@ -125,7 +125,7 @@ class GraspDatabase:
     ...     print(db.build([part], fingers=(2, 3), mu=0.5, count=8, workers=1, progress=False))
     ...     best = db.top("square", fingers=2, mu=0.5)
     ... # doctest: +ELLIPSIS
-    parts 1, parameter sets 2, planned 1 of 1 (0 aliases), results 2 new + 0 already stored, ...
+    inputs 1, parameter sets 2, planned 1 of 1 (0 aliases), results 2 new + 0 already stored, ...
     >>> best.grasps.indices[0].tolist(), best.params.count
     ([0, 5], 8)
     """

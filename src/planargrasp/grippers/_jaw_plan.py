@@ -16,6 +16,12 @@ from planargrasp.grippers._jaw import (
     jaw_sweep_clear,
 )
 from planargrasp.ranking import scored_until_settled, tie_key
+from planargrasp.shape import symmetries
+
+#: With ``drop_symmetric``, a jaw grasp whose contact ends lie within this fraction of the part's
+#: size of an image of a better one under the part's symmetries is left out (the placements
+#: are on a grid of angles and offsets, so an image is found to about that).
+SYMMETRY_RTOL = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,10 +151,11 @@ def _choose(shape, p, cand, ok, eps, kw):
 
     Ranked by the margin (epsilon and epsilon_linf to 12 digits, :func:`ranking.tie_key`),
     then the next margin (epsilon_linf after epsilon, epsilon after the others), then the
-    smaller opening, angle and offset. By default one per
-    way of holding the part: the placements whose jaws push on the same lines along
-    the same closing axis (the same lines of the part) are one grasp, its best placement
-    (``all_placements`` keeps every placement, each distinct contact geometry once).
+    smaller opening, angle and offset. By default one per way of holding the part: the
+    placements whose jaws push on the same features (:func:`contact_features`) are one
+    grasp, its best placement (``all_placements`` keeps every placement, each distinct contact
+    geometry once). With ``drop_symmetric`` a grasp that is an image of a better one under
+    the part's symmetries (:func:`planargrasp.shape.symmetries`) is left out too.
     """
     if p.rank_by == "epsilon":
         key = -tie_key(eps)
@@ -178,6 +185,8 @@ def _choose(shape, p, cand, ok, eps, kw):
     if not p.all_placements:
         order, group = _one_per_group(shape, cand, ok, order, CORNER_ANGLE)
     size = shape.size
+    turns = symmetries(shape) if p.drop_symmetric else np.zeros((0, 2, 3))
+    images = np.zeros((0, 4, 2))  # the chosen grasps' images under the part's symmetries
     chosen, seen, taken, blocked = [], set(), set(), 0
     for q, g in zip(order.tolist(), group.tolist(), strict=True):
         geom = tuple(np.round(cand.points[ok[q]].ravel() / (1e-9 * size)).astype(np.int64))
@@ -185,14 +194,28 @@ def _choose(shape, p, cand, ok, eps, kw):
             continue
         seen.add(geom)
         i = ok[q]
+        if len(images) and _is_image(cand.points[i], images, SYMMETRY_RTOL * size):
+            continue
         if not jaw_sweep_clear(shape, p.gripper, cand.center[i], cand.theta[i], cand.opening[i]):
             blocked += 1
             continue
         chosen.append(q)
         taken.add(g)
+        if len(turns):
+            new = np.einsum("sij,mj->smi", turns[:, :, :2], cand.points[i]) + turns[:, None, :, 2]
+            images = np.concatenate([images, new])
         if len(chosen) == p.top:
             break
     return np.asarray(chosen, dtype=np.int64), blocked
+
+
+def _is_image(points, images, tol):
+    """Whether the contact ends ``points (4, 2)`` lie within ``tol`` of one of ``images``.
+
+    Within ``tol`` both ways (a Hausdorff distance), as :func:`ranking.drop_images` decides.
+    """
+    d = np.hypot(*(points[None, :, None, :] - images[:, None, :, :]).transpose(3, 0, 1, 2))
+    return bool((np.maximum(d.min(axis=2).max(axis=1), d.min(axis=1).max(axis=1)) <= tol).any())
 
 
 def _one_per_group(shape, cand, ok, order, corner_angle):
