@@ -510,6 +510,15 @@ def test_contact_features_are_real_corners_faces_or_curves():
     rs, re_, rn = boundary_edges(rounded)[:3]
     pieces = contact_features(rounded, (rs + re_) / 2, rn, np.arange(len(rs)), 15.0)
     assert len(set(pieces.tolist())) == 8  # four faces, four fillets
+    # a pad turned a degree on a face's end, where a fillet begins: the face, not the fillet
+    length = np.hypot(*(re_ - rs).T)
+    k = int(np.argmax(length))  # a face
+    after = (k + 1) % len(rs)  # the fillet's first edge starts where the face ends
+    assert np.allclose(rs[after], re_[k]) and length[after] < 0.02 * rounded.size
+    turn = np.radians(1.0)
+    tilted = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]]) @ rn[k]
+    got = contact_features(rounded, re_[k][None], tilted[None], np.array([after]), 15.0)
+    assert got[0] == pieces[k] != pieces[after]
 
 
 def test_the_top_jaw_grasps_are_different_ways_to_hold_the_part():

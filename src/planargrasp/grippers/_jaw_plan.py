@@ -250,7 +250,9 @@ def contact_features(shape, points, normals, edges, corner_angle):
     flat. A contact at a real corner touches that corner; any other contact touches the piece
     of outline that holds its edge: a flat face, or a curve (a flattened fillet, a disk's
     whole circle). A contact at a vertex that pushes along the normal of an edge there (a pad
-    flat on a face, slid to its end) touches that edge's piece.
+    flat on a face, slid to its end) touches that edge's piece; one at a vertex that is no
+    real corner touches the flat there (a pad turned on a face's end where a fillet begins),
+    else the edge whose normal is nearer its own.
 
     Parameters
     ----------
@@ -301,8 +303,15 @@ def contact_features(shape, points, normals, edges, corner_angle):
     def along(k):  # the pad pushes along edge k's normal: it is flat on that edge
         return np.abs(nrm - n[k]).max(axis=-1) <= 1e-9
 
-    out = np.where(corner[vertex] & (at_start | at_end), vertex, n_edges + run[e])
-    out = np.where((at_start | at_end) & along(other) & ~along(e), n_edges + run[other], out)
+    at_vertex = at_start | at_end
+    # at a vertex that is no real corner (a flat's end running into a fillet, say) the
+    # contact is on the flat there, or on the edge whose normal is nearer its own
+    nearer = (nrm * n[other]).sum(-1) > (nrm * n[e]).sum(-1)
+    side = np.where(flat[e] != flat[other], np.where(flat[other], other, e),
+                    np.where(nearer, other, e))  # fmt: skip
+    out = np.where(at_vertex, n_edges + run[side], n_edges + run[e])
+    out = np.where(at_vertex & corner[vertex], vertex, out)
+    out = np.where(at_vertex & along(other) & ~along(e), n_edges + run[other], out)
     return np.where(along(e), n_edges + run[e], out)
 
 
