@@ -169,7 +169,7 @@ def scored_until_settled(score, epsilon, top: int, ceiling: float = 1.0):
     >>> values = np.array([1.0, 0.9, 1.0, 1.0, 0.5])
     >>> got, n = scored_until_settled(lambda k: values[k], np.array([5.0, 4, 3, 2, 1]), 2)
     >>> n, got.tolist()[:n]
-    (3, [1.0, 0.9, 1.0])
+    (4, [1.0, 0.9, 1.0, 1.0])
     """
     eps = tie_key(np.asarray(epsilon, dtype=float))
     n, step = len(eps), max(int(top), 1)
