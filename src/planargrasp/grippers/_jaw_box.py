@@ -79,6 +79,9 @@ from planargrasp.grippers._jaw_walk import _Walk
 #: How many times the box's half-widths are halved before it is given up (planned alone).
 SHRINKS = 6
 
+#: How many boxes are certified (after their samples hold) before the search gives up.
+MAX_TRIES = 8
+
 #: Live curves past which a box is not tried (the pairwise crossings grow as their square).
 MAX_CURVES = 2500
 
@@ -159,7 +162,8 @@ class _Curves:
     """The box's family: which candidates and pairs, and their ``A + s B`` at any tau."""
 
     def __init__(self, ctx, s_lo, s_hi, d_lo, d_hi):
-        self.ctx, self.s_lo, self.s_hi = ctx, s_lo, s_hi
+        self.ctx, self.s_lo, self.s_hi, self.d_lo, self.d_hi = ctx, s_lo, s_hi, d_lo, d_hi
+        self.witness = None  # a failing or refused placement (s, delta), once one is met
         self.edges = _box_edges(ctx, max(-s_lo, s_hi))
         ep, eq = self.edges
         tol = GEOM_RTOL * ctx.size
@@ -368,6 +372,7 @@ class _Curves:
         rel = pts[rows] - ctx.center
         pu, pv = rel @ u, rel @ v  # (R, 4)
         du = np.abs(cu[:, None] - pu[..., None])  # (R, 4, C)
+        du[np.isnan(du)] = np.inf  # a level edge's band point (0 / 0) is no candidate
         first = du <= du.min(-1, keepdims=True) + eps
         dv = np.where(du <= tol * (1 + 1e-6) + eps, np.abs(cv[:, None] - pv[..., None]), np.inf)
         src = np.isfinite(dv) & (dv <= dv.min(-1, keepdims=True) + eps)
@@ -393,6 +398,7 @@ class _Curves:
                 kind[r, j] >= 0 and int(kind[r, j]) not in ep for j in range(4)
             ):
                 self.refused = True  # a contact that is no candidate: not certified
+                self.witness = (float(s[r]), 2 * math.atan(tau))
                 return out
             combos = [()]
             for jaw, (j0, j1) in enumerate(((0, 1), (2, 3))):
@@ -405,6 +411,7 @@ class _Curves:
                           for c in combos for f in fs for e in lo for h in hi]  # fmt: skip
             if len(combos) > 64:
                 self.refused = True  # too many readings of one contact: not certified
+                self.witness = (float(s[r]), 2 * math.atan(tau))
                 return out
             out.update(combos)
         return out
@@ -438,7 +445,7 @@ def _lines(ctx, fam, taus):
     """Test the lines ``taus`` of the box, all together.
 
     On each line every curve's root and one placement between each two are decided. Returns
-    whether all hold and the contacts met.
+    whether all hold and the contacts met; a failing placement is kept as ``fam.witness``.
     """
     per, ts, ss = [], [], []
     for tau in taus:
@@ -456,10 +463,12 @@ def _lines(ctx, fam, taus):
     v = np.stack([-np.sin(th), np.cos(th)], -1)
     u = np.stack([np.cos(th), np.sin(th)], -1)
     off, along = v @ ctx.center + s, u @ ctx.center
-    if not ctx.holds(th, off, along).all():
-        return False, set()
-    pts, nrm, edges, _, _ = jaw_contacts(ctx.shape, ctx.jaw, th, off, along)
-    if _near_threshold(ctx, pts).any():
+    bad = ~ctx.holds(th, off, along)
+    if not bad.any():
+        pts, nrm, edges, _, _ = jaw_contacts(ctx.shape, ctx.jaw, th, off, along)
+        bad = _near_threshold(ctx, pts)
+    if bad.any():
+        fam.witness = _nearest(fam, s[bad], th[bad] - ctx.theta)
         return False, set()
     met, k = set(), 0
     for tau, s, cand in per:
@@ -468,6 +477,14 @@ def _lines(ctx, fam, taus):
         met |= fam.contacts(tau, s, pts[sl], nrm[sl], edges[sl])
         k += len(s)
     return not fam.refused, met
+
+
+def _nearest(fam, s, d):
+    """Return the placement ``(s, delta)`` nearest the planned one, scaled by the box's sides."""
+    ws = max(fam.s_hi - fam.s_lo, 1e-300)
+    wd = max(fam.d_hi - fam.d_lo, 1e-300)
+    k = int(np.argmin(np.maximum(np.abs(s) / ws, np.abs(d) / wd)))
+    return float(s[k]), float(d[k])
 
 
 def _zones(fam, sides, roots, x, bins):
@@ -547,9 +564,18 @@ def _critical(fam, A, B, x):
 
 def box_holds(ctx, s_lo, s_hi, d_lo, d_hi):
     """Return whether every placement of the box holds (see the module notes)."""
+    return _box_check(ctx, s_lo, s_hi, d_lo, d_hi)[0]
+
+
+def _box_check(ctx, s_lo, s_hi, d_lo, d_hi):
+    """Return whether every placement of the box holds and, if not, a witness or None.
+
+    The witness ``(s, delta)`` is a placement of the box that fails or that the family could
+    not read (its contacts are no candidates); None when the box is refused before any line.
+    """
     fam = _Curves(ctx, s_lo, s_hi, d_lo, d_hi)
     if fam.refused:
-        return False
+        return False, None
     t_lo, t_hi = math.tan(d_lo / 2), math.tan(d_hi / 2)
     x = np.cos(np.pi * (np.arange(_NODES) + 0.5) / _NODES)
     taus = t_lo + 0.5 * (x + 1) * (t_hi - t_lo)
@@ -560,7 +586,7 @@ def box_holds(ctx, s_lo, s_hi, d_lo, d_hi):
             A, B = np.stack([v[0] for v in vals]), np.stack([v[1] for v in vals])
             cx = _critical(fam, A, B, x)
             if cx is None:
-                return False
+                return False, None
             crit = np.unique(np.clip(t_lo + 0.5 * (cx + 1) * (t_hi - t_lo), t_lo, t_hi))
             crit = np.unique(np.concatenate([[t_lo, t_hi], crit]))
             lines = np.unique(np.concatenate([crit, 0.5 * (crit[:-1] + crit[1:])]))
@@ -568,23 +594,98 @@ def box_holds(ctx, s_lo, s_hi, d_lo, d_hi):
             lines = np.array([t_lo])
         ok, met = _lines(ctx, fam, lines.tolist())
         if not ok:
-            return False
+            return False, fam.witness
         new = met - seen
         if not new:
-            return True
+            return True, None
         seen |= new
         fam.configs = sorted(seen)
+
+
+def _sampled_failure(ctx, sides, n=17):
+    """Return a failing placement ``(s, delta)`` among samples of the box, or None.
+
+    An ``n x n`` grid and the placements where a band line passes a vertex (and a few touch
+    tolerances either side), decided by the kernel: a cheap rejection before the curves.
+    """
+    s_lo, s_hi, d_lo, d_hi = -sides[0], sides[1], -sides[2], sides[3]
+    s, d = (a.ravel() for a in np.meshgrid(np.linspace(s_lo, s_hi, n), np.linspace(d_lo, d_hi, n)))
+    dd = np.linspace(d_lo, d_hi, n)
+    wx, wy = ctx.w[:, 0, None], ctx.w[:, 1, None]
+    vv = (-wx * np.sin(dd) + wy * np.cos(dd)).ravel()  # each vertex's v at each angle
+    tol = GEOM_RTOL * ctx.size
+    cross = [vv - line + k * tol for line in (-ctx.half, ctx.half) for k in (-3, -1, 0, 1, 3)]
+    s = np.concatenate([s, *cross])
+    d = np.concatenate([d, *[np.tile(dd, len(ctx.w))] * len(cross)])
+    keep = (s >= s_lo) & (s <= s_hi)
+    s, d = s[keep], d[keep]
+    th = ctx.theta + d
+    v = np.stack([-np.sin(th), np.cos(th)], -1)
+    u = np.stack([np.cos(th), np.sin(th)], -1)
+    bad = ~ctx.holds(th, v @ ctx.center + s, u @ ctx.center)
+    if not bad.any():
+        return None
+    k = np.flatnonzero(bad)
+    w = [max(sides[0] + sides[1], 1e-300), max(sides[2] + sides[3], 1e-300)]
+    j = k[np.argmin(np.maximum(np.abs(s[k]) / w[0], np.abs(d[k]) / w[1]))]
+    return float(s[j]), float(d[j])
+
+
+def _shrink(full, k, witness):
+    """Return the halvings ``k`` of the four sides after a failure at ``witness``.
+
+    The sides are ``(-s_lo, s_hi, -d_lo, d_hi)``, side ``i`` being ``full[i] / 2**k[i]`` (0
+    past :data:`SHRINKS`). The witness is cut off by the side of its offset or of its angle,
+    whichever keeps the larger box (relative to the intervals); a witness on the planned
+    placement, or none, halves all four.
+    """
+    opts = []
+    if witness is not None:
+        for x, (lo, hi) in zip(witness, ((0, 1), (2, 3)), strict=True):
+            i = hi if x > 0 else lo
+            if x == 0 or k[i] > SHRINKS:
+                continue
+            kk = list(k)
+            while kk[i] <= SHRINKS and _side(full, kk, i) >= abs(x):
+                kk[i] += 1
+            opts.append(kk)
+    if not opts:
+        return [min(q + 1, SHRINKS + 1) for q in k]
+
+    def size(kk):
+        ws = (_side(full, kk, 0) + _side(full, kk, 1)) / max(full[0] + full[1], 1e-300)
+        wd = (_side(full, kk, 2) + _side(full, kk, 3)) / max(full[2] + full[3], 1e-300)
+        return (ws + 1e-3) * (wd + 1e-3)
+
+    return max(opts, key=size)
+
+
+def _side(full, k, i):
+    """Return side ``i`` after ``k[i]`` halvings (0 past :data:`SHRINKS`)."""
+    return 0.0 if k[i] > SHRINKS else full[i] * 0.5 ** k[i]
 
 
 def certified_box(ctx, offset, angle):
     """Return the certified box ``((s_lo, s_hi), (d_lo, d_hi))`` within the intervals given.
 
-    Starts from their product and halves both half-widths towards the planned placement until
-    :func:`box_holds`; after :data:`SHRINKS` halvings, the planned placement alone.
+    Starts from their product; each box is sampled (:func:`_sampled_failure`) and, if no
+    sample fails, certified (:func:`box_holds`). A failing placement (a sample's, or the
+    certification's witness) is cut off by halving the one side of the box that keeps it the
+    larger (:func:`_shrink`): a side halved past :data:`SHRINKS` times is 0 (a one-sided box).
+    After :data:`MAX_TRIES` certifications, or when every side is 0, the planned placement
+    alone.
     """
-    (s_lo, s_hi), (d_lo, d_hi) = offset, angle
-    for k in range(SHRINKS + 1):
-        f = 0.5**k
-        if box_holds(ctx, f * s_lo, f * s_hi, f * d_lo, f * d_hi):
-            return (f * s_lo, f * s_hi), (f * d_lo, f * d_hi)
+    full = [-offset[0], offset[1], -angle[0], angle[1]]
+    k, tries = [0, 0, 0, 0], 0
+    while tries < MAX_TRIES:
+        sides = [_side(full, k, i) for i in range(4)]
+        if not any(sides):
+            break
+        witness = _sampled_failure(ctx, sides)
+        if witness is None:
+            tries += 1
+            ok, witness = _box_check(ctx, -sides[0], sides[1], -sides[2], sides[3])
+            if ok:
+                return (-sides[0], sides[1]), (-sides[2], sides[3])
+        k = _shrink(full, k, witness)
     return (0.0, 0.0), (0.0, 0.0)
