@@ -8,7 +8,7 @@ from test_gripper_robust import holds
 
 import planargrasp as pg
 from planargrasp.errors import InputError
-from planargrasp.grippers import JawRegion, ParallelJaw, jaw_contacts, jaw_regions
+from planargrasp.grippers import JawRegion, ParallelJaw, _jaw_box, jaw_contacts, jaw_regions
 from planargrasp.grippers._jaw_box import box_holds
 from planargrasp.grippers._jaw_walk import _Context
 
@@ -103,3 +103,53 @@ def test_a_box_is_not_taken_with_a_margin_nor_other_than_a_bool():
         "offset": None,
         "angle_deg": None,
     }
+
+
+L_SHAPE = [(0, 0), (60, 0), (60, 20), (20, 20), (20, 50), (0, 50)]
+L_JAW = ParallelJaw(80.0, pad_width=10.0)
+
+
+@pytest.mark.parametrize("box", [((-1.0, 1.0), (0.0, 0.0)), ((-1.0, 0.0), (0.0, 0.0))])
+def test_a_pad_end_at_an_edge_end_with_the_band_line_along_the_next_edge_is_certified(box):
+    """The L's top grasp: a pad's end at the corner (60, 20), its band line along the edge
+    (60, 20)-(20, 20) at the planned angle. That edge's band point is 0 / 0 there and no
+    candidate (the first box read it as one and refused every box about the placement)."""
+    shape, center = pg.load(L_SHAPE), np.array([30.0, 15.0])
+    ctx, planned = context(shape, L_JAW, center, 0.0, 0.5)
+    assert box_holds(ctx, *box[0], *box[1])
+    s = np.r_[np.linspace(*box[0], 400), box[0][0] + np.geomspace(1e-12, 1e-3, 100)]
+    assert holds(shape, L_JAW, 0.5, planned, center, 0.0, s, 0 * s).all()
+
+
+def test_a_sampled_failure_is_a_failing_placement_of_the_box():
+    """The rectangle held with its pads' ends at the top corners: a band line sweeps past
+    the corner (-20, 10) as the jaws turn, and a thin stretch there fails."""
+    shape, center = pg.load([(-20, -10), (20, -10), (20, 10), (-20, 10)]), np.array([0.0, 5.0])
+    ctx, planned = context(shape, BOX_JAW, center, 0.0, 0.5)
+    sides = [0.4, 0.2, 0.0098, 0.0098]
+    s, d = _jaw_box._sampled_failure(ctx, sides)
+    assert -0.4 <= s <= 0.2 and -0.0098 <= d <= 0.0098
+    assert not holds(shape, BOX_JAW, 0.5, planned, center, 0.0, [s], [d])[0]
+    assert _jaw_box._sampled_failure(ctx, [0.0, 0.2, 0.0, 0.0]) is None
+
+
+def _ray_fails(s_lo, s_hi, d_lo, d_hi):
+    """A made-up predicate: the placements ``s = 20 delta``, ``delta < 0`` fail (a ray from
+    the planned placement into one quadrant); the witness is the box's farthest one."""
+    d = max(d_lo, s_lo / 20)
+    return (False, (20 * d, d)) if d < 0 else (True, None)
+
+
+def test_the_search_finds_a_one_sided_box_beside_failures_that_reach_the_planned_placement(
+    monkeypatch,
+):
+    """Halving both sides towards the planned placement never clears the ray (the first
+    search gave the placement alone); cutting one side at a time gives a one-sided box."""
+    monkeypatch.setattr(_jaw_box, "_sampled_failure", lambda ctx, sides: None)
+    monkeypatch.setattr(_jaw_box, "_box_check", lambda ctx, *box: _ray_fails(*box))
+    (s0, s1), (d0, d1) = _jaw_box.certified_box(None, (-2.0, 1.0), (-0.1, 0.1))
+    assert _ray_fails(s0, s1, d0, d1)[0]
+    assert s0 <= 0 <= s1 and d0 <= 0 <= d1
+    assert (s1 - s0) * (d1 - d0) >= 0.5 * 3.0 * 0.2  # half the intervals' product at least
+    for f in 0.5 ** np.arange(_jaw_box.SHRINKS + 1):  # the first search: every box fails
+        assert not _ray_fails(-2.0 * f, 1.0 * f, -0.1 * f, 0.1 * f)[0]

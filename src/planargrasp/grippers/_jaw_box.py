@@ -605,18 +605,22 @@ def _box_check(ctx, s_lo, s_hi, d_lo, d_hi):
 def _sampled_failure(ctx, sides, n=17):
     """Return a failing placement ``(s, delta)`` among samples of the box, or None.
 
-    An ``n x n`` grid and the placements where a band line passes a vertex (and a few touch
-    tolerances either side), decided by the kernel: a cheap rejection before the curves.
+    An ``n x n`` grid and, at the grid's angles, the placements where a band line passes a
+    vertex near the band and from ``1e-3`` to ``3`` touch tolerances either side, decided by the
+    kernel: a cheap rejection before the curves (never an acceptance).
     """
     s_lo, s_hi, d_lo, d_hi = -sides[0], sides[1], -sides[2], sides[3]
     s, d = (a.ravel() for a in np.meshgrid(np.linspace(s_lo, s_hi, n), np.linspace(d_lo, d_hi, n)))
     dd = np.linspace(d_lo, d_hi, n)
-    wx, wy = ctx.w[:, 0, None], ctx.w[:, 1, None]
-    vv = (-wx * np.sin(dd) + wy * np.cos(dd)).ravel()  # each vertex's v at each angle
     tol = GEOM_RTOL * ctx.size
-    cross = [vv - line + k * tol for line in (-ctx.half, ctx.half) for k in (-3, -1, 0, 1, 3)]
+    _, (vlo, vhi) = _rot_range(ctx.w, d_lo, d_hi)
+    near = (vhi >= -ctx.half + s_lo - 2 * tol) & (vlo <= ctx.half + s_hi + 2 * tol)
+    wx, wy = ctx.w[near, 0, None], ctx.w[near, 1, None]
+    vv = (-wx * np.sin(dd) + wy * np.cos(dd)).ravel()  # each vertex's v at each angle
+    ks = [0.0] + [sg * 10.0**e for sg in (-1, 1) for e in np.arange(-3, 0.6, 0.5)]
+    cross = [vv - line + k * tol for line in (-ctx.half, ctx.half) for k in ks]
     s = np.concatenate([s, *cross])
-    d = np.concatenate([d, *[np.tile(dd, len(ctx.w))] * len(cross)])
+    d = np.concatenate([d, *[np.tile(dd, int(near.sum()))] * len(cross)])
     keep = (s >= s_lo) & (s <= s_hi)
     s, d = s[keep], d[keep]
     th = ctx.theta + d
@@ -631,61 +635,48 @@ def _sampled_failure(ctx, sides, n=17):
     return float(s[j]), float(d[j])
 
 
-def _shrink(full, k, witness):
-    """Return the halvings ``k`` of the four sides after a failure at ``witness``.
+def _ladder(full):
+    """Return every box of the search ``(N, 4)``: each side ``full[i] / 2**k`` or 0.
 
-    The sides are ``(-s_lo, s_hi, -d_lo, d_hi)``, side ``i`` being ``full[i] / 2**k[i]`` (0
-    past :data:`SHRINKS`). The witness is cut off by the side of its offset or of its angle,
-    whichever keeps the larger box (relative to the intervals); a witness on the planned
-    placement, or none, halves all four.
+    The sides are ``(-s_lo, s_hi, -d_lo, d_hi)``, ``k`` up to :data:`SHRINKS`; with each box's
+    size relative to the intervals' product (a side 0 still counts: a one-sided box).
     """
-    opts = []
-    if witness is not None:
-        for x, (lo, hi) in zip(witness, ((0, 1), (2, 3)), strict=True):
-            i = hi if x > 0 else lo
-            if x == 0 or k[i] > SHRINKS:
-                continue
-            kk = list(k)
-            while kk[i] <= SHRINKS and _side(full, kk, i) >= abs(x):
-                kk[i] += 1
-            opts.append(kk)
-    if not opts:
-        return [min(q + 1, SHRINKS + 1) for q in k]
-
-    def size(kk):
-        ws = (_side(full, kk, 0) + _side(full, kk, 1)) / max(full[0] + full[1], 1e-300)
-        wd = (_side(full, kk, 2) + _side(full, kk, 3)) / max(full[2] + full[3], 1e-300)
-        return (ws + 1e-3) * (wd + 1e-3)
-
-    return max(opts, key=size)
-
-
-def _side(full, k, i):
-    """Return side ``i`` after ``k[i]`` halvings (0 past :data:`SHRINKS`)."""
-    return 0.0 if k[i] > SHRINKS else full[i] * 0.5 ** k[i]
+    steps = np.r_[0.5 ** np.arange(SHRINKS + 1), 0.0]
+    grid = np.stack(np.meshgrid(*[f * steps for f in full], indexing="ij"), -1).reshape(-1, 4)
+    ws = (grid[:, 0] + grid[:, 1]) / max(full[0] + full[1], 1e-300)
+    wd = (grid[:, 2] + grid[:, 3]) / max(full[2] + full[3], 1e-300)
+    return grid, (ws + 1e-3) * (wd + 1e-3)
 
 
 def certified_box(ctx, offset, angle):
     """Return the certified box ``((s_lo, s_hi), (d_lo, d_hi))`` within the intervals given.
 
-    Starts from their product; each box is sampled (:func:`_sampled_failure`) and, if no
-    sample fails, certified (:func:`box_holds`). A failing placement (a sample's, or the
-    certification's witness) is cut off by halving the one side of the box that keeps it the
-    larger (:func:`_shrink`): a side halved past :data:`SHRINKS` times is 0 (a one-sided box).
-    After :data:`MAX_TRIES` certifications, or when every side is 0, the planned placement
-    alone.
+    The boxes tried are those of :func:`_ladder` (each side of the intervals' product halved
+    up to :data:`SHRINKS` times, or 0), the largest first that contains no failing placement
+    known so far. Each is sampled (:func:`_sampled_failure`) and, if no sample fails,
+    certified (:func:`box_holds`); a failing sample or the certification's witness joins the
+    failing placements (a box refused without one is dropped with every box containing it).
+    After :data:`MAX_TRIES` certifications, or when no box but the planned placement is left,
+    the planned placement alone.
     """
     full = [-offset[0], offset[1], -angle[0], angle[1]]
-    k, tries = [0, 0, 0, 0], 0
-    while tries < MAX_TRIES:
-        sides = [_side(full, k, i) for i in range(4)]
-        if not any(sides):
+    boxes, size = _ladder(full)
+    alive = size > size.min() * (1 + 1e-12)  # not the planned placement alone
+    tries = 0
+    for _ in range(len(boxes)):
+        if tries >= MAX_TRIES or not alive.any():
             break
-        witness = _sampled_failure(ctx, sides)
+        b = boxes[np.flatnonzero(alive)[np.argmax(size[alive])]]
+        witness = _sampled_failure(ctx, b)
         if witness is None:
             tries += 1
-            ok, witness = _box_check(ctx, -sides[0], sides[1], -sides[2], sides[3])
+            ok, witness = _box_check(ctx, -b[0], b[1], -b[2], b[3])
             if ok:
-                return (-sides[0], sides[1]), (-sides[2], sides[3])
-        k = _shrink(full, k, witness)
+                return (-float(b[0]), float(b[1])), (-float(b[2]), float(b[3]))
+        if witness is None:  # refused before any line: so is every box containing it
+            alive &= ~(boxes >= b).all(1)
+            continue
+        sw, dw = witness
+        alive &= ~((-boxes[:, 0] <= sw) & (sw <= boxes[:, 1]) & (-boxes[:, 2] <= dw)
+                   & (dw <= boxes[:, 3]))  # fmt: skip
     return (0.0, 0.0), (0.0, 0.0)
