@@ -153,3 +153,26 @@ def test_the_search_finds_a_one_sided_box_beside_failures_that_reach_the_planned
     assert (s1 - s0) * (d1 - d0) >= 0.5 * 3.0 * 0.2  # half the intervals' product at least
     for f in 0.5 ** np.arange(_jaw_box.SHRINKS + 1):  # the first search: every box fails
         assert not _ray_fails(-2.0 * f, 1.0 * f, -0.1 * f, 0.1 * f)[0]
+
+
+U_SHAPE = [(0, 0), (60, 0), (60, 70), (48, 70), (48, 30), (12, 30), (12, 70), (0, 70)]
+U_JAW = ParallelJaw(25.0, pad_width=4.0, finger_thickness=2.0)
+
+
+def test_dense_sampling_inside_the_searched_box_of_the_u_straddling_a_leg_holds():
+    """The U's top grasp straddles a leg just above the base: the box the search returns
+    (one-sided in offset, its lower side where the jaw in the gap would land on the base)
+    holds on a grid and about every band line passing a vertex."""
+    shape = pg.load(U_SHAPE)
+    g = pg.plan(shape, fingers=2, gripper=U_JAW, mu=0.5, top=1).grasps
+    center, theta = g.jaw_center[0], float(g.jaw_theta[0])
+    r = jaw_regions(shape, U_JAW, [center], [theta], 0.5, box=True)[0]
+    box = (r.box_offset, r.box_angle)
+    (s0, s1), (d0, d1) = box
+    assert s0 <= 0 <= s1 and d0 <= 0 <= d1 and (s1 - s0) * (d1 - d0) > 0
+    assert r.offset_lo <= s0 and s1 <= r.offset_hi and r.angle_lo <= d0 and d1 <= r.angle_hi
+    ctx, planned = context(shape, U_JAW, center, theta, 0.5)
+    s, d = grid(box, 80)
+    s2, d2 = near_corner_crossings(ctx, box, np.random.default_rng(7), 2000)
+    assert len(s2) > 100
+    assert holds(shape, U_JAW, 0.5, planned, center, theta, np.r_[s, s2], np.r_[d, d2]).all()
