@@ -58,10 +58,24 @@ interpolants (near-real roots count, which only adds lines): a cell narrower tha
 rounding (about ``1e-12`` of the box) could be missed, the same caveat as the intervals'. The
 kernel breaks a tie between two copies of one vertex (its two edges) by their rounded ``v``.
 
-The box is searched from the product of the two intervals, both half-widths halved towards
-the planned placement up to :data:`SHRINKS` times until it is certified; failing that it is
-the planned placement alone. A part with more than :data:`MAX_CURVES` live curves in a box
-(a finely flattened curve under the pads) is not tried: the planned placement alone.
+A band point on an edge level with the band line (``M = 0``: the line runs along the edge) is
+``0 / 0`` and no candidate when the contacts are read back; the kernel's end there is another
+candidate (the edge's end, a vertex), which is read (none: refused, as before). The first box
+read the ``NaN`` as a candidate of every end, found none, and refused every box about a
+placement whose pad end sits at an edge's end with its band line along the next edge at the
+planned angle (the L's top grasps), whatever its size.
+
+The box is searched among the boxes whose four sides (``-s_lo``, ``s_hi``, ``-d_lo``,
+``d_hi``) are those of the intervals' product halved up to :data:`SHRINKS` times, or ``0`` (a
+one-sided box): the largest first, relative to the product, that holds none of the failing
+placements met so far. Each box is first sampled with the kernel (a grid, and where a band line
+passes a vertex, :func:`_sampled_failure`); a failing sample is a failing placement and the box
+is not certified. A box with no failing sample is certified (:func:`box_holds`); if not, the
+placement that failed or could not be read (its witness) joins the failing ones. Sampling
+only rejects: every box returned is certified. After :data:`MAX_TRIES` certifications, or when
+no box holds no failing placement, the box is the planned placement alone. A box with more
+than :data:`MAX_CURVES` live curves (a finely flattened curve under the pads) is not tried: it
+and every box containing it are dropped.
 ``min_epsilon`` is not carried over (its polynomials are of degree 4 in ``s``): refused.
 """
 
