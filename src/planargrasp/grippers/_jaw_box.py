@@ -690,7 +690,8 @@ def certified_box(ctx, offset, angle):
         if witness is None:  # refused before any line: so is every box containing it
             alive &= ~(boxes >= b).all(1)
             continue
-        sw, dw = witness
+        sw = min(max(witness[0], -b[0]), b[1])  # in the box (its angle went through tan)
+        dw = min(max(witness[1], -b[2]), b[3])
         alive &= ~((-boxes[:, 0] <= sw) & (sw <= boxes[:, 1]) & (-boxes[:, 2] <= dw)
                    & (dw <= boxes[:, 3]))  # fmt: skip
     return (0.0, 0.0), (0.0, 0.0)
