@@ -58,10 +58,24 @@ interpolants (near-real roots count, which only adds lines): a cell narrower tha
 rounding (about ``1e-12`` of the box) could be missed, the same caveat as the intervals'. The
 kernel breaks a tie between two copies of one vertex (its two edges) by their rounded ``v``.
 
-The box is searched from the product of the two intervals, both half-widths halved towards
-the planned placement up to :data:`SHRINKS` times until it is certified; failing that it is
-the planned placement alone. A part with more than :data:`MAX_CURVES` live curves in a box
-(a finely flattened curve under the pads) is not tried: the planned placement alone.
+A band point on an edge level with the band line (``M = 0``: the line runs along the edge) is
+``0 / 0`` and no candidate when the contacts are read back; the kernel's end there is another
+candidate (the edge's end, a vertex), which is read (none: refused, as before). The first box
+read the ``NaN`` as a candidate of every end, found none, and refused every box about a
+placement whose pad end sits at an edge's end with its band line along the next edge at the
+planned angle (the L's top grasps), whatever its size.
+
+The box is searched among the boxes whose four sides (``-s_lo``, ``s_hi``, ``-d_lo``,
+``d_hi``) are those of the intervals' product halved up to :data:`SHRINKS` times, or ``0`` (a
+one-sided box): the largest first, relative to the product, that holds none of the failing
+placements met so far. Each box is first sampled with the kernel (a grid, and where a band line
+passes a vertex, :func:`_sampled_failure`); a failing sample is a failing placement and the box
+is not certified. A box with no failing sample is certified (:func:`box_holds`); if not, the
+placement that failed or could not be read (its witness) joins the failing ones. Sampling
+only rejects: every box returned is certified. After :data:`MAX_TRIES` certifications, or when
+no box holds no failing placement, the box is the planned placement alone. A box with more
+than :data:`MAX_CURVES` live curves (a finely flattened curve under the pads) is not tried: it
+and every box containing it are dropped.
 ``min_epsilon`` is not carried over (its polynomials are of degree 4 in ``s``): refused.
 """
 
@@ -78,6 +92,9 @@ from planargrasp.grippers._jaw_walk import _Walk
 
 #: How many times the box's half-widths are halved before it is given up (planned alone).
 SHRINKS = 6
+
+#: How many boxes are certified (after their samples hold) before the search gives up.
+MAX_TRIES = 8
 
 #: Live curves past which a box is not tried (the pairwise crossings grow as their square).
 MAX_CURVES = 2500
@@ -159,7 +176,8 @@ class _Curves:
     """The box's family: which candidates and pairs, and their ``A + s B`` at any tau."""
 
     def __init__(self, ctx, s_lo, s_hi, d_lo, d_hi):
-        self.ctx, self.s_lo, self.s_hi = ctx, s_lo, s_hi
+        self.ctx, self.s_lo, self.s_hi, self.d_lo, self.d_hi = ctx, s_lo, s_hi, d_lo, d_hi
+        self.witness = None  # a failing or refused placement (s, delta), once one is met
         self.edges = _box_edges(ctx, max(-s_lo, s_hi))
         ep, eq = self.edges
         tol = GEOM_RTOL * ctx.size
@@ -368,6 +386,7 @@ class _Curves:
         rel = pts[rows] - ctx.center
         pu, pv = rel @ u, rel @ v  # (R, 4)
         du = np.abs(cu[:, None] - pu[..., None])  # (R, 4, C)
+        du[np.isnan(du)] = np.inf  # a level edge's band point (0 / 0) is no candidate
         first = du <= du.min(-1, keepdims=True) + eps
         dv = np.where(du <= tol * (1 + 1e-6) + eps, np.abs(cv[:, None] - pv[..., None]), np.inf)
         src = np.isfinite(dv) & (dv <= dv.min(-1, keepdims=True) + eps)
@@ -393,6 +412,7 @@ class _Curves:
                 kind[r, j] >= 0 and int(kind[r, j]) not in ep for j in range(4)
             ):
                 self.refused = True  # a contact that is no candidate: not certified
+                self.witness = (float(s[r]), 2 * math.atan(tau))
                 return out
             combos = [()]
             for jaw, (j0, j1) in enumerate(((0, 1), (2, 3))):
@@ -405,6 +425,7 @@ class _Curves:
                           for c in combos for f in fs for e in lo for h in hi]  # fmt: skip
             if len(combos) > 64:
                 self.refused = True  # too many readings of one contact: not certified
+                self.witness = (float(s[r]), 2 * math.atan(tau))
                 return out
             out.update(combos)
         return out
@@ -438,7 +459,7 @@ def _lines(ctx, fam, taus):
     """Test the lines ``taus`` of the box, all together.
 
     On each line every curve's root and one placement between each two are decided. Returns
-    whether all hold and the contacts met.
+    whether all hold and the contacts met; a failing placement is kept as ``fam.witness``.
     """
     per, ts, ss = [], [], []
     for tau in taus:
@@ -456,10 +477,12 @@ def _lines(ctx, fam, taus):
     v = np.stack([-np.sin(th), np.cos(th)], -1)
     u = np.stack([np.cos(th), np.sin(th)], -1)
     off, along = v @ ctx.center + s, u @ ctx.center
-    if not ctx.holds(th, off, along).all():
-        return False, set()
-    pts, nrm, edges, _, _ = jaw_contacts(ctx.shape, ctx.jaw, th, off, along)
-    if _near_threshold(ctx, pts).any():
+    bad = ~ctx.holds(th, off, along)
+    if not bad.any():
+        pts, nrm, edges, _, _ = jaw_contacts(ctx.shape, ctx.jaw, th, off, along)
+        bad = _near_threshold(ctx, pts)
+    if bad.any():
+        fam.witness = _nearest(fam, s[bad], th[bad] - ctx.theta)
         return False, set()
     met, k = set(), 0
     for tau, s, cand in per:
@@ -468,6 +491,14 @@ def _lines(ctx, fam, taus):
         met |= fam.contacts(tau, s, pts[sl], nrm[sl], edges[sl])
         k += len(s)
     return not fam.refused, met
+
+
+def _nearest(fam, s, d):
+    """Return the placement ``(s, delta)`` nearest the planned one, scaled by the box's sides."""
+    ws = max(fam.s_hi - fam.s_lo, 1e-300)
+    wd = max(fam.d_hi - fam.d_lo, 1e-300)
+    k = int(np.argmin(np.maximum(np.abs(s) / ws, np.abs(d) / wd)))
+    return float(s[k]), float(d[k])
 
 
 def _zones(fam, sides, roots, x, bins):
@@ -547,9 +578,18 @@ def _critical(fam, A, B, x):
 
 def box_holds(ctx, s_lo, s_hi, d_lo, d_hi):
     """Return whether every placement of the box holds (see the module notes)."""
+    return _box_check(ctx, s_lo, s_hi, d_lo, d_hi)[0]
+
+
+def _box_check(ctx, s_lo, s_hi, d_lo, d_hi):
+    """Return whether every placement of the box holds and, if not, a witness or None.
+
+    The witness ``(s, delta)`` is a placement of the box that fails or that the family could
+    not read (its contacts are no candidates); None when the box is refused before any line.
+    """
     fam = _Curves(ctx, s_lo, s_hi, d_lo, d_hi)
     if fam.refused:
-        return False
+        return False, None
     t_lo, t_hi = math.tan(d_lo / 2), math.tan(d_hi / 2)
     x = np.cos(np.pi * (np.arange(_NODES) + 0.5) / _NODES)
     taus = t_lo + 0.5 * (x + 1) * (t_hi - t_lo)
@@ -560,7 +600,7 @@ def box_holds(ctx, s_lo, s_hi, d_lo, d_hi):
             A, B = np.stack([v[0] for v in vals]), np.stack([v[1] for v in vals])
             cx = _critical(fam, A, B, x)
             if cx is None:
-                return False
+                return False, None
             crit = np.unique(np.clip(t_lo + 0.5 * (cx + 1) * (t_hi - t_lo), t_lo, t_hi))
             crit = np.unique(np.concatenate([[t_lo, t_hi], crit]))
             lines = np.unique(np.concatenate([crit, 0.5 * (crit[:-1] + crit[1:])]))
@@ -568,23 +608,90 @@ def box_holds(ctx, s_lo, s_hi, d_lo, d_hi):
             lines = np.array([t_lo])
         ok, met = _lines(ctx, fam, lines.tolist())
         if not ok:
-            return False
+            return False, fam.witness
         new = met - seen
         if not new:
-            return True
+            return True, None
         seen |= new
         fam.configs = sorted(seen)
+
+
+def _sampled_failure(ctx, sides, n=17):
+    """Return a failing placement ``(s, delta)`` among samples of the box, or None.
+
+    An ``n x n`` grid and, at the grid's angles, the placements where a band line passes a
+    vertex near the band and from ``1e-3`` to ``3`` touch tolerances either side, decided by the
+    kernel: a cheap rejection before the curves (never an acceptance).
+    """
+    s_lo, s_hi, d_lo, d_hi = -sides[0], sides[1], -sides[2], sides[3]
+    s, d = (a.ravel() for a in np.meshgrid(np.linspace(s_lo, s_hi, n), np.linspace(d_lo, d_hi, n)))
+    dd = np.linspace(d_lo, d_hi, n)
+    tol = GEOM_RTOL * ctx.size
+    _, (vlo, vhi) = _rot_range(ctx.w, d_lo, d_hi)
+    near = (vhi >= -ctx.half + s_lo - 2 * tol) & (vlo <= ctx.half + s_hi + 2 * tol)
+    wx, wy = ctx.w[near, 0, None], ctx.w[near, 1, None]
+    vv = (-wx * np.sin(dd) + wy * np.cos(dd)).ravel()  # each vertex's v at each angle
+    ks = [0.0] + [sg * 10.0**e for sg in (-1, 1) for e in np.arange(-3, 0.6, 0.5)]
+    cross = [vv - line + k * tol for line in (-ctx.half, ctx.half) for k in ks]
+    s = np.concatenate([s, *cross])
+    d = np.concatenate([d, *[np.tile(dd, int(near.sum()))] * len(cross)])
+    keep = (s >= s_lo) & (s <= s_hi)
+    s, d = s[keep], d[keep]
+    th = ctx.theta + d
+    v = np.stack([-np.sin(th), np.cos(th)], -1)
+    u = np.stack([np.cos(th), np.sin(th)], -1)
+    bad = ~ctx.holds(th, v @ ctx.center + s, u @ ctx.center)
+    if not bad.any():
+        return None
+    k = np.flatnonzero(bad)
+    w = [max(sides[0] + sides[1], 1e-300), max(sides[2] + sides[3], 1e-300)]
+    j = k[np.argmin(np.maximum(np.abs(s[k]) / w[0], np.abs(d[k]) / w[1]))]
+    return float(s[j]), float(d[j])
+
+
+def _ladder(full):
+    """Return every box of the search ``(N, 4)``: each side ``full[i] / 2**k`` or 0.
+
+    The sides are ``(-s_lo, s_hi, -d_lo, d_hi)``, ``k`` up to :data:`SHRINKS`; with each box's
+    size relative to the intervals' product (a side 0 still counts: a one-sided box).
+    """
+    steps = np.r_[0.5 ** np.arange(SHRINKS + 1), 0.0]
+    grid = np.stack(np.meshgrid(*[f * steps for f in full], indexing="ij"), -1).reshape(-1, 4)
+    ws = (grid[:, 0] + grid[:, 1]) / max(full[0] + full[1], 1e-300)
+    wd = (grid[:, 2] + grid[:, 3]) / max(full[2] + full[3], 1e-300)
+    return grid, (ws + 1e-3) * (wd + 1e-3)
 
 
 def certified_box(ctx, offset, angle):
     """Return the certified box ``((s_lo, s_hi), (d_lo, d_hi))`` within the intervals given.
 
-    Starts from their product and halves both half-widths towards the planned placement until
-    :func:`box_holds`; after :data:`SHRINKS` halvings, the planned placement alone.
+    The boxes tried are those of :func:`_ladder` (each side of the intervals' product halved
+    up to :data:`SHRINKS` times, or 0), the largest first that contains no failing placement
+    known so far. Each is sampled (:func:`_sampled_failure`) and, if no sample fails,
+    certified (:func:`box_holds`); a failing sample or the certification's witness joins the
+    failing placements (a box refused without one is dropped with every box containing it).
+    After :data:`MAX_TRIES` certifications, or when no box but the planned placement is left,
+    the planned placement alone.
     """
-    (s_lo, s_hi), (d_lo, d_hi) = offset, angle
-    for k in range(SHRINKS + 1):
-        f = 0.5**k
-        if box_holds(ctx, f * s_lo, f * s_hi, f * d_lo, f * d_hi):
-            return (f * s_lo, f * s_hi), (f * d_lo, f * d_hi)
+    full = [-offset[0], offset[1], -angle[0], angle[1]]
+    boxes, size = _ladder(full)
+    alive = size > size.min() * (1 + 1e-12)  # not the planned placement alone
+    tries = 0
+    for _ in range(len(boxes)):
+        if tries >= MAX_TRIES or not alive.any():
+            break
+        b = boxes[np.flatnonzero(alive)[np.argmax(size[alive])]]
+        witness = _sampled_failure(ctx, b)
+        if witness is None:
+            tries += 1
+            ok, witness = _box_check(ctx, -b[0], b[1], -b[2], b[3])
+            if ok:
+                return (-float(b[0]), float(b[1])), (-float(b[2]), float(b[3]))
+        if witness is None:  # refused before any line: so is every box containing it
+            alive &= ~(boxes >= b).all(1)
+            continue
+        sw = min(max(witness[0], -b[0]), b[1])  # in the box (its angle went through tan)
+        dw = min(max(witness[1], -b[2]), b[3])
+        alive &= ~((-boxes[:, 0] <= sw) & (sw <= boxes[:, 1]) & (-boxes[:, 2] <= dw)
+                   & (dw <= boxes[:, 3]))  # fmt: skip
     return (0.0, 0.0), (0.0, 0.0)
