@@ -18,6 +18,7 @@ __all__ = [
     "NeedMore",
     "RankBy",
     "drop_images",
+    "hausdorff_to",
     "known_verdicts",
     "least_friction_pool",
     "limit_for",
@@ -281,6 +282,22 @@ def drop_same_edges(indices: np.ndarray, order: np.ndarray, contacts: Contacts) 
     return order[np.sort(first)]
 
 
+def hausdorff_to(points: np.ndarray, images: np.ndarray) -> np.ndarray:
+    """Return the planar Hausdorff distance of ``points (m, 2)`` to each of ``images (S, k, 2)``.
+
+    Every point lies within it of a point of the image, and every point of the image within
+    it of a point.
+
+    Examples
+    --------
+    >>> pts = np.array([[0.0, 0], [1, 0]])
+    >>> hausdorff_to(pts, np.array([[[1.0, 0], [0, 0]], [[0, 2], [1, 0]]]))
+    array([0., 2.])
+    """
+    d = np.hypot(*(points[None, :, None, :] - images[:, None, :, :]).transpose(3, 0, 1, 2))
+    return np.maximum(d.min(axis=2).max(axis=1), d.min(axis=1).max(axis=1))
+
+
 def drop_images(
     indices: np.ndarray, order: np.ndarray, points: np.ndarray, transforms, tolerance: float
 ) -> np.ndarray:
@@ -320,11 +337,8 @@ def drop_images(
     images = np.zeros((0, indices.shape[1], 2))  # every transform of every kept grasp
     for pos in np.asarray(order):
         p = points[indices[pos]]  # (m, 2)
-        if len(images):
-            d = np.hypot(*(p[None, :, None, :] - images[:, None, :, :]).transpose(3, 0, 1, 2))
-            hausdorff = np.maximum(d.min(axis=2).max(axis=1), d.min(axis=1).max(axis=1))
-            if (hausdorff <= tolerance).any():
-                continue
+        if len(images) and (hausdorff_to(p, images) <= tolerance).any():
+            continue
         kept.append(int(pos))
         q = points[indices[pos]]
         new = np.einsum("sij,mj->smi", transforms[:, :, :2], q) + transforms[:, None, :, 2]

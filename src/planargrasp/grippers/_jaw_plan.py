@@ -15,7 +15,7 @@ from planargrasp.grippers._jaw import (
     jaw_candidates,
     jaw_sweep_clear,
 )
-from planargrasp.ranking import scored_until_settled, tie_key
+from planargrasp.ranking import hausdorff_to, scored_until_settled, tie_key
 from planargrasp.shape import symmetries
 
 #: With ``drop_symmetric``, a jaw grasp whose contact ends lie within this fraction of the part's
@@ -194,7 +194,7 @@ def _choose(shape, p, cand, ok, eps, kw):
             continue
         seen.add(geom)
         i = ok[q]
-        if len(images) and _is_image(cand.points[i], images, SYMMETRY_RTOL * size):
+        if len(images) and (hausdorff_to(cand.points[i], images) <= SYMMETRY_RTOL * size).any():
             continue
         if not jaw_sweep_clear(shape, p.gripper, cand.center[i], cand.theta[i], cand.opening[i]):
             blocked += 1
@@ -207,15 +207,6 @@ def _choose(shape, p, cand, ok, eps, kw):
         if len(chosen) == p.top:
             break
     return np.asarray(chosen, dtype=np.int64), blocked
-
-
-def _is_image(points, images, tol):
-    """Whether the contact ends ``points (4, 2)`` lie within ``tol`` of one of ``images``.
-
-    Within ``tol`` both ways (a Hausdorff distance), as :func:`ranking.drop_images` decides.
-    """
-    d = np.hypot(*(points[None, :, None, :] - images[:, None, :, :]).transpose(3, 0, 1, 2))
-    return bool((np.maximum(d.min(axis=2).max(axis=1), d.min(axis=1).max(axis=1)) <= tol).any())
 
 
 def _one_per_group(shape, cand, ok, order, corner_angle):
