@@ -444,12 +444,7 @@ def _near_threshold(ctx, pts):
     """
     d_on, tol = _ON_EDGE * ctx.size, GEOM_RTOL * ctx.size
     out = np.zeros(len(pts), dtype=bool)
-    for j, cols in ((0, [0, 1]), (1, [2, 3])):
-        e = ctx.planned[j]
-        d = (ctx.q - ctx.p)[e]
-        rel = pts[:, cols, None] - ctx.p[e][None, None]
-        s = np.clip((rel * d).sum(-1) / (d * d).sum(-1), 0.0, 1.0)
-        dist = np.linalg.norm(rel - s[..., None] * d, axis=-1).min(-1)
+    for dist in ctx.planned_distances(pts):
         with np.errstate(invalid="ignore"):
             out |= (np.abs(dist - d_on) <= 3 * tol).any(-1)
     return out

@@ -591,16 +591,22 @@ class _Context:
         dist = np.hypot(*(rel - s[..., None] * d).transpose(2, 0, 1))
         return np.flatnonzero((dist <= 1e-8 * self.size).any(0))
 
-    def _on_planned(self, pts):
-        """Whether every contact end of each placement lies on one of its jaw's planned edges."""
-        ok = np.ones(len(pts), dtype=bool)
+    def planned_distances(self, pts):
+        """Return, per jaw, each contact end's distance ``(K, 2)`` to its nearest planned edge."""
+        out = []
         for j, cols in ((0, [0, 1]), (1, [2, 3])):
             e = self.planned[j]
             d = (self.q - self.p)[e]
             rel = pts[:, cols, None] - self.p[e][None, None]
             s = np.clip((rel * d).sum(-1) / (d * d).sum(-1), 0.0, 1.0)
-            dist = np.linalg.norm(rel - s[..., None] * d, axis=-1)
-            ok &= (dist <= 1e-8 * self.size).any(-1).all(-1)
+            out.append(np.linalg.norm(rel - s[..., None] * d, axis=-1).min(-1))
+        return out
+
+    def _on_planned(self, pts):
+        """Whether every contact end of each placement lies on one of its jaw's planned edges."""
+        ok = np.ones(len(pts), dtype=bool)
+        for dist in self.planned_distances(pts):
+            ok &= (dist <= 1e-8 * self.size).all(-1)
         return ok
 
     def holds(self, theta, offset, along):
