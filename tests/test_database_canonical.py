@@ -98,6 +98,78 @@ def test_parts_sharing_area_perimeter_and_inertia_are_not_merged():
                                 mirror=mirror) is not None  # fmt: skip
 
 
+def test_principal_axes_agree_with_lapack():
+    rng = np.random.default_rng(3)
+    cases = [rng.normal(size=3) for _ in range(300)] + [
+        np.array(v, dtype=float) for v in ((1, 1, 0), (2, 1, 0), (1, 2, 0), (1, 1, 1e-12),
+                                           (5, 5, -3), (0, 0, 0), (1e-300, 2e-300, 0))
+    ]  # fmt: skip
+    for xx, yy, xy in cases:
+        lam, axis = _canonical._principal({"xx": xx, "yy": yy, "xy": xy})
+        mat = np.array([[xx, xy], [xy, yy]])
+        ref = np.linalg.eigvalsh(mat)
+        scale = max(abs(ref).max(), 1e-300)
+        assert np.allclose(lam, ref, rtol=0, atol=1e-12 * scale)
+        assert abs(np.hypot(*axis) - 1) < 1e-12
+        # an eigenvector of the largest moment: M a = lambda_max a
+        assert np.allclose(mat @ axis, lam[1] * axis, rtol=0, atol=1e-12 * scale)
+
+
+def _match_by_shapely(monkeypatch, new, stored, mirror):
+    """``match`` deciding every pair by shapely's Hausdorff distance alone (no vertex bound)."""
+    with monkeypatch.context() as mp:
+        mp.setattr(_canonical, "_vertex_bound", lambda *a: np.inf)
+        return _canonical.match(new, stored, mirror=mirror)
+
+
+@pytest.mark.parametrize("name", sorted(SHAPES_TO_COPY))
+def test_the_vertex_bound_is_an_upper_bound_and_decides_as_the_outlines_do(name, monkeypatch):
+    # Copies with every vertex moved by noise from far below to far above the tolerance: the
+    # quick vertex bound accepts only what the outline comparison accepts, and it is never
+    # below the distance of the outlines densely sampled.
+    geometry = _oriented(SHAPES_TO_COPY[name])
+    stored = _canonical.canonical(geometry, mirror=True)
+    rng = np.random.default_rng(7)
+    limit = _canonical.TOLERANCE * stored.radius
+    decided = set()
+    for noise in (0.0, 0.05, 0.3, 0.6, 0.9, 1.5, 3.0, 30.0):
+        for trial in range(6):
+            phase = rng.uniform(0, 100, 2)
+
+            def jitter(xy, noise=noise, phase=phase):  # a function of the point: rings stay closed
+                a = np.sin(xy @ [12.9898, 78.233] + phase[0]) * 43758.5453
+                b = np.sin(xy @ [39.3468, 11.135] + phase[1]) * 24634.6345
+                return xy + np.stack([a % 2 - 1, b % 2 - 1], axis=1) * noise * limit
+
+            copy = _copy(shapely.transform(geometry, jitter), 77.0 * trial, (40.0, -3.0),
+                         trial % 2 == 1)  # fmt: skip
+            new = _canonical.canonical(copy, mirror=True)
+            fast = _canonical.match(new, stored, mirror=True)
+            slow = _match_by_shapely(monkeypatch, new, stored, True)
+            assert (fast is None) == (slow is None), (noise, trial)
+            decided.add(fast is None)
+            if fast is None:
+                continue
+            a, t = fast
+            q = _canonical._centred_vertices(stored)
+            p = _canonical._centred_vertices(new)
+            near, _ = _canonical._fit(p, q @ a.T)
+            bound = _canonical._vertex_bound(new, stored, near, q @ a.T, p)
+            mapped = shapely.transform(geometry, lambda xy, a=a, t=t: xy @ a.T + t)
+            dense = shapely.hausdorff_distance(mapped.boundary, copy.boundary, densify=0.01)
+            assert dense <= bound * (1 + 1e-9) + 1e-12 * stored.radius
+    assert decided == {True, False}  # both outcomes were met
+
+
+def test_the_vertex_bound_refuses_a_correspondence_that_breaks_an_edge():
+    square = _canonical.canonical(_oriented(shapely.box(0, 0, 4, 4)))
+    p = _canonical._centred_vertices(square)
+    swapped = np.array([0, 2, 1, 3])  # vertices 1 and 2 exchanged: edge (0, 1) -> (0, 2)
+    assert _canonical._vertex_bound(square, square, swapped, p[swapped], p) == np.inf
+    same = np.arange(4)
+    assert _canonical._vertex_bound(square, square, same, p, p) == 0.0
+
+
 def test_a_part_and_its_mirror_are_merged_only_with_mirror_equal():
     part = pg.load(L_SHAPE, name="L")
     mirror = pg.load(moved(L_SHAPE, 0, mirror=True), name="L-mirror")

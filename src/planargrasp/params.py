@@ -622,7 +622,7 @@ class RunOptions:
 
     def to_json(self) -> dict[str, Any]:
         """Return the options as a JSON object."""
-        return dataclasses.asdict(self)
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # all flat
 
     @classmethod
     def from_json(cls, data) -> RunOptions:

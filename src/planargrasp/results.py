@@ -228,7 +228,9 @@ class SearchStats:
 
     def to_json(self) -> dict:
         """Return the stats as a JSON-ready dict."""
-        return {**dataclasses.asdict(self), "notes": list(self.notes)}
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # all flat
+        out["notes"] = list(self.notes)
+        return out
 
     @classmethod
     def from_json(cls, data: Mapping) -> SearchStats:

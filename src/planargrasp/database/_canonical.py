@@ -23,7 +23,10 @@ principal axes slightly), the stored outline mapped onto the new one is within a
 Hausdorff distance of :data:`TOLERANCE` times the stored part's radius (largest
 centroid-to-vertex distance), and their areas, perimeters and principal second moments agree.
 The bucket (number of vertices of each ring, sorted) only narrows the search; the outlines
-themselves are always compared.
+themselves are always compared. When the fit matches every edge to an edge, the largest
+displacement of matched vertices bounds that Hausdorff distance (see :func:`_vertex_bound`)
+and decides without measuring the outlines when it is within the tolerance; otherwise
+shapely measures them.
 
 A part equal to a stored one is stored as its *alias*, with the transform ``x -> A x + t``
 (A orthogonal: a rotation, or a reflection with ``--mirror-equal``) that maps the planned
@@ -35,7 +38,7 @@ decided again with the exact kernel on the mapped (rounded) coordinates.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -77,6 +80,10 @@ class Canonical:
         centred point to canonical coordinates.
     geometry : shapely geometry
         The part's outline (as stored).
+    edges : tuple of two (E, 2) float
+        Every ring edge's start and end about the centroid (the starts are the vertices).
+    moments : dict
+        Area and second moments about the centroid (:func:`_moments`).
     """
 
     center: np.ndarray
@@ -85,6 +92,8 @@ class Canonical:
     invariants: np.ndarray
     frames: tuple
     geometry: object
+    edges: tuple = field(default=(), compare=False, repr=False)
+    moments: dict = field(default_factory=dict, compare=False, repr=False)
 
     def outline(self, frame) -> object:
         """Return the outline centred and turned by ``frame`` (canonical coordinates)."""
@@ -157,13 +166,11 @@ def _frames(edges, m, radius, strict: bool, mirror: bool) -> list[np.ndarray]:
     other way could be on the other side of a threshold.
     """
     k = 1.0 if strict else LOOSE
-    inertia = np.array([[m["xx"], m["xy"]], [m["xy"], m["yy"]]])
-    lam, vec = np.linalg.eigh(inertia)
+    lam, e1 = _principal(m)
     aniso = (lam[1] - lam[0]) / max(lam[1] + lam[0], 1e-300)
     scale = abs(m["a"]) * radius**3
     frames: list[np.ndarray] = []
     if aniso >= ISOTROPY / k:
-        e1 = vec[:, 1]
         frame = np.array([e1, [-e1[1], e1[0]]])
         frames = _signed([frame], edges, scale, SKEW * k, mirror, 0)
     if aniso < ISOTROPY * k and not (strict and frames):
@@ -199,27 +206,53 @@ def canonical(geometry, *, mirror: bool = False) -> Canonical:
     edges = _edges(rings, c)
     m = _moments(edges)
     radius = float(np.hypot(*edges[0].T).max())
-    lam = np.linalg.eigvalsh(np.array([[m["xx"], m["xy"]], [m["xy"], m["yy"]]]))
+    lam, _ = _principal(m)
     invariants = np.array([abs(m["a"]), geometry.length, lam[0], lam[1], radius])
     bucket = ",".join(str(n) for n in sorted(len(r) - 1 for r in rings))
     frames = _frames(edges, m, radius, strict=True, mirror=mirror)
-    return Canonical(c, radius, bucket, invariants, tuple(frames[:1]), geometry)
+    return Canonical(c, radius, bucket, invariants, tuple(frames[:1]), geometry, edges, m)
+
+
+def _principal(m) -> tuple[tuple[float, float], np.ndarray]:
+    """Return the principal second moments ``(least, largest)`` and the major axis (unit).
+
+    The closed form of the symmetric 2 x 2 eigenproblem (a LAPACK call costs more than the
+    whole rest of a small part's canonical form); the axis is defined up to its sign, which
+    :func:`_signed` fixes.
+    """
+    xx, yy, xy = m["xx"], m["yy"], m["xy"]
+    half, mean = 0.5 * (xx - yy), 0.5 * (xx + yy)
+    r = math.hypot(half, xy)
+    lam = (mean - r, mean + r)
+    if r == 0.0:
+        return lam, np.array([1.0, 0.0])
+    # the major eigenvector, from the better conditioned of the two equivalent forms
+    if half >= 0:
+        v = (half + r, xy)
+    else:
+        v = (xy, r - half)
+    n = math.hypot(*v)
+    return lam, np.array([v[0] / n, v[1] / n])
 
 
 def candidates(form: Canonical, *, mirror: bool) -> list[np.ndarray]:
     """Return every candidate frame of a part by the loose thresholds."""
-    edges = _edges(_rings(form.geometry), form.center)
-    return _frames(edges, _moments(edges), form.radius, strict=False, mirror=mirror)
+    edges, m = form.edges, form.moments
+    if not m:  # a form built by hand
+        edges = _edges(_rings(form.geometry), form.center)
+        m = _moments(edges)
+    return _frames(edges, m, form.radius, strict=False, mirror=mirror)
 
 
 #: Up to this many vertex pairs the nearest vertices are found by comparing all pairs.
 _BRUTE_PAIRS = 250_000
 
 
-def _fit(p: np.ndarray, q: np.ndarray) -> np.ndarray | None:
-    """Return the rotation ``R`` closest to ``R q_i = p_i`` (least squares).
+def _fit(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """Return ``(near, R)``: the rotation ``R`` closest to ``R q_i = p_near(i)`` (least squares).
 
-    The correspondence is each ``q_i``'s nearest ``p``; None if that is not one to one.
+    The correspondence ``near`` is each ``q_i``'s nearest ``p``; ``R`` is None if that is not
+    one to one.
     """
     if len(p) * len(q) <= _BRUTE_PAIRS:  # a few hundred vertices: all pairs, no scipy import
         d = (q * q).sum(1)[:, None] - 2.0 * q @ p.T + (p * p).sum(1)[None, :]
@@ -229,11 +262,11 @@ def _fit(p: np.ndarray, q: np.ndarray) -> np.ndarray | None:
 
         _, near = cKDTree(p).query(q)
     if len(set(near.tolist())) != len(q):
-        return None
+        return near, None
     u, _, vt = np.linalg.svd(p[near].T @ q)
-    if np.linalg.det(u @ vt) < 0:
+    if _det(u @ vt) < 0:
         u[:, -1] *= -1
-    return u @ vt
+    return near, u @ vt
 
 
 def match(new: Canonical, stored: Canonical, *, mirror: bool, tol: float = TOLERANCE):
@@ -259,28 +292,72 @@ def match(new: Canonical, stored: Canonical, *, mirror: bool, tol: float = TOLER
     """
     if new.bucket != stored.bucket:
         return None
-    if not np.allclose(new.invariants, stored.invariants, rtol=max(1e-6, 1e3 * tol), atol=0.0):
+    rtol = max(1e-6, 1e3 * tol)
+    if not all(
+        abs(x - y) <= rtol * abs(y)
+        for x, y in zip(new.invariants.tolist(), stored.invariants.tolist(), strict=True)
+    ):  # np.allclose(..., atol=0) without its cost (most candidates stop here)
         return None
     f_s = stored.frames[0]
-    q = _vertices(stored.geometry) - stored.center
-    p = _vertices(new.geometry) - new.center
+    q = _centred_vertices(stored)
+    p = _centred_vertices(new)
     limit = tol * stored.radius
     for frame in candidates(new, mirror=mirror):
-        proper = np.linalg.det(frame) * np.linalg.det(f_s) > 0
+        proper = _det(frame) * _det(f_s) > 0
         if not mirror and not proper:
             continue
         # coarse: stored canonical -> new canonical is the identity; refine on the vertices
         coarse = frame.T @ f_s
-        r = _fit(p, q @ coarse.T)
+        near, r = _fit(p, q @ coarse.T)
         if r is None:
             continue
         a = r @ coarse
         t = new.center - a @ stored.center
+        if _vertex_bound(new, stored, near, q @ a.T, p) <= limit:
+            return a, t
         mapped = shapely.transform(stored.geometry, lambda xy, a=a, t=t: xy @ a.T + t)
         if shapely.hausdorff_distance(mapped.boundary, new.geometry.boundary) <= limit:
             return a, t
     return None
 
 
-def _vertices(geometry) -> np.ndarray:
-    return np.vstack([r[:-1] for r in _rings(geometry)])
+def _det(f) -> float:
+    return float(f[0, 0] * f[1, 1] - f[0, 1] * f[1, 0])
+
+
+def _centred_vertices(form: Canonical) -> np.ndarray:
+    """Every ring's vertices (closing vertex left out), stacked, about the centroid."""
+    if form.edges:
+        return form.edges[0]
+    return np.vstack([r[:-1] for r in _rings(form.geometry)]) - form.center
+
+
+def _ring_next(form: Canonical) -> np.ndarray:
+    """``nxt[i]``: the vertex after vertex ``i`` in its ring (the order of the stacked rows)."""
+    sizes = [len(r) - 1 for r in _rings(form.geometry)]
+    idx = np.arange(sum(sizes))
+    nxt = idx + 1
+    start = 0
+    for n in sizes:
+        nxt[start + n - 1] = start
+        start += n
+    return nxt
+
+
+def _vertex_bound(new, stored, near, mapped, p) -> float:
+    """Return an upper bound of the Hausdorff distance of the mapped stored outline to the new.
+
+    ``near[i]`` is the new part's vertex matched to the stored part's vertex ``i`` (one to
+    one), ``mapped`` the stored vertices about the new part's centroid, ``p`` the new ones.
+    When every stored edge ``(i, next i)`` is matched to an edge of the new part (either
+    way round), each point ``(1 - s) a + s b`` of a mapped edge is within
+    ``(1 - s) |a - a'| + s |b - b'|`` of the point ``(1 - s) a' + s b'`` of its matched edge,
+    and the other way round: the largest vertex displacement bounds the distance both ways.
+    Otherwise inf (the caller measures the outlines).
+    """
+    nq, np_ = _ring_next(stored), _ring_next(new)
+    a, b = near, near[nq]
+    if not np.all((np_[a] == b) | (np_[b] == a)):
+        return math.inf
+    d = mapped - p[near]
+    return float(np.sqrt((d * d).sum(axis=1)).max())

@@ -228,7 +228,7 @@ def unpack_grasps(blob: bytes, contacts: dict, mu: float) -> tuple[dict, list[di
 
 def _same(value, stored) -> bool:
     """Whether a record's value is the stored JSON one (compared as JSON: tuples are lists)."""
-    return json.loads(_records.dumps(value)) == stored
+    return value == stored or json.loads(_records.dumps(value)) == stored
 
 
 def pack_plan(record: dict, params: dict, conventions: dict) -> tuple[str, bytes, bytes]:
@@ -255,7 +255,7 @@ def pack_plan(record: dict, params: dict, conventions: dict) -> tuple[str, bytes
     for key, stored in (("params", params), ("conventions", conventions)):
         if key in rest and _same(rest[key], stored):
             del rest[key]
-    mu = PlanParams.from_json(params).mu
+    mu = float(params["mu"])  # the parameter set's own JSON (PlanParams.to_json)
     data = pack_grasps(record["grasps"], contacts, mu, json.loads(_records.dumps(rest)))
     return digest, blob, data
 

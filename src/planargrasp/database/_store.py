@@ -66,7 +66,10 @@ def load_part(source, load_options) -> list[dict]:
     try:
         with warnings.catch_warnings(record=True) as caught:  # said again by the driver
             warnings.simplefilter("always", PlanarGraspWarning)
-            shape = load(source, **load_options)  # a Shape is validated again
+            if isinstance(source, Shape) and not load_options:
+                shape = source  # validated when it was made (the constructor trusts load)
+            else:
+                shape = load(source, **load_options)  # a Shape with options: validated again
         said = [str(w.message) for w in caught if issubclass(w.category, PlanarGraspWarning)]
         shapes = (shape,) if "part" in load_options else _sheet_parts(shape, label, said)
         return [
@@ -121,7 +124,9 @@ def register_parts(
     ids: list[int | None] = []
     failed: list[str] = []
     now = time.time()
-    forms: dict[int, _canonical.Canonical] = {}  # planned parts' forms, computed once
+    planned: dict[str, list] = {}  # bucket -> [(part id, form)] of planned parts, read once
+    known = _known_keys(con, [item["key"] for item in loaded if item["ok"]])
+    sources, found = [], []
     with Transaction(con):
         for item in loaded:
             if not item["ok"]:
@@ -132,45 +137,60 @@ def register_parts(
                 ids.append(None)
                 failed.append(item["label"])
                 continue
-            pid = con.execute("SELECT part_id FROM parts WHERE key = ?", (item["key"],))
-            pid = pid.fetchone()
+            pid = known.get(item["key"])
             if pid is None:
-                pid = _new_part(con, item, aliases, mirror, forms)
-            else:
-                pid = pid[0]
-            con.execute(
-                "INSERT OR IGNORE INTO part_sources VALUES (?, ?, ?)",
-                (pid, item["name"], item["source"] or ""),
-            )
+                pid = known[item["key"]] = _new_part(con, item, aliases, mirror, planned)
+            sources.append((pid, item["name"], item["source"] or ""))
             if item["source"] is not None:
-                con.execute("DELETE FROM load_failures WHERE source = ?", (item["source"],))
+                found.append((item["source"],))
             ids.append(pid)
+        con.executemany("INSERT OR IGNORE INTO part_sources VALUES (?, ?, ?)", sources)
+        con.executemany("DELETE FROM load_failures WHERE source = ?", found)
     return ids, failed
 
 
-def _new_part(con, item: dict, aliases: bool, mirror: bool, forms: dict) -> int:
-    """Insert a new part, as an alias of an equal planned part if there is one."""
+def _known_keys(con, keys) -> dict[str, int]:
+    """``{key: part_id}`` of the stored parts among ``keys`` (indexed lookups, in batches)."""
+    out, keys = {}, sorted(set(keys))
+    for k in range(0, len(keys), 500):
+        batch = keys[k : k + 500]
+        out.update(con.execute(
+            f"SELECT key, part_id FROM parts WHERE key IN ({','.join('?' * len(batch))})", batch
+        ).fetchall())  # fmt: skip
+    return out
+
+
+def _new_part(con, item: dict, aliases: bool, mirror: bool, planned: dict) -> int:
+    """Insert a new part, as an alias of an equal planned part if there is one.
+
+    ``planned`` holds the forms of the planned parts of each bucket met so far (read from
+    the database once per bucket, then kept up to date): a batch of copies compares each
+    with the same few forms.
+    """
     form = _canonical.canonical(shapely.from_wkb(item["outline"]), mirror=mirror)
     alias_of = transform = None
-    if aliases:
-        for pid, outline in con.execute(
-            "SELECT part_id, outline FROM parts WHERE bucket = ? AND alias_of IS NULL "
-            "ORDER BY part_id", (form.bucket,)
-        ).fetchall():  # fmt: skip
-            if pid not in forms:
-                forms[pid] = _canonical.canonical(shapely.from_wkb(outline), mirror=mirror)
-            found = _canonical.match(form, forms[pid], mirror=mirror)
-            if found is not None:
-                alias_of, transform = pid, _records.dumps(_alias.transform_record(*found))
-                break
+    forms = planned.get(form.bucket)
+    if forms is None and aliases:
+        forms = planned[form.bucket] = [
+            (pid, _canonical.canonical(shapely.from_wkb(outline), mirror=mirror))
+            for pid, outline in con.execute(
+                "SELECT part_id, outline FROM parts WHERE bucket = ? AND alias_of IS NULL "
+                "ORDER BY part_id", (form.bucket,)
+            )
+        ]  # fmt: skip
+    for pid, stored in forms or ():
+        found = _canonical.match(form, stored, mirror=mirror)
+        if found is not None:
+            alias_of, transform = pid, _records.dumps(_alias.transform_record(*found))
+            break
     cur = con.execute(
         "INSERT INTO parts (key, name, source, units, mm_per_unit, outline, alias_of, "
         "transform, bucket, loader) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         (*(item[k] for k in ("key", "name", "source", "units", "mm_per_unit", "outline")),
          alias_of, transform, form.bucket, item.get("loader")),
     )  # fmt: skip
-    if alias_of is None:
-        forms[cur.lastrowid] = form  # a later copy in this batch compares with it
+    if alias_of is None and forms is not None:
+        forms.append((cur.lastrowid, form))  # a later copy in this batch compares with it
     return cur.lastrowid
 
 
