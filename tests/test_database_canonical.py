@@ -115,6 +115,46 @@ def test_principal_axes_agree_with_lapack():
         assert np.allclose(mat @ axis, lam[1] * axis, rtol=0, atol=1e-12 * scale)
 
 
+@pytest.mark.parametrize("name", sorted(SHAPES_TO_COPY))
+def test_third_moments_in_a_frame_equal_the_integrals_of_the_turned_outline(name):
+    geometry = _oriented(SHAPES_TO_COPY[name])
+    form = _canonical.canonical(geometry)
+    for deg, mirror in ((0.0, False), (33.0, False), (250.0, False), (71.0, True)):
+        a = np.radians(deg)
+        frame = np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
+        if mirror:
+            frame = np.diag([1.0, -1.0]) @ frame
+        # direct: Green's theorem on the outline's edges mapped into the frame
+        e0, e1 = form.edges[0] @ frame.T, form.edges[1] @ frame.T
+        (x, y), (x1, y1) = e0.T, e1.T
+        cr = x * y1 - x1 * y
+        direct = ((cr * (x + x1) * (x * x + x1 * x1)).sum() / 20,
+                  (cr * (y + y1) * (y * y + y1 * y1)).sum() / 20)  # fmt: skip
+        got = _canonical._third(form.moments, frame)
+        scale = abs(form.moments["a"]) * form.radius**3
+        assert np.allclose(got, direct, rtol=0, atol=1e-12 * scale), (deg, mirror)
+
+
+def test_the_closed_form_fit_is_the_least_squares_rotation():
+    rng = np.random.default_rng(11)
+    fitted = 0
+    for _ in range(50):
+        q = rng.normal(size=(12, 2))
+        a = rng.uniform(-0.02, 0.02)  # match() fits after the coarse turn: a small one left
+        r = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        p = q @ r.T + rng.normal(scale=1e-3, size=q.shape)
+        near, got = _canonical._fit(p, q)
+        if got is None:  # not one to one: no rotation
+            assert len(set(near.tolist())) < len(q)
+            continue
+        u, _, vt = np.linalg.svd(p[near].T @ q)  # Kabsch
+        if np.linalg.det(u @ vt) < 0:
+            u[:, -1] *= -1
+        assert np.allclose(got, u @ vt, atol=1e-12)
+        fitted += 1
+    assert fitted >= 40
+
+
 def _match_by_shapely(monkeypatch, new, stored, mirror):
     """``match`` deciding every pair by shapely's Hausdorff distance alone (no vertex bound)."""
     with monkeypatch.context() as mp:

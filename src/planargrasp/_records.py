@@ -328,8 +328,10 @@ def least_friction_text(value, points, normals, spec: str = ".4g") -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def plan_record(plan) -> dict:
+def plan_record(plan, *, shape: bool = True) -> dict:
     """Return the record of a plan: everything but the all-force-closure arrays.
+
+    ``shape=False`` leaves the shape out (``None``): a database stores it with its part.
 
     With a friction range (``params.mu_range``) each grasp also has its margins at the top
     of the range, ``epsilon_at_mu_high`` and ``epsilon_linf_at_mu_high``; with a friction
@@ -362,7 +364,7 @@ def plan_record(plan) -> dict:
         "stats": plan.stats.to_json(),
         "center": plan.center.tolist(),
         "torque_scale": plan.torque_scale,
-        "shape": None if plan.shape is None else shape_record(plan.shape),
+        "shape": None if plan.shape is None or not shape else shape_record(plan.shape),
         "contacts": contacts_record(plan.contacts),
         "usable": None if plan.usable is None else plan.usable.tolist(),
         "run": plan.run.to_json(),

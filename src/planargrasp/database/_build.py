@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from planargrasp import planner
+from planargrasp import _records, planner
 from planargrasp._checks import integer
 from planargrasp.database import _alias, _store
 from planargrasp.errors import DatabaseError, InputError, PlanarGraspWarning
@@ -174,7 +174,7 @@ def plan_task(task: dict) -> dict:
     except Exception as exc:  # noqa: BLE001 - a failed part is a recorded outcome
         out.update(ok=False, error=type(exc).__name__, message=str(exc) or repr(exc))
         return out
-    out.update(ok=True, record=result.to_json())
+    out.update(ok=True, record=_records.plan_record(result, shape=False))  # stored with its part
     return out
 
 
@@ -367,6 +367,7 @@ def build(
 
     running = runner(tasks, plan_task) if shards is None else shards.run(tasks, runner)
     computed = grasps_stored = plan_failures = lost = 0
+    stored_paramsets: dict = {}  # their stored JSON, read once
     try:
         for task, result in running:
             pid = task["part_id"]
@@ -377,7 +378,9 @@ def build(
                 lost += 1
             else:
                 tw = time.perf_counter()  # a shard is written by its worker
-                stored = shards is not None or _store.store_result(con, result, retry_failed)
+                stored = shards is not None or _store.store_result(
+                    con, result, retry_failed, stored_paramsets
+                )
                 write_seconds += time.perf_counter() - tw
                 if not result["ok"]:
                     plan_failures += 1

@@ -83,7 +83,9 @@ class Canonical:
     edges : tuple of two (E, 2) float
         Every ring edge's start and end about the centroid (the starts are the vertices).
     moments : dict
-        Area and second moments about the centroid (:func:`_moments`).
+        Area, second and third moments about the centroid (:func:`_moments`).
+    next_vertex : (E,) int
+        The vertex after each vertex in its ring (rows of ``edges``).
     """
 
     center: np.ndarray
@@ -94,6 +96,7 @@ class Canonical:
     geometry: object
     edges: tuple = field(default=(), compare=False, repr=False)
     moments: dict = field(default_factory=dict, compare=False, repr=False)
+    next_vertex: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     def outline(self, frame) -> object:
         """Return the outline centred and turned by ``frame`` (canonical coordinates)."""
@@ -116,40 +119,53 @@ def _edges(rings, c) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _moments(edges) -> dict[str, float]:
-    """Area moments of the edges' region (Green's theorem, holes clockwise)."""
+    """Area moments of the edges' region up to the third (Green's theorem, holes clockwise)."""
     (x, y), (x1, y1) = edges[0].T, edges[1].T
     cr = x * y1 - x1 * y
-    return {
-        "a": cr.sum() / 2,
-        "xx": (cr * (x * x + x * x1 + x1 * x1)).sum() / 12,
-        "yy": (cr * (y * y + y * y1 + y1 * y1)).sum() / 12,
-        "xy": (cr * (x * y1 + 2 * x * y + 2 * x1 * y1 + x1 * y)).sum() / 24,
-    }
+    terms = np.stack([
+        cr,
+        cr * (x * x + x * x1 + x1 * x1),
+        cr * (y * y + y * y1 + y1 * y1),
+        cr * (x * y1 + 2 * x * y + 2 * x1 * y1 + x1 * y),
+        cr * (x + x1) * (x * x + x1 * x1),
+        cr * (x * x * (3 * y + y1) + 2 * x * x1 * (y + y1) + x1 * x1 * (y + 3 * y1)),
+        cr * (y * y * (3 * x + x1) + 2 * y * y1 * (x + x1) + y1 * y1 * (x + 3 * x1)),
+        cr * (y + y1) * (y * y + y1 * y1),
+    ]).sum(axis=1) / [2, 12, 12, 24, 20, 60, 60, 20]  # fmt: skip
+    names = ("a", "xx", "yy", "xy", "xxx", "xxy", "xyy", "yyy")
+    return dict(zip(names, terms.tolist(), strict=True))
 
 
-def _third(edges, frame) -> tuple[float, float]:
-    """``(integral x^3, integral y^3)`` in the frame (rows: the canonical axes)."""
-    f = np.asarray(frame).T
-    (x, y), (x1, y1) = (edges[0] @ f).T, (edges[1] @ f).T
-    cr = x * y1 - x1 * y
-    return (
-        (cr * (x + x1) * (x * x + x1 * x1)).sum() / 20,
-        (cr * (y + y1) * (y * y + y1 * y1)).sum() / 20,
-    )
+def _third(m, frame) -> tuple[float, float]:
+    """``(integral x^3, integral y^3)`` in the frame (rows: the canonical axes).
+
+    The cubic forms of the third moments ``m`` (:func:`_moments`), times the frame's
+    determinant (the integrals of the mapped outline by Green's theorem: a reflection
+    reverses its orientation).
+    """
+    (a, b), (c, d) = frame[0].tolist(), frame[1].tolist()
+    det = a * d - b * c
+    xxx, xxy, xyy, yyy = m["xxx"], m["xxy"], m["xyy"], m["yyy"]
+
+    def cube(u, v):
+        return u**3 * xxx + 3 * u * u * v * xxy + 3 * u * v * v * xyy + v**3 * yyy
+
+    return det * cube(a, b), det * cube(c, d)
 
 
 _MIRROR = np.diag([1.0, -1.0])
 
 
-def _signed(frames, edges, scale, skew, mirror, axis) -> list:
+def _signed(frames, m, scale, skew, mirror, axis) -> list:
     """Fix the sign of one canonical axis by its third moment (both signs on a tie)."""
     out = []
     flip = np.diag([-1.0, -1.0]) if axis == 0 else _MIRROR
     for f in frames:
-        m3 = _third(edges, f)[axis]
         if axis == 1 and not mirror:
             out.append(f)
-        elif m3 > skew * scale:
+            continue
+        m3 = _third(m, f)[axis]
+        if m3 > skew * scale:
             out.append(f)
         elif m3 < -skew * scale:
             out.append(flip @ f)
@@ -172,7 +188,7 @@ def _frames(edges, m, radius, strict: bool, mirror: bool) -> list[np.ndarray]:
     frames: list[np.ndarray] = []
     if aniso >= ISOTROPY / k:
         frame = np.array([e1, [-e1[1], e1[0]]])
-        frames = _signed([frame], edges, scale, SKEW * k, mirror, 0)
+        frames = _signed([frame], m, scale, SKEW * k, mirror, 0)
     if aniso < ISOTROPY * k and not (strict and frames):
         xy = edges[0]
         dist = np.hypot(*xy.T)
@@ -180,7 +196,7 @@ def _frames(edges, m, radius, strict: bool, mirror: bool) -> list[np.ndarray]:
         for v in tied[:1] if strict else tied:
             ux, uy = v / math.hypot(*v)
             frames.append(np.array([[ux, uy], [-uy, ux]]))
-    return _signed(frames, edges, scale, SKEW * k, mirror, 1)
+    return _signed(frames, m, scale, SKEW * k, mirror, 1)
 
 
 def canonical(geometry, *, mirror: bool = False) -> Canonical:
@@ -210,7 +226,8 @@ def canonical(geometry, *, mirror: bool = False) -> Canonical:
     invariants = np.array([abs(m["a"]), geometry.length, lam[0], lam[1], radius])
     bucket = ",".join(str(n) for n in sorted(len(r) - 1 for r in rings))
     frames = _frames(edges, m, radius, strict=True, mirror=mirror)
-    return Canonical(c, radius, bucket, invariants, tuple(frames[:1]), geometry, edges, m)
+    nxt = _next_vertex([len(r) - 1 for r in rings])
+    return Canonical(c, radius, bucket, invariants, tuple(frames[:1]), geometry, edges, m, nxt)
 
 
 def _principal(m) -> tuple[tuple[float, float], np.ndarray]:
@@ -263,10 +280,11 @@ def _fit(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         _, near = cKDTree(p).query(q)
     if len(set(near.tolist())) != len(q):
         return near, None
-    u, _, vt = np.linalg.svd(p[near].T @ q)
-    if _det(u @ vt) < 0:
-        u[:, -1] *= -1
-    return near, u @ vt
+    # the proper rotation closest to the cross-covariance M (2-D Kabsch, in closed form)
+    (m00, m01), (m10, m11) = (p[near].T @ q).tolist()
+    angle = math.atan2(m10 - m01, m00 + m11)
+    c, s = math.cos(angle), math.sin(angle)
+    return near, np.array([[c, -s], [s, c]])
 
 
 def match(new: Canonical, stored: Canonical, *, mirror: bool, tol: float = TOLERANCE):
@@ -334,7 +352,12 @@ def _centred_vertices(form: Canonical) -> np.ndarray:
 
 def _ring_next(form: Canonical) -> np.ndarray:
     """``nxt[i]``: the vertex after vertex ``i`` in its ring (the order of the stacked rows)."""
-    sizes = [len(r) - 1 for r in _rings(form.geometry)]
+    if form.next_vertex is not None:
+        return form.next_vertex
+    return _next_vertex([len(r) - 1 for r in _rings(form.geometry)])
+
+
+def _next_vertex(sizes) -> np.ndarray:
     idx = np.arange(sum(sizes))
     nxt = idx + 1
     start = 0

@@ -220,12 +220,13 @@ def outlines(con, part_ids) -> dict[int, dict]:
     return out
 
 
-def store_result(con, result: dict, retry_failed: bool) -> bool:
+def store_result(con, result: dict, retry_failed: bool, paramsets: dict | None = None) -> bool:
     """Write one worker result in one transaction; return False if it was already stored.
 
     ``result`` is what :func:`planargrasp.database._build.plan_task` returns: ``ok`` with a
     plan ``record`` (packed here: :func:`._packed.store_plan`), or ``ok=False`` with
-    ``error`` and ``message``.
+    ``error`` and ``message``. ``paramsets`` keeps each parameter set's stored JSON, read
+    once per build.
     """
     key = (result["part_id"], result["paramset_id"])
     with Transaction(con):
@@ -245,10 +246,15 @@ def store_result(con, result: dict, retry_failed: bool) -> bool:
             return True
         record = result["record"]
         stats, grasps = record["stats"], record["grasps"]
-        params, conventions = con.execute(
-            "SELECT params, conventions FROM paramsets WHERE paramset_id = ?", key[1:]
-        ).fetchone()
-        cid, data = _packed.store_plan(con, record, json.loads(params), json.loads(conventions))
+        stored = None if paramsets is None else paramsets.get(key[1])
+        if stored is None:
+            params, conventions = con.execute(
+                "SELECT params, conventions FROM paramsets WHERE paramset_id = ?", key[1:]
+            ).fetchone()
+            stored = (json.loads(params), json.loads(conventions))
+            if paramsets is not None:
+                paramsets[key[1]] = stored
+        cid, data = _packed.store_plan(con, record, *stored)
         con.execute(
             "INSERT INTO results (part_id, paramset_id, status, n_grasps, candidates, "
             "force_closure, seconds, contacts_id, data, created) "
