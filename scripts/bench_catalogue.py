@@ -9,8 +9,9 @@ an alias, so the build must plan exactly the distinct glyphs and store every cop
 
 Prints: parts planned and aliases against the known numbers, parts/s on 1 and 2 workers (all
 parts, and planned parts), the build's own overhead (its wall time minus the time inside
-``plan()``, serial build), the bytes per grasp, ``db top`` latency (median and 99th percentile
-over 1,000 queries of random parts, in process), ``db stats`` time, the same two on a copy
+``plan()``, serial build, as a share of the planning time), the bytes per grasp, ``db top``
+latency (median and 99th percentile over 1,000 queries of random parts, in process),
+``db stats`` time, the same two on a copy
 of the database repeated under new names to ``--scale-to`` grasps (default 1,000,000: the
 query path of a catalogue that size), and the extrapolation to 100,000 parts on 16 cores.
 
@@ -216,8 +217,9 @@ def main():
             )
             if workers == 1:
                 over = s.seconds - search
-                line += (f"; overhead (load, canonical form, write: wall - plan()) {over:.1f} s "
-                         f"= {100 * over / s.seconds:.1f} % of the build")  # fmt: skip
+                line += (f"; overhead (load, canonical form, write: wall - plan()) {over:.2f} s "
+                         f"= {100 * over / search:.1f} % of the planning time ({search:.1f} s; "
+                         f"target 5 %), {100 * over / s.seconds:.1f} % of the build")  # fmt: skip
             print(line)
             if workers == args.workers[0]:
                 n, data, contacts = store_bytes(path)
