@@ -353,3 +353,46 @@ def test_the_unrolled_kernels_equal_the_looped_one():
         _numba.batch_states(p, n, mu, tab["tol_c"], tab["same"], tab["slot_t"], tab["slot_f"],
                             want)  # fmt: skip
         assert np.array_equal(got, want), m
+
+
+@needs_numba
+@pytest.mark.parametrize("norm", ["l1", "linf"])
+def test_the_unrolled_margins_equal_the_looped_kernels(monkeypatch, norm):
+    """eps_l1_<m>, eps_linf_<m> (m = 2, 3) against the block loops, bit for bit, and in use."""
+    from planargrasp.closure import _numba_margin, _unroll
+    from planargrasp.closure._epsilon import ORIENT_RTOL, _plane_arrays
+
+    rng = np.random.default_rng(21)
+    for m in _unroll.UNROLLED_MARGINS:
+        for name, (p, n, mu) in margin_sets(rng, 3000, m).items():
+            nu = n / np.hypot(n[..., 0], n[..., 1])[..., None]
+            nu = np.where(np.isfinite(nu), nu, 1.0)
+            w = np.empty((6 * m, len(p)))
+            sel = np.arange(len(p), dtype=np.int64)
+            _numba_margin.unit_wrenches(p, nu, mu.astype(float), 0.0, 0.0, 1.0, sel, w)
+            want, got = np.empty(len(p)), np.empty(len(p))
+            if norm == "l1":
+                a, b, c = (np.ascontiguousarray(x, dtype=np.int64) for x in _plane_arrays(m))
+                _numba_margin.eps_l1(w, a, b, c, ORIENT_RTOL, MIN_MARGIN, want)
+                _unroll.unrolled("eps_l1", m)(w, ORIENT_RTOL, got)
+                _numba_margin.finish_l1(w, a, b, c, ORIENT_RTOL, MIN_MARGIN, got)
+            else:
+                ci, cj = _kernel._linf_normals(m)
+                _numba_margin.eps_linf(w, ci, cj, MIN_MARGIN, want)
+                _unroll.unrolled("eps_linf", m)(w, got)
+                _numba_margin.finish_linf(w, ci, cj, MIN_MARGIN, got)
+            assert same_bits(got, want), (m, name)
+            assert (want > MIN_MARGIN).any() or name in ("scaled", "degenerate", "random")
+    # epsilon at m = 3 runs the unrolled kernel
+    monkeypatch.setenv(KERNEL_ENV, "numba")
+    used = []
+    real = _kernel._unrolled
+
+    def counted(kind, m):
+        used.append((kind, m))
+        return real(kind, m)
+
+    monkeypatch.setattr(_kernel, "_unrolled", counted)
+    p, n = random_grasps(rng, 500, 3)
+    epsilon(p, n, 0.5, norm=norm)
+    assert (f"eps_{norm}", 3) in used

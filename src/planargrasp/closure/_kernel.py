@@ -129,7 +129,8 @@ def _unrolled(kind, m):
     """Return the unrolled kernel for ``m`` (see ``_unroll``), or None when it has none."""
     from planargrasp.closure import _unroll
 
-    return _unroll.unrolled(kind, m) if m in _unroll.UNROLLED else None
+    have = _unroll.UNROLLED_MARGINS if kind.startswith("eps_") else _unroll.UNROLLED
+    return _unroll.unrolled(kind, m) if m in have else None
 
 
 _WARM = set()
@@ -305,9 +306,20 @@ def _margins(w, norm, planes, orient_rtol, least):
     out = np.empty(w.shape[1])
     if norm == "l1":
         a, b, c = (np.ascontiguousarray(x, dtype=np.int64) for x in planes)
-        _run(_margin_module().eps_l1, (w, a, b, c, float(orient_rtol), float(least), out))
+        unrolled = _unrolled("eps_l1", w.shape[0] // 6)
+        if unrolled is not None:  # m = 2, 3: every plane in straight-line code
+            _run(unrolled, (w, float(orient_rtol), out))
+            _margin_module().finish_l1(w, a, b, c, float(orient_rtol), float(least), out)
+        else:
+            _run(_margin_module().eps_l1, (w, a, b, c, float(orient_rtol), float(least), out))
     else:
-        _run(_margin_module().eps_linf, (w, *_linf_normals(w.shape[0] // 6), float(least), out))
+        normals = _linf_normals(w.shape[0] // 6)
+        unrolled = _unrolled("eps_linf", w.shape[0] // 6)
+        if unrolled is not None:
+            _run(unrolled, (w, out))
+            _margin_module().finish_linf(w, *normals, float(least), out)
+        else:
+            _run(_margin_module().eps_linf, (w, *normals, float(least), out))
     return out
 
 

@@ -182,6 +182,37 @@ def eps_l1(w, a, b, c, orient_rtol, least, out):
             out[g0 + i] = _positive(v, least)
 
 
+@njit(**_JIT)
+def finish_l1(w, a, b, c, orient_rtol, least, out):
+    """Finish the raw L1 values ``out`` of an unrolled kernel (``_unroll.eps_l1_<m>``).
+
+    A grasp within :data:`BOUNDED` keeps its value (``_positive``); any other is computed
+    again by the scalar loops that propagate NaN as numpy does, as in :func:`eps_l1`.
+    """
+    ok = np.empty(_BLOCK, np.bool_)
+    k = w.shape[1]
+    for g0 in range(0, k, _BLOCK):
+        nb = min(_BLOCK, k - g0)
+        _bounded(w, g0, nb, ok)
+        for i in range(nb):
+            v = out[g0 + i] if ok[i] else _l1_one(w, g0 + i, a, b, c, orient_rtol)
+            out[g0 + i] = _positive(v, least)
+
+
+@njit(**_JIT)
+def finish_linf(w, ci, cj, least, out):
+    """Finish the raw L-infinity values ``out`` of ``_unroll.eps_linf_<m>`` (see finish_l1)."""
+    ok = np.empty(_BLOCK, np.bool_)
+    one = np.empty(9 * (w.shape[0] // 6))
+    k = w.shape[1]
+    for g0 in range(0, k, _BLOCK):
+        nb = min(_BLOCK, k - g0)
+        _bounded(w, g0, nb, ok)
+        for i in range(nb):
+            v = out[g0 + i] if ok[i] else _linf_one(w, g0 + i, ci, cj, one)
+            out[g0 + i] = _positive(v, least)
+
+
 @njit(inline="always", **_JIT)
 def _linf_value(w, g, m, u0, u1, u2):
     """``min(h+, h-) / |u|`` of one candidate normal (``_eps_linf_chunk``), inf if ``u = 0``."""

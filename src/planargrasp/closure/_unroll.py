@@ -167,16 +167,141 @@ def _indexed_source(m):
 
 
 def source(kind: str, m: int) -> str:
-    """Return the source text of the unrolled kernel ``<kind>_states_<m>``."""
+    """Return the source text of the unrolled kernel ``<kind>_states_<m>`` (or ``eps_l1_<m>``)."""
+    if kind in ("eps_l1", "eps_linf"):
+        return "import math\n" + _HEAD + (_l1_source(m) if kind == "eps_l1" else _linf_source(m))
     return _HEAD + (_kernel_source(m) if kind == "batch" else _indexed_source(m))
 
 
 @functools.cache
 def unrolled(kind: str, m: int):
-    """Return the compiled kernel ``<kind>_states_<m>`` (``kind``: batch or indexed).
+    """Return the compiled kernel ``<kind>_states_<m>``, or ``<kind>_<m>`` for the margins.
 
-    Imports numba; numba compiles it on its first call, or loads it from its cache.
+    ``kind``: batch, indexed (filter states), eps_l1 or eps_linf (raw margins). Imports
+    numba; numba compiles it on its first call, or loads it from its cache.
     """
     space = {"__name__": __name__}
     exec(compile(source(kind, m), __file__, "exec"), space)  # noqa: S102 - generated here
-    return space[f"{kind}_states_{m}"]
+    return space[f"{kind}_{m}" if kind.startswith("eps_") else f"{kind}_states_{m}"]
+
+
+#: The finger counts with unrolled margin kernels (L1: 4 and 20 planes; L-infinity: 11 and
+#: 30 candidate normals).
+UNROLLED_MARGINS = (2, 3)
+
+
+def _l1_source(m):
+    """Source of ``eps_l1_<m>``: the raw L1 values of ``_numba_margin.eps_l1``, unrolled.
+
+    Every plane through three of the ``2 m`` edge wrenches, with the operations of
+    ``_numba_margin._plane`` and of the block loops of ``eps_l1`` in the same order (so every
+    plane value is bit for bit the numpy path's); the least value over the planes is taken
+    with plain comparisons, as the block loops do, and the caller redoes grasps outside
+    ``BOUNDED`` with the scalar loops (``_numba_margin.finish_l1``).
+    """
+    nw = 2 * m
+    body = [f"w{e}_{x} = w[{3 * e + x}, g]" for e in range(nw) for x in range(3)]
+    body.append("best = inf")
+    for a, b, c in combinations(range(nw), 3):
+        body += [
+            f"e10 = w{b}_0 - w{a}_0",
+            f"e11 = w{b}_1 - w{a}_1",
+            f"e12 = w{b}_2 - w{a}_2",
+            f"e20 = w{c}_0 - w{a}_0",
+            f"e21 = w{c}_1 - w{a}_1",
+            f"e22 = w{c}_2 - w{a}_2",
+            "u0 = e11 * e22 - e12 * e21",
+            "u1 = e12 * e20 - e10 * e22",
+            "u2 = e10 * e21 - e11 * e20",
+            f"side = u0 * w{a}_0 + u1 * w{a}_1 + u2 * w{a}_2",
+            "sg = math.copysign(1.0, side)",
+            "nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)",
+            "scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))",
+            f"scale = scale * (abs(w{a}_0) + abs(w{a}_1) + abs(w{a}_2))",
+            "s0 = u0 * sg",
+            "s1 = u1 * sg",
+            "s2 = u2 * sg",
+            "mx = s0 * w0_0 + s1 * w0_1 + s2 * w0_2",
+            "mn = mx",
+        ]
+        for x in range(1, nw):
+            body += [
+                f"d = s0 * w{x}_0 + s1 * w{x}_1 + s2 * w{x}_2",
+                "mx = d if d > mx else mx",
+                "mn = d if d < mn else mn",
+            ]
+        body += [
+            "v = mx / nu",
+            "vn = -mn / nu",
+            "v = vn if (abs(side) <= orient_rtol * scale and vn < v) else v",
+            "v = v if nu > 0 else inf",
+            "best = v if v < best else best",
+        ]
+    body.append("out[g] = best")
+    lines = [
+        "",
+        "",
+        "@njit(cache=True, nogil=True, error_model='numpy')",
+        f"def eps_l1_{m}(w, orient_rtol, out):",
+        f'    """Raw L1 values of the grasps with wrenches ``w ({6 * m}, K)`` into ``out``."""',
+        "    inf = np.inf",
+        "    for g in range(w.shape[1]):",
+    ]
+    return "\n".join(lines + ["        " + x for x in body]) + "\n"
+
+
+def _linf_source(m):
+    """Source of ``eps_linf_<m>``: the raw L-infinity values of ``_numba_margin.eps_linf``.
+
+    The candidate normals of ``_kernel._linf_normals`` in their order, and for each the sums
+    over the contacts in contact order, with the operations of the block loops of
+    ``eps_linf``: every normal's value is the numpy path's bit for bit. The caller redoes
+    grasps outside ``BOUNDED`` (``_numba_margin.finish_linf``).
+    """
+    body = []
+    for q in range(m):
+        for x in range(3):
+            body += [
+                f"a{q}_{x} = w[{6 * q + x}, g]",
+                f"b{q}_{x} = w[{6 * q + 3 + x}, g]",
+                f"c{q}_{x} = b{q}_{x} - a{q}_{x}",
+            ]
+    edge = "abc"
+    pairs = [(f"a{q}", f"b{q}") for q in range(m)]
+    for p, q in combinations(range(m), 2):
+        pairs += [(f"{edge[i]}{p}", f"{edge[j]}{q}") for i in range(3) for j in range(3)]
+    body.append("best = inf")
+    for u, v in pairs:
+        body += [
+            f"u0 = {u}_1 * {v}_2 - {u}_2 * {v}_1",
+            f"u1 = {u}_2 * {v}_0 - {u}_0 * {v}_2",
+            f"u2 = {u}_0 * {v}_1 - {u}_1 * {v}_0",
+            "nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)",
+            "hp = 0.0",
+            "hn = 0.0",
+        ]
+        for q in range(m):
+            body += [
+                f"d1 = u0 * a{q}_0 + u1 * a{q}_1 + u2 * a{q}_2",
+                f"d2 = u0 * b{q}_0 + u1 * b{q}_1 + u2 * b{q}_2",
+                "d = d1 if d1 > d2 else d2",
+                "hp += d if d > 0.0 else 0.0",
+                "d = -d1 if -d1 > -d2 else -d2",
+                "hn += d if d > 0.0 else 0.0",
+            ]
+        body += [
+            "v = (hp if hp < hn else hn) / nu",
+            "v = v if nu > 0 else inf",
+            "best = v if v < best else best",
+        ]
+    body.append("out[g] = best")
+    lines = [
+        "",
+        "",
+        "@njit(cache=True, nogil=True, error_model='numpy')",
+        f"def eps_linf_{m}(w, out):",
+        f'    """Raw L-infinity values of the grasps with wrenches ``w ({6 * m}, K)``."""',
+        "    inf = np.inf",
+        "    for g in range(w.shape[1]):",
+    ]
+    return "\n".join(lines + ["        " + x for x in body]) + "\n"
