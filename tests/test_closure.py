@@ -412,6 +412,22 @@ def test_indexed_kernel_unsorted_and_repeated_indices():
         force_closure_indices(table, [[0, 10]])
 
 
+
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_trusted_indices_give_the_checked_answers(m):
+    # validate=False (a search's own sorted, in-range sets) skips the checks, not the work
+    pts, nrm = ellipse(14)
+    table = prepare(pts, nrm, 0.4, center=(0.2, -0.1), torque_scale=1.7)
+    idx = np.array(list(combinations(range(14), m)))
+    fc = force_closure_indices(table, idx)
+    assert 0 < fc.sum() < len(idx)
+    assert np.array_equal(force_closure_indices(table, idx, validate=False), fc)
+    for norm in ("l1", "linf"):
+        want = epsilon_indices(table, idx, norm=norm)
+        got = epsilon_indices(table, idx, norm=norm, validate=False)
+        assert np.array_equal(got.view(np.int64), want.view(np.int64)), norm
+
+
 # ---------------------------------------------------------------- min_friction and resists
 
 

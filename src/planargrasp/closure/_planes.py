@@ -507,7 +507,13 @@ def _compiled_rows(table, idx, good, out):
 
 @_quiet
 def epsilon_indices(
-    table: ContactTable, indices, *, norm: Norm = "l1", verdicts=None, chunk: int = CHUNK
+    table: ContactTable,
+    indices,
+    *,
+    norm: Norm = "l1",
+    verdicts=None,
+    chunk: int = CHUNK,
+    validate: bool = True,
 ):
     """Ferrari-Canny margins of contact subsets of a shared contact set.
 
@@ -523,6 +529,8 @@ def epsilon_indices(
         The result of :func:`force_closure_indices` on the same indices, to skip recomputing it.
     chunk : int
         Candidates evaluated at once.
+    validate : bool, default True
+        ``False`` trusts ``indices`` as :func:`force_closure_indices` does.
 
     Returns
     -------
@@ -543,10 +551,10 @@ def epsilon_indices(
     if norm not in ("l1", "linf"):
         raise InputError(f"norm: expected 'l1' or 'linf', got {norm!r}")
     chunk = _as_chunk(chunk)
-    idx = _as_indices(table, indices)
+    idx = _as_indices(table, indices, validate)
     k, m = idx.shape
     if verdicts is None:
-        fc_all = force_closure_indices(table, idx, chunk=chunk)
+        fc_all = force_closure_indices(table, idx, chunk=chunk, validate=False)
     else:
         fc_all = np.asarray(verdicts, dtype=bool)
         if fc_all.shape != (k,):

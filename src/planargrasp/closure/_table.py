@@ -230,7 +230,9 @@ def _triple_table(table):
     return got
 
 
-def _as_indices(table, indices):
+def _as_indices(table, indices, validate=True):
+    if not validate:  # a caller's own candidates: integers in range, sorted within rows
+        return np.asarray(indices, dtype=np.int64)
     try:
         idx = np.asarray(indices)
     except (TypeError, ValueError):
@@ -314,7 +316,12 @@ def _indexed_triples(table, idx, lin, tc, *, unknown=None, ints=None):
 
 
 def force_closure_indices(
-    table: ContactTable, indices, *, method: Method = "exact", chunk: int = CHUNK
+    table: ContactTable,
+    indices,
+    *,
+    method: Method = "exact",
+    chunk: int = CHUNK,
+    validate: bool = True,
 ):
     """Force closure of contact subsets of a shared contact set.
 
@@ -328,6 +335,9 @@ def force_closure_indices(
         As in :func:`force_closure`; only ``"exact"`` uses the precomputed pair tables.
     chunk : int
         Candidates evaluated at once (memory bound).
+    validate : bool, default True
+        ``False`` trusts ``indices``: integers in ``[0, N)``, already sorted within each row
+        (a search's own candidates, checked when they were made).
 
     Returns
     -------
@@ -337,7 +347,7 @@ def force_closure_indices(
     """
     _as_method(method)
     chunk = _as_chunk(chunk)
-    idx = _as_indices(table, indices)
+    idx = _as_indices(table, indices, validate)
     k, m = idx.shape
     if method != "exact":
         mu_f = np.full(k, table.mu)

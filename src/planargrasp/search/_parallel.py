@@ -135,8 +135,9 @@ class Job:
             return True
         else:
             blocks = self._first_blocks(task)
+        trusted = not isinstance(task, slice)  # enumerated here (a sample's sets: checked)
         for blk in blocks:
-            self._decide(blk, keeper, tally, counts, bound=self.prune)
+            self._decide(blk, keeper, tally, counts, bound=self.prune, trusted=trusted)
             counts.covered += len(blk)
             if shared is not None:
                 keeper.threshold = max(keeper.threshold, shared.value)
@@ -179,7 +180,8 @@ class Job:
         p, n, mu, c, rho = self.batch
         return closure.unit_wrenches(p, n, mu, c, rho)
 
-    def _decide(self, idx, keeper, tally, counts, *, bound):
+    def _decide(self, idx, keeper, tally, counts, *, bound, trusted=True):
+        """Decide one block of sets; ``trusted``: sorted rows in range (made by this job)."""
         idx, sep, grip = self.filters(idx)
         counts.separated_out += sep
         counts.gripper_out += grip
@@ -194,7 +196,9 @@ class Job:
             if tally is not None:
                 tally.add(idx, eps)
             return
-        fc = closure.force_closure_indices(self.table, idx, method=self.method)
+        fc = closure.force_closure_indices(
+            self.table, idx, method=self.method, validate=not trusted
+        )
         idx = idx[fc]
         counts.force_closure += len(idx)
         if bound and self.m >= 3 and keeper.threshold > 0 and self._bound_pays and self.bounds.ok:
@@ -204,7 +208,9 @@ class Job:
         eps = None
         if not self.least_friction or tally is not None:
             known = np.ones(len(idx), dtype=bool) if self.method == "exact" else None
-            eps = closure.epsilon_indices(self.table, idx, norm="l1", verdicts=known)
+            eps = closure.epsilon_indices(
+                self.table, idx, norm="l1", verdicts=known, validate=not trusted
+            )
             counts.scored += len(idx)
         keeper.add(idx, eps)
         if tally is not None:
