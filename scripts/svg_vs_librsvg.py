@@ -107,15 +107,25 @@ def is_filled(root) -> bool:
     return visit(root, "black")
 
 
-def grid_points(root, size):
-    """User-unit (y up) coordinates of the pixel centres, as rsvg maps the viewBox."""
+def view_box(root):
+    """``(x, y, w, h)``: the viewBox, or without one the page in user units (CSS px)."""
     box = root.get("viewBox")
     if box:
         vx, vy, vw, vh = (float(v) for v in box.replace(",", " ").split())
-    else:
-        vx, vy = 0.0, 0.0
-        vw = float((root.get("width") or "100").rstrip("px"))
-        vh = float((root.get("height") or "100").rstrip("px"))
+        return vx, vy, vw, vh
+    px = {"": 1.0, "px": 1.0, "mm": 96 / 25.4, "cm": 96 / 2.54, "in": 96.0, "pt": 96 / 72,
+          "pc": 16.0}  # fmt: skip
+
+    def length(text):
+        number = text.rstrip("abcdefghijklmnopqrstuvwxyz%")
+        return float(number) * px[text[len(number) :]]
+
+    return 0.0, 0.0, length(root.get("width") or "100"), length(root.get("height") or "100")
+
+
+def grid_points(root, size):
+    """User-unit (y up) coordinates of the pixel centres, as rsvg maps the viewBox."""
+    vx, vy, vw, vh = view_box(root)
     scale = min(size / vw, size / vh)
     tx = (size - vw * scale) / 2
     ty = (size - vh * scale) / 2
@@ -232,7 +242,7 @@ def render_without_text(path: Path, size: int):
         for child in list(parent):
             if local(child.tag) == "text":
                 parent.remove(child)
-    vx, vy, vw, vh = (float(v) for v in root.get("viewBox").replace(",", " ").split())
+    vx, vy, vw, vh = view_box(root)
     scale = size / max(vw, vh)
     width, height = max(round(vw * scale), 1), max(round(vh * scale), 1)
     with tempfile.TemporaryDirectory() as folder:
