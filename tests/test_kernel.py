@@ -365,11 +365,9 @@ def test_the_unrolled_margins_equal_the_looped_kernels(monkeypatch, norm):
     rng = np.random.default_rng(21)
     for m in _unroll.UNROLLED_MARGINS:
         for name, (p, n, mu) in margin_sets(rng, 3000, m).items():
-            nu = n / np.hypot(n[..., 0], n[..., 1])[..., None]
-            nu = np.where(np.isfinite(nu), nu, 1.0)
             w = np.empty((6 * m, len(p)))
             sel = np.arange(len(p), dtype=np.int64)
-            _numba_margin.unit_wrenches(p, nu, mu.astype(float), 0.0, 0.0, 1.0, sel, w)
+            _numba_margin.unit_wrenches(p, n, mu.astype(float), 0.0, 0.0, 1.0, sel, w)
             want, got = np.empty(len(p)), np.empty(len(p))
             if norm == "l1":
                 a, b, c = (np.ascontiguousarray(x, dtype=np.int64) for x in _plane_arrays(m))

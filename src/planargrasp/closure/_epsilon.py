@@ -200,20 +200,20 @@ def _wrench_stack(w):
 def _chunk_margins(p, n, mu, c, rho, m, norm, fc):
     """Margins of one chunk of validated contacts ``(K, m, 2)`` with exact verdicts ``fc``.
 
-    The unit normals are numpy's; the wrenches and margins
-    of the force-closure grasps are computed compiled on the compiled kernel.
+    On the compiled kernel the unit normals (the same bits: the C library's ``hypot``),
+    wrenches and margins of the force-closure grasps are computed compiled.
     """
     out = np.zeros(fc.shape[0])
     if not fc.any():
         return out
-    nu = n / np.hypot(n[..., 0], n[..., 1])[..., None]
     if m >= 2:
         sel = np.flatnonzero(fc)
-        got = batch_margins(p, nu, mu, c, rho, sel, norm, _plane_arrays(m), ORIENT_RTOL,
+        got = batch_margins(p, n, mu, c, rho, sel, norm, _plane_arrays(m), ORIENT_RTOL,
                             MIN_MARGIN)  # fmt: skip
         if got is not None:
             out[sel] = got
             return out
+    nu = n / np.hypot(n[..., 0], n[..., 1])[..., None]
     ws = [_select(x, fc) for x in _chunk_wrenches(p, nu, mu, c, rho)]
     out[fc] = _positive(_eps_l1_chunk(ws, m) if norm == "l1" else _eps_linf_chunk(ws, m))
     return out

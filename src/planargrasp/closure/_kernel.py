@@ -336,17 +336,17 @@ def _linf_normals(m):
     return tuple(np.array(x, dtype=np.int64) for x in zip(*pairs, strict=True))
 
 
-def batch_margins(p, nu, mu, c, rho, sel, norm, planes, orient_rtol, least):
+def batch_margins(p, n, mu, c, rho, sel, norm, planes, orient_rtol, least):
     """Margins ``(S,)`` of the force-closure grasps ``sel`` of a chunk, or None (numpy kernel).
 
-    ``p, nu (K, m, 2)``: points and unit normals, ``mu (K,)``, ``c (2,)``, ``rho`` a float; the
-    wrenches are computed compiled with the operations of ``_contact_wrenches``, then as
-    :func:`wrench_margins`.
+    ``p, n (K, m, 2)``: points and normals (any positive length: made unit compiled, as the
+    numpy path does), ``mu (K,)``, ``c (2,)``, ``rho`` a float; the wrenches are computed
+    compiled with the operations of ``_contact_wrenches``, then as :func:`wrench_margins`.
     """
     if c.ndim != 1 or p.shape[1] < 2 or not _compiled(sel.size, p.shape[1]):
         return None
     w = np.empty((6 * p.shape[1], sel.size))
-    arrays = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (p, nu, mu))
+    arrays = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (p, n, mu))
     cx, cy = float(c[0]), float(c[1])
     rows = np.ascontiguousarray(sel, dtype=np.int64)
     _run(_margin_module().unit_wrenches, (*arrays, cx, cy, float(rho), rows, w))

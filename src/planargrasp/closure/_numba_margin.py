@@ -55,18 +55,21 @@ def _positive(v, least):
 
 
 @njit(**_JIT)
-def unit_wrenches(p, nu, mu, cx, cy, rho, sel, w):
-    """Wrenches ``w (6 m, S)`` of the grasps ``sel (S,)`` of ``p, nu (K, m, 2)``, ``mu (K,)``.
+def unit_wrenches(p, n, mu, cx, cy, rho, sel, w):
+    """Wrenches ``w (6 m, S)`` of the grasps ``sel (S,)`` of ``p, n (K, m, 2)``, ``mu (K,)``.
 
-    ``nu``: the unit normals (``n / hypot(n)``, computed by numpy); the operations of
-    ``_contact_wrenches`` about the reference point ``(cx, cy)`` with torque scale ``rho``.
+    ``n``: the normals, made unit as numpy's ``n / np.hypot(n[..., 0], n[..., 1])`` does
+    (``math.hypot`` and ``np.hypot`` both call the C library's ``hypot``: the same bits); the
+    operations of ``_contact_wrenches`` about the reference point ``(cx, cy)`` with torque
+    scale ``rho``.
     """
     m = p.shape[1]
     for s in range(sel.shape[0]):
         g = sel[s]
         mv = mu[g]
         for q in range(m):
-            nx, ny = nu[g, q, 0], nu[g, q, 1]
+            h = math.hypot(n[g, q, 0], n[g, q, 1])
+            nx, ny = n[g, q, 0] / h, n[g, q, 1] / h
             tx, ty = -ny, nx
             f1x, f1y = nx + mv * tx, ny + mv * ty
             f2x, f2y = nx - mv * tx, ny - mv * ty
