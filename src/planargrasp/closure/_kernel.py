@@ -302,6 +302,21 @@ def wrench_margins(w, norm, planes, orient_rtol, least):
     return _margins(np.ascontiguousarray(w, dtype=np.float64), norm, planes, orient_rtol, least)
 
 
+def indexed_margins(unit_wrench, idx, norm, planes, orient_rtol, least):
+    """Margins ``(K,)`` of force-closure sets ``idx (K, m)`` of a table's contacts, or None.
+
+    ``unit_wrench (>= 6, N)``: the table's unit wrench rows; gathered compiled into the
+    layout of :func:`wrench_margins` (a copy: the same floats), then as there.
+    """
+    m = idx.shape[1]
+    if m < 2 or not _compiled(idx.shape[0], m):
+        return None
+    w = np.empty((6 * m, idx.shape[0]))
+    uw = np.ascontiguousarray(unit_wrench[:6], dtype=np.float64)
+    _run(_margin_module().gather_wrenches, (uw, np.ascontiguousarray(idx, dtype=np.int64), w))
+    return _margins(w, norm, planes, orient_rtol, least)
+
+
 def _margins(w, norm, planes, orient_rtol, least):
     out = np.empty(w.shape[1])
     if norm == "l1":

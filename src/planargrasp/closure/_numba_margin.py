@@ -82,6 +82,17 @@ def unit_wrenches(p, n, mu, cx, cy, rho, sel, w):
 
 
 @njit(**_JIT)
+def gather_wrenches(uw, idx, w):
+    """``w (6 m, K)``: the unit wrench rows ``uw (6, N)`` of the contacts ``idx (K, m)``."""
+    m = idx.shape[1]
+    for q in range(m):
+        for x in range(6):
+            row = 6 * q + x
+            for g in range(idx.shape[0]):
+                w[row, g] = uw[x, idx[g, q]]
+
+
+@njit(**_JIT)
 def _bounded(w, g0, nb, ok):
     """``ok[i]``: every wrench component of grasp ``g0 + i`` is within :data:`BOUNDED`."""
     for i in range(nb):

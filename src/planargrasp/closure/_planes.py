@@ -21,7 +21,7 @@ from planargrasp.closure._epsilon import (
     _support,
     _value,
 )
-from planargrasp.closure._kernel import wrench_margins
+from planargrasp.closure._kernel import indexed_margins
 from planargrasp.closure._table import ContactTable, _as_indices, _rows_to_w, force_closure_indices
 from planargrasp.closure._wrenches import _WORK, CHUNK, Norm, _quiet
 from planargrasp.errors import InputError
@@ -496,9 +496,9 @@ def _compiled_rows(table, idx, good, out):
     rows = np.flatnonzero(good)
     m = idx.shape[1]
     for b in range(0, max(rows.size, 1), CHUNK):
-        sub = idx[rows[b : b + CHUNK]]
-        w = table.unit_wrench[:6, sub].transpose(2, 0, 1).reshape(6 * m, sub.shape[0])
-        got = wrench_margins(w, "l1", _plane_arrays(m), ORIENT_RTOL, MIN_MARGIN)
+        sub = idx[rows[b : b + CHUNK]]  # gathered compiled (the same floats)
+        got = indexed_margins(table.unit_wrench, sub, "l1", _plane_arrays(m), ORIENT_RTOL,
+                              MIN_MARGIN)  # fmt: skip
         if got is None:
             return False
         out[rows[b : b + CHUNK]] = got
