@@ -361,6 +361,7 @@ def test_the_unrolled_margins_equal_the_looped_kernels(monkeypatch, norm):
     """eps_l1_<m>, eps_linf_<m> (m = 2, 3) against the block loops, bit for bit, and in use."""
     from planargrasp.closure import _numba_margin, _unroll
     from planargrasp.closure._epsilon import ORIENT_RTOL, _plane_arrays
+    from planargrasp.closure._numba_margin import BOUNDED
 
     rng = np.random.default_rng(21)
     for m in _unroll.UNROLLED_MARGINS:
@@ -372,13 +373,17 @@ def test_the_unrolled_margins_equal_the_looped_kernels(monkeypatch, norm):
             if norm == "l1":
                 a, b, c = (np.ascontiguousarray(x, dtype=np.int64) for x in _plane_arrays(m))
                 _numba_margin.eps_l1(w, a, b, c, ORIENT_RTOL, MIN_MARGIN, want)
-                _unroll.unrolled("eps_l1", m)(w, ORIENT_RTOL, got)
-                _numba_margin.finish_l1(w, a, b, c, ORIENT_RTOL, MIN_MARGIN, got)
+                redo = np.empty(len(p), dtype=bool)
+                _unroll.unrolled("eps_l1", m)(w, ORIENT_RTOL, MIN_MARGIN, BOUNDED, got, redo)
+                rows = np.flatnonzero(redo)
+                _numba_margin.redo_l1(w, rows, a, b, c, ORIENT_RTOL, MIN_MARGIN, got)
             else:
                 ci, cj = _kernel._linf_normals(m)
                 _numba_margin.eps_linf(w, ci, cj, MIN_MARGIN, want)
-                _unroll.unrolled("eps_linf", m)(w, got)
-                _numba_margin.finish_linf(w, ci, cj, MIN_MARGIN, got)
+                redo = np.empty(len(p), dtype=bool)
+                _unroll.unrolled("eps_linf", m)(w, MIN_MARGIN, BOUNDED, got, redo)
+                rows = np.flatnonzero(redo)
+                _numba_margin.redo_linf(w, rows, ci, cj, MIN_MARGIN, got)
             assert same_bits(got, want), (m, name)
             assert (want > MIN_MARGIN).any() or name in ("scaled", "degenerate", "random")
     # epsilon at m = 3 runs the unrolled kernel

@@ -323,16 +323,24 @@ def _margins(w, norm, planes, orient_rtol, least):
         a, b, c = (np.ascontiguousarray(x, dtype=np.int64) for x in planes)
         unrolled = _unrolled("eps_l1", w.shape[0] // 6)
         if unrolled is not None:  # m = 2, 3: every plane in straight-line code
-            _run(unrolled, (w, float(orient_rtol), out))
-            _margin_module().finish_l1(w, a, b, c, float(orient_rtol), float(least), out)
+            redo = np.empty(w.shape[1], dtype=np.bool_)  # outside BOUNDED: the scalar loops
+            bound = float(_margin_module().BOUNDED)
+            _run(unrolled, (w, float(orient_rtol), float(least), bound, out, redo))
+            rows = np.flatnonzero(redo)
+            if rows.size:
+                _margin_module().redo_l1(w, rows, a, b, c, float(orient_rtol), float(least), out)
         else:
             _run(_margin_module().eps_l1, (w, a, b, c, float(orient_rtol), float(least), out))
     else:
         normals = _linf_normals(w.shape[0] // 6)
         unrolled = _unrolled("eps_linf", w.shape[0] // 6)
         if unrolled is not None:
-            _run(unrolled, (w, out))
-            _margin_module().finish_linf(w, *normals, float(least), out)
+            redo = np.empty(w.shape[1], dtype=np.bool_)
+            bound = float(_margin_module().BOUNDED)
+            _run(unrolled, (w, float(least), bound, out, redo))
+            rows = np.flatnonzero(redo)
+            if rows.size:
+                _margin_module().redo_linf(w, rows, *normals, float(least), out)
         else:
             _run(_margin_module().eps_linf, (w, *normals, float(least), out))
     return out

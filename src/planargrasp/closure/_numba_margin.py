@@ -197,34 +197,21 @@ def eps_l1(w, a, b, c, orient_rtol, least, out):
 
 
 @njit(**_JIT)
-def finish_l1(w, a, b, c, orient_rtol, least, out):
-    """Finish the raw L1 values ``out`` of an unrolled kernel (``_unroll.eps_l1_<m>``).
+def redo_l1(w, rows, a, b, c, orient_rtol, least, out):
+    """Compute the L1 margins of the grasps ``rows`` outside :data:`BOUNDED` (scalar loops).
 
-    A grasp within :data:`BOUNDED` keeps its value (``_positive``); any other is computed
-    again by the scalar loops that propagate NaN as numpy does, as in :func:`eps_l1`.
+    The unrolled kernels (``_unroll.eps_l1_<m>``) mark them; NaN propagates as in numpy.
     """
-    ok = np.empty(_BLOCK, np.bool_)
-    k = w.shape[1]
-    for g0 in range(0, k, _BLOCK):
-        nb = min(_BLOCK, k - g0)
-        _bounded(w, g0, nb, ok)
-        for i in range(nb):
-            v = out[g0 + i] if ok[i] else _l1_one(w, g0 + i, a, b, c, orient_rtol)
-            out[g0 + i] = _positive(v, least)
+    for g in rows:
+        out[g] = _positive(_l1_one(w, g, a, b, c, orient_rtol), least)
 
 
 @njit(**_JIT)
-def finish_linf(w, ci, cj, least, out):
-    """Finish the raw L-infinity values ``out`` of ``_unroll.eps_linf_<m>`` (see finish_l1)."""
-    ok = np.empty(_BLOCK, np.bool_)
+def redo_linf(w, rows, ci, cj, least, out):
+    """Compute the L-infinity margins of the grasps ``rows`` outside :data:`BOUNDED`."""
     one = np.empty(9 * (w.shape[0] // 6))
-    k = w.shape[1]
-    for g0 in range(0, k, _BLOCK):
-        nb = min(_BLOCK, k - g0)
-        _bounded(w, g0, nb, ok)
-        for i in range(nb):
-            v = out[g0 + i] if ok[i] else _linf_one(w, g0 + i, ci, cj, one)
-            out[g0 + i] = _positive(v, least)
+    for g in rows:
+        out[g] = _positive(_linf_one(w, g, ci, cj, one), least)
 
 
 @njit(inline="always", **_JIT)

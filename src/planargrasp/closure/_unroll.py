@@ -201,6 +201,7 @@ def _l1_source(m):
     """
     nw = 2 * m
     body = [f"w{e}_{x} = w[{3 * e + x}, g]" for e in range(nw) for x in range(3)]
+    body += _bounded_lines([f"w{e}_{x}" for e in range(nw) for x in range(3)])
     body.append("best = inf")
     for a, b, c in combinations(range(nw), 3):
         body += [
@@ -237,17 +238,31 @@ def _l1_source(m):
             "v = v if nu > 0 else inf",
             "best = v if v < best else best",
         ]
-    body.append("out[g] = best")
+    body += _finish_lines()
     lines = [
         "",
         "",
         "@njit(cache=True, nogil=True, error_model='numpy')",
-        f"def eps_l1_{m}(w, orient_rtol, out):",
-        f'    """Raw L1 values of the grasps with wrenches ``w ({6 * m}, K)`` into ``out``."""',
+        f"def eps_l1_{m}(w, orient_rtol, least, bound, out, redo):",
+        f'    """L1 margins of the grasps with wrenches ``w ({6 * m}, K)`` into ``out``."""',
         "    inf = np.inf",
         "    for g in range(w.shape[1]):",
     ]
     return "\n".join(lines + ["        " + x for x in body]) + "\n"
+
+
+def _bounded_lines(names):
+    """Source lines of ``ok``: every wrench component within ``bound`` (NaN: not)."""
+    return ["ok = True"] + [f"ok = ok & (abs({v}) <= bound)" for v in names]
+
+
+def _finish_lines():
+    """Source lines storing the margin (``_positive``) or marking the grasp to redo."""
+    return [
+        "good = ok & (best > least) & (best < inf)",
+        "out[g] = best if good else least",
+        "redo[g] = not ok",
+    ]
 
 
 def _linf_source(m):
@@ -266,6 +281,7 @@ def _linf_source(m):
                 f"b{q}_{x} = w[{6 * q + 3 + x}, g]",
                 f"c{q}_{x} = b{q}_{x} - a{q}_{x}",
             ]
+    body += _bounded_lines([f"{e}{q}_{x}" for q in range(m) for e in "ab" for x in range(3)])
     edge = "abc"
     pairs = [(f"a{q}", f"b{q}") for q in range(m)]
     for p, q in combinations(range(m), 2):
@@ -294,12 +310,12 @@ def _linf_source(m):
             "v = v if nu > 0 else inf",
             "best = v if v < best else best",
         ]
-    body.append("out[g] = best")
+    body += _finish_lines()
     lines = [
         "",
         "",
         "@njit(cache=True, nogil=True, error_model='numpy')",
-        f"def eps_linf_{m}(w, out):",
+        f"def eps_linf_{m}(w, least, bound, out, redo):",
         f'    """Raw L-infinity values of the grasps with wrenches ``w ({6 * m}, K)``."""',
         "    inf = np.inf",
         "    for g in range(w.shape[1]):",
