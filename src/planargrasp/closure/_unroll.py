@@ -191,13 +191,13 @@ UNROLLED_MARGINS = (2, 3)
 
 
 def _l1_source(m):
-    """Source of ``eps_l1_<m>``: the raw L1 values of ``_numba_margin.eps_l1``, unrolled.
+    """Source of ``eps_l1_<m>``: the L1 margins of ``_numba_margin.eps_l1``, unrolled.
 
     Every plane through three of the ``2 m`` edge wrenches, with the operations of
     ``_numba_margin._plane`` and of the block loops of ``eps_l1`` in the same order (so every
     plane value is bit for bit the numpy path's); the least value over the planes is taken
-    with plain comparisons, as the block loops do, and the caller redoes grasps outside
-    ``BOUNDED`` with the scalar loops (``_numba_margin.finish_l1``).
+    with plain comparisons, as the block loops do. A grasp outside ``BOUNDED`` is marked in
+    ``redo`` for the scalar loops (``_numba_margin.redo_l1``).
     """
     nw = 2 * m
     body = [f"w{e}_{x} = w[{3 * e + x}, g]" for e in range(nw) for x in range(3)]
@@ -271,7 +271,7 @@ def _linf_source(m):
     The candidate normals of ``_kernel._linf_normals`` in their order, and for each the sums
     over the contacts in contact order, with the operations of the block loops of
     ``eps_linf``: every normal's value is the numpy path's bit for bit. The caller redoes
-    grasps outside ``BOUNDED`` (``_numba_margin.finish_linf``).
+    grasps outside ``BOUNDED``, marked in ``redo`` (``_numba_margin.redo_linf``).
     """
     body = []
     for q in range(m):
