@@ -33,7 +33,7 @@ from planargrasp.closure import (
     prepare,
     score_batch,
 )
-from planargrasp.errors import KernelError
+from planargrasp.errors import InputError, KernelError
 
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 needs_numba = pytest.mark.skipif(
@@ -399,3 +399,25 @@ def test_the_unrolled_margins_equal_the_looped_kernels(monkeypatch, norm):
     p, n = random_grasps(rng, 500, 3)
     epsilon(p, n, 0.5, norm=norm)
     assert (f"eps_{norm}", 3) in used
+
+
+@needs_numba
+def test_the_compiled_index_check_agrees_with_numpy(monkeypatch):
+    """force_closure_indices' compiled check of the indices: the same answers and errors."""
+    monkeypatch.setenv(KERNEL_ENV, "numba")
+    p, n = _outlines("ellipse", 12)
+    t = prepare(p, n, 0.5)
+    rows = np.array(list(combinations(range(12), 3)), dtype=np.int64)
+    assert _kernel.index_check(rows, 12) == 0
+    shuffled = rows[:, ::-1].copy()  # every row unsorted
+    assert _kernel.index_check(shuffled, 12) == 1
+    assert _kernel.index_check(np.r_[rows, [[0, 1, 12]]], 12) == 2
+    assert _kernel.index_check(np.r_[rows, [[-1, 1, 2]]], 12) == 2
+    want = force_closure_indices(t, rows)
+    assert np.array_equal(force_closure_indices(t, shuffled), want)
+    for bad in ([[0, 1, 12]], [[-1, 1, 2]]):
+        with pytest.raises(InputError, match="indices"):
+            force_closure_indices(t, np.array(bad, dtype=np.int64))
+    monkeypatch.setenv(KERNEL_ENV, "numpy")
+    assert _kernel.index_check(rows, 12) is None
+    assert np.array_equal(force_closure_indices(t, shuffled), want)

@@ -227,6 +227,19 @@ def _compiled(count: int, m: int) -> bool:
     return False
 
 
+def index_check(idx, n):
+    """Check the index rows ``idx (K, m)`` int64 against ``n`` contacts in one compiled pass.
+
+    Returns None when the compiled kernel is not loaded (the numpy checks run), else 0 (in
+    range, sorted within rows), 1 (in range, some row unsorted) or 2 (out of range: the numpy
+    checks say which).
+    """
+    forced = os.environ.get(KERNEL_ENV, "").strip().lower() == "numba"
+    if kernel_name() != "numba" or not (forced or _SEEN[0] >= AUTO_AFTER):
+        return None
+    return int(_margin_module().index_state(idx, n))
+
+
 def batch_states(p, n, mu):
     """Filter states of grasps ``p, n (K, m, 2)``, ``mu (K,)``, or None on the numpy kernel.
 

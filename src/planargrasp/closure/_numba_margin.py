@@ -82,6 +82,22 @@ def unit_wrenches(p, n, mu, cx, cy, rho, sel, w):
 
 
 @njit(**_JIT)
+def index_state(idx, n):
+    """0: every index of ``idx (K, m)`` in ``[0, n)`` and rows sorted; 1: unsorted; 2: out."""
+    state = 0
+    for g in range(idx.shape[0]):
+        prev = -1
+        for q in range(idx.shape[1]):
+            v = idx[g, q]
+            if v < 0 or v >= n:
+                return 2
+            if v < prev:
+                state = 1
+            prev = v
+    return state
+
+
+@njit(**_JIT)
 def gather_wrenches(uw, idx, w):
     """``w (6 m, K)``: the unit wrench rows ``uw (6, N)`` of the contacts ``idx (K, m)``."""
     m = idx.shape[1]

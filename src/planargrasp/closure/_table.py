@@ -19,7 +19,7 @@ from planargrasp.closure._codes import (
     _triple_part,
 )
 from planargrasp.closure._exact import IntWrenches
-from planargrasp.closure._kernel import indexed_states
+from planargrasp.closure._kernel import index_check, indexed_states
 from planargrasp.closure._wrenches import (
     _U8,
     CHUNK,
@@ -239,6 +239,12 @@ def _as_indices(table, indices, validate=True):
         raise InputError("indices: cannot be read as an integer array") from None
     if idx.ndim != 2 or (idx.size and not np.issubdtype(idx.dtype, np.integer)):
         raise InputError(f"indices: expected an integer array of shape (K, m), got {idx.shape}")
+    if idx.size and idx.dtype == np.int64:  # one compiled pass when the compiled kernel is in use
+        state = index_check(np.ascontiguousarray(idx), table.size)
+        if state == 0:
+            return idx
+        if state == 1:
+            return np.sort(idx, axis=1)
     if idx.size and (idx.min() < 0 or idx.max() >= table.size):
         raise InputError(f"indices: values must lie in [0, {table.size}), the contact count")
     idx = np.asarray(idx, dtype=np.int64)

@@ -238,17 +238,7 @@ def _l1_source(m):
             "v = v if nu > 0 else inf",
             "best = v if v < best else best",
         ]
-    body += _finish_lines()
-    lines = [
-        "",
-        "",
-        "@njit(cache=True, nogil=True, error_model='numpy')",
-        f"def eps_l1_{m}(w, orient_rtol, least, bound, out, redo):",
-        f'    """L1 margins of the grasps with wrenches ``w ({6 * m}, K)`` into ``out``."""',
-        "    inf = np.inf",
-        "    for g in range(w.shape[1]):",
-    ]
-    return "\n".join(lines + ["        " + x for x in body]) + "\n"
+    return _margin_kernel(f"eps_l1_{m}(w, orient_rtol, least, bound, out, redo)", "L1", m, body)
 
 
 def _bounded_lines(names):
@@ -256,22 +246,36 @@ def _bounded_lines(names):
     return ["ok = True"] + [f"ok = ok & (abs({v}) <= bound)" for v in names]
 
 
-def _finish_lines():
-    """Source lines storing the margin (``_positive``) or marking the grasp to redo."""
-    return [
+def _margin_kernel(signature, norm, m, body):
+    """Source of a margin kernel: ``body`` per grasp ``g``, then its margin stored.
+
+    The margin is ``_positive``'s (``least`` below it, and for inf or NaN); a grasp outside
+    ``bound`` is marked in ``redo`` instead.
+    """
+    body = body + [
         "good = ok & (best > least) & (best < inf)",
         "out[g] = best if good else least",
         "redo[g] = not ok",
     ]
+    lines = [
+        "",
+        "",
+        "@njit(cache=True, nogil=True, error_model='numpy')",
+        f"def {signature}:",
+        f'    """{norm} margins of the grasps with wrenches ``w ({6 * m}, K)`` into ``out``."""',
+        "    inf = np.inf",
+        "    for g in range(w.shape[1]):",
+    ]
+    return "\n".join(lines + ["        " + x for x in body]) + "\n"
 
 
 def _linf_source(m):
-    """Source of ``eps_linf_<m>``: the raw L-infinity values of ``_numba_margin.eps_linf``.
+    """Source of ``eps_linf_<m>``: the L-infinity margins of ``_numba_margin.eps_linf``.
 
     The candidate normals of ``_kernel._linf_normals`` in their order, and for each the sums
     over the contacts in contact order, with the operations of the block loops of
-    ``eps_linf``: every normal's value is the numpy path's bit for bit. The caller redoes
-    grasps outside ``BOUNDED``, marked in ``redo`` (``_numba_margin.redo_linf``).
+    ``eps_linf``: every normal's value is the numpy path's bit for bit. A grasp outside
+    ``BOUNDED`` is marked in ``redo`` for the scalar loops (``_numba_margin.redo_linf``).
     """
     body = []
     for q in range(m):
@@ -310,14 +314,4 @@ def _linf_source(m):
             "v = v if nu > 0 else inf",
             "best = v if v < best else best",
         ]
-    body += _finish_lines()
-    lines = [
-        "",
-        "",
-        "@njit(cache=True, nogil=True, error_model='numpy')",
-        f"def eps_linf_{m}(w, least, bound, out, redo):",
-        f'    """Raw L-infinity values of the grasps with wrenches ``w ({6 * m}, K)``."""',
-        "    inf = np.inf",
-        "    for g in range(w.shape[1]):",
-    ]
-    return "\n".join(lines + ["        " + x for x in body]) + "\n"
+    return _margin_kernel(f"eps_linf_{m}(w, least, bound, out, redo)", "L-infinity", m, body)
