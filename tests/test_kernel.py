@@ -421,3 +421,37 @@ def test_the_compiled_index_check_agrees_with_numpy(monkeypatch):
     monkeypatch.setenv(KERNEL_ENV, "numpy")
     assert _kernel.index_check(rows, 12) is None
     assert np.array_equal(force_closure_indices(t, shuffled), want)
+
+
+@needs_numba
+def test_the_compiled_reach_tables_equal_the_numpy_ones(monkeypatch):
+    """The m >= 4 margins' reach tables (plane supports over every contact), bit for bit."""
+    from planargrasp.closure import _planes
+
+    rng = np.random.default_rng(31)
+    b, s, c = 50, 8, 40
+    su = tuple(rng.normal(size=(b, s)) for _ in range(3))
+    nu = np.abs(rng.normal(size=(b, s)))
+    ue = rng.normal(size=(7, c))
+    su[0][0, :3] = (np.nan, np.inf, 0.0)  # NaN and inf propagate as np.maximum does
+    nu[1, :2] = (0.0, np.inf)
+    ue[:, 0] = 0.0
+    ue[4, 1] = -np.inf
+    want = np.empty((b, c, s))
+    with np.errstate(all="ignore"):  # inf * 0 (the planner's callers are quiet too)
+        _planes._contact_reach_numpy(su, nu, ue, want)
+    monkeypatch.setenv(KERNEL_ENV, "numba")
+    got = np.empty((b, c, s))
+    before = compiled_calls()
+    _planes._contact_reach(su, nu, ue, got)
+    assert compiled_calls() == before + 1
+    assert same_bits(got, want)
+    # and the whole tables of a contact set, through plane_tables
+    p, n = _outlines("ellipse", 14)
+    tables = {}
+    for kernel in ("numpy", "numba"):
+        monkeypatch.setenv(KERNEL_ENV, kernel)
+        tables[kernel] = _planes.plane_tables(prepare(p, n, 0.5), 4)
+    for name in ("pair_reach", "triple_reach", "triple_bound"):
+        a, b = getattr(tables["numba"], name), getattr(tables["numpy"], name)
+        assert a.dtype == b.dtype and np.array_equal(a.view(np.uint8), b.view(np.uint8)), name

@@ -227,6 +227,22 @@ def _compiled(count: int, m: int) -> bool:
     return False
 
 
+def contact_reach(su, nu, ue, out) -> bool:
+    """Fill the reach values of ``_planes._contact_reach`` compiled; False on the numpy kernel.
+
+    Used for tables of at least :data:`AUTO_AFTER` values (the pair and triple reach tables of
+    the ``m >= 4`` margins, built once per contact set), or any with
+    ``PLANARGRASP_KERNEL=numba``.
+    """
+    forced = os.environ.get(KERNEL_ENV, "").strip().lower() == "numba"
+    if kernel_name() != "numba" or not (forced or out.size >= AUTO_AFTER):
+        return False
+    rows = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (*su, nu))
+    ue6 = np.ascontiguousarray(ue[:6], dtype=np.float64)
+    _run(_margin_module().contact_reach, (*rows, ue6, out))
+    return True
+
+
 def index_check(idx, n):
     """Check the index rows ``idx (K, m)`` int64 against ``n`` contacts in one compiled pass.
 

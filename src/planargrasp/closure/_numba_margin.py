@@ -82,6 +82,24 @@ def unit_wrenches(p, n, mu, cx, cy, rho, sel, w):
 
 
 @njit(**_JIT)
+def contact_reach(s0, s1, s2, nu, ue, out):
+    """``out (B, C, S)``: ``max(s.w_c1, s.w_c2) / nu`` of planes ``s0, s1, s2, nu (B, S)``.
+
+    For every contact ``c`` of the unit wrench rows ``ue (6, C)``, with the operations of
+    ``_planes._contact_reach`` in its order and ``np.maximum``'s NaN (:func:`_max`).
+    """
+    nb, ns = s0.shape
+    for b in range(nb):
+        for c in range(ue.shape[1]):
+            w0, w1, w2 = ue[0, c], ue[1, c], ue[2, c]
+            w3, w4, w5 = ue[3, c], ue[4, c], ue[5, c]
+            for s in range(ns):
+                d1 = s0[b, s] * w0 + s1[b, s] * w1 + s2[b, s] * w2
+                d2 = s0[b, s] * w3 + s1[b, s] * w4 + s2[b, s] * w5
+                out[b, c, s] = _max(d1, d2) / nu[b, s]
+
+
+@njit(**_JIT)
 def index_state(idx, n):
     """0: every index of ``idx (K, m)`` in ``[0, n)`` and rows sorted; 1: unsorted; 2: out."""
     state = 0

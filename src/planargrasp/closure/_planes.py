@@ -21,7 +21,7 @@ from planargrasp.closure._epsilon import (
     _support,
     _value,
 )
-from planargrasp.closure._kernel import indexed_margins
+from planargrasp.closure._kernel import contact_reach, indexed_margins
 from planargrasp.closure._table import ContactTable, _as_indices, _rows_to_w, force_closure_indices
 from planargrasp.closure._wrenches import _WORK, CHUNK, Norm, _quiet
 from planargrasp.errors import InputError
@@ -149,7 +149,16 @@ def _colex_pairs(n):
 
 
 def _contact_reach(su, nu, ue, out):
-    """``max(su.w_c1, su.w_c2) / nu`` for planes ``(B, S)`` and every contact: ``out (B, C, S)``."""
+    """``max(su.w_c1, su.w_c2) / nu`` for planes ``(B, S)`` and every contact: ``out (B, C, S)``.
+
+    Compiled when the compiled kernel takes it (:func:`planargrasp.closure._kernel.contact_reach`:
+    the same floats).
+    """
+    if not contact_reach(su, nu, ue, out):
+        _contact_reach_numpy(su, nu, ue, out)
+
+
+def _contact_reach_numpy(su, nu, ue, out):
     su = tuple(x[:, None, :] for x in su)
     w = tuple(x[None, :, None] for x in ue)
     d1 = su[0] * w[0] + su[1] * w[1] + su[2] * w[2]
@@ -167,11 +176,14 @@ def _reach_table(rows, s, ue):
     """Per (plane group, contact) reach values ``(B * N, s)`` of plane rows ``(B, 5 s)``."""
     nb, nn = rows.shape[0], ue.shape[1]
     out = np.empty((nb, nn, s))
+    whole = tuple(rows[:, x * s : (x + 1) * s] for x in range(4))
+    if contact_reach(whole[:3], whole[3], ue, out):  # the whole table in one compiled pass
+        return out.reshape(nb * nn, s)
     step = max(1, (1 << 14) // (s * nn))
     for b in range(0, nb, step):
         r = rows[b : b + step]
         su = tuple(np.ascontiguousarray(r[:, x * s : (x + 1) * s]) for x in range(3))
-        _contact_reach(su, np.ascontiguousarray(r[:, 3 * s : 4 * s]), ue, out[b : b + step])
+        _contact_reach_numpy(su, np.ascontiguousarray(r[:, 3 * s : 4 * s]), ue, out[b : b + step])
     return out.reshape(nb * nn, s)
 
 
