@@ -39,9 +39,9 @@ AUTO_AFTER = 1 << 21
 
 #: The finger counts the compiled kernels take over by themselves (``PLANARGRASP_KERNEL``
 #: unset): those of the unrolled kernels, measured faster than numpy (``python
-#: scripts/bench_closure.py --kernel both``: the batch test 7.5x, the indexed search 2.0x at
+#: scripts/bench_closure.py --kernel both``: the batch test 7.4x, the indexed search 2.8x at
 #: m = 3). The looped kernels of larger m are not (a ``prune=False`` search of the gear at
-#: m = 4 took 123.5 s on them, 108.2 s on numpy), so there numpy decides unless
+#: m = 4 took 121.5 s on them, 105.0 s on numpy), so there numpy decides unless
 #: ``PLANARGRASP_KERNEL=numba``.
 AUTO_FINGERS = (2, 3)
 
