@@ -209,6 +209,11 @@ def _tables(m):
     }
 
 
+def _forced() -> bool:
+    """Whether ``PLANARGRASP_KERNEL=numba`` asks for the compiled kernels everywhere."""
+    return os.environ.get(KERNEL_ENV, "").strip().lower() == "numba"
+
+
 def _compiled(count: int, m: int) -> bool:
     """Whether ``count`` more grasps of ``m`` contacts go to the compiled kernel.
 
@@ -217,7 +222,7 @@ def _compiled(count: int, m: int) -> bool:
     """
     if kernel_name() != "numba":
         return False
-    if os.environ.get(KERNEL_ENV, "").strip().lower() == "numba":
+    if _forced():
         return True
     if m not in AUTO_FINGERS:
         return False
@@ -234,8 +239,7 @@ def contact_reach(su, nu, ue, out) -> bool:
     the ``m >= 4`` margins, built once per contact set), or any with
     ``PLANARGRASP_KERNEL=numba``.
     """
-    forced = os.environ.get(KERNEL_ENV, "").strip().lower() == "numba"
-    if kernel_name() != "numba" or not (forced or out.size >= AUTO_AFTER):
+    if kernel_name() != "numba" or not (_forced() or out.size >= AUTO_AFTER):
         return False
     rows = tuple(np.ascontiguousarray(x, dtype=np.float64) for x in (*su, nu))
     ue6 = np.ascontiguousarray(ue[:6], dtype=np.float64)
@@ -250,8 +254,7 @@ def index_check(idx, n):
     range, sorted within rows), 1 (in range, some row unsorted) or 2 (out of range: the numpy
     checks say which).
     """
-    forced = os.environ.get(KERNEL_ENV, "").strip().lower() == "numba"
-    if kernel_name() != "numba" or not (forced or _SEEN[0] >= AUTO_AFTER):
+    if kernel_name() != "numba" or not (_forced() or _SEEN[0] >= AUTO_AFTER):
         return None
     return int(_margin_module().index_state(idx, n))
 
@@ -352,27 +355,33 @@ def _margins(w, norm, planes, orient_rtol, least):
         a, b, c = (np.ascontiguousarray(x, dtype=np.int64) for x in planes)
         unrolled = _unrolled("eps_l1", w.shape[0] // 6)
         if unrolled is not None:  # m = 2, 3: every plane in straight-line code
-            redo = np.empty(w.shape[1], dtype=np.bool_)  # outside BOUNDED: the scalar loops
-            bound = float(_margin_module().BOUNDED)
-            _run(unrolled, (w, float(orient_rtol), float(least), bound, out, redo))
-            rows = np.flatnonzero(redo)
-            if rows.size:
-                _margin_module().redo_l1(w, rows, a, b, c, float(orient_rtol), float(least), out)
+            rtol = float(orient_rtol)
+            _run_unrolled(unrolled, _margin_module().redo_l1, w, (rtol, float(least)),
+                          (a, b, c, rtol, float(least)), out)  # fmt: skip
         else:
             _run(_margin_module().eps_l1, (w, a, b, c, float(orient_rtol), float(least), out))
     else:
         normals = _linf_normals(w.shape[0] // 6)
         unrolled = _unrolled("eps_linf", w.shape[0] // 6)
         if unrolled is not None:
-            redo = np.empty(w.shape[1], dtype=np.bool_)
-            bound = float(_margin_module().BOUNDED)
-            _run(unrolled, (w, float(least), bound, out, redo))
-            rows = np.flatnonzero(redo)
-            if rows.size:
-                _margin_module().redo_linf(w, rows, *normals, float(least), out)
+            _run_unrolled(unrolled, _margin_module().redo_linf, w, (float(least),),
+                          (*normals, float(least)), out)  # fmt: skip
         else:
             _run(_margin_module().eps_linf, (w, *normals, float(least), out))
     return out
+
+
+def _run_unrolled(kernel, redo, w, head, tail, out):
+    """Run an unrolled margin kernel, then ``redo`` (the scalar loops) on the grasps it marks.
+
+    ``kernel(w, *head, bound, out, marks)`` marks the grasps outside ``BOUNDED``;
+    ``redo(w, rows, *tail, out)`` computes them again.
+    """
+    marks = np.empty(w.shape[1], dtype=np.bool_)
+    _run(kernel, (w, *head, float(_margin_module().BOUNDED), out, marks))
+    rows = np.flatnonzero(marks)
+    if rows.size:
+        redo(w, rows, *tail, out)
 
 
 @functools.cache
