@@ -125,9 +125,10 @@ def register_parts(
     failed: list[str] = []
     now = time.time()
     planned: dict[str, list] = {}  # bucket -> [(part id, form)] of planned parts, read once
-    known = _known_keys(con, [item["key"] for item in loaded if item["ok"]])
     sources, found = [], []
     with Transaction(con):
+        # read under the write lock: a concurrent builder's parts are stored by then
+        known = _known_keys(con, [item["key"] for item in loaded if item["ok"]])
         for item in loaded:
             if not item["ok"]:
                 con.execute(
