@@ -323,6 +323,46 @@ def test_indexed_margins_are_the_numpy_paths_bit_for_bit(monkeypatch, norm):
             assert same_bits(got, plain), (kind, mu, m)
 
 
+@needs_numba
+@pytest.mark.parametrize("limit", [None, 300_000, 100_000])
+def test_the_compiled_table_margins_are_the_numpy_paths(monkeypatch, limit):
+    """m >= 4 L1 margins from the plane tables (``eps_l1_tabled``), bit for bit.
+
+    ``limit``: the table budget, so that every table is built (None), the triple tables are
+    not (their planes computed per candidate, pruned by the triple bound table), or neither
+    the triple, the reach nor the bound tables (pruned by each plane's distance only).
+    """
+    from planargrasp.closure import _planes
+
+    if limit is not None:
+        monkeypatch.setattr(_planes, "EPS_TABLE_BYTES", limit)
+    if limit == 100_000:
+        monkeypatch.setattr(_kernel, "TRIPLE_BOUND_BYTES", 0)
+    rng = np.random.default_rng(31)
+    cases = (("ellipse", 0.5), ("square", 0.3), ("square", 0.0), ("ellipse", 1e40))
+    for kind, mu in cases:
+        p, n = _outlines(kind, 24)
+        for m in (4, 5):
+            t = prepare(p, n, mu, center=(0.1, 0.2), torque_scale=1.5)
+            idx = np.array(list(combinations(range(24), m)))
+            idx = np.r_[idx[rng.permutation(len(idx))[:1500]], rng.integers(0, 24, (200, m))]
+            monkeypatch.setenv(KERNEL_ENV, "numba")
+            before = compiled_calls()
+            got = epsilon_indices(t, idx)
+            assert compiled_calls() > before, (kind, mu, m)
+            tabs = _planes.plane_tables(t, m)
+            assert (tabs.triple is None) == (limit is not None)
+            assert (tabs.pair_reach is None) == (limit == 100_000)
+            assert (tabs in _kernel._BOUNDS) == (limit == 300_000 and mu < 1), (kind, mu, m)
+            monkeypatch.setenv(KERNEL_ENV, "numpy")
+            want = epsilon_indices(t, idx)
+            assert same_bits(got, want), (kind, mu, m, np.flatnonzero(got != want)[:5])
+            s = np.sort(idx, axis=1)
+            plain = epsilon(p[s], n[s], mu, center=(0.1, 0.2), torque_scale=1.5)
+            assert same_bits(got, plain), (kind, mu, m)
+            assert (got > MIN_MARGIN).any() and (mu > 1 or not got.all()), (kind, mu, m)
+
+
 def test_the_linf_normals_of_the_compiled_kernel_are_the_numpy_paths():
     """The candidate normals' edge offsets (``_kernel._linf_normals``) follow _eps_linf_chunk."""
     for m in (2, 3, 4):

@@ -15,6 +15,7 @@ import os
 import sys
 import threading
 import time
+import weakref
 from itertools import combinations
 
 import numpy as np
@@ -44,6 +45,11 @@ AUTO_AFTER = 1 << 21
 #: m = 4 took 121.5 s on them, 105.0 s on numpy), so there numpy decides unless
 #: ``PLANARGRASP_KERNEL=numba``.
 AUTO_FINGERS = (2, 3)
+
+#: Largest finger count of the masked looped kernels (``_numba.batch_states_masked``,
+#: ``indexed_states_masked``): their ``C(2 m, 2)`` slots are bits of one int64. Larger m
+#: (to 32) take the slot-looped kernels.
+MASKED_MAX_M = 5
 
 #: Grasps decided on the numpy path while below :data:`AUTO_AFTER`.
 _SEEN = [0]
@@ -194,6 +200,10 @@ def _tables(m):
         for b in range(2)
         for c in range(2)
     ]
+    # the slot bit masks of each determinant (the masked kernels; meaningful for m <= 5)
+    bit = [(1 << s) if s < 63 else 0 for s in range(len(slots))]
+    msame = [bit[slot_no[(a, b)]] | bit[slot_no[(b, c)]] for a, b, c in dets]
+    mswap = [bit[slot_no[(a, c)]] for a, b, c in dets]
     i64 = functools.partial(np.array, dtype=np.int64)
 
     def shaped(a):
@@ -206,6 +216,10 @@ def _tables(m):
         "slot_f": shaped(i64(slot_f)),
         "pair_slot": i64(pair_slot).reshape(-1, 6),
         "tri_at": i64(tri_at),
+        "msame": i64(msame),
+        "mswap": i64(mswap),
+        "tri_same": i64([msame[t] for t in tri_at]),
+        "tri_swap": i64([mswap[t] for t in tri_at]),
     }
 
 
@@ -274,6 +288,10 @@ def batch_states(p, n, mu):
         _run(unrolled, (*arrays, out))
         return out
     tab = _tables(m)
+    if m <= MASKED_MAX_M:
+        tabs = tuple(tab[x] for x in ("tol_c", "same", "msame", "mswap"))
+        _run(_module().batch_states_masked, (*arrays, *tabs, out))
+        return out
     tabs = tuple(tab[x] for x in ("tol_c", "same", "slot_t", "slot_f"))
     _run(_module().batch_states, (*arrays, *tabs, out))
     return out
@@ -286,7 +304,7 @@ def indexed_states(table, idx):
     out = np.empty(idx.shape[0], dtype=np.int8)
     m = idx.shape[1]
     unrolled = _unrolled("indexed", m)
-    if unrolled is not None:
+    if unrolled is not None or m <= MASKED_MAX_M:
         common = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(table.size))
         if table.size > _ROWS_MAX_N:
             return None
@@ -294,7 +312,12 @@ def indexed_states(table, idx):
         if rows is None:  # each pair's 12 cross products in one place (two cache lines)
             rows = table._cache["pair_rows"] = np.ascontiguousarray(table.pair_u.T)
         tables = (table.pair_code, rows, table.pair_tol, table.wrench)
-        _run(unrolled, (*common, *tables, out))
+        if unrolled is not None:
+            _run(unrolled, (*common, *tables, out))
+        else:
+            tab = _tables(m)
+            tabs = tuple(tab[x] for x in ("pair_slot", "tri_same", "tri_swap"))
+            _run(_module().indexed_states_masked, (*common, *tables, tabs, out))
         return out
     tab = _tables(m)
     tabs = (len(tab["same"]), *(tab[x] for x in ("slot_t", "slot_f", "pair_slot", "tri_at")))
@@ -347,6 +370,69 @@ def indexed_margins(unit_wrench, idx, norm, planes, orient_rtol, least):
     uw = np.ascontiguousarray(unit_wrench[:6], dtype=np.float64)
     _run(_margin_module().gather_wrenches, (uw, np.ascontiguousarray(idx, dtype=np.int64), w))
     return _margins(w, norm, planes, orient_rtol, least)
+
+
+def tabled_l1(tabs, idx, orient_rtol):
+    """Raw L1 values (before ``_positive``) of the sets ``idx (K, m)``, ``m >= 4``, or None.
+
+    ``tabs``: the ``PlaneTables`` of their contact table, with its pair table. The values of
+    ``_planes._eps_l1_indexed`` from the same tables, compiled
+    (``_numba_margin.eps_l1_tabled``). None on the numpy kernel, without a pair table, or when
+    a unit wrench lies outside ``BOUNDED`` (the numpy path then computes them).
+    """
+    m = idx.shape[1]
+    if m < 4 or tabs.pair is None or not _compiled(idx.shape[0], m):
+        return None
+    mod = _margin_module()
+    ue = np.ascontiguousarray(tabs.unit_wrench[:6], dtype=np.float64)
+    if not np.all(np.abs(ue) <= mod.BOUNDED):
+        return None
+    reach = tabs.pair_reach
+    flags = np.array([False, tabs.triple is not None], dtype=np.int64)
+    reach = np.empty((1, 4)) if reach is None else reach
+    triple = tabs.triple if tabs.triple is not None else np.empty(40)
+    none = np.zeros(1, dtype=bool)
+    t_amb = tabs.triple_amb if tabs.triple_amb is not None else np.zeros((1, 8), dtype=bool)
+    p_any = tabs.pair_amb_any if tabs.pair_amb_any is not None else none
+    t_any = tabs.triple_amb_any if tabs.triple_amb_any is not None else none
+    tbound = _triple_bounds(tabs, ue, mod, orient_rtol) if tabs.triple is None else None
+    flags = np.array([*flags, tabs.pair_amb_any is not None, tabs.triple_amb_any is not None,
+                      tbound is not None], dtype=np.int64)  # fmt: skip
+    tbound = np.empty((1, 8)) if tbound is None else tbound
+    out = np.empty(idx.shape[0])
+    args = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(tabs.contacts), tabs.c2,
+            tabs.c3, ue, tabs.pair, reach, tabs.pair_amb, p_any, triple, t_amb, t_any, tbound,
+            flags, float(orient_rtol), out)  # fmt: skip
+    _run(mod.eps_l1_tabled, args)
+    return out
+
+
+#: Largest triple bound table of the compiled m >= 4 margins (``_triple_bounds``), in bytes.
+TRIPLE_BOUND_BYTES = 256 * 2**20
+
+#: The triple bound tables built, by plane tables (weak keys: freed with them).
+_BOUNDS = weakref.WeakKeyDictionary()
+
+
+def _triple_bounds(tabs, ue, mod, orient_rtol):
+    """The ``(T, 8)`` lower bounds of every triple plane (``_numba_margin.triple_bounds``).
+
+    Built compiled once per plane tables (cached while they live), when the triple rows are
+    not built (over ``EPS_TABLE_BYTES``) and these are within :data:`TRIPLE_BOUND_BYTES`;
+    None otherwise.
+    """
+    got = _BOUNDS.get(tabs)
+    if got is not None:
+        return got
+    nn = tabs.contacts
+    ntri = nn * (nn - 1) * (nn - 2) // 6
+    if ntri == 0 or ntri * 64 > TRIPLE_BOUND_BYTES:
+        return None
+    out = np.empty((ntri, 8))
+    _run(mod.triple_bounds, (ue, tabs.c2, tabs.c3, float(orient_rtol), out))
+    out.setflags(write=False)
+    _BOUNDS[tabs] = out
+    return out
 
 
 def _margins(w, norm, planes, orient_rtol, least):

@@ -173,3 +173,106 @@ def indexed_states(idx, nn, pair_code, pair_u, pair_tol, wrench, tabs, out):
                                 dc[tri_at[tt]] = _code(d, t, False)
                                 tt += 1
         out[g] = _slots_state(dc, init, slot_t, slot_f)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _mask_state(sp, sn, su):
+    """The state of :func:`_slots_state` from the slot bit masks (bit ``s`` = slot ``s``)."""
+    bad = (sp ^ sn) & ~su
+    opn = su & ~(sp & sn)
+    if bad != 0:
+        return 0
+    if opn != 0:
+        return 2
+    return 1 if (sp | sn) != 0 else 0
+
+
+@njit(cache=True, nogil=True)
+def batch_states_masked(p, n, mu, tol_c, same, msame, mswap, out):
+    """:func:`batch_states` with the slots as bits of three integers (``C(2 m, 2) <= 63``).
+
+    ``msame[t]`` has the bits of the slots that see determinant ``t`` with its sign,
+    ``mswap[t]`` the bit of the one that sees it swapped; the same determinants with the
+    same operations as :func:`batch_states`, so the same states, without the slot loop.
+    """
+    k, m = p.shape[0], p.shape[1]
+    nw = 2 * m
+    w = np.empty((nw, 3))
+    mag = np.empty(m)
+    for g in range(k):
+        muv = mu[g]
+        free = np.int64(0) if muv == 0.0 else np.int64(-1)  # frictionless: exempt same-contact
+        _grasp_wrenches(p, n, muv, g, m, w, mag)
+        sp = np.int64(0)
+        sn = np.int64(0)
+        su = np.int64(0)
+        t = 0
+        for a in range(nw):
+            for b in range(a + 1, nw):
+                u0 = w[a, 1] * w[b, 2] - w[a, 2] * w[b, 1]
+                u1 = w[a, 2] * w[b, 0] - w[a, 0] * w[b, 2]
+                u2 = w[a, 0] * w[b, 1] - w[a, 1] * w[b, 0]
+                for c in range(b + 1, nw):
+                    tol = DET_RTOL * mag[tol_c[t, 0]] * mag[tol_c[t, 1]] * mag[tol_c[t, 2]]
+                    d = u0 * w[c, 0] + u1 * w[c, 1] + u2 * w[c, 2]
+                    hi = -np.int64(d > tol)
+                    lo = -np.int64(d < -tol)
+                    ms, mw = msame[t], mswap[t]
+                    sp |= (hi & ms) | (lo & mw)
+                    sn |= (lo & ms) | (hi & mw)
+                    unk = ~(hi | lo)
+                    if same[t] != 0:
+                        unk &= free
+                    su |= unk & (ms | mw)
+                    t += 1
+        out[g] = _mask_state(sp, sn, su)
+
+
+@njit(cache=True, nogil=True)
+def indexed_states_masked(idx, nn, pair_code, pair_rows, pair_tol, wrench, tabs, out):
+    """:func:`indexed_states` with the slots as bits of three integers (``C(2 m, 2) <= 63``).
+
+    ``pair_rows = pair_u.T`` (each pair's cross products in one row); ``tabs = (pair_slot,
+    tri_same, tri_swap)``: the slots of each position pair's code bits and the slot masks of
+    each triple determinant (see :func:`batch_states_masked`), in the order of the loops.
+    """
+    pair_slot, tri_same, tri_swap = tabs
+    k, m = idx.shape[0], idx.shape[1]
+    for g in range(k):
+        sp = np.int64(0)
+        sn = np.int64(0)
+        su = np.int64(0)
+        pn = 0
+        tt = 0
+        for p in range(m):
+            for q in range(p + 1, m):
+                ij = idx[g, p] * nn + idx[g, q]
+                code = np.int64(pair_code[ij])
+                for z in range(6):
+                    sl = pair_slot[pn, z]
+                    sp |= ((code >> (2 * z)) & 1) << sl
+                    sn |= ((code >> (2 * z + 1)) & 1) << sl
+                pn += 1
+                for r in range(q + 1, m):
+                    kk = idx[g, r]
+                    t = pair_tol[ij] * wrench[6, kk]
+                    for a in range(2):
+                        for b in range(2):
+                            o = 3 * (2 * a + b)
+                            u0, u1, u2 = (
+                                pair_rows[ij, o],
+                                pair_rows[ij, o + 1],
+                                pair_rows[ij, o + 2],
+                            )
+                            for c in range(2):
+                                e = 3 * c
+                                d = u0 * wrench[e, kk] + u1 * wrench[e + 1, kk]
+                                d = d + u2 * wrench[e + 2, kk]
+                                hi = -np.int64(d > t)
+                                lo = -np.int64(d < -t)
+                                ms, mw = tri_same[tt], tri_swap[tt]
+                                sp |= (hi & ms) | (lo & mw)
+                                sn |= (lo & ms) | (hi & mw)
+                                su |= ~(hi | lo) & (ms | mw)
+                                tt += 1
+        out[g] = _mask_state(sp, sn, su)

@@ -30,6 +30,11 @@ from numba import njit
 #: Wrench components up to this size take the vectorised loops (see the module).
 BOUNDED = 2.0**100
 
+#: Slack and floor of the squared bound test of :func:`eps_l1_tabled`.
+_SLACK = 1.0 + 2.0**-40
+_TINY = 2.0**-300
+_TINY_UU = 2.0**-400
+
 #: Grasps per block of the vectorised loops (their values stay in the first cache levels).
 _BLOCK = 256
 
@@ -341,3 +346,210 @@ def eps_linf(w, ci, cj, least, out):
         for i in range(nb):
             v = best[i] if ok[i] else _linf_one(w, g0 + i, ci, cj, one)
             out[g0 + i] = _positive(v, least)
+
+
+@njit(inline="always", **_JIT)
+def _flip_value(ue, idx, g, m, s0, s1, s2, nu):
+    """Value of the plane ``-s`` over every wrench of candidate ``g`` (``_planes._flipped``)."""
+    v = 0.0
+    for q in range(m):
+        c = idx[g, q]
+        for e in (0, 3):
+            d = (-s0) * ue[e, c] + (-s1) * ue[e + 1, c] + (-s2) * ue[e + 2, c]
+            v = d if (q == 0 and e == 0) else _max(v, d)
+    return v / nu
+
+
+@njit(inline="always", **_JIT)
+def _reach_one(ue, c, s0, s1, s2, nu):
+    """``max(s.w_c1, s.w_c2) / nu`` (``_planes._reach``)."""
+    d1 = s0 * ue[0, c] + s1 * ue[1, c] + s2 * ue[2, c]
+    d2 = s0 * ue[3, c] + s1 * ue[4, c] + s2 * ue[5, c]
+    return _max(d1, d2) / nu
+
+
+@njit(**_JIT)
+def eps_l1_tabled(idx, nn, c2, c3, ue, pair, pair_reach, pair_amb, p_any, triple, triple_amb,
+                  t_any, tbound, flags, orient_rtol, out):  # fmt: skip
+    """Raw L1 values (before ``_positive``) of the force-closure sets ``idx (K, m)``, m >= 4.
+
+    The values of ``_planes._eps_l1_indexed`` from the same plane tables: ``pair (P, 20)``
+    rows, ``pair_reach (P * N, 4)`` (``flags[0]``: present), ``pair_amb (P, 4)``; the triple
+    rows ``triple (T * 40,)`` and ``triple_amb (T, 8)`` (``flags[1]``: present), else each
+    triple plane computed from the unit wrenches ``ue (6, N)`` as ``_plane`` does. A plane's
+    value is at least its own value (the support over its own contacts' wrenches) and, for a
+    plane through ``w_a``, at least ``|side| / nu`` (the support includes ``s.w_a = |side|``
+    exactly): a plane whose bound is not below the current least value cannot lower it and is
+    skipped. That needs every value free of NaN: the caller passes only tables whose unit
+    wrenches lie within :data:`BOUNDED` (no product overflows), so the least value is the one
+    of the plain path bit for bit. ``p_any``, ``t_any``: the pairs and triples with a plane
+    that may face either way (``pair_amb``, ``triple_amb``), whose other side is taken too.
+    Without the triple rows, ``tbound (T, 8)`` (``flags[4]``: present; see
+    :func:`triple_bounds`) bounds each triple plane from below, else ``|side| / nu`` does.
+
+    The bound ``|side| / nu`` is tested without the root: ``side**2 >= best**2 uu S`` with
+    ``uu`` the computed ``|u|**2`` and ``S = 1 + 2**-40`` (:data:`_SLACK`) implies, after the
+    few roundings of each side, ``|side| / sqrt(uu) > best (1 + 2**-42)``, hence a computed
+    ``|side| / nu >= best``; it is used only for ``best > 2**-300`` and ``uu > 2**-400``
+    (:data:`_TINY`, :data:`_TINY_UU`: the right side is then a normal number, and so is the
+    left one when the test holds; the wrenches within ``BOUNDED`` keep both finite), and the
+    test failing only means the plane is computed.
+    """
+    k, m = idx.shape[0], idx.shape[1]
+    has_reach, has_triple = flags[0] != 0, flags[1] != 0
+    has_pamb, has_tamb = flags[2] != 0, flags[3] != 0
+    has_bounds = flags[4] != 0
+    nw = 2 * m
+    wl = np.empty(3 * nw)
+    for g in range(k):
+        best = np.inf
+        for p in range(m):
+            for q in range(p + 1, m):
+                pid = idx[g, p] + c2[idx[g, q]]
+                for s in range(4):
+                    v = pair[pid, 16 + s]
+                    if v < best:
+                        s0, s1, s2, nu = (
+                            pair[pid, s],
+                            pair[pid, 4 + s],
+                            pair[pid, 8 + s],
+                            pair[pid, 12 + s],
+                        )
+                        for r in range(m):
+                            if r != p and r != q:
+                                if has_reach:
+                                    v = _max(v, pair_reach[pid * nn + idx[g, r], s])
+                                else:
+                                    v = _max(v, _reach_one(ue, idx[g, r], s0, s1, s2, nu))
+                        best = _min(best, v)
+                if has_pamb and p_any[pid]:
+                    for s in range(4):
+                        if pair_amb[pid, s]:
+                            s0, s1, s2, nu = (
+                                pair[pid, s],
+                                pair[pid, 4 + s],
+                                pair[pid, 8 + s],
+                                pair[pid, 12 + s],
+                            )
+                            best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
+        if not has_triple:
+            for q in range(m):
+                c = idx[g, q]
+                for e in range(2):
+                    for x in range(3):
+                        wl[3 * (2 * q + e) + x] = ue[3 * e + x, c]
+        for p in range(m):
+            for q in range(p + 1, m):
+                for r in range(q + 1, m):
+                    i, j, kk = idx[g, p], idx[g, q], idx[g, r]
+                    if has_triple:
+                        tid = i + c2[j] + c3[kk]
+                        base = tid * 40
+                        for s in range(8):
+                            v = triple[base + 32 + s]
+                            if v < best:
+                                s0, s1, s2 = (
+                                    triple[base + s],
+                                    triple[base + 8 + s],
+                                    triple[base + 16 + s],
+                                )
+                                nu = triple[base + 24 + s]
+                                for o in range(m):
+                                    if o != p and o != q and o != r:
+                                        v = _max(v, _reach_one(ue, idx[g, o], s0, s1, s2, nu))
+                                best = _min(best, v)
+                        if has_tamb and t_any[tid]:
+                            for s in range(8):
+                                if triple_amb[tid, s]:
+                                    s0, s1, s2 = (
+                                        triple[base + s],
+                                        triple[base + 8 + s],
+                                        triple[base + 16 + s],
+                                    )
+                                    nu = triple[base + 24 + s]
+                                    best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
+                        continue
+                    tid = i + c2[j] + c3[kk]
+                    for a in range(2):
+                        for b in range(2):
+                            for cc in range(2):
+                                if has_bounds and tbound[tid, 4 * a + 2 * b + cc] >= best:
+                                    continue
+                                ia, ib, ic = 3 * (2 * p + a), 3 * (2 * q + b), 3 * (2 * r + cc)
+                                s0, s1, s2, uu, side, scale = _plane_local(wl, ia, ib, ic)
+                                amb = abs(side) <= orient_rtol * scale
+                                # |side| / nu >= best for sure (squares: no root; see above)
+                                if (
+                                    not amb
+                                    and best > _TINY
+                                    and uu > _TINY_UU
+                                    and side * side >= best * best * uu * _SLACK
+                                ):
+                                    continue
+                                nu = math.sqrt(uu)
+                                if not nu > 0:
+                                    continue
+                                v = _support_local(wl, nw, s0, s1, s2) / nu
+                                if amb:
+                                    v = _min(v, _support_local(wl, nw, -s0, -s1, -s2) / nu)
+                                best = _min(best, v)
+        out[g] = best
+
+
+@njit(inline="always", **_JIT)
+def _plane_local(wl, ia, ib, ic):
+    """:func:`_plane` on one grasp's wrenches ``wl (3 E,)``, the squared length for ``nu``."""
+    wa0, wa1, wa2 = wl[ia], wl[ia + 1], wl[ia + 2]
+    e10, e11, e12 = wl[ib] - wa0, wl[ib + 1] - wa1, wl[ib + 2] - wa2
+    e20, e21, e22 = wl[ic] - wa0, wl[ic + 1] - wa1, wl[ic + 2] - wa2
+    u0 = e11 * e22 - e12 * e21
+    u1 = e12 * e20 - e10 * e22
+    u2 = e10 * e21 - e11 * e20
+    side = u0 * wa0 + u1 * wa1 + u2 * wa2
+    sg = math.copysign(1.0, side)
+    uu = u0 * u0 + u1 * u1 + u2 * u2
+    scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))
+    scale = scale * (abs(wa0) + abs(wa1) + abs(wa2))
+    return u0 * sg, u1 * sg, u2 * sg, uu, side, scale
+
+
+@njit(inline="always", **_JIT)
+def _support_local(wl, nw, s0, s1, s2):
+    """:func:`_support` on one grasp's wrenches ``wl (3 E,)``."""
+    mx = s0 * wl[0] + s1 * wl[1] + s2 * wl[2]
+    for x in range(1, nw):
+        mx = _max(mx, s0 * wl[3 * x] + s1 * wl[3 * x + 1] + s2 * wl[3 * x + 2])
+    return mx
+
+
+@njit(**_JIT)
+def triple_bounds(ue, c2, c3, orient_rtol, out):
+    """``out (T, 8)``: a lower bound of each plane of every contact triple (colexicographic).
+
+    The plane's own value, its support over the triple's six wrenches over ``nu``, with the
+    operations of :func:`eps_l1_tabled` (so at most the value it computes over more
+    wrenches); ``-inf`` for a plane that may face either way (its value is the least over
+    both sides: not bounded by one), ``inf`` for a degenerate one (never a value).
+    """
+    nn = ue.shape[1]
+    wl = np.empty(18)
+    for kk in range(2, nn):
+        for j in range(1, kk):
+            for i in range(j):
+                tid = i + c2[j] + c3[kk]
+                for q, c in enumerate((i, j, kk)):
+                    for e in range(2):
+                        for x in range(3):
+                            wl[3 * (2 * q + e) + x] = ue[3 * e + x, c]
+                for a in range(2):
+                    for b in range(2):
+                        for cc in range(2):
+                            s0, s1, s2, uu, side, scale = _plane_local(wl, 3 * a, 3 * (2 + b),
+                                                                       3 * (4 + cc))  # fmt: skip
+                            nu = math.sqrt(uu)
+                            v = np.inf
+                            if nu > 0:
+                                v = _support_local(wl, 6, s0, s1, s2) / nu
+                                if abs(side) <= orient_rtol * scale:
+                                    v = -np.inf
+                            out[tid, 4 * a + 2 * b + cc] = v

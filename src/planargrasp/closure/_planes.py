@@ -21,7 +21,7 @@ from planargrasp.closure._epsilon import (
     _support,
     _value,
 )
-from planargrasp.closure._kernel import contact_reach, indexed_margins
+from planargrasp.closure._kernel import contact_reach, indexed_margins, tabled_l1
 from planargrasp.closure._table import ContactTable, _as_indices, _rows_to_w, force_closure_indices
 from planargrasp.closure._wrenches import _WORK, CHUNK, Norm, _quiet
 from planargrasp.errors import InputError
@@ -327,6 +327,13 @@ def _eps_l1_indexed(table, idx):
         tabs = PlaneTables.empty(nn, table.unit_wrench)
     else:
         tabs = plane_tables(table, m)
+    if m >= 4:  # compiled: from the tables, or every plane of the gathered wrenches
+        got = tabled_l1(tabs, idx, ORIENT_RTOL)
+        if got is None and tabs.pair is None:
+            got = indexed_margins(table.unit_wrench, idx, "l1", _plane_arrays(m), ORIENT_RTOL,
+                                  MIN_MARGIN)  # fmt: skip
+        if got is not None:
+            return got
     ue = table.unit_wrench
     best = np.full(k, np.inf)
     cols = None if tabs.pair_reach is not None and tabs.triple is not None else _columns(ue, idx)
