@@ -486,7 +486,9 @@ def test_the_compiled_reach_tables_equal_the_numpy_ones(monkeypatch):
     _planes._contact_reach(su, nu, ue, got)
     assert compiled_calls() == before + 1
     assert same_bits(got, want)
-    # and the whole tables of a contact set, through plane_tables
+    # and the whole tables of a contact set, through plane_tables (with the triple reach
+    # tables, which only the numpy margins read)
+    monkeypatch.setattr(_planes, "compiled_margin_tables", lambda m: False)
     p, n = _outlines("ellipse", 14)
     tables = {}
     for kernel in ("numpy", "numba"):

@@ -246,6 +246,16 @@ def _compiled(count: int, m: int) -> bool:
     return False
 
 
+def compiled_margin_tables(m: int) -> bool:
+    """Whether the ``m >= 4`` L1 margins run compiled from the plane tables (:func:`tabled_l1`).
+
+    They read the pair and triple rows only, so the plane tables then leave out the triple
+    reach and bound tables, which only the numpy path reads (it still computes every margin
+    without them, as for a table over its budget).
+    """
+    return m >= 4 and kernel_name() == "numba" and (_forced() or m in AUTO_FINGERS)
+
+
 def contact_reach(su, nu, ue, out) -> bool:
     """Fill the reach values of ``_planes._contact_reach`` compiled; False on the numpy kernel.
 

@@ -21,7 +21,12 @@ from planargrasp.closure._epsilon import (
     _support,
     _value,
 )
-from planargrasp.closure._kernel import contact_reach, indexed_margins, tabled_l1
+from planargrasp.closure._kernel import (
+    compiled_margin_tables,
+    contact_reach,
+    indexed_margins,
+    tabled_l1,
+)
 from planargrasp.closure._table import ContactTable, _as_indices, _rows_to_w, force_closure_indices
 from planargrasp.closure._wrenches import _WORK, CHUNK, Norm, _quiet
 from planargrasp.errors import InputError
@@ -192,7 +197,8 @@ def plane_tables(table: ContactTable, m: int) -> PlaneTables:
 
     Pair and triple tables with the other contacts' reach are built for ``m >= 4`` only
     (``m = 3`` candidates are the triples themselves); a table over :data:`EPS_TABLE_BYTES`
-    is left out (``None``).
+    is left out (``None``), and so are the triple reach and bound tables when the compiled
+    kernel computes the margins (:func:`~planargrasp.closure._kernel.compiled_margin_tables`).
     """
     key = ("l1", m >= 4)
     got = table._cache.get(key)
@@ -246,7 +252,7 @@ def plane_tables(table: ContactTable, m: int) -> PlaneTables:
         got["triple_amb"] = tri_amb
         if tri_amb.any():
             got["triple_amb_any"] = tri_amb.any(axis=1)
-        if ntri * nn * 64 <= EPS_TABLE_BYTES:
+        if ntri * nn * 64 <= EPS_TABLE_BYTES and not compiled_margin_tables(m):
             reach = _reach_table(rows, 8, ue)  # (T * N, 8)
             got["triple_reach"] = reach.reshape(-1)
             # lower bound of a triple's planes given one more contact: min_s max(own, reach)
