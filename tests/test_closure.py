@@ -412,7 +412,6 @@ def test_indexed_kernel_unsorted_and_repeated_indices():
         force_closure_indices(table, [[0, 10]])
 
 
-
 @pytest.mark.parametrize("m", [2, 3, 4])
 def test_trusted_indices_give_the_checked_answers(m):
     # validate=False (a search's own sorted, in-range sets) skips the checks, not the work

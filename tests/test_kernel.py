@@ -204,12 +204,18 @@ def _outlines(kind, count):
 @needs_numba
 @pytest.mark.parametrize("kind", ["ellipse", "square"])
 @pytest.mark.parametrize("mu", [0.0, 0.3, 1.0])
-def test_indexed_verdicts_equal_the_numpy_path(monkeypatch, kind, mu):
-    # no triple table: the compiled kernel evaluates the triples at every m
-    monkeypatch.setattr(_table, "TRIPLE_TABLE_MAX_N", 0)
+@pytest.mark.parametrize("triples", [False, True])
+def test_indexed_verdicts_equal_the_numpy_path(monkeypatch, kind, mu, triples):
+    """The compiled indexed test, bit for bit, with and without the triple code table.
+
+    Without it the compiled kernels evaluate the triple determinants at every m; with it
+    (m >= 4) they read the codes (``_numba.coded_states``), unknown signs included (the
+    square's collinear contacts).
+    """
+    monkeypatch.setattr(_table, "TRIPLE_TABLE_MAX_N", 1000 if triples else 0)
     p, n = _outlines(kind, 24)
     rng = np.random.default_rng(5)
-    for m in (2, 3, 4, 5):
+    for m in (2, 3, 4, 5, 6) if triples else (2, 3, 4, 5):
         idx = np.array(list(combinations(range(24), m)))
         idx = np.r_[idx[rng.permutation(len(idx))[:2000]], rng.integers(0, 24, (300, m))]
         t = prepare(p, n, mu)
@@ -218,6 +224,12 @@ def test_indexed_verdicts_equal_the_numpy_path(monkeypatch, kind, mu):
         assert c_numba == c_numpy, m
         s = np.sort(idx, axis=1)
         assert np.array_equal(got, force_closure(p[s], n[s], mu)), m
+        if triples and m >= 4:  # the codes were read compiled
+            monkeypatch.setenv(KERNEL_ENV, "numba")
+            before = compiled_calls()
+            force_closure_indices(prepare(p, n, mu), idx)
+            assert compiled_calls() > before and "triple" in t._cache, m
+            monkeypatch.delenv(KERNEL_ENV)
 
 
 def random_grasps(rng, k, m):

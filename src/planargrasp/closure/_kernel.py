@@ -345,6 +345,22 @@ def indexed_states(table, idx):
     return out
 
 
+def coded_states(table, idx, codes):
+    """Filter states of ``idx (K, m)`` from the table's pair and triple codes, or None.
+
+    ``codes = (tt, tu)``: ``_table._triple_table``'s codes and unknown codes (or None);
+    compiled ``_numba.coded_states``, the rule of the numpy path's ``_codes._settled``.
+    """
+    if not _compiled(idx.shape[0], idx.shape[1]):
+        return None
+    tt, tu = codes
+    out = np.empty(idx.shape[0], dtype=np.int8)
+    args = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(table.size), table.pair_code,
+            tt, tt if tu is None else tu, tu is not None, out)  # fmt: skip
+    _run(_module().coded_states, args)
+    return out
+
+
 @functools.cache
 def _margin_module():
     from planargrasp.closure import _numba_margin
@@ -425,7 +441,7 @@ _BOUNDS = weakref.WeakKeyDictionary()
 
 
 def _triple_bounds(tabs, ue, mod, orient_rtol):
-    """The ``(T, 8)`` lower bounds of every triple plane (``_numba_margin.triple_bounds``).
+    """Return the ``(T, 8)`` lower bounds of every triple plane (``_numba_margin.triple_bounds``).
 
     Built compiled once per plane tables (cached while they live), when the triple rows are
     not built (over ``EPS_TABLE_BYTES``) and these are within :data:`TRIPLE_BOUND_BYTES`;

@@ -177,7 +177,7 @@ def indexed_states(idx, nn, pair_code, pair_u, pair_tol, wrench, tabs, out):
 
 @njit(cache=True, nogil=True, inline="always")
 def _mask_state(sp, sn, su):
-    """The state of :func:`_slots_state` from the slot bit masks (bit ``s`` = slot ``s``)."""
+    """Return the state of :func:`_slots_state` from the slot bit masks (bit ``s``: slot ``s``)."""
     bad = (sp ^ sn) & ~su
     opn = su & ~(sp & sn)
     if bad != 0:
@@ -276,3 +276,122 @@ def indexed_states_masked(idx, nn, pair_code, pair_rows, pair_tol, wrench, tabs,
                                 su |= ~(hi | lo) & (ms | mw)
                                 tt += 1
         out[g] = _mask_state(sp, sn, su)
+
+
+@njit(cache=True, nogil=True)
+def coded_states(idx, nn, pair_code, tt, tu, has_tu, out):
+    """Filter states of the candidates ``idx (K, m)`` from the pair and triple code tables.
+
+    ``pair_code (N * N,)`` uint16 and ``tt (N**3,)`` uint32 (``_table._triple_table``) with,
+    when ``has_tu``, the unknown codes ``tu`` in the same layout: the slot masks of
+    ``_codes._slot_masks`` and the rule of ``_codes._settled``, per candidate. 0: settled not
+    force-closure, 1: settled force-closure, 2: undecided (some unknown sign matters).
+    """
+    k, m = idx.shape[0], idx.shape[1]
+    if m == 4:
+        _coded_states_4(idx, nn, pair_code, tt, tu, has_tu, out)
+        return
+    npair = m * (m - 1) // 2
+    mk = np.zeros(npair + m, np.int64)
+    uk = np.zeros(npair + m, np.int64)
+    pid = np.zeros((m, m), np.int64)
+    n = 0
+    for p in range(m):
+        for q in range(p + 1, m):
+            pid[p, q] = n
+            n += 1
+    for g in range(k):
+        mk[:] = 0
+        uk[:] = 0
+        for p in range(m):
+            for q in range(p + 1, m):
+                c = np.int64(pair_code[idx[g, p] * nn + idx[g, q]])
+                mk[pid[p, q]] = c & 0xFF
+                mk[npair + p] |= (c >> 8) & 3
+                mk[npair + q] |= (c >> 10) & 3
+        for p in range(m):
+            for q in range(p + 1, m):
+                ij = (idx[g, p] * nn + idx[g, q]) * nn
+                for r in range(q + 1, m):
+                    at = ij + idx[g, r]
+                    c = np.int64(tt[at])
+                    mk[pid[p, q]] |= c & 0xFF
+                    mk[pid[p, r]] |= (c >> 8) & 0xFF
+                    mk[pid[q, r]] |= (c >> 16) & 0xFF
+                    if has_tu:
+                        c = np.int64(tu[at])
+                        uk[pid[p, q]] |= c & 0xFF
+                        uk[pid[p, r]] |= (c >> 8) & 0xFF
+                        uk[pid[q, r]] |= (c >> 16) & 0xFF
+        bad = 0
+        opn = 0
+        anyb = 0
+        for s in range(npair + m):
+            a = mk[s]
+            one = (a ^ (a >> 1)) & 0x55
+            both = a & (a >> 1) & 0x55
+            hu = uk[s] & 0x55
+            bad |= one & ~hu
+            opn |= hu & ~both
+            anyb |= a
+        out[g] = 0 if bad != 0 else (2 if opn != 0 else (1 if anyb != 0 else 0))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pack3(c, s1, s2, s3):
+    """Return the three 8-bit slot masks of a triple code, shifted to their pairs' bytes."""
+    return ((c & 0xFF) << s1) | (((c >> 8) & 0xFF) << s2) | (((c >> 16) & 0xFF) << s3)
+
+
+@njit(cache=True, nogil=True)
+def _coded_states_4(idx, nn, pair_code, tt, tu, has_tu, out):
+    """:func:`coded_states` for m = 4, every mask one byte of one integer.
+
+    Pair ``n`` (of 01, 02, 03, 12, 13, 23) is byte ``n``; the self masks of the four
+    positions are bits 48-55, two each: the same slots and rule, a few integer operations.
+    """
+    low = np.int64(0x55555555555555)  # bit 0 of every 2-bit slot, bits 0-55
+    for g in range(idx.shape[0]):
+        i0, i1, i2, i3 = idx[g, 0], idx[g, 1], idx[g, 2], idx[g, 3]
+        a = np.int64(0)
+        r = 0
+        for i, j in ((i0, i1), (i0, i2), (i0, i3), (i1, i2), (i1, i3), (i2, i3)):
+            c = np.int64(pair_code[i * nn + j])
+            a |= (c & 0xFF) << (8 * r)
+            r += 1
+        # self masks: each pair code's bits 8-9 (its first contact), 10-11 (its second)
+        c01 = np.int64(pair_code[i0 * nn + i1])
+        c02 = np.int64(pair_code[i0 * nn + i2])
+        c13 = np.int64(pair_code[i1 * nn + i3])
+        c23 = np.int64(pair_code[i2 * nn + i3])
+        c03 = np.int64(pair_code[i0 * nn + i3])
+        c12 = np.int64(pair_code[i1 * nn + i2])
+        s0 = ((c01 >> 8) | (c02 >> 8) | (c03 >> 8)) & 3
+        s1 = ((c01 >> 10) | (c12 >> 8) | (c13 >> 8)) & 3
+        s2 = ((c02 >> 10) | (c12 >> 10) | (c23 >> 8)) & 3
+        s3 = ((c03 >> 10) | (c13 >> 10) | (c23 >> 10)) & 3
+        a |= (s0 << 48) | (s1 << 50) | (s2 << 52) | (s3 << 54)
+        # triples 012, 013, 023, 123: their pairs (pq, pr, qr) are bytes
+        t012 = ((i0 * nn + i1) * nn) + i2
+        t013 = ((i0 * nn + i1) * nn) + i3
+        t023 = ((i0 * nn + i2) * nn) + i3
+        t123 = ((i1 * nn + i2) * nn) + i3
+        a |= _pack3(np.int64(tt[t012]), 0, 8, 24)
+        a |= _pack3(np.int64(tt[t013]), 0, 16, 32)
+        a |= _pack3(np.int64(tt[t023]), 8, 16, 40)
+        a |= _pack3(np.int64(tt[t123]), 24, 32, 40)
+        u = np.int64(0)
+        if has_tu:
+            u |= _pack3(np.int64(tu[t012]), 0, 8, 24)
+            u |= _pack3(np.int64(tu[t013]), 0, 16, 32)
+            u |= _pack3(np.int64(tu[t023]), 8, 16, 40)
+            u |= _pack3(np.int64(tu[t123]), 24, 32, 40)
+        one = (a ^ (a >> 1)) & low
+        both = a & (a >> 1) & low
+        hu = u & low
+        if one & ~hu:
+            out[g] = 0
+        elif hu & ~both:
+            out[g] = 2
+        else:
+            out[g] = 1 if a != 0 else 0

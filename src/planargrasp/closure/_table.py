@@ -19,7 +19,7 @@ from planargrasp.closure._codes import (
     _triple_part,
 )
 from planargrasp.closure._exact import IntWrenches
-from planargrasp.closure._kernel import index_check, indexed_states
+from planargrasp.closure._kernel import coded_states, index_check, indexed_states
 from planargrasp.closure._wrenches import (
     _U8,
     CHUNK,
@@ -33,7 +33,7 @@ from planargrasp.closure._wrenches import (
 from planargrasp.errors import InputError
 
 #: Largest contact count for which the triple table (N^3 uint32) is built on demand.
-TRIPLE_TABLE_MAX_N = 160
+TRIPLE_TABLE_MAX_N = 200
 
 
 @dataclass(frozen=True, eq=False)
@@ -371,14 +371,18 @@ def force_closure_indices(
 def _indexed_chunk(table, idx, use_triples):
     """Verdicts of one chunk: the compiled filter first, when in use, then the numpy path.
 
-    With the triple table (m >= 4, small N) the numpy path reads four codes a candidate and
-    is faster than evaluating the triple determinants again, compiled or not.
+    With the triple table (m >= 4, small N) the codes of a candidate's triples are read from
+    it (compiled when in use: ``_kernel.coded_states``), faster than evaluating the triple
+    determinants again.
     """
-    state = indexed_states(table, idx) if idx.shape[1] >= 2 and not use_triples else None
+    if use_triples:  # compiled, the same codes and rule; else the numpy path reads them
+        state = coded_states(table, idx, _triple_table(table))
+    else:
+        state = indexed_states(table, idx) if idx.shape[1] >= 2 else None
     if state is None:
         return _indexed_verdicts(table, idx, use_triples)
     out = state == 1
     todo = np.flatnonzero(state == 2)
-    if todo.size:  # few: the triple table would not pay for itself
-        out[todo] = _indexed_verdicts(table, idx[todo], False)
+    if todo.size:  # few: the exact fallback (and, without the triple table, the filter again)
+        out[todo] = _indexed_verdicts(table, idx[todo], use_triples)
     return out
