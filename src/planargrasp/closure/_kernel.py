@@ -39,11 +39,10 @@ _ROWS_MAX_N = 1000
 AUTO_AFTER = 1 << 21
 
 #: The finger counts the compiled kernels take over by themselves (``PLANARGRASP_KERNEL``
-#: unset), those measured faster than numpy: m = 2, 3 (the unrolled kernels: ``python
-#: scripts/bench_closure.py --kernel both``, the batch test 7.4x, the indexed search 2.8x at
-#: m = 3) and m = 4, 5 (the masked filters and the table margins: the gear's pruned search
-#: at m = 4, N = 200 took 6.3 s against 9.1 s on numpy, at m = 5, N = 60 0.92 s against
-#: 1.16 s). Larger m keep numpy unless ``PLANARGRASP_KERNEL=numba``.
+#: unset), those measured faster than numpy (``python scripts/bench_kernel.py``: the batch
+#: test 5.0, 6.6, 1.4 and 1.4 times numpy at m = 2..5; ``python scripts/bench_closure.py
+#: --kernel both``: the ``prune=False`` search at m = 4 4.0 times, the database grid 2.7
+#: times). Larger m keep numpy unless ``PLANARGRASP_KERNEL=numba``.
 AUTO_FINGERS = (2, 3, 4, 5)
 
 #: Largest finger count of the masked looped kernels (``_numba.batch_states_masked``,
