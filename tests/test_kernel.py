@@ -509,3 +509,30 @@ def test_the_compiled_reach_tables_equal_the_numpy_ones(monkeypatch):
     for name in ("pair_reach", "triple_reach", "triple_bound"):
         a, b = getattr(tables["numba"], name), getattr(tables["numpy"], name)
         assert a.dtype == b.dtype and np.array_equal(a.view(np.uint8), b.view(np.uint8)), name
+
+
+@needs_numba
+@pytest.mark.parametrize("m", [3, 4, 5])
+def test_the_compiled_pair_bounds_keep_the_sets_numpy_keeps(monkeypatch, m):
+    """The pruned search's bound (``PlaneTables.bound_keep``) against its numpy form."""
+    from planargrasp.search import PrunedSearch
+
+    rng = np.random.default_rng(70 + m)
+    for kind, mu in (("ellipse", 0.5), ("square", 0.3), ("ellipse", 0.1)):
+        p, n = _outlines(kind, 24)
+        t = prepare(p, n, mu, center=(0.1, 0.2), torque_scale=1.5)
+        idx = np.array(list(combinations(range(24), m)))
+        idx = idx[rng.permutation(len(idx))[:3000]]
+        eps = epsilon_indices(t, idx)
+        assert (eps > 0).any(), (kind, mu, m)
+        for thr in np.quantile(eps[eps > 0], [0.1, 0.5, 0.9]):
+            got = {}
+            for kernel in ("numpy", "numba"):
+                monkeypatch.setenv(KERNEL_ENV, kernel)
+                search = PrunedSearch(t, m)
+                before = compiled_calls()
+                got[kernel] = (search.reaches(idx, thr), search.pruned)
+                assert (compiled_calls() > before) == (kernel == "numba"), (kind, m)
+            assert np.array_equal(got["numba"][0], got["numpy"][0]), (kind, mu, m, thr)
+            assert got["numba"][1] == got["numpy"][1] > 0, (kind, mu, m, thr)
+            assert got["numba"][0][eps >= thr].all()  # a bound: nothing at thr is pruned

@@ -432,6 +432,23 @@ def tabled_l1(tabs, idx, orient_rtol):
     return out
 
 
+def pair_bounds(tabs, idx, thr):
+    """Which sets ``idx (K, m)`` have a pair-plane bound ``>= thr``, or None (numpy kernel).
+
+    ``tabs``: the ``PlaneTables`` of their contact table, with its pair rows; the bound of
+    the pruned search (``search/_bound.py``), compiled (``_numba_margin.pair_bound_keep``):
+    the same plane values, so the same sets kept.
+    """
+    m = idx.shape[1]
+    if m < 2 or tabs.pair is None or not _compiled(idx.shape[0], m):
+        return None
+    keep = np.empty(idx.shape[0], dtype=np.bool_)
+    ue = np.ascontiguousarray(tabs.unit_wrench[:6], dtype=np.float64)
+    args = (np.ascontiguousarray(idx, dtype=np.int64), tabs.c2, tabs.pair, ue, float(thr), keep)
+    _run(_margin_module().pair_bound_keep, args)
+    return keep
+
+
 #: Largest triple bound table of the compiled m >= 4 margins (``_triple_bounds``), in bytes.
 TRIPLE_BOUND_BYTES = 256 * 2**20
 

@@ -553,3 +553,45 @@ def triple_bounds(ue, c2, c3, orient_rtol, out):
                                 if abs(side) <= orient_rtol * scale:
                                     v = -np.inf
                             out[tid, 4 * a + 2 * b + cc] = v
+
+
+@njit(**_JIT)
+def pair_bound_keep(idx, c2, pair, ue, thr, keep):
+    """``keep[g]``: the pair-plane bound of set ``idx[g]`` reaches ``thr`` (the pruned search).
+
+    The bound of a set is the least, over its contact pairs, of the least of the pair's four
+    plane values over the set (``max(own, reach of every other contact)``, the reach from
+    the pair rows ``pair (P, 20)`` and the unit wrenches ``ue (6, N)`` as
+    :func:`_reach_one`); a pair whose four values hold a NaN bounds nothing, as
+    ``np.minimum`` makes it in the numpy search (``search/_bound.py``).
+    """
+    k, m = idx.shape[0], idx.shape[1]
+    for g in range(k):
+        ok = True
+        for p in range(m):
+            for q in range(p + 1, m):
+                pid = idx[g, p] + c2[idx[g, q]]
+                own = pair[pid, 16]
+                for s in range(1, 4):
+                    own = _min(own, pair[pid, 16 + s])
+                if not own < thr:  # no plane below thr (or a NaN): this pair cannot prune
+                    continue
+                least = np.inf
+                for s in range(4):
+                    v = pair[pid, 16 + s]
+                    s0, s1, s2, nu = (
+                        pair[pid, s],
+                        pair[pid, 4 + s],
+                        pair[pid, 8 + s],
+                        pair[pid, 12 + s],
+                    )
+                    for r in range(m):
+                        if r != p and r != q:
+                            v = _max(v, _reach_one(ue, idx[g, r], s0, s1, s2, nu))
+                    least = v if s == 0 else _min(least, v)
+                if least < thr:
+                    ok = False
+                    break
+            if not ok:
+                break
+        keep[g] = ok

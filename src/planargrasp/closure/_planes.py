@@ -25,6 +25,7 @@ from planargrasp.closure._kernel import (
     compiled_margin_tables,
     contact_reach,
     indexed_margins,
+    pair_bounds,
     tabled_l1,
 )
 from planargrasp.closure._table import ContactTable, _as_indices, _rows_to_w, force_closure_indices
@@ -130,6 +131,16 @@ class PlaneTables:
         su = (g[:, 0:4], g[:, 4:8], g[:, 8:12])
         w = tuple(x[c, None] for x in self.unit_wrench[:6])
         return _reach(su, g[:, 12:16], w)
+
+    def bound_keep(self, idx, thr):
+        """Which sets ``idx (K, m)`` (sorted, distinct) have a pair-plane bound ``>= thr``.
+
+        The bound of the pruned search: the least over the set's pairs of the least of
+        their four plane values over the set. Computed compiled when the compiled kernel is
+        in use (:func:`planargrasp.closure._kernel.pair_bounds`: the same plane values);
+        None on the numpy kernel, whose search computes it from its prefixes instead.
+        """
+        return pair_bounds(self, idx, thr)
 
     def reach_block(self, rows, out):
         """Reach of every contact on the pair planes ``rows (B, 20)``: ``out (B, N, 4)``."""

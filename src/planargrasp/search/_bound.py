@@ -77,6 +77,10 @@ class PrunedSearch:
         keep = np.ones(len(idx), dtype=bool)
         if thr <= 0 or not self.ok or idx.shape[1] < 2:
             return keep
+        got = self.tabs.bound_keep(idx, thr)  # compiled, the same values
+        if got is not None:
+            self.pruned += len(idx) - int(got.sum())
+            return got
         sel = np.arange(len(idx))
         m = idx.shape[1]
         for a in range(m):
@@ -197,6 +201,11 @@ class PrunedSearch:
         if thr <= 0:
             return np.concatenate([q[par], c[:, None]], axis=1)
         k0 = len(c)
+        cq = np.concatenate([q[par], c[:, None]], axis=1)
+        keep = self.tabs.bound_keep(cq, thr)  # compiled: every pair of each set at once
+        if keep is not None:
+            self.pruned += k0 - int(keep.sum())
+            return cq[keep]
         for p in range(pid.shape[1]):  # the parent's pairs with the reach of c
             pp = pid[par, p]
             val = _min4(np.maximum(v[par, 4 * p : 4 * p + 4], self._reach(pp, c)))
