@@ -412,21 +412,18 @@ def tabled_l1(tabs, idx, orient_rtol):
     ue = np.ascontiguousarray(tabs.unit_wrench[:6], dtype=np.float64)
     if not np.all(np.abs(ue) <= mod.BOUNDED):
         return None
-    reach = tabs.pair_reach
-    flags = np.array([False, tabs.triple is not None], dtype=np.int64)
-    reach = np.empty((1, 4)) if reach is None else reach
     triple = tabs.triple if tabs.triple is not None else np.empty(40)
     none = np.zeros(1, dtype=bool)
     t_amb = tabs.triple_amb if tabs.triple_amb is not None else np.zeros((1, 8), dtype=bool)
     p_any = tabs.pair_amb_any if tabs.pair_amb_any is not None else none
     t_any = tabs.triple_amb_any if tabs.triple_amb_any is not None else none
-    tbound = _triple_bounds(tabs, ue, mod, orient_rtol) if tabs.triple is None else None
-    flags = np.array([*flags, tabs.pair_amb_any is not None, tabs.triple_amb_any is not None,
-                      tbound is not None], dtype=np.int64)  # fmt: skip
-    tbound = np.empty((1, 8)) if tbound is None else tbound
+    got = _triple_bounds(tabs, ue, mod, orient_rtol) if tabs.triple is None else None
+    have = (tabs.triple, tabs.pair_amb_any, tabs.triple_amb_any, got)
+    flags = np.array([x is not None for x in have], dtype=np.int64)
+    tbound, toff = (np.empty((1, 8)), np.zeros(1, dtype=np.int64)) if got is None else got
     out = np.empty(idx.shape[0])
     args = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(tabs.contacts), tabs.c2,
-            tabs.c3, ue, tabs.pair, reach, tabs.pair_amb, p_any, triple, t_amb, t_any, tbound,
+            tabs.c3, ue, tabs.pair, tabs.pair_amb, p_any, triple, t_amb, t_any, tbound, toff,
             flags, float(orient_rtol), out)  # fmt: skip
     _run(mod.eps_l1_tabled, args)
     return out
@@ -457,11 +454,11 @@ _BOUNDS = weakref.WeakKeyDictionary()
 
 
 def _triple_bounds(tabs, ue, mod, orient_rtol):
-    """Return the ``(T, 8)`` lower bounds of every triple plane (``_numba_margin.triple_bounds``).
+    """Return ``(bounds (T, 8), offsets (N * N,))`` of every triple plane, or None.
 
-    Built compiled once per plane tables (cached while they live), when the triple rows are
-    not built (over ``EPS_TABLE_BYTES``) and these are within :data:`TRIPLE_BOUND_BYTES`;
-    None otherwise.
+    ``_numba_margin.triple_bounds``, built compiled once per plane tables (cached while they
+    live), when the triple rows are not built (over ``EPS_TABLE_BYTES``) and the bounds are
+    within :data:`TRIPLE_BOUND_BYTES`.
     """
     got = _BOUNDS.get(tabs)
     if got is not None:
@@ -471,10 +468,12 @@ def _triple_bounds(tabs, ue, mod, orient_rtol):
     if ntri == 0 or ntri * 64 > TRIPLE_BOUND_BYTES:
         return None
     out = np.empty((ntri, 8))
-    _run(mod.triple_bounds, (ue, tabs.c2, tabs.c3, float(orient_rtol), out))
-    out.setflags(write=False)
-    _BOUNDS[tabs] = out
-    return out
+    toff = np.zeros(nn * nn, dtype=np.int64)
+    _run(mod.triple_bounds, (ue, float(orient_rtol), toff, out))
+    for a in (out, toff):
+        a.setflags(write=False)
+    got = _BOUNDS[tabs] = (out, toff)
+    return got
 
 
 def _margins(w, norm, planes, orient_rtol, least):

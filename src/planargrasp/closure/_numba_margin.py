@@ -369,23 +369,26 @@ def _reach_one(ue, c, s0, s1, s2, nu):
 
 
 @njit(**_JIT)
-def eps_l1_tabled(idx, nn, c2, c3, ue, pair, pair_reach, pair_amb, p_any, triple, triple_amb,
-                  t_any, tbound, flags, orient_rtol, out):  # fmt: skip
+def eps_l1_tabled(idx, nn, c2, c3, ue, pair, pair_amb, p_any, triple, triple_amb, t_any,
+                  tbound, toff, flags, orient_rtol, out):  # fmt: skip
     """Raw L1 values (before ``_positive``) of the force-closure sets ``idx (K, m)``, m >= 4.
 
     The values of ``_planes._eps_l1_indexed`` from the same plane tables: ``pair (P, 20)``
-    rows, ``pair_reach (P * N, 4)`` (``flags[0]``: present), ``pair_amb (P, 4)``; the triple
-    rows ``triple (T * 40,)`` and ``triple_amb (T, 8)`` (``flags[1]``: present), else each
-    triple plane computed from the unit wrenches ``ue (6, N)`` as ``_plane`` does. A plane's
-    value is at least its own value (the support over its own contacts' wrenches) and, for a
-    plane through ``w_a``, at least ``|side| / nu`` (the support includes ``s.w_a = |side|``
-    exactly): a plane whose bound is not below the current least value cannot lower it and is
-    skipped. That needs every value free of NaN: the caller passes only tables whose unit
-    wrenches lie within :data:`BOUNDED` (no product overflows), so the least value is the one
-    of the plain path bit for bit. ``p_any``, ``t_any``: the pairs and triples with a plane
-    that may face either way (``pair_amb``, ``triple_amb``), whose other side is taken too.
-    Without the triple rows, ``tbound (T, 8)`` (``flags[4]``: present; see
-    :func:`triple_bounds`) bounds each triple plane from below, else ``|side| / nu`` does.
+    rows and ``pair_amb (P, 4)`` (the other contacts' reach from their unit wrenches
+    ``ue (6, N)``: faster than reading a reach table); the triple rows ``triple (T * 40,)``
+    and ``triple_amb (T, 8)`` (``flags[0]``: present), else each triple plane computed from
+    the unit wrenches as ``_plane`` does. ``p_any``, ``t_any``: the pairs and triples with a
+    plane that may face either way (``pair_amb``, ``triple_amb``; ``flags[1]``, ``flags[2]``:
+    present), whose other side is taken too.
+
+    A plane's value is at least its own value (the support over its own contacts'
+    wrenches) and, for a plane through ``w_a``, at least ``|side| / nu`` (the support
+    includes ``s.w_a = |side|`` exactly): a plane whose bound is not below the current least
+    value cannot lower it and is skipped. Without the triple rows, ``tbound (T, 8)`` with its
+    row offsets ``toff (N * N,)`` (``flags[3]``: present; see :func:`triple_bounds`) gives
+    the own values of the triple planes. That needs every value free of NaN: the caller
+    passes only tables whose unit wrenches lie within :data:`BOUNDED` (no product
+    overflows), so the least value is the one of the plain path bit for bit.
 
     The bound ``|side| / nu`` is tested without the root: ``side**2 >= best**2 uu S`` with
     ``uu`` the computed ``|u|**2`` and ``S = 1 + 2**-40`` (:data:`_SLACK`) implies, after the
@@ -396,104 +399,117 @@ def eps_l1_tabled(idx, nn, c2, c3, ue, pair, pair_reach, pair_amb, p_any, triple
     test failing only means the plane is computed.
     """
     k, m = idx.shape[0], idx.shape[1]
-    has_reach, has_triple = flags[0] != 0, flags[1] != 0
-    has_pamb, has_tamb = flags[2] != 0, flags[3] != 0
-    has_bounds = flags[4] != 0
-    nw = 2 * m
-    wl = np.empty(3 * nw)
+    has_triple, has_pamb, has_tamb, has_bounds = (
+        flags[0] != 0,
+        flags[1] != 0,
+        flags[2] != 0,
+        flags[3] != 0,
+    )
+    wl = np.empty(6 * m)
     for g in range(k):
-        best = np.inf
+        best = _pair_planes(idx, g, m, c2, ue, pair, pair_amb, p_any, has_pamb, np.inf)
+        if not has_triple:  # the candidate's wrenches, for its triple planes
+            for q in range(m):
+                for e in range(2):
+                    for x in range(3):
+                        wl[3 * (2 * q + e) + x] = ue[3 * e + x, idx[g, q]]
         for p in range(m):
             for q in range(p + 1, m):
-                pid = idx[g, p] + c2[idx[g, q]]
+                for r in range(q + 1, m):
+                    if has_triple:
+                        best = _triple_rows(idx, g, (p, q, r), c2, c3, ue, triple, triple_amb,
+                                            t_any, has_tamb, best)  # fmt: skip
+                    else:
+                        at = toff[idx[g, p] * nn + idx[g, q]] + idx[g, r] if has_bounds else -1
+                        best = _triple_fly(wl, m, (p, q, r), tbound, at, orient_rtol, best)
+        out[g] = best
+
+
+@njit(inline="always", **_JIT)
+def _pair_planes(idx, g, m, c2, ue, pair, pair_amb, p_any, has_pamb, best):
+    """Lower ``best`` by the pair planes of candidate ``g`` (see :func:`eps_l1_tabled`)."""
+    for p in range(m):
+        for q in range(p + 1, m):
+            pid = idx[g, p] + c2[idx[g, q]]
+            for s in range(4):
+                v = pair[pid, 16 + s]
+                if v < best:  # else the plane cannot lower best
+                    s0, s1, s2, nu = (
+                        pair[pid, s],
+                        pair[pid, 4 + s],
+                        pair[pid, 8 + s],
+                        pair[pid, 12 + s],
+                    )
+                    for r in range(m):
+                        if r != p and r != q:
+                            v = _max(v, _reach_one(ue, idx[g, r], s0, s1, s2, nu))
+                    best = _min(best, v)
+            if has_pamb and p_any[pid]:
                 for s in range(4):
-                    v = pair[pid, 16 + s]
-                    if v < best:
+                    if pair_amb[pid, s]:
                         s0, s1, s2, nu = (
                             pair[pid, s],
                             pair[pid, 4 + s],
                             pair[pid, 8 + s],
                             pair[pid, 12 + s],
                         )
-                        for r in range(m):
-                            if r != p and r != q:
-                                if has_reach:
-                                    v = _max(v, pair_reach[pid * nn + idx[g, r], s])
-                                else:
-                                    v = _max(v, _reach_one(ue, idx[g, r], s0, s1, s2, nu))
-                        best = _min(best, v)
-                if has_pamb and p_any[pid]:
-                    for s in range(4):
-                        if pair_amb[pid, s]:
-                            s0, s1, s2, nu = (
-                                pair[pid, s],
-                                pair[pid, 4 + s],
-                                pair[pid, 8 + s],
-                                pair[pid, 12 + s],
-                            )
-                            best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
-        if not has_triple:
-            for q in range(m):
-                c = idx[g, q]
-                for e in range(2):
-                    for x in range(3):
-                        wl[3 * (2 * q + e) + x] = ue[3 * e + x, c]
-        for p in range(m):
-            for q in range(p + 1, m):
-                for r in range(q + 1, m):
-                    i, j, kk = idx[g, p], idx[g, q], idx[g, r]
-                    if has_triple:
-                        tid = i + c2[j] + c3[kk]
-                        base = tid * 40
-                        for s in range(8):
-                            v = triple[base + 32 + s]
-                            if v < best:
-                                s0, s1, s2 = (
-                                    triple[base + s],
-                                    triple[base + 8 + s],
-                                    triple[base + 16 + s],
-                                )
-                                nu = triple[base + 24 + s]
-                                for o in range(m):
-                                    if o != p and o != q and o != r:
-                                        v = _max(v, _reach_one(ue, idx[g, o], s0, s1, s2, nu))
-                                best = _min(best, v)
-                        if has_tamb and t_any[tid]:
-                            for s in range(8):
-                                if triple_amb[tid, s]:
-                                    s0, s1, s2 = (
-                                        triple[base + s],
-                                        triple[base + 8 + s],
-                                        triple[base + 16 + s],
-                                    )
-                                    nu = triple[base + 24 + s]
-                                    best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
-                        continue
-                    tid = i + c2[j] + c3[kk]
-                    for a in range(2):
-                        for b in range(2):
-                            for cc in range(2):
-                                if has_bounds and tbound[tid, 4 * a + 2 * b + cc] >= best:
-                                    continue
-                                ia, ib, ic = 3 * (2 * p + a), 3 * (2 * q + b), 3 * (2 * r + cc)
-                                s0, s1, s2, uu, side, scale = _plane_local(wl, ia, ib, ic)
-                                amb = abs(side) <= orient_rtol * scale
-                                # |side| / nu >= best for sure (squares: no root; see above)
-                                if (
-                                    not amb
-                                    and best > _TINY
-                                    and uu > _TINY_UU
-                                    and side * side >= best * best * uu * _SLACK
-                                ):
-                                    continue
-                                nu = math.sqrt(uu)
-                                if not nu > 0:
-                                    continue
-                                v = _support_local(wl, nw, s0, s1, s2) / nu
-                                if amb:
-                                    v = _min(v, _support_local(wl, nw, -s0, -s1, -s2) / nu)
-                                best = _min(best, v)
-        out[g] = best
+                        best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
+    return best
+
+
+@njit(inline="always", **_JIT)
+def _triple_rows(idx, g, pqr, c2, c3, ue, triple, triple_amb, t_any, has_tamb, best):
+    """Lower ``best`` by the planes of the positions ``pqr`` of ``g``, from the triple rows."""
+    p, q, r = pqr
+    m = idx.shape[1]
+    tid = idx[g, p] + c2[idx[g, q]] + c3[idx[g, r]]
+    base = tid * 40
+    for s in range(8):
+        v = triple[base + 32 + s]
+        if v < best:
+            s0, s1, s2 = triple[base + s], triple[base + 8 + s], triple[base + 16 + s]
+            nu = triple[base + 24 + s]
+            for o in range(m):
+                if o != p and o != q and o != r:
+                    v = _max(v, _reach_one(ue, idx[g, o], s0, s1, s2, nu))
+            best = _min(best, v)
+    if has_tamb and t_any[tid]:
+        for s in range(8):
+            if triple_amb[tid, s]:
+                s0, s1, s2 = triple[base + s], triple[base + 8 + s], triple[base + 16 + s]
+                nu = triple[base + 24 + s]
+                best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
+    return best
+
+
+@njit(inline="always", **_JIT)
+def _triple_fly(wl, m, pqr, tbound, at, orient_rtol, best):
+    """Lower ``best`` by the planes of the positions ``pqr``, computed from the wrenches ``wl``.
+
+    ``at``: the triple's row of the bound table (``-1``: none); see :func:`eps_l1_tabled`.
+    """
+    p, q, r = pqr
+    nw = 2 * m
+    for a in range(2):
+        for b in range(2):
+            for cc in range(2):
+                if at >= 0 and tbound[at, 4 * a + 2 * b + cc] >= best:
+                    continue
+                ia, ib, ic = 3 * (2 * p + a), 3 * (2 * q + b), 3 * (2 * r + cc)
+                s0, s1, s2, uu, side, scale = _plane_local(wl, ia, ib, ic)
+                amb = abs(side) <= orient_rtol * scale
+                # |side| / nu >= best for sure (squares: no root; see eps_l1_tabled)
+                if (not amb and best > _TINY and uu > _TINY_UU
+                        and side * side >= best * best * uu * _SLACK):  # fmt: skip
+                    continue
+                nu = math.sqrt(uu)
+                if not nu > 0:
+                    continue
+                v = _support_local(wl, nw, s0, s1, s2) / nu
+                if amb:
+                    v = _min(v, _support_local(wl, nw, -s0, -s1, -s2) / nu)
+                best = _min(best, v)
+    return best
 
 
 @njit(inline="always", **_JIT)
@@ -523,20 +539,24 @@ def _support_local(wl, nw, s0, s1, s2):
 
 
 @njit(**_JIT)
-def triple_bounds(ue, c2, c3, orient_rtol, out):
-    """``out (T, 8)``: a lower bound of each plane of every contact triple (colexicographic).
+def triple_bounds(ue, orient_rtol, toff, out):
+    """``out (T, 8)``: a lower bound of each plane of every contact triple.
 
-    The plane's own value, its support over the triple's six wrenches over ``nu``, with the
-    operations of :func:`eps_l1_tabled` (so at most the value it computes over more
-    wrenches); ``-inf`` for a plane that may face either way (its value is the least over
-    both sides: not bounded by one), ``inf`` for a degenerate one (never a value).
+    Rows in lexicographic order of the triples ``i < j < k`` (row ``toff[i * N + j] + k``,
+    ``toff`` filled here), so that the sets of a search, whose last contact runs fastest,
+    read neighbouring rows. The bound is the plane's own value, its support over the
+    triple's six wrenches over ``nu``, with the operations of :func:`eps_l1_tabled` (so at
+    most the value it computes over more wrenches); ``-inf`` for a plane that may face
+    either way (its value is the least over both sides: not bounded by one), ``inf`` for a
+    degenerate one (never a value).
     """
     nn = ue.shape[1]
     wl = np.empty(18)
-    for kk in range(2, nn):
-        for j in range(1, kk):
-            for i in range(j):
-                tid = i + c2[j] + c3[kk]
+    row = 0
+    for i in range(nn):
+        for j in range(i + 1, nn):
+            toff[i * nn + j] = row - (j + 1)
+            for kk in range(j + 1, nn):
                 for q, c in enumerate((i, j, kk)):
                     for e in range(2):
                         for x in range(3):
@@ -544,15 +564,17 @@ def triple_bounds(ue, c2, c3, orient_rtol, out):
                 for a in range(2):
                     for b in range(2):
                         for cc in range(2):
-                            s0, s1, s2, uu, side, scale = _plane_local(wl, 3 * a, 3 * (2 + b),
-                                                                       3 * (4 + cc))  # fmt: skip
+                            s0, s1, s2, uu, side, scale = _plane_local(
+                                wl, 3 * a, 3 * (2 + b), 3 * (4 + cc)
+                            )
                             nu = math.sqrt(uu)
                             v = np.inf
                             if nu > 0:
                                 v = _support_local(wl, 6, s0, s1, s2) / nu
                                 if abs(side) <= orient_rtol * scale:
                                     v = -np.inf
-                            out[tid, 4 * a + 2 * b + cc] = v
+                            out[row, 4 * a + 2 * b + cc] = v
+                row += 1
 
 
 @njit(**_JIT)
