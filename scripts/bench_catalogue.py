@@ -105,12 +105,15 @@ def copies(base, n, rng):
 
 
 def build(parts, args, workers, path):
-    """Build the catalogue into ``path``; return the summary and the plan() CPU seconds."""
+    """Build the catalogue into ``path``; return the summary, the plan() seconds and the
+    driver's CPU seconds (this process: with workers, what the one writer itself does)."""
+    cpu = time.process_time()
     with GraspDatabase(path) as db:
         s = db.build(parts, fingers=args.fingers, mu=args.mu, count=args.count, top=args.top,
                      workers=workers, mirror_equal=True, progress=False)  # fmt: skip
+        cpu = time.process_time() - cpu
         search = sum(p["seconds"] for p in db.stats()["paramsets"])
-    return s, search
+    return s, search, cpu
 
 
 def query_latency(path, names, args, rng, n=1000):
@@ -200,11 +203,11 @@ def main():
     grid = len(args.fingers) * len(args.mu)
     print(f"grid: N = {args.count}, fingers {args.fingers}, mu {args.mu}, top {args.top}: "
           f"{grid} parameter sets; mirror_equal on")  # fmt: skip
-    rates = {}
+    rates, ceiling = {}, None
     with tempfile.TemporaryDirectory() as tmp:
         for workers in args.workers:
             path = Path(tmp) / f"catalogue-{workers}.sqlite"
-            s, search = build(parts, args, workers, path)
+            s, search, driver = build(parts, args, workers, path)
             known = (s.distinct - s.aliases, s.aliases) == (len(base), n_copies)
             ok = "equal" if known else "DIFFER"
             rates[workers] = (s.parts / s.seconds, (s.distinct - s.aliases) / s.seconds)
@@ -220,6 +223,12 @@ def main():
                 line += (f"; overhead (load, canonical form, write: wall - plan()) {over:.2f} s "
                          f"= {100 * over / search:.1f} % of the planning time ({search:.1f} s; "
                          f"target 5 %), {100 * over / s.seconds:.1f} % of the build")  # fmt: skip
+            if workers > 1:  # the one writer's own work bounds any number of workers
+                ceiling = s.parts / driver
+                line += (
+                    f"; the driver (load, canonical form, write) used {driver:.1f} s of "
+                    f"CPU: at most {ceiling:.0f} parts/s with any number of workers"
+                )
             print(line)
             if workers == args.workers[0]:
                 n, data, contacts = store_bytes(path)
@@ -245,10 +254,11 @@ def main():
                     big.unlink()
     w = min(rates)
     one, distinct = rates[w][0] / w, rates[w][1] / w
-    hours = 100_000 / (16 * one) / 3600
+    rate = 16 * one if ceiling is None else min(16 * one, ceiling)
+    bound = "" if ceiling is None else f", at most the driver's {ceiling:.0f} parts/s"
     print(f"extrapolation: 100,000 parts of this mix on 16 cores at {one:.2f} parts/s per core "
-          f"(the {w}-worker rate, linear scaling assumed): {hours:.2f} h; 100,000 distinct "
-          f"parts (no copies) at {distinct:.2f} planned parts/s per core: "
+          f"(the {w}-worker rate, linear scaling assumed{bound}): {100_000 / rate / 3600:.2f} h; "
+          f"100,000 distinct parts (no copies) at {distinct:.2f} planned parts/s per core: "
           f"{100_000 / (16 * distinct) / 3600:.2f} h")  # fmt: skip
 
 

@@ -21,7 +21,7 @@ import shapely
 
 from planargrasp import _records, planner
 from planargrasp._checks import integer
-from planargrasp.database import _alias, _store
+from planargrasp.database import _alias, _packed, _store
 from planargrasp.errors import DatabaseError, InputError, PlanarGraspWarning
 from planargrasp.params import PlanParams
 from planargrasp.shape import Shape
@@ -155,9 +155,13 @@ def paramset_grid(params: PlanParams, fingers, mu) -> list[PlanParams]:
 
 
 def plan_task(task: dict) -> dict:
-    """Plan one (part, parameter set); return its plan record as data (runs in a worker).
+    """Plan one (part, parameter set); return its result row, packed (runs in a worker).
 
-    Any exception is returned as data (``ok=False``) so that one bad part never stops a build.
+    The row holds what the index stores (:func:`._store.store_result`) and what a shard
+    writes: ``ok``, the counts, and the contact set and grasps packed against the parameter
+    set's stored JSON in the task (:func:`._packed.pack_plan`), so that the driver, the one
+    writer, only writes. Any exception is returned as data (``ok=False``, ``error``,
+    ``message``) so that one bad part never stops a build.
     """
     out = {"part_id": task["part_id"], "paramset_id": task["paramset_id"]}
     try:
@@ -171,10 +175,16 @@ def plan_task(task: dict) -> dict:
         )
         params = PlanParams.from_json(task["params"])
         result = planner.plan(shape, params, chunk=task["chunk"])
+        record = _records.plan_record(result, shape=False)  # the shape is stored with its part
+        digest, contacts, data = _packed.pack_plan(record, task["stored_params"],
+                                                   task["conventions"])  # fmt: skip
     except Exception as exc:  # noqa: BLE001 - a failed part is a recorded outcome
         out.update(ok=False, error=type(exc).__name__, message=str(exc) or repr(exc))
         return out
-    out.update(ok=True, record=_records.plan_record(result, shape=False))  # stored with its part
+    stats = record["stats"]
+    out.update(ok=True, n_grasps=len(record["grasps"]), candidates=stats["candidates"],
+               force_closure=stats["force_closure"], seconds=stats["seconds"],
+               contacts_digest=digest, contacts=contacts, data=data)  # fmt: skip
     return out
 
 
@@ -367,7 +377,6 @@ def build(
 
     running = runner(tasks, plan_task) if shards is None else shards.run(tasks, runner)
     computed = grasps_stored = plan_failures = lost = 0
-    stored_paramsets: dict = {}  # their stored JSON, read once
     try:
         for task, result in running:
             pid = task["part_id"]
@@ -378,9 +387,7 @@ def build(
                 lost += 1
             else:
                 tw = time.perf_counter()  # a shard is written by its worker
-                stored = shards is not None or _store.store_result(
-                    con, result, retry_failed, stored_paramsets
-                )
+                stored = shards is not None or _store.store_result(con, result, retry_failed)
                 write_seconds += time.perf_counter() - tw
                 if not result["ok"]:
                     plan_failures += 1
@@ -421,7 +428,7 @@ def _grasps(result: dict) -> int:
     """Grasps of a worker's result (a shard's outcome holds only the count)."""
     if not result["ok"]:
         return 0
-    return result["n_grasps"] if "n_grasps" in result else len(result["record"]["grasps"])
+    return result.get("n_grasps") or 0
 
 
 def _runner(workers, scheduler, progress):
@@ -499,6 +506,8 @@ def _missing(con, planner, paramsets, paramset_ids, retry_failed, chunk):
     done = _store.statuses(con, [q for q, _ in pairs], paramset_ids)
     tasks, failed_before = [], 0
     outlines = _store.outlines(con, sorted({q for q, _ in pairs}))
+    stored = {psid: (json.loads(p), json.loads(c)) for psid, p, c in
+              con.execute("SELECT paramset_id, params, conventions FROM paramsets")}  # fmt: skip
     for pid, k in pairs:
         ps, psid = paramsets[k], paramset_ids[k]
         status = done.get((pid, psid))
@@ -507,7 +516,7 @@ def _missing(con, planner, paramsets, paramset_ids, retry_failed, chunk):
             continue
         tasks.append(
             {"part_id": pid, "paramset_id": psid, "params": ps.to_json(), "chunk": chunk,
-             **outlines[pid]}
+             "stored_params": stored[psid][0], "conventions": stored[psid][1], **outlines[pid]}
         )  # fmt: skip
     skipped = len(pairs) - len(tasks) - failed_before
     return tasks, failed_before, skipped

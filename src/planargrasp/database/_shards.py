@@ -134,14 +134,13 @@ def _row(task: dict, result: dict) -> dict:
     if not result["ok"]:
         row.update(status="failed", error=result["error"], message=result["message"])
         return row
-    record = result["record"]
-    digest, contacts, data = _packed.pack_plan(record, task["stored_params"],
-                                               task["conventions"])  # fmt: skip
-    stats = record["stats"]
-    row.update(status="ok", n_grasps=len(record["grasps"]), candidates=stats["candidates"],
-               force_closure=stats["force_closure"], seconds=stats["seconds"],
-               contacts_digest=digest, contacts=contacts, data=data)  # fmt: skip
+    row.update(status="ok", **{k: result[k] for k in _PACKED})
     return row
+
+
+#: The fields of a planned result that a shard row holds as they are (``plan_task`` packed).
+_PACKED = ("n_grasps", "candidates", "force_closure", "seconds", "contacts_digest", "contacts",
+           "data")  # fmt: skip
 
 
 def write_shard(job: dict, rows: list[dict]) -> dict:

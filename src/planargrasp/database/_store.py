@@ -6,7 +6,6 @@ so a crash at any moment leaves only whole results.
 
 from __future__ import annotations
 
-import json
 import sqlite3
 import time
 import warnings
@@ -221,13 +220,12 @@ def outlines(con, part_ids) -> dict[int, dict]:
     return out
 
 
-def store_result(con, result: dict, retry_failed: bool, paramsets: dict | None = None) -> bool:
+def store_result(con, result: dict, retry_failed: bool) -> bool:
     """Write one worker result in one transaction; return False if it was already stored.
 
-    ``result`` is what :func:`planargrasp.database._build.plan_task` returns: ``ok`` with a
-    plan ``record`` (packed here: :func:`._packed.store_plan`), or ``ok=False`` with
-    ``error`` and ``message``. ``paramsets`` keeps each parameter set's stored JSON, read
-    once per build.
+    ``result`` is what :func:`planargrasp.database._build.plan_task` returns: ``ok`` with the
+    packed contact set and grasps and the counts, or ``ok=False`` with ``error`` and
+    ``message``.
     """
     key = (result["part_id"], result["paramset_id"])
     with Transaction(con):
@@ -245,22 +243,12 @@ def store_result(con, result: dict, retry_failed: bool, paramsets: dict | None =
                 (*key, result["error"], result["message"], time.time()),
             )
             return True
-        record = result["record"]
-        stats, grasps = record["stats"], record["grasps"]
-        stored = None if paramsets is None else paramsets.get(key[1])
-        if stored is None:
-            params, conventions = con.execute(
-                "SELECT params, conventions FROM paramsets WHERE paramset_id = ?", key[1:]
-            ).fetchone()
-            stored = (json.loads(params), json.loads(conventions))
-            if paramsets is not None:
-                paramsets[key[1]] = stored
-        cid, data = _packed.store_plan(con, record, *stored)
+        cid = _packed.store_contacts(con, result["contacts_digest"], result["contacts"])
         con.execute(
             "INSERT INTO results (part_id, paramset_id, status, n_grasps, candidates, "
             "force_closure, seconds, contacts_id, data, created) "
             "VALUES (?, ?, 'ok', ?, ?, ?, ?, ?, ?, ?)",
-            (*key, len(grasps), stats["candidates"], stats["force_closure"], stats["seconds"],
-             cid, data, time.time()),
+            (*key, result["n_grasps"], result["candidates"], result["force_closure"],
+             result["seconds"], cid, result["data"], time.time()),
         )  # fmt: skip
     return True
