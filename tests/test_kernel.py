@@ -536,3 +536,28 @@ def test_the_compiled_pair_bounds_keep_the_sets_numpy_keeps(monkeypatch, m):
             assert np.array_equal(got["numba"][0], got["numpy"][0]), (kind, mu, m, thr)
             assert got["numba"][1] == got["numpy"][1] > 0, (kind, mu, m, thr)
             assert got["numba"][0][eps >= thr].all()  # a bound: nothing at thr is pruned
+
+
+@needs_numba
+@pytest.mark.parametrize("kind", ["ellipse", "square", "random"])
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_the_compiled_triple_code_table_is_the_numpy_one(monkeypatch, kind, mu):
+    """``_kernel.triple_codes`` gives ``_table._triple_table``'s arrays, bit for bit."""
+    if kind == "random":
+        rng = np.random.default_rng(8)
+        p, n = rng.normal(size=(20, 2)), rng.normal(size=(20, 2))
+    else:
+        p, n = _outlines(kind, 20)
+    got = {}
+    for kernel in ("numpy", "numba"):
+        monkeypatch.setenv(KERNEL_ENV, kernel)
+        t = prepare(p, n, mu, center=(0.1, 0.2), torque_scale=1.5)
+        before = compiled_calls()
+        got[kernel] = _table._triple_table(t)
+        assert (compiled_calls() > before) == (kernel == "numba")
+    (a, ua), (b, ub) = got["numba"], got["numpy"]
+    assert a.dtype == b.dtype == np.uint32 and np.array_equal(a, b)
+    # signs in doubt everywhere (a contact repeated in an entry: its own edges' zero
+    # cross product), and exact zeros of the symmetric contacts
+    assert ua is not None and ub is not None
+    assert ua.dtype == ub.dtype and np.array_equal(ua, ub) and ua.any()

@@ -344,6 +344,28 @@ def indexed_states(table, idx):
     return out
 
 
+def triple_codes(table):
+    """Return the table's triple codes and unknown codes built compiled, or None (numpy).
+
+    ``_numba.triple_codes``: the determinants and the code layout of
+    ``_table._triple_table``, so the same two arrays (``unknown`` None when every sign is
+    known). Taken whenever the compiled kernel is loaded (``PLANARGRASP_KERNEL=numba``, or
+    once :data:`AUTO_AFTER` grasps were decided): the table costs ``N**3`` entries.
+    """
+    if kernel_name() != "numba" or not (_forced() or _SEEN[0] >= AUTO_AFTER):
+        return None
+    nn = table.size
+    rows = table._cache.get("pair_rows")
+    if rows is None:  # each pair's 12 cross products in one place (see indexed_states)
+        rows = table._cache["pair_rows"] = np.ascontiguousarray(table.pair_u.T)
+    codes = np.empty(nn**3, dtype=np.uint32)
+    unknown = np.empty(nn**3, dtype=np.uint32)
+    some = np.zeros(1, dtype=np.bool_)
+    args = (rows, table.pair_tol, np.ascontiguousarray(table.wrench), codes, unknown, some)
+    _run(_module().triple_codes, args)
+    return codes, (unknown if some[0] else None)
+
+
 def coded_states(table, idx, codes):
     """Filter states of ``idx (K, m)`` from the table's pair and triple codes, or None.
 

@@ -395,3 +395,69 @@ def _coded_states_4(idx, nn, pair_code, tt, tu, has_tu, out):
             out[g] = 2
         else:
             out[g] = 1 if a != 0 else 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _swap2(b):
+    """Flip a 2-bit sign code (``_wrenches._swap``)."""
+    return ((b & 1) << 1) | (b >> 1)
+
+
+@njit(cache=True, nogil=True)
+def triple_codes(pair_rows, pair_tol, wrench, codes, unknown, some):
+    """Fill the triple code table (``_table._triple_table``) compiled.
+
+    ``some[0]``: whether some sign is unknown (``|d| <= tol``) anywhere.
+
+    ``codes (N**3,)`` uint32: entry ``(i * N + j) * N + k`` holds the signs of the eight
+    determinants of pair ``(i, j)``'s cross products ``pair_rows (N * N, 12)`` against
+    ``k``'s wrenches, assembled as ``_codes._triple_code``; ``unknown`` the same layout,
+    both bits of every unknown sign, for ``i <= j <= k`` (the entries a sorted candidate
+    reads), zero elsewhere. The determinants are ``_indexed_triples``'s, with the same
+    operations and bound (``pair_tol[i * N + j] * M_k``).
+    """
+    nn = wrench.shape[1]
+    anyzero = False
+    d = np.empty(8, np.int64)
+    for i in range(nn):
+        for j in range(nn):
+            ij = i * nn + j
+            tij = pair_tol[ij]
+            for k in range(nn):
+                t = tij * wrench[6, k]
+                n0 = 0
+                for a in range(2):
+                    for b in range(2):
+                        o = 3 * (2 * a + b)
+                        u0, u1, u2 = pair_rows[ij, o], pair_rows[ij, o + 1], pair_rows[ij, o + 2]
+                        for c in range(2):
+                            e = 3 * c
+                            x = u0 * wrench[e, k] + u1 * wrench[e + 1, k]
+                            x = x + u2 * wrench[e + 2, k]
+                            bits = np.int64(x > t) | (np.int64(x < -t) << 1)
+                            d[4 * a + 2 * b + c] = bits
+                            n0 += bits == 0
+                code = np.int64(0)
+                for x in range(2):
+                    for y in range(2):
+                        s = 2 * (2 * x + y)
+                        vij = d[4 * x + 2 * y] | d[4 * x + 2 * y + 1]
+                        vik = _swap2(d[4 * x + y] | d[4 * x + 2 + y])
+                        vjk = d[2 * x + y] | d[4 + 2 * x + y]
+                        code |= (vij << s) | (vik << (8 + s)) | (vjk << (16 + s))
+                at = ij * nn + k
+                codes[at] = code
+                unk = np.int64(0)
+                if n0 and i <= j <= k:
+                    for x in range(2):
+                        for y in range(2):
+                            s = 2 * (2 * x + y)
+                            zij = (d[4 * x + 2 * y] == 0) | (d[4 * x + 2 * y + 1] == 0)
+                            zik = (d[4 * x + y] == 0) | (d[4 * x + 2 + y] == 0)
+                            zjk = (d[2 * x + y] == 0) | (d[4 + 2 * x + y] == 0)
+                            unk |= (np.int64(zij) * 3) << s
+                            unk |= (np.int64(zik) * 3) << (8 + s)
+                            unk |= (np.int64(zjk) * 3) << (16 + s)
+                unknown[at] = unk
+                anyzero |= n0 > 0
+    some[0] = anyzero

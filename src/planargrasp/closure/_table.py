@@ -19,7 +19,7 @@ from planargrasp.closure._codes import (
     _triple_part,
 )
 from planargrasp.closure._exact import IntWrenches
-from planargrasp.closure._kernel import coded_states, index_check, indexed_states
+from planargrasp.closure._kernel import coded_states, index_check, indexed_states, triple_codes
 from planargrasp.closure._wrenches import (
     _U8,
     CHUNK,
@@ -203,6 +203,13 @@ def _triple_table(table):
     """
     got = table._cache.get("triple")
     if got is None:
+        got = triple_codes(table)  # compiled: the same codes
+        if got is not None:
+            for a in got:
+                if a is not None:
+                    a.setflags(write=False)
+            table._cache["triple"] = got
+            return got
         nn = table.size
         codes = np.empty(nn * nn * nn, dtype=np.uint32)
         unknown = None
