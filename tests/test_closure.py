@@ -526,8 +526,9 @@ def test_epsilon_tables_match_plain_path(monkeypatch, cap, m):
     if cap is not None:
         monkeypatch.setattr(_planes, "EPS_TABLE_BYTES", cap)
     built = closure.plane_tables(prepare(*ellipse(12), 0.5), max(m, 4))
-    # the compiled margins read no triple reach table: it is not built for them
-    want = CAPS[cap] - ({"triple_reach"} if _planes.compiled_margin_tables(max(m, 4)) else set())
+    # the compiled margins read no triple table: none is built for them
+    compiled = _planes.compiled_margin_tables(max(m, 4))
+    want = CAPS[cap] - ({"triple", "triple_reach"} if compiled else set())
     assert want == {k for k in CAPS[None] if getattr(built, k) is not None}
     for n, (pts, nrm), mu in (
         (14, ellipse(14), 0.4),

@@ -340,9 +340,10 @@ def test_indexed_margins_are_the_numpy_paths_bit_for_bit(monkeypatch, norm):
 def test_the_compiled_table_margins_are_the_numpy_paths(monkeypatch, limit):
     """m >= 4 L1 margins from the plane tables (``eps_l1_tabled``), bit for bit.
 
-    ``limit``: the table budget, so that every table is built (None), the triple tables are
-    not (their planes computed per candidate, pruned by the triple bound table), or neither
-    the triple, the reach nor the bound tables (pruned by each plane's distance only).
+    The compiled margins read the pair rows only (no triple rows are built for them) and
+    compute the triple planes, pruned by their own triple bound table. ``limit``: the table
+    budget, so that the pair reach table is built (None, 300000: the pruned search reads
+    it), or neither it nor the bound table (100000: pruned by each plane's distance only).
     """
     from planargrasp.closure import _planes
 
@@ -363,9 +364,9 @@ def test_the_compiled_table_margins_are_the_numpy_paths(monkeypatch, limit):
             got = epsilon_indices(t, idx)
             assert compiled_calls() > before, (kind, mu, m)
             tabs = _planes.plane_tables(t, m)
-            assert (tabs.triple is None) == (limit is not None)
+            assert tabs.triple is None and tabs.pair is not None
             assert (tabs.pair_reach is None) == (limit == 100_000)
-            assert (tabs in _kernel._BOUNDS) == (limit == 300_000 and mu < 1), (kind, mu, m)
+            assert (tabs in _kernel._BOUNDS) == (limit != 100_000 and mu < 1), (kind, mu, m)
             monkeypatch.setenv(KERNEL_ENV, "numpy")
             want = epsilon_indices(t, idx)
             assert same_bits(got, want), (kind, mu, m, np.flatnonzero(got != want)[:5])

@@ -248,11 +248,15 @@ def _compiled(count: int, m: int) -> bool:
 def compiled_margin_tables(m: int) -> bool:
     """Whether the ``m >= 4`` L1 margins run compiled from the plane tables (:func:`tabled_l1`).
 
-    They read the pair and triple rows only, so the plane tables then leave out the triple
-    reach and bound tables, which only the numpy path reads (it still computes every margin
-    without them, as for a table over its budget).
+    They read the pair rows only (and a triple bound table of their own), so the plane
+    tables then leave out the triple rows and the triple reach and bound tables, which only
+    the numpy path reads (it still computes every margin without them, as for a table over
+    its budget). True when forced, or for :data:`AUTO_FINGERS` once the compiled kernels
+    have taken over (past :data:`AUTO_AFTER` grasps): a plan before that keeps its tables.
     """
-    return m >= 4 and kernel_name() == "numba" and (_forced() or m in AUTO_FINGERS)
+    if m < 4 or kernel_name() != "numba":
+        return False
+    return _forced() or (m in AUTO_FINGERS and _SEEN[0] >= AUTO_AFTER)
 
 
 def contact_reach(su, nu, ue, out) -> bool:
@@ -423,9 +427,10 @@ def tabled_l1(tabs, idx, orient_rtol):
     """Raw L1 values (before ``_positive``) of the sets ``idx (K, m)``, ``m >= 4``, or None.
 
     ``tabs``: the ``PlaneTables`` of their contact table, with its pair table. The values of
-    ``_planes._eps_l1_indexed`` from the same tables, compiled
-    (``_numba_margin.eps_l1_tabled``). None on the numpy kernel, without a pair table, or when
-    a unit wrench lies outside ``BOUNDED`` (the numpy path then computes them).
+    ``_planes._eps_l1_indexed``, compiled (``_numba_margin.eps_l1_tabled``: the pair rows,
+    the triple planes computed, pruned by the triple bound table of :func:`_triple_bounds`
+    when it fits). None on the numpy kernel, without a pair table, or when a unit wrench
+    lies outside ``BOUNDED`` (the numpy path then computes them).
     """
     m = idx.shape[1]
     if m < 4 or tabs.pair is None or not _compiled(idx.shape[0], m):
@@ -434,19 +439,15 @@ def tabled_l1(tabs, idx, orient_rtol):
     ue = np.ascontiguousarray(tabs.unit_wrench[:6], dtype=np.float64)
     if not np.all(np.abs(ue) <= mod.BOUNDED):
         return None
-    triple = tabs.triple if tabs.triple is not None else np.empty(40)
-    none = np.zeros(1, dtype=bool)
-    t_amb = tabs.triple_amb if tabs.triple_amb is not None else np.zeros((1, 8), dtype=bool)
-    p_any = tabs.pair_amb_any if tabs.pair_amb_any is not None else none
-    t_any = tabs.triple_amb_any if tabs.triple_amb_any is not None else none
-    got = _triple_bounds(tabs, ue, mod, orient_rtol) if tabs.triple is None else None
-    have = (tabs.triple, tabs.pair_amb_any, tabs.triple_amb_any, got)
-    flags = np.array([x is not None for x in have], dtype=np.int64)
+    p_any = tabs.pair_amb_any
+    got = _triple_bounds(tabs, ue, mod, orient_rtol)
+    flags = np.array([p_any is not None, got is not None], dtype=np.int64)
+    p_any = np.zeros(1, dtype=bool) if p_any is None else p_any
     tbound, toff = (np.empty((1, 8)), np.zeros(1, dtype=np.int64)) if got is None else got
     out = np.empty(idx.shape[0])
-    args = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(tabs.contacts), tabs.c2,
-            tabs.c3, ue, tabs.pair, tabs.pair_amb, p_any, triple, t_amb, t_any, tbound, toff,
-            flags, float(orient_rtol), out)  # fmt: skip
+    rows = np.ascontiguousarray(idx, dtype=np.int64)
+    args = (rows, np.int64(tabs.contacts), tabs.c2, ue, tabs.pair, tabs.pair_amb, p_any,
+            tbound, toff, flags, float(orient_rtol), out)  # fmt: skip
     _run(mod.eps_l1_tabled, args)
     return out
 
@@ -479,8 +480,7 @@ def _triple_bounds(tabs, ue, mod, orient_rtol):
     """Return ``(bounds (T, 8), offsets (N * N,))`` of every triple plane, or None.
 
     ``_numba_margin.triple_bounds``, built compiled once per plane tables (cached while they
-    live), when the triple rows are not built (over ``EPS_TABLE_BYTES``) and the bounds are
-    within :data:`TRIPLE_BOUND_BYTES`.
+    live) when they are within :data:`TRIPLE_BOUND_BYTES` (64 bytes a triple).
     """
     got = _BOUNDS.get(tabs)
     if got is not None:

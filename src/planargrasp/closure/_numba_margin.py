@@ -369,26 +369,27 @@ def _reach_one(ue, c, s0, s1, s2, nu):
 
 
 @njit(**_JIT)
-def eps_l1_tabled(idx, nn, c2, c3, ue, pair, pair_amb, p_any, triple, triple_amb, t_any,
-                  tbound, toff, flags, orient_rtol, out):  # fmt: skip
+def eps_l1_tabled(idx, nn, c2, ue, pair, pair_amb, p_any, tbound, toff, flags, orient_rtol,
+                  out):  # fmt: skip
     """Raw L1 values (before ``_positive``) of the force-closure sets ``idx (K, m)``, m >= 4.
 
-    The values of ``_planes._eps_l1_indexed`` from the same plane tables: ``pair (P, 20)``
-    rows and ``pair_amb (P, 4)`` (the other contacts' reach from their unit wrenches
-    ``ue (6, N)``: faster than reading a reach table); the triple rows ``triple (T * 40,)``
-    and ``triple_amb (T, 8)`` (``flags[0]``: present), else each triple plane computed from
-    the unit wrenches as ``_plane`` does. ``p_any``, ``t_any``: the pairs and triples with a
-    plane that may face either way (``pair_amb``, ``triple_amb``; ``flags[1]``, ``flags[2]``:
-    present), whose other side is taken too.
+    The values of ``_planes._eps_l1_indexed``: the pair planes from the pair rows
+    ``pair (P, 20)`` and ``pair_amb (P, 4)`` (``p_any``: the pairs with a plane that may face
+    either way, whose other side is taken too; ``flags[0]``: present), the other contacts'
+    reach from their unit wrenches ``ue (6, N)``; the triple planes computed from the unit
+    wrenches as ``_plane`` does. The sets of a search come in runs that share their first
+    ``m - 1`` contacts (the last runs fastest): the planes of that prefix, with their values
+    over it, are computed once per run (:func:`_prefix_planes`), and each set adds its last
+    contact's reach.
 
-    A plane's value is at least its own value (the support over its own contacts'
-    wrenches) and, for a plane through ``w_a``, at least ``|side| / nu`` (the support
+    A plane's value is at least its value over fewer contacts (its own value, its value
+    over the prefix) and, for a plane through ``w_a``, at least ``|side| / nu`` (the support
     includes ``s.w_a = |side|`` exactly): a plane whose bound is not below the current least
-    value cannot lower it and is skipped. Without the triple rows, ``tbound (T, 8)`` with its
-    row offsets ``toff (N * N,)`` (``flags[3]``: present; see :func:`triple_bounds`) gives
-    the own values of the triple planes. That needs every value free of NaN: the caller
-    passes only tables whose unit wrenches lie within :data:`BOUNDED` (no product
-    overflows), so the least value is the one of the plain path bit for bit.
+    value cannot lower it and is skipped. ``tbound (T, 8)`` with its row offsets
+    ``toff (N * N,)`` (``flags[1]``: present; see :func:`triple_bounds`) gives the own values
+    of the triple planes. That needs every value free of NaN: the caller passes only tables
+    whose unit wrenches lie within :data:`BOUNDED` (no product overflows), so the least
+    value is the one of the plain path bit for bit.
 
     The bound ``|side| / nu`` is tested without the root: ``side**2 >= best**2 uu S`` with
     ``uu`` the computed ``|u|**2`` and ``S = 1 + 2**-40`` (:data:`_SLACK`) implies, after the
@@ -399,86 +400,140 @@ def eps_l1_tabled(idx, nn, c2, c3, ue, pair, pair_amb, p_any, triple, triple_amb
     test failing only means the plane is computed.
     """
     k, m = idx.shape[0], idx.shape[1]
-    has_triple, has_pamb, has_tamb, has_bounds = (
-        flags[0] != 0,
-        flags[1] != 0,
-        flags[2] != 0,
-        flags[3] != 0,
-    )
+    has_pamb, has_bounds = flags[0] != 0, flags[1] != 0
+    last = m - 1
+    cache = np.empty((2 * last * (last - 1) + 4 * last * (last - 1) * (last - 2) // 3, 7))
     wl = np.empty(6 * m)
+    nc = 0
     for g in range(k):
-        best = _pair_planes(idx, g, m, c2, ue, pair, pair_amb, p_any, has_pamb, np.inf)
-        if not has_triple:  # the candidate's wrenches, for its triple planes
-            for q in range(m):
-                for e in range(2):
-                    for x in range(3):
-                        wl[3 * (2 * q + e) + x] = ue[3 * e + x, idx[g, q]]
-        for p in range(m):
-            for q in range(p + 1, m):
-                for r in range(q + 1, m):
-                    if has_triple:
-                        best = _triple_rows(idx, g, (p, q, r), c2, c3, ue, triple, triple_amb,
-                                            t_any, has_tamb, best)  # fmt: skip
-                    else:
-                        at = toff[idx[g, p] * nn + idx[g, q]] + idx[g, r] if has_bounds else -1
-                        best = _triple_fly(wl, m, (p, q, r), tbound, at, orient_rtol, best)
+        fresh = g == 0
+        for q in range(last):
+            fresh = fresh or idx[g, q] != idx[g - 1, q]
+        if fresh:  # a new prefix (the first m - 1 contacts): its planes over it, once
+            _fill_wrenches(wl, ue, idx, g, range(last))
+            nc = _prefix_planes(idx, g, c2, ue, pair, pair_amb, has_pamb, wl, orient_rtol, cache)
+        _fill_wrenches(wl, ue, idx, g, range(last, m))
+        best = _cached_planes(cache, nc, ue, idx[g, last], np.inf)
+        best = _last_pairs(idx, g, c2, ue, pair, pair_amb, p_any, has_pamb, best)
+        for p in range(last):
+            for q in range(p + 1, last):
+                at = toff[idx[g, p] * nn + idx[g, q]] + idx[g, last] if has_bounds else -1
+                best = _triple_fly(wl, m, (p, q, last), tbound, at, orient_rtol, best)
         out[g] = best
 
 
 @njit(inline="always", **_JIT)
-def _pair_planes(idx, g, m, c2, ue, pair, pair_amb, p_any, has_pamb, best):
-    """Lower ``best`` by the pair planes of candidate ``g`` (see :func:`eps_l1_tabled`)."""
-    for p in range(m):
-        for q in range(p + 1, m):
+def _fill_wrenches(wl, ue, idx, g, positions):
+    """Copy the unit wrenches of ``idx[g, q]`` for ``q`` in ``positions`` into ``wl``."""
+    for q in positions:
+        for e in range(2):
+            for x in range(3):
+                wl[3 * (2 * q + e) + x] = ue[3 * e + x, idx[g, q]]
+
+
+@njit(inline="always", **_JIT)
+def _keep_plane(cache, n, s0, s1, s2, nu, v, vneg, amb):
+    """Store one prefix plane in row ``n`` of ``cache``; return ``n + 1``."""
+    cache[n, 0], cache[n, 1], cache[n, 2], cache[n, 3] = s0, s1, s2, nu
+    cache[n, 4], cache[n, 5], cache[n, 6] = v, vneg, 1.0 if amb else 0.0
+    return n + 1
+
+
+@njit(inline="always", **_JIT)
+def _prefix_flip(ue, idx, g, last, s0, s1, s2, nu):
+    """:func:`_flip_value` over the prefix's contacts only (the last one is added later)."""
+    v = 0.0
+    for q in range(last):
+        c = idx[g, q]
+        for e in (0, 3):
+            d = (-s0) * ue[e, c] + (-s1) * ue[e + 1, c] + (-s2) * ue[e + 2, c]
+            v = d if (q == 0 and e == 0) else _max(v, d)
+    return v / nu
+
+
+@njit(**_JIT)
+def _prefix_planes(idx, g, c2, ue, pair, pair_amb, has_pamb, wl, orient_rtol, cache):
+    """Fill ``cache`` with the planes of set ``g``'s prefix (its first ``m - 1`` contacts).
+
+    Per plane: its normal and length, its value over the prefix (``max(own, reach of the
+    other prefix contacts)`` for a pair plane, the support over the prefix's wrenches ``wl``
+    over ``nu`` for a triple plane), the other side's value over the prefix and whether that
+    side counts (a plane that may face either way). With the last contact's reach, each is
+    the plane's value over the whole set: the same floats (a maximum of the same values).
+    Returns the number of planes.
+    """
+    m = idx.shape[1]
+    last = m - 1
+    n = 0
+    for p in range(last):
+        for q in range(p + 1, last):
             pid = idx[g, p] + c2[idx[g, q]]
             for s in range(4):
+                s0, s1, s2, nu = pair[pid, s], pair[pid, 4 + s], pair[pid, 8 + s], pair[pid, 12 + s]
                 v = pair[pid, 16 + s]
-                if v < best:  # else the plane cannot lower best
+                for r in range(last):
+                    if r != p and r != q:
+                        v = _max(v, _reach_one(ue, idx[g, r], s0, s1, s2, nu))
+                amb = has_pamb and pair_amb[pid, s]
+                vneg = _prefix_flip(ue, idx, g, last, s0, s1, s2, nu) if amb else np.inf
+                n = _keep_plane(cache, n, s0, s1, s2, nu, v, vneg, amb)
+    for p in range(last):
+        for q in range(p + 1, last):
+            for r in range(q + 1, last):
+                for a in range(2):
+                    for b in range(2):
+                        for cc in range(2):
+                            ia, ib, ic = 3 * (2 * p + a), 3 * (2 * q + b), 3 * (2 * r + cc)
+                            s0, s1, s2, uu, side, scale = _plane_local(wl, ia, ib, ic)
+                            nu = math.sqrt(uu)
+                            v, vneg, amb = np.inf, np.inf, False  # a degenerate plane: no value
+                            if nu > 0:
+                                v = _support_local(wl, 2 * last, s0, s1, s2) / nu
+                                amb = abs(side) <= orient_rtol * scale
+                                if amb:
+                                    vneg = _support_local(wl, 2 * last, -s0, -s1, -s2) / nu
+                            n = _keep_plane(cache, n, s0, s1, s2, nu, v, vneg, amb)
+    return n
+
+
+@njit(inline="always", **_JIT)
+def _cached_planes(cache, nc, ue, c, best):
+    """Lower ``best`` by the prefix planes of ``cache`` completed with contact ``c``."""
+    for j in range(nc):
+        s0, s1, s2, nu = cache[j, 0], cache[j, 1], cache[j, 2], cache[j, 3]
+        v = cache[j, 4]
+        if v < best:  # else the plane cannot lower best
+            best = _min(best, _max(v, _reach_one(ue, c, s0, s1, s2, nu)))
+        if cache[j, 6] != 0.0:
+            best = _min(best, _max(cache[j, 5], _reach_one(ue, c, -s0, -s1, -s2, nu)))
+    return best
+
+
+@njit(inline="always", **_JIT)
+def _last_pairs(idx, g, c2, ue, pair, pair_amb, p_any, has_pamb, best):
+    """Lower ``best`` by the planes of the pairs of set ``g``'s last contact."""
+    m = idx.shape[1]
+    last = m - 1
+    for p in range(last):
+        pid = idx[g, p] + c2[idx[g, last]]
+        for s in range(4):
+            v = pair[pid, 16 + s]
+            if v < best:
+                s0, s1, s2, nu = pair[pid, s], pair[pid, 4 + s], pair[pid, 8 + s], pair[pid, 12 + s]
+                for r in range(last):
+                    if r != p:
+                        v = _max(v, _reach_one(ue, idx[g, r], s0, s1, s2, nu))
+                best = _min(best, v)
+        if has_pamb and p_any[pid]:
+            for s in range(4):
+                if pair_amb[pid, s]:
                     s0, s1, s2, nu = (
                         pair[pid, s],
                         pair[pid, 4 + s],
                         pair[pid, 8 + s],
                         pair[pid, 12 + s],
                     )
-                    for r in range(m):
-                        if r != p and r != q:
-                            v = _max(v, _reach_one(ue, idx[g, r], s0, s1, s2, nu))
-                    best = _min(best, v)
-            if has_pamb and p_any[pid]:
-                for s in range(4):
-                    if pair_amb[pid, s]:
-                        s0, s1, s2, nu = (
-                            pair[pid, s],
-                            pair[pid, 4 + s],
-                            pair[pid, 8 + s],
-                            pair[pid, 12 + s],
-                        )
-                        best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
-    return best
-
-
-@njit(inline="always", **_JIT)
-def _triple_rows(idx, g, pqr, c2, c3, ue, triple, triple_amb, t_any, has_tamb, best):
-    """Lower ``best`` by the planes of the positions ``pqr`` of ``g``, from the triple rows."""
-    p, q, r = pqr
-    m = idx.shape[1]
-    tid = idx[g, p] + c2[idx[g, q]] + c3[idx[g, r]]
-    base = tid * 40
-    for s in range(8):
-        v = triple[base + 32 + s]
-        if v < best:
-            s0, s1, s2 = triple[base + s], triple[base + 8 + s], triple[base + 16 + s]
-            nu = triple[base + 24 + s]
-            for o in range(m):
-                if o != p and o != q and o != r:
-                    v = _max(v, _reach_one(ue, idx[g, o], s0, s1, s2, nu))
-            best = _min(best, v)
-    if has_tamb and t_any[tid]:
-        for s in range(8):
-            if triple_amb[tid, s]:
-                s0, s1, s2 = triple[base + s], triple[base + 8 + s], triple[base + 16 + s]
-                nu = triple[base + 24 + s]
-                best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
+                    best = _min(best, _flip_value(ue, idx, g, m, s0, s1, s2, nu))
     return best
 
 

@@ -208,8 +208,9 @@ def plane_tables(table: ContactTable, m: int) -> PlaneTables:
 
     Pair and triple tables with the other contacts' reach are built for ``m >= 4`` only
     (``m = 3`` candidates are the triples themselves); a table over :data:`EPS_TABLE_BYTES`
-    is left out (``None``), and so are the triple reach and bound tables when the compiled
-    kernel computes the margins (:func:`~planargrasp.closure._kernel.compiled_margin_tables`).
+    is left out (``None``), and so are the triple tables when the compiled kernel computes
+    the margins (:func:`~planargrasp.closure._kernel.compiled_margin_tables`: it reads the
+    pair rows only).
     """
     key = ("l1", m >= 4)
     got = table._cache.get(key)
@@ -237,7 +238,7 @@ def plane_tables(table: ContactTable, m: int) -> PlaneTables:
         if m >= 4 and npair * nn * 32 <= EPS_TABLE_BYTES:
             got["pair_reach"] = _reach_table(got["pair"], 4, ue)
     ntri = npair * (nn - 2) // 3 if nn >= 3 else 0
-    if m >= 4 and ntri * 320 <= EPS_TABLE_BYTES:
+    if m >= 4 and ntri * 320 <= EPS_TABLE_BYTES and not compiled_margin_tables(m):
         rows = np.empty((ntri, 40))
         tri_amb = np.empty((ntri, 8), dtype=bool)
         _, a, b, c = triples3[0]
@@ -263,7 +264,7 @@ def plane_tables(table: ContactTable, m: int) -> PlaneTables:
         got["triple_amb"] = tri_amb
         if tri_amb.any():
             got["triple_amb_any"] = tri_amb.any(axis=1)
-        if ntri * nn * 64 <= EPS_TABLE_BYTES and not compiled_margin_tables(m):
+        if ntri * nn * 64 <= EPS_TABLE_BYTES:
             reach = _reach_table(rows, 8, ue)  # (T * N, 8)
             got["triple_reach"] = reach.reshape(-1)
             # lower bound of a triple's planes given one more contact: min_s max(own, reach)
