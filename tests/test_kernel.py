@@ -358,7 +358,11 @@ def test_the_compiled_table_margins_are_the_numpy_paths(monkeypatch, limit):
         for m in (4, 5):
             t = prepare(p, n, mu, center=(0.1, 0.2), torque_scale=1.5)
             idx = np.array(list(combinations(range(24), m)))
-            idx = np.r_[idx[rng.permutation(len(idx))[:1500]], rng.integers(0, 24, (200, m))]
+            # in order (runs sharing their first m - 1 contacts: the prefix planes reused),
+            # shuffled (a new prefix at almost every set), and with repeated contacts
+            start = int(rng.integers(len(idx) - 1500))
+            idx = np.r_[idx[start : start + 1500], idx[rng.permutation(len(idx))[:1500]],
+                        rng.integers(0, 24, (200, m))]  # fmt: skip
             monkeypatch.setenv(KERNEL_ENV, "numba")
             before = compiled_calls()
             got = epsilon_indices(t, idx)

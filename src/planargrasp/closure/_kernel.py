@@ -40,8 +40,8 @@ AUTO_AFTER = 1 << 21
 
 #: The finger counts the compiled kernels take over by themselves (``PLANARGRASP_KERNEL``
 #: unset), those measured faster than numpy (``python scripts/bench_kernel.py``: the batch
-#: test 6.3, 6.7, 1.2 and 1.3 times numpy at m = 2..5; ``python scripts/bench_closure.py
-#: --kernel both``: the ``prune=False`` search at m = 4 4.7 times, the database grid 3.3
+#: test 4.7, 6.9, 1.3 and 1.4 times numpy at m = 2..5; ``python scripts/bench_closure.py
+#: --kernel both``: the ``prune=False`` search at m = 4 5.8 times, the database grid 3.7
 #: times). Larger m keep numpy unless ``PLANARGRASP_KERNEL=numba``.
 AUTO_FINGERS = (2, 3, 4, 5)
 
