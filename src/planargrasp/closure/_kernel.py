@@ -28,7 +28,7 @@ KERNEL_ENV = "PLANARGRASP_KERNEL"
 #: Calls of the compiled kernels since import (``compiled_calls``), and the grasps they decided.
 _CALLS = [0, 0]
 
-#: Largest contact count whose pair table the unrolled indexed kernels copy row-wise (96 bytes
+#: Largest contact count whose pair table the compiled indexed kernels copy row-wise (96 bytes
 #: a pair: 96 MB at N = 1000); above it the numpy path decides.
 _ROWS_MAX_N = 1000
 
@@ -316,36 +316,32 @@ def indexed_states(table, idx):
         return None
     out = np.empty(idx.shape[0], dtype=np.int8)
     m = idx.shape[1]
+    if table.size > _ROWS_MAX_N:
+        return None
+    common = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(table.size))
+    tables = (table.pair_code, _pair_rows(table), table.pair_tol, table.wrench)
     unrolled = _unrolled("indexed", m)
-    if unrolled is not None or m <= MASKED_MAX_M:
-        common = (np.ascontiguousarray(idx, dtype=np.int64), np.int64(table.size))
-        if table.size > _ROWS_MAX_N:
-            return None
-        rows = table._cache.get("pair_rows")
-        if rows is None:  # each pair's 12 cross products in one place (two cache lines)
-            rows = table._cache["pair_rows"] = np.ascontiguousarray(table.pair_u.T)
-        tables = (table.pair_code, rows, table.pair_tol, table.wrench)
-        if unrolled is not None:
-            _run(unrolled, (*common, *tables, out))
-        else:
-            tab = _tables(m)
-            tabs = tuple(tab[x] for x in ("pair_slot", "tri_same", "tri_swap"))
-            _run(_module().indexed_states_masked, (*common, *tables, tabs, out))
-        return out
     tab = _tables(m)
-    tabs = (len(tab["same"]), *(tab[x] for x in ("slot_t", "slot_f", "pair_slot", "tri_at")))
-    args = (
-        np.ascontiguousarray(idx, dtype=np.int64),
-        np.int64(table.size),
-        table.pair_code,
-        table.pair_u,
-        table.pair_tol,
-        table.wrench,
-        tabs,
-        out,
-    )
-    _run(_module().indexed_states, args)
+    if unrolled is not None:
+        _run(unrolled, (*common, *tables, out))
+    elif m <= MASKED_MAX_M:
+        tabs = tuple(tab[x] for x in ("pair_slot", "tri_same", "tri_swap"))
+        _run(_module().indexed_states_masked, (*common, *tables, tabs, out))
+    else:
+        tabs = (len(tab["same"]), *(tab[x] for x in ("slot_t", "slot_f", "pair_slot", "tri_at")))
+        _run(_module().indexed_states, (*common, *tables, tabs, out))
     return out
+
+
+def _pair_rows(table):
+    """Return the pair cross products as rows ``(N * N, 12)`` (``pair_u.T``, cached).
+
+    Each pair's 12 values in one place (two cache lines) for the compiled indexed kernels.
+    """
+    rows = table._cache.get("pair_rows")
+    if rows is None:
+        rows = table._cache["pair_rows"] = np.ascontiguousarray(table.pair_u.T)
+    return rows
 
 
 def triple_codes(table):
@@ -359,13 +355,11 @@ def triple_codes(table):
     if kernel_name() != "numba" or not (_forced() or _SEEN[0] >= AUTO_AFTER):
         return None
     nn = table.size
-    rows = table._cache.get("pair_rows")
-    if rows is None:  # each pair's 12 cross products in one place (see indexed_states)
-        rows = table._cache["pair_rows"] = np.ascontiguousarray(table.pair_u.T)
     codes = np.empty(nn**3, dtype=np.uint32)
     unknown = np.empty(nn**3, dtype=np.uint32)
     some = np.zeros(1, dtype=np.bool_)
-    args = (rows, table.pair_tol, np.ascontiguousarray(table.wrench), codes, unknown, some)
+    args = (_pair_rows(table), table.pair_tol, np.ascontiguousarray(table.wrench), codes,
+            unknown, some)  # fmt: skip
     _run(_module().triple_codes, args)
     return codes, (unknown if some[0] else None)
 

@@ -100,6 +100,62 @@ def _grasp_wrenches(p, n, muv, g, m, w, mag):
         mag[q] = mg if (mg >= _SAFE_LO and mg <= _SAFE_HI) else np.inf
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _batch_dets(w, mag, tol_c, nw, dv, tv):
+    """Put every ``det(w_a, w_b, w_c)``, ``a < b < c``, of a grasp in ``dv``, its bound in ``tv``.
+
+    Numbered in the order of these loops; the bound is the numpy path's product
+    ``(DET_RTOL M_i M_j) M_x`` of the contacts ``tol_c[t]``.
+    """
+    t = 0
+    for a in range(nw):
+        for b in range(a + 1, nw):
+            u0 = w[a, 1] * w[b, 2] - w[a, 2] * w[b, 1]
+            u1 = w[a, 2] * w[b, 0] - w[a, 0] * w[b, 2]
+            u2 = w[a, 0] * w[b, 1] - w[a, 1] * w[b, 0]
+            for c in range(b + 1, nw):
+                tv[t] = DET_RTOL * mag[tol_c[t, 0]] * mag[tol_c[t, 1]] * mag[tol_c[t, 2]]
+                dv[t] = u0 * w[c, 0] + u1 * w[c, 1] + u2 * w[c, 2]
+                t += 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _triple_dets(idx, g, nn, pair_rows, pair_tol, wrench, dv, tv):
+    """Put the triple determinants of candidate ``g`` in ``dv``, their bounds in ``tv``.
+
+    For each position triple ``p < q < r``, the cross products of pair ``(p, q)``'s edges
+    (the table's ``pair_rows``, ``pair_u.T``) against ``r``'s two edges, as
+    ``_table._indexed_triples`` computes them: ``tri_at`` order of ``_kernel._tables``.
+    """
+    m = idx.shape[1]
+    tt = 0
+    for p in range(m):
+        for q in range(p + 1, m):
+            ij = idx[g, p] * nn + idx[g, q]
+            for r in range(q + 1, m):
+                kk = idx[g, r]
+                _eight_dets(pair_rows, ij, wrench, kk, dv, tt)
+                tv[tt : tt + 8] = pair_tol[ij] * wrench[6, kk]
+                tt += 8
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _eight_dets(pair_rows, ij, wrench, kk, dv, at):
+    """Put ``det(i_a, j_b, k_c)`` of pair ``ij = i * N + j`` and contact ``kk`` in ``dv[at:]``.
+
+    Entry ``at + 4 a + 2 b + c``: the cross product of the pair's edges ``a, b`` (the
+    table's ``pair_rows``) dotted with edge ``c`` of ``kk``, as ``_table._indexed_triples``.
+    """
+    for a in range(2):
+        for b in range(2):
+            o = 3 * (2 * a + b)
+            u0, u1, u2 = pair_rows[ij, o], pair_rows[ij, o + 1], pair_rows[ij, o + 2]
+            for c in range(2):
+                e = 3 * c
+                d = u0 * wrench[e, kk] + u1 * wrench[e + 1, kk]
+                dv[at + 4 * a + 2 * b + c] = d + u2 * wrench[e + 2, kk]
+
+
 @njit(cache=True, nogil=True)
 def batch_states(p, n, mu, tol_c, same, slot_t, slot_f, out):
     """Filter states (see the module) of grasps ``p, n (K, m, 2)``, ``mu (K,)`` into ``out``.
@@ -113,65 +169,48 @@ def batch_states(p, n, mu, tol_c, same, slot_t, slot_f, out):
     nw = 2 * m
     w = np.empty((nw, 3))
     mag = np.empty(m)
-    dc = np.empty(tol_c.shape[0], np.int64)
+    nd = tol_c.shape[0]
+    dc = np.empty(nd, np.int64)
+    dv, tv = np.empty(nd), np.empty(nd)
     init = np.zeros(slot_t.shape[0], np.int64)
     for g in range(k):
         muv = mu[g]
         frictionless = muv == 0.0
         _grasp_wrenches(p, n, muv, g, m, w, mag)
-        t = 0
-        for a in range(nw):
-            for b in range(a + 1, nw):
-                u0 = w[a, 1] * w[b, 2] - w[a, 2] * w[b, 1]
-                u1 = w[a, 2] * w[b, 0] - w[a, 0] * w[b, 2]
-                u2 = w[a, 0] * w[b, 1] - w[a, 1] * w[b, 0]
-                for c in range(b + 1, nw):
-                    tol = DET_RTOL * mag[tol_c[t, 0]] * mag[tol_c[t, 1]] * mag[tol_c[t, 2]]
-                    d = u0 * w[c, 0] + u1 * w[c, 1] + u2 * w[c, 2]
-                    dc[t] = _code(d, tol, frictionless and same[t] != 0)
-                    t += 1
+        _batch_dets(w, mag, tol_c, nw, dv, tv)
+        for t in range(nd):
+            dc[t] = _code(dv[t], tv[t], frictionless and same[t] != 0)
         out[g] = _slots_state(dc, init, slot_t, slot_f)
 
 
 @njit(cache=True, nogil=True)
-def indexed_states(idx, nn, pair_code, pair_u, pair_tol, wrench, tabs, out):
+def indexed_states(idx, nn, pair_code, pair_rows, pair_tol, wrench, tabs, out):
     """Filter states of the candidates ``idx (K, m)`` (sorted rows) of a contact table.
 
     The pair codes of the table are exact and go into the slots as they are; the triple
-    determinants are evaluated from the table's cross products ``pair_u`` and wrenches as in
-    ``_indexed_triples``. ``tabs = (ndet, slot_t, slot_f, pair_slot, tri_at)``: the number of
-    determinants, ``pair_slot (P, 6)`` the slots of the bits of each position pair's code (four
-    cross pairs, two self pairs), ``tri_at`` the number of each triple determinant in the
-    order of the loops below.
+    determinants are evaluated from the table's cross products ``pair_rows`` (``pair_u.T``)
+    and wrenches (:func:`_triple_dets`). ``tabs = (ndet, slot_t, slot_f, pair_slot,
+    tri_at)``: the number of determinants, ``pair_slot (P, 6)`` the slots of the bits of
+    each position pair's code (four cross pairs, two self pairs), ``tri_at`` the number of
+    each triple determinant in the order of :func:`_triple_dets`.
     """
     ndet, slot_t, slot_f, pair_slot, tri_at = tabs
     k, m = idx.shape[0], idx.shape[1]
     dc = np.zeros(ndet, np.int64)
+    dv, tv = np.empty(tri_at.shape[0]), np.empty(tri_at.shape[0])
     init = np.empty(slot_t.shape[0], np.int64)
     for g in range(k):
         init[:] = 0
         pn = 0
-        tt = 0
         for p in range(m):
             for q in range(p + 1, m):
-                ij = idx[g, p] * nn + idx[g, q]
-                code = np.int64(pair_code[ij])
+                code = np.int64(pair_code[idx[g, p] * nn + idx[g, q]])
                 for z in range(6):
                     init[pair_slot[pn, z]] |= (code >> (2 * z)) & 3
                 pn += 1
-                for r in range(q + 1, m):
-                    kk = idx[g, r]
-                    t = pair_tol[ij] * wrench[6, kk]
-                    for a in range(2):
-                        for b in range(2):
-                            o = 3 * (2 * a + b)
-                            u0, u1, u2 = pair_u[o, ij], pair_u[o + 1, ij], pair_u[o + 2, ij]
-                            for c in range(2):
-                                e = 3 * c
-                                d = u0 * wrench[e, kk] + u1 * wrench[e + 1, kk]
-                                d = d + u2 * wrench[e + 2, kk]
-                                dc[tri_at[tt]] = _code(d, t, False)
-                                tt += 1
+        _triple_dets(idx, g, nn, pair_rows, pair_tol, wrench, dv, tv)
+        for tt in range(tri_at.shape[0]):
+            dc[tri_at[tt]] = _code(dv[tt], tv[tt], False)
         out[g] = _slots_state(dc, init, slot_t, slot_f)
 
 
@@ -199,32 +238,26 @@ def batch_states_masked(p, n, mu, tol_c, same, msame, mswap, out):
     nw = 2 * m
     w = np.empty((nw, 3))
     mag = np.empty(m)
+    nd = tol_c.shape[0]
+    dv, tv = np.empty(nd), np.empty(nd)
     for g in range(k):
         muv = mu[g]
         free = np.int64(0) if muv == 0.0 else np.int64(-1)  # frictionless: exempt same-contact
         _grasp_wrenches(p, n, muv, g, m, w, mag)
+        _batch_dets(w, mag, tol_c, nw, dv, tv)
         sp = np.int64(0)
         sn = np.int64(0)
         su = np.int64(0)
-        t = 0
-        for a in range(nw):
-            for b in range(a + 1, nw):
-                u0 = w[a, 1] * w[b, 2] - w[a, 2] * w[b, 1]
-                u1 = w[a, 2] * w[b, 0] - w[a, 0] * w[b, 2]
-                u2 = w[a, 0] * w[b, 1] - w[a, 1] * w[b, 0]
-                for c in range(b + 1, nw):
-                    tol = DET_RTOL * mag[tol_c[t, 0]] * mag[tol_c[t, 1]] * mag[tol_c[t, 2]]
-                    d = u0 * w[c, 0] + u1 * w[c, 1] + u2 * w[c, 2]
-                    hi = -np.int64(d > tol)
-                    lo = -np.int64(d < -tol)
-                    ms, mw = msame[t], mswap[t]
-                    sp |= (hi & ms) | (lo & mw)
-                    sn |= (lo & ms) | (hi & mw)
-                    unk = ~(hi | lo)
-                    if same[t] != 0:
-                        unk &= free
-                    su |= unk & (ms | mw)
-                    t += 1
+        for t in range(nd):
+            hi = -np.int64(dv[t] > tv[t])
+            lo = -np.int64(dv[t] < -tv[t])
+            ms, mw = msame[t], mswap[t]
+            sp |= (hi & ms) | (lo & mw)
+            sn |= (lo & ms) | (hi & mw)
+            unk = ~(hi | lo)
+            if same[t] != 0:
+                unk &= free
+            su |= unk & (ms | mw)
         out[g] = _mask_state(sp, sn, su)
 
 
@@ -238,43 +271,28 @@ def indexed_states_masked(idx, nn, pair_code, pair_rows, pair_tol, wrench, tabs,
     """
     pair_slot, tri_same, tri_swap = tabs
     k, m = idx.shape[0], idx.shape[1]
+    dv, tv = np.empty(tri_same.shape[0]), np.empty(tri_same.shape[0])
     for g in range(k):
         sp = np.int64(0)
         sn = np.int64(0)
-        su = np.int64(0)
         pn = 0
-        tt = 0
         for p in range(m):
             for q in range(p + 1, m):
-                ij = idx[g, p] * nn + idx[g, q]
-                code = np.int64(pair_code[ij])
+                code = np.int64(pair_code[idx[g, p] * nn + idx[g, q]])
                 for z in range(6):
                     sl = pair_slot[pn, z]
                     sp |= ((code >> (2 * z)) & 1) << sl
                     sn |= ((code >> (2 * z + 1)) & 1) << sl
                 pn += 1
-                for r in range(q + 1, m):
-                    kk = idx[g, r]
-                    t = pair_tol[ij] * wrench[6, kk]
-                    for a in range(2):
-                        for b in range(2):
-                            o = 3 * (2 * a + b)
-                            u0, u1, u2 = (
-                                pair_rows[ij, o],
-                                pair_rows[ij, o + 1],
-                                pair_rows[ij, o + 2],
-                            )
-                            for c in range(2):
-                                e = 3 * c
-                                d = u0 * wrench[e, kk] + u1 * wrench[e + 1, kk]
-                                d = d + u2 * wrench[e + 2, kk]
-                                hi = -np.int64(d > t)
-                                lo = -np.int64(d < -t)
-                                ms, mw = tri_same[tt], tri_swap[tt]
-                                sp |= (hi & ms) | (lo & mw)
-                                sn |= (lo & ms) | (hi & mw)
-                                su |= ~(hi | lo) & (ms | mw)
-                                tt += 1
+        _triple_dets(idx, g, nn, pair_rows, pair_tol, wrench, dv, tv)
+        su = np.int64(0)
+        for tt in range(tri_same.shape[0]):
+            hi = -np.int64(dv[tt] > tv[tt])
+            lo = -np.int64(dv[tt] < -tv[tt])
+            ms, mw = tri_same[tt], tri_swap[tt]
+            sp |= (hi & ms) | (lo & mw)
+            sn |= (lo & ms) | (hi & mw)
+            su |= ~(hi | lo) & (ms | mw)
         out[g] = _mask_state(sp, sn, su)
 
 
@@ -419,24 +437,19 @@ def triple_codes(pair_rows, pair_tol, wrench, codes, unknown, some):
     nn = wrench.shape[1]
     anyzero = False
     d = np.empty(8, np.int64)
+    dv = np.empty(8)
     for i in range(nn):
         for j in range(nn):
             ij = i * nn + j
             tij = pair_tol[ij]
             for k in range(nn):
                 t = tij * wrench[6, k]
+                _eight_dets(pair_rows, ij, wrench, k, dv, 0)
                 n0 = 0
-                for a in range(2):
-                    for b in range(2):
-                        o = 3 * (2 * a + b)
-                        u0, u1, u2 = pair_rows[ij, o], pair_rows[ij, o + 1], pair_rows[ij, o + 2]
-                        for c in range(2):
-                            e = 3 * c
-                            x = u0 * wrench[e, k] + u1 * wrench[e + 1, k]
-                            x = x + u2 * wrench[e + 2, k]
-                            bits = np.int64(x > t) | (np.int64(x < -t) << 1)
-                            d[4 * a + 2 * b + c] = bits
-                            n0 += bits == 0
+                for x in range(8):
+                    bits = np.int64(dv[x] > t) | (np.int64(dv[x] < -t) << 1)
+                    d[x] = bits
+                    n0 += bits == 0
                 code = np.int64(0)
                 for x in range(2):
                     for y in range(2):

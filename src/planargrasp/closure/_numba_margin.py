@@ -350,7 +350,10 @@ def eps_linf(w, ci, cj, least, out):
 
 @njit(inline="always", **_JIT)
 def _flip_value(ue, idx, g, m, s0, s1, s2, nu):
-    """Value of the plane ``-s`` over every wrench of candidate ``g`` (``_planes._flipped``)."""
+    """Value of the plane ``-s`` over the wrenches of the first ``m`` contacts of candidate ``g``.
+
+    ``_planes._flipped``'s operations (``m``: all of them, or a prefix's).
+    """
     v = 0.0
     for q in range(m):
         c = idx[g, q]
@@ -439,18 +442,6 @@ def _keep_plane(cache, n, s0, s1, s2, nu, v, vneg, amb):
     return n + 1
 
 
-@njit(inline="always", **_JIT)
-def _prefix_flip(ue, idx, g, last, s0, s1, s2, nu):
-    """:func:`_flip_value` over the prefix's contacts only (the last one is added later)."""
-    v = 0.0
-    for q in range(last):
-        c = idx[g, q]
-        for e in (0, 3):
-            d = (-s0) * ue[e, c] + (-s1) * ue[e + 1, c] + (-s2) * ue[e + 2, c]
-            v = d if (q == 0 and e == 0) else _max(v, d)
-    return v / nu
-
-
 @njit(**_JIT)
 def _prefix_planes(idx, g, c2, ue, pair, pair_amb, has_pamb, wl, orient_rtol, cache):
     """Fill ``cache`` with the planes of set ``g``'s prefix (its first ``m - 1`` contacts).
@@ -475,7 +466,7 @@ def _prefix_planes(idx, g, c2, ue, pair, pair_amb, has_pamb, wl, orient_rtol, ca
                     if r != p and r != q:
                         v = _max(v, _reach_one(ue, idx[g, r], s0, s1, s2, nu))
                 amb = has_pamb and pair_amb[pid, s]
-                vneg = _prefix_flip(ue, idx, g, last, s0, s1, s2, nu) if amb else np.inf
+                vneg = _flip_value(ue, idx, g, last, s0, s1, s2, nu) if amb else np.inf
                 n = _keep_plane(cache, n, s0, s1, s2, nu, v, vneg, amb)
     for p in range(last):
         for q in range(p + 1, last):
