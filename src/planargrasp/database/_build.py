@@ -425,10 +425,8 @@ def build(
 
 
 def _grasps(result: dict) -> int:
-    """Grasps of a worker's result (a shard's outcome holds only the count)."""
-    if not result["ok"]:
-        return 0
-    return result.get("n_grasps") or 0
+    """Grasps of a worker's result (a planned one, or a shard's outcome: both hold the count)."""
+    return result["n_grasps"] if result["ok"] else 0
 
 
 def _runner(workers, scheduler, progress):
