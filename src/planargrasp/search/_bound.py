@@ -201,11 +201,12 @@ class PrunedSearch:
         if thr <= 0:
             return np.concatenate([q[par], c[:, None]], axis=1)
         k0 = len(c)
-        cq = np.concatenate([q[par], c[:, None]], axis=1)
-        keep = self.tabs.bound_keep(cq, thr)  # compiled: every pair of each set at once
-        if keep is not None:
-            self.pruned += k0 - int(keep.sum())
-            return cq[keep]
+        if closure.kernel_name() == "numba":  # compiled: every pair of each set at once
+            cq = np.concatenate([q[par], c[:, None]], axis=1)
+            keep = self.tabs.bound_keep(cq, thr)
+            if keep is not None:
+                self.pruned += k0 - int(keep.sum())
+                return cq[keep]
         for p in range(pid.shape[1]):  # the parent's pairs with the reach of c
             pp = pid[par, p]
             val = _min4(np.maximum(v[par, 4 * p : 4 * p + 4], self._reach(pp, c)))
