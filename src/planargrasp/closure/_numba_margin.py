@@ -157,13 +157,6 @@ def _plane(w, g, ia, ib, ic):
     Returns its normal oriented away from the origin's side ``s0, s1, s2``, its length, the
     orientation value ``side`` and the scale of the ORIENT_RTOL test.
     """
-    s0, s1, s2, uu, side, scale = _plane_sq(w, g, ia, ib, ic)
-    return s0, s1, s2, math.sqrt(uu), side, scale
-
-
-@njit(inline="always", **_JIT)
-def _plane_sq(w, g, ia, ib, ic):
-    """:func:`_plane` with the squared length ``uu`` in place of the length (``sqrt(uu)``)."""
     wa0, wa1, wa2 = w[ia, g], w[ia + 1, g], w[ia + 2, g]
     e10, e11, e12 = w[ib, g] - wa0, w[ib + 1, g] - wa1, w[ib + 2, g] - wa2
     e20, e21, e22 = w[ic, g] - wa0, w[ic + 1, g] - wa1, w[ic + 2, g] - wa2
@@ -172,10 +165,10 @@ def _plane_sq(w, g, ia, ib, ic):
     u2 = e10 * e21 - e11 * e20
     side = u0 * wa0 + u1 * wa1 + u2 * wa2
     sg = math.copysign(1.0, side)
-    uu = u0 * u0 + u1 * u1 + u2 * u2
+    nu = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
     scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))
     scale = scale * (abs(wa0) + abs(wa1) + abs(wa2))
-    return u0 * sg, u1 * sg, u2 * sg, uu, side, scale
+    return u0 * sg, u1 * sg, u2 * sg, nu, side, scale
 
 
 @njit(**_JIT)
@@ -413,7 +406,7 @@ def eps_l1_tabled(idx, nn, c2, ue, pair, pair_amb, p_any, tbound, toff, flags, o
     has_pamb, has_bounds = flags[0] != 0, flags[1] != 0
     last = m - 1
     cache = np.empty((2 * last * (last - 1) + 4 * last * (last - 1) * (last - 2) // 3, 7))
-    wl = np.empty((6 * m, 1))  # the set's wrench rows (one grasp: column 0)
+    wl = np.empty(6 * m)
     nc = 0
     for g in range(k):
         fresh = g == 0
@@ -438,7 +431,7 @@ def _fill_wrenches(wl, ue, idx, g, positions):
     for q in positions:
         for e in range(2):
             for x in range(3):
-                wl[3 * (2 * q + e) + x, 0] = ue[3 * e + x, idx[g, q]]
+                wl[3 * (2 * q + e) + x] = ue[3 * e + x, idx[g, q]]
 
 
 @njit(inline="always", **_JIT)
@@ -482,14 +475,14 @@ def _prefix_planes(idx, g, c2, ue, pair, pair_amb, has_pamb, wl, orient_rtol, ca
                     for b in range(2):
                         for cc in range(2):
                             ia, ib, ic = 3 * (2 * p + a), 3 * (2 * q + b), 3 * (2 * r + cc)
-                            s0, s1, s2, uu, side, scale = _plane_sq(wl, 0, ia, ib, ic)
+                            s0, s1, s2, uu, side, scale = _plane_local(wl, ia, ib, ic)
                             nu = math.sqrt(uu)
                             v, vneg, amb = np.inf, np.inf, False  # a degenerate plane: no value
                             if nu > 0:
-                                v = _support(wl, 0, 2 * last, s0, s1, s2) / nu
+                                v = _support_local(wl, 2 * last, s0, s1, s2) / nu
                                 amb = abs(side) <= orient_rtol * scale
                                 if amb:
-                                    vneg = _support(wl, 0, 2 * last, -s0, -s1, -s2) / nu
+                                    vneg = _support_local(wl, 2 * last, -s0, -s1, -s2) / nu
                             n = _keep_plane(cache, n, s0, s1, s2, nu, v, vneg, amb)
     return n
 
@@ -549,7 +542,7 @@ def _triple_fly(wl, m, pqr, tbound, at, orient_rtol, best):
                 if at >= 0 and tbound[at, 4 * a + 2 * b + cc] >= best:
                     continue
                 ia, ib, ic = 3 * (2 * p + a), 3 * (2 * q + b), 3 * (2 * r + cc)
-                s0, s1, s2, uu, side, scale = _plane_sq(wl, 0, ia, ib, ic)
+                s0, s1, s2, uu, side, scale = _plane_local(wl, ia, ib, ic)
                 amb = abs(side) <= orient_rtol * scale
                 # |side| / nu >= best for sure (squares: no root; see eps_l1_tabled)
                 if (not amb and best > _TINY and uu > _TINY_UU
@@ -558,11 +551,37 @@ def _triple_fly(wl, m, pqr, tbound, at, orient_rtol, best):
                 nu = math.sqrt(uu)
                 if not nu > 0:
                     continue
-                v = _support(wl, 0, nw, s0, s1, s2) / nu
+                v = _support_local(wl, nw, s0, s1, s2) / nu
                 if amb:
-                    v = _min(v, _support(wl, 0, nw, -s0, -s1, -s2) / nu)
+                    v = _min(v, _support_local(wl, nw, -s0, -s1, -s2) / nu)
                 best = _min(best, v)
     return best
+
+
+@njit(inline="always", **_JIT)
+def _plane_local(wl, ia, ib, ic):
+    """:func:`_plane` on one grasp's wrenches ``wl (3 E,)``, the squared length for ``nu``."""
+    wa0, wa1, wa2 = wl[ia], wl[ia + 1], wl[ia + 2]
+    e10, e11, e12 = wl[ib] - wa0, wl[ib + 1] - wa1, wl[ib + 2] - wa2
+    e20, e21, e22 = wl[ic] - wa0, wl[ic + 1] - wa1, wl[ic + 2] - wa2
+    u0 = e11 * e22 - e12 * e21
+    u1 = e12 * e20 - e10 * e22
+    u2 = e10 * e21 - e11 * e20
+    side = u0 * wa0 + u1 * wa1 + u2 * wa2
+    sg = math.copysign(1.0, side)
+    uu = u0 * u0 + u1 * u1 + u2 * u2
+    scale = (abs(e10) + abs(e11) + abs(e12)) * (abs(e20) + abs(e21) + abs(e22))
+    scale = scale * (abs(wa0) + abs(wa1) + abs(wa2))
+    return u0 * sg, u1 * sg, u2 * sg, uu, side, scale
+
+
+@njit(inline="always", **_JIT)
+def _support_local(wl, nw, s0, s1, s2):
+    """:func:`_support` on one grasp's wrenches ``wl (3 E,)``."""
+    mx = s0 * wl[0] + s1 * wl[1] + s2 * wl[2]
+    for x in range(1, nw):
+        mx = _max(mx, s0 * wl[3 * x] + s1 * wl[3 * x + 1] + s2 * wl[3 * x + 2])
+    return mx
 
 
 @njit(**_JIT)
@@ -578,7 +597,7 @@ def triple_bounds(ue, orient_rtol, toff, out):
     degenerate one (never a value).
     """
     nn = ue.shape[1]
-    wl = np.empty((18, 1))
+    wl = np.empty(18)
     row = 0
     for i in range(nn):
         for j in range(i + 1, nn):
@@ -587,17 +606,17 @@ def triple_bounds(ue, orient_rtol, toff, out):
                 for q, c in enumerate((i, j, kk)):
                     for e in range(2):
                         for x in range(3):
-                            wl[3 * (2 * q + e) + x, 0] = ue[3 * e + x, c]
+                            wl[3 * (2 * q + e) + x] = ue[3 * e + x, c]
                 for a in range(2):
                     for b in range(2):
                         for cc in range(2):
-                            s0, s1, s2, uu, side, scale = _plane_sq(
-                                wl, 0, 3 * a, 3 * (2 + b), 3 * (4 + cc)
+                            s0, s1, s2, uu, side, scale = _plane_local(
+                                wl, 3 * a, 3 * (2 + b), 3 * (4 + cc)
                             )
                             nu = math.sqrt(uu)
                             v = np.inf
                             if nu > 0:
-                                v = _support(wl, 0, 6, s0, s1, s2) / nu
+                                v = _support_local(wl, 6, s0, s1, s2) / nu
                                 if abs(side) <= orient_rtol * scale:
                                     v = -np.inf
                             out[row, 4 * a + 2 * b + cc] = v
